@@ -1,0 +1,377 @@
+//! A job (everything a worker needs) and its result (the rows it produced).
+//!
+//! A job is one configuration and one seed: train once, then run every
+//! requested method from every start. It carries the workspace description
+//! itself, so a worker never reads a user's file. Its id is a hash of its
+//! content ([`Job::content_id`]), so a job keeps its id across runs, orders
+//! and machines; the journal, resume and shards rely on that.
+
+use crate::geometry::Point;
+use crate::workspace::Workspace;
+use serde::{Deserialize, Serialize};
+
+/// The planning methods hapf compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Method {
+    /// The untrained harmonic controller, k = α(p)·1.
+    Harmonic,
+    /// Offline policy iteration (thesis Algorithm 2).
+    Offline,
+    /// The online adaptive law along one trajectory (thesis chapter 4).
+    Online,
+    /// RRT* (Karaman & Frazzoli 2011), OMPL's defaults.
+    RrtStar,
+    /// Fast marching on the eikonal equation: the optimal reference.
+    Optimal,
+}
+
+impl Method {
+    pub const ALL: [Method; 5] = [Method::Harmonic, Method::Offline, Method::Online, Method::RrtStar, Method::Optimal];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Harmonic => "harmonic",
+            Method::Offline => "offline",
+            Method::Online => "online",
+            Method::RrtStar => "rrt_star",
+            Method::Optimal => "optimal",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// Whether the method depends on the HAPF axes (grid, overlap, γ, samples, learning rate).
+    pub fn is_hapf(self) -> bool {
+        matches!(self, Method::Harmonic | Method::Offline | Method::Online)
+    }
+}
+
+/// The common cost functional J = ∫ (β|p-p0|² + ρ|u|²) dt, |u| ≤ ū (DESIGN.md section 8).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CostParams {
+    pub beta: f64,
+    pub rho: f64,
+    pub u_max: f64,
+}
+
+/// How the offline training samples are drawn (DESIGN.md section 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Sampling {
+    /// Uniform in W by rejection, a margin from every boundary (default).
+    Uniform,
+    /// The golden-angle set in the disk, mapped back through q⁻¹.
+    Sunflower,
+}
+
+/// Where the online weights ŵ start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum OnlineInit {
+    Zero,
+    Offline,
+}
+
+/// The harmonic map's discretisation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MapParams {
+    /// Panels on the outer boundary; obstacles get panels of the same length.
+    pub boundary_panels: usize,
+}
+
+/// The HAPF axes and training settings for one configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HapfParams {
+    /// G: the basis is a G x G grid of Gaussians.
+    pub grid: usize,
+    /// λ ∈ (0,1): overlap of neighbouring Gaussians.
+    pub overlap: f64,
+    /// γ: weight of the control cost W(k).
+    pub gamma: f64,
+    /// N: training samples.
+    pub samples: usize,
+    /// c in μ = sqrt(-Δ²/(c ln λ)); 4 offline by default.
+    pub width_factor: f64,
+    pub sampling: Sampling,
+    /// Distance kept from every boundary by the samples [m].
+    pub margin: f64,
+    pub max_iterations: usize,
+    /// Stop when max relative change of k over the samples is below this.
+    pub tolerance: f64,
+    /// Ridge factor: the ridge is ridge·‖X‖_F².
+    pub ridge: f64,
+}
+
+/// The online adaptive law's settings (DESIGN.md section 7).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OnlineParams {
+    /// a in ẇ = -a σ e / (σᵀσ + 1)².
+    pub learning_rate: f64,
+    /// c in the width formula, 2 online by default.
+    pub width_factor: f64,
+    pub init: OnlineInit,
+}
+
+/// Integration and stopping of HAPF rollouts (DESIGN.md section 7).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RolloutParams {
+    /// Reached when |p - p0| < this [m].
+    pub goal_tolerance: f64,
+    /// Simulated time limit [s].
+    pub time_limit: f64,
+    /// A stall is |u| below this for `stall_time` seconds.
+    pub stall_speed: f64,
+    pub stall_time: f64,
+    pub rtol: f64,
+    pub atol: f64,
+}
+
+/// RRT* settings (OMPL defaults, DESIGN.md section 9).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RrtParams {
+    pub iterations: usize,
+    /// Optional wall-time budget [s]; the iteration budget always applies.
+    /// Off by default, because a time budget makes rows machine-dependent.
+    pub time_budget_s: Option<f64>,
+    /// Steering range as a fraction of the workspace extent (OMPL: 0.2).
+    pub range_factor: f64,
+    pub goal_bias: f64,
+    /// k_rrt = rewire_factor · 2^(d+1) e (1 + 1/d) (OMPL: 1.1).
+    pub rewire_factor: f64,
+}
+
+/// Fast-marching settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OptimalParams {
+    /// Grid spacing [m].
+    pub resolution: f64,
+    /// Also solve at twice the spacing and extrapolate T to spacing 0.
+    pub extrapolate: bool,
+}
+
+/// Everything one worker needs to produce the rows of one job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Job {
+    /// Content hash, hex; see [`Job::content_id`].
+    pub id: String,
+    /// A readable name of the configuration, e.g. `g15_l0.5_gam1_n2000_a10_b1_r1_u1`.
+    pub config: String,
+    pub workspace: Workspace,
+    pub goal: Point,
+    pub starts: Vec<Point>,
+    pub methods: Vec<Method>,
+    pub seed: u64,
+    pub cost: CostParams,
+    pub map: MapParams,
+    pub rollout: RolloutParams,
+    /// Set when any HAPF method is requested.
+    pub hapf: Option<HapfParams>,
+    pub online: Option<OnlineParams>,
+    pub rrt: Option<RrtParams>,
+    pub optimal: Option<OptimalParams>,
+}
+
+impl Job {
+    /// A stable 64-bit FNV-1a hash of the job's content (everything but the
+    /// id), as 16 hex digits. bincode's encoding is fixed for a given struct
+    /// layout, so equal jobs hash equal on every machine and run.
+    pub fn content_id(&self) -> String {
+        let mut j = self.clone();
+        j.id.clear();
+        let bytes = bincode::serde::encode_to_vec(&j, bincode::config::standard()).unwrap_or_default();
+        format!("{:016x}", fnv1a64(&bytes))
+    }
+}
+
+/// FNV-1a, 64 bit: small, stable, and independent of Rust's hasher.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The state of a row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Status {
+    Ok,
+    /// A numerical failure (singular solve, NaN, no convergence): see `reason`.
+    Failed,
+    /// The job exceeded its time limit on every retry.
+    Timeout,
+}
+
+impl Status {
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Failed => "failed",
+            Status::Timeout => "timeout",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Status> {
+        [Status::Ok, Status::Failed, Status::Timeout].into_iter().find(|x| x.name() == s)
+    }
+}
+
+/// One row of runs.csv: one (job, start, method, seed). Fields that do not
+/// apply to a method are NaN (written as empty cells).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRow {
+    pub job: String,
+    pub config: String,
+    pub workspace: String,
+    pub method: Method,
+    pub seed: u64,
+    pub grid: Option<usize>,
+    pub overlap: f64,
+    pub beta: f64,
+    pub gamma: f64,
+    pub rho: f64,
+    pub u_max: f64,
+    pub samples: Option<usize>,
+    pub learning_rate: f64,
+    pub start_index: usize,
+    pub start_x: f64,
+    pub start_y: f64,
+    pub goal_x: f64,
+    pub goal_y: f64,
+    pub status: Status,
+    /// Why a row failed, or why a rollout did not reach the goal (and where).
+    pub reason: String,
+    pub reached: bool,
+    /// J_path of the produced path (DESIGN.md section 8): the ranking column.
+    pub cost: f64,
+    /// J with the controller's own u(t) (HAPF only).
+    pub cost_flown: f64,
+    /// ∫ (Q + W) dt, the thesis's functional (HAPF only).
+    pub cost_native: f64,
+    pub path_length: f64,
+    pub min_clearance: f64,
+    pub final_distance: f64,
+    pub max_speed: f64,
+    /// Simulated time to the goal or to the stop [s] (HAPF only).
+    pub sim_time: f64,
+    /// Training iterations (offline), RRT* iterations, or FMM grid size.
+    pub iterations: u64,
+    pub train_s: f64,
+    pub plan_s: f64,
+}
+
+/// One iteration of offline policy iteration, for training/<config>.csv.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingIter {
+    pub iteration: usize,
+    /// |Xw + y| / |y|.
+    pub residual: f64,
+    /// Condition number of X (ratio of extreme singular values).
+    pub condition: f64,
+    /// Mean of V(p_n) - V(p0) over the samples.
+    pub mean_v: f64,
+    /// Minimum of V(p_n) - V(p0) over the samples.
+    pub min_v: f64,
+    /// Max over the samples of |k_new - k_old| / |k_old| (componentwise).
+    pub policy_change: f64,
+    /// ‖w‖₂.
+    pub weight_norm: f64,
+}
+
+/// A path, for trajectories/*.csv and the plots.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    pub method: Method,
+    pub start_index: usize,
+    /// (t, x, y); t is simulated time for HAPF, NaN otherwise.
+    pub points: Vec<[f64; 3]>,
+}
+
+/// RRT*'s anytime curve for one start.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Anytime {
+    pub start_index: usize,
+    /// (iteration, wall seconds, best cost so far; +inf before a solution).
+    pub checkpoints: Vec<(u64, f64, f64)>,
+    /// Tree edges (parent, child) as points, for the tree plot.
+    pub tree: Vec<[Point; 2]>,
+}
+
+/// A sampled value function and velocity field, for the value plot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ValueField {
+    /// Bounding box [xmin, ymin, xmax, ymax] of the grid.
+    pub bbox: [f64; 4],
+    pub nx: usize,
+    pub ny: usize,
+    /// Row-major (y outer), V(p) - V(p0); NaN outside the free space.
+    pub value: Vec<f64>,
+    /// Velocity u at each grid point; NaN outside.
+    pub velocity: Vec<[f64; 2]>,
+}
+
+/// What a worker sends back for a job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JobResult {
+    pub job: String,
+    pub rows: Vec<RunRow>,
+    pub training: Vec<TrainingIter>,
+    pub trajectories: Vec<Trajectory>,
+    pub anytime: Vec<Anytime>,
+    pub value: Option<ValueField>,
+}
+
+impl RunRow {
+    /// A row for `method` from start `start_index` of `job`, with the job's
+    /// parameters filled in and every measured field empty (NaN), status ok.
+    /// Methods then fill in what they measured.
+    pub fn template(job: &Job, method: Method, start_index: usize) -> RunRow {
+        let hapf = job.hapf.filter(|_| method.is_hapf());
+        let start = job.starts[start_index];
+        RunRow {
+            job: job.id.clone(),
+            config: job.config.clone(),
+            workspace: job.workspace.name.clone(),
+            method,
+            seed: job.seed,
+            grid: hapf.map(|h| h.grid),
+            overlap: hapf.map_or(f64::NAN, |h| h.overlap),
+            beta: job.cost.beta,
+            gamma: hapf.map_or(f64::NAN, |h| h.gamma),
+            rho: job.cost.rho,
+            u_max: job.cost.u_max,
+            samples: hapf.map(|h| h.samples),
+            learning_rate: match (method, job.online) {
+                (Method::Online, Some(o)) => o.learning_rate,
+                _ => f64::NAN,
+            },
+            start_index,
+            start_x: start[0],
+            start_y: start[1],
+            goal_x: job.goal[0],
+            goal_y: job.goal[1],
+            status: Status::Ok,
+            reason: String::new(),
+            reached: false,
+            cost: f64::NAN,
+            cost_flown: f64::NAN,
+            cost_native: f64::NAN,
+            path_length: f64::NAN,
+            min_clearance: f64::NAN,
+            final_distance: f64::NAN,
+            max_speed: f64::NAN,
+            sim_time: f64::NAN,
+            iterations: 0,
+            train_s: f64::NAN,
+            plan_s: f64::NAN,
+        }
+    }
+
+    /// Marks the row failed with a reason, clearing nothing else.
+    pub fn failed(mut self, reason: impl Into<String>) -> RunRow {
+        self.status = Status::Failed;
+        self.reason = reason.into();
+        self.reached = false;
+        self
+    }
+}

@@ -1,0 +1,26 @@
+//! Wire and configuration types shared by the hapf coordinator and its workers.
+//!
+//! This crate holds what both sides of the sweep service must agree on, and
+//! nothing that computes a plan:
+//! - [`workspace`]: the workspace description (outer boundary and obstacles),
+//!   parsed from TOML and validated, so that every later stage may assume a
+//!   well-formed geometry;
+//! - [`geometry`]: the exact planar predicates that validation, collision
+//!   checks and clearances share;
+//! - [`sweep`]: the sweep file (the experiment specification) and its axes;
+//! - [`job`]: a [`job::Job`] (everything a worker needs, so a worker never
+//!   reads a user's file) and a [`job::JobResult`] (the rows it produced);
+//! - [`wire`]: versioned, bincode-2 framed messages between the two sides.
+//!   Decoding never panics.
+//!
+//! Every user-facing failure is an [`error::InputError`] that names the
+//! file, the field and the problem.
+
+pub mod error;
+pub mod geometry;
+pub mod job;
+pub mod sweep;
+pub mod wire;
+pub mod workspace;
+
+pub use error::InputError;

@@ -1,0 +1,1 @@
+//! Versioned wire messages between coordinator and workers (filled in by the sweep service).

@@ -1,0 +1,331 @@
+//! The workspace: one outer boundary (a simple polygon) and M obstacles
+//! (disks or simple polygons), pairwise disjoint and strictly inside it
+//! (DESIGN.md sections 2 and 10).
+//!
+//! [`Workspace::from_toml`] is the only way user text becomes a workspace,
+//! and it validates everything, so the rest of hapf may assume: finite
+//! coordinates, positive radii, simple polygons, the outer boundary oriented
+//! counter-clockwise (the harmonic map needs it), obstacle polygons oriented
+//! counter-clockwise too (the program's choice; the map does not care), and
+//! obstacles disjoint from each other and from the boundary.
+
+use crate::error::{from_toml, InputError};
+use crate::geometry::{self as g, Point};
+use serde::{Deserialize, Serialize};
+
+/// One obstacle, in the workspace frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Obstacle {
+    Disk { center: Point, radius: f64 },
+    /// Counter-clockwise after validation.
+    Polygon { vertices: Vec<Point> },
+}
+
+/// A validated workspace. Build it with [`Workspace::from_toml`] or
+/// [`Workspace::new`]; both check every invariant listed in the module doc.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Workspace {
+    pub name: String,
+    /// Counter-clockwise.
+    pub boundary: Vec<Point>,
+    pub obstacles: Vec<Obstacle>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWorkspace {
+    name: String,
+    boundary: RawBoundary,
+    #[serde(default)]
+    obstacle: Vec<RawObstacle>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBoundary {
+    polygon: Vec<Point>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObstacle {
+    disk: Option<RawDisk>,
+    polygon: Option<Vec<Point>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDisk {
+    center: Point,
+    radius: f64,
+}
+
+impl Obstacle {
+    /// Distance from p to the obstacle's boundary, negative inside.
+    pub fn signed_distance(&self, p: Point) -> f64 {
+        match self {
+            Obstacle::Disk { center, radius } => g::dist(p, *center) - radius,
+            Obstacle::Polygon { vertices } => {
+                let d = g::distance_to_polygon_boundary(p, vertices);
+                if g::point_in_polygon(p, vertices) {
+                    -d
+                } else {
+                    d
+                }
+            }
+        }
+    }
+
+    /// Whether the closed segment ab touches the obstacle (exact).
+    pub fn hits_segment(&self, a: Point, b: Point) -> bool {
+        match self {
+            Obstacle::Disk { center, radius } => g::segment_hits_disk(a, b, *center, *radius),
+            Obstacle::Polygon { vertices } => g::segment_hits_polygon(a, b, vertices),
+        }
+    }
+
+    /// Axis-aligned bounding box `[xmin, ymin, xmax, ymax]`.
+    pub fn bbox(&self) -> [f64; 4] {
+        match self {
+            Obstacle::Disk { center, radius } => {
+                [center[0] - radius, center[1] - radius, center[0] + radius, center[1] + radius]
+            }
+            Obstacle::Polygon { vertices } => bbox_of(vertices),
+        }
+    }
+}
+
+fn bbox_of(pts: &[Point]) -> [f64; 4] {
+    let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    for p in pts {
+        b[0] = b[0].min(p[0]);
+        b[1] = b[1].min(p[1]);
+        b[2] = b[2].max(p[0]);
+        b[3] = b[3].max(p[1]);
+    }
+    b
+}
+
+impl Workspace {
+    /// Parses and validates a workspace file's text. `file` names the file
+    /// in error messages.
+    pub fn from_toml(text: &str, file: &str) -> Result<Self, InputError> {
+        let raw: RawWorkspace = toml::from_str(text).map_err(|e| from_toml(file, &e))?;
+        let mut obstacles = Vec::with_capacity(raw.obstacle.len());
+        for (i, o) in raw.obstacle.into_iter().enumerate() {
+            let field = format!("obstacle[{i}]");
+            obstacles.push(match (o.disk, o.polygon) {
+                (Some(d), None) => Obstacle::Disk { center: d.center, radius: d.radius },
+                (None, Some(v)) => Obstacle::Polygon { vertices: v },
+                (Some(_), Some(_)) => {
+                    return Err(InputError::new(file, field, "has both `disk` and `polygon`; give exactly one"))
+                }
+                (None, None) => return Err(InputError::new(file, field, "needs `disk = {...}` or `polygon = [...]`")),
+            });
+        }
+        Self::new(raw.name, raw.boundary.polygon, obstacles, file)
+    }
+
+    /// Reads, parses and validates a workspace file.
+    pub fn load(path: &std::path::Path) -> Result<Self, InputError> {
+        let file = path.display().to_string();
+        if path.is_dir() {
+            return Err(InputError::new(&file, "", "is a folder, not a workspace file"));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(&file, "", format!("cannot read: {e}")))?;
+        Self::from_toml(&text, &file)
+    }
+
+    /// Validates and orients the parts of a workspace. Obstacle indices in
+    /// messages are 0-based, in file order, as `obstacle[i]`.
+    pub fn new(name: String, boundary: Vec<Point>, obstacles: Vec<Obstacle>, file: &str) -> Result<Self, InputError> {
+        let err = |field: String, problem: String| InputError::new(file, field, problem);
+        if name.trim().is_empty() {
+            return Err(err("name".into(), "must not be empty".into()));
+        }
+        let boundary = checked_polygon(boundary, "boundary.polygon", file)?;
+        let mut oriented = Vec::with_capacity(obstacles.len());
+        for (i, o) in obstacles.into_iter().enumerate() {
+            let field = format!("obstacle[{i}]");
+            let o = match o {
+                Obstacle::Disk { center, radius } => {
+                    if !(center[0].is_finite() && center[1].is_finite()) {
+                        return Err(err(format!("{field}.disk.center"), "must be finite numbers".into()));
+                    }
+                    if !radius.is_finite() || radius <= 0.0 {
+                        return Err(err(format!("{field}.disk.radius"), format!("must be a positive finite number, got {radius}")));
+                    }
+                    Obstacle::Disk { center, radius }
+                }
+                Obstacle::Polygon { vertices } => {
+                    Obstacle::Polygon { vertices: checked_polygon(vertices, &format!("{field}.polygon"), file)? }
+                }
+            };
+            check_inside_boundary(&o, &boundary).map_err(|p| err(field.clone(), p))?;
+            for (j, other) in oriented.iter().enumerate() {
+                if overlaps(&o, other) {
+                    return Err(err(field, format!("overlaps or touches obstacle[{j}]; obstacles must be pairwise disjoint")));
+                }
+            }
+            oriented.push(o);
+        }
+        Ok(Workspace { name, boundary, obstacles: oriented })
+    }
+
+    /// Axis-aligned bounding box of the outer boundary `[xmin, ymin, xmax, ymax]`.
+    pub fn bbox(&self) -> [f64; 4] {
+        bbox_of(&self.boundary)
+    }
+
+    /// Signed clearance of p: the distance to the nearest obstacle or to the
+    /// outer boundary, negative when p is not in the free space.
+    pub fn clearance(&self, p: Point) -> f64 {
+        let mut c = g::distance_to_polygon_boundary(p, &self.boundary);
+        if !g::point_in_polygon(p, &self.boundary) {
+            c = -c;
+        }
+        for o in &self.obstacles {
+            c = c.min(o.signed_distance(p));
+        }
+        c
+    }
+
+    /// Whether p is in the open free space.
+    pub fn is_free(&self, p: Point) -> bool {
+        self.clearance(p) > 0.0
+    }
+
+    /// Whether the closed segment ab lies in the open free space (exact:
+    /// it touches no obstacle and crosses no boundary edge).
+    pub fn segment_is_free(&self, a: Point, b: Point) -> bool {
+        if !g::point_in_polygon(a, &self.boundary) {
+            return false;
+        }
+        if g::edges(&self.boundary).any(|(c, d)| g::segments_intersect(a, b, c, d)) {
+            return false;
+        }
+        !self.obstacles.iter().any(|o| o.hits_segment(a, b))
+    }
+}
+
+/// Checks a polygon's vertex list and returns it counter-clockwise.
+fn checked_polygon(mut v: Vec<Point>, field: &str, file: &str) -> Result<Vec<Point>, InputError> {
+    let err = |problem: String| InputError::new(file, field, problem);
+    if v.len() > 1 && v.first() == v.last() {
+        v.pop(); // a closing vertex repeated by the user
+    }
+    if v.len() < 3 {
+        return Err(err(format!("needs at least 3 vertices, got {}", v.len())));
+    }
+    if let Some(i) = v.iter().position(|p| !(p[0].is_finite() && p[1].is_finite())) {
+        return Err(err(format!("vertex {i} is not a finite point: {:?}", v[i])));
+    }
+    if let Some((i, j)) = g::self_intersection(&v) {
+        return Err(err(format!("is not simple: edges {i} and {j} intersect")));
+    }
+    let area = g::signed_area(&v);
+    if area == 0.0 || !area.is_finite() {
+        return Err(err("has zero area".into()));
+    }
+    if area < 0.0 {
+        v.reverse();
+    }
+    Ok(v)
+}
+
+fn check_inside_boundary(o: &Obstacle, boundary: &[Point]) -> Result<(), String> {
+    match o {
+        Obstacle::Disk { center, radius } => {
+            if !g::point_in_polygon(*center, boundary) {
+                return Err("disk centre is outside the outer boundary".into());
+            }
+            let d = g::distance_to_polygon_boundary(*center, boundary);
+            if d <= *radius {
+                return Err(format!("disk crosses or touches the outer boundary (centre is {d:.6} from it, radius {radius})"));
+            }
+        }
+        Obstacle::Polygon { vertices } => {
+            if let Some(i) = vertices.iter().position(|p| !g::point_in_polygon(*p, boundary)) {
+                return Err(format!("polygon vertex {i} is outside the outer boundary"));
+            }
+            for (a, b) in g::edges(vertices) {
+                if g::edges(boundary).any(|(c, d)| g::segments_intersect(a, b, c, d)) {
+                    return Err("polygon crosses or touches the outer boundary".into());
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn overlaps(a: &Obstacle, b: &Obstacle) -> bool {
+    use Obstacle::*;
+    match (a, b) {
+        (Disk { center: c1, radius: r1 }, Disk { center: c2, radius: r2 }) => g::dist(*c1, *c2) <= r1 + r2,
+        (Disk { center, radius }, Polygon { vertices }) | (Polygon { vertices }, Disk { center, radius }) => {
+            g::point_in_polygon(*center, vertices) || g::distance_to_polygon_boundary(*center, vertices) <= *radius
+        }
+        (Polygon { vertices: p }, Polygon { vertices: q }) => {
+            g::point_in_polygon(p[0], q)
+                || g::point_in_polygon(q[0], p)
+                || g::edges(p).any(|(a, b)| g::edges(q).any(|(c, d)| g::segments_intersect(a, b, c, d)))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const THESIS: &str = r#"
+name = "thesis-square"
+[boundary]
+polygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]
+[[obstacle]]
+disk = { center = [-2.0, 0.5], radius = 1.0 }
+[[obstacle]]
+polygon = [[3.0, 2.0], [3.0, 3.0], [4.0, 2.0]]
+"#;
+
+    #[test]
+    fn valid_file_parses_and_is_oriented_counter_clockwise() {
+        let w = Workspace::from_toml(THESIS, "t.toml").unwrap();
+        assert!(g::signed_area(&w.boundary) > 0.0);
+        match &w.obstacles[1] {
+            Obstacle::Polygon { vertices } => assert!(g::signed_area(vertices) > 0.0),
+            _ => panic!("second obstacle should be a polygon"),
+        }
+        assert!(w.is_free([0.0, 0.0]));
+        assert!(!w.is_free([-2.0, 0.5]));
+        assert!(!w.is_free([6.0, 0.0]));
+        assert!((w.clearance([0.0, -4.0]) - 1.0).abs() < 1e-12);
+    }
+
+    fn bad(text: &str) -> InputError {
+        Workspace::from_toml(text, "bad.toml").unwrap_err()
+    }
+
+    #[test]
+    fn bad_geometry_names_field_and_problem() {
+        let e = bad(&THESIS.replace("radius = 1.0", "radius = -1.0"));
+        assert_eq!(e.field, "obstacle[0].disk.radius");
+        let e = bad(&THESIS.replace("radius = 1.0", "radius = 3.1"));
+        assert!(e.problem.contains("boundary"), "{e}");
+        let e = bad(&THESIS.replace("[-2.0, 0.5]", "[3.5, 2.5]"));
+        assert!(e.problem.contains("overlaps"), "{e}");
+        let e = bad(&THESIS.replace("[[3.0, 2.0], [3.0, 3.0], [4.0, 2.0]]", "[[3.0, 2.0], [4.0, 3.0], [4.0, 2.0], [3.0, 3.0]]"));
+        assert!(e.problem.contains("not simple"), "{e}");
+        let e = bad(&THESIS.replace("name =", "nmae ="));
+        assert!(e.problem.contains("unknown field"), "{e}");
+        let e = bad(&THESIS.replace("radius = 1.0", "radius = nan"));
+        assert!(e.field.contains("radius"), "{e}");
+    }
+
+    #[test]
+    fn exact_segment_check_sees_a_grazing_disk() {
+        let w = Workspace::from_toml(THESIS, "t.toml").unwrap();
+        // Tangent to the disk at (-2, 1.5): touching counts as a collision.
+        assert!(!w.segment_is_free([-4.0, 1.5], [0.0, 1.5]));
+        assert!(w.segment_is_free([-4.0, 1.5 + 1e-9], [0.0, 1.5 + 1e-9]));
+    }
+}

@@ -1,0 +1,10 @@
+//! The hapf method as a library, plus the worker's job loop.
+//!
+//! Everything a job needs arrives in a [`hapf_proto::job::Job`]: this crate
+//! never reads a user's file. Modules follow the thesis and DESIGN.md:
+//! the harmonic map and the plane map (sections 2-3), the controller (4),
+//! basis and samples (5), training (6), rollouts and the online law (7),
+//! the common cost (8), and the baselines (9).
+
+pub mod disk_plane;
+pub mod harmonic_map;
