@@ -8,3 +8,20 @@
 
 pub mod disk_plane;
 pub mod harmonic_map;
+
+pub mod basis;
+pub mod controller;
+pub mod ode;
+pub mod online;
+pub mod rollout;
+pub mod samples;
+pub mod training;
+pub mod hapf_job;
+
+pub mod cost;
+pub mod eikonal;
+pub mod rrt_star;
+pub mod baselines;
+
+pub mod job_loop;
+pub mod run_job;

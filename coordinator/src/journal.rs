@@ -1,0 +1,1 @@
+//! The runs.csv journal and resume.

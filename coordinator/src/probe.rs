@@ -1,0 +1,1 @@
+//! coordinator probe: the harmonic map seen from outside.

@@ -1,0 +1,1 @@
+//! The sweep service over iceoryx2.

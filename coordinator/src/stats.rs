@@ -1,0 +1,1 @@
+//! Statistics: Wilcoxon signed-rank, bootstrap.

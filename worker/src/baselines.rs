@@ -1,0 +1,1 @@
+//! Runs the baseline methods of a job.

@@ -1,0 +1,1 @@
+//! Gaussian RBF basis (DESIGN.md section 5).

@@ -1,0 +1,1 @@
+//! The parametrised harmonic controller (DESIGN.md section 4).

@@ -1,0 +1,1 @@
+//! The common cost functional (DESIGN.md section 8).

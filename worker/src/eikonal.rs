@@ -1,0 +1,1 @@
+//! Fast-marching optimal reference (DESIGN.md section 9).

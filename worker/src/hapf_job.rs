@@ -1,0 +1,1 @@
+//! Runs the HAPF methods of a job.

@@ -1,0 +1,1 @@
+//! The worker's job loop over iceoryx2.

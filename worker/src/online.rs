@@ -1,0 +1,1 @@
+//! The online adaptive law (DESIGN.md section 7).

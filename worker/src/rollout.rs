@@ -1,0 +1,1 @@
+//! Rollouts of the closed loop (DESIGN.md section 7).

@@ -1,0 +1,1 @@
+//! RRT* baseline (DESIGN.md section 9).

@@ -1,0 +1,1 @@
+//! Runs one job: every method from every start.

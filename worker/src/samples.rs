@@ -1,0 +1,1 @@
+//! Training samples (DESIGN.md section 5).

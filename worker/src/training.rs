@@ -1,0 +1,1 @@
+//! Offline policy iteration (DESIGN.md section 6).
