@@ -1,1 +1,446 @@
-//! Files in the output folder.
+//! Files in the output folder, and how they are written.
+//!
+//! Layout of DIR (DESIGN.md section 10):
+//! - `runs.csv`: one row per (job, start, method, seed), columns [`RUN_COLUMNS`];
+//! - `summary.csv`, `report.md`, `plots/*.svg`: derived, rewritten from the files below;
+//! - `trajectories/<job>_<method>_<start>.csv`: `t,x,y`;
+//! - `training/<config>_seed<seed>.csv`: one line per policy-iteration step;
+//! - `anytime/<job>_<start>.csv`: RRT*'s `iteration,time_s,best_cost`;
+//! - `trees/<job>_<start>.csv`: RRT*'s tree edges `x1,y1,x2,y2`;
+//! - `value/<config>_seed<seed>.csv`: the trained `x,y,v,ux,uy` grid;
+//! - `sweep.toml`, `workspace.toml`: copies of the inputs, so the folder
+//!   describes itself (merge and report read them, never the user's files).
+//!
+//! Invariants: every file is written to a temporary name and renamed into
+//! place, so no reader ever sees half a file; a job's side files are written
+//! before its rows are journalled, so a row never points at a missing file.
+//! Numbers are written in Rust's shortest round-trip form, so a file read
+//! back and written again is byte-identical; NaN is an empty cell.
+
+use hapf_proto::job::{Anytime, JobResult, Method, RunRow, Status, TrainingIter, Trajectory, ValueField};
+use hapf_proto::InputError;
+use std::fs;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+/// The runs.csv columns, in order.
+pub const RUN_COLUMNS: [&str; 33] = [
+    "job", "config", "workspace", "method", "seed", "grid", "overlap", "beta", "gamma", "rho", "u_max", "samples",
+    "learning_rate", "start_index", "start_x", "start_y", "goal_x", "goal_y", "status", "reason", "reached", "cost",
+    "cost_flown", "cost_native", "path_length", "min_clearance", "final_distance", "max_speed", "sim_time",
+    "iterations", "train_s", "plan_s", "_end",
+];
+
+/// Columns that hold wall-clock measurements; they differ between runs of
+/// the same sweep, and determinism checks skip them.
+pub const TIMING_COLUMNS: [&str; 2] = ["train_s", "plan_s"];
+
+/// Formats a float losslessly; NaN is the empty string.
+pub fn fmt_f64(x: f64) -> String {
+    if x.is_nan() {
+        String::new()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf".into() } else { "-inf".into() }
+    } else {
+        format!("{x}")
+    }
+}
+
+fn parse_f64(s: &str) -> Result<f64, String> {
+    match s {
+        "" => Ok(f64::NAN),
+        "inf" => Ok(f64::INFINITY),
+        "-inf" => Ok(f64::NEG_INFINITY),
+        _ => s.parse::<f64>().map_err(|_| format!("`{s}` is not a number")),
+    }
+}
+
+/// The record of one row, in [`RUN_COLUMNS`] order. `_end` is a fixed
+/// marker that shows a line was written whole.
+pub fn run_record(r: &RunRow) -> Vec<String> {
+    let opt = |x: Option<usize>| x.map_or(String::new(), |v| v.to_string());
+    vec![
+        r.job.clone(),
+        r.config.clone(),
+        r.workspace.clone(),
+        r.method.name().to_string(),
+        r.seed.to_string(),
+        opt(r.grid),
+        fmt_f64(r.overlap),
+        fmt_f64(r.beta),
+        fmt_f64(r.gamma),
+        fmt_f64(r.rho),
+        fmt_f64(r.u_max),
+        opt(r.samples),
+        fmt_f64(r.learning_rate),
+        r.start_index.to_string(),
+        fmt_f64(r.start_x),
+        fmt_f64(r.start_y),
+        fmt_f64(r.goal_x),
+        fmt_f64(r.goal_y),
+        r.status.name().to_string(),
+        r.reason.clone(),
+        if r.reached { "1" } else { "0" }.to_string(),
+        fmt_f64(r.cost),
+        fmt_f64(r.cost_flown),
+        fmt_f64(r.cost_native),
+        fmt_f64(r.path_length),
+        fmt_f64(r.min_clearance),
+        fmt_f64(r.final_distance),
+        fmt_f64(r.max_speed),
+        fmt_f64(r.sim_time),
+        r.iterations.to_string(),
+        fmt_f64(r.train_s),
+        fmt_f64(r.plan_s),
+        "end".to_string(),
+    ]
+}
+
+/// Parses one runs.csv record. `place` names the file and line for errors.
+pub fn parse_run_record(rec: &csv::StringRecord, place: &str) -> Result<RunRow, InputError> {
+    let bad = |field: &str, problem: String| InputError::new(place, field, problem);
+    if rec.len() != RUN_COLUMNS.len() || rec.get(RUN_COLUMNS.len() - 1) != Some("end") {
+        return Err(bad("", format!("has {} fields, expected {} ending in `end` (a torn or foreign line)", rec.len(), RUN_COLUMNS.len())));
+    }
+    let get = |i: usize| rec.get(i).unwrap_or("");
+    let f = |i: usize| parse_f64(get(i)).map_err(|p| bad(RUN_COLUMNS[i], p));
+    let u = |i: usize| get(i).parse::<u64>().map_err(|_| bad(RUN_COLUMNS[i], format!("`{}` is not a whole number", get(i))));
+    let ou = |i: usize| -> Result<Option<usize>, InputError> {
+        if get(i).is_empty() { Ok(None) } else { u(i).map(|v| Some(v as usize)) }
+    };
+    Ok(RunRow {
+        job: get(0).to_string(),
+        config: get(1).to_string(),
+        workspace: get(2).to_string(),
+        method: Method::parse(get(3)).ok_or_else(|| bad("method", format!("unknown method `{}`", get(3))))?,
+        seed: u(4)?,
+        grid: ou(5)?,
+        overlap: f(6)?,
+        beta: f(7)?,
+        gamma: f(8)?,
+        rho: f(9)?,
+        u_max: f(10)?,
+        samples: ou(11)?,
+        learning_rate: f(12)?,
+        start_index: u(13)? as usize,
+        start_x: f(14)?,
+        start_y: f(15)?,
+        goal_x: f(16)?,
+        goal_y: f(17)?,
+        status: Status::parse(get(18)).ok_or_else(|| bad("status", format!("unknown status `{}`", get(18))))?,
+        reason: get(19).to_string(),
+        reached: get(20) == "1",
+        cost: f(21)?,
+        cost_flown: f(22)?,
+        cost_native: f(23)?,
+        path_length: f(24)?,
+        min_clearance: f(25)?,
+        final_distance: f(26)?,
+        max_speed: f(27)?,
+        sim_time: f(28)?,
+        iterations: u(29)?,
+        train_s: f(30)?,
+        plan_s: f(31)?,
+    })
+}
+
+/// The stable order of runs.csv: it never depends on the order jobs ran in.
+pub fn sort_key(r: &RunRow) -> (String, Method, usize, u64, String) {
+    (r.config.clone(), r.method, r.start_index, r.seed, r.job.clone())
+}
+
+pub fn sort_rows(rows: &mut [RunRow]) {
+    rows.sort_by_key(sort_key);
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same
+/// folder, flushed and synced, then renamed over the target.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    fs::create_dir_all(dir)?;
+    let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    fs::rename(&tmp, path)
+}
+
+fn csv_bytes(header: &[&str], records: impl IntoIterator<Item = Vec<String>>) -> io::Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header)?;
+    for r in records {
+        w.write_record(&r)?;
+    }
+    w.into_inner().map_err(|e| io::Error::other(e.to_string()))
+}
+
+/// The whole runs.csv text for these rows, sorted by [`sort_key`].
+pub fn runs_csv_bytes(rows: &[RunRow]) -> io::Result<Vec<u8>> {
+    let mut rows = rows.to_vec();
+    sort_rows(&mut rows);
+    csv_bytes(&RUN_COLUMNS, rows.iter().map(run_record))
+}
+
+/// Writes runs.csv sorted and atomically.
+pub fn write_runs_sorted(path: &Path, rows: &[RunRow]) -> io::Result<()> {
+    write_atomic(path, &runs_csv_bytes(rows)?)
+}
+
+/// Reads runs.csv. With `tolerate_torn_tail`, a last line that was cut
+/// short by a crash is dropped instead of being an error (the journal's
+/// recovery rule); any other bad line is an error naming the line.
+pub fn read_runs(path: &Path, tolerate_torn_tail: bool) -> Result<Vec<RunRow>, InputError> {
+    let file = path.display().to_string();
+    let text = fs::read(path).map_err(|e| InputError::new(&file, "", format!("cannot read: {e}")))?;
+    let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).from_reader(text.as_slice());
+    let header = rdr.headers().map_err(|e| InputError::new(&file, "", format!("bad header: {e}")))?.clone();
+    if header.iter().ne(RUN_COLUMNS.iter().copied()) {
+        return Err(InputError::new(&file, "header", "is not a hapf runs.csv header (written by another version?)"));
+    }
+    let records: Vec<_> = rdr.records().collect();
+    let n = records.len();
+    let mut rows = Vec::with_capacity(n);
+    for (i, rec) in records.into_iter().enumerate() {
+        let place = format!("{file} line {}", i + 2);
+        let parsed = rec
+            .map_err(|e| InputError::new(&place, "", e.to_string()))
+            .and_then(|r| parse_run_record(&r, &place));
+        match parsed {
+            Ok(r) => rows.push(r),
+            Err(_) if tolerate_torn_tail && i + 1 == n && !text.ends_with(b"\n") => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(rows)
+}
+
+/// Paths of the side files of a result.
+pub fn trajectory_path(dir: &Path, job: &str, method: Method, start: usize) -> PathBuf {
+    dir.join("trajectories").join(format!("{job}_{}_{start}.csv", method.name()))
+}
+pub fn training_path(dir: &Path, config: &str, seed: u64) -> PathBuf {
+    dir.join("training").join(format!("{config}_seed{seed}.csv"))
+}
+pub fn anytime_path(dir: &Path, job: &str, start: usize) -> PathBuf {
+    dir.join("anytime").join(format!("{job}_{start}.csv"))
+}
+pub fn tree_path(dir: &Path, job: &str, start: usize) -> PathBuf {
+    dir.join("trees").join(format!("{job}_{start}.csv"))
+}
+pub fn value_path(dir: &Path, config: &str, seed: u64) -> PathBuf {
+    dir.join("value").join(format!("{config}_seed{seed}.csv"))
+}
+
+pub const TRAINING_COLUMNS: [&str; 7] =
+    ["iteration", "residual", "condition", "mean_v", "min_v", "policy_change", "weight_norm"];
+
+/// Writes a result's side files (everything but its rows), each atomically.
+pub fn write_side_files(dir: &Path, res: &JobResult) -> io::Result<()> {
+    let Some(first) = res.rows.first() else { return Ok(()) };
+    let (config, seed) = (first.config.as_str(), first.seed);
+    for t in &res.trajectories {
+        let recs = t.points.iter().map(|p| p.iter().map(|x| fmt_f64(*x)).collect());
+        write_atomic(&trajectory_path(dir, &res.job, t.method, t.start_index), &csv_bytes(&["t", "x", "y"], recs)?)?;
+    }
+    if !res.training.is_empty() {
+        let recs = res.training.iter().map(|it| {
+            vec![
+                it.iteration.to_string(),
+                fmt_f64(it.residual),
+                fmt_f64(it.condition),
+                fmt_f64(it.mean_v),
+                fmt_f64(it.min_v),
+                fmt_f64(it.policy_change),
+                fmt_f64(it.weight_norm),
+            ]
+        });
+        write_atomic(&training_path(dir, config, seed), &csv_bytes(&TRAINING_COLUMNS, recs)?)?;
+    }
+    for a in &res.anytime {
+        let recs = a.checkpoints.iter().map(|(i, t, c)| vec![i.to_string(), fmt_f64(*t), fmt_f64(*c)]);
+        write_atomic(&anytime_path(dir, &res.job, a.start_index), &csv_bytes(&["iteration", "time_s", "best_cost"], recs)?)?;
+        let recs = a.tree.iter().map(|[p, q]| vec![fmt_f64(p[0]), fmt_f64(p[1]), fmt_f64(q[0]), fmt_f64(q[1])]);
+        write_atomic(&tree_path(dir, &res.job, a.start_index), &csv_bytes(&["x1", "y1", "x2", "y2"], recs)?)?;
+    }
+    if let Some(v) = &res.value {
+        let mut recs = Vec::with_capacity(v.nx * v.ny);
+        for j in 0..v.ny {
+            for i in 0..v.nx {
+                let x = v.bbox[0] + (v.bbox[2] - v.bbox[0]) * i as f64 / (v.nx.max(2) - 1) as f64;
+                let y = v.bbox[1] + (v.bbox[3] - v.bbox[1]) * j as f64 / (v.ny.max(2) - 1) as f64;
+                let k = j * v.nx + i;
+                let u = v.velocity.get(k).copied().unwrap_or([f64::NAN; 2]);
+                recs.push(vec![fmt_f64(x), fmt_f64(y), fmt_f64(v.value.get(k).copied().unwrap_or(f64::NAN)), fmt_f64(u[0]), fmt_f64(u[1])]);
+            }
+        }
+        write_atomic(&value_path(dir, config, seed), &csv_bytes(&["x", "y", "v", "ux", "uy"], recs)?)?;
+    }
+    Ok(())
+}
+
+fn read_numeric_csv(path: &Path, cols: usize) -> Result<Vec<Vec<f64>>, InputError> {
+    let file = path.display().to_string();
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| InputError::new(&file, "", format!("cannot read: {e}")))?;
+    let mut out = Vec::new();
+    for (i, rec) in rdr.records().enumerate() {
+        let place = format!("{file} line {}", i + 2);
+        let rec = rec.map_err(|e| InputError::new(&place, "", e.to_string()))?;
+        if rec.len() != cols {
+            return Err(InputError::new(&place, "", format!("has {} fields, expected {cols}", rec.len())));
+        }
+        out.push(rec.iter().map(|s| parse_f64(s).map_err(|p| InputError::new(&place, "", p))).collect::<Result<_, _>>()?);
+    }
+    Ok(out)
+}
+
+/// Reads a trajectory file back.
+pub fn read_trajectory(path: &Path, method: Method, start_index: usize) -> Result<Trajectory, InputError> {
+    let points = read_numeric_csv(path, 3)?.into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+    Ok(Trajectory { method, start_index, points })
+}
+
+/// Reads a training file back.
+pub fn read_training(path: &Path) -> Result<Vec<TrainingIter>, InputError> {
+    Ok(read_numeric_csv(path, TRAINING_COLUMNS.len())?
+        .into_iter()
+        .map(|r| TrainingIter {
+            iteration: r[0] as usize,
+            residual: r[1],
+            condition: r[2],
+            mean_v: r[3],
+            min_v: r[4],
+            policy_change: r[5],
+            weight_norm: r[6],
+        })
+        .collect())
+}
+
+/// Reads an anytime curve and its tree back.
+pub fn read_anytime(dir: &Path, job: &str, start_index: usize) -> Result<Anytime, InputError> {
+    let checkpoints = read_numeric_csv(&anytime_path(dir, job, start_index), 3)?
+        .into_iter()
+        .map(|r| (r[0] as u64, r[1], r[2]))
+        .collect();
+    let tp = tree_path(dir, job, start_index);
+    let tree = if tp.exists() {
+        read_numeric_csv(&tp, 4)?.into_iter().map(|r| [[r[0], r[1]], [r[2], r[3]]]).collect()
+    } else {
+        Vec::new()
+    };
+    Ok(Anytime { start_index, checkpoints, tree })
+}
+
+/// Reads a value grid back (nx is recovered from the repeating y).
+pub fn read_value(path: &Path) -> Result<ValueField, InputError> {
+    let rows = read_numeric_csv(path, 5)?;
+    let file = path.display().to_string();
+    let y0 = rows.first().map(|r| r[1]).ok_or_else(|| InputError::new(&file, "", "is empty"))?;
+    let nx = rows.iter().take_while(|r| r[1] == y0).count();
+    let ny = rows.len() / nx.max(1);
+    let (mut b, last) = ([rows[0][0], rows[0][1], 0.0, 0.0], &rows[rows.len() - 1]);
+    b[2] = last[0];
+    b[3] = last[1];
+    Ok(ValueField {
+        bbox: b,
+        nx,
+        ny,
+        value: rows.iter().map(|r| r[2]).collect(),
+        velocity: rows.iter().map(|r| [r[3], r[4]]).collect(),
+    })
+}
+
+/// Checks that DIR may receive results: it is a folder (or can be made
+/// one), it is writable, and without `resume` it holds no results. Fails
+/// before anything is written, so a refused folder stays untouched.
+pub fn prepare_out_dir(dir: &Path, resume: bool) -> Result<(), InputError> {
+    let name = dir.display().to_string();
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(InputError::new(&name, "--out", "exists and is not a folder"));
+        }
+        let nonempty = fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false);
+        if nonempty && !resume {
+            return Err(InputError::new(
+                &name,
+                "--out",
+                "already holds files; pass --resume to continue that sweep, or choose an empty folder (nothing was changed)",
+            ));
+        }
+    } else if resume {
+        return Err(InputError::new(&name, "--resume", "there is no earlier sweep in this folder to resume"));
+    } else {
+        fs::create_dir_all(dir).map_err(|e| InputError::new(&name, "--out", format!("cannot create the folder: {e}")))?;
+    }
+    let probe = dir.join(format!(".hapf-write-test-{}", std::process::id()));
+    fs::write(&probe, b"").map_err(|e| InputError::new(&name, "--out", format!("is not writable: {e}")))?;
+    let _ = fs::remove_file(&probe);
+    Ok(())
+}
+
+/// Copies the sweep file and its workspace into DIR (as sweep.toml and
+/// workspace.toml), so the folder can be reported on and merged alone.
+pub fn copy_inputs(dir: &Path, sweep_text: &str, workspace_text: &str) -> io::Result<()> {
+    write_atomic(&dir.join("sweep.toml"), sweep_text.as_bytes())?;
+    write_atomic(&dir.join("workspace.toml"), workspace_text.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hapf_proto::job::*;
+    use hapf_proto::workspace::Workspace;
+
+    pub(crate) fn sample_row(method: Method, start: usize, seed: u64) -> RunRow {
+        let ws = Workspace::new("w".into(), vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], vec![], "t").unwrap();
+        let job = Job {
+            id: "abc".into(),
+            config: "cfg".into(),
+            workspace: ws,
+            goal: [0.5, 0.5],
+            starts: vec![[0.1, 0.1], [0.9, 0.9]],
+            methods: vec![method],
+            seed,
+            cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
+            map: MapParams { boundary_panels: 100 },
+            rollout: RolloutParams { goal_tolerance: 0.01, time_limit: 10.0, stall_speed: 1e-6, stall_time: 1.0, rtol: 1e-6, atol: 1e-9 },
+            hapf: None,
+            online: None,
+            rrt: None,
+            optimal: None,
+        };
+        let mut r = RunRow::template(&job, method, start);
+        r.cost = 1.0 / 3.0;
+        r.reason = "stalled at (1, 2), \"quoted\"".into();
+        r
+    }
+
+    #[test]
+    fn runs_csv_round_trips_byte_for_byte() {
+        let rows = vec![sample_row(Method::Optimal, 1, 0), sample_row(Method::Harmonic, 0, 3)];
+        let bytes = runs_csv_bytes(&rows).unwrap();
+        let dir = std::env::temp_dir().join(format!("hapf-out-test-{}", std::process::id()));
+        let p = dir.join("runs.csv");
+        write_atomic(&p, &bytes).unwrap();
+        let back = read_runs(&p, false).unwrap();
+        assert_eq!(runs_csv_bytes(&back).unwrap(), bytes);
+        assert_eq!(back[0].method, Method::Harmonic, "sorted by method within a config");
+        assert_eq!(back[1].cost, 1.0 / 3.0);
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn torn_last_line_is_dropped_only_when_tolerated() {
+        let rows = vec![sample_row(Method::Harmonic, 0, 0), sample_row(Method::Harmonic, 1, 0)];
+        let mut bytes = runs_csv_bytes(&rows).unwrap();
+        bytes.truncate(bytes.len() - 20);
+        let dir = std::env::temp_dir().join(format!("hapf-torn-test-{}", std::process::id()));
+        let p = dir.join("runs.csv");
+        write_atomic(&p, &bytes).unwrap();
+        assert_eq!(read_runs(&p, true).unwrap().len(), 1);
+        assert!(read_runs(&p, false).is_err());
+        let _ = fs::remove_dir_all(&dir);
+    }
+}
