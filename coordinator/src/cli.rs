@@ -1,1 +1,123 @@
-//! The command line.
+//! The command line: `coordinator run | plan | merge | probe`.
+//!
+//! Exit status: 0 on success, 2 for bad input (a message naming the file,
+//! the field and the problem; clap's usage errors are 2 as well), 1 for a
+//! failure while running (an I/O error writing results, say).
+
+use clap::{Parser, Subcommand};
+use hapf_proto::InputError;
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(
+    name = "coordinator",
+    version,
+    about = "hapf: harmonic potential fields tuned towards the HJB optimum, against RRT*, at sweep scale",
+    long_about = "hapf: harmonic potential fields tuned towards the HJB optimum, against RRT*, at sweep scale.\n\n\
+Expands a sweep file into jobs, runs them (in worker processes over iceoryx2 with `run`, or in this process with \
+`plan`), and writes runs.csv, summary.csv, report.md and plots/*.svg into the output folder."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a sweep with worker processes over iceoryx2 shared memory.
+    Run {
+        /// The sweep file (TOML).
+        sweep: PathBuf,
+        /// Output folder [default: results/<sweep name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker processes [default: one per core].
+        #[arg(long)]
+        workers: Option<usize>,
+        /// Continue the sweep already in --out: run only the jobs missing from its runs.csv.
+        #[arg(long)]
+        resume: bool,
+        /// Run only shard I of N (0-based), chosen by the stable job id; merge the shards later.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+    },
+    /// Run a sweep in this one process (no IPC): for debugging and for comparing against `run`.
+    Plan {
+        /// The sweep file (TOML).
+        sweep: PathBuf,
+        /// Output folder [default: results/<sweep name>-plan].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Merge the output folders of shards into one folder and one report.
+    Merge {
+        /// The shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The merged output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Evaluate the harmonic map at points: reads x,y rows, writes x,y,inside,qx,qy,j11,j12,j21,j22.
+    Probe {
+        /// The workspace file (TOML).
+        workspace: PathBuf,
+        /// CSV of points, one `x,y` per line (a header line is allowed).
+        #[arg(long)]
+        points: PathBuf,
+        /// Write the punctures `k,Qx,Qy` here instead of to stderr.
+        #[arg(long)]
+        punctures: Option<PathBuf>,
+    },
+}
+
+/// The default output folder for a sweep file: results/<sweep name>.
+fn default_out(sweep: &Path, suffix: &str) -> Result<PathBuf, InputError> {
+    let s = hapf_proto::sweep::Sweep::load(sweep)?;
+    Ok(PathBuf::from("results").join(format!("{}{suffix}", s.name)))
+}
+
+fn input_error(e: &InputError) -> i32 {
+    eprintln!("error: {e}");
+    2
+}
+
+/// Runs the command line and returns the exit status.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    match cli.command {
+        Command::Plan { sweep, out } => {
+            let out = match out.map_or_else(|| default_out(&sweep, "-plan"), Ok) {
+                Ok(o) => o,
+                Err(e) => return input_error(&e),
+            };
+            match crate::plan::plan(&sweep, &out) {
+                Ok(_) => 0,
+                Err(crate::plan::PlanError::Input(e)) => input_error(&e),
+                Err(crate::plan::PlanError::Io(m)) => {
+                    eprintln!("error: {m}");
+                    1
+                }
+            }
+        }
+        Command::Run { .. } => {
+            eprintln!("coordinator run: not built yet (issue 5)");
+            2
+        }
+        Command::Merge { .. } => {
+            eprintln!("coordinator merge: not built yet (issue 5)");
+            2
+        }
+        Command::Probe { .. } => {
+            eprintln!("coordinator probe: not built yet (issue 2)");
+            2
+        }
+    }
+}

@@ -182,6 +182,8 @@ pub struct ServiceParams {
 pub struct Sweep {
     pub name: String,
     pub file: PathBuf,
+    /// The workspace file, resolved against the sweep file's folder.
+    pub workspace_file: PathBuf,
     pub workspace: Workspace,
     pub goal: Point,
     pub starts: Vec<Point>,
@@ -418,6 +420,7 @@ impl Sweep {
         Ok(Sweep {
             name: raw.name,
             file: path.to_path_buf(),
+            workspace_file: ws_path,
             workspace,
             goal,
             starts,
