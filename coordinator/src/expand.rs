@@ -104,3 +104,65 @@ pub fn expand(sweep: &Sweep) -> Vec<Job> {
 pub fn expected_rows(job: &Job) -> usize {
     job.methods.len() * job.starts.len()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WS: &str = r#"
+name = "sq"
+[boundary]
+polygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]
+[[obstacle]]
+disk = { center = [-2.0, 0.5], radius = 1.0 }
+"#;
+
+    fn sweep(methods: &str, grids: &str, seeds: &str) -> Sweep {
+        let dir = std::env::temp_dir().join(format!("hapf-expand-{}-{}", std::process::id(), fastrand_name(methods, grids, seeds)));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("ws.toml"), WS).unwrap();
+        let text = format!(
+            "name = \"t\"\nworkspace = \"ws.toml\"\ngoal = [1.0, 1.0]\nstarts = [[-4.0, 0.0], [4.0, 4.0]]\nmethods = {methods}\nseeds = {seeds}\n\
+             [cost]\nbeta = [1.0, 2.0]\nrho = [1.0]\nu_max = [1.0]\n[hapf]\ngrid = {grids}\noverlap = [0.3, 0.5]\ngamma = [1.0]\nsamples = [500]\n\
+             [online]\nlearning_rate = [1.0, 10.0]\n"
+        );
+        Sweep::parse(&text, &dir.join("s.toml")).unwrap()
+    }
+
+    fn fastrand_name(a: &str, b: &str, c: &str) -> u64 {
+        hapf_proto::job::fnv1a64(format!("{a}{b}{c}").as_bytes())
+    }
+
+    #[test]
+    fn baselines_are_not_multiplied_by_hapf_axes() {
+        let s = sweep(r#"["harmonic", "offline", "rrt_star", "optimal"]"#, "[6, 8]", "[0, 1, 2]");
+        let jobs = expand(&s);
+        let count = |m: Method| jobs.iter().filter(|j| j.methods.contains(&m)).count();
+        // 2 betas; optimal has no seed; rrt_star one per seed; HAPF per grid x overlap x seed.
+        assert_eq!(count(Method::Optimal), 2);
+        assert_eq!(count(Method::RrtStar), 2 * 3);
+        assert_eq!(count(Method::Offline), 2 * 3 * 2 * 2, "learning rate is no axis without online");
+        assert!(jobs.iter().all(|j| j.methods.iter().all(|m| m.is_hapf()) == j.hapf.is_some()));
+    }
+
+    #[test]
+    fn learning_rate_is_an_axis_only_for_online() {
+        let s = sweep(r#"["online"]"#, "[6]", "[0]");
+        assert_eq!(expand(&s).len(), 2 * 2 * 2);
+    }
+
+    #[test]
+    fn ids_are_content_hashes_stable_across_expansions_and_unique() {
+        let s = sweep(r#"["harmonic", "rrt_star"]"#, "[6, 8]", "[0, 1]");
+        let a = expand(&s);
+        let b = expand(&s);
+        assert_eq!(a.iter().map(|j| &j.id).collect::<Vec<_>>(), b.iter().map(|j| &j.id).collect::<Vec<_>>());
+        let mut ids: Vec<_> = a.iter().map(|j| j.id.clone()).collect();
+        ids.dedup();
+        assert_eq!(ids.len(), a.len());
+        assert!(a.iter().all(|j| j.id == j.content_id() && j.id.len() == 16));
+        // Adding a seed keeps every earlier job's id.
+        let more = expand(&sweep(r#"["harmonic", "rrt_star"]"#, "[6, 8]", "[0, 1, 2]"));
+        assert!(a.iter().all(|j| more.iter().any(|k| k.id == j.id)));
+    }
+}
