@@ -1,1 +1,529 @@
-//! The sweep service over iceoryx2.
+//! `coordinator run`: the sweep service over iceoryx2 (issue 5, DESIGN.md
+//! sections 10 and 12).
+//!
+//! How a job flows: the sweep is expanded into jobs ([`crate::expand`]),
+//! filtered to the shard ([`crate::shard`]), minus those the journal
+//! already holds ([`crate::journal`]). N worker processes ([`pool`]) pull
+//! jobs from the coordinator, the only server of the sweep's request-
+//! response service ([`domain`]); each result is journalled as it arrives.
+//! At the end runs.csv is rewritten sorted and the reports are written.
+//!
+//! Faults ([`scheduler`] holds the rules):
+//! - a worker that dies (kill -9, panic, OOM) is noticed by its exit status
+//!   (`try_wait`) or by iceoryx2's dead-node state, whichever comes first;
+//!   its job is queued again and a replacement is started;
+//! - a job running past `[service].job_timeout_s` has its worker killed and
+//!   is retried; a job whose attempts fail more than `[service].retries`
+//!   times becomes `timeout` (or `failed`) rows with the reason, so a job
+//!   that crashes its worker cannot loop forever;
+//! - bytes that do not decode are answered with an error, logged and
+//!   counted; they never stop the sweep;
+//! - a second result for a finished job is dropped: every job's rows are
+//!   journalled exactly once;
+//! - workers die with the coordinator (see `hapf_worker::job_loop`), and
+//!   stale files of crashed earlier sweeps are cleaned up at start.
+
+mod domain;
+mod pool;
+mod progress;
+pub mod scheduler;
+
+use crate::expand::expand;
+use crate::journal::Journal;
+use crate::output::{copy_inputs, prepare_out_dir};
+use crate::shard::{in_shard, read_shard_file, write_shard_file};
+use domain::{Domain, SERVICE_NAME};
+use hapf_proto::job::{JobResult, Status};
+use hapf_proto::wire::{self, Message};
+use hapf_proto::InputError;
+use pool::{Launcher, Slot};
+use progress::Progress;
+use scheduler::{Accepted, Failure, Scheduler};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// What `coordinator run` was asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOptions {
+    pub sweep_path: PathBuf,
+    pub out: PathBuf,
+    /// Worker processes; default one per core.
+    pub workers: Option<usize>,
+    /// Continue the sweep in `out`, running only missing jobs.
+    pub resume: bool,
+    /// Run only shard I of N (0-based).
+    pub shard: Option<(u32, u32)>,
+    /// Show a progress bar (TTY) or periodic log lines; false is quiet.
+    pub progress: bool,
+}
+
+impl RunOptions {
+    pub fn new(sweep_path: impl Into<PathBuf>, out: impl Into<PathBuf>) -> RunOptions {
+        RunOptions { sweep_path: sweep_path.into(), out: out.into(), workers: None, resume: false, shard: None, progress: true }
+    }
+}
+
+/// Why `run` stopped.
+#[derive(Debug)]
+pub enum RunError {
+    /// Bad input: exit status 2; nothing was overwritten.
+    Input(InputError),
+    /// A failure while running (I/O, IPC, workers that cannot start): exit status 1.
+    Runtime(String),
+}
+
+impl RunError {
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            RunError::Input(_) => 2,
+            RunError::Runtime(_) => 1,
+        }
+    }
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::Input(e) => write!(f, "{e}"),
+            RunError::Runtime(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+impl From<InputError> for RunError {
+    fn from(e: InputError) -> Self {
+        RunError::Input(e)
+    }
+}
+
+/// What a finished run did (also printed as one line on stderr).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunSummary {
+    /// Jobs of this sweep (and shard).
+    pub jobs: usize,
+    /// Jobs found done in the journal by `--resume`.
+    pub resumed: usize,
+    pub rows_ok: usize,
+    pub rows_failed: usize,
+    pub rows_timeout: usize,
+    /// Attempts queued again after a failure.
+    pub retries: u64,
+    /// Workers that died unexpectedly (timeouts not included).
+    pub worker_deaths: u64,
+    /// Workers killed for exceeding the job time limit.
+    pub timeouts: u64,
+    /// Requests that did not decode, or made no sense.
+    pub bad_messages: u64,
+    /// Results dropped because their job was already journalled.
+    pub duplicates: u64,
+    pub workers: usize,
+    pub elapsed: Duration,
+    pub out: PathBuf,
+}
+
+impl fmt::Display for RunSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "hapf run: {} jobs ({} resumed), rows {} ok / {} failed / {} timeout; {} retries, {} worker deaths, {} timeouts, {} bad messages, {} duplicates; {} workers, {:.1} s -> {}",
+            self.jobs,
+            self.resumed,
+            self.rows_ok,
+            self.rows_failed,
+            self.rows_timeout,
+            self.retries,
+            self.worker_deaths,
+            self.timeouts,
+            self.bad_messages,
+            self.duplicates,
+            self.workers,
+            self.elapsed.as_secs_f64(),
+            self.out.display()
+        )
+    }
+}
+
+fn runtime<E: fmt::Display>(what: impl fmt::Display) -> impl FnOnce(E) -> RunError {
+    move |e| RunError::Runtime(format!("{what}: {e}"))
+}
+
+/// The default worker count: one per core.
+pub fn default_workers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// With `--resume`, DIR must hold the same sweep (and shard) it was started with.
+fn check_resumable(dir: &Path, sweep_text: &str, ws_text: &str, shard: Option<(u32, u32)>) -> Result<bool, InputError> {
+    let name = dir.display().to_string();
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).ok();
+    let Some(old_sweep) = read("sweep.toml") else { return Ok(false) };
+    if old_sweep != sweep_text || read("workspace.toml").as_deref() != Some(ws_text) {
+        return Err(InputError::new(
+            &name,
+            "--resume",
+            "holds a different sweep (its sweep.toml or workspace.toml differ from the files given); resume with the same sweep file, or choose another folder",
+        ));
+    }
+    let old_shard = read_shard_file(dir)?.map(|s| s.spec);
+    if old_shard != shard {
+        let show = |s: Option<(u32, u32)>| s.map_or("no shard".to_string(), |(i, n)| format!("shard {i}/{n}"));
+        return Err(InputError::new(&name, "--shard", format!("this folder ran {}, not {}", show(old_shard), show(shard))));
+    }
+    Ok(true)
+}
+
+/// Runs a sweep with worker processes; see the module doc.
+pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
+    let t0 = Instant::now();
+    let (sweep, sweep_text, ws_text) = crate::plan::load_with_texts(&opts.sweep_path)?;
+    if let Some((i, n)) = opts.shard {
+        if n == 0 || i >= n {
+            return Err(InputError::new("--shard", "", format!("{i}/{n} is not a shard: need 0 <= I < N")).into());
+        }
+    }
+    if opts.workers == Some(0) {
+        return Err(InputError::new("--workers", "", "must be at least 1").into());
+    }
+    prepare_out_dir(&opts.out, opts.resume)?;
+    let out = opts.out.clone();
+    let started_before = opts.resume && check_resumable(&out, &sweep_text, &ws_text, opts.shard)?;
+    if !started_before {
+        copy_inputs(&out, &sweep_text, &ws_text).map_err(runtime(out.display()))?;
+        write_shard_file(&out, opts.shard, false).map_err(runtime(out.display()))?;
+    }
+    let jobs: Vec<_> = expand(&sweep).into_iter().filter(|j| opts.shard.is_none_or(|(i, n)| in_shard(&j.id, i, n))).collect();
+    let mut journal = Journal::open(&out, &jobs, opts.resume)?;
+    let todo: Vec<_> = jobs.iter().filter(|j| !journal.is_done(&j.id)).cloned().collect();
+    let mut summary = RunSummary { jobs: jobs.len(), resumed: jobs.len() - todo.len(), out: out.clone(), ..Default::default() };
+    if !todo.is_empty() {
+        let workers = opts.workers.unwrap_or_else(default_workers).min(todo.len()).max(1);
+        summary.workers = workers;
+        let threads = (default_workers() / workers).max(1);
+        let progress = Progress::new(jobs.len(), summary.resumed, opts.progress);
+        let mut session = Session::start(todo, sweep.service, workers, threads, &mut journal, progress)?;
+        let outcome = session.drive();
+        let b = &mut session.book;
+        b.stop_all();
+        b.progress.finish();
+        summary.retries = b.sched.requeues;
+        summary.worker_deaths = b.deaths;
+        summary.timeouts = b.timeouts;
+        summary.bad_messages = b.bad_messages;
+        summary.duplicates = b.duplicates;
+        outcome?;
+    }
+    let rows = journal.finish().map_err(runtime(out.join("runs.csv").display()))?;
+    write_shard_file(&out, opts.shard, true).map_err(runtime(out.display()))?;
+    for r in &rows {
+        match r.status {
+            Status::Ok => summary.rows_ok += 1,
+            Status::Failed => summary.rows_failed += 1,
+            Status::Timeout => summary.rows_timeout += 1,
+        }
+    }
+    crate::report::write_reports(&out).map_err(|e| RunError::Runtime(format!("writing the reports: {e}")))?;
+    summary.elapsed = t0.elapsed();
+    if opts.progress {
+        eprintln!("{summary}");
+    }
+    Ok(summary)
+}
+
+/// How long a started worker may take to say hello.
+const HELLO_DEADLINE: Duration = Duration::from_secs(30);
+/// How often worker health is checked.
+const CHECK_EVERY: Duration = Duration::from_millis(50);
+/// How long workers get to exit after the last job.
+const SHUTDOWN_GRACE: Duration = Duration::from_secs(10);
+/// After any request, spin this long before sleeping (the next request
+/// usually follows within microseconds).
+const SPIN_AFTER_ACTIVITY: Duration = Duration::from_millis(2);
+
+/// One run of the service: the domain, and the bookkeeping of workers and jobs.
+struct Session<'a> {
+    domain: Domain,
+    book: Book<'a>,
+}
+
+/// Everything but the domain, so that a request handler can borrow it
+/// mutably while the domain's server is borrowed to answer.
+struct Book<'a> {
+    launcher: Launcher,
+    slots: Vec<Slot>,
+    next_id: u32,
+    sched: Scheduler,
+    journal: &'a mut Journal,
+    timeout: Duration,
+    want: usize,
+    progress: Progress,
+    rows_not_ok: usize,
+    deaths: u64,
+    timeouts: u64,
+    early_deaths: u64,
+    bad_messages: u64,
+    duplicates: u64,
+}
+
+impl<'a> Session<'a> {
+    fn start(
+        todo: Vec<hapf_proto::job::Job>,
+        service: hapf_proto::sweep::ServiceParams,
+        workers: usize,
+        threads: usize,
+        journal: &'a mut Journal,
+        progress: Progress,
+    ) -> Result<Session<'a>, RunError> {
+        hapf_worker::job_loop::quiet_iceoryx_logs();
+        let exe = pool::worker_exe().map_err(RunError::Runtime)?;
+        let cleaned = domain::clean_stale_sweeps();
+        if cleaned > 0 {
+            progress.note(&format!("hapf run: removed the stale iceoryx2 files of {cleaned} dead nodes of earlier sweeps"));
+        }
+        let domain = Domain::create(workers).map_err(RunError::Runtime)?;
+        let launcher = Launcher { exe, prefix: domain.prefix.clone(), service: SERVICE_NAME.into(), threads };
+        let mut book = Book {
+            launcher,
+            slots: Vec::new(),
+            next_id: 0,
+            sched: Scheduler::new(todo, service.retries),
+            journal,
+            timeout: Duration::from_secs_f64(service.job_timeout_s),
+            want: workers,
+            progress,
+            rows_not_ok: 0,
+            deaths: 0,
+            timeouts: 0,
+            early_deaths: 0,
+            bad_messages: 0,
+            duplicates: 0,
+        };
+        book.top_up()?;
+        Ok(Session { domain, book })
+    }
+
+    /// The main loop: answer requests, watch workers, until every job is
+    /// journalled and every worker has left (or the grace period is over).
+    fn drive(&mut self) -> Result<(), RunError> {
+        let mut last_check = Instant::now();
+        let mut last_activity = Instant::now();
+        let mut finished_at = None;
+        loop {
+            let book = &mut self.book;
+            if self.domain.serve_pending(|bytes| book.handle(bytes))? > 0 {
+                last_activity = Instant::now();
+            }
+            if last_check.elapsed() >= CHECK_EVERY {
+                last_check = Instant::now();
+                let dead = self.domain.dead_nodes();
+                self.book.check_workers(&dead)?;
+                let b = &mut self.book;
+                b.progress.update(b.journal.done_count(), b.rows_not_ok, b.deaths);
+                if b.sched.is_finished() {
+                    let at: Instant = *finished_at.get_or_insert_with(Instant::now);
+                    if b.live() == 0 || at.elapsed() > SHUTDOWN_GRACE {
+                        return Ok(());
+                    }
+                }
+            }
+            if last_activity.elapsed() < SPIN_AFTER_ACTIVITY {
+                std::thread::yield_now();
+            } else if self.domain.node.wait(Duration::from_millis(1)).is_err() {
+                return Err(RunError::Runtime(
+                    "interrupted by a signal; finished jobs are in the journal: continue with --resume".into(),
+                ));
+            }
+        }
+    }
+}
+
+impl Book<'_> {
+    fn live(&self) -> usize {
+        self.slots.iter().filter(|s| !s.gone).count()
+    }
+
+    fn slot_mut(&mut self, worker: u32) -> Option<&mut Slot> {
+        self.slots.iter_mut().find(|s| s.id == worker && !s.gone)
+    }
+
+    /// One request in, one response out (encoded).
+    fn handle(&mut self, bytes: &[u8]) -> Result<Vec<u8>, RunError> {
+        let reply = match wire::decode(bytes) {
+            Ok(msg) => self.on_message(msg)?,
+            Err(e) => self.bad(format!("undecodable request of {} bytes: {e}", bytes.len())),
+        };
+        wire::encode(&reply).map_err(runtime("encoding a response"))
+    }
+
+    fn bad(&mut self, why: String) -> Message {
+        self.bad_messages += 1;
+        if self.bad_messages <= 5 || self.bad_messages.is_power_of_two() {
+            self.progress.note(&format!("hapf run: bad message #{}: {why}", self.bad_messages));
+        }
+        Message::Error(why)
+    }
+
+    fn on_message(&mut self, msg: Message) -> Result<Message, RunError> {
+        Ok(match msg {
+            Message::Hello { worker_id, node_id, .. } => match self.slot_mut(worker_id) {
+                Some(slot) => {
+                    slot.node_id = Some(node_id);
+                    Message::Ack
+                }
+                None => self.bad(format!("hello from unknown worker {worker_id}")),
+            },
+            Message::Ready { worker_id } => self.on_ready(worker_id),
+            Message::Result { worker_id, result } => self.on_result(worker_id, &result)?,
+            Message::Heartbeat { .. } => Message::Ack,
+            other => self.bad(format!("unexpected `{}` request", other.kind())),
+        })
+    }
+
+    fn on_ready(&mut self, worker_id: u32) -> Message {
+        let finished = self.sched.is_finished();
+        let Some(slot) = self.slots.iter_mut().find(|s| s.id == worker_id && !s.gone) else {
+            return if self.slots.iter().any(|s| s.id == worker_id) {
+                Message::Shutdown
+            } else {
+                self.bad(format!("ready from unknown worker {worker_id}"))
+            };
+        };
+        if let Some((i, _)) = slot.job.take() {
+            self.sched.release(i);
+        }
+        if finished {
+            slot.told_to_stop = true;
+            return Message::Shutdown;
+        }
+        match self.sched.next_for(worker_id) {
+            Some((i, job)) => {
+                slot.job = Some((i, Instant::now()));
+                Message::Job(Box::new(job.clone()))
+            }
+            None => Message::Wait { retry_ms: 50 },
+        }
+    }
+
+    fn on_result(&mut self, worker_id: u32, res: &JobResult) -> Result<Message, RunError> {
+        let i = match self.sched.check(res) {
+            Ok(i) => i,
+            Err(why) => {
+                let index = self.slots.iter_mut().find(|s| s.id == worker_id && !s.gone).and_then(|s| s.job.take());
+                let Some((i, _)) = index else { return Ok(self.bad(why)) };
+                self.progress.note(&format!("hapf run: worker {worker_id}: {why}"));
+                if let Some(given_up) = self.sched.fail(i, &Failure::BadResult(why)) {
+                    self.record(&given_up)?;
+                }
+                return Ok(Message::Ack);
+            }
+        };
+        if let Some(slot) = self.slot_mut(worker_id) {
+            if slot.job.is_some_and(|(j, _)| j == i) {
+                slot.job = None;
+            }
+        }
+        match self.sched.finish(i) {
+            Accepted::New => self.record(res)?,
+            Accepted::Duplicate => self.duplicates += 1,
+        }
+        Ok(Message::Ack)
+    }
+
+    fn record(&mut self, res: &JobResult) -> Result<(), RunError> {
+        self.rows_not_ok += res.rows.iter().filter(|r| r.status != Status::Ok).count();
+        self.journal.record(res).map_err(runtime("writing the journal"))
+    }
+
+    /// Notices dead, hung and silent workers (`dead_nodes`: iceoryx2's dead
+    /// node ids), re-queues their jobs, and starts replacements.
+    fn check_workers(&mut self, dead_nodes: &[String]) -> Result<(), RunError> {
+        let timeout = self.timeout;
+        let mut ended = Vec::new();
+        for (k, slot) in self.slots.iter_mut().enumerate().filter(|(_, s)| !s.gone) {
+            let cause = if let Some(how) = slot.exited() {
+                Some(Failure::Died(how))
+            } else if slot.node_id.as_ref().is_some_and(|n| dead_nodes.contains(n)) {
+                slot.kill();
+                Some(Failure::Died("iceoryx2 reports its node dead".into()))
+            } else if slot.job.is_some_and(|(_, since)| since.elapsed() > timeout) {
+                slot.kill();
+                Some(Failure::TimedOut(timeout.as_secs_f64()))
+            } else if slot.node_id.is_none() && slot.started.elapsed() > HELLO_DEADLINE {
+                slot.kill();
+                Some(Failure::Died(format!("no hello within {HELLO_DEADLINE:?}")))
+            } else {
+                None
+            };
+            if let Some(c) = cause {
+                slot.gone = true;
+                ended.push((k, c));
+            }
+        }
+        for (k, cause) in ended {
+            self.on_worker_end(k, cause)?;
+        }
+        self.top_up()
+    }
+
+    fn on_worker_end(&mut self, k: usize, cause: Failure) -> Result<(), RunError> {
+        let slot = &mut self.slots[k];
+        let job = slot.job.take();
+        let normal = slot.told_to_stop && job.is_none();
+        if normal {
+            return Ok(());
+        }
+        let (id, pid, said_hello) = (slot.id, slot.pid, slot.node_id.is_some());
+        match cause {
+            Failure::TimedOut(_) => self.timeouts += 1,
+            _ => self.deaths += 1,
+        }
+        if !said_hello {
+            self.early_deaths += 1;
+        }
+        let what = match &cause {
+            Failure::Died(how) => format!("died ({how})"),
+            Failure::TimedOut(t) => format!("was killed after the {t} s job time limit"),
+            Failure::BadResult(w) => w.clone(),
+        };
+        let about = job.map_or(String::new(), |(i, _)| format!(" during job {}", self.sched.job(i).id));
+        self.progress.note(&format!("hapf run: worker {id} (pid {pid}) {what}{about}"));
+        if let Some((i, _)) = job {
+            if let Some(given_up) = self.sched.fail(i, &cause) {
+                self.progress.note(&format!("hapf run: job {} gave up: {}", given_up.job, given_up.rows.first().map_or("", |r| r.reason.as_str())));
+                self.record(&given_up)?;
+            }
+        }
+        if self.early_deaths > 3 + self.want as u64 {
+            return Err(RunError::Runtime(format!(
+                "{} workers died before connecting (last: {what}); is {} a hapf worker?",
+                self.early_deaths,
+                self.launcher.exe.display()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Starts workers until there are as many as wanted (never more than
+    /// the jobs that remain).
+    fn top_up(&mut self) -> Result<(), RunError> {
+        let need = self.want.min(self.sched.remaining());
+        while self.live() < need {
+            let slot = self.launcher.spawn(self.next_id).map_err(RunError::Runtime)?;
+            self.next_id += 1;
+            self.slots.push(slot);
+        }
+        Ok(())
+    }
+
+    /// Ends every worker still running (normally none: they were told to stop).
+    fn stop_all(&mut self) {
+        for slot in self.slots.iter_mut().filter(|s| !s.gone) {
+            if slot.exited().is_none() {
+                slot.kill();
+            }
+            slot.gone = true;
+        }
+    }
+}

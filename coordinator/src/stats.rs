@@ -200,16 +200,29 @@ pub const BOOTSTRAP_RESAMPLES: usize = 2000;
 /// seeded with `seed`, and the α/2 and 1-α/2 type-7 quantiles of their
 /// means. Returns (NaN, NaN) for no values; a single value gives (x, x).
 pub fn bootstrap_mean_ci(v: &[f64], resamples: usize, alpha: f64, seed: u64) -> (f64, f64) {
+    bootstrap_ci(v, mean, resamples, alpha, seed)
+}
+
+/// Percentile bootstrap (1-`alpha`) confidence interval of any statistic
+/// (see [`bootstrap_mean_ci`]). The result depends on the order of `v`;
+/// callers that want order independence sort it first.
+pub fn bootstrap_ci(v: &[f64], stat: fn(&[f64]) -> f64, resamples: usize, alpha: f64, seed: u64) -> (f64, f64) {
     if v.is_empty() || resamples == 0 {
         return (f64::NAN, f64::NAN);
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n = v.len();
-    let mut means: Vec<f64> = (0..resamples)
-        .map(|_| (0..n).map(|_| v[rng.random_range(0..n)]).sum::<f64>() / n as f64)
+    let mut buf = vec![0.0; n];
+    let mut stats: Vec<f64> = (0..resamples)
+        .map(|_| {
+            for b in buf.iter_mut() {
+                *b = v[rng.random_range(0..n)];
+            }
+            stat(&buf)
+        })
         .collect();
-    means.sort_by(f64::total_cmp);
-    (quantile_sorted(&means, alpha / 2.0), quantile_sorted(&means, 1.0 - alpha / 2.0))
+    stats.sort_by(f64::total_cmp);
+    (quantile_sorted(&stats, alpha / 2.0), quantile_sorted(&stats, 1.0 - alpha / 2.0))
 }
 
 #[cfg(test)]

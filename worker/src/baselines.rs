@@ -1,1 +1,208 @@
-//! Runs the baseline methods of a job.
+//! Runs the baseline methods of a job: `rrt_star` and `optimal` (DESIGN.md
+//! section 9), each scored by the common functional (section 8).
+//!
+//! Every row's `cost` is J_path of the path the method produced
+//! ([`crate::cost::path_cost`]), whatever the planner optimised internally.
+//! Column use specific to the baselines:
+//! - `rrt_star`: `iterations` = samples drawn; `plan_s` = wall time of the run.
+//! - `optimal`: `cost_native` = the fast-marching value T(start), Richardson
+//!   extrapolated (`2 T_h - T_2h`) when `[optimal].extrapolate` is set, else
+//!   T_h; `cost` = J_path of the path found by descending T (so `cost ≥
+//!   cost_native` up to the grid error); `iterations` = nodes of the fine
+//!   grid; `plan_s` = wall time of the solve(s) plus this start's descent.
+//!
+//! A failure (no path within the budget, an unreachable start) is a row with
+//! `reached = false` and a reason, never a panic.
+
+use crate::cost::{Functional, Quadratic};
+use crate::eikonal;
+use crate::rrt_star;
+use hapf_proto::geometry::{self as g, Point};
+use hapf_proto::job::{Anytime, Job, Method, RunRow, Trajectory};
+use hapf_proto::workspace::{Obstacle, Workspace};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// What the baselines of one job produced.
+#[derive(Debug, Clone, Default)]
+pub struct BaselineOutput {
+    pub rows: Vec<RunRow>,
+    pub trajectories: Vec<Trajectory>,
+    pub anytime: Vec<Anytime>,
+}
+
+/// Runs `rrt_star` and `optimal` (whichever `job.methods` asks for) from
+/// every start; other methods are ignored. Starts run in parallel.
+pub fn run_baselines(job: &Job) -> BaselineOutput {
+    let mut out = BaselineOutput::default();
+    if job.methods.contains(&Method::RrtStar) {
+        run_rrt_star(job, &mut out);
+    }
+    if job.methods.contains(&Method::Optimal) {
+        run_optimal(job, &mut out);
+    }
+    out
+}
+
+/// The RNG of one RRT* run: the job seed, one ChaCha stream per start, so a
+/// run does not depend on how starts are scheduled.
+pub fn rrt_rng(seed: u64, start_index: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(start_index as u64);
+    rng
+}
+
+fn run_rrt_star(job: &Job, out: &mut BaselineOutput) {
+    let Some(params) = job.rrt else {
+        for i in 0..job.starts.len() {
+            out.rows.push(RunRow::template(job, Method::RrtStar, i).failed("the job has no [rrt_star] settings"));
+        }
+        return;
+    };
+    let f = Quadratic::new(&job.cost, job.goal);
+    let results: Vec<_> = (0..job.starts.len())
+        .into_par_iter()
+        .map(|i| {
+            let start = job.starts[i];
+            let mut row = RunRow::template(job, Method::RrtStar, i);
+            if !job.workspace.is_free(start) {
+                return (row.failed(format!("start ({}, {}) is not in the free space", start[0], start[1])), None, None);
+            }
+            let mut rng = rrt_rng(job.seed, i);
+            let o = rrt_star::plan(&job.workspace, start, job.goal, &f, &params, &mut rng);
+            row.iterations = o.iterations;
+            row.plan_s = o.wall_s;
+            let anytime = Anytime { start_index: i, checkpoints: o.checkpoints, tree: o.tree };
+            let traj = match o.path {
+                Some(path) => {
+                    score_path(&mut row, &job.workspace, &f, job.goal, &path);
+                    Some(trajectory(Method::RrtStar, i, &path))
+                }
+                None => {
+                    row.reached = false;
+                    row.reason = format!("no path to the goal within {} iterations ({} vertices)", o.iterations, o.vertices);
+                    None
+                }
+            };
+            (row, traj, Some(anytime))
+        })
+        .collect();
+    for (row, traj, any) in results {
+        out.rows.push(row);
+        out.trajectories.extend(traj);
+        out.anytime.extend(any);
+    }
+}
+
+fn run_optimal(job: &Job, out: &mut BaselineOutput) {
+    let Some(params) = job.optimal else {
+        for i in 0..job.starts.len() {
+            out.rows.push(RunRow::template(job, Method::Optimal, i).failed("the job has no [optimal] settings"));
+        }
+        return;
+    };
+    let f = Quadratic::new(&job.cost, job.goal);
+    let clock = Instant::now();
+    let solved = eikonal::optimal_paths(&job.workspace, job.goal, &f, params.resolution, params.extrapolate, &job.starts);
+    let wall = clock.elapsed().as_secs_f64();
+    let nodes = grid_nodes(&job.workspace, params.resolution);
+    for i in 0..job.starts.len() {
+        let mut row = RunRow::template(job, Method::Optimal, i);
+        row.iterations = nodes;
+        row.plan_s = wall;
+        match &solved {
+            Err(e) => row = row.failed(format!("fast marching failed: {e}")),
+            Ok(per_start) => match &per_start[i] {
+                Err(e) => row = row.failed(e.clone()),
+                Ok(sol) => {
+                    row.cost_native = sol.extrapolated;
+                    score_path(&mut row, &job.workspace, &f, job.goal, &sol.path);
+                    out.trajectories.push(trajectory(Method::Optimal, i, &sol.path));
+                }
+            },
+        }
+        out.rows.push(row);
+    }
+}
+
+fn grid_nodes(ws: &Workspace, h: f64) -> u64 {
+    let [x0, y0, x1, y1] = ws.bbox();
+    let n = |a: f64, b: f64| ((b - a) / h).ceil() as u64 + 1;
+    n(x0, x1) * n(y0, y1)
+}
+
+/// Fills the measured path columns of a row: cost (J_path), path length,
+/// exact minimum clearance, final distance, reached.
+fn score_path(row: &mut RunRow, ws: &Workspace, f: &dyn Functional, goal: Point, path: &[Point]) {
+    row.cost = f.path(path);
+    row.path_length = path.windows(2).map(|w| g::dist(w[0], w[1])).sum();
+    row.min_clearance = path_clearance(ws, path);
+    let end = path.last().copied().unwrap_or([f64::NAN; 2]);
+    row.final_distance = g::dist(end, goal);
+    row.reached = row.final_distance == 0.0;
+    if !(row.min_clearance > 0.0) {
+        row.reason = format!("the path touches an obstacle or the boundary (min clearance {:.3e})", row.min_clearance);
+    }
+}
+
+fn trajectory(method: Method, start_index: usize, path: &[Point]) -> Trajectory {
+    Trajectory { method, start_index, points: path.iter().map(|p| [f64::NAN, p[0], p[1]]).collect() }
+}
+
+/// The minimum clearance along a polyline, exact per segment: the distance
+/// from each segment to every obstacle and to the outer boundary. A segment
+/// that leaves the free space contributes min(0, clearance at points every
+/// 1e-3 m), so any collision shows as a value ≤ 0.
+pub fn path_clearance(ws: &Workspace, path: &[Point]) -> f64 {
+    match path {
+        [] => f64::NAN,
+        [p] => ws.clearance(*p),
+        _ => path.windows(2).map(|w| segment_clearance(ws, w[0], w[1])).fold(f64::INFINITY, f64::min),
+    }
+}
+
+/// The distance from the free segment ab to the nearest obstacle or boundary
+/// edge (see [`path_clearance`] for segments that are not free).
+pub fn segment_clearance(ws: &Workspace, a: Point, b: Point) -> f64 {
+    if !ws.segment_is_free(a, b) {
+        let n = (g::dist(a, b) / 1e-3).ceil().max(1.0) as usize;
+        let worst = (0..=n)
+            .map(|k| {
+                let t = k as f64 / n as f64;
+                ws.clearance([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+            })
+            .fold(f64::INFINITY, f64::min);
+        return worst.min(0.0);
+    }
+    let to_edges = |poly: &[Point]| g::edges(poly).map(|(c, d)| g::segment_segment_distance(a, b, c, d)).fold(f64::INFINITY, f64::min);
+    let mut c = to_edges(&ws.boundary);
+    for o in &ws.obstacles {
+        c = c.min(match o {
+            Obstacle::Disk { center, radius } => g::point_segment_distance(*center, a, b) - radius,
+            Obstacle::Polygon { vertices } => to_edges(vertices),
+        });
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_clearance_is_exact_for_a_disk_and_the_boundary() {
+        let text = "name = \"t\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]\n\
+                    [[obstacle]]\ndisk = { center = [0.0, 0.0], radius = 1.0 }\n\
+                    [[obstacle]]\npolygon = [[3.0, 2.0], [4.0, 2.0], [4.0, 3.0]]\n";
+        let ws = Workspace::from_toml(text, "inline.toml").unwrap();
+        assert!((segment_clearance(&ws, [-2.0, 1.5], [2.0, 1.5]) - 0.5).abs() < 1e-12);
+        assert!((segment_clearance(&ws, [-4.5, -4.0], [-4.5, 4.0]) - 0.5).abs() < 1e-12);
+        // (3, 2.5) is 0.5/√2 from the hypotenuse y = x - 1 of the triangle.
+        assert!((segment_clearance(&ws, [2.0, 2.5], [3.0, 2.5]) - 0.5 / 2f64.sqrt()).abs() < 1e-12);
+        assert!(segment_clearance(&ws, [-2.0, 0.5], [2.0, 0.5]) <= 0.0);
+        assert!(path_clearance(&ws, &[[-2.0, 2.0], [2.0, 2.0], [2.0, -2.0]]) > 0.99);
+    }
+}
+

@@ -1,1 +1,291 @@
-//! Runs the HAPF methods of a job.
+//! The HAPF methods of one job: `harmonic`, `offline` and `online`
+//! (DESIGN.md sections 4-7).
+//!
+//! The map is built once per job, then the controller; offline training
+//! runs once (when `offline`, or `online` started from the offline weights,
+//! is requested); then every (method, start) pair is one rollout, in
+//! parallel with rayon. A numerical failure is a `failed` row with the
+//! reason, never a panic: a map failure fails every HAPF row, a training
+//! failure fails the rows that need the trained weights, and the other
+//! methods still run.
+
+use crate::basis::RbfBasis;
+use crate::controller::{Controller, Harmonic, Policy};
+use crate::harmonic_map::HarmonicMap;
+use crate::online::OnlineFlow;
+use crate::rollout::{rollout, PolicyFlow, Rollout};
+use crate::samples;
+use crate::training::{train, Trained};
+use hapf_proto::job::{Job, Method, OnlineInit, RunRow, TrainingIter, Trajectory, ValueField};
+use nalgebra::{DVector, Vector2};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// What the HAPF methods of a job produce.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HapfOutput {
+    pub rows: Vec<RunRow>,
+    /// The offline training record (empty when no training ran).
+    pub training: Vec<TrainingIter>,
+    pub trajectories: Vec<Trajectory>,
+    /// V(p) - V(p0) and u of the trained offline policy, when it ran.
+    pub value: Option<ValueField>,
+}
+
+/// Grid points per axis of the value field.
+const VALUE_GRID: usize = 40;
+
+/// The HAPF methods requested by the job, in job order, without repeats.
+fn hapf_methods(job: &Job) -> Vec<Method> {
+    let mut out: Vec<Method> = Vec::new();
+    for m in &job.methods {
+        if m.is_hapf() && !out.contains(m) {
+            out.push(*m);
+        }
+    }
+    out
+}
+
+fn all_failed(job: &Job, methods: &[Method], reason: &str) -> HapfOutput {
+    let rows = methods
+        .iter()
+        .flat_map(|m| (0..job.starts.len()).map(move |s| RunRow::template(job, *m, s).failed(reason)))
+        .collect();
+    HapfOutput { rows, training: vec![], trajectories: vec![], value: None }
+}
+
+/// Copies a rollout's measurements into a row.
+fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
+    row.reached = r.reached;
+    row.reason = r.reason.clone();
+    row.cost = r.cost;
+    row.cost_flown = r.cost_flown;
+    row.cost_native = r.cost_native;
+    row.path_length = r.path_length;
+    row.min_clearance = r.min_clearance;
+    row.final_distance = r.final_distance;
+    row.max_speed = r.max_speed;
+    row.sim_time = r.sim_time;
+    row
+}
+
+/// Runs every requested HAPF method from every start of the job.
+pub fn run_hapf(job: &Job) -> HapfOutput {
+    let methods = hapf_methods(job);
+    if methods.is_empty() {
+        return HapfOutput { rows: vec![], training: vec![], trajectories: vec![], value: None };
+    }
+    let Some(hapf) = job.hapf else {
+        return all_failed(job, &methods, "the job has no [hapf] settings");
+    };
+    let map = match HarmonicMap::build(&job.workspace, &job.map) {
+        Ok(m) => m,
+        Err(e) => return all_failed(job, &methods, &e.to_string()),
+    };
+    let ctl = match Controller::new(&map, job.goal, &job.cost, hapf.gamma) {
+        Ok(c) => c,
+        Err(e) => return all_failed(job, &methods, &e),
+    };
+    let needs_training = methods.contains(&Method::Offline)
+        || (methods.contains(&Method::Online) && job.online.is_some_and(|o| o.init == OnlineInit::Offline));
+    let (trained, train_s) = if needs_training {
+        let t = Instant::now();
+        let result = train_offline(job, &map, &ctl);
+        (Some(result), t.elapsed().as_secs_f64())
+    } else {
+        (None, f64::NAN)
+    };
+    let tasks: Vec<(Method, usize)> = methods.iter().flat_map(|m| (0..job.starts.len()).map(move |s| (*m, s))).collect();
+    let ctx = Context { job, ctl: &ctl, trained: trained.as_ref(), train_s };
+    let results: Vec<(RunRow, Option<Trajectory>)> = tasks.par_iter().map(|(m, s)| ctx.run(*m, *s)).collect();
+    let (rows, trajectories): (Vec<RunRow>, Vec<Option<Trajectory>>) = results.into_iter().unzip();
+    let (training, value) = match &trained {
+        Some(Ok(t)) => (t.iterations.clone(), Some(value_field(job, &ctl, t))),
+        _ => (vec![], None),
+    };
+    HapfOutput { rows, training, trajectories: trajectories.into_iter().flatten().collect(), value }
+}
+
+/// Samples, basis and policy iteration (DESIGN.md sections 5-6).
+fn train_offline(job: &Job, map: &HarmonicMap, ctl: &Controller) -> Result<Trained, String> {
+    let hapf = job.hapf.ok_or("the job has no [hapf] settings")?;
+    let inverse = |q: Vector2<f64>| map.inverse(q);
+    let valid = |p: Vector2<f64>| ctl.frame(p).is_some();
+    let pts = samples::draw(&job.workspace, &hapf, job.seed, &inverse, &valid)?;
+    let basis = RbfBasis::new(job.workspace.bbox(), hapf.grid, hapf.overlap, hapf.width_factor)?;
+    train(ctl, basis, &pts, &hapf)
+}
+
+/// What every (method, start) task shares.
+struct Context<'a> {
+    job: &'a Job,
+    ctl: &'a Controller<'a>,
+    trained: Option<&'a Result<Trained, String>>,
+    train_s: f64,
+}
+
+impl Context<'_> {
+    fn trained(&self) -> Result<&Trained, String> {
+        match self.trained {
+            Some(Ok(t)) => Ok(t),
+            Some(Err(e)) => Err(format!("offline training failed: {e}")),
+            None => Err("offline training did not run".into()),
+        }
+    }
+
+    fn run(&self, method: Method, start: usize) -> (RunRow, Option<Trajectory>) {
+        let row = RunRow::template(self.job, method, start);
+        let t = Instant::now();
+        let outcome = match method {
+            Method::Harmonic => Ok(self.fly(&PolicyFlow { ctl: self.ctl, policy: &Harmonic }, start)),
+            Method::Offline => self.trained().map(|tr| self.fly(&PolicyFlow { ctl: self.ctl, policy: &tr.policy() }, start)),
+            Method::Online => self.online(start),
+            _ => Err(format!("{} is not a HAPF method", method.name())),
+        };
+        let plan_s = t.elapsed().as_secs_f64();
+        match outcome {
+            Err(e) => (row.failed(e), None),
+            Ok(r) => {
+                let mut row = fill(row, &r);
+                row.plan_s = plan_s;
+                match method {
+                    Method::Offline => {
+                        row.train_s = self.train_s;
+                        row.iterations = self.trained().map_or(0, |t| t.iterations.len() as u64);
+                    }
+                    Method::Online if self.trained.is_some() => row.train_s = self.train_s,
+                    _ => {}
+                }
+                (row, Some(Trajectory { method, start_index: start, points: r.points }))
+            }
+        }
+    }
+
+    fn fly(&self, flow: &dyn crate::rollout::Flow, start: usize) -> Rollout {
+        rollout(flow, &self.job.workspace, self.job.starts[start], self.job.goal, &self.job.cost, &self.job.rollout)
+    }
+
+    /// The online law from ŵ = 0 on the online basis (width factor c of
+    /// [online]), or from the offline weights on the offline basis.
+    fn online(&self, start: usize) -> Result<Rollout, String> {
+        let o = self.job.online.ok_or("the job has no [online] settings")?;
+        let hapf = self.job.hapf.ok_or("the job has no [hapf] settings")?;
+        let (basis, init) = match o.init {
+            OnlineInit::Zero => {
+                let b = RbfBasis::new(self.job.workspace.bbox(), hapf.grid, hapf.overlap, o.width_factor)?;
+                let l = b.len();
+                (b, DVector::zeros(l))
+            }
+            OnlineInit::Offline => {
+                let t = self.trained()?;
+                (t.basis.clone(), t.weights.clone())
+            }
+        };
+        let flow = OnlineFlow { ctl: self.ctl, basis: &basis, learning_rate: o.learning_rate, init };
+        Ok(self.fly(&flow, start))
+    }
+}
+
+/// V(p) - V(p0) and u = P k on a VALUE_GRID² grid over the bounding box
+/// (nodes on the box edges), NaN outside the free space or the map.
+fn value_field(job: &Job, ctl: &Controller, t: &Trained) -> ValueField {
+    let bbox = job.workspace.bbox();
+    let (nx, ny) = (VALUE_GRID, VALUE_GRID);
+    let v0 = t.value(ctl.goal());
+    let policy = t.policy();
+    let cells: Vec<(f64, [f64; 2])> = (0..nx * ny)
+        .into_par_iter()
+        .map(|i| {
+            let (ix, iy) = (i % nx, i / nx);
+            let p = Vector2::new(
+                bbox[0] + (bbox[2] - bbox[0]) * ix as f64 / (nx - 1) as f64,
+                bbox[1] + (bbox[3] - bbox[1]) * iy as f64 / (ny - 1) as f64,
+            );
+            let frame = if job.workspace.is_free([p.x, p.y]) { ctl.frame(p) } else { None };
+            match frame {
+                Some(fr) => {
+                    let u = &fr.pm * policy.gains(ctl, &fr);
+                    (t.value(p) - v0, [u.x, u.y])
+                }
+                None => (f64::NAN, [f64::NAN, f64::NAN]),
+            }
+        })
+        .collect();
+    let (value, velocity) = cells.into_iter().unzip();
+    ValueField { bbox, nx, ny, value, velocity }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hapf_proto::job::*;
+    use hapf_proto::workspace::Workspace;
+
+    pub(crate) const THESIS: &str = r#"
+name = "thesis-square"
+[boundary]
+polygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]
+[[obstacle]]
+disk = { center = [-2.0, 0.5], radius = 1.0 }
+[[obstacle]]
+disk = { center = [0.5, 2.5], radius = 0.8 }
+[[obstacle]]
+disk = { center = [2.5, -1.5], radius = 1.0 }
+"#;
+
+    pub(crate) fn thesis_job(methods: Vec<Method>) -> Job {
+        Job {
+            id: "t".into(),
+            config: "test".into(),
+            workspace: Workspace::from_toml(THESIS, "thesis.toml").unwrap(),
+            goal: [1.0, 1.0],
+            starts: vec![[-4.0, 0.0], [0.0, 4.0], [1.0, -4.0], [4.0, -4.0]],
+            methods,
+            seed: 0,
+            cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
+            map: MapParams { boundary_panels: 800 },
+            rollout: RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 },
+            hapf: Some(HapfParams {
+                grid: 15,
+                overlap: 0.5,
+                gamma: 1.0,
+                samples: 2000,
+                width_factor: 4.0,
+                sampling: Sampling::Uniform,
+                margin: 0.1,
+                max_iterations: 15,
+                tolerance: 1e-3,
+                ridge: 1e-10,
+            }),
+            online: Some(OnlineParams { learning_rate: 10.0, width_factor: 2.0, init: OnlineInit::Zero }),
+            rrt: None,
+            optimal: None,
+        }
+    }
+
+    #[test]
+    #[ignore]
+    fn explore() {
+        let t = Instant::now();
+        let mut job = thesis_job(vec![Method::Harmonic, Method::Offline, Method::Online]);
+        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+        if let Some(h) = job.hapf.as_mut() {
+            h.ridge = env("HAPF_RIDGE").unwrap_or(h.ridge);
+            h.width_factor = env("HAPF_WF").unwrap_or(h.width_factor);
+            h.samples = env("HAPF_N").map_or(h.samples, |v| v as usize);
+            h.max_iterations = env("HAPF_IT").map_or(h.max_iterations, |v| v as usize);
+            if std::env::var("HAPF_SUN").is_ok() { h.sampling = Sampling::Sunflower; }
+        }
+        let out = run_hapf(&job);
+        println!("total {:?}", t.elapsed());
+        for r in &out.rows {
+            println!(
+                "{:9} ({:5},{:5}) reached {} cost {:.4} native {:.3} flown {:.3} len {:.4} clr {:.4} t {:.1} vmax {:.3} train {:.3}s plan {:.3}s {}",
+                r.method.name(), r.start_x, r.start_y, r.reached, r.cost, r.cost_native, r.cost_flown, r.path_length, r.min_clearance, r.sim_time, r.max_speed, r.train_s, r.plan_s, r.reason
+            );
+        }
+        for it in &out.training {
+            println!("{it:?}");
+        }
+    }
+}

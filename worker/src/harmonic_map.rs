@@ -1,9 +1,68 @@
-//! The harmonic map q: W -> punctured unit disk, by the panel method
-//! (DESIGN.md section 2). STUB: interface fixed, bodies to be written.
+//! The harmonic map q: W -> punctured unit disk, by the panel
+//! (single-layer boundary-element) method of Vlantis et al., ICRA 2018,
+//! "Robot navigation in complex workspaces using harmonic maps"
+//! (DESIGN.md section 2).
+//!
+//! Every boundary is cut into straight panels with constant densities σ_j,
+//! and each component of q is `q_i(p) = Σ_j σ_ij w_j(p)` with
+//! `w_j(p) = ∫_panel log|p - s|² ds` in closed form. Collocated at the panel
+//! midpoints c_l, with θ_l = 2π s_l / S along the counter-clockwise outer
+//! boundary:
+//!
+//! - outer panel l: `Σ_j σ_j w_j(c_l) = cos θ_l` (sin θ_l for q_y);
+//! - panel l of obstacle k: `Σ_j σ_j w_j(c_l) - Q_k = 0`, the puncture Q_k
+//!   being an unknown;
+//! - obstacle k, zero flux: `Σ_{j on k} L_j σ_j = 0` (length-weighted, the
+//!   exact condition; hntf2d's unweighted sum is wrong for unequal panels).
+//!
+//! That is one (N+M)x(N+M) system, one LU factorisation, two right-hand
+//! sides. The unknowns are the panel charges μ_j = L_j σ_j (a column scaling
+//! that keeps the entries O(1)).
+//!
+//! Decisions recorded here (DESIGN.md leaves them open):
+//! - **Panel count.** `MapParams::boundary_panels` is the number of panels
+//!   on the outer boundary, so the target panel length is L = S / n for the
+//!   outer perimeter S. Each outer edge gets `max(1, round(len/L))` equal
+//!   panels; each obstacle edge `max(1, ceil(len/L))`, so no obstacle panel
+//!   is longer than L; a disk of radius r becomes the polygon circumscribing
+//!   it with `max(8, ceil(2πr/L))` sides (its error r(1/cos(π/n) - 1) is
+//!   about 3e-4 m for r = 1 m at the default). The default
+//!   [`DEFAULT_BOUNDARY_PANELS`] = 800 gives L = 0.05 m on the thesis
+//!   square, so the 0.1 m sample margin is two panel lengths and the
+//!   robot's clearances (≥ 0.4 m) are eight or more.
+//! - **Scale.** The geometry is translated to its bounding-box centre and
+//!   scaled so that the box's half-diagonal is [`NORMALISED_HALF_DIAGONAL`]
+//!   (0.5). W then lies in a disk of radius 0.5, so its logarithmic capacity
+//!   is below 0.5, far from the degenerate value 1. World J_q is the
+//!   normalised J_q times the scale factor.
+//! - **Evaluation.** [`HarmonicMap::eval`] uses a treecode (module
+//!   `treecode`) that agrees with the direct panel sum
+//!   ([`HarmonicMap::eval_direct`], the reference) to a bounded error of
+//!   about 1e-12; a test holds it to 1e-9.
+
+mod inverse;
+mod panels;
+mod treecode;
 
 use hapf_proto::job::MapParams;
-use hapf_proto::workspace::Workspace;
-use nalgebra::{Matrix2, Vector2};
+use hapf_proto::workspace::{Obstacle, Workspace};
+use nalgebra::DMatrix;
+/// The point and matrix types of this module's interface, re-exported so
+/// that callers need no nalgebra dependency of their own.
+pub use nalgebra::{Matrix2, Vector2};
+use panels::{Loop, Panels};
+use rayon::prelude::*;
+use std::sync::OnceLock;
+use treecode::{Accum, Tree};
+
+/// Panels on the outer boundary unless a sweep says otherwise.
+pub const DEFAULT_BOUNDARY_PANELS: usize = 800;
+
+/// Half-diagonal of the bounding box in the normalised frame.
+pub const NORMALISED_HALF_DIAGONAL: f64 = 0.5;
+
+/// Largest accepted relative residual of the solved system.
+const MAX_RELATIVE_RESIDUAL: f64 = 1e-9;
 
 /// Why a map could not be built.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,19 +75,89 @@ impl std::fmt::Display for MapError {
 }
 impl std::error::Error for MapError {}
 
-/// A built harmonic map of one workspace.
-#[derive(Debug, Clone)]
-pub struct HarmonicMap {}
+/// The similarity from the workspace frame to the normalised frame:
+/// `p_n = (p - centre) · scale`.
+#[derive(Debug, Clone, Copy)]
+struct Frame {
+    centre: [f64; 2],
+    scale: f64,
+}
 
-impl HarmonicMap {
-    /// Builds the map: panels, the (N+M)x(N+M) system, one factorisation.
-    pub fn build(_ws: &Workspace, _params: &MapParams) -> Result<HarmonicMap, MapError> {
-        unimplemented!("harmonic map")
+impl Frame {
+    fn of(ws: &Workspace) -> Frame {
+        let [x0, y0, x1, y1] = ws.bbox();
+        let half_diag = 0.5 * (x1 - x0).hypot(y1 - y0);
+        Frame { centre: [0.5 * (x0 + x1), 0.5 * (y0 + y1)], scale: NORMALISED_HALF_DIAGONAL / half_diag }
     }
 
-    /// q(p) and J_q(p) = ∂q/∂p at a point p of the workspace frame.
-    pub fn eval(&self, _p: Vector2<f64>) -> (Vector2<f64>, Matrix2<f64>) {
-        unimplemented!("harmonic map")
+    fn to_normalised(&self, p: [f64; 2]) -> [f64; 2] {
+        [(p[0] - self.centre[0]) * self.scale, (p[1] - self.centre[1]) * self.scale]
+    }
+}
+
+/// A built harmonic map of one workspace.
+#[derive(Debug, Clone)]
+pub struct HarmonicMap {
+    ws: Workspace,
+    frame: Frame,
+    panels: Panels,
+    /// Densities σ_ij for q_x (i = 0) and q_y (i = 1), normalised frame.
+    sigma: [Vec<f64>; 2],
+    punctures: Vec<Vector2<f64>>,
+    tree: Tree,
+    condition: f64,
+    /// The coarse (p, q(p)) table for the inverse, made on first use.
+    lookup: OnceLock<Vec<(Vector2<f64>, Vector2<f64>)>>,
+}
+
+impl HarmonicMap {
+    /// Builds the map: panels, the (N+M)x(N+M) system, one factorisation,
+    /// then the treecode over the solved densities.
+    pub fn build(ws: &Workspace, params: &MapParams) -> Result<HarmonicMap, MapError> {
+        if params.boundary_panels < 3 {
+            return Err(MapError(format!("boundary_panels must be at least 3, got {}", params.boundary_panels)));
+        }
+        let frame = Frame::of(ws);
+        if !(frame.scale.is_finite() && frame.scale > 0.0) {
+            return Err(MapError("the outer boundary has no extent".into()));
+        }
+        let panels = cut_workspace(ws, &frame, params.boundary_panels);
+        let solved = solve_system(&panels)?;
+        let sigma = solved.sigma;
+        let tree = Tree::build(&panels, &sigma);
+        Ok(HarmonicMap {
+            ws: ws.clone(),
+            frame,
+            panels,
+            sigma,
+            punctures: solved.punctures,
+            tree,
+            condition: solved.condition,
+            lookup: OnceLock::new(),
+        })
+    }
+
+    /// q(p) and J_q(p) = ∂q/∂p at a point p of the workspace frame, by the
+    /// treecode (within about 1e-12 of [`Self::eval_direct`]).
+    pub fn eval(&self, p: Vector2<f64>) -> (Vector2<f64>, Matrix2<f64>) {
+        let [x, y] = self.frame.to_normalised([p.x, p.y]);
+        self.to_world(self.tree.eval(&self.panels, &self.sigma, x, y))
+    }
+
+    /// q(p) and J_q(p) by the direct sum over every panel: the reference
+    /// that any speed-up must match.
+    pub fn eval_direct(&self, p: Vector2<f64>) -> (Vector2<f64>, Matrix2<f64>) {
+        let [x, y] = self.frame.to_normalised([p.x, p.y]);
+        let mut acc = Accum::default();
+        acc.add_direct(&self.panels, &self.sigma, 0, self.panels.count(), x, y);
+        self.to_world(acc)
+    }
+
+    /// World J_q = normalised J_q · scale, since p_n = (p - centre) · scale.
+    fn to_world(&self, acc: Accum) -> (Vector2<f64>, Matrix2<f64>) {
+        let s = self.frame.scale;
+        let j = Matrix2::new(acc.j[0][0], acc.j[0][1], acc.j[1][0], acc.j[1][1]) * s;
+        (Vector2::new(acc.q[0], acc.q[1]), j)
     }
 
     /// q(p) alone.
@@ -38,17 +167,232 @@ impl HarmonicMap {
 
     /// The computed punctures Q_k, one per obstacle, in obstacle order.
     pub fn punctures(&self) -> &[Vector2<f64>] {
-        unimplemented!("harmonic map")
+        &self.punctures
     }
 
     /// The longest panel length, in workspace units.
     pub fn panel_length(&self) -> f64 {
-        unimplemented!("harmonic map")
+        self.panels.len.iter().fold(0.0f64, |m, &l| m.max(l)) / self.frame.scale
+    }
+
+    /// Number of panels, all boundaries together (N).
+    pub fn panel_count(&self) -> usize {
+        self.panels.count()
+    }
+
+    /// Number of panels on the outer boundary.
+    pub fn outer_panel_count(&self) -> usize {
+        self.panels.loops.first().map_or(0, |r| r.len())
+    }
+
+    /// Nodes of the evaluation treecode.
+    pub fn tree_node_count(&self) -> usize {
+        self.tree.node_count()
+    }
+
+    /// Hager's estimate of the 1-norm condition number of the (N+M)x(N+M)
+    /// system (columns scaled to charges μ_j = L_j σ_j).
+    pub fn condition_estimate(&self) -> f64 {
+        self.condition
+    }
+
+    /// The workspace the map was built for.
+    pub fn workspace(&self) -> &Workspace {
+        &self.ws
+    }
+
+    /// Clearance of p in panel lengths: the map is trustworthy beyond about
+    /// 3 (DESIGN.md section 2, "Validity").
+    pub fn clearance_in_panels(&self, p: Vector2<f64>) -> f64 {
+        self.ws.clearance([p.x, p.y]) / self.panel_length()
     }
 
     /// q⁻¹(target) by damped Newton, or None when it does not converge to a
     /// point of W.
-    pub fn inverse(&self, _target: Vector2<f64>) -> Option<Vector2<f64>> {
-        unimplemented!("harmonic map")
+    pub fn inverse(&self, target: Vector2<f64>) -> Option<Vector2<f64>> {
+        inverse::inverse(self, target)
     }
 }
+
+/// The workspace's boundaries in the normalised frame, cut into panels.
+fn cut_workspace(ws: &Workspace, frame: &Frame, boundary_panels: usize) -> Panels {
+    let outer: Vec<[f64; 2]> = ws.boundary.iter().map(|&p| frame.to_normalised(p)).collect();
+    let perimeter: f64 = hapf_proto::geometry::edges(&outer).map(|(a, b)| hapf_proto::geometry::dist(a, b)).sum();
+    let target = perimeter / boundary_panels as f64;
+    // The outer boundary is counter-clockwise: W is on the left, so a right
+    // turn is a re-entrant corner of W.
+    let graded = reentrant_corners(&outer, -1.0);
+    let mut loops = vec![Loop { vertices: outer, ceil: false, graded }];
+    for o in &ws.obstacles {
+        let (vertices, graded) = match o {
+            Obstacle::Polygon { vertices } => {
+                let v: Vec<[f64; 2]> = vertices.iter().map(|&p| frame.to_normalised(p)).collect();
+                // Obstacles are counter-clockwise too, with W on the right:
+                // every convex vertex of the obstacle is re-entrant for W.
+                let g = reentrant_corners(&v, 1.0);
+                (v, g)
+            }
+            Obstacle::Disk { center, radius } => {
+                let v = circumscribed_polygon(frame.to_normalised(*center), radius * frame.scale, target);
+                // Its corners only approximate a smooth circle.
+                let g = vec![false; v.len()];
+                (v, g)
+            }
+        };
+        loops.push(Loop { vertices, ceil: true, graded });
+    }
+    Panels::cut(&loops, target)
+}
+
+/// Vertices where W's interior angle exceeds π by more than 10°: the turn
+/// from the incoming to the outgoing edge has sign `turn` (+1 left, -1
+/// right) and is sharper than 10°.
+fn reentrant_corners(v: &[[f64; 2]], turn: f64) -> Vec<bool> {
+    let n = v.len();
+    (0..n)
+        .map(|i| {
+            let (a, b, c) = (v[(i + n - 1) % n], v[i], v[(i + 1) % n]);
+            let (u, w) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
+            let angle = (u[0] * w[1] - u[1] * w[0]).atan2(u[0] * w[0] + u[1] * w[1]);
+            angle * turn > 10f64.to_radians()
+        })
+        .collect()
+}
+
+/// The regular polygon with `max(8, ceil(2πr/L))` sides that circumscribes
+/// the disk (DESIGN.md section 2: circumscribed, not inscribed, so that the
+/// guarantees hold on a set containing the true disk).
+fn circumscribed_polygon(c: [f64; 2], r: f64, target: f64) -> Vec<[f64; 2]> {
+    let n = ((2.0 * std::f64::consts::PI * r / target).ceil() as usize).max(8);
+    let big_r = r / (std::f64::consts::PI / n as f64).cos();
+    (0..n)
+        .map(|i| {
+            let phi = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            [c[0] + big_r * phi.cos(), c[1] + big_r * phi.sin()]
+        })
+        .collect()
+}
+
+struct Solved {
+    sigma: [Vec<f64>; 2],
+    punctures: Vec<Vector2<f64>>,
+    condition: f64,
+}
+
+/// Assembles and solves the collocation system of the module doc.
+fn solve_system(panels: &Panels) -> Result<Solved, MapError> {
+    let n = panels.count();
+    let m = panels.loops.len() - 1;
+    let t0 = std::time::Instant::now();
+    let a = assemble(panels);
+    let rhs = right_hand_sides(panels, m);
+    let t1 = std::time::Instant::now();
+    let lu = a.clone().lu();
+    let t2 = std::time::Instant::now();
+    let x = lu.solve(&rhs).ok_or_else(|| MapError("the collocation matrix is singular".into()))?;
+    if !x.iter().all(|v| v.is_finite()) {
+        return Err(MapError("the solve produced non-finite densities".into()));
+    }
+    let residual = (&a * &x - &rhs).amax() / (a.amax() * x.amax() + rhs.amax());
+    if !(residual <= MAX_RELATIVE_RESIDUAL) {
+        return Err(MapError(format!("the solve is inaccurate (relative residual {residual:.2e})")));
+    }
+    let t3 = std::time::Instant::now();
+    let condition = condition_1norm(&a, &lu);
+    if std::env::var("HAPF_MAP_TIMING").is_ok() { eprintln!("TIMING assemble {:?} lu {:?} solve+resid {:?} cond {:?}", t1-t0, t2-t1, t3-t2, t3.elapsed()); }
+    let sigma = [0, 1].map(|c| (0..n).map(|j| x[(j, c)] / panels.len[j]).collect::<Vec<_>>());
+    let punctures: Vec<Vector2<f64>> = (0..m).map(|k| Vector2::new(x[(n + k, 0)], x[(n + k, 1)])).collect();
+    if let Some(k) = punctures.iter().position(|q| !(q.norm() < 1.0)) {
+        return Err(MapError(format!(
+            "puncture of obstacle[{k}] is at |Q| = {:.4} ≥ 1; the discretisation is too coarse",
+            punctures[k].norm()
+        )));
+    }
+    Ok(Solved { sigma, punctures, condition })
+}
+
+/// The (N+M)x(N+M) matrix with unknowns [μ_1..μ_N, Q_1..Q_M]:
+/// rows l < N hold w_j(c_l)/L_j (and -1 in column N+k when panel l is on
+/// obstacle k), rows N+k the zero-flux condition Σ_{j on k} μ_j = 0.
+fn assemble(panels: &Panels) -> DMatrix<f64> {
+    let n = panels.count();
+    let m = panels.loops.len() - 1;
+    let size = n + m;
+    let mids: Vec<[f64; 2]> = (0..n).map(|l| panels.midpoint(l)).collect();
+    let mut owner = vec![usize::MAX; n];
+    for (k, r) in panels.loops.iter().enumerate().skip(1) {
+        owner[r.clone()].iter_mut().for_each(|o| *o = k - 1);
+    }
+    let mut a = DMatrix::<f64>::zeros(size, size);
+    // Column-major: column j is one contiguous chunk.
+    a.as_mut_slice().par_chunks_mut(size).enumerate().for_each(|(j, col)| {
+        if j < n {
+            let inv_len = 1.0 / panels.len[j];
+            for (l, c) in mids.iter().enumerate() {
+                col[l] = if l == j { panels::self_term(panels.len[j]) } else { panels.kernel_at(j, c[0], c[1]).w } * inv_len;
+            }
+            if owner[j] != usize::MAX {
+                col[n + owner[j]] = 1.0;
+            }
+        } else {
+            let k = j - n;
+            for l in panels.loops[k + 1].clone() {
+                col[l] = -1.0;
+            }
+        }
+    });
+    a
+}
+
+/// Right-hand sides (cos θ_l, sin θ_l) on outer panels, θ_l = 2π s_l / S
+/// with s_l the arc length to the midpoint c_l; zero elsewhere.
+fn right_hand_sides(panels: &Panels, m: usize) -> DMatrix<f64> {
+    let n = panels.count();
+    let mut rhs = DMatrix::<f64>::zeros(n + m, 2);
+    let outer = panels.loops[0].clone();
+    let perimeter: f64 = panels.len[outer.clone()].iter().sum();
+    let mut s = 0.0;
+    for l in outer {
+        let theta = 2.0 * std::f64::consts::PI * (s + 0.5 * panels.len[l]) / perimeter;
+        rhs[(l, 0)] = theta.cos();
+        rhs[(l, 1)] = theta.sin();
+        s += panels.len[l];
+    }
+    rhs
+}
+
+/// κ₁(A) ≈ ‖A‖₁ · est(‖A⁻¹‖₁), Hager's estimator (Higham, "Accuracy and
+/// Stability of Numerical Algorithms", alg. 15.1), using the LU factors
+/// P A = L U for solves with A and Aᵀ.
+fn condition_1norm(a: &DMatrix<f64>, lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>) -> f64 {
+    let n = a.nrows();
+    let norm_a = (0..n).map(|j| a.column(j).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let (l, u) = (lu.l(), lu.u());
+    let solve_t = |rhs: &nalgebra::DVector<f64>| -> Option<nalgebra::DVector<f64>> {
+        // Aᵀ = Uᵀ Lᵀ P, so Aᵀ z = b ⇔ z = P⁻¹ L⁻ᵀ U⁻ᵀ b.
+        let mut v = rhs.clone();
+        if !u.tr_solve_upper_triangular_mut(&mut v) || !l.tr_solve_lower_triangular_mut(&mut v) {
+            return None;
+        }
+        lu.p().inv_permute_rows(&mut v);
+        Some(v)
+    };
+    let mut x = nalgebra::DVector::<f64>::from_element(n, 1.0 / n as f64);
+    let mut estimate = 0.0;
+    for iteration in 0..5 {
+        let Some(y) = lu.solve(&x) else { return f64::INFINITY };
+        estimate = y.iter().map(|v| v.abs()).sum::<f64>();
+        let xi = y.map(|v| if v >= 0.0 { 1.0 } else { -1.0 });
+        let Some(z) = solve_t(&xi) else { return f64::INFINITY };
+        let (jmax, zmax) = z.iter().enumerate().fold((0, 0.0f64), |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b });
+        if iteration > 0 && zmax <= z.dot(&x) {
+            break;
+        }
+        x.fill(0.0);
+        x[jmax] = 1.0;
+    }
+    norm_a * estimate
+}
+
+#[cfg(test)]
+mod tests;

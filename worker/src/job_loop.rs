@@ -1,1 +1,444 @@
-//! The worker's job loop over iceoryx2.
+//! The worker's job loop over iceoryx2 (DESIGN.md section 12).
+//!
+//! A worker is a client of the coordinator's request-response service
+//! `request_response::<[u8], [u8]>()`; the coordinator is the only server,
+//! so every request reaches exactly one peer and each job is handed out
+//! once. The loop (messages in [`hapf_proto::wire`]):
+//!
+//! 1. `Hello{worker_id, node_id, pid}` → `Ack`;
+//! 2. `Ready` → `Job` (run it with [`crate::run_job::run_job`]), `Wait`
+//!    (ask again later) or `Shutdown` (exit 0);
+//! 3. `Result` → `Ack`. A result is resent until it is acknowledged, so a
+//!    result is never lost; the coordinator drops duplicates.
+//!
+//! A worker never outlives its coordinator: on Linux it asks the kernel for
+//! SIGKILL when its parent dies (`prctl(PR_SET_PDEATHSIG)`), checks its
+//! parent pid while it waits, and gives up when a request stays unanswered
+//! past a deadline or the server disappears.
+//!
+//! Test hooks (documented, used by tests/service.rs only):
+//! - `HAPF_TEST_JOB_DELAY_MS=n`: sleep n ms before each job, so that tests
+//!   can kill a worker mid-job regardless of how fast the methods are;
+//! - `HAPF_TEST_CRASH_JOB=<job id>`: abort the process on that job, to
+//!   prove that a job that kills its worker every time is given up;
+//! - `--garbage N`: instead of working, send N malformed requests (random,
+//!   truncated and version-mismatched bytes) and exit.
+
+use crate::run_job::run_job;
+use hapf_proto::wire::{self, Message, WireError};
+use iceoryx2::port::client::Client;
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+
+/// The environment variable of the job-delay test hook.
+pub const TEST_DELAY_ENV: &str = "HAPF_TEST_JOB_DELAY_MS";
+
+/// The environment variable of the crash test hook.
+pub const TEST_CRASH_ENV: &str = "HAPF_TEST_CRASH_JOB";
+
+/// How long a worker waits for any answer before it assumes its coordinator is gone.
+pub const RESPONSE_DEADLINE: Duration = Duration::from_secs(60);
+
+/// The first slice size of every port; larger messages grow it by powers of two.
+pub const INITIAL_SLICE_LEN: usize = 64 * 1024;
+
+/// What the worker was told on its command line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorkerArgs {
+    /// The per-sweep iceoryx2 prefix (one domain per sweep).
+    pub prefix: String,
+    /// The coordinator's service name.
+    pub service: String,
+    /// The id the coordinator gave this worker.
+    pub worker_id: u32,
+    /// The size of this worker's rayon pool.
+    pub threads: usize,
+    /// The coordinator's pid: the worker exits when its parent is no longer it.
+    pub coordinator_pid: Option<u32>,
+    /// Test hook: send this many malformed requests and exit.
+    pub garbage: usize,
+}
+
+pub const HELP: &str = "\
+worker: a hapf sweep worker. Started by `coordinator run`, not by users.
+
+usage: worker --prefix PREFIX --service NAME [--worker-id K] [--threads T]
+              [--coordinator-pid PID] [--garbage N]
+
+  --prefix PREFIX        the sweep's iceoryx2 prefix (one domain per sweep)
+  --service NAME         the coordinator's request-response service
+  --worker-id K          the id the coordinator gave this worker (default 0)
+  --threads T            rayon threads for this worker (default 1)
+  --coordinator-pid PID  exit when the parent process is no longer PID
+  --garbage N            test hook: send N malformed requests, then exit
+
+environment: HAPF_TEST_JOB_DELAY_MS=n sleeps n ms before each job (test hook);
+IOX2_LOG_LEVEL sets iceoryx2's log level (default: error).
+";
+
+/// The outcome of parsing the command line.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Parsed {
+    Run(WorkerArgs),
+    Help,
+}
+
+/// Parses the worker's arguments (without the program name).
+pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Parsed, String> {
+    let mut it = args.into_iter();
+    let (mut prefix, mut service) = (None, None);
+    let mut a = WorkerArgs { prefix: String::new(), service: String::new(), worker_id: 0, threads: 1, coordinator_pid: None, garbage: 0 };
+    while let Some(flag) = it.next() {
+        if flag == "--help" || flag == "-h" {
+            return Ok(Parsed::Help);
+        }
+        let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
+        let number = |v: &str| v.parse::<u64>().map_err(|_| format!("{flag}: `{v}` is not a whole number"));
+        match flag.as_str() {
+            "--prefix" => prefix = Some(value),
+            "--service" => service = Some(value),
+            "--worker-id" => a.worker_id = u32::try_from(number(&value)?).map_err(|_| format!("{flag}: too large"))?,
+            "--threads" => a.threads = number(&value)?.max(1) as usize,
+            "--coordinator-pid" => a.coordinator_pid = Some(u32::try_from(number(&value)?).map_err(|_| format!("{flag}: too large"))?),
+            "--garbage" => a.garbage = number(&value)? as usize,
+            _ => return Err(format!("unknown option `{flag}` (see --help)")),
+        }
+    }
+    a.prefix = prefix.ok_or("--prefix is required (see --help)")?;
+    a.service = service.ok_or("--service is required (see --help)")?;
+    Ok(Parsed::Run(a))
+}
+
+/// Why the loop ended without a `Shutdown`.
+#[derive(Debug)]
+pub enum LoopError {
+    /// iceoryx2 refused something (node, service, port, send).
+    Ipc(String),
+    /// The coordinator sent bytes we cannot read.
+    Wire(WireError),
+    /// The coordinator died, left, or stopped answering.
+    CoordinatorGone(String),
+    /// SIGTERM or SIGINT.
+    Terminated,
+}
+
+impl std::fmt::Display for LoopError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LoopError::Ipc(e) => write!(f, "iceoryx2: {e}"),
+            LoopError::Wire(e) => write!(f, "wire: {e}"),
+            LoopError::CoordinatorGone(e) => write!(f, "coordinator gone: {e}"),
+            LoopError::Terminated => write!(f, "terminated by a signal"),
+        }
+    }
+}
+
+fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> LoopError {
+    move |e| LoopError::Ipc(format!("{what}: {e:?}"))
+}
+
+/// Sets iceoryx2's log level from IOX2_LOG_LEVEL, default error, so that
+/// neither side prints iceoryx2's informational notices.
+pub fn quiet_iceoryx_logs() {
+    set_log_level_from_env_or(LogLevel::Error);
+}
+
+/// The iceoryx2 configuration of one sweep's domain: the built-in defaults
+/// (no config file is looked up) with the sweep's prefix.
+pub fn domain_config(prefix: &str) -> Result<Config, String> {
+    let mut cfg = Config::default();
+    cfg.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| format!("bad iceoryx2 prefix `{prefix}`: {e:?}"))?;
+    Ok(cfg)
+}
+
+/// Asks the kernel to SIGKILL this process when its parent dies, then
+/// checks that the parent is still the coordinator (it may have died
+/// before the request took effect).
+pub fn die_with_parent(coordinator_pid: Option<u32>) -> Result<(), LoopError> {
+    #[cfg(target_os = "linux")]
+    // SAFETY: prctl with PR_SET_PDEATHSIG takes a signal number and has no memory effects.
+    unsafe {
+        libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL as libc::c_ulong, 0, 0, 0);
+    }
+    check_parent(coordinator_pid)
+}
+
+fn check_parent(coordinator_pid: Option<u32>) -> Result<(), LoopError> {
+    match coordinator_pid {
+        Some(p) if std::os::unix::process::parent_id() != p => {
+            Err(LoopError::CoordinatorGone(format!("parent is no longer pid {p}")))
+        }
+        _ => Ok(()),
+    }
+}
+
+type WireClient = Client<ipc::Service, [u8], (), [u8], ()>;
+
+/// A connected worker: its node and its client port.
+pub struct Connection {
+    node: Node<ipc::Service>,
+    client: WireClient,
+    coordinator_pid: Option<u32>,
+}
+
+impl Connection {
+    /// Creates the node and opens the coordinator's service (retrying for a
+    /// few seconds, in case the worker starts first).
+    pub fn open(args: &WorkerArgs) -> Result<Connection, LoopError> {
+        let cfg = domain_config(&args.prefix).map_err(LoopError::Ipc)?;
+        let name = NodeName::new(&format!("hapf-worker-{}", args.worker_id)).map_err(ipc("node name"))?;
+        let node = NodeBuilder::new().name(&name).config(&cfg).create::<ipc::Service>().map_err(ipc("node"))?;
+        let service_name = ServiceName::new(&args.service).map_err(ipc("service name"))?;
+        let start = Instant::now();
+        let service = loop {
+            match node.service_builder(&service_name).request_response::<[u8], [u8]>().open() {
+                Ok(s) => break s,
+                Err(e) if start.elapsed() > Duration::from_secs(10) => return Err(ipc("open service")(e)),
+                Err(_) => {
+                    check_parent(args.coordinator_pid)?;
+                    node.wait(Duration::from_millis(20)).map_err(|_| LoopError::Terminated)?;
+                }
+            }
+        };
+        let client = service
+            .client_builder()
+            .initial_max_slice_len(INITIAL_SLICE_LEN)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(ipc("client"))?;
+        Ok(Connection { node, client, coordinator_pid: args.coordinator_pid })
+    }
+
+    /// This worker's iceoryx2 node id, as sent in its hello.
+    pub fn node_id(&self) -> String {
+        self.node.id().to_string()
+    }
+
+    /// Sends raw bytes and waits for the raw response (None when no server
+    /// answered within `deadline`).
+    pub fn request_bytes(&self, bytes: &[u8], deadline: Duration) -> Result<Option<Vec<u8>>, LoopError> {
+        let start = Instant::now();
+        loop {
+            let req = self.client.loan_slice_uninit(bytes.len()).map_err(ipc("loan"))?;
+            let pending = req.write_from_slice(bytes).send().map_err(ipc("send"))?;
+            let mut polls = 0u32;
+            loop {
+                if let Some(resp) = pending.receive().map_err(ipc("receive"))? {
+                    return Ok(Some(resp.payload().to_vec()));
+                }
+                let connected = pending.number_of_server_connections() > 0 && pending.is_connected();
+                if !connected {
+                    // The server dropped the request (or was not there yet):
+                    // one last look, then send again after a pause.
+                    if let Some(resp) = pending.receive().map_err(ipc("receive"))? {
+                        return Ok(Some(resp.payload().to_vec()));
+                    }
+                    break;
+                }
+                if start.elapsed() > deadline {
+                    return Ok(None);
+                }
+                self.pause(&mut polls)?;
+            }
+            if start.elapsed() > deadline {
+                return Ok(None);
+            }
+            self.node.wait(Duration::from_millis(20)).map_err(|_| LoopError::Terminated)?;
+            check_parent(self.coordinator_pid)?;
+        }
+    }
+
+    /// Spins briefly (a reply usually comes within microseconds), then
+    /// sleeps 1 ms per poll, checking the parent every 100 polls.
+    fn pause(&self, polls: &mut u32) -> Result<(), LoopError> {
+        *polls += 1;
+        if *polls < 2000 {
+            std::hint::spin_loop();
+            std::thread::yield_now();
+            return Ok(());
+        }
+        if *polls % 100 == 0 {
+            check_parent(self.coordinator_pid)?;
+        }
+        self.node.wait(Duration::from_millis(1)).map_err(|_| LoopError::Terminated)
+    }
+
+    /// Sends a message and decodes the answer.
+    pub fn request(&self, msg: &Message) -> Result<Message, LoopError> {
+        let bytes = wire::encode(msg).map_err(LoopError::Wire)?;
+        match self.request_bytes(&bytes, RESPONSE_DEADLINE)? {
+            Some(resp) => wire::decode(&resp).map_err(LoopError::Wire),
+            None => Err(LoopError::CoordinatorGone(format!("no answer to `{}` within {RESPONSE_DEADLINE:?}", msg.kind()))),
+        }
+    }
+
+    fn sleep(&self, d: Duration) -> Result<(), LoopError> {
+        self.node.wait(d).map_err(|_| LoopError::Terminated)?;
+        check_parent(self.coordinator_pid)
+    }
+}
+
+/// The test hook's delay before each job.
+fn test_delay() -> Option<Duration> {
+    std::env::var(TEST_DELAY_ENV).ok()?.parse::<u64>().ok().map(Duration::from_millis)
+}
+
+/// Pulls and runs jobs until the coordinator says `Shutdown`.
+pub fn serve(args: &WorkerArgs, conn: &Connection) -> Result<(), LoopError> {
+    let hello = Message::Hello { worker_id: args.worker_id, node_id: conn.node_id(), pid: std::process::id() };
+    expect_ack(conn.request(&hello)?)?;
+    let delay = test_delay();
+    let crash_on = std::env::var(TEST_CRASH_ENV).ok();
+    loop {
+        match conn.request(&Message::Ready { worker_id: args.worker_id })? {
+            Message::Job(job) => {
+                if let Some(d) = delay {
+                    conn.sleep(d)?;
+                }
+                if crash_on.as_deref() == Some(job.id.as_str()) {
+                    std::process::abort();
+                }
+                let result = Message::Result { worker_id: args.worker_id, result: Box::new(run_job(&job)) };
+                deliver(conn, &result)?;
+            }
+            Message::Wait { retry_ms } => conn.sleep(Duration::from_millis(u64::from(retry_ms.clamp(1, 5000))))?,
+            Message::Shutdown => return Ok(()),
+            Message::Error(e) => return Err(LoopError::CoordinatorGone(format!("coordinator refused us: {e}"))),
+            other => return Err(LoopError::CoordinatorGone(format!("unexpected `{}` in answer to ready", other.kind()))),
+        }
+    }
+}
+
+fn expect_ack(m: Message) -> Result<(), LoopError> {
+    match m {
+        Message::Ack => Ok(()),
+        Message::Error(e) => Err(LoopError::CoordinatorGone(format!("coordinator refused us: {e}"))),
+        other => Err(LoopError::CoordinatorGone(format!("expected ack, got `{}`", other.kind()))),
+    }
+}
+
+/// Sends a result until the coordinator acknowledges it.
+fn deliver(conn: &Connection, result: &Message) -> Result<(), LoopError> {
+    let bytes = wire::encode(result).map_err(LoopError::Wire)?;
+    let start = Instant::now();
+    while start.elapsed() < RESPONSE_DEADLINE * 2 {
+        if let Some(resp) = conn.request_bytes(&bytes, RESPONSE_DEADLINE)? {
+            return expect_ack(wire::decode(&resp).map_err(LoopError::Wire)?);
+        }
+    }
+    Err(LoopError::CoordinatorGone("a result was never acknowledged".into()))
+}
+
+/// The test hook: malformed requests of every kind the decoder must reject.
+pub fn garbage_messages(n: usize, seed: u64) -> Vec<Vec<u8>> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let valid = wire::encode(&Message::Ready { worker_id: u32::MAX }).unwrap_or_default();
+    (0..n)
+        .map(|i| match i % 4 {
+            0 => (0..rng.random_range(1..200)).map(|_| rng.random::<u8>()).collect(),
+            1 => valid[..rng.random_range(0..valid.len().max(1))].to_vec(),
+            2 => {
+                let mut v = valid.clone();
+                if v.len() > 5 {
+                    v[4] ^= 0x7f;
+                }
+                v
+            }
+            _ => {
+                let mut v = valid[..wire::HEADER_LEN.min(valid.len())].to_vec();
+                v.extend((0..rng.random_range(1..64)).map(|_| rng.random::<u8>()));
+                v
+            }
+        })
+        .collect()
+}
+
+/// Sends the garbage of [`garbage_messages`]; returns how many were answered.
+pub fn send_garbage(conn: &Connection, n: usize) -> Result<usize, LoopError> {
+    let mut answered = 0;
+    for bytes in garbage_messages(n, 7) {
+        if bytes.is_empty() {
+            continue;
+        }
+        if conn.request_bytes(&bytes, Duration::from_secs(5))?.is_some() {
+            answered += 1;
+        }
+    }
+    Ok(answered)
+}
+
+/// The worker program: parses arguments, limits its rayon pool, connects,
+/// and serves. Returns the exit status (0 after `Shutdown`, 2 on bad
+/// arguments, 3 when the coordinator is gone, 1 otherwise).
+pub fn main_with_args<I: IntoIterator<Item = String>>(args: I) -> i32 {
+    let args = match parse_args(args) {
+        Ok(Parsed::Run(a)) => a,
+        Ok(Parsed::Help) => {
+            print!("{HELP}");
+            return 0;
+        }
+        Err(e) => {
+            eprintln!("worker: {e}");
+            return 2;
+        }
+    };
+    if let Err(e) = die_with_parent(args.coordinator_pid) {
+        eprintln!("worker {}: {e}", args.worker_id);
+        return 3;
+    }
+    quiet_iceoryx_logs();
+    // The global pool can only be built once; failing means it already exists.
+    let _ = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build_global();
+    let outcome = Connection::open(&args).and_then(|conn| {
+        if args.garbage > 0 {
+            let n = send_garbage(&conn, args.garbage)?;
+            println!("{n}");
+            Ok(())
+        } else {
+            serve(&args, &conn)
+        }
+    });
+    match outcome {
+        Ok(()) => 0,
+        Err(LoopError::Terminated) => 0,
+        Err(e @ LoopError::CoordinatorGone(_)) => {
+            eprintln!("worker {}: {e}; exiting", args.worker_id);
+            3
+        }
+        Err(e) => {
+            eprintln!("worker {}: {e}", args.worker_id);
+            1
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn s(v: &[&str]) -> Vec<String> {
+        v.iter().map(|x| x.to_string()).collect()
+    }
+
+    #[test]
+    fn arguments_parse_and_reject() {
+        let p = parse_args(s(&["--prefix", "p_", "--service", "svc", "--worker-id", "3", "--threads", "2"])).unwrap();
+        assert_eq!(
+            p,
+            Parsed::Run(WorkerArgs { prefix: "p_".into(), service: "svc".into(), worker_id: 3, threads: 2, coordinator_pid: None, garbage: 0 })
+        );
+        assert_eq!(parse_args(s(&["--help"])).unwrap(), Parsed::Help);
+        assert!(parse_args(s(&["--prefix", "p"])).is_err(), "service is required");
+        assert!(parse_args(s(&["--prefix", "p", "--service", "s", "--threads", "x"])).is_err());
+        assert!(parse_args(s(&["--prefix", "p", "--service", "s", "--bogus", "1"])).is_err());
+        assert!(parse_args(s(&["--prefix"])).is_err());
+    }
+
+    #[test]
+    fn garbage_never_decodes() {
+        for g in garbage_messages(200, 1) {
+            assert!(wire::decode(&g).is_err(), "{g:?} decoded");
+        }
+    }
+}

@@ -1,1 +1,390 @@
-//! Rollouts of the closed loop (DESIGN.md section 7).
+//! Rollouts: integrate ṗ = u(p) from a start to the goal and measure the
+//! path (DESIGN.md sections 7 and 8).
+//!
+//! The integrator is [`crate::ode`]'s Dormand–Prince 5(4). The state is
+//! [x, y, C_native, C_flown, s, extra...]: the running costs
+//! C_native = ∫ (Q + W(k)) dt (the thesis's functional, eq. 3.5) and
+//! C_flown = ∫ (β|p-p0|² + ρ|u|²) dt (the common functional with the
+//! controller's own, unclipped u), and the arc length s = ∫|u| dt, are
+//! integrated with the path, to the same tolerance. `extra` carries the
+//! online law's weights ŵ (see [`crate::online`]).
+//!
+//! A rollout stops
+//! - at the goal, |p - p0| < goal_tolerance: reached; the crossing time is
+//!   located on the step's dense output;
+//! - at the time limit: not reached, "time limit at (x, y)";
+//! - on a stall, |u| < stall_speed for stall_time seconds of simulated
+//!   time: not reached, "stalled at (x, y)";
+//! - when the map fails (the integrator cannot step without leaving the
+//!   map's domain) or the path leaves the free space: not reached, with
+//!   the place.
+//!
+//! Clearance is checked at every accepted step and at three interior points
+//! of each step (dense output); `cost` is J_path (DESIGN.md section 8) of
+//! the polyline through all those points.
+
+use crate::controller::{Controller, Policy};
+use crate::cost::path_cost;
+use crate::ode::{integrate, Control, OdeError, OdeOptions, Step};
+use hapf_proto::geometry::Point;
+use hapf_proto::job::{CostParams, RolloutParams};
+use hapf_proto::workspace::Workspace;
+use nalgebra::{DVector, Vector2};
+
+/// A closed-loop vector field ṗ = u(p, extra), with its running cost.
+///
+/// Why a trait: the policy rollouts (harmonic, offline) and the online law
+/// share every stopping rule and measurement; they differ only in u and in
+/// the extra states (ŵ) that the online law carries.
+pub trait Flow: Sync {
+    /// Initial values of the extra states (empty by default).
+    fn extra_init(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// u, the running native cost Q + W(k), and d(extra)/dt written into
+    /// `extra_dot`; None where the map is not valid at p.
+    fn eval(&self, p: Vector2<f64>, extra: &[f64], extra_dot: &mut [f64]) -> Option<(Vector2<f64>, f64)>;
+}
+
+/// ṗ = P(p) k(p) for a fixed policy k (methods `harmonic` and `offline`).
+pub struct PolicyFlow<'a, P: Policy> {
+    pub ctl: &'a Controller<'a>,
+    pub policy: &'a P,
+}
+
+impl<P: Policy> Flow for PolicyFlow<'_, P> {
+    fn eval(&self, p: Vector2<f64>, _extra: &[f64], _extra_dot: &mut [f64]) -> Option<(Vector2<f64>, f64)> {
+        let frame = self.ctl.frame(p)?;
+        let k = self.policy.gains(self.ctl, &frame);
+        Some((&frame.pm * &k, self.ctl.running_cost(&frame, &k)))
+    }
+}
+
+/// What a rollout measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rollout {
+    pub reached: bool,
+    /// Empty when reached; otherwise why and where it stopped.
+    pub reason: String,
+    /// J_path of the flown polyline.
+    pub cost: f64,
+    pub cost_flown: f64,
+    pub cost_native: f64,
+    pub path_length: f64,
+    pub min_clearance: f64,
+    pub final_distance: f64,
+    pub max_speed: f64,
+    pub sim_time: f64,
+    /// (t, x, y), decimated to at most [`MAX_OUTPUT_POINTS`].
+    pub points: Vec<[f64; 3]>,
+    pub accepted_steps: usize,
+    /// The extra states at the end (the online law's final ŵ).
+    pub extra_final: Vec<f64>,
+}
+
+/// The most trajectory points a rollout returns.
+pub const MAX_OUTPUT_POINTS: usize = 2000;
+
+/// State layout.
+const X: usize = 0;
+const NATIVE: usize = 2;
+const FLOWN: usize = 3;
+const LENGTH: usize = 4;
+const EXTRA: usize = 5;
+
+/// Interior points of each step where clearance and the path are sampled.
+const SUBSTEPS: usize = 4;
+
+fn at(p: Vector2<f64>) -> String {
+    format!("({:.4}, {:.4})", p.x, p.y)
+}
+
+fn pos(y: &DVector<f64>) -> Vector2<f64> {
+    Vector2::new(y[X], y[X + 1])
+}
+
+/// The bookkeeping of the step callback.
+struct Monitor<'a> {
+    ws: &'a Workspace,
+    goal: Vector2<f64>,
+    rp: &'a RolloutParams,
+    /// (t, p) along the path, at every sub-point.
+    path: Vec<(f64, Vector2<f64>)>,
+    min_clearance: f64,
+    max_speed: f64,
+    slow_since: Option<f64>,
+    /// Set when the callback stops: the final state (interpolated at the
+    /// goal crossing) and the reason (empty when reached).
+    stop: Option<(DVector<f64>, f64, String)>,
+}
+
+impl Monitor<'_> {
+    /// The first time in [ta, tb] where |p - p0| < ε, by bisection on the
+    /// dense output (|p(ta) - p0| ≥ ε, |p(tb) - p0| < ε).
+    fn goal_crossing(&self, step: &Step, mut ta: f64, mut tb: f64) -> f64 {
+        for _ in 0..60 {
+            let tm = 0.5 * (ta + tb);
+            if (pos(&step.interpolate(tm)) - self.goal).norm() < self.rp.goal_tolerance {
+                tb = tm;
+            } else {
+                ta = tm;
+            }
+            if tb - ta <= 1e-12 * tb.abs().max(1.0) {
+                break;
+            }
+        }
+        tb
+    }
+
+    fn on_step(&mut self, step: &Step) -> Control {
+        let mut t_prev = step.t0;
+        for j in 1..=SUBSTEPS {
+            let t = step.t0 + (step.t1 - step.t0) * j as f64 / SUBSTEPS as f64;
+            let y = if j == SUBSTEPS { step.y1.clone() } else { step.interpolate(t) };
+            let p = pos(&y);
+            if (p - self.goal).norm() < self.rp.goal_tolerance {
+                let tc = self.goal_crossing(step, t_prev, t);
+                let yc = step.interpolate(tc);
+                self.record(tc, pos(&yc));
+                self.stop = Some((yc, tc, String::new()));
+                return Control::Stop;
+            }
+            self.record(t, p);
+            if self.min_clearance <= 0.0 {
+                self.stop = Some((y, t, format!("left the free space at {}", at(p))));
+                return Control::Stop;
+            }
+            t_prev = t;
+        }
+        let speed = Vector2::new(step.f1[X], step.f1[X + 1]).norm();
+        self.max_speed = self.max_speed.max(speed);
+        if speed < self.rp.stall_speed {
+            let since = *self.slow_since.get_or_insert(step.t0);
+            if step.t1 - since >= self.rp.stall_time {
+                self.stop = Some((step.y1.clone(), step.t1, format!("stalled at {}", at(pos(step.y1)))));
+                return Control::Stop;
+            }
+        } else {
+            self.slow_since = None;
+        }
+        Control::Continue
+    }
+
+    fn record(&mut self, t: f64, p: Vector2<f64>) {
+        self.min_clearance = self.min_clearance.min(self.ws.clearance([p.x, p.y]));
+        self.path.push((t, p));
+    }
+}
+
+/// Every k-th point and the last, so that at most `max` remain.
+fn decimate(path: &[(f64, Vector2<f64>)], max: usize) -> Vec<[f64; 3]> {
+    let stride = path.len().div_ceil(max.max(2) - 1).max(1);
+    let mut out: Vec<[f64; 3]> = path.iter().step_by(stride).map(|(t, p)| [*t, p.x, p.y]).collect();
+    if let Some((t, p)) = path.last() {
+        if (path.len() - 1) % stride != 0 {
+            out.push([*t, p.x, p.y]);
+        }
+    }
+    out
+}
+
+/// Integrates the flow from `start` until a stopping rule fires, and
+/// measures the path.
+pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost: &CostParams, rp: &RolloutParams) -> Rollout {
+    let p0 = Vector2::new(goal[0], goal[1]);
+    let extra0 = flow.extra_init();
+    let m = extra0.len();
+    let mut y0 = DVector::zeros(EXTRA + m);
+    y0[X] = start[0];
+    y0[X + 1] = start[1];
+    for (i, v) in extra0.iter().enumerate() {
+        y0[EXTRA + i] = *v;
+    }
+    let (beta, rho) = (cost.beta, cost.rho);
+    let rhs = |_t: f64, y: &DVector<f64>| -> Option<DVector<f64>> {
+        let p = pos(y);
+        let mut dy = DVector::zeros(y.len());
+        let (u, native) = {
+            let (head, tail) = dy.as_mut_slice().split_at_mut(EXTRA);
+            let r = flow.eval(p, &y.as_slice()[EXTRA..], tail)?;
+            head[X] = r.0.x;
+            head[X + 1] = r.0.y;
+            r
+        };
+        dy[NATIVE] = native;
+        dy[FLOWN] = beta * (p - p0).norm_squared() + rho * u.norm_squared();
+        dy[LENGTH] = u.norm();
+        Some(dy)
+    };
+    let start_p = pos(&y0);
+    let mut mon = Monitor {
+        ws,
+        goal: p0,
+        rp,
+        path: vec![(0.0, start_p)],
+        min_clearance: ws.clearance(start),
+        max_speed: 0.0,
+        slow_since: None,
+        stop: None,
+    };
+    let opts = OdeOptions { max_steps: 500_000, ..OdeOptions::new(rp.rtol, rp.atol) };
+    let (y_end, t_end, reason, steps) = if (start_p - p0).norm() < rp.goal_tolerance {
+        (y0.clone(), 0.0, String::new(), 0)
+    } else {
+        match integrate(rhs, 0.0, y0.clone(), rp.time_limit, &opts, |s| mon.on_step(s)) {
+            Ok(out) => match mon.stop.take() {
+                Some((y, t, reason)) => (y, t, reason, out.accepted),
+                None => {
+                    let reason = format!("time limit at {}", at(pos(&out.y)));
+                    (out.y, out.t, reason, out.accepted)
+                }
+            },
+            Err(OdeError::StepTooSmall { t, y }) | Err(OdeError::TooManySteps { t, y }) => {
+                let reason = if t == 0.0 && y == y0 {
+                    format!("the map is not valid at the start {}", at(pos(&y)))
+                } else {
+                    format!("the map failed near {} (the integrator could not step on)", at(pos(&y)))
+                };
+                (y, t, reason, 0)
+            }
+            Err(OdeError::NotFinite { t, y }) => (y, t, format!("the map is not valid at {}", at(start_p)), 0),
+        }
+    };
+    let polyline: Vec<Point> = mon.path.iter().map(|(_, p)| [p.x, p.y]).collect();
+    let final_p = pos(&y_end);
+    // The speed at the start counts too.
+    let mut scratch = vec![0.0; m];
+    let start_speed = flow.eval(start_p, &extra0, &mut scratch).map_or(0.0, |(u, _)| u.norm());
+    Rollout {
+        reached: reason.is_empty(),
+        reason,
+        cost: path_cost(cost, goal, &polyline),
+        cost_flown: y_end[FLOWN],
+        cost_native: y_end[NATIVE],
+        path_length: y_end[LENGTH],
+        min_clearance: mon.min_clearance,
+        final_distance: (final_p - p0).norm(),
+        max_speed: mon.max_speed.max(start_speed),
+        sim_time: t_end,
+        points: decimate(&mon.path, MAX_OUTPUT_POINTS),
+        accepted_steps: steps,
+        extra_final: y_end.as_slice()[EXTRA..].to_vec(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::synthetic::DiskMap;
+    use crate::controller::Harmonic;
+
+    /// A 256-gon inscribed in the disk of radius 5 (the synthetic map's domain).
+    fn disk_ws() -> Workspace {
+        let poly: Vec<Point> = (0..256)
+            .map(|i| {
+                let t = i as f64 * std::f64::consts::TAU / 256.0;
+                [5.0 * t.cos(), 5.0 * t.sin()]
+            })
+            .collect();
+        Workspace::new("disk".into(), poly, vec![], "disk").unwrap()
+    }
+
+    const COST: CostParams = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
+
+    fn rp() -> RolloutParams {
+        RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 }
+    }
+
+    /// u = -c (p - p0): a closed form to check the measurements against.
+    struct Linear {
+        c: f64,
+        goal: Vector2<f64>,
+    }
+    impl Flow for Linear {
+        fn eval(&self, p: Vector2<f64>, _: &[f64], _: &mut [f64]) -> Option<(Vector2<f64>, f64)> {
+            Some((-(p - self.goal) * self.c, (p - self.goal).norm_squared()))
+        }
+    }
+
+    #[test]
+    fn linear_flow_measurements_match_closed_forms() {
+        // p(t) = p0 + d e^{-ct}, |d| = R: reaches ε at t* = ln(R/ε)/c; path
+        // length R - ε; ∫Q dt = (R² - ε²)/(2c); ∫(Q + |u|²) = (1 + c²)(R² - ε²)/(2c).
+        let ws = disk_ws();
+        let goal = Vector2::new(1.0, 0.0);
+        let (c, r, eps): (f64, f64, f64) = (0.05, 3.0, 1e-2);
+        let out = rollout(&Linear { c, goal }, &ws, [1.0, 3.0], [1.0, 0.0], &COST, &rp());
+        assert!(out.reached, "{}", out.reason);
+        let t_star = (r / eps).ln() / c;
+        assert!((out.sim_time - t_star).abs() < 1e-5 * t_star, "{} vs {t_star}", out.sim_time);
+        assert!((out.path_length - (r - eps)).abs() < 1e-6);
+        let native = (r * r - eps * eps) / (2.0 * c);
+        assert!((out.cost_native - native).abs() < 1e-5 * native);
+        assert!((out.cost_flown - (1.0 + c * c) * native).abs() < 1e-5 * native);
+        assert!((out.final_distance - eps).abs() < 1e-9);
+        assert!((out.max_speed - c * r).abs() < 1e-12);
+        assert!((out.min_clearance - ws.clearance([1.0, 3.0])).abs() < 1e-12);
+        // J_path of the straight segment from r = 3 to 0.01 (uncapped
+        // branch until r = 1, then the capped one): ∫_ε^1 2r dr + ∫_1^3 (r² + 1) dr.
+        let jp = (1.0 - eps * eps) + (27.0 - 1.0) / 3.0 + 2.0;
+        assert!((out.cost - jp).abs() < 1e-6, "{} vs {jp}", out.cost);
+        assert!(out.points.len() <= MAX_OUTPUT_POINTS && out.points[0] == [0.0, 1.0, 3.0]);
+    }
+
+    #[test]
+    fn time_limit_and_stall_are_not_reached_with_the_place() {
+        let ws = disk_ws();
+        let goal = Vector2::new(1.0, 0.0);
+        let mut p = rp();
+        p.time_limit = 10.0;
+        let out = rollout(&Linear { c: 0.05, goal }, &ws, [1.0, 3.0], [1.0, 0.0], &COST, &p);
+        assert!(!out.reached && out.reason.starts_with("time limit at ("), "{}", out.reason);
+        assert!((out.sim_time - 10.0).abs() < 1e-12);
+        // A false equilibrium at (1, 2): the flow converges there and stalls.
+        let out = rollout(&Linear { c: 0.5, goal: Vector2::new(1.0, 2.0) }, &ws, [1.0, 3.0], [1.0, 0.0], &COST, &rp());
+        assert!(!out.reached && out.reason.starts_with("stalled at (1.0000, 2.0000)"), "{}", out.reason);
+    }
+
+    #[test]
+    fn leaving_the_map_is_reported_not_a_panic() {
+        // Flow pushing outward: the synthetic map ends at |p| = 5.
+        struct Out(DiskMap);
+        impl Flow for Out {
+            fn eval(&self, p: Vector2<f64>, _: &[f64], _: &mut [f64]) -> Option<(Vector2<f64>, f64)> {
+                use crate::controller::PlaneMap;
+                self.0.f_and_jf_inv(p)?;
+                Some((Vector2::new(1.0, 0.0), 0.0))
+            }
+        }
+        let ws = disk_ws();
+        let out = rollout(&Out(DiskMap { radius: 5.0, obstacles: vec![] }), &ws, [0.0, 0.0], [0.0, -3.0], &COST, &rp());
+        assert!(!out.reached);
+        assert!(out.reason.contains("free space") || out.reason.contains("map failed"), "{}", out.reason);
+    }
+
+    #[test]
+    fn harmonic_rollout_on_the_synthetic_disk_reaches_the_goal_safely() {
+        let m = DiskMap { radius: 5.0, obstacles: vec![] };
+        let ctl = Controller::new(&m, [1.0, 1.0], &COST, 1.0).unwrap();
+        let ws = disk_ws();
+        let flow = PolicyFlow { ctl: &ctl, policy: &Harmonic };
+        for start in [[-4.0, 0.0], [0.0, 4.0], [3.0, -3.0]] {
+            let out = rollout(&flow, &ws, start, [1.0, 1.0], &COST, &rp());
+            assert!(out.reached, "{}", out.reason);
+            assert!(out.min_clearance > 0.0);
+            // W ≡ 0 along the harmonic controller: native cost is ∫Q dt.
+            assert!(out.cost_native > 0.0 && out.cost.is_finite());
+            assert!(out.max_speed <= 1.0 + 1e-12);
+        }
+    }
+
+    #[test]
+    fn decimation_keeps_ends_and_bound() {
+        let path: Vec<(f64, Vector2<f64>)> = (0..10_001).map(|i| (i as f64, Vector2::new(i as f64, 0.0))).collect();
+        let d = decimate(&path, 2000);
+        assert!(d.len() <= 2000 && d.len() > 1000);
+        assert_eq!(d[0][0], 0.0);
+        assert_eq!(d.last().unwrap()[0], 10_000.0);
+        assert_eq!(decimate(&path[..5], 2000).len(), 5);
+    }
+}

@@ -1,0 +1,210 @@
+//! The sweep's iceoryx2 domain: a prefix of its own, the coordinator's
+//! node, and the request-response service with the coordinator as the
+//! only server (DESIGN.md section 12).
+//!
+//! Settings (iceoryx2 0.10):
+//! - config: `Config::default()` (no config file lookup, so no notice on
+//!   stderr) with `global.prefix = hapf_<pid>_<random>_`, unique per sweep
+//!   and process, so two sweeps on one host never share a service;
+//! - service `hapf-sweep`: `request_response::<[u8], [u8]>()`,
+//!   `max_servers(1)`, `max_clients`/`max_nodes` = 4·N + 16 (dead workers
+//!   hold a slot until they are cleaned up), safe overflow off for
+//!   requests and responses (nothing is ever silently overwritten);
+//! - ports: `initial_max_slice_len(64 KiB)` and
+//!   `AllocationStrategy::PowerOfTwo`, so any message size fits; the
+//!   server discards a response that a client cannot take (a dead client)
+//!   rather than block the coordinator;
+//! - stale files of earlier sweeps whose coordinator died (prefix
+//!   `hapf_<pid>_…` with no live process `pid`) are removed at start, by
+//!   listing that prefix's nodes and removing the dead ones' resources.
+
+use hapf_proto::wire::MAX_MESSAGE_BYTES;
+use hapf_worker::job_loop::{domain_config, INITIAL_SLICE_LEN};
+use iceoryx2::node::NodeView;
+use iceoryx2::port::server::Server;
+use iceoryx2::prelude::*;
+use std::collections::BTreeSet;
+use std::path::Path;
+
+/// The name of the one service of a sweep's domain.
+pub const SERVICE_NAME: &str = "hapf-sweep";
+/// Every hapf prefix starts with this.
+const PREFIX_HEAD: &str = "hapf_";
+
+type WireServer = Server<ipc::Service, [u8], (), [u8], ()>;
+
+/// The coordinator's side of the domain.
+pub struct Domain {
+    pub prefix: String,
+    pub cfg: Config,
+    pub node: Node<ipc::Service>,
+    server: WireServer,
+}
+
+/// A fresh prefix `hapf_<pid>_<8 hex>_`.
+pub fn new_prefix() -> String {
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    let salt = hapf_proto::job::fnv1a64(format!("{nanos}:{}", std::process::id()).as_bytes());
+    format!("{PREFIX_HEAD}{}_{:08x}_", std::process::id(), salt as u32)
+}
+
+fn err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> String {
+    move |e| format!("iceoryx2 {what}: {e:?}")
+}
+
+impl Domain {
+    /// Creates the domain for `workers` workers.
+    pub fn create(workers: usize) -> Result<Domain, String> {
+        let prefix = new_prefix();
+        let cfg = domain_config(&prefix)?;
+        let node = NodeBuilder::new()
+            .name(&NodeName::new("hapf-coordinator").map_err(err("node name"))?)
+            .config(&cfg)
+            .create::<ipc::Service>()
+            .map_err(err("node"))?;
+        let slots = 4 * workers + 16;
+        let service = node
+            .service_builder(&ServiceName::new(SERVICE_NAME).map_err(err("service name"))?)
+            .request_response::<[u8], [u8]>()
+            .max_servers(1)
+            .max_clients(slots)
+            .max_nodes(slots + 1)
+            .enable_safe_overflow_for_requests(false)
+            .enable_safe_overflow_for_responses(false)
+            .create()
+            .map_err(err("service"))?;
+        let server = service
+            .server_builder()
+            .initial_max_slice_len(INITIAL_SLICE_LEN)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .create()
+            .map_err(err("server"))?;
+        Ok(Domain { prefix, cfg, node, server })
+    }
+
+    /// Answers every waiting request with `handler(bytes)`. Returns how many
+    /// were answered. A response that cannot be delivered (its client died)
+    /// is dropped: the worker's death is noticed separately.
+    pub fn serve_pending<E>(&self, mut handler: impl FnMut(&[u8]) -> Result<Vec<u8>, E>) -> Result<usize, E> {
+        let mut n = 0;
+        loop {
+            let active = match self.server.receive() {
+                Ok(Some(a)) => a,
+                Ok(None) => return Ok(n),
+                Err(_) => return Ok(n),
+            };
+            let payload = active.payload();
+            let reply = if payload.len() > MAX_MESSAGE_BYTES { handler(&[])? } else { handler(payload)? };
+            if let Ok(resp) = active.loan_slice_uninit(reply.len()) {
+                let _ = resp.write_from_slice(&reply).send();
+            }
+            n += 1;
+        }
+    }
+
+    /// The ids of this domain's dead nodes. Their stale resources are
+    /// removed on the way, so their client slots are freed.
+    pub fn dead_nodes(&self) -> Vec<String> {
+        dead_nodes_of(&self.cfg)
+    }
+}
+
+/// Lists a domain's dead nodes, cleaning up after each.
+fn dead_nodes_of(cfg: &Config) -> Vec<String> {
+    let mut dead = Vec::new();
+    let _ = Node::<ipc::Service>::list(cfg, |state| {
+        if let NodeState::Dead(view) = state {
+            dead.push(view.id().to_string());
+            let _ = view.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    });
+    dead
+}
+
+/// The pid in a hapf prefix `hapf_<pid>_<salt>_`.
+fn prefix_pid(prefix: &str) -> Option<u32> {
+    prefix.strip_prefix(PREFIX_HEAD)?.split('_').next()?.parse().ok()
+}
+
+/// Prefixes of hapf domains that appear in the iceoryx2 folders and in
+/// /dev/shm, as `hapf_<pid>_<salt>_`.
+fn hapf_prefixes(roots: &[&Path]) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    let mut visit = |name: &str| {
+        if let Some(rest) = name.strip_prefix(PREFIX_HEAD) {
+            let mut parts = rest.splitn(3, '_');
+            if let (Some(pid), Some(salt), Some(_)) = (parts.next(), parts.next(), parts.next()) {
+                if pid.chars().all(|c| c.is_ascii_digit()) && salt.len() == 8 && salt.chars().all(|c| c.is_ascii_hexdigit()) {
+                    out.insert(format!("{PREFIX_HEAD}{pid}_{salt}_"));
+                }
+            }
+        }
+    };
+    for root in roots {
+        walk(root, 3, &mut visit);
+    }
+    out
+}
+
+fn walk(dir: &Path, depth: usize, visit: &mut impl FnMut(&str)) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        visit(&name);
+        if depth > 0 && e.file_type().is_ok_and(|t| t.is_dir()) {
+            walk(&e.path(), depth - 1, visit);
+        }
+    }
+}
+
+fn process_alive(pid: u32) -> bool {
+    Path::new(&format!("/proc/{pid}")).exists()
+}
+
+/// Removes what crashed earlier sweeps left behind: for every hapf prefix
+/// whose coordinator process is gone, the resources of its dead nodes.
+/// Returns the number of nodes cleaned up.
+pub fn clean_stale_sweeps() -> usize {
+    let default = Config::default();
+    let root = default.global.root_path().to_string();
+    let roots = [Path::new(root.as_str()), Path::new("/dev/shm")];
+    let mut cleaned = 0;
+    for prefix in hapf_prefixes(&roots) {
+        let Some(pid) = prefix_pid(&prefix) else { continue };
+        if pid == std::process::id() || process_alive(pid) {
+            continue;
+        }
+        if let Ok(cfg) = domain_config(&prefix) {
+            cleaned += dead_nodes_of(&cfg).len();
+        }
+    }
+    cleaned
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prefixes_are_unique_and_carry_the_pid() {
+        let a = new_prefix();
+        std::thread::sleep(std::time::Duration::from_millis(2));
+        let b = new_prefix();
+        assert_ne!(a, b);
+        assert_eq!(prefix_pid(&a), Some(std::process::id()));
+    }
+
+    #[test]
+    fn hapf_prefixes_are_found_in_file_names() {
+        let dir = std::env::temp_dir().join(format!("hapf-prefix-test-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("nodes")).unwrap();
+        std::fs::write(dir.join("nodes").join("hapf_123_0badcafe_1234.node_monitor"), b"").unwrap();
+        std::fs::write(dir.join("iox2_other"), b"").unwrap();
+        std::fs::write(dir.join("hapf_x_0badcafe_junk"), b"").unwrap();
+        let found = hapf_prefixes(&[dir.as_path()]);
+        assert_eq!(found.into_iter().collect::<Vec<_>>(), vec!["hapf_123_0badcafe_".to_string()]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

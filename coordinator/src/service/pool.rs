@@ -1,0 +1,92 @@
+//! The worker processes: where the executable is, how one is started, and
+//! how its end is observed (exit status, or a kill by the coordinator).
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::Instant;
+
+/// Environment variable that overrides the worker executable.
+pub const WORKER_ENV: &str = "HAPF_WORKER";
+
+/// The worker executable: $HAPF_WORKER, else `worker` next to this executable.
+pub fn worker_exe() -> Result<PathBuf, String> {
+    if let Some(p) = std::env::var_os(WORKER_ENV) {
+        let p = PathBuf::from(p);
+        return if p.is_file() { Ok(p) } else { Err(format!("{WORKER_ENV}={} is not a file", p.display())) };
+    }
+    let me = std::env::current_exe().map_err(|e| format!("cannot find the coordinator executable: {e}"))?;
+    let p = me.with_file_name(format!("worker{}", std::env::consts::EXE_SUFFIX));
+    if p.is_file() {
+        Ok(p)
+    } else {
+        Err(format!("the worker executable {} does not exist (build it, or set {WORKER_ENV})", p.display()))
+    }
+}
+
+/// One worker process and what the coordinator knows about it.
+pub struct Slot {
+    pub id: u32,
+    pub child: Child,
+    pub pid: u32,
+    /// Its iceoryx2 node id, from its hello.
+    pub node_id: Option<String>,
+    /// The job index it works on, and since when.
+    pub job: Option<(usize, Instant)>,
+    pub started: Instant,
+    /// It was answered `Shutdown`, so its exit is expected.
+    pub told_to_stop: bool,
+    /// Its exit (or kill) has been observed and handled.
+    pub gone: bool,
+}
+
+impl Slot {
+    /// Kills the process (SIGKILL) and reaps it.
+    pub fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+
+    /// Whether the process has ended; reaps it and describes how.
+    pub fn exited(&mut self) -> Option<String> {
+        match self.child.try_wait() {
+            Ok(Some(status)) => Some(describe_exit(status)),
+            Ok(None) => None,
+            Err(e) => Some(format!("cannot be waited for: {e}")),
+        }
+    }
+}
+
+fn describe_exit(status: std::process::ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(c), _) => format!("exit status {c}"),
+        (None, Some(9)) => "killed by signal 9".into(),
+        (None, Some(s)) => format!("killed by signal {s}"),
+        _ => "ended".into(),
+    }
+}
+
+/// How to start workers of one sweep.
+pub struct Launcher {
+    pub exe: PathBuf,
+    pub prefix: String,
+    pub service: String,
+    pub threads: usize,
+}
+
+impl Launcher {
+    /// Starts worker `id`; its stderr is the coordinator's.
+    pub fn spawn(&self, id: u32) -> Result<Slot, String> {
+        let child = Command::new(&self.exe)
+            .args(["--prefix", &self.prefix, "--service", &self.service])
+            .args(["--worker-id", &id.to_string(), "--threads", &self.threads.to_string()])
+            .args(["--coordinator-pid", &std::process::id().to_string()])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map_err(|e| format!("cannot start worker {}: {e}", self.exe.display()))?;
+        let pid = child.id();
+        Ok(Slot { id, child, pid, node_id: None, job: None, started: Instant::now(), told_to_stop: false, gone: false })
+    }
+}

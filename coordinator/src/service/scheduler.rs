@@ -1,0 +1,262 @@
+//! Which job goes to which worker, and what happens when an attempt fails.
+//!
+//! Pure bookkeeping, without IPC, so the rules can be tested alone:
+//! - jobs are handed out in id order from a queue; a job is in flight on at
+//!   most one worker at a time;
+//! - a failed attempt (the worker died, timed out, or returned an unusable
+//!   result) puts the job back at the front of the queue, until it has
+//!   failed more than `retries` times; then it is given up and becomes one
+//!   `timeout` row (if the last attempt timed out) or `failed` row per
+//!   (method, start), with the reason;
+//! - a result is accepted once per job: a second result for a finished job
+//!   (say from a worker presumed dead) is a duplicate and is dropped.
+
+use crate::expand::expected_rows;
+use hapf_proto::job::{Job, JobResult, RunRow, Status};
+use std::collections::{HashMap, VecDeque};
+
+/// Why an attempt at a job failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Failure {
+    /// The worker process died (exit status or iceoryx2's dead-node state).
+    Died(String),
+    /// The job ran past its time limit [s] and its worker was killed.
+    TimedOut(f64),
+    /// The worker's result could not be used.
+    BadResult(String),
+}
+
+impl Failure {
+    fn describe(&self) -> String {
+        match self {
+            Failure::Died(how) => format!("worker died ({how})"),
+            Failure::TimedOut(limit) => format!("exceeded the {limit} s job time limit"),
+            Failure::BadResult(why) => format!("unusable result ({why})"),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum State {
+    Queued,
+    InFlight(u32),
+    Done,
+}
+
+/// What became of a result.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Accepted {
+    /// The first result for this job: journal it.
+    New,
+    /// The job was already finished: drop it.
+    Duplicate,
+}
+
+/// The queue and the attempt counts of one sweep's jobs.
+pub struct Scheduler {
+    jobs: Vec<Job>,
+    by_id: HashMap<String, usize>,
+    state: Vec<State>,
+    failures: Vec<u32>,
+    queue: VecDeque<usize>,
+    retries: u32,
+    done: usize,
+    /// Attempts put back in the queue after a failure.
+    pub requeues: u64,
+}
+
+impl Scheduler {
+    /// A scheduler for `jobs` (sorted by id), each allowed `retries` failed attempts before it is given up.
+    pub fn new(jobs: Vec<Job>, retries: u32) -> Scheduler {
+        let by_id = jobs.iter().enumerate().map(|(i, j)| (j.id.clone(), i)).collect();
+        let n = jobs.len();
+        Scheduler { jobs, by_id, state: vec![State::Queued; n], failures: vec![0; n], queue: (0..n).collect(), retries, done: 0, requeues: 0 }
+    }
+
+    pub fn total(&self) -> usize {
+        self.jobs.len()
+    }
+
+    pub fn done(&self) -> usize {
+        self.done
+    }
+
+    /// Jobs not finished (queued or in flight).
+    pub fn remaining(&self) -> usize {
+        self.jobs.len() - self.done
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.done == self.jobs.len()
+    }
+
+    /// Hands the next queued job to `worker`.
+    pub fn next_for(&mut self, worker: u32) -> Option<(usize, &Job)> {
+        let i = self.queue.pop_front()?;
+        self.state[i] = State::InFlight(worker);
+        Some((i, &self.jobs[i]))
+    }
+
+    pub fn job(&self, i: usize) -> &Job {
+        &self.jobs[i]
+    }
+
+    /// Checks a result against its job: known id, one row per (method,
+    /// start), every row naming the job. Returns the job's index.
+    pub fn check(&self, res: &JobResult) -> Result<usize, String> {
+        let i = *self.by_id.get(&res.job).ok_or_else(|| format!("result for unknown job `{}`", res.job))?;
+        let want = expected_rows(&self.jobs[i]);
+        if res.rows.len() != want {
+            return Err(format!("job {} returned {} rows, expected {want}", res.job, res.rows.len()));
+        }
+        if let Some(r) = res.rows.iter().find(|r| r.job != res.job) {
+            return Err(format!("job {} returned a row of job {}", res.job, r.job));
+        }
+        Ok(i)
+    }
+
+    /// Records that job `i` finished (from any worker).
+    pub fn finish(&mut self, i: usize) -> Accepted {
+        if self.state[i] == State::Done {
+            return Accepted::Duplicate;
+        }
+        if self.state[i] == State::Queued {
+            self.queue.retain(|&q| q != i);
+        }
+        self.state[i] = State::Done;
+        self.done += 1;
+        Accepted::New
+    }
+
+    /// Puts job `i` back without charging an attempt (its worker asked
+    /// for another job without returning it).
+    pub fn release(&mut self, i: usize) {
+        if matches!(self.state[i], State::InFlight(_)) {
+            self.state[i] = State::Queued;
+            self.queue.push_front(i);
+        }
+    }
+
+    /// Records a failed attempt at job `i`. Returns the given-up result
+    /// once the job has failed more than `retries` times (the job then
+    /// counts as finished: journal that result); otherwise the job is
+    /// queued again, first in line.
+    pub fn fail(&mut self, i: usize, failure: &Failure) -> Option<JobResult> {
+        if self.state[i] == State::Done {
+            return None;
+        }
+        self.failures[i] += 1;
+        if self.failures[i] <= self.retries {
+            self.requeues += 1;
+            self.release(i);
+            return None;
+        }
+        self.finish(i);
+        let job = &self.jobs[i];
+        let status = if matches!(failure, Failure::TimedOut(_)) { Status::Timeout } else { Status::Failed };
+        let reason = format!("{} on {} attempts; gave up", failure.describe(), self.failures[i]);
+        Some(given_up(job, status, &reason))
+    }
+}
+
+/// One row per (method, start) of `job`, all with `status` and `reason`.
+pub fn given_up(job: &Job, status: Status, reason: &str) -> JobResult {
+    let mut rows = Vec::with_capacity(expected_rows(job));
+    for &m in &job.methods {
+        for s in 0..job.starts.len() {
+            let mut r = RunRow::template(job, m, s).failed(reason);
+            r.status = status;
+            rows.push(r);
+        }
+    }
+    JobResult { job: job.id.clone(), rows, training: vec![], trajectories: vec![], anytime: vec![], value: None }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hapf_proto::job::*;
+    use hapf_proto::workspace::Workspace;
+
+    fn job(id: &str) -> Job {
+        let ws = Workspace::new("w".into(), vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], vec![], "t").unwrap();
+        Job {
+            id: id.into(),
+            config: "c".into(),
+            workspace: ws,
+            goal: [0.5, 0.5],
+            starts: vec![[0.1, 0.1], [0.9, 0.9]],
+            methods: vec![Method::RrtStar],
+            seed: 0,
+            cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
+            map: MapParams { boundary_panels: 100 },
+            rollout: RolloutParams { goal_tolerance: 0.01, time_limit: 10.0, stall_speed: 1e-6, stall_time: 1.0, rtol: 1e-6, atol: 1e-9 },
+            hapf: None,
+            online: None,
+            rrt: None,
+            optimal: None,
+        }
+    }
+
+    #[test]
+    fn each_job_is_handed_out_once_and_accepted_once() {
+        let mut s = Scheduler::new(vec![job("a"), job("b")], 2);
+        let (i, _) = s.next_for(1).unwrap();
+        let (k, _) = s.next_for(2).unwrap();
+        assert_ne!(i, k);
+        assert!(s.next_for(3).is_none(), "both jobs are in flight");
+        assert_eq!(s.finish(i), Accepted::New);
+        assert_eq!(s.finish(i), Accepted::Duplicate);
+        assert_eq!(s.finish(k), Accepted::New);
+        assert!(s.is_finished());
+    }
+
+    #[test]
+    fn a_job_that_keeps_killing_workers_is_given_up_with_a_reason() {
+        let mut s = Scheduler::new(vec![job("a")], 2);
+        for attempt in 1..=3 {
+            let (i, _) = s.next_for(attempt).unwrap();
+            let out = s.fail(i, &Failure::Died("signal 9".into()));
+            if attempt <= 2 {
+                assert!(out.is_none(), "attempt {attempt} is retried");
+            } else {
+                let r = out.expect("given up after 2 retries");
+                assert_eq!(r.rows.len(), 2);
+                assert!(r.rows.iter().all(|r| r.status == Status::Failed && r.reason.contains("signal 9")));
+            }
+        }
+        assert!(s.next_for(9).is_none(), "a given-up job is not queued again");
+        assert_eq!(s.requeues, 2);
+    }
+
+    #[test]
+    fn timeouts_become_timeout_rows() {
+        let mut s = Scheduler::new(vec![job("a")], 0);
+        let (i, _) = s.next_for(1).unwrap();
+        let r = s.fail(i, &Failure::TimedOut(5.0)).unwrap();
+        assert!(r.rows.iter().all(|r| r.status == Status::Timeout && r.reason.contains("5 s")));
+    }
+
+    #[test]
+    fn a_late_result_after_a_requeue_still_counts_once() {
+        let mut s = Scheduler::new(vec![job("a")], 3);
+        let (i, _) = s.next_for(1).unwrap();
+        assert!(s.fail(i, &Failure::Died("presumed".into())).is_none());
+        assert_eq!(s.finish(i), Accepted::New, "the presumed-dead worker's result arrives");
+        assert!(s.next_for(2).is_none(), "the finished job left the queue");
+        assert_eq!(s.finish(i), Accepted::Duplicate);
+    }
+
+    #[test]
+    fn results_are_checked_against_their_job() {
+        let s = Scheduler::new(vec![job("a")], 0);
+        let good = given_up(&job("a"), Status::Ok, "");
+        assert_eq!(s.check(&good), Ok(0));
+        let mut short = good.clone();
+        short.rows.pop();
+        assert!(s.check(&short).is_err());
+        let mut foreign = good.clone();
+        foreign.job = "zz".into();
+        assert!(s.check(&foreign).is_err());
+    }
+}

@@ -1,0 +1,279 @@
+//! The harmonic map on the shipped workspace files (issue 2, "What it must
+//! show"): J_q against finite differences, det J_q > 0, boundary values,
+//! similarity invariance, and `coordinator probe` through its library entry.
+
+use hapf_coordinator::probe::{probe, HEADER};
+use hapf_proto::job::MapParams;
+use hapf_proto::workspace::{Obstacle, Workspace};
+use hapf_worker::harmonic_map::{HarmonicMap, Matrix2, Vector2, DEFAULT_BOUNDARY_PANELS};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+const WORKSPACES: [&str; 2] = ["thesis_square.toml", "nonconvex.toml"];
+
+fn workspace_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/workspaces").join(name)
+}
+
+/// Each shipped workspace and its map at the default panel count, built once.
+fn maps() -> &'static [(Workspace, HarmonicMap)] {
+    static MAPS: OnceLock<Vec<(Workspace, HarmonicMap)>> = OnceLock::new();
+    MAPS.get_or_init(|| {
+        WORKSPACES
+            .iter()
+            .map(|name| {
+                let ws = Workspace::load(&workspace_path(name)).expect("shipped workspace is valid");
+                let map = HarmonicMap::build(&ws, &MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS }).expect("map builds");
+                (ws, map)
+            })
+            .collect()
+    })
+}
+
+/// Points of a side x side grid over the bounding box with clearance ≥ c.
+fn grid(ws: &Workspace, side: usize, c: f64) -> Vec<Vector2<f64>> {
+    let [x0, y0, x1, y1] = ws.bbox();
+    (0..side * side)
+        .map(|i| {
+            let (ix, iy) = (i % side, i / side);
+            Vector2::new(x0 + (x1 - x0) * (ix as f64 + 0.5) / side as f64, y0 + (y1 - y0) * (iy as f64 + 0.5) / side as f64)
+        })
+        .filter(|p| ws.clearance([p.x, p.y]) >= c)
+        .collect()
+}
+
+fn central_differences(map: &HarmonicMap, p: Vector2<f64>, h: f64) -> Matrix2<f64> {
+    let mut fd = Matrix2::zeros();
+    for k in 0..2 {
+        let mut e = Vector2::zeros();
+        e[k] = h;
+        fd.set_column(k, &((map.q(p + e) - map.q(p - e)) / (2.0 * h)));
+    }
+    fd
+}
+
+#[test]
+fn jacobian_matches_finite_differences() {
+    for (ws, map) in maps() {
+        let pts = grid(ws, 60, 3.0 * map.panel_length());
+        assert!(pts.len() > 1000, "{}: only {} grid points", ws.name, pts.len());
+        let mut worst = 0.0f64;
+        for p in pts {
+            let (_, j) = map.eval(p);
+            let rel = (central_differences(map, p, 1e-5) - j).norm() / j.norm();
+            worst = worst.max(rel);
+            assert!(rel < 1e-6, "{}: p={p:?}: relative error {rel:e}", ws.name);
+        }
+        eprintln!("{}: max relative FD error of J_q {worst:.2e}", ws.name);
+    }
+}
+
+#[test]
+fn jacobian_determinant_is_positive_inside() {
+    for (ws, map) in maps() {
+        let mut min_det = f64::INFINITY;
+        for p in grid(ws, 60, 3.0 * map.panel_length()) {
+            let det = map.eval(p).1.determinant();
+            min_det = min_det.min(det);
+            assert!(det > 0.0, "{}: p={p:?}: det J_q = {det}", ws.name);
+        }
+        eprintln!("{}: min det J_q on the grid {min_det:.3e}", ws.name);
+    }
+}
+
+/// Points at distance d from a polygon's edges, on the side given by
+/// `side` (+1: left of each edge, which is inside for a counter-clockwise
+/// polygon; -1: outside), `per_edge` of them per edge, not at the vertices.
+fn offset_points(poly: &[[f64; 2]], d: f64, side: f64, per_edge: usize) -> Vec<Vector2<f64>> {
+    let n = poly.len();
+    let mut out = Vec::new();
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = dx.hypot(dy);
+        let normal = [-dy / len * side, dx / len * side];
+        for s in 0..per_edge {
+            let t = (s as f64 + 0.5) / per_edge as f64;
+            out.push(Vector2::new(a[0] + t * dx + d * normal[0], a[1] + t * dy + d * normal[1]));
+        }
+    }
+    out
+}
+
+#[test]
+fn points_just_inside_the_outer_boundary_map_near_the_unit_circle() {
+    for (ws, map) in maps() {
+        let mut range = (f64::INFINITY, 0.0f64);
+        for d in [1e-3, 1e-2] {
+            for p in offset_points(&ws.boundary, d, 1.0, 400) {
+                if ws.clearance([p.x, p.y]) < 0.5 * d {
+                    continue; // next to a re-entrant corner's other edge
+                }
+                let r = map.q(p).norm();
+                range = (range.0.min(r), range.1.max(r));
+                assert!((r - 1.0).abs() < 1e-2, "{}: p={p:?} at {d} from the wall: |q| = {r}", ws.name);
+            }
+        }
+        eprintln!("{}: |q| within 1e-2 of the outer wall: [{:.6}, {:.6}]", ws.name, range.0, range.1);
+    }
+}
+
+#[test]
+fn points_just_outside_obstacle_k_map_near_its_puncture() {
+    for (ws, map) in maps() {
+        for (k, o) in ws.obstacles.iter().enumerate() {
+            let d = 1e-2;
+            let pts = match o {
+                Obstacle::Polygon { vertices } => offset_points(vertices, d, -1.0, 100),
+                Obstacle::Disk { center, radius } => (0..400)
+                    .map(|i| {
+                        let phi = 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / 400.0;
+                        Vector2::new(center[0] + (radius + d) * phi.cos(), center[1] + (radius + d) * phi.sin())
+                    })
+                    .collect(),
+            };
+            let qk = map.punctures()[k];
+            let worst = pts.iter().map(|p| (map.q(*p) - qk).norm()).fold(0.0, f64::max);
+            assert!(worst < 1e-2, "{}: obstacle {k}: max |q - Q_k| = {worst}", ws.name);
+            assert!(qk.norm() < 1.0);
+        }
+    }
+}
+
+#[test]
+fn map_is_invariant_under_translation_and_scaling() {
+    let (ws, map) = &maps()[1];
+    let (lambda, t) = (0.37, [12.0, -3.5]);
+    let f = |p: [f64; 2]| [lambda * p[0] + t[0], lambda * p[1] + t[1]];
+    let obstacles = ws
+        .obstacles
+        .iter()
+        .map(|o| match o {
+            Obstacle::Disk { center, radius } => Obstacle::Disk { center: f(*center), radius: lambda * radius },
+            Obstacle::Polygon { vertices } => Obstacle::Polygon { vertices: vertices.iter().map(|&p| f(p)).collect() },
+        })
+        .collect();
+    let moved = Workspace::new(ws.name.clone(), ws.boundary.iter().map(|&p| f(p)).collect(), obstacles, "test").unwrap();
+    let other = HarmonicMap::build(&moved, &MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS }).unwrap();
+    for (a, b) in map.punctures().iter().zip(other.punctures()) {
+        assert!((a - b).norm() < 1e-9, "punctures {a:?} vs {b:?}");
+    }
+    for p in grid(ws, 12, 0.2) {
+        let tp = Vector2::new(lambda * p.x + t[0], lambda * p.y + t[1]);
+        let ((q, j), (q2, j2)) = (map.eval(p), other.eval(tp));
+        assert!((q - q2).norm() < 1e-9, "p={p:?}");
+        // J' = J / λ, since q'(λp + t) = q(p).
+        assert!((j - j2 * lambda).norm() < 1e-8 * j.norm(), "p={p:?}");
+    }
+}
+
+/// A fresh temporary folder for one test.
+fn temp_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hapf-test-{test}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run_probe(ws: &Path, points: &Path, punctures: Option<&Path>) -> (Vec<u8>, Vec<u8>) {
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    probe(ws, points, punctures, &mut out, &mut err).expect("probe succeeds");
+    (out, err)
+}
+
+#[test]
+fn probing_twice_is_byte_identical_and_marks_outside_points() {
+    let dir = temp_dir("probe");
+    let points = dir.join("points.csv");
+    let mut csv = String::from("x,y\n");
+    for iy in 0..21 {
+        for ix in 0..21 {
+            csv.push_str(&format!("{},{}\n", -6.0 + 0.6 * ix as f64, -6.0 + 0.6 * iy as f64));
+        }
+    }
+    std::fs::write(&points, &csv).unwrap();
+    let ws_path = workspace_path("thesis_square.toml");
+    let (out1, err1) = run_probe(&ws_path, &points, None);
+    let (out2, err2) = run_probe(&ws_path, &points, None);
+    assert_eq!(out1, out2);
+    assert_eq!(err1, err2);
+    let punct = dir.join("punctures.csv");
+    let (out3, err3) = run_probe(&ws_path, &points, Some(&punct));
+    assert_eq!(out1, out3);
+    assert!(err3.is_empty());
+    assert_eq!(std::fs::read(&punct).unwrap(), err1);
+
+    // The rows: header, one per point, inside = 0 with empty columns.
+    let (ws, map) = &maps()[0];
+    let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(out1.as_slice());
+    assert_eq!(rdr.headers().unwrap().iter().collect::<Vec<_>>().join(","), HEADER);
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 21 * 21);
+    let (mut inside, mut outside) = (0, 0);
+    for r in &rows {
+        let num = |i: usize| r[i].parse::<f64>().unwrap();
+        let p = [num(0), num(1)];
+        if ws.is_free(p) {
+            assert_eq!(&r[2], "1");
+            let (q, j) = map.eval(Vector2::new(p[0], p[1]));
+            assert_eq!([num(3), num(4), num(5), num(6), num(7), num(8)], [q.x, q.y, j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]]);
+            inside += 1;
+        } else {
+            assert_eq!(&r[2], "0");
+            assert!((3..9).all(|i| r[i].is_empty()));
+            outside += 1;
+        }
+    }
+    assert!(inside > 200 && outside > 50);
+    // One `k,Qx,Qy` line per obstacle, equal to the map's punctures.
+    let lines: Vec<String> = String::from_utf8(err1).unwrap().lines().map(String::from).collect();
+    assert_eq!(lines.len(), ws.obstacles.len());
+    for (k, line) in lines.iter().enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[0], k.to_string());
+        assert_eq!([f[1].parse::<f64>().unwrap(), f[2].parse::<f64>().unwrap()], [map.punctures()[k].x, map.punctures()[k].y]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn probe_rejects_a_bad_points_row_naming_the_file_and_line() {
+    let dir = temp_dir("probe-bad");
+    let points = dir.join("bad.csv");
+    std::fs::write(&points, "x,y\n0,0\n1,two\n").unwrap();
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    let e = probe(&workspace_path("thesis_square.toml"), &points, None, &mut out, &mut err).unwrap_err();
+    assert!(e.file.ends_with("bad.csv") && e.field == "line 3", "{e}");
+    assert!(out.is_empty(), "nothing is written before the input is known to be good");
+    std::fs::write(&points, "0,0\n1,2,3\n").unwrap();
+    let e = probe(&workspace_path("thesis_square.toml"), &points, None, &mut out, &mut err).unwrap_err();
+    assert_eq!(e.field, "line 2", "{e}");
+    let e = probe(&dir.join("missing.toml"), &points, None, &mut out, &mut err).unwrap_err();
+    assert!(e.file.ends_with("missing.toml"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+#[ignore]
+fn diagnostic_boundary_errors() {
+    for (ws, map) in maps() {
+        for d in [1e-4, 1e-3, 3e-3, 1e-2] {
+            let mut worst_outer = (0.0f64, Vector2::zeros());
+            for p in offset_points(&ws.boundary, d, 1.0, 400) {
+                if ws.clearance([p.x, p.y]) < 0.5 * d { continue; }
+                let e = (map.q(p).norm() - 1.0).abs();
+                if e > worst_outer.0 { worst_outer = (e, p); }
+            }
+            eprintln!("{} d={d}: outer worst ||q|-1| {:.2e} at {:?}", ws.name, worst_outer.0, worst_outer.1);
+            for (k, o) in ws.obstacles.iter().enumerate() {
+                if let Obstacle::Polygon { vertices } = o {
+                    let mut w = (0.0f64, Vector2::zeros());
+                    for p in offset_points(vertices, d, -1.0, 100) {
+                        let e = (map.q(p) - map.punctures()[k]).norm();
+                        if e > w.0 { w = (e, p); }
+                    }
+                    eprintln!("   obstacle {k}: worst |q-Q| {:.2e} at {:?}", w.0, w.1);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,432 @@
+//! The end-of-sweep outputs (summary.csv, report.md, plots/*.svg) checked
+//! against a synthetic sweep folder, by independent recomputation from
+//! runs.csv read with the csv crate alone.
+
+use hapf_coordinator::output::{runs_csv_bytes, write_atomic, write_side_files};
+use hapf_coordinator::report::write_reports;
+use hapf_proto::job::{Anytime, JobResult, Method, RunRow, Status, TrainingIter, Trajectory, ValueField};
+use hapf_proto::workspace::{Obstacle, Workspace};
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+const GOAL: [f64; 2] = [1.0, 1.0];
+const STARTS: [[f64; 2]; 4] = [[-4.0, 0.0], [0.0, 4.0], [1.0, -4.0], [4.0, -4.0]];
+const SEEDS: [u64; 3] = [0, 1, 2];
+/// Base costs per start (the thesis scenario's optimal costs, u_max = 1,
+/// reference/thesis_scenario.md), scaled per method below.
+const BASE: [f64; 4] = [54.775, 16.053, 46.333, 77.679];
+
+fn thesis_workspace() -> Workspace {
+    let disk = |c: [f64; 2], r: f64| Obstacle::Disk { center: c, radius: r };
+    Workspace::new(
+        "thesis-square".into(),
+        vec![[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]],
+        vec![disk([-2.0, 0.5], 1.0), disk([0.5, 2.5], 0.8), disk([2.5, -1.5], 1.0)],
+        "test",
+    )
+    .unwrap()
+}
+
+fn hapf_config(grid: usize) -> String {
+    format!("g{grid}_l0.5_gam1_n2000_a10_b1_r1_u1")
+}
+
+fn job_id(method: Method, grid: usize, seed: u64) -> String {
+    match method {
+        Method::RrtStar => format!("rrt{seed:02}"),
+        Method::Optimal => "opt".into(),
+        _ => format!("h{grid}s{seed}"),
+    }
+}
+
+/// A deterministic pseudo-noise in [0, 1) from the indices.
+fn noise(a: u64, b: u64, c: u64) -> f64 {
+    let h = hapf_proto::job::fnv1a64(format!("{a}/{b}/{c}").as_bytes());
+    (h % 10_000) as f64 / 10_000.0
+}
+
+fn row(method: Method, grid: usize, seed: u64, start: usize) -> RunRow {
+    let hapf = method.is_hapf();
+    let factor = match method {
+        Method::Harmonic => 1.40,
+        Method::Offline => 1.18,
+        Method::Online => 1.30,
+        Method::RrtStar => 1.10,
+        Method::Optimal => 1.0,
+    } + if hapf && grid == 11 { 0.05 } else { 0.0 };
+    let jitter = if method == Method::Optimal { 0.0 } else { 0.08 * noise(seed, start as u64, method as u64 + grid as u64) };
+    let cost = BASE[start] * (factor + jitter);
+    let mut r = RunRow {
+        job: job_id(method, grid, seed),
+        config: if hapf { hapf_config(grid) } else { "b1_r1_u1".into() },
+        workspace: "thesis-square".into(),
+        method,
+        seed,
+        grid: hapf.then_some(grid),
+        overlap: if hapf { 0.5 } else { f64::NAN },
+        beta: 1.0,
+        gamma: if hapf { 1.0 } else { f64::NAN },
+        rho: 1.0,
+        u_max: 1.0,
+        samples: hapf.then_some(2000),
+        learning_rate: if method == Method::Online { 10.0 } else { f64::NAN },
+        start_index: start,
+        start_x: STARTS[start][0],
+        start_y: STARTS[start][1],
+        goal_x: GOAL[0],
+        goal_y: GOAL[1],
+        status: Status::Ok,
+        reason: String::new(),
+        reached: true,
+        cost,
+        cost_flown: if hapf { cost * 1.05 } else { f64::NAN },
+        cost_native: if hapf { cost * 3.0 / factor } else if method == Method::Optimal { cost * 0.998 } else { f64::NAN },
+        path_length: 6.0,
+        min_clearance: if hapf { 0.2 } else { f64::NAN },
+        final_distance: 0.005,
+        max_speed: if hapf { 0.9 + 0.2 * noise(start as u64, seed, 7) } else { f64::NAN },
+        sim_time: if hapf { 200.0 } else { f64::NAN },
+        iterations: 10,
+        train_s: if method == Method::Offline { 0.4 + 0.1 * seed as f64 } else { f64::NAN },
+        plan_s: if hapf { 0.01 * (1.0 + noise(seed, start as u64, 3)) } else { 0.5 + 0.1 * noise(seed, start as u64, 4) },
+    };
+    if method == Method::Online && grid == 15 && start == 3 && seed == 1 {
+        r.reached = false;
+        r.reason = "stalled at (3.2, -2.9) after 812 s".into();
+        r.final_distance = 4.4;
+    }
+    if method == Method::Offline && grid == 11 && start == 1 && seed == 2 {
+        r = r.failed("least squares: singular system");
+    }
+    r
+}
+
+/// A plausible path from a start to the goal through one bend, inside [-5, 5]².
+fn path(method: Method, start: usize) -> Vec<[f64; 3]> {
+    let s = STARTS[start];
+    let bend = [0.5 * (s[0] + GOAL[0]) + 0.3 * method as usize as f64, 0.5 * (s[1] + GOAL[1]) - 0.6];
+    let mut pts = Vec::new();
+    for (a, b) in [(s, bend), (bend, GOAL)] {
+        for k in 0..20 {
+            let t = k as f64 / 20.0;
+            pts.push([f64::NAN, a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+        }
+    }
+    pts.push([f64::NAN, GOAL[0], GOAL[1]]);
+    pts
+}
+
+fn result_for(rows: Vec<RunRow>, with_training: bool, increasing_v: bool) -> JobResult {
+    let job = rows[0].job.clone();
+    let trajectories = rows.iter().map(|r| Trajectory { method: r.method, start_index: r.start_index, points: path(r.method, r.start_index) }).collect();
+    let anytime = rows
+        .iter()
+        .filter(|r| r.method == Method::RrtStar)
+        .map(|r| Anytime {
+            start_index: r.start_index,
+            // Best cost falls from 2x to the row's final cost over 5000 iterations.
+            checkpoints: (0..=50u64)
+                .map(|k| {
+                    let best = if k < 3 { f64::INFINITY } else { r.cost * (1.0 + (50 - k) as f64 / 47.0) };
+                    (k * 100, 1e-3 + k as f64 * 0.01, best)
+                })
+                .collect(),
+            tree: (0..40).map(|k| {
+                let a = k as f64 * 0.3;
+                [[STARTS[r.start_index][0] * 0.9, STARTS[r.start_index][1] * 0.9], [3.0 * a.cos(), 3.0 * a.sin()]]
+            }).collect(),
+        })
+        .collect();
+    let training = if with_training {
+        (0..6)
+            .map(|i| TrainingIter {
+                iteration: i,
+                residual: 0.5 / (i + 1) as f64,
+                condition: 1e6,
+                mean_v: if increasing_v && i == 3 { 40.0 } else { 50.0 - 3.0 * i as f64 },
+                min_v: 0.0,
+                policy_change: 0.1 / (i + 1) as f64,
+                weight_norm: 10.0,
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let value = with_training.then(|| {
+        let (nx, ny) = (41, 41);
+        let mut value = Vec::new();
+        let mut velocity = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                let p = [-5.0 + 10.0 * i as f64 / 40.0, -5.0 + 10.0 * j as f64 / 40.0];
+                let free = thesis_workspace().is_free(p);
+                let d = [GOAL[0] - p[0], GOAL[1] - p[1]];
+                value.push(if free { d[0] * d[0] + d[1] * d[1] } else { f64::NAN });
+                velocity.push(if free { [0.2 * d[0], 0.2 * d[1]] } else { [f64::NAN; 2] });
+            }
+        }
+        ValueField { bbox: [-5.0, -5.0, 5.0, 5.0], nx, ny, value, velocity }
+    });
+    JobResult { job, rows, training, trajectories, anytime, value }
+}
+
+/// Writes a synthetic sweep folder; `reverse` writes runs.csv in reverse
+/// row order (as an unsorted merge might) to check order independence.
+fn make_dir(name: &str, reverse: bool) -> (PathBuf, Vec<RunRow>) {
+    let dir = std::env::temp_dir().join(format!("hapf-report-test-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    let mut all = Vec::new();
+    let mut results = Vec::new();
+    for &seed in &SEEDS {
+        for grid in [11, 15] {
+            let rows: Vec<RunRow> = [Method::Harmonic, Method::Offline, Method::Online]
+                .into_iter()
+                .flat_map(|m| (0..4).map(move |s| row(m, grid, seed, s)))
+                .collect();
+            results.push(result_for(rows, true, grid == 15 && seed == 2));
+        }
+        results.push(result_for((0..4).map(|s| row(Method::RrtStar, 0, seed, s)).collect(), false, false));
+    }
+    results.push(result_for((0..4).map(|s| row(Method::Optimal, 0, 0, s)).collect(), false, false));
+    for r in &results {
+        write_side_files(&dir, r).unwrap();
+        all.extend(r.rows.iter().cloned());
+    }
+    let bytes = runs_csv_bytes(&all).unwrap();
+    let text = String::from_utf8(bytes).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    if reverse {
+        lines[1..].reverse();
+    }
+    write_atomic(&dir.join("runs.csv"), (lines.join("\n") + "\n").as_bytes()).unwrap();
+    write_atomic(&dir.join("workspace.toml"), toml::to_string(&thesis_workspace()).unwrap().as_bytes()).unwrap();
+    write_atomic(&dir.join("sweep.toml"), b"name = \"synthetic\"\n").unwrap();
+    (dir, all)
+}
+
+/// runs.csv as records keyed by column name, read with the csv crate alone.
+fn read_raw(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let mut rdr = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = rdr.headers().unwrap().iter().map(str::to_string).collect();
+    rdr.records().map(|r| header.iter().cloned().zip(r.unwrap().iter().map(str::to_string)).collect()).collect()
+}
+
+fn num(s: &str) -> f64 {
+    if s.is_empty() { f64::NAN } else { s.parse().unwrap() }
+}
+
+fn med(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 { f64::NAN } else if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+fn ok_row(r: &BTreeMap<String, String>) -> bool {
+    r["status"] == "ok" && r["reached"] == "1" && num(&r["cost"]).is_finite()
+}
+
+/// |shown - x| is within half a unit in the 4th significant digit.
+fn shown_with_4_digits(shown: f64, x: f64) -> bool {
+    let unit = 10f64.powf(x.abs().log10().floor() - 3.0);
+    (shown - x).abs() <= 0.5 * unit * (1.0 + 1e-9)
+}
+
+#[test]
+fn summary_csv_agrees_with_an_independent_recomputation_from_runs_csv() {
+    let (dir, _) = make_dir("summary", false);
+    write_reports(&dir).unwrap();
+    let runs = read_raw(&dir.join("runs.csv"));
+    let summary = read_raw(&dir.join("summary.csv"));
+    let mut groups: BTreeMap<(String, String, String), Vec<&BTreeMap<String, String>>> = BTreeMap::new();
+    for r in &runs {
+        groups.entry((r["config"].clone(), r["start_index"].clone(), r["method"].clone())).or_default().push(r);
+    }
+    assert_eq!(summary.len(), groups.len(), "one summary line per (config, start, method)");
+    for s in &summary {
+        let g = &groups[&(s["config"].clone(), s["start_index"].clone(), s["method"].clone())];
+        let costs: Vec<f64> = g.iter().filter(|r| ok_row(r)).map(|r| num(&r["cost"])).collect();
+        assert_eq!(num(&s["n"]) as usize, g.len());
+        assert_eq!(num(&s["n_success"]) as usize, costs.len());
+        let mean = costs.iter().sum::<f64>() / costs.len() as f64;
+        let sd = (costs.iter().map(|c| (c - mean).powi(2)).sum::<f64>() / (costs.len() as f64 - 1.0)).sqrt();
+        assert!((num(&s["cost_mean"]) - mean).abs() <= 1e-12 * mean, "{s:?}");
+        assert_eq!(num(&s["cost_median"]), med(costs.clone()));
+        if costs.len() > 1 {
+            assert!((num(&s["cost_sd"]) - sd).abs() <= 1e-9 * sd.max(1e-12), "{s:?}");
+        }
+        let (lo, hi) = (num(&s["cost_ci_lo"]), num(&s["cost_ci_hi"]));
+        let (cmin, cmax) = costs.iter().fold((f64::MAX, f64::MIN), |(a, b), c| (a.min(*c), b.max(*c)));
+        assert!(lo <= mean && mean <= hi && lo >= cmin && hi <= cmax, "{s:?}");
+        let plan = med(g.iter().map(|r| num(&r["plan_s"])).filter(|x| x.is_finite()).collect());
+        assert_eq!(num(&s["plan_s_median"]), plan);
+        let opt = runs
+            .iter()
+            .find(|r| r["method"] == "optimal" && r["start_index"] == s["start_index"])
+            .map(|r| num(&r["cost"]))
+            .unwrap();
+        assert_eq!(num(&s["optimal_cost"]), opt);
+        assert!((num(&s["optimality_gap"]) - (med(costs) / opt - 1.0)).abs() < 1e-12);
+    }
+    let _ = fs::remove_dir_all(&dir);
+}
+
+/// The cells of the first Table 5.1 table under `### config`.
+fn table_after(report: &str, section: &str, config: &str) -> Vec<Vec<String>> {
+    let sec = report.find(section).expect("section");
+    let at = sec + report[sec..].find(&format!("### {config}\n")).expect("config heading");
+    report[at..]
+        .lines()
+        .skip_while(|l| !l.starts_with('|'))
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.trim_matches('|').split('|').map(|c| c.trim().to_string()).collect())
+        .collect()
+}
+
+#[test]
+fn report_numbers_match_runs_csv() {
+    let (dir, _) = make_dir("numbers", false);
+    write_reports(&dir).unwrap();
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    let runs = read_raw(&dir.join("runs.csv"));
+    assert!(report.contains("ranked by `cost`"), "the ranking column is stated");
+    for grid in [11, 15] {
+        let config = hapf_config(grid);
+        let t = table_after(&report, "## Results in the layout of thesis Table 5.1", &config);
+        let header = &t[0];
+        assert_eq!(&header[..3], &["#", "Start [m]", "Goal [m]"]);
+        for line in &t[2..] {
+            let start = line[0].parse::<usize>().unwrap() - 1;
+            for (col, head) in header.iter().enumerate().skip(3) {
+                let Some(method) = head.strip_prefix("cost ") else { continue };
+                let cfg = if method == "rrt_star" || method == "optimal" { "b1_r1_u1".to_string() } else { config.clone() };
+                let costs: Vec<f64> = runs
+                    .iter()
+                    .filter(|r| r["config"] == cfg && r["method"] == method && r["start_index"] == start.to_string() && ok_row(r))
+                    .map(|r| num(&r["cost"]))
+                    .collect();
+                let cell = &line[col];
+                let shown: f64 = cell.split(' ').next().unwrap().parse().unwrap();
+                assert!(shown_with_4_digits(shown, med(costs.clone())), "{config} {method} start {start}: {cell}");
+                let n = runs.iter().filter(|r| r["config"] == cfg && r["method"] == method && r["start_index"] == start.to_string()).count();
+                assert_eq!(cell.contains('('), costs.len() < n, "{cell}: (k/n) shown exactly when a seed failed");
+            }
+        }
+    }
+    // The stall and the failure are listed with their reasons.
+    assert!(report.contains("stalled at (3.2, -2.9) after 812 s"));
+    assert!(report.contains("least squares: singular system"));
+    // Lemma 4 is measured on the training files: one of six runs rose.
+    assert!(report.contains("non-increasing at every step in 5 of 6 training runs"), "{report}");
+    // Paired statistics: pairs where both reached, pooled over starts.
+    let pairs_online_15 = runs
+        .iter()
+        .filter(|r| r["config"] == hapf_config(15) && r["method"] == "online" && ok_row(r))
+        .filter(|h| runs.iter().any(|r| r["method"] == "rrt_star" && r["seed"] == h["seed"] && r["start_index"] == h["start_index"] && ok_row(r)))
+        .count();
+    let stats = table_after(&report, "## Paired statistics against RRT*", &hapf_config(15));
+    let online = stats.iter().find(|l| l[0] == "online").unwrap();
+    assert_eq!(online[1], pairs_online_15.to_string());
+    // Every synthetic HAPF cost exceeds RRT*'s: a significant loss, said plainly.
+    assert!(report.contains("does not reproduce here"), "{report}");
+    assert!(report.contains("## Sweep") && report.contains("#### grid"));
+    let _ = fs::remove_dir_all(&dir);
+}
+
+fn points_of(attr: &str) -> Vec<(f64, f64)> {
+    attr.split_whitespace()
+        .filter_map(|p| p.split_once(','))
+        .map(|(x, y)| (x.parse().unwrap(), y.parse().unwrap()))
+        .collect()
+}
+
+fn in_legend(n: roxmltree::Node) -> bool {
+    n.ancestors().any(|a| a.attribute("class") == Some("legend"))
+}
+
+#[test]
+fn every_plot_is_valid_svg_and_paths_lie_inside_the_drawn_workspace() {
+    let (dir, _) = make_dir("plots", false);
+    write_reports(&dir).unwrap();
+    let plots: Vec<PathBuf> = fs::read_dir(dir.join("plots")).unwrap().map(|e| e.unwrap().path()).collect();
+    let names: Vec<String> = plots.iter().map(|p| p.file_name().unwrap().to_string_lossy().to_string()).collect();
+    for want in [
+        format!("trajectories_{}.svg", hapf_config(15)),
+        format!("value_{}.svg", hapf_config(15)),
+        "rrt_tree_b1_r1_u1_0.svg".to_string(),
+        format!("anytime_{}_3.svg", hapf_config(11)),
+        "sweep_grid.svg".to_string(),
+    ] {
+        assert!(names.contains(&want), "{want} missing from {names:?}");
+    }
+    let colors: Vec<String> = Method::ALL
+        .iter()
+        .map(|m| {
+            let c = hapf_coordinator::plots::method_color(*m);
+            format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+        })
+        .collect();
+    let free = {
+        let c = hapf_coordinator::plots::FREE_SPACE;
+        format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+    };
+    for p in &plots {
+        let text = fs::read_to_string(p).unwrap();
+        let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert_eq!(doc.root_element().tag_name().name(), "svg");
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        let texts: Vec<String> = doc.descendants().filter(|n| n.has_tag_name("text")).filter_map(|n| n.text().map(str::to_string)).collect();
+        assert!(!texts.is_empty(), "{name}: labels are <text> elements");
+        let is_ws = ["trajectories_", "value_", "rrt_tree_"].iter().any(|k| name.starts_with(k));
+        if !is_ws {
+            continue;
+        }
+        assert!(texts.iter().any(|t| t == "x [m]") && texts.iter().any(|t| t == "y [m]"), "{name}: axes in metres");
+        let ws = doc
+            .descendants()
+            .find(|n| n.has_tag_name("polygon") && n.attribute("fill") == Some(free.as_str()))
+            .expect("free space polygon");
+        let wp = points_of(ws.attribute("points").unwrap());
+        let (x0, x1) = wp.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+        let (y0, y1) = wp.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+        assert!(((x1 - x0) - (y1 - y0)).abs() <= 2.0, "{name}: a square workspace is drawn square ({x0}..{x1} x {y0}..{y1})");
+        let mut checked = 0;
+        for n in doc.descendants().filter(|n| !in_legend(*n)) {
+            let stroke = n.attribute("stroke").or(n.attribute("fill")).unwrap_or("");
+            if !colors.iter().any(|c| c == stroke) {
+                continue;
+            }
+            let pts = match n.tag_name().name() {
+                "polyline" => points_of(n.attribute("points").unwrap()),
+                "circle" => vec![(num(n.attribute("cx").unwrap()), num(n.attribute("cy").unwrap()))],
+                _ => continue,
+            };
+            for (x, y) in pts {
+                checked += 1;
+                assert!(x >= x0 - 1.0 && x <= x1 + 1.0 && y >= y0 - 1.0 && y <= y1 + 1.0, "{name}: ({x}, {y}) outside the workspace");
+            }
+        }
+        if name.starts_with("trajectories_") || name.starts_with("rrt_tree_") {
+            assert!(checked > 40, "{name}: only {checked} path points found");
+        }
+    }
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn report_does_not_depend_on_row_order_so_merge_matches_unsharded() {
+    let (a, _) = make_dir("order-a", false);
+    let (b, _) = make_dir("order-b", true);
+    write_reports(&a).unwrap();
+    write_reports(&b).unwrap();
+    for f in ["summary.csv", "report.md", "plots/sweep_grid.svg", &format!("plots/trajectories_{}.svg", hapf_config(15))] {
+        assert!(fs::read(a.join(f)).unwrap() == fs::read(b.join(f)).unwrap(), "{f} differs");
+    }
+    // Rewriting is idempotent.
+    let first = fs::read(a.join("report.md")).unwrap();
+    write_reports(&a).unwrap();
+    assert!(first == fs::read(a.join("report.md")).unwrap(), "report.md changed on rewrite");
+    let _ = fs::remove_dir_all(&a);
+    let _ = fs::remove_dir_all(&b);
+}

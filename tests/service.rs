@@ -1,0 +1,377 @@
+//! The sweep service end to end, with the real binaries (issue 5):
+//! `run` against `plan`, kill -9 of workers and of the coordinator,
+//! resume, concurrent sweeps, shards and merge, garbage on the wire,
+//! timeouts and a job that crashes its worker every time.
+//!
+//! Test hooks of the worker (documented in `hapf_worker::job_loop`):
+//! `HAPF_TEST_JOB_DELAY_MS` makes every job slow enough to be killed
+//! mid-flight, `HAPF_TEST_CRASH_JOB=<id>` makes a worker abort on that job,
+//! and `worker --garbage N` sends N malformed requests.
+//!
+//! Comparisons drop the timing columns (train_s, plan_s), which differ
+//! between any two runs.
+
+use std::collections::BTreeSet;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+const COORDINATOR: &str = env!("CARGO_BIN_EXE_coordinator");
+const WORKER: &str = env!("CARGO_BIN_EXE_worker");
+
+const WORKSPACE: &str = r#"name = "service-square"
+[boundary]
+polygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]
+[[obstacle]]
+disk = { center = [-2.0, 0.5], radius = 1.0 }
+[[obstacle]]
+disk = { center = [0.5, 2.5], radius = 0.8 }
+[[obstacle]]
+disk = { center = [2.5, -1.5], radius = 1.0 }
+"#;
+
+/// 2 optimal jobs (one per β) + 2·5 rrt_star jobs (per β and seed) = 12 jobs of 2 starts.
+fn sweep_text(service: &str) -> String {
+    format!(
+        r#"name = "service-test"
+workspace = "workspace.toml"
+goal = [1.0, 1.0]
+starts = [[-4.0, 0.0], [4.0, -4.0]]
+methods = ["rrt_star", "optimal"]
+seeds = [0, 1, 2, 3, 4]
+[cost]
+beta = [1.0, 2.0]
+rho = [1.0]
+u_max = [1.0]
+[rrt_star]
+iterations = 400
+[optimal]
+resolution = 0.1
+{service}
+"#
+    )
+}
+
+const JOBS: usize = 12;
+
+/// A fresh scratch folder holding the sweep and its workspace.
+fn fixture(name: &str, service: &str) -> (PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("hapf-service-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    fs::write(dir.join("workspace.toml"), WORKSPACE).unwrap();
+    let sweep = dir.join("sweep.toml");
+    fs::write(&sweep, sweep_text(service)).unwrap();
+    (dir, sweep)
+}
+
+fn coordinator(args: &[&str]) -> Command {
+    let mut c = Command::new(COORDINATOR);
+    c.args(args).env("HAPF_WORKER", WORKER).env_remove("HAPF_TEST_JOB_DELAY_MS").env_remove("HAPF_TEST_CRASH_JOB");
+    c
+}
+
+fn run_ok(c: &mut Command) -> Output {
+    let out = c.output().expect("coordinator starts");
+    assert!(
+        out.status.success(),
+        "coordinator failed ({:?}):\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// runs.csv without the timing columns, as records.
+fn rows_without_timing(dir: &Path) -> Vec<Vec<String>> {
+    let mut rdr = csv::Reader::from_path(dir.join("runs.csv")).expect("runs.csv exists");
+    let header = rdr.headers().unwrap().clone();
+    let keep: Vec<usize> = header.iter().enumerate().filter(|(_, h)| *h != "train_s" && *h != "plan_s").map(|(i, _)| i).collect();
+    let mut out = vec![keep.iter().map(|&i| header[i].to_string()).collect()];
+    for rec in rdr.records() {
+        let rec = rec.expect("a whole record");
+        out.push(keep.iter().map(|&i| rec[i].to_string()).collect());
+    }
+    out
+}
+
+fn column(rows: &[Vec<String>], name: &str) -> Vec<String> {
+    let i = rows[0].iter().position(|h| h == name).unwrap();
+    rows[1..].iter().map(|r| r[i].clone()).collect()
+}
+
+/// The undisturbed reference: `plan` on the default sweep.
+fn reference() -> &'static Vec<Vec<String>> {
+    static REF: OnceLock<Vec<Vec<String>>> = OnceLock::new();
+    REF.get_or_init(|| {
+        let (dir, sweep) = fixture("reference", "");
+        let out = dir.join("plan");
+        run_ok(&mut coordinator(&["plan", p(&sweep), "--out", p(&out)]));
+        let rows = rows_without_timing(&out);
+        assert_eq!(rows.len() - 1, JOBS * 2, "one row per (job, start)");
+        let jobs: BTreeSet<String> = column(&rows, "job").into_iter().collect();
+        assert_eq!(jobs.len(), JOBS);
+        rows
+    })
+}
+
+fn assert_same_as_reference(dir: &Path, what: &str) {
+    let got = rows_without_timing(dir);
+    let want = reference();
+    assert_eq!(got.len(), want.len(), "{what}: row count");
+    for (k, (g, w)) in got.iter().zip(want.iter()).enumerate() {
+        assert_eq!(g, w, "{what}: row {k} differs from plan's");
+    }
+}
+
+/// Process ids of the live `worker` children of `parent`.
+fn worker_children(parent: u32) -> Vec<u32> {
+    let mut out = Vec::new();
+    for e in fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else { continue };
+        let Ok(stat) = fs::read_to_string(format!("/proc/{pid}/stat")) else { continue };
+        // pid (comm) state ppid ...
+        let Some(close) = stat.rfind(')') else { continue };
+        let comm = &stat[stat.find('(').unwrap_or(0) + 1..close];
+        let rest: Vec<&str> = stat[close + 1..].split_whitespace().collect();
+        if comm == "worker" && rest.get(1).and_then(|s| s.parse::<u32>().ok()) == Some(parent) && rest[0] != "Z" {
+            out.push(pid);
+        }
+    }
+    out
+}
+
+/// Whether a process is still running (a zombie is not).
+fn running(pid: u32) -> bool {
+    match fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => stat.rfind(')').map(|c| stat[c + 1..].split_whitespace().next() != Some("Z")).unwrap_or(false),
+        Err(_) => false,
+    }
+}
+
+fn kill9(pid: u32) {
+    let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
+}
+
+fn spawn_run(sweep: &Path, out: &Path, extra: &[&str], delay_ms: u64) -> Child {
+    let mut args = vec!["run", p(sweep), "--out", p(out), "--workers", "2"];
+    args.extend_from_slice(extra);
+    let mut c = coordinator(&args);
+    c.env("HAPF_TEST_JOB_DELAY_MS", delay_ms.to_string()).stdout(Stdio::null()).stderr(Stdio::piped());
+    c.spawn().expect("coordinator starts")
+}
+
+fn wait_ok(child: Child) -> String {
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(out.status.success(), "coordinator failed ({:?}):\n{err}", out.status);
+    err
+}
+
+/// Rows journalled so far (lines of runs.csv after the header).
+fn journalled(out: &Path) -> usize {
+    fs::read_to_string(out.join("runs.csv")).map_or(0, |t| t.lines().count().saturating_sub(1))
+}
+
+/// Waits until `cond` holds (up to 60 s).
+fn wait_for(mut cond: impl FnMut() -> bool, what: &str) {
+    let t = Instant::now();
+    while !cond() {
+        assert!(t.elapsed() < Duration::from_secs(60), "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn summary_count(stderr: &str, what: &str) -> u64 {
+    let line = stderr.lines().rev().find(|l| l.starts_with("hapf run:") && l.contains(what)).unwrap_or_else(|| panic!("no summary in:\n{stderr}"));
+    let before = &line[..line.find(what).unwrap()];
+    before.trim_end().rsplit([' ', ',', ';', '(']).next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn run_with_two_workers_matches_plan() {
+    let (dir, sweep) = fixture("matches-plan", "");
+    let out = dir.join("run");
+    run_ok(&mut coordinator(&["run", p(&sweep), "--out", p(&out), "--workers", "2"]));
+    assert_same_as_reference(&out, "run --workers 2");
+    assert!(out.join("sweep.toml").is_file() && out.join("workspace.toml").is_file());
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn killing_workers_mid_job_loses_and_duplicates_nothing() {
+    let (dir, sweep) = fixture("kill-workers", "[service]\nretries = 50\n");
+    let out = dir.join("run");
+    let child = spawn_run(&sweep, &out, &[], 250);
+    let coord = child.id();
+    let mut killed = Vec::new();
+    // Kill a worker 6 times, at different moments of its job (the delay is 250 ms).
+    for k in 0..6u64 {
+        wait_for(|| worker_children(coord).len() == 2 || journalled(&out) >= JOBS * 2, "two workers");
+        let ws = worker_children(coord);
+        let Some(&victim) = ws.get((k % 2) as usize).or(ws.first()) else { break };
+        std::thread::sleep(Duration::from_millis(40 + 37 * k));
+        kill9(victim);
+        killed.push(victim);
+    }
+    let err = wait_ok(child);
+    assert!(killed.len() >= 5, "killed only {} workers", killed.len());
+    assert!(summary_count(&err, "worker deaths") >= 5, "deaths not counted:\n{err}");
+    assert_same_as_reference(&out, "run with killed workers");
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn killing_the_coordinator_then_resuming_gives_the_same_file() {
+    let (dir, sweep) = fixture("kill-coordinator", "");
+    let out = dir.join("run");
+    let mut child = spawn_run(&sweep, &out, &[], 200);
+    let coord = child.id();
+    wait_for(|| journalled(&out) >= 6, "some journalled rows");
+    let workers = worker_children(coord);
+    assert!(!workers.is_empty(), "the coordinator has workers");
+    kill9(coord);
+    let _ = child.wait();
+    wait_for(|| workers.iter().all(|&w| !running(w)), "the orphaned workers to exit");
+    assert!(journalled(&out) < JOBS * 2, "the sweep was interrupted");
+
+    // Without --resume the folder is refused and left as it is.
+    let before = fs::read(out.join("runs.csv")).unwrap();
+    let refused = coordinator(&["run", p(&sweep), "--out", p(&out), "--workers", "2"]).output().unwrap();
+    assert_eq!(refused.status.code(), Some(2), "{}", String::from_utf8_lossy(&refused.stderr));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--resume"));
+    assert_eq!(fs::read(out.join("runs.csv")).unwrap(), before);
+
+    let err = wait_ok(spawn_run(&sweep, &out, &["--resume"], 0));
+    assert!(summary_count(&err, "resumed") >= 3, "resume ran everything again:\n{err}");
+    assert_same_as_reference(&out, "run, kill -9, run --resume");
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn two_concurrent_sweeps_do_not_interfere() {
+    let (dir, sweep) = fixture("concurrent", "");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let ca = spawn_run(&sweep, &a, &[], 60);
+    let cb = spawn_run(&sweep, &b, &[], 60);
+    wait_ok(ca);
+    wait_ok(cb);
+    assert_same_as_reference(&a, "concurrent sweep a");
+    assert_same_as_reference(&b, "concurrent sweep b");
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn two_shards_merged_equal_the_unsharded_run() {
+    let (dir, sweep) = fixture("shards", "");
+    let (s0, s1, merged) = (dir.join("s0"), dir.join("s1"), dir.join("merged"));
+    run_ok(&mut coordinator(&["run", p(&sweep), "--out", p(&s0), "--workers", "2", "--shard", "0/2"]));
+    run_ok(&mut coordinator(&["run", p(&sweep), "--out", p(&s1), "--workers", "2", "--shard", "1/2"]));
+    let (n0, n1) = (journalled(&s0), journalled(&s1));
+    assert!(n0 > 0 && n1 > 0 && n0 + n1 == JOBS * 2, "shards split {n0} + {n1}");
+
+    // Incomplete and overlapping sets are refused, with nothing written.
+    for bad in [vec![p(&s0)], vec![p(&s0), p(&s0)]] {
+        let mut args = vec!["merge"];
+        args.extend(bad.iter().copied());
+        let bad_out = dir.join("bad");
+        args.extend(["--out", p(&bad_out)]);
+        let r = coordinator(&args).output().unwrap();
+        assert_eq!(r.status.code(), Some(2), "{:?}: {}", bad, String::from_utf8_lossy(&r.stderr));
+        assert!(!bad_out.join("runs.csv").exists());
+    }
+    run_ok(&mut coordinator(&["merge", p(&s0), p(&s1), "--out", p(&merged)]));
+    assert_same_as_reference(&merged, "merge of 0/2 and 1/2");
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_shard_specs_are_input_errors() {
+    let (dir, sweep) = fixture("bad-shard", "");
+    for spec in ["3/2", "0/0", "x"] {
+        let out = dir.join(format!("o{}", spec.replace('/', "_")));
+        let r = coordinator(&["run", p(&sweep), "--out", p(&out), "--shard", spec]).output().unwrap();
+        assert_eq!(r.status.code(), Some(2), "--shard {spec}: {}", String::from_utf8_lossy(&r.stderr));
+        assert!(!out.join("runs.csv").exists());
+    }
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn garbage_on_the_service_does_not_crash_the_coordinator() {
+    let (dir, sweep) = fixture("garbage", "");
+    let out = dir.join("run");
+    let child = spawn_run(&sweep, &out, &[], 150);
+    let coord = child.id();
+    wait_for(|| !worker_children(coord).is_empty(), "a worker");
+    let w = worker_children(coord)[0];
+    let cmdline = fs::read(format!("/proc/{w}/cmdline")).unwrap();
+    let args: Vec<String> = cmdline.split(|b| *b == 0).map(|s| String::from_utf8_lossy(s).to_string()).collect();
+    let arg = |flag: &str| args[args.iter().position(|a| a == flag).unwrap() + 1].clone();
+    let sent = 60;
+    let g = Command::new(WORKER)
+        .args(["--prefix", &arg("--prefix"), "--service", &arg("--service"), "--worker-id", "999999", "--garbage", &sent.to_string()])
+        .output()
+        .unwrap();
+    assert!(g.status.success(), "garbage sender: {}", String::from_utf8_lossy(&g.stderr));
+    let answered: usize = String::from_utf8_lossy(&g.stdout).trim().parse().unwrap();
+    assert!(answered > 0, "the coordinator answered none of the garbage");
+    let err = wait_ok(child);
+    assert!(summary_count(&err, "bad messages") >= answered as u64, "bad messages not counted:\n{err}");
+    assert_same_as_reference(&out, "run under garbage");
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_job_past_its_time_limit_becomes_timeout_rows() {
+    let (dir, sweep) = fixture("timeout", "[service]\njob_timeout_s = 0.3\nretries = 1\n");
+    let out = dir.join("run");
+    let err = wait_ok(spawn_run(&sweep, &out, &[], 5000));
+    let rows = rows_without_timing(&out);
+    assert_eq!(rows.len() - 1, JOBS * 2);
+    assert!(column(&rows, "status").iter().all(|s| s == "timeout"), "{:?}", column(&rows, "status"));
+    assert!(column(&rows, "reason").iter().all(|r| r.contains("0.3 s") && r.contains("2 attempts")));
+    assert_eq!(summary_count(&err, "retries"), JOBS as u64, "one retry per job:\n{err}");
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_job_that_crashes_its_worker_every_time_becomes_failed_rows() {
+    let (dir, sweep) = fixture("crash-loop", "[service]\nretries = 2\n");
+    let out = dir.join("run");
+    let victim = column(reference(), "job")[0].clone();
+    let mut c = coordinator(&["run", p(&sweep), "--out", p(&out), "--workers", "2"]);
+    c.env("HAPF_TEST_CRASH_JOB", &victim);
+    let err = String::from_utf8_lossy(&run_ok(&mut c).stderr).to_string();
+    let rows = rows_without_timing(&out);
+    let (jobs, status, reason) = (column(&rows, "job"), column(&rows, "status"), column(&rows, "reason"));
+    let want = column(reference(), "status");
+    for k in 0..jobs.len() {
+        if jobs[k] == victim {
+            assert_eq!(status[k], "failed");
+            assert!(reason[k].contains("worker died") && reason[k].contains("3 attempts"), "{}", reason[k]);
+        } else {
+            assert_eq!(status[k], want[k], "the rest of the sweep is unaffected");
+        }
+    }
+    assert_eq!(summary_count(&err, "worker deaths"), 3, "{err}");
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn tmp_library_smoke() {
+    std::env::set_var("HAPF_WORKER", WORKER);
+    let (dir, sweep) = fixture("lib-smoke", "");
+    let out = dir.join("run");
+    let mut o = hapf_coordinator::service::RunOptions::new(&sweep, &out);
+    o.workers = Some(2);
+    let s = hapf_coordinator::service::run(&o).unwrap();
+    eprintln!("{s}");
+    assert_eq!(s.jobs, JOBS);
+}

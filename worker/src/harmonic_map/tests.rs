@@ -1,0 +1,238 @@
+//! Unit tests of the harmonic map. The workspace-file tests (finite
+//! differences on grids, boundary values, probe) are in tests/harmonic_map.rs.
+
+use super::*;
+
+fn disk(x: f64, y: f64, r: f64) -> Obstacle {
+    Obstacle::Disk { center: [x, y], radius: r }
+}
+
+/// reference/thesis_scenario.md: the 10 m square and its three disks.
+fn thesis_square() -> Workspace {
+    Workspace::new(
+        "thesis-square".into(),
+        vec![[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]],
+        vec![disk(-2.0, 0.5, 1.0), disk(0.5, 2.5, 0.8), disk(2.5, -1.5, 1.0)],
+        "test",
+    )
+    .unwrap()
+}
+
+/// An L-shaped room with a polygon and a disk obstacle.
+fn l_room() -> Workspace {
+    Workspace::new(
+        "l-room".into(),
+        vec![[0.0, 0.0], [6.0, 0.0], [6.0, 3.0], [3.0, 3.0], [3.0, 6.0], [0.0, 6.0]],
+        vec![Obstacle::Polygon { vertices: vec![[4.0, 1.0], [5.0, 1.0], [4.5, 2.0]] }, disk(1.5, 4.5, 0.6)],
+        "test",
+    )
+    .unwrap()
+}
+
+fn params(n: usize) -> MapParams {
+    MapParams { boundary_panels: n }
+}
+
+/// Grid points of the bounding box with clearance at least `min_clear`.
+fn interior_grid(ws: &Workspace, side: usize, min_clear: f64) -> Vec<Vector2<f64>> {
+    let [x0, y0, x1, y1] = ws.bbox();
+    let mut pts = Vec::new();
+    for iy in 0..side {
+        for ix in 0..side {
+            let p = [x0 + (x1 - x0) * (ix as f64 + 0.5) / side as f64, y0 + (y1 - y0) * (iy as f64 + 0.5) / side as f64];
+            if ws.clearance(p) >= min_clear {
+                pts.push(Vector2::new(p[0], p[1]));
+            }
+        }
+    }
+    pts
+}
+
+/// Applies p -> λ p + t to every part of a workspace.
+fn similar(ws: &Workspace, lambda: f64, t: [f64; 2]) -> Workspace {
+    let f = |p: [f64; 2]| [lambda * p[0] + t[0], lambda * p[1] + t[1]];
+    let obstacles = ws
+        .obstacles
+        .iter()
+        .map(|o| match o {
+            Obstacle::Disk { center, radius } => Obstacle::Disk { center: f(*center), radius: lambda * radius },
+            Obstacle::Polygon { vertices } => Obstacle::Polygon { vertices: vertices.iter().map(|&p| f(p)).collect() },
+        })
+        .collect();
+    Workspace::new(ws.name.clone(), ws.boundary.iter().map(|&p| f(p)).collect(), obstacles, "test").unwrap()
+}
+
+#[test]
+fn treecode_agrees_with_the_direct_sum() {
+    for ws in [thesis_square(), l_room()] {
+        let map = HarmonicMap::build(&ws, &params(DEFAULT_BOUNDARY_PANELS)).unwrap();
+        // Interior points, and points within one panel length of the walls.
+        let mut pts = interior_grid(&ws, 37, map.panel_length());
+        pts.extend(interior_grid(&ws, 101, 1e-3).into_iter().filter(|p| ws.clearance([p.x, p.y]) < 3.0 * map.panel_length()));
+        let mut worst = (0.0f64, 0.0f64);
+        for p in pts {
+            let (q, j) = map.eval(p);
+            let (qd, jd) = map.eval_direct(p);
+            let eq = (q - qd).amax();
+            let ej = (j - jd).amax() / jd.amax().max(1.0);
+            worst = (worst.0.max(eq), worst.1.max(ej));
+            assert!(eq <= 1e-9 && ej <= 1e-9, "{}: p={p:?}: |Δq|={eq:.2e} |ΔJ|/|J|={ej:.2e}", ws.name);
+        }
+        eprintln!("{}: treecode vs direct: max |Δq| {:.2e}, max |ΔJ|/max(1,|J|) {:.2e}", ws.name, worst.0, worst.1);
+    }
+}
+
+#[test]
+fn collocation_equations_hold_at_panel_midpoints() {
+    let ws = l_room();
+    let map = HarmonicMap::build(&ws, &params(400)).unwrap();
+    let pn = &map.panels;
+    let s = map.frame.scale;
+    let world = |c: [f64; 2]| Vector2::new(c[0] / s + map.frame.centre[0], c[1] / s + map.frame.centre[1]);
+    let outer = pn.loops[0].clone();
+    let perimeter: f64 = pn.len[outer.clone()].iter().sum();
+    let mut arc = 0.0;
+    for l in outer {
+        let theta = 2.0 * std::f64::consts::PI * (arc + 0.5 * pn.len[l]) / perimeter;
+        let q = map.eval_direct(world(pn.midpoint(l))).0;
+        assert!((q - Vector2::new(theta.cos(), theta.sin())).norm() < 1e-9, "outer panel {l}: {q:?}");
+        arc += pn.len[l];
+    }
+    for (k, r) in pn.loops.iter().enumerate().skip(1) {
+        for l in r.clone() {
+            let q = map.eval_direct(world(pn.midpoint(l))).0;
+            assert!((q - map.punctures()[k - 1]).norm() < 1e-9);
+        }
+        // Zero flux, length-weighted: Σ L_j σ_j = 0 for both components.
+        for c in 0..2 {
+            let flux: f64 = r.clone().map(|j| pn.len[j] * map.sigma[c][j]).sum();
+            let scale: f64 = r.clone().map(|j| (pn.len[j] * map.sigma[c][j]).abs()).sum();
+            assert!(flux.abs() <= 1e-12 * scale.max(1e-300), "obstacle {}: flux {flux}", k - 1);
+        }
+    }
+}
+
+#[test]
+fn map_is_invariant_under_translation_and_scaling() {
+    let ws = thesis_square();
+    let map = HarmonicMap::build(&ws, &params(400)).unwrap();
+    // λ = 0.169494 makes the world square's side 1.69494, where the
+    // unnormalised log kernel is singular (DESIGN.md section 2, "Scale").
+    for (lambda, t) in [(0.169494, [3.0, -7.0]), (37.5, [-100.0, 250.0])] {
+        let other = HarmonicMap::build(&similar(&ws, lambda, t), &params(400)).unwrap();
+        for (a, b) in map.punctures().iter().zip(other.punctures()) {
+            assert!((a - b).norm() < 1e-9, "λ={lambda}: punctures {a:?} vs {b:?}");
+        }
+        assert!((other.panel_length() / map.panel_length() - lambda).abs() < 1e-9 * lambda);
+        for p in interior_grid(&ws, 9, 0.3) {
+            let tp = Vector2::new(lambda * p.x + t[0], lambda * p.y + t[1]);
+            let (q, j) = map.eval(p);
+            let (q2, j2) = other.eval(tp);
+            assert!((q - q2).norm() < 1e-9, "λ={lambda}, p={p:?}: q {q:?} vs {q2:?}");
+            assert!((j - j2 * lambda).norm() < 1e-8 * j.norm(), "λ={lambda}, p={p:?}: J {j} vs λ·{j2}");
+        }
+    }
+}
+
+#[test]
+fn condition_number_stays_moderate_across_world_scales() {
+    // Normalisation makes the system independent of the world's size, so
+    // the degenerate side 1.69494 of the raw kernel is harmless.
+    let ws = thesis_square();
+    for lambda in [0.169494, 0.17, 1.0, 1e3] {
+        let map = HarmonicMap::build(&similar(&ws, lambda, [0.0, 0.0]), &params(200)).unwrap();
+        let c = map.condition_estimate();
+        assert!(c.is_finite() && c > 1.0 && c < 1e6, "λ={lambda}: κ₁ ≈ {c:e}");
+    }
+}
+
+#[test]
+fn condition_estimator_matches_the_exact_norm_on_a_small_matrix() {
+    let a = DMatrix::<f64>::from_fn(7, 7, |i, j| 1.0 / (1.0 + (i + 2 * j) as f64) + if i == j { 0.3 } else { 0.0 });
+    let lu = a.clone().lu();
+    let inv = a.clone().try_inverse().unwrap();
+    let norm1 = |m: &DMatrix<f64>| (0..m.ncols()).map(|j| m.column(j).abs().sum()).fold(0.0, f64::max);
+    let exact = norm1(&a) * norm1(&inv);
+    let est = condition_1norm(&a, &lu);
+    // Hager's estimate is a lower bound, exact in most small cases.
+    assert!(est <= exact * (1.0 + 1e-12) && est >= 0.3 * exact, "estimate {est} vs exact {exact}");
+}
+
+#[test]
+fn jacobian_matches_finite_differences_near_obstacles() {
+    // The grid tests in tests/ cover the whole workspace; this one probes
+    // the ring 3 to 5 panel lengths from each obstacle, where the treecode
+    // opens most nodes and the map bends most.
+    let ws = l_room();
+    let map = HarmonicMap::build(&ws, &params(DEFAULT_BOUNDARY_PANELS)).unwrap();
+    let lp = map.panel_length();
+    let h = 1e-5;
+    let pts: Vec<_> = interior_grid(&ws, 151, 3.0 * lp).into_iter().filter(|p| ws.clearance([p.x, p.y]) < 5.0 * lp).collect();
+    assert!(pts.len() > 100);
+    for p in pts {
+        let (_, j) = map.eval(p);
+        let mut fd = Matrix2::zeros();
+        for k in 0..2 {
+            let mut e = Vector2::zeros();
+            e[k] = h;
+            fd.set_column(k, &((map.q(p + e) - map.q(p - e)) / (2.0 * h)));
+        }
+        let rel = (fd - j).norm() / j.norm();
+        assert!(rel < 1e-6, "p={p:?}: relative error {rel:e}");
+        assert!(j.determinant() > 0.0, "p={p:?}: det J = {}", j.determinant());
+    }
+}
+
+#[test]
+fn inverse_round_trips_through_q() {
+    let ws = thesis_square();
+    let map = HarmonicMap::build(&ws, &params(DEFAULT_BOUNDARY_PANELS)).unwrap();
+    let mut found = 0;
+    for p in interior_grid(&ws, 15, 3.0 * map.panel_length()) {
+        let target = map.q(p);
+        let back = map.inverse(target).expect("inverse of an interior image");
+        assert!((map.q(back) - target).norm() < 1e-10, "p={p:?}");
+        assert!(ws.clearance([back.x, back.y]) > 0.0);
+        // det J_q > 0 there, so q is locally one-to-one: the point itself.
+        assert!((back - p).norm() < 1e-6, "p={p:?}: came back as {back:?}");
+        found += 1;
+    }
+    assert!(found > 100);
+    // Sunflower-like targets spread over the disk (DESIGN.md section 5).
+    let n = 200;
+    for i in 0..n {
+        let r = ((i as f64 + 0.5) / n as f64).sqrt() * 0.98;
+        let phi = i as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let target = Vector2::new(r * phi.cos(), r * phi.sin());
+        if let Some(p) = map.inverse(target) {
+            assert!((map.q(p) - target).norm() < 1e-10 && ws.clearance([p.x, p.y]) > 0.0);
+        }
+    }
+}
+
+#[test]
+fn inverse_refuses_points_off_the_disk() {
+    let map = HarmonicMap::build(&thesis_square(), &params(200)).unwrap();
+    assert_eq!(map.inverse(Vector2::new(1.0, 0.0)), None);
+    assert_eq!(map.inverse(Vector2::new(0.8, 0.8)), None);
+    assert_eq!(map.inverse(Vector2::new(f64::NAN, 0.0)), None);
+}
+
+#[test]
+fn clockwise_input_boundary_still_gives_positive_jacobian() {
+    // Workspace::new orients the boundary counter-clockwise, so a clockwise
+    // input gives the same map, with det J_q > 0.
+    let ws = l_room();
+    let mut rev = ws.boundary.clone();
+    rev.reverse();
+    let ws2 = Workspace::new(ws.name.clone(), rev, ws.obstacles.clone(), "test").unwrap();
+    let map = HarmonicMap::build(&ws2, &params(200)).unwrap();
+    for p in interior_grid(&ws2, 9, 0.5) {
+        assert!(map.eval(p).1.determinant() > 0.0);
+    }
+}
+
+#[test]
+fn too_few_panels_is_an_error_not_a_panic() {
+    assert!(HarmonicMap::build(&thesis_square(), &params(2)).is_err());
+}
