@@ -132,7 +132,9 @@ fn rrt_star_20k_iterations_is_within_two_percent_of_optimal_and_collision_free()
 
 #[test]
 fn rrt_star_same_seed_gives_the_same_path_and_another_seed_does_not() {
-    let path = |seed| -> Vec<Trajectory> { run_baselines(&job(vec![Method::RrtStar], seed, 2000)).trajectories };
+    // Compare the (x, y) points: t is NaN for geometric paths, and NaN != NaN.
+    let xy = |t: &Trajectory| t.points.iter().map(|p| (p[1], p[2])).collect::<Vec<_>>();
+    let path = |seed| -> Vec<Vec<(f64, f64)>> { run_baselines(&job(vec![Method::RrtStar], seed, 2000)).trajectories.iter().map(xy).collect() };
     let (a, b, c) = (path(11), path(11), path(12));
     assert_eq!(a.len(), 4);
     assert_eq!(a, b);

@@ -23,7 +23,8 @@ fn maps() -> &'static [(Workspace, HarmonicMap)] {
             .iter()
             .map(|name| {
                 let ws = Workspace::load(&workspace_path(name)).expect("shipped workspace is valid");
-                let map = HarmonicMap::build(&ws, &MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS }).expect("map builds");
+                let map = HarmonicMap::build(&ws, &MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS })
+                    .expect("map builds");
                 (ws, map)
             })
             .collect()
@@ -36,7 +37,10 @@ fn grid(ws: &Workspace, side: usize, c: f64) -> Vec<Vector2<f64>> {
     (0..side * side)
         .map(|i| {
             let (ix, iy) = (i % side, i / side);
-            Vector2::new(x0 + (x1 - x0) * (ix as f64 + 0.5) / side as f64, y0 + (y1 - y0) * (iy as f64 + 0.5) / side as f64)
+            Vector2::new(
+                x0 + (x1 - x0) * (ix as f64 + 0.5) / side as f64,
+                y0 + (y1 - y0) * (iy as f64 + 0.5) / side as f64,
+            )
         })
         .filter(|p| ws.clearance([p.x, p.y]) >= c)
         .collect()
@@ -100,11 +104,17 @@ fn offset_points(poly: &[[f64; 2]], d: f64, side: f64, per_edge: usize) -> Vec<V
     out
 }
 
+/// "Just inside" and "just outside" are 0.1 mm and 1 mm. Not 1 cm: near a
+/// re-entrant corner of W (interior angle α > π) the exact map moves like
+/// r^(π/α), so 1 cm from the U-room's corners |q| is already 0.97 and
+/// |q - Q_k| 0.03, in the exact map as well as in this one.
+const JUST: [f64; 2] = [1e-4, 1e-3];
+
 #[test]
 fn points_just_inside_the_outer_boundary_map_near_the_unit_circle() {
     for (ws, map) in maps() {
         let mut range = (f64::INFINITY, 0.0f64);
-        for d in [1e-3, 1e-2] {
+        for d in JUST {
             for p in offset_points(&ws.boundary, d, 1.0, 400) {
                 if ws.clearance([p.x, p.y]) < 0.5 * d {
                     continue; // next to a re-entrant corner's other edge
@@ -122,20 +132,21 @@ fn points_just_inside_the_outer_boundary_map_near_the_unit_circle() {
 fn points_just_outside_obstacle_k_map_near_its_puncture() {
     for (ws, map) in maps() {
         for (k, o) in ws.obstacles.iter().enumerate() {
-            let d = 1e-2;
-            let pts = match o {
-                Obstacle::Polygon { vertices } => offset_points(vertices, d, -1.0, 100),
-                Obstacle::Disk { center, radius } => (0..400)
-                    .map(|i| {
-                        let phi = 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / 400.0;
-                        Vector2::new(center[0] + (radius + d) * phi.cos(), center[1] + (radius + d) * phi.sin())
-                    })
-                    .collect(),
-            };
-            let qk = map.punctures()[k];
-            let worst = pts.iter().map(|p| (map.q(*p) - qk).norm()).fold(0.0, f64::max);
-            assert!(worst < 1e-2, "{}: obstacle {k}: max |q - Q_k| = {worst}", ws.name);
-            assert!(qk.norm() < 1.0);
+            for d in JUST {
+                let pts = match o {
+                    Obstacle::Polygon { vertices } => offset_points(vertices, d, -1.0, 100),
+                    Obstacle::Disk { center, radius } => (0..400)
+                        .map(|i| {
+                            let phi = 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / 400.0;
+                            Vector2::new(center[0] + (radius + d) * phi.cos(), center[1] + (radius + d) * phi.sin())
+                        })
+                        .collect(),
+                };
+                let qk = map.punctures()[k];
+                let worst = pts.iter().map(|p| (map.q(*p) - qk).norm()).fold(0.0, f64::max);
+                assert!(worst < 1e-2, "{}: obstacle {k}, {d} m out: max |q - Q_k| = {worst}", ws.name);
+                assert!(qk.norm() < 1.0);
+            }
         }
     }
 }
@@ -153,7 +164,8 @@ fn map_is_invariant_under_translation_and_scaling() {
             Obstacle::Polygon { vertices } => Obstacle::Polygon { vertices: vertices.iter().map(|&p| f(p)).collect() },
         })
         .collect();
-    let moved = Workspace::new(ws.name.clone(), ws.boundary.iter().map(|&p| f(p)).collect(), obstacles, "test").unwrap();
+    let moved =
+        Workspace::new(ws.name.clone(), ws.boundary.iter().map(|&p| f(p)).collect(), obstacles, "test").unwrap();
     let other = HarmonicMap::build(&moved, &MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS }).unwrap();
     for (a, b) in map.punctures().iter().zip(other.punctures()) {
         assert!((a - b).norm() < 1e-9, "punctures {a:?} vs {b:?}");
@@ -215,7 +227,10 @@ fn probing_twice_is_byte_identical_and_marks_outside_points() {
         if ws.is_free(p) {
             assert_eq!(&r[2], "1");
             let (q, j) = map.eval(Vector2::new(p[0], p[1]));
-            assert_eq!([num(3), num(4), num(5), num(6), num(7), num(8)], [q.x, q.y, j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]]);
+            assert_eq!(
+                [num(3), num(4), num(5), num(6), num(7), num(8)],
+                [q.x, q.y, j[(0, 0)], j[(0, 1)], j[(1, 0)], j[(1, 1)]]
+            );
             inside += 1;
         } else {
             assert_eq!(&r[2], "0");
@@ -230,7 +245,10 @@ fn probing_twice_is_byte_identical_and_marks_outside_points() {
     for (k, line) in lines.iter().enumerate() {
         let f: Vec<&str> = line.split(',').collect();
         assert_eq!(f[0], k.to_string());
-        assert_eq!([f[1].parse::<f64>().unwrap(), f[2].parse::<f64>().unwrap()], [map.punctures()[k].x, map.punctures()[k].y]);
+        assert_eq!(
+            [f[1].parse::<f64>().unwrap(), f[2].parse::<f64>().unwrap()],
+            [map.punctures()[k].x, map.punctures()[k].y]
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -250,30 +268,4 @@ fn probe_rejects_a_bad_points_row_naming_the_file_and_line() {
     let e = probe(&dir.join("missing.toml"), &points, None, &mut out, &mut err).unwrap_err();
     assert!(e.file.ends_with("missing.toml"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-#[test]
-#[ignore]
-fn diagnostic_boundary_errors() {
-    for (ws, map) in maps() {
-        for d in [1e-4, 1e-3, 3e-3, 1e-2] {
-            let mut worst_outer = (0.0f64, Vector2::zeros());
-            for p in offset_points(&ws.boundary, d, 1.0, 400) {
-                if ws.clearance([p.x, p.y]) < 0.5 * d { continue; }
-                let e = (map.q(p).norm() - 1.0).abs();
-                if e > worst_outer.0 { worst_outer = (e, p); }
-            }
-            eprintln!("{} d={d}: outer worst ||q|-1| {:.2e} at {:?}", ws.name, worst_outer.0, worst_outer.1);
-            for (k, o) in ws.obstacles.iter().enumerate() {
-                if let Obstacle::Polygon { vertices } = o {
-                    let mut w = (0.0f64, Vector2::zeros());
-                    for p in offset_points(vertices, d, -1.0, 100) {
-                        let e = (map.q(p) - map.punctures()[k]).norm();
-                        if e > w.0 { w = (e, p); }
-                    }
-                    eprintln!("   obstacle {k}: worst |q-Q| {:.2e} at {:?}", w.0, w.1);
-                }
-            }
-        }
-    }
 }

@@ -144,7 +144,7 @@ fn result_for(rows: Vec<RunRow>, with_training: bool, increasing_v: bool) -> Job
                 iteration: i,
                 residual: 0.5 / (i + 1) as f64,
                 condition: 1e6,
-                mean_v: if increasing_v && i == 3 { 40.0 } else { 50.0 - 3.0 * i as f64 },
+                mean_v: if increasing_v && i == 3 { 47.0 } else { 50.0 - 3.0 * i as f64 },
                 min_v: 0.0,
                 policy_change: 0.1 / (i + 1) as f64,
                 weight_norm: 10.0,
@@ -206,6 +206,13 @@ fn make_dir(name: &str, reverse: bool) -> (PathBuf, Vec<RunRow>) {
     (dir, all)
 }
 
+/// Removes a test folder, unless HAPF_KEEP_TEST_DIRS is set (to look at the plots).
+fn cleanup(dir: &Path) {
+    if std::env::var_os("HAPF_KEEP_TEST_DIRS").is_none() {
+        let _ = fs::remove_dir_all(dir);
+    }
+}
+
 /// runs.csv as records keyed by column name, read with the csv crate alone.
 fn read_raw(path: &Path) -> Vec<BTreeMap<String, String>> {
     let mut rdr = csv::Reader::from_path(path).unwrap();
@@ -258,7 +265,8 @@ fn summary_csv_agrees_with_an_independent_recomputation_from_runs_csv() {
         }
         let (lo, hi) = (num(&s["cost_ci_lo"]), num(&s["cost_ci_hi"]));
         let (cmin, cmax) = costs.iter().fold((f64::MAX, f64::MIN), |(a, b), c| (a.min(*c), b.max(*c)));
-        assert!(lo <= mean && mean <= hi && lo >= cmin && hi <= cmax, "{s:?}");
+        let eps = 1e-12 * cmax;
+        assert!(lo <= mean && mean <= hi && lo >= cmin - eps && hi <= cmax + eps, "{s:?}");
         let plan = med(g.iter().map(|r| num(&r["plan_s"])).filter(|x| x.is_finite()).collect());
         assert_eq!(num(&s["plan_s_median"]), plan);
         let opt = runs
@@ -269,7 +277,7 @@ fn summary_csv_agrees_with_an_independent_recomputation_from_runs_csv() {
         assert_eq!(num(&s["optimal_cost"]), opt);
         assert!((num(&s["optimality_gap"]) - (med(costs) / opt - 1.0)).abs() < 1e-12);
     }
-    let _ = fs::remove_dir_all(&dir);
+    cleanup(&dir);
 }
 
 /// The cells of the first Table 5.1 table under `### config`.
@@ -331,7 +339,7 @@ fn report_numbers_match_runs_csv() {
     // Every synthetic HAPF cost exceeds RRT*'s: a significant loss, said plainly.
     assert!(report.contains("does not reproduce here"), "{report}");
     assert!(report.contains("## Sweep") && report.contains("#### grid"));
-    let _ = fs::remove_dir_all(&dir);
+    cleanup(&dir);
 }
 
 fn points_of(attr: &str) -> Vec<(f64, f64)> {
@@ -376,7 +384,7 @@ fn every_plot_is_valid_svg_and_paths_lie_inside_the_drawn_workspace() {
         let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         assert_eq!(doc.root_element().tag_name().name(), "svg");
         let name = p.file_name().unwrap().to_string_lossy().to_string();
-        let texts: Vec<String> = doc.descendants().filter(|n| n.has_tag_name("text")).filter_map(|n| n.text().map(str::to_string)).collect();
+        let texts: Vec<String> = doc.descendants().filter(|n| n.has_tag_name("text")).filter_map(|n| n.text().map(|t| t.trim().to_string())).collect();
         assert!(!texts.is_empty(), "{name}: labels are <text> elements");
         let is_ws = ["trajectories_", "value_", "rrt_tree_"].iter().any(|k| name.starts_with(k));
         if !is_ws {
@@ -411,7 +419,7 @@ fn every_plot_is_valid_svg_and_paths_lie_inside_the_drawn_workspace() {
             assert!(checked > 40, "{name}: only {checked} path points found");
         }
     }
-    let _ = fs::remove_dir_all(&dir);
+    cleanup(&dir);
 }
 
 #[test]
@@ -427,6 +435,6 @@ fn report_does_not_depend_on_row_order_so_merge_matches_unsharded() {
     let first = fs::read(a.join("report.md")).unwrap();
     write_reports(&a).unwrap();
     assert!(first == fs::read(a.join("report.md")).unwrap(), "report.md changed on rewrite");
-    let _ = fs::remove_dir_all(&a);
-    let _ = fs::remove_dir_all(&b);
+    cleanup(&a);
+    cleanup(&b);
 }

@@ -155,6 +155,30 @@ fn running(pid: u32) -> bool {
     }
 }
 
+/// The value of `flag` on a process's command line.
+fn worker_arg(pid: u32, flag: &str) -> String {
+    let cmdline = fs::read(format!("/proc/{pid}/cmdline")).unwrap();
+    let args: Vec<String> = cmdline.split(|b| *b == 0).map(|s| String::from_utf8_lossy(s).to_string()).collect();
+    args[args.iter().position(|a| a == flag).unwrap() + 1].clone()
+}
+
+/// iceoryx2 files (in /dev/shm and /tmp/iceoryx2) whose names start with `prefix`.
+fn files_with_prefix(prefix: &str) -> Vec<PathBuf> {
+    fn walk(dir: &Path, prefix: &str, out: &mut Vec<PathBuf>) {
+        for e in fs::read_dir(dir).into_iter().flatten().flatten() {
+            if e.path().is_dir() {
+                walk(&e.path(), prefix, out);
+            } else if e.file_name().to_string_lossy().starts_with(prefix) {
+                out.push(e.path());
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(Path::new("/dev/shm"), prefix, &mut out);
+    walk(Path::new("/tmp/iceoryx2"), prefix, &mut out);
+    out
+}
+
 fn kill9(pid: u32) {
     let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
 }
@@ -236,6 +260,7 @@ fn killing_the_coordinator_then_resuming_gives_the_same_file() {
     wait_for(|| journalled(&out) >= 6, "some journalled rows");
     let workers = worker_children(coord);
     assert!(!workers.is_empty(), "the coordinator has workers");
+    let prefix = worker_arg(workers[0], "--prefix");
     kill9(coord);
     let _ = child.wait();
     wait_for(|| workers.iter().all(|&w| !running(w)), "the orphaned workers to exit");
@@ -251,6 +276,8 @@ fn killing_the_coordinator_then_resuming_gives_the_same_file() {
     let err = wait_ok(spawn_run(&sweep, &out, &["--resume"], 0));
     assert!(summary_count(&err, "resumed") >= 3, "resume ran everything again:\n{err}");
     assert_same_as_reference(&out, "run, kill -9, run --resume");
+    let stale = files_with_prefix(&prefix);
+    assert!(stale.is_empty(), "the crashed sweep's iceoryx2 files were not cleaned up: {stale:?}");
     let _ = fs::remove_dir_all(&dir);
 }
 
@@ -311,9 +338,7 @@ fn garbage_on_the_service_does_not_crash_the_coordinator() {
     let coord = child.id();
     wait_for(|| !worker_children(coord).is_empty(), "a worker");
     let w = worker_children(coord)[0];
-    let cmdline = fs::read(format!("/proc/{w}/cmdline")).unwrap();
-    let args: Vec<String> = cmdline.split(|b| *b == 0).map(|s| String::from_utf8_lossy(s).to_string()).collect();
-    let arg = |flag: &str| args[args.iter().position(|a| a == flag).unwrap() + 1].clone();
+    let arg = |flag: &str| worker_arg(w, flag);
     let sent = 60;
     let g = Command::new(WORKER)
         .args(["--prefix", &arg("--prefix"), "--service", &arg("--service"), "--worker-id", "999999", "--garbage", &sent.to_string()])
@@ -364,14 +389,3 @@ fn a_job_that_crashes_its_worker_every_time_becomes_failed_rows() {
     let _ = fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn tmp_library_smoke() {
-    std::env::set_var("HAPF_WORKER", WORKER);
-    let (dir, sweep) = fixture("lib-smoke", "");
-    let out = dir.join("run");
-    let mut o = hapf_coordinator::service::RunOptions::new(&sweep, &out);
-    o.workers = Some(2);
-    let s = hapf_coordinator::service::run(&o).unwrap();
-    eprintln!("{s}");
-    assert_eq!(s.jobs, JOBS);
-}

@@ -107,17 +107,45 @@ pub fn main() -> i32 {
                 }
             }
         }
-        Command::Run { .. } => {
-            eprintln!("coordinator run: not built yet (issue 5)");
-            2
+        Command::Run { sweep, out, workers, resume, shard } => {
+            let out = match out.map_or_else(|| default_out(&sweep, ""), Ok) {
+                Ok(o) => o,
+                Err(e) => return input_error(&e),
+            };
+            if workers == Some(0) {
+                return input_error(&InputError::new("command line", "--workers", "must be at least 1"));
+            }
+            let shard = match shard.map(|s| crate::shard::parse_shard(&s)).transpose() {
+                Ok(s) => s,
+                Err(p) => return input_error(&InputError::new("command line", "--shard", p)),
+            };
+            let mut opts = crate::service::RunOptions::new(sweep, out);
+            opts.workers = workers;
+            opts.resume = resume;
+            opts.shard = shard;
+            match crate::service::run(&opts) {
+                Ok(_) => 0,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    e.exit_code()
+                }
+            }
         }
-        Command::Merge { .. } => {
-            eprintln!("coordinator merge: not built yet (issue 5)");
-            2
-        }
-        Command::Probe { .. } => {
-            eprintln!("coordinator probe: not built yet (issue 2)");
-            2
+        Command::Merge { dirs, out } => match crate::shard::merge(&dirs, &out) {
+            Ok(_) => 0,
+            Err(e) => input_error(&e),
+        },
+        Command::Probe { workspace, points, punctures } => {
+            let stdout = std::io::stdout();
+            let stderr = std::io::stderr();
+            let mut out = std::io::BufWriter::new(stdout.lock());
+            let mut err = stderr.lock();
+            let r = crate::probe::probe(&workspace, &points, punctures.as_deref(), &mut out, &mut err);
+            drop(out);
+            match r {
+                Ok(()) => 0,
+                Err(e) => input_error(&e),
+            }
         }
     }
 }

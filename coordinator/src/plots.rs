@@ -77,6 +77,9 @@ fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
+/// Axis descriptions of workspace plots.
+const METRES: (&str, &str) = ("x [m]", "y [m]");
+
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Pixel layout of a workspace figure: title band, chart (with its axis
@@ -122,7 +125,7 @@ fn equal_aspect(bbox: [f64; 4], legend_w: u32) -> (Layout, Range<f64>, Range<f64
         let grow = (dy / want - dx) / 2.0;
         x = (x.start - grow)..(x.end + grow);
     }
-    (Layout { title_h: 34, margin: 12, x_label: 42, y_label: 54, plot_w, plot_h, legend_w }, x, y)
+    (Layout { title_h: 40, margin: 12, x_label: 42, y_label: 54, plot_w, plot_h, legend_w }, x, y)
 }
 
 /// A legend entry: what it looks like and what it says.
@@ -130,6 +133,8 @@ enum Swatch {
     Line { color: (u8, u8, u8), dash: Option<(u32, u32)>, width: u32 },
     Marker { color: (u8, u8, u8) },
     Fill { color: (u8, u8, u8) },
+    /// A circle with a cross: the goal.
+    Goal,
 }
 
 /// The legend as an SVG group, appended to the figure after plotters has
@@ -149,6 +154,11 @@ fn legend_svg(origin: (u32, u32), title: &str, entries: &[(Swatch, String)]) -> 
             }
             Swatch::Marker { color } => {
                 let _ = writeln!(s, "<circle cx=\"{}\" cy=\"{y}\" r=\"4\" fill=\"{}\"/>", x + 15, hex(*color));
+            }
+            Swatch::Goal => {
+                let (cx, r) = (x + 15, 6);
+                let _ = writeln!(s, "<circle cx=\"{cx}\" cy=\"{y}\" r=\"{r}\" fill=\"none\" stroke=\"#000000\" stroke-width=\"2\"/>");
+                let _ = writeln!(s, "<path d=\"M{} {} L{} {} M{} {} L{} {}\" stroke=\"#000000\" stroke-width=\"2\"/>", cx - 3, y - 3, cx + 3, y + 3, cx - 3, y + 3, cx + 3, y - 3);
             }
             Swatch::Fill { color } => {
                 let _ = writeln!(s, "<rect x=\"{x}\" y=\"{}\" width=\"30\" height=\"12\" fill=\"{}\" stroke=\"#000000\" stroke-width=\"0.5\"/>", y - 6, hex(*color));
@@ -190,9 +200,10 @@ fn workspace_chart<'a, 'b>(
     x: Range<f64>,
     y: Range<f64>,
     title: &str,
+    desc: (&str, &str),
 ) -> Result<Chart<'a, 'b>, String> {
     let (top, rest) = root.split_vertically(layout.title_h);
-    top.draw_text(title, &("sans-serif", 17).into_font().color(&BLACK), (layout.margin as i32, 9)).map_err(err)?;
+    top.draw_text(title, &("sans-serif", 21).into_font().color(&BLACK), (layout.margin as i32, 9)).map_err(err)?;
     let (left, _) = rest.split_horizontally(layout.chart_w());
     let mut chart = ChartBuilder::on(&left)
         .margin(layout.margin)
@@ -203,10 +214,10 @@ fn workspace_chart<'a, 'b>(
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .label_style(("sans-serif", 12))
-        .axis_desc_style(("sans-serif", 13))
+        .x_desc(desc.0)
+        .y_desc(desc.1)
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
         .draw()
         .map_err(err)?;
     Ok(chart)
@@ -336,7 +347,7 @@ fn trajectories(dir: &Path, rows: &[RunRow], ws: &Workspace, config: &str, start
     let seed = rows.iter().filter(|r| r.config == config).map(|r| r.seed).min().unwrap_or(0);
     let title = format!("Paths, {config} (seed {seed})");
     render(layout.size(), |root| {
-        let mut chart = workspace_chart(root, &layout, x, y, &title)?;
+        let mut chart = workspace_chart(root, &layout, x, y, &title, METRES)?;
         draw_workspace(&mut chart, ws, goal)?;
         for (m, p) in &paths {
             draw_path(&mut chart, *m, p)?;
@@ -344,7 +355,7 @@ fn trajectories(dir: &Path, rows: &[RunRow], ws: &Workspace, config: &str, start
         for (s, p) in &starts_xy {
             chart.draw_series(std::iter::once(Circle::new(*p, 5, BLACK.filled()))).map_err(err)?;
             chart
-                .draw_series(std::iter::once(Text::new(format!("{}", s + 1), (p.0, p.1), ("sans-serif", 14).into_font())))
+                .draw_series(std::iter::once(EmptyElement::at(*p) + Text::new(format!("{}", s + 1), (7, -20), ("sans-serif", 18).into_font())))
                 .map_err(err)?;
         }
         let mut entries: Vec<(Swatch, String)> = methods
@@ -353,6 +364,9 @@ fn trajectories(dir: &Path, rows: &[RunRow], ws: &Workspace, config: &str, start
             .map(|m| (method_swatch(*m), m.name().to_string()))
             .collect();
         entries.push((Swatch::Marker { color: (0, 0, 0) }, "start (number)".into()));
+        if let Some(g) = goal {
+            entries.push((Swatch::Goal, format!("goal ({}, {})", crate::report::sig4(g.0), crate::report::sig4(g.1))));
+        }
         entries.push((Swatch::Fill { color: (150, 150, 150) }, "obstacle".into()));
         Ok(legend_svg(layout.legend_origin(), "Method", &entries))
     })
@@ -380,7 +394,7 @@ fn value_plot(dir: &Path, rows: &[RunRow], ws: &Workspace, config: &str) -> Opti
     let (layout, x, y) = equal_aspect(ws.bbox(), 190);
     let title = format!("Trained value V(p) - V(p0) and direction of u, {config} (seed {seed})");
     Some(render(layout.size(), |root| {
-        let mut chart = workspace_chart(root, &layout, x, y, &title)?;
+        let mut chart = workspace_chart(root, &layout, x, y, &title, METRES)?;
         draw_workspace(&mut chart, ws, None)?;
         let (nx, ny) = (v.nx.max(2), v.ny.max(2));
         let dx = (v.bbox[2] - v.bbox[0]) / (nx - 1) as f64;
@@ -439,7 +453,7 @@ fn tree_plot(dir: &Path, ws: &Workspace, rrt: &RunRow) -> Option<Result<String, 
     let (layout, x, y) = equal_aspect(ws.bbox(), 170);
     let title = format!("RRT* tree, {}, start {} (seed {})", rrt.config, rrt.start_index + 1, rrt.seed);
     Some(render(layout.size(), |root| {
-        let mut chart = workspace_chart(root, &layout, x, y, &title)?;
+        let mut chart = workspace_chart(root, &layout, x, y, &title, METRES)?;
         draw_workspace(&mut chart, ws, Some((rrt.goal_x, rrt.goal_y)))?;
         let edge = RGBColor(120, 140, 200).stroke_width(1);
         chart.draw_series(a.tree.iter().map(|[p, q]| PathElement::new(vec![(p[0], p[1]), (q[0], q[1])], edge))).map_err(err)?;
@@ -476,7 +490,7 @@ fn anytime_plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&Run
     let title = format!("Anytime RRT* vs HAPF, {config}, start {} (seed {})", rrt.start_index + 1, rrt.seed);
     Some(render((w, h), |root| {
         let (top, rest) = root.split_vertically(34);
-        top.draw_text(&title, &("sans-serif", 17).into_font().color(&BLACK), (12, 9)).map_err(err)?;
+        top.draw_text(&title, &("sans-serif", 21).into_font().color(&BLACK), (12, 9)).map_err(err)?;
         let (left, _) = rest.split_horizontally(w - 190);
         let mut chart = ChartBuilder::on(&left)
             .margin(12)
@@ -488,8 +502,8 @@ fn anytime_plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&Run
             .configure_mesh()
             .x_desc("wall time [s] (log)")
             .y_desc("cost J_path")
-            .label_style(("sans-serif", 12))
-            .axis_desc_style(("sans-serif", 13))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(err)?;
@@ -524,6 +538,15 @@ fn anytime_plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&Run
         }
         Ok(legend_svg((w - 182, 46), "", &entries))
     }))
+}
+
+/// An axis value as a label: integers without decimals, else 4 significant digits.
+pub fn axis_label(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{v}")
+    } else {
+        crate::report::sig4(v)
+    }
 }
 
 /// Median cost and a 95% bootstrap CI of the median against one swept axis.
@@ -564,7 +587,7 @@ fn sweep_plot(rows: &[RunRow], axis: &SweptAxis) -> Result<String, String> {
     render((w, h), |root| {
         let (top, rest) = root.split_vertically(34);
         let title = format!("Cost against {} (median, 95% bootstrap CI of the median)", axis.name);
-        top.draw_text(&title, &("sans-serif", 17).into_font().color(&BLACK), (12, 9)).map_err(err)?;
+        top.draw_text(&title, &("sans-serif", 21).into_font().color(&BLACK), (12, 9)).map_err(err)?;
         let (left, _) = rest.split_horizontally(w - 160);
         let mut chart = ChartBuilder::on(&left)
             .margin(12)
@@ -575,7 +598,7 @@ fn sweep_plot(rows: &[RunRow], axis: &SweptAxis) -> Result<String, String> {
         let fmt = |x: &f64| {
             let i = x.round();
             if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < values.len() {
-                crate::report::sig4(values[i as usize])
+                axis_label(values[i as usize])
             } else {
                 String::new()
             }
@@ -586,8 +609,8 @@ fn sweep_plot(rows: &[RunRow], axis: &SweptAxis) -> Result<String, String> {
             .x_label_formatter(&fmt)
             .x_desc(axis.name)
             .y_desc("cost J_path")
-            .label_style(("sans-serif", 12))
-            .axis_desc_style(("sans-serif", 13))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(err)?;
@@ -653,18 +676,18 @@ fn map_plot(ws: &Workspace) -> Result<String, String> {
         std::panic::catch_unwind(|| map.punctures().iter().map(|q| (q[0], q[1])).collect()).unwrap_or_default();
     let (layout, x, y) = equal_aspect(b, 0);
     let disk = [-1.0, -1.0, 1.0, 1.0];
-    let (layout2, x2, y2) = equal_aspect(disk, 170);
+    let (layout2, x2, y2) = equal_aspect(disk, 210);
     let (w1, h1) = layout.size();
     let (w2, h2) = layout2.size();
     let colors = [(31u8, 119u8, 180u8), (214u8, 39u8, 40u8)];
     render((w1 + w2, h1.max(h2)), |root| {
         let (a, bb) = root.split_horizontally(w1);
-        let mut c1 = workspace_chart(&a, &layout, x, y, &format!("Workspace {} and a grid", ws.name))?;
+        let mut c1 = workspace_chart(&a, &layout, x, y, &format!("Workspace {} and a grid", ws.name), METRES)?;
         draw_workspace(&mut c1, ws, None)?;
         for (v, run) in &grid {
             c1.draw_series(LineSeries::new(run.iter().copied(), rgb(colors[usize::from(*v)]).stroke_width(1))).map_err(err)?;
         }
-        let mut c2 = workspace_chart(&bb, &layout2, x2, y2, "Its image under q in the unit disk")?;
+        let mut c2 = workspace_chart(&bb, &layout2, x2, y2, "Its image under q in the unit disk", ("q1", "q2"))?;
         let circle: Vec<(f64, f64)> = (0..=200).map(|k| k as f64 / 200.0 * std::f64::consts::TAU).map(|t| (t.cos(), t.sin())).collect();
         c2.draw_series(std::iter::once(Polygon::new(circle.clone(), rgb(FREE_SPACE).filled()))).map_err(err)?;
         c2.draw_series(std::iter::once(PathElement::new(circle, BLACK.stroke_width(2)))).map_err(err)?;

@@ -102,8 +102,9 @@ pub fn pct(x: f64) -> String {
     }
 }
 
+/// A point as the thesis writes it: (-4, 0); non-integers with 4 significant digits.
 fn point(x: f64, y: f64) -> String {
-    format!("({}, {})", sig4(x), sig4(y))
+    format!("({}, {})", crate::plots::axis_label(x), crate::plots::axis_label(y))
 }
 
 /// What the report needs, indexed.
@@ -258,6 +259,25 @@ fn table_5_1(out: &mut String, ctx: &Ctx, config: &str, native: bool) {
         let _ = writeln!(out, "{line}");
     }
     out.push('\n');
+    if !native {
+        ranking(out, &lines);
+    }
+}
+
+/// Per start, the methods ordered by median `cost` (cheapest first).
+fn ranking(out: &mut String, lines: &[(usize, Vec<Option<&SummaryRow>>)]) {
+    let mut parts = Vec::new();
+    for (start, cells) in lines {
+        let mut ranked: Vec<&SummaryRow> = cells.iter().flatten().copied().filter(|s| s.cost_median.is_finite()).collect();
+        ranked.sort_by(|a, b| a.cost_median.total_cmp(&b.cost_median));
+        if !ranked.is_empty() {
+            let names: Vec<&str> = ranked.iter().map(|s| s.method.name()).collect();
+            parts.push(format!("start {}: {}", start + 1, names.join(" < ")));
+        }
+    }
+    if !parts.is_empty() {
+        let _ = writeln!(out, "Ranking by median `cost`: {}.\n", parts.join("; "));
+    }
 }
 
 fn training_note(out: &mut String, ctx: &Ctx, config: &str) {

@@ -120,6 +120,10 @@ pub struct RunSummary {
     /// Results dropped because their job was already journalled.
     pub duplicates: u64,
     pub workers: usize,
+    /// Time the coordinator spent answering requests (decode, journal with
+    /// fsync, encode, send) and checking workers: its per-job overhead is
+    /// this over the jobs run.
+    pub busy: Duration,
     pub elapsed: Duration,
     pub out: PathBuf,
 }
@@ -128,7 +132,7 @@ impl fmt::Display for RunSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "hapf run: {} jobs ({} resumed), rows {} ok / {} failed / {} timeout; {} retries, {} worker deaths, {} timeouts, {} bad messages, {} duplicates; {} workers, {:.1} s -> {}",
+            "hapf run: {} jobs ({} resumed), rows {} ok / {} failed / {} timeout; {} retries, {} worker deaths, {} timeouts, {} bad messages, {} duplicates; {} workers, coordinator busy {:.1} ms, {:.1} s -> {}",
             self.jobs,
             self.resumed,
             self.rows_ok,
@@ -140,6 +144,7 @@ impl fmt::Display for RunSummary {
             self.bad_messages,
             self.duplicates,
             self.workers,
+            self.busy.as_secs_f64() * 1e3,
             self.elapsed.as_secs_f64(),
             self.out.display()
         )
@@ -205,14 +210,16 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
         let progress = Progress::new(jobs.len(), summary.resumed, opts.progress);
         let mut session = Session::start(todo, sweep.service, workers, threads, &mut journal, progress)?;
         let outcome = session.drive();
-        let b = &mut session.book;
+        let Session { domain, book: mut b } = session;
         b.stop_all();
+        domain.close();
         b.progress.finish();
         summary.retries = b.sched.requeues;
         summary.worker_deaths = b.deaths;
         summary.timeouts = b.timeouts;
         summary.bad_messages = b.bad_messages;
         summary.duplicates = b.duplicates;
+        summary.busy = b.busy;
         outcome?;
     }
     let rows = journal.finish().map_err(runtime(out.join("runs.csv").display()))?;
@@ -265,6 +272,7 @@ struct Book<'a> {
     early_deaths: u64,
     bad_messages: u64,
     duplicates: u64,
+    busy: Duration,
 }
 
 impl<'a> Session<'a> {
@@ -299,6 +307,7 @@ impl<'a> Session<'a> {
             early_deaths: 0,
             bad_messages: 0,
             duplicates: 0,
+            busy: Duration::ZERO,
         };
         book.top_up()?;
         Ok(Session { domain, book })
@@ -312,13 +321,16 @@ impl<'a> Session<'a> {
         let mut finished_at = None;
         loop {
             let book = &mut self.book;
+            let t = Instant::now();
             if self.domain.serve_pending(|bytes| book.handle(bytes))? > 0 {
                 last_activity = Instant::now();
+                book.busy += last_activity - t;
             }
             if last_check.elapsed() >= CHECK_EVERY {
                 last_check = Instant::now();
                 let dead = self.domain.dead_nodes();
                 self.book.check_workers(&dead)?;
+                self.book.busy += last_check.elapsed();
                 let b = &mut self.book;
                 b.progress.update(b.journal.done_count(), b.rows_not_ok, b.deaths);
                 if b.sched.is_finished() {

@@ -169,6 +169,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, InputError> {
     write_runs_sorted(&out.join("runs.csv"), &rows).map_err(|e| io(&out.join("runs.csv"), e))?;
     crate::report::write_reports(out)?;
     let jobs = rows.iter().map(|r| r.job.as_str()).collect::<BTreeSet<_>>().len();
+    eprintln!("hapf merge: {} shards, {jobs} jobs, {} rows -> {}", dirs.len(), rows.len(), out.display());
     Ok(MergeSummary { shards: dirs.len(), jobs, rows: rows.len(), out: out.to_path_buf() })
 }
 

@@ -262,6 +262,7 @@ mod tests {
         let rows: Vec<RunRow> = (0..6).map(|s| row(Method::RrtStar, (s % 2) as usize, s, 5.0 + s as f64)).collect();
         let mut rev = rows.clone();
         rev.reverse();
-        assert_eq!(summarize(&rows), summarize(&rev));
+        // Compared as CSV bytes: NaN fields make SummaryRow's == false.
+        assert_eq!(summary_csv_bytes(&summarize(&rows)).unwrap(), summary_csv_bytes(&summarize(&rev)).unwrap());
     }
 }

@@ -26,7 +26,9 @@ fn bench_map(c: &mut Criterion) {
     let params = MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS };
     let mut g = c.benchmark_group("harmonic_map");
     g.sample_size(20);
-    g.bench_function("build_thesis_square", |b| b.iter(|| HarmonicMap::build(black_box(&ws), &params).expect("builds")));
+    g.bench_function("build_thesis_square", |b| {
+        b.iter(|| HarmonicMap::build(black_box(&ws), &params).expect("builds"))
+    });
     g.finish();
 
     let map = HarmonicMap::build(&ws, &params).expect("builds");

@@ -7,8 +7,9 @@
 //! - `rrt_star`: `iterations` = samples drawn; `plan_s` = wall time of the run.
 //! - `optimal`: `cost_native` = the fast-marching value T(start), Richardson
 //!   extrapolated (`2 T_h - T_2h`) when `[optimal].extrapolate` is set, else
-//!   T_h; `cost` = J_path of the path found by descending T (so `cost ≥
-//!   cost_native` up to the grid error); `iterations` = nodes of the fine
+//!   T_h; `cost` = J_path of the path found by descending T and polishing it
+//!   ([`eikonal::refine_path`]): a feasible path, so `cost ≥ J*`, while
+//!   `cost_native` may lie on either side of J* by the grid error; `iterations` = nodes of the fine
 //!   grid; `plan_s` = wall time of the solve(s) plus this start's descent.
 //!
 //! A failure (no path within the budget, an unreachable start) is a row with
@@ -142,7 +143,7 @@ fn score_path(row: &mut RunRow, ws: &Workspace, f: &dyn Functional, goal: Point,
     let end = path.last().copied().unwrap_or([f64::NAN; 2]);
     row.final_distance = g::dist(end, goal);
     row.reached = row.final_distance == 0.0;
-    if !(row.min_clearance > 0.0) {
+    if row.min_clearance.is_nan() || row.min_clearance <= 0.0 {
         row.reason = format!("the path touches an obstacle or the boundary (min clearance {:.3e})", row.min_clearance);
     }
 }

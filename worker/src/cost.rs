@@ -222,6 +222,7 @@ mod tests {
         let f = |t: f64| {
             q.rate([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]) * len
         };
+        #[allow(clippy::too_many_arguments)]
         fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, fa: f64, fm: f64, fb: f64, whole: f64, tol: f64, depth: u32) -> f64 {
             let m = 0.5 * (a + b);
             let (lm, rm) = (0.5 * (a + m), 0.5 * (m + b));
@@ -252,7 +253,7 @@ mod tests {
             for start in [[-4.0, 0.0], [4.0, -4.0], [1.0, 1.5]] {
                 let r = g::dist(start, goal);
                 let j = path_cost(&p, goal, &[start, goal]);
-                let want = (beta * rho as f64).sqrt() * r * r;
+                let want = (beta * rho).sqrt() * r * r;
                 assert!((j - want).abs() <= 1e-12 * want, "{j} vs {want}");
             }
         }

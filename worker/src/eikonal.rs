@@ -17,6 +17,11 @@
 //! its clearance is positive. Obstacles are staircased, so values approach
 //! the continuum from above at first order in h; [`optimal_paths`] can solve
 //! at h and 2h and extrapolate, `T_0 ≈ 2 T_h - T_2h`.
+//!
+//! The path from a start descends T ([`Field::descend`]) and is then polished
+//! into a locally optimal feasible polyline ([`refine_path`]): the raw descent
+//! carries the grid's first-order error (its cost sits near T_h), which would
+//! otherwise leave the yardstick behind a good RRT*.
 
 use crate::cost::Functional;
 use hapf_proto::geometry::{self as g, Point};
@@ -168,7 +173,9 @@ impl Grid {
     /// T1 on either side. Second order, `(3T - 4T1 + T2)/(2h)`, i.e. α = 9/4
     /// and b = (4T1 - T2)/3, when the node beyond T1 is known with T2 ≤ T1;
     /// first order, α = 1 and b = T1, otherwise. None when neither side is known.
-    fn axis_term(&self, k: usize, t: &[f64], state: &[State], step: usize, lo_ok: bool, hi_ok: bool, lo2_ok: bool, hi2_ok: bool) -> Option<[f64; 4]> {
+    /// `pos` is the node's index along the axis, `len` the axis's node count.
+    fn axis_term(&self, k: usize, t: &[f64], state: &[State], step: usize, pos: usize, len: usize) -> Option<[f64; 4]> {
+        let (lo_ok, hi_ok, lo2_ok, hi2_ok) = (pos > 0, pos + 1 < len, pos > 1, pos + 2 < len);
         let known = |idx: usize| state[idx] == State::Known;
         let lo = (lo_ok && known(k - step)).then(|| t[k - step]);
         let hi = (hi_ok && known(k + step)).then(|| t[k + step]);
@@ -189,8 +196,8 @@ impl Grid {
     /// quadratic has no root above the upwind values.
     fn update(&self, k: usize, t: &[f64], state: &[State], c: f64) -> f64 {
         let (i, j) = (k % self.nx, k / self.nx);
-        let x = self.axis_term(k, t, state, 1, i > 0, i + 1 < self.nx, i > 1, i + 2 < self.nx);
-        let y = self.axis_term(k, t, state, self.nx, j > 0, j + 1 < self.ny, j > 1, j + 2 < self.ny);
+        let x = self.axis_term(k, t, state, 1, i, self.nx);
+        let y = self.axis_term(k, t, state, self.nx, j, self.ny);
         let ch = c * self.h;
         let terms: Vec<[f64; 4]> = [x, y].into_iter().flatten().collect();
         for order in [true, false] {

@@ -289,3 +289,38 @@ disk = { center = [2.5, -1.5], radius = 1.0 }
         }
     }
 }
+
+#[cfg(test)]
+mod slow_probe {
+    use super::tests::thesis_job;
+    use super::*;
+    use hapf_proto::workspace::Workspace;
+
+    #[test]
+    #[ignore]
+    fn slow_starts() {
+        let mut job = thesis_job(vec![Method::Harmonic]);
+        job.starts = vec![[4.6466, -4.9080], [4.9, 4.9], [0.0, -4.95], [-4.95, 0.0], [-4.0, 0.0]];
+        job.rollout.time_limit = 1e7;
+        let out = run_hapf(&job);
+        for r in &out.rows {
+            println!("({}, {}) reached {} t {:.1} clr {:.4} vmax {:.3e} {}", r.start_x, r.start_y, r.reached, r.sim_time, r.min_clearance, r.max_speed, r.reason);
+        }
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/workspaces/nonconvex.toml");
+        job.workspace = Workspace::load(&path).unwrap();
+        job.goal = [1.5, 1.5];
+        job.starts = vec![[7.2472, 7.7239], [0.2988, 0.1005], [8.4964, 7.9061], [2.1371, 7.9048], [9.9321, 0.4284]];
+        let out = run_hapf(&job);
+        for r in &out.rows {
+            println!("({}, {}) reached {} t {:.1} clr {:.4} vmax {:.3e} {}", r.start_x, r.start_y, r.reached, r.sim_time, r.min_clearance, r.max_speed, r.reason);
+        }
+        let map = HarmonicMap::build(&job.workspace, &job.map).unwrap();
+        let ctl = Controller::new(&map, job.goal, &job.cost, 1.0).unwrap();
+        for p in [[7.2472, 7.7239], [7.5, 7.5], [8.5, 6.5], [5.0, 0.5]] {
+            let fr = ctl.frame(Vector2::new(p[0], p[1])).unwrap();
+            let u = &fr.pm * Harmonic.gains(&ctl, &fr);
+            let q = map.q(Vector2::new(p[0], p[1]));
+            println!("{p:?}: |q| {:.5} |u| {:.3e} alpha {:.3} u {:?}", q.norm(), u.norm(), fr.alpha, u);
+        }
+    }
+}

@@ -219,17 +219,19 @@ fn cut_workspace(ws: &Workspace, frame: &Frame, boundary_panels: usize) -> Panel
     let outer: Vec<[f64; 2]> = ws.boundary.iter().map(|&p| frame.to_normalised(p)).collect();
     let perimeter: f64 = hapf_proto::geometry::edges(&outer).map(|(a, b)| hapf_proto::geometry::dist(a, b)).sum();
     let target = perimeter / boundary_panels as f64;
-    // The outer boundary is counter-clockwise: W is on the left, so a right
-    // turn is a re-entrant corner of W.
-    let graded = reentrant_corners(&outer, -1.0);
+    // The single layer on the outer boundary is harmonic on both sides of
+    // it, so every corner is singular from one side: grade them all.
+    let graded = sharp_corners(&outer, |turn| turn.abs() > CORNER_ANGLE);
     let mut loops = vec![Loop { vertices: outer, ceil: false, graded }];
     for o in &ws.obstacles {
         let (vertices, graded) = match o {
             Obstacle::Polygon { vertices } => {
                 let v: Vec<[f64; 2]> = vertices.iter().map(|&p| frame.to_normalised(p)).collect();
-                // Obstacles are counter-clockwise too, with W on the right:
-                // every convex vertex of the obstacle is re-entrant for W.
-                let g = reentrant_corners(&v, 1.0);
+                // Inside an obstacle the potential is the constant Q_k, so
+                // only W's side matters. Obstacles are counter-clockwise,
+                // W on the right: a left turn (a convex vertex of the
+                // obstacle) is a re-entrant corner of W.
+                let g = sharp_corners(&v, |turn| turn > CORNER_ANGLE);
                 (v, g)
             }
             Obstacle::Disk { center, radius } => {
@@ -244,17 +246,18 @@ fn cut_workspace(ws: &Workspace, frame: &Frame, boundary_panels: usize) -> Panel
     Panels::cut(&loops, target)
 }
 
-/// Vertices where W's interior angle exceeds π by more than 10°: the turn
-/// from the incoming to the outgoing edge has sign `turn` (+1 left, -1
-/// right) and is sharper than 10°.
-fn reentrant_corners(v: &[[f64; 2]], turn: f64) -> Vec<bool> {
+/// Turns (radians) below this are treated as straight: not graded.
+const CORNER_ANGLE: f64 = 0.17; // about 10°
+
+/// Marks the vertices whose turn (the signed angle from the incoming to the
+/// outgoing edge, positive to the left) satisfies `sharp`.
+fn sharp_corners(v: &[[f64; 2]], sharp: impl Fn(f64) -> bool) -> Vec<bool> {
     let n = v.len();
     (0..n)
         .map(|i| {
             let (a, b, c) = (v[(i + n - 1) % n], v[i], v[(i + 1) % n]);
             let (u, w) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
-            let angle = (u[0] * w[1] - u[1] * w[0]).atan2(u[0] * w[0] + u[1] * w[1]);
-            angle * turn > 10f64.to_radians()
+            sharp((u[0] * w[1] - u[1] * w[0]).atan2(u[0] * w[0] + u[1] * w[1]))
         })
         .collect()
 }
@@ -283,12 +286,9 @@ struct Solved {
 fn solve_system(panels: &Panels) -> Result<Solved, MapError> {
     let n = panels.count();
     let m = panels.loops.len() - 1;
-    let t0 = std::time::Instant::now();
     let a = assemble(panels);
     let rhs = right_hand_sides(panels, m);
-    let t1 = std::time::Instant::now();
     let lu = a.clone().lu();
-    let t2 = std::time::Instant::now();
     let x = lu.solve(&rhs).ok_or_else(|| MapError("the collocation matrix is singular".into()))?;
     if !x.iter().all(|v| v.is_finite()) {
         return Err(MapError("the solve produced non-finite densities".into()));
@@ -297,9 +297,7 @@ fn solve_system(panels: &Panels) -> Result<Solved, MapError> {
     if !(residual <= MAX_RELATIVE_RESIDUAL) {
         return Err(MapError(format!("the solve is inaccurate (relative residual {residual:.2e})")));
     }
-    let t3 = std::time::Instant::now();
     let condition = condition_1norm(&a, &lu);
-    if std::env::var("HAPF_MAP_TIMING").is_ok() { eprintln!("TIMING assemble {:?} lu {:?} solve+resid {:?} cond {:?}", t1-t0, t2-t1, t3-t2, t3.elapsed()); }
     let sigma = [0, 1].map(|c| (0..n).map(|j| x[(j, c)] / panels.len[j]).collect::<Vec<_>>());
     let punctures: Vec<Vector2<f64>> = (0..m).map(|k| Vector2::new(x[(n + k, 0)], x[(n + k, 1)])).collect();
     if let Some(k) = punctures.iter().position(|q| !(q.norm() < 1.0)) {
@@ -329,7 +327,8 @@ fn assemble(panels: &Panels) -> DMatrix<f64> {
         if j < n {
             let inv_len = 1.0 / panels.len[j];
             for (l, c) in mids.iter().enumerate() {
-                col[l] = if l == j { panels::self_term(panels.len[j]) } else { panels.kernel_at(j, c[0], c[1]).w } * inv_len;
+                col[l] =
+                    if l == j { panels::self_term(panels.len[j]) } else { panels.kernel_at(j, c[0], c[1]).w } * inv_len;
             }
             if owner[j] != usize::MAX {
                 col[n + owner[j]] = 1.0;
@@ -384,7 +383,8 @@ fn condition_1norm(a: &DMatrix<f64>, lu: &nalgebra::LU<f64, nalgebra::Dyn, nalge
         estimate = y.iter().map(|v| v.abs()).sum::<f64>();
         let xi = y.map(|v| if v >= 0.0 { 1.0 } else { -1.0 });
         let Some(z) = solve_t(&xi) else { return f64::INFINITY };
-        let (jmax, zmax) = z.iter().enumerate().fold((0, 0.0f64), |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b });
+        let (jmax, zmax) =
+            z.iter().enumerate().fold((0, 0.0f64), |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b });
         if iteration > 0 && zmax <= z.dot(&x) {
             break;
         }

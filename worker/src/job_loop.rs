@@ -23,6 +23,9 @@
 //!   prove that a job that kills its worker every time is given up;
 //! - `--garbage N`: instead of working, send N malformed requests (random,
 //!   truncated and version-mismatched bytes) and exit.
+//!
+//! Timing mode: `--ping N` sends N heartbeats to a running coordinator and
+//! prints the round-trip latency percentiles of one message (the bench).
 
 use crate::run_job::run_job;
 use hapf_proto::wire::{self, Message, WireError};
@@ -57,13 +60,15 @@ pub struct WorkerArgs {
     pub coordinator_pid: Option<u32>,
     /// Test hook: send this many malformed requests and exit.
     pub garbage: usize,
+    /// Timing mode: send this many heartbeats, print latencies, exit.
+    pub ping: usize,
 }
 
 pub const HELP: &str = "\
 worker: a hapf sweep worker. Started by `coordinator run`, not by users.
 
 usage: worker --prefix PREFIX --service NAME [--worker-id K] [--threads T]
-              [--coordinator-pid PID] [--garbage N]
+              [--coordinator-pid PID] [--garbage N] [--ping N]
 
   --prefix PREFIX        the sweep's iceoryx2 prefix (one domain per sweep)
   --service NAME         the coordinator's request-response service
@@ -71,6 +76,7 @@ usage: worker --prefix PREFIX --service NAME [--worker-id K] [--threads T]
   --threads T            rayon threads for this worker (default 1)
   --coordinator-pid PID  exit when the parent process is no longer PID
   --garbage N            test hook: send N malformed requests, then exit
+  --ping N               timing mode: N heartbeats, print round-trip percentiles
 
 environment: HAPF_TEST_JOB_DELAY_MS=n sleeps n ms before each job (test hook);
 IOX2_LOG_LEVEL sets iceoryx2's log level (default: error).
@@ -87,7 +93,7 @@ pub enum Parsed {
 pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Parsed, String> {
     let mut it = args.into_iter();
     let (mut prefix, mut service) = (None, None);
-    let mut a = WorkerArgs { prefix: String::new(), service: String::new(), worker_id: 0, threads: 1, coordinator_pid: None, garbage: 0 };
+    let mut a = WorkerArgs { prefix: String::new(), service: String::new(), worker_id: 0, threads: 1, coordinator_pid: None, garbage: 0, ping: 0 };
     while let Some(flag) = it.next() {
         if flag == "--help" || flag == "-h" {
             return Ok(Parsed::Help);
@@ -101,6 +107,7 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Parsed, Str
             "--threads" => a.threads = number(&value)?.max(1) as usize,
             "--coordinator-pid" => a.coordinator_pid = Some(u32::try_from(number(&value)?).map_err(|_| format!("{flag}: too large"))?),
             "--garbage" => a.garbage = number(&value)? as usize,
+            "--ping" => a.ping = number(&value)? as usize,
             _ => return Err(format!("unknown option `{flag}` (see --help)")),
         }
     }
@@ -257,7 +264,7 @@ impl Connection {
             std::thread::yield_now();
             return Ok(());
         }
-        if *polls % 100 == 0 {
+        if (*polls).is_multiple_of(100) {
             check_parent(self.coordinator_pid)?;
         }
         self.node.wait(Duration::from_millis(1)).map_err(|_| LoopError::Terminated)
@@ -368,6 +375,20 @@ pub fn send_garbage(conn: &Connection, n: usize) -> Result<usize, LoopError> {
     Ok(answered)
 }
 
+/// Timing mode: round trips of a heartbeat (request plus its ack), as
+/// `n=… p50_us=… p90_us=… p99_us=… max_us=…`.
+pub fn ping(conn: &Connection, worker_id: u32, n: usize) -> Result<String, LoopError> {
+    let mut us = Vec::with_capacity(n);
+    for _ in 0..n {
+        let t = Instant::now();
+        expect_ack(conn.request(&Message::Heartbeat { worker_id })?)?;
+        us.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    us.sort_by(f64::total_cmp);
+    let q = |f: f64| us[((us.len() - 1) as f64 * f).round() as usize];
+    Ok(format!("n={n} p50_us={:.1} p90_us={:.1} p99_us={:.1} max_us={:.1}", q(0.5), q(0.9), q(0.99), q(1.0)))
+}
+
 /// The worker program: parses arguments, limits its rayon pool, connects,
 /// and serves. Returns the exit status (0 after `Shutdown`, 2 on bad
 /// arguments, 3 when the coordinator is gone, 1 otherwise).
@@ -391,7 +412,10 @@ pub fn main_with_args<I: IntoIterator<Item = String>>(args: I) -> i32 {
     // The global pool can only be built once; failing means it already exists.
     let _ = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build_global();
     let outcome = Connection::open(&args).and_then(|conn| {
-        if args.garbage > 0 {
+        if args.ping > 0 {
+            println!("{}", ping(&conn, args.worker_id, args.ping)?);
+            Ok(())
+        } else if args.garbage > 0 {
             let n = send_garbage(&conn, args.garbage)?;
             println!("{n}");
             Ok(())
@@ -426,7 +450,7 @@ mod tests {
         let p = parse_args(s(&["--prefix", "p_", "--service", "svc", "--worker-id", "3", "--threads", "2"])).unwrap();
         assert_eq!(
             p,
-            Parsed::Run(WorkerArgs { prefix: "p_".into(), service: "svc".into(), worker_id: 3, threads: 2, coordinator_pid: None, garbage: 0 })
+            Parsed::Run(WorkerArgs { prefix: "p_".into(), service: "svc".into(), worker_id: 3, threads: 2, coordinator_pid: None, garbage: 0, ping: 0 })
         );
         assert_eq!(parse_args(s(&["--help"])).unwrap(), Parsed::Help);
         assert!(parse_args(s(&["--prefix", "p"])).is_err(), "service is required");

@@ -220,7 +220,7 @@ pub fn plan<F: Functional + ?Sized>(ws: &Workspace, start: Point, goal: Point, f
     let mut iterations = 0u64;
 
     while iterations < budget {
-        if iterations % 256 == 0 {
+        if iterations & 255 == 0 {
             if let Some(t) = params.time_budget_s {
                 if clock.elapsed().as_secs_f64() >= t {
                     break;

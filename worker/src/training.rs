@@ -166,15 +166,6 @@ pub fn train(ctl: &Controller, basis: RbfBasis, samples: &[Vector2<f64>], params
             return Err(format!("iteration {iteration}: the improved policy is not finite and positive"));
         }
         let change = policy_change(&k, &k_new);
-        if std::env::var("HAPF_DEBUG_TRAIN").is_ok() {
-            let mut ch: Vec<(f64, usize, usize)> = k.iter().zip(&k_new).enumerate().flat_map(|(n, (a, b))| a.iter().zip(b.iter()).enumerate().map(move |(i, (x, y))| ((y - x).abs() / x.abs(), n, i))).collect();
-            ch.sort_by(|a, b| b.0.total_cmp(&a.0));
-            let q = |f: f64| ch[((ch.len() as f64) * f) as usize].0;
-            let (c, n, i) = ch[0];
-            eprintln!("it {iteration}: change max {c:.3e} at sample {n} ({:.3},{:.3}) comp {i} k {:.3e}->{:.3e} alpha {:.3e} clr {:.3} | p50 {:.2e} p90 {:.2e} p99 {:.2e} p99.9 {:.2e}; norm-change max {:.3e}",
-                samples[n].x, samples[n].y, k[n][i], k_new[n][i], fixed.frames[n].alpha, 0.0, q(0.5), q(0.1), q(0.01), q(0.001),
-                k.iter().zip(&k_new).map(|(a, b)| (b - a).norm() / a.norm()).fold(0.0, f64::max));
-        }
         records.push(TrainingIter {
             iteration,
             residual,

@@ -257,7 +257,7 @@ pub(crate) fn sweeps(out: &mut String, ctx: &Ctx) {
         let _ = writeln!(out, "{head}\n|---:|{}", "---:|".repeat(used.len()));
         let mut per_method: Vec<Vec<f64>> = vec![Vec::new(); used.len()];
         for v in &a.values {
-            let mut line = format!("| {} |", sig4(*v));
+            let mut line = format!("| {} |", crate::plots::axis_label(*v));
             for (k, m) in used.iter().enumerate() {
                 let c: Vec<f64> = ctx
                     .rows

@@ -103,6 +103,15 @@ impl Domain {
         }
     }
 
+    /// Ends the domain: the server, then the node, then whatever files of
+    /// this prefix iceoryx2 leaves behind once no node of it is alive.
+    pub fn close(self) {
+        let Domain { prefix, cfg, node, server } = self;
+        drop(server);
+        drop(node);
+        remove_if_unused(&prefix, &cfg);
+    }
+
     /// The ids of this domain's dead nodes. Their stale resources are
     /// removed on the way, so their client slots are freed.
     pub fn dead_nodes(&self) -> Vec<String> {
@@ -159,17 +168,60 @@ fn walk(dir: &Path, depth: usize, visit: &mut impl FnMut(&str)) {
     }
 }
 
+/// Where iceoryx2 keeps files: its root folder and /dev/shm.
+fn roots() -> Vec<std::path::PathBuf> {
+    let root = Config::default().global.root_path().to_string();
+    vec![std::path::PathBuf::from(root), std::path::PathBuf::from("/dev/shm")]
+}
+
+/// Removes every file of `prefix` once no node of the domain is alive
+/// (dead ones are cleaned up first).
+fn remove_if_unused(prefix: &str, cfg: &Config) -> usize {
+    let dead = dead_nodes_of(cfg).len();
+    let mut alive = false;
+    let _ = Node::<ipc::Service>::list(cfg, |state| {
+        alive |= matches!(state, NodeState::Alive(_));
+        CallbackProgression::Continue
+    });
+    if !alive {
+        for root in roots() {
+            let _ = remove_files_with_prefix(&root, prefix, 3);
+        }
+    }
+    dead
+}
+
+/// Removes the files named `prefix…` under `dir`, and the folders that this
+/// leaves empty. Returns whether anything was removed.
+fn remove_files_with_prefix(dir: &Path, prefix: &str, depth: usize) -> bool {
+    let Ok(entries) = std::fs::read_dir(dir) else { return false };
+    let mut removed = false;
+    for e in entries.flatten() {
+        let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+        if is_dir && depth > 0 {
+            if remove_files_with_prefix(&e.path(), prefix, depth - 1) {
+                removed = true;
+                // Fails, harmlessly, unless the folder is now empty.
+                let _ = std::fs::remove_dir(e.path());
+            }
+        } else if !is_dir && e.file_name().to_string_lossy().starts_with(prefix) {
+            removed |= std::fs::remove_file(e.path()).is_ok();
+        }
+    }
+    removed
+}
+
 fn process_alive(pid: u32) -> bool {
     Path::new(&format!("/proc/{pid}")).exists()
 }
 
 /// Removes what crashed earlier sweeps left behind: for every hapf prefix
-/// whose coordinator process is gone, the resources of its dead nodes.
+/// whose coordinator process is gone, the resources of its dead nodes and,
+/// once none of its nodes is alive, every file of that prefix.
 /// Returns the number of nodes cleaned up.
 pub fn clean_stale_sweeps() -> usize {
-    let default = Config::default();
-    let root = default.global.root_path().to_string();
-    let roots = [Path::new(root.as_str()), Path::new("/dev/shm")];
+    let roots = roots();
+    let roots: Vec<&Path> = roots.iter().map(|p| p.as_path()).collect();
     let mut cleaned = 0;
     for prefix in hapf_prefixes(&roots) {
         let Some(pid) = prefix_pid(&prefix) else { continue };
@@ -177,7 +229,7 @@ pub fn clean_stale_sweeps() -> usize {
             continue;
         }
         if let Ok(cfg) = domain_config(&prefix) {
-            cleaned += dead_nodes_of(&cfg).len();
+            cleaned += remove_if_unused(&prefix, &cfg);
         }
     }
     cleaned

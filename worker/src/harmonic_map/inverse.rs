@@ -44,7 +44,8 @@ pub(super) fn inverse(map: &HarmonicMap, target: Vector2<f64>) -> Option<Vector2
         return None;
     }
     let table = map.lookup.get_or_init(|| lookup_table(map));
-    let (mut p, _) = table.iter().min_by(|a, b| (a.1 - target).norm_squared().total_cmp(&(b.1 - target).norm_squared()))?;
+    let (mut p, _) =
+        table.iter().min_by(|a, b| (a.1 - target).norm_squared().total_cmp(&(b.1 - target).norm_squared()))?;
     let max_step = 0.25 * bbox_half_diagonal(map);
     let (mut q, mut jac) = map.eval(p);
     let mut res = (target - q).norm();
@@ -76,7 +77,13 @@ type Iterate = (Vector2<f64>, Vector2<f64>, nalgebra::Matrix2<f64>, f64);
 
 /// The first of p + step, p + step/2, ... that is inside W and reduces the
 /// residual.
-fn backtrack(map: &HarmonicMap, p: Vector2<f64>, step: Vector2<f64>, target: Vector2<f64>, res: f64) -> Option<Iterate> {
+fn backtrack(
+    map: &HarmonicMap,
+    p: Vector2<f64>,
+    step: Vector2<f64>,
+    target: Vector2<f64>,
+    res: f64,
+) -> Option<Iterate> {
     let mut lambda = 1.0;
     for _ in 0..MAX_HALVINGS {
         let cand = p + step * lambda;

@@ -39,7 +39,8 @@ fn interior_grid(ws: &Workspace, side: usize, min_clear: f64) -> Vec<Vector2<f64
     let mut pts = Vec::new();
     for iy in 0..side {
         for ix in 0..side {
-            let p = [x0 + (x1 - x0) * (ix as f64 + 0.5) / side as f64, y0 + (y1 - y0) * (iy as f64 + 0.5) / side as f64];
+            let p =
+                [x0 + (x1 - x0) * (ix as f64 + 0.5) / side as f64, y0 + (y1 - y0) * (iy as f64 + 0.5) / side as f64];
             if ws.clearance(p) >= min_clear {
                 pts.push(Vector2::new(p[0], p[1]));
             }
@@ -68,7 +69,9 @@ fn treecode_agrees_with_the_direct_sum() {
         let map = HarmonicMap::build(&ws, &params(DEFAULT_BOUNDARY_PANELS)).unwrap();
         // Interior points, and points within one panel length of the walls.
         let mut pts = interior_grid(&ws, 37, map.panel_length());
-        pts.extend(interior_grid(&ws, 101, 1e-3).into_iter().filter(|p| ws.clearance([p.x, p.y]) < 3.0 * map.panel_length()));
+        pts.extend(
+            interior_grid(&ws, 101, 1e-3).into_iter().filter(|p| ws.clearance([p.x, p.y]) < 3.0 * map.panel_length()),
+        );
         let mut worst = (0.0f64, 0.0f64);
         for p in pts {
             let (q, j) = map.eval(p);
@@ -167,7 +170,8 @@ fn jacobian_matches_finite_differences_near_obstacles() {
     let map = HarmonicMap::build(&ws, &params(DEFAULT_BOUNDARY_PANELS)).unwrap();
     let lp = map.panel_length();
     let h = 1e-5;
-    let pts: Vec<_> = interior_grid(&ws, 151, 3.0 * lp).into_iter().filter(|p| ws.clearance([p.x, p.y]) < 5.0 * lp).collect();
+    let pts: Vec<_> =
+        interior_grid(&ws, 151, 3.0 * lp).into_iter().filter(|p| ws.clearance([p.x, p.y]) < 5.0 * lp).collect();
     assert!(pts.len() > 100);
     for p in pts {
         let (_, j) = map.eval(p);
@@ -236,3 +240,4 @@ fn clockwise_input_boundary_still_gives_positive_jacobian() {
 fn too_few_panels_is_an_error_not_a_panic() {
     assert!(HarmonicMap::build(&thesis_square(), &params(2)).is_err());
 }
+

@@ -214,7 +214,14 @@ fn terms_needed(node: &Node, r2: f64) -> Option<usize> {
 
 /// The node over panels [lo, hi): centre, radius and coefficients
 /// β_k = (2/(k(k+1))) Σ μ_j H_jk and k β_k, appended to `coeffs`.
-fn node_expansion(panels: &Panels, sigma: &[Vec<f64>; 2], lo: usize, hi: usize, offset: usize, coeffs: &mut Vec<C>) -> Node {
+fn node_expansion(
+    panels: &Panels,
+    sigma: &[Vec<f64>; 2],
+    lo: usize,
+    hi: usize,
+    offset: usize,
+    coeffs: &mut Vec<C>,
+) -> Node {
     let (mut xmin, mut ymin, mut xmax, mut ymax) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
     for j in lo..hi {
         for p in [[panels.ax[j], panels.ay[j]], panels.end(j)] {
