@@ -22,6 +22,12 @@ the boundary: segment intersection).
 Caveat: every cost and collision callback crosses into Python, so this peer
 is several times slower per iteration than OMPL's C++ (Debian libompl-dev);
 compare costs at equal iterations, not iterations per second. Not in CI.
+
+Measured here (ompl 2.0.1 from pip, thesis.toml, beta = rho = u_max = 1,
+20000 iterations, one run each): costs 54.9985, 16.2043, 46.3341, 77.8072
+for the four starts, 10-12 s per start (about 1.8k iterations/s, Python
+callbacks). hapf's rrt_star at 20000 iterations, mean of seeds 0-4: 55.011,
+16.214, 46.3333, 77.900, at about 27k iterations/s.
 """
 import argparse
 import csv

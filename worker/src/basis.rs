@@ -13,6 +13,12 @@
 
 use nalgebra::{DVector, Vector2};
 
+/// Axis factors exp(-s²) below e^-69 ≈ 1e-30 are set to exactly 0. They
+/// are far below rounding of any sum of φ, and without the cut the product
+/// of two tiny factors underflows into subnormal numbers, which make the
+/// training's QR several times slower.
+const NEGLIGIBLE_EXPONENT: f64 = 69.0;
+
 /// A built G x G Gaussian basis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RbfBasis {
@@ -84,6 +90,9 @@ impl RbfBasis {
             c.iter()
                 .map(|ci| {
                     let s = (v - ci) / mu;
+                    if s * s > NEGLIGIBLE_EXPONENT {
+                        return (0.0, 0.0);
+                    }
                     let e = (-s * s).exp();
                     (e, -2.0 * s / mu * e)
                 })

@@ -24,11 +24,14 @@ pub fn jv_inv(q: Vector2<f64>) -> Matrix2<f64> {
 
 /// f(p) = v(q(p)) and J_f⁻¹(p) = J_q⁻¹(p) J_v⁻¹(q(p)), DESIGN.md section 3.
 ///
-/// None where |q| ≥ 1 (the discrete map can slightly exceed 1 within about
-/// a panel length of the outer boundary, DESIGN.md section 2 "Validity"),
-/// or where det J_q ≤ 0 or is not finite (the map is singular or folds
-/// there, at or beyond a boundary).
+/// None where p is not in the open free space W, where |q| ≥ 1 (the
+/// discrete map can slightly exceed 1 within about a panel length of the
+/// outer boundary, DESIGN.md section 2 "Validity"), or where det J_q ≤ 0 or
+/// is not finite (the map is singular or folds there, at a boundary).
 pub fn f_and_jf_inv(map: &HarmonicMap, p: Vector2<f64>) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+    if !map.workspace().is_free([p.x, p.y]) {
+        return None;
+    }
     let (q, jq) = map.eval(p);
     if !(q.norm_squared() < 1.0) {
         return None;
@@ -73,6 +76,45 @@ mod tests {
             assert!(rel < 1e-6, "q={q:?}: relative error {rel}");
             // And J_v⁻¹ times the finite-difference J_v is the identity.
             assert!((jv_inv(q) * fd - Matrix2::identity()).norm() < 1e-6);
+        }
+    }
+
+    fn small_map() -> HarmonicMap {
+        use hapf_proto::workspace::{Obstacle, Workspace};
+        let ws = Workspace::new(
+            "square".into(),
+            vec![[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]],
+            vec![Obstacle::Disk { center: [1.5, 2.0], radius: 0.5 }],
+            "test",
+        )
+        .unwrap();
+        HarmonicMap::build(&ws, &hapf_proto::job::MapParams { boundary_panels: 200 }).unwrap()
+    }
+
+    #[test]
+    fn jf_inverse_inverts_finite_differences_of_f() {
+        let map = small_map();
+        let f = |p: Vector2<f64>| v(map.q(p));
+        let h = 1e-6;
+        for [x, y] in [[3.0, 3.0], [0.5, 0.5], [2.6, 2.0], [3.5, 1.0]] {
+            let p = Vector2::new(x, y);
+            let (fp, jf_inv) = f_and_jf_inv(&map, p).unwrap();
+            assert!((fp - f(p)).norm() < 1e-12);
+            let mut fd = Matrix2::zeros();
+            for k in 0..2 {
+                let mut e = Vector2::zeros();
+                e[k] = h;
+                fd.set_column(k, &((f(p + e) - f(p - e)) / (2.0 * h)));
+            }
+            assert!((jf_inv * fd - Matrix2::identity()).norm() < 1e-6, "p={p:?}");
+        }
+    }
+
+    #[test]
+    fn f_is_refused_off_the_free_space() {
+        let map = small_map();
+        for [x, y] in [[1.5, 2.0], [1.5, 2.45], [-0.1, 2.0], [5.0, 5.0], [2.0, 0.0]] {
+            assert!(f_and_jf_inv(&map, Vector2::new(x, y)).is_none(), "({x}, {y})");
         }
     }
 

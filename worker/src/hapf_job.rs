@@ -324,3 +324,46 @@ mod slow_probe {
         }
     }
 }
+
+#[cfg(test)]
+mod timing_probe {
+    use super::tests::thesis_job;
+    use super::*;
+
+    #[test]
+    #[ignore]
+    fn training_parts() {
+        let job = thesis_job(vec![Method::Offline]);
+        let hapf = job.hapf.unwrap();
+        let map = HarmonicMap::build(&job.workspace, &job.map).unwrap();
+        let ctl = Controller::new(&map, job.goal, &job.cost, 1.0).unwrap();
+        let t = Instant::now();
+        let inverse = |q: Vector2<f64>| map.inverse(q);
+        let valid = |p: Vector2<f64>| ctl.frame(p).is_some();
+        let pts = samples::draw(&job.workspace, &hapf, job.seed, &inverse, &valid).unwrap();
+        println!("samples {:?}", t.elapsed());
+        let t = Instant::now();
+        let frames: Vec<_> = pts.iter().map(|p| ctl.frame(*p)).collect();
+        println!("frames {:?} {}", t.elapsed(), frames.len());
+        let basis = RbfBasis::new(job.workspace.bbox(), hapf.grid, hapf.overlap, hapf.width_factor).unwrap();
+        let t = Instant::now();
+        let mut h1 = hapf;
+        h1.max_iterations = 1;
+        train(&ctl, basis.clone(), &pts, &h1).unwrap();
+        println!("train 1 iteration {:?}", t.elapsed());
+        let t = Instant::now();
+        train(&ctl, basis, &pts, &hapf).unwrap();
+        println!("train 15 iterations {:?}", t.elapsed());
+        let x = nalgebra::DMatrix::<f64>::from_fn(2000, 225, |i, j| ((i * 31 + j * 17) as f64).sin());
+        let t = Instant::now();
+        let qr = x.clone().qr();
+        println!("qr {:?}", t.elapsed());
+        let t = Instant::now();
+        let r = qr.r();
+        let _ = r.clone().svd(true, true);
+        println!("svd(R) {:?}", t.elapsed());
+        let t = Instant::now();
+        let _ = r.singular_values();
+        println!("sv(R) {:?}", t.elapsed());
+    }
+}

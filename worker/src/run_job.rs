@@ -3,18 +3,20 @@
 //! that both `coordinator plan` (in-process) and the worker's job loop call,
 //! so the two paths cannot drift apart.
 
-use hapf_proto::job::{Job, JobResult, RunRow};
+use crate::baselines::run_baselines;
+use crate::hapf_job::run_hapf;
+use hapf_proto::job::{Job, JobResult};
 
 /// Runs a job to completion. Never panics on numerical trouble: a method
-/// that fails produces `failed` rows with a reason.
+/// that fails produces `failed` rows with a reason, and the others still run.
+/// The HAPF methods and the baselines of one job are disjoint sets (see
+/// the coordinator's expansion), but a hand-made job may ask for both.
 pub fn run_job(job: &Job) -> JobResult {
-    // TEMPORARY (lead): replaced once hapf_job::run_hapf and
-    // baselines::run_baselines exist.
-    let mut rows = Vec::new();
-    for &m in &job.methods {
-        for s in 0..job.starts.len() {
-            rows.push(RunRow::template(job, m, s).failed("method not wired yet"));
-        }
-    }
-    JobResult { job: job.id.clone(), rows, training: vec![], trajectories: vec![], anytime: vec![], value: None }
+    let hapf = run_hapf(job);
+    let base = run_baselines(job);
+    let mut rows = hapf.rows;
+    rows.extend(base.rows);
+    let mut trajectories = hapf.trajectories;
+    trajectories.extend(base.trajectories);
+    JobResult { job: job.id.clone(), rows, training: hapf.training, trajectories, anytime: base.anytime, value: hapf.value }
 }

@@ -240,4 +240,3 @@ fn clockwise_input_boundary_still_gives_positive_jacobian() {
 fn too_few_panels_is_an_error_not_a_panic() {
     assert!(HarmonicMap::build(&thesis_square(), &params(2)).is_err());
 }
-
