@@ -633,12 +633,7 @@ fn map_plot(ws: &Workspace) -> Result<String, String> {
     use hapf_worker::harmonic_map::HarmonicMap;
     use nalgebra::Vector2;
     let params = hapf_proto::job::MapParams { boundary_panels: 800 };
-    let built = std::panic::catch_unwind(|| HarmonicMap::build(ws, &params));
-    let map = match built {
-        Ok(Ok(m)) => m,
-        Ok(Err(e)) => return Err(e.to_string()),
-        Err(_) => return Err("the harmonic map is not available in this build".into()),
-    };
+    let map = HarmonicMap::build(ws, &params).map_err(|e| e.to_string())?;
     let b = ws.bbox();
     let lines = 16;
     let mut grid: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
@@ -646,8 +641,10 @@ fn map_plot(ws: &Workspace) -> Result<String, String> {
         for vertical in [true, false] {
             let f = k as f64 / lines as f64;
             let mut run = Vec::new();
-            for s in 0..=200 {
-                let g = s as f64 / 200.0;
+            // The SVG backend rounds to whole pixels, so steps of a pixel
+            // or two would show as jitter: 60 samples a line is smooth.
+            for s in 0..=60 {
+                let g = s as f64 / 60.0;
                 let p = if vertical {
                     [b[0] + f * (b[2] - b[0]), b[1] + g * (b[3] - b[1])]
                 } else {
@@ -666,14 +663,11 @@ fn map_plot(ws: &Workspace) -> Result<String, String> {
             }
         }
     }
-    let images = std::panic::catch_unwind(|| {
-        grid.iter()
-            .map(|(v, run)| (*v, run.iter().map(|p| map.q(Vector2::new(p.0, p.1))).map(|q| (q[0], q[1])).collect::<Vec<_>>()))
-            .collect::<Vec<_>>()
-    })
-    .map_err(|_| "q panicked".to_string())?;
-    let punctures: Vec<(f64, f64)> =
-        std::panic::catch_unwind(|| map.punctures().iter().map(|q| (q[0], q[1])).collect()).unwrap_or_default();
+    let images: Vec<_> = grid
+        .iter()
+        .map(|(v, run)| (*v, run.iter().map(|p| map.q(Vector2::new(p.0, p.1))).map(|q| (q[0], q[1])).collect::<Vec<_>>()))
+        .collect();
+    let punctures: Vec<(f64, f64)> = map.punctures().iter().map(|q| (q[0], q[1])).collect();
     let (layout, x, y) = equal_aspect(b, 0);
     let disk = [-1.0, -1.0, 1.0, 1.0];
     let (layout2, x2, y2) = equal_aspect(disk, 210);

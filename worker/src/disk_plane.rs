@@ -2,6 +2,9 @@
 //! (DESIGN.md section 3). v sends the open unit disk onto the plane, so the
 //! outer boundary goes to infinity and obstacle k to the point V_k = v(Q_k).
 
+// `!(x < 1.0)` is meant: it is true for NaN too, which must be refused.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::harmonic_map::HarmonicMap;
 use nalgebra::{Matrix2, Vector2};
 

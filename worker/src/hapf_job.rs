@@ -264,106 +264,33 @@ disk = { center = [2.5, -1.5], radius = 1.0 }
     }
 
     #[test]
-    #[ignore]
-    fn explore() {
-        let t = Instant::now();
-        let mut job = thesis_job(vec![Method::Harmonic, Method::Offline, Method::Online]);
-        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
-        if let Some(h) = job.hapf.as_mut() {
-            h.ridge = env("HAPF_RIDGE").unwrap_or(h.ridge);
-            h.width_factor = env("HAPF_WF").unwrap_or(h.width_factor);
-            h.samples = env("HAPF_N").map_or(h.samples, |v| v as usize);
-            h.max_iterations = env("HAPF_IT").map_or(h.max_iterations, |v| v as usize);
-            if std::env::var("HAPF_SUN").is_ok() { h.sampling = Sampling::Sunflower; }
-        }
+    fn only_hapf_methods_run_once_each() {
+        let mut job = thesis_job(vec![Method::RrtStar, Method::Harmonic, Method::Optimal, Method::Harmonic]);
+        job.starts.truncate(2);
         let out = run_hapf(&job);
-        println!("total {:?}", t.elapsed());
-        for r in &out.rows {
-            println!(
-                "{:9} ({:5},{:5}) reached {} cost {:.4} native {:.3} flown {:.3} len {:.4} clr {:.4} t {:.1} vmax {:.3} train {:.3}s plan {:.3}s {}",
-                r.method.name(), r.start_x, r.start_y, r.reached, r.cost, r.cost_native, r.cost_flown, r.path_length, r.min_clearance, r.sim_time, r.max_speed, r.train_s, r.plan_s, r.reason
-            );
-        }
-        for it in &out.training {
-            println!("{it:?}");
-        }
+        assert_eq!(out.rows.len(), 2);
+        assert!(out.rows.iter().all(|r| r.method == Method::Harmonic && r.status == Status::Ok && r.reached));
+        assert_eq!(out.trajectories.len(), 2);
+        assert!(out.training.is_empty() && out.value.is_none());
+        assert!(run_hapf(&thesis_job(vec![Method::RrtStar])).rows.is_empty());
     }
-}
-
-#[cfg(test)]
-mod slow_probe {
-    use super::tests::thesis_job;
-    use super::*;
-    use hapf_proto::workspace::Workspace;
 
     #[test]
-    #[ignore]
-    fn slow_starts() {
-        let mut job = thesis_job(vec![Method::Harmonic]);
-        job.starts = vec![[4.6466, -4.9080], [4.9, 4.9], [0.0, -4.95], [-4.95, 0.0], [-4.0, 0.0]];
-        job.rollout.time_limit = 1e7;
+    fn online_can_start_from_the_offline_weights() {
+        let mut job = thesis_job(vec![Method::Offline, Method::Online]);
+        job.starts = vec![[0.0, 4.0]];
+        if let Some(o) = job.online.as_mut() {
+            o.init = OnlineInit::Offline;
+        }
         let out = run_hapf(&job);
-        for r in &out.rows {
-            println!("({}, {}) reached {} t {:.1} clr {:.4} vmax {:.3e} {}", r.start_x, r.start_y, r.reached, r.sim_time, r.min_clearance, r.max_speed, r.reason);
-        }
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/workspaces/nonconvex.toml");
-        job.workspace = Workspace::load(&path).unwrap();
-        job.goal = [1.5, 1.5];
-        job.starts = vec![[7.2472, 7.7239], [0.2988, 0.1005], [8.4964, 7.9061], [2.1371, 7.9048], [9.9321, 0.4284]];
-        let out = run_hapf(&job);
-        for r in &out.rows {
-            println!("({}, {}) reached {} t {:.1} clr {:.4} vmax {:.3e} {}", r.start_x, r.start_y, r.reached, r.sim_time, r.min_clearance, r.max_speed, r.reason);
-        }
-        let map = HarmonicMap::build(&job.workspace, &job.map).unwrap();
-        let ctl = Controller::new(&map, job.goal, &job.cost, 1.0).unwrap();
-        for p in [[7.2472, 7.7239], [7.5, 7.5], [8.5, 6.5], [5.0, 0.5]] {
-            let fr = ctl.frame(Vector2::new(p[0], p[1])).unwrap();
-            let u = &fr.pm * Harmonic.gains(&ctl, &fr);
-            let q = map.q(Vector2::new(p[0], p[1]));
-            println!("{p:?}: |q| {:.5} |u| {:.3e} alpha {:.3} u {:?}", q.norm(), u.norm(), fr.alpha, u);
-        }
-    }
-}
-
-#[cfg(test)]
-mod timing_probe {
-    use super::tests::thesis_job;
-    use super::*;
-
-    #[test]
-    #[ignore]
-    fn training_parts() {
-        let job = thesis_job(vec![Method::Offline]);
-        let hapf = job.hapf.unwrap();
-        let map = HarmonicMap::build(&job.workspace, &job.map).unwrap();
-        let ctl = Controller::new(&map, job.goal, &job.cost, 1.0).unwrap();
-        let t = Instant::now();
-        let inverse = |q: Vector2<f64>| map.inverse(q);
-        let valid = |p: Vector2<f64>| ctl.frame(p).is_some();
-        let pts = samples::draw(&job.workspace, &hapf, job.seed, &inverse, &valid).unwrap();
-        println!("samples {:?}", t.elapsed());
-        let t = Instant::now();
-        let frames: Vec<_> = pts.iter().map(|p| ctl.frame(*p)).collect();
-        println!("frames {:?} {}", t.elapsed(), frames.len());
-        let basis = RbfBasis::new(job.workspace.bbox(), hapf.grid, hapf.overlap, hapf.width_factor).unwrap();
-        let t = Instant::now();
-        let mut h1 = hapf;
-        h1.max_iterations = 1;
-        train(&ctl, basis.clone(), &pts, &h1).unwrap();
-        println!("train 1 iteration {:?}", t.elapsed());
-        let t = Instant::now();
-        train(&ctl, basis, &pts, &hapf).unwrap();
-        println!("train 15 iterations {:?}", t.elapsed());
-        let x = nalgebra::DMatrix::<f64>::from_fn(2000, 225, |i, j| ((i * 31 + j * 17) as f64).sin());
-        let t = Instant::now();
-        let qr = x.clone().qr();
-        println!("qr {:?}", t.elapsed());
-        let t = Instant::now();
-        let r = qr.r();
-        let _ = r.clone().svd(true, true);
-        println!("svd(R) {:?}", t.elapsed());
-        let t = Instant::now();
-        let _ = r.singular_values();
-        println!("sv(R) {:?}", t.elapsed());
+        let online = out.rows.iter().find(|r| r.method == Method::Online).unwrap();
+        let offline = out.rows.iter().find(|r| r.method == Method::Offline).unwrap();
+        assert_eq!(online.status, Status::Ok, "{}", online.reason);
+        assert!(online.train_s.is_finite() && offline.train_s == online.train_s);
+        assert!(online.min_clearance > 0.0 && offline.iterations as usize == out.training.len());
+        let v = out.value.unwrap();
+        assert_eq!(v.value.len(), v.nx * v.ny);
+        // The goal's cell is free and V - V(p0) is finite around it.
+        assert!(v.value.iter().filter(|x| x.is_finite()).count() > v.nx * v.ny / 2);
     }
 }

@@ -30,6 +30,13 @@
 //!   [`DEFAULT_BOUNDARY_PANELS`] = 800 gives L = 0.05 m on the thesis
 //!   square, so the 0.1 m sample margin is two panel lengths and the
 //!   robot's clearances (≥ 0.4 m) are eight or more.
+//! - **Corner grading.** At every corner of the outer boundary, and at every
+//!   convex vertex of a polygon obstacle (a re-entrant corner of W), the
+//!   panel next to the vertex is split geometrically into 1/2, 1/4, ...,
+//!   1/64 of its length (6 more panels per side of the corner). The density
+//!   is singular there; with uniform panels q was 1.5e-2 off the boundary
+//!   values within 1 mm of the U-room's corners, graded it is below 4e-3.
+//!   So the outer boundary has `boundary_panels` + 12 per corner panels.
 //! - **Scale.** The geometry is translated to its bounding-box centre and
 //!   scaled so that the box's half-diagonal is [`NORMALISED_HALF_DIAGONAL`]
 //!   (0.5). W then lies in a disk of radius 0.5, so its logarithmic capacity
@@ -39,6 +46,11 @@
 //!   `treecode`) that agrees with the direct panel sum
 //!   ([`HarmonicMap::eval_direct`], the reference) to a bounded error of
 //!   about 1e-12; a test holds it to 1e-9.
+
+// `!(x < 1.0)` is meant: it is true for NaN too, which must be refused.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Panel data is a struct of arrays, indexed together by panel number.
+#![allow(clippy::needless_range_loop)]
 
 mod inverse;
 mod panels;
@@ -90,7 +102,7 @@ impl Frame {
         Frame { centre: [0.5 * (x0 + x1), 0.5 * (y0 + y1)], scale: NORMALISED_HALF_DIAGONAL / half_diag }
     }
 
-    fn to_normalised(&self, p: [f64; 2]) -> [f64; 2] {
+    fn to_normalised(self, p: [f64; 2]) -> [f64; 2] {
         [(p[0] - self.centre[0]) * self.scale, (p[1] - self.centre[1]) * self.scale]
     }
 }

@@ -89,6 +89,8 @@ fn precompute(ctl: &Controller, basis: &RbfBasis, samples: &[Vector2<f64>]) -> R
 struct Solve {
     w: DVector<f64>,
     condition: f64,
+    /// |Xw + y|, from the factors: |R w + (Qᵀy)₁..L|² + |(Qᵀy)_L+1..N|².
+    residual: f64,
 }
 
 /// w = -V diag(s/(s² + r)) Uᵀ Qᵀ y, from X = Q R and R = U S Vᵀ.
@@ -120,7 +122,9 @@ fn least_squares(x: DMatrix<f64>, y: &DVector<f64>, ridge: f64) -> Result<Solve,
     if w.iter().any(|v| !v.is_finite()) {
         return Err("least-squares weights are not finite".into());
     }
-    Ok(Solve { w, condition: s_max / s_min })
+    let head = qr.r() * &w + qty.rows(0, l);
+    let residual = (head.norm_squared() + qty.rows(l, n - l).norm_squared()).sqrt();
+    Ok(Solve { w, condition: s_max / s_min, residual })
 }
 
 /// max_n,i |k_new - k_old| / k_old.
@@ -155,8 +159,8 @@ pub fn train(ctl: &Controller, basis: RbfBasis, samples: &[Vector2<f64>], params
             return Err(format!("iteration {iteration}: the regression has non-finite entries"));
         }
         let y_norm = y.norm();
-        let solve = least_squares(x.clone(), &y, params.ridge).map_err(|e| format!("iteration {iteration}: {e}"))?;
-        let residual = (&x * &solve.w + &y).norm() / y_norm;
+        let solve = least_squares(x, &y, params.ridge).map_err(|e| format!("iteration {iteration}: {e}"))?;
+        let residual = solve.residual / y_norm;
         let v_rel = &fixed.phi_rel * &solve.w;
         // Policy improvement at the samples: ∇V_n = (∂φ/∂x w, ∂φ/∂y w)_n.
         let (dvx, dvy) = (&fixed.gx * &solve.w, &fixed.gy * &solve.w);
@@ -219,6 +223,11 @@ mod tests {
         let y = -(&x * &w_true);
         let s = least_squares(x.clone(), &y, 0.0).unwrap();
         assert!((&s.w - &w_true).amax() < 1e-12);
+        assert!(s.residual < 1e-12);
+        // The residual from the factors equals |Xw + y| directly.
+        let y2 = &y + DVector::from_fn(50, |i, _| (i as f64).cos());
+        let s2 = least_squares(x.clone(), &y2, 1e-6).unwrap();
+        assert!((s2.residual - (&x * &s2.w + &y2).norm()).abs() < 1e-10 * y2.norm());
         let sv = x.singular_values();
         assert!((s.condition - sv.max() / sv.min()).abs() < 1e-9 * s.condition);
         // A ridge shrinks the solution slightly, towards zero.
