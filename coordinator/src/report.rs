@@ -302,13 +302,13 @@ fn gap_tables(out: &mut String, ctx: &Ctx) {
         return;
     }
     out.push_str(
-        "Gap = median(cost) / cost(optimal) - 1, where cost(optimal) is J_path of the path that descends the \
-         fast-marching T, and T(start) is the eikonal value itself (its difference from cost(optimal) shows the \
-         grid error).\n\n",
+        "Gap = median(cost) / J* - 1, where J* = T(start) is the fast-marching value at the start (extrapolated to \
+         grid spacing 0 when that is on): the best estimate of the optimum. cost(optimal path) is J_path of the \
+         path that descends T; it is feasible but keeps the grid's error, so RRT* may beat it.\n\n",
     );
     for config in ctx.table_configs() {
         let (methods, lines) = ctx.table(&config);
-        let _ = writeln!(out, "### {config}\n\n| # | method | median cost | cost(optimal) | T(start) | gap |\n|:---:|:---|---:|---:|---:|---:|");
+        let _ = writeln!(out, "### {config}\n\n| # | method | median cost | cost(optimal path) | J* = T(start) | gap |\n|:---:|:---|---:|---:|---:|---:|");
         for (start, cells) in &lines {
             let opt = methods.iter().position(|m| *m == Method::Optimal).and_then(|i| cells[i]);
             for (m, c) in methods.iter().zip(cells) {
@@ -320,7 +320,7 @@ fn gap_tables(out: &mut String, ctx: &Ctx) {
                     start + 1,
                     m.name(),
                     sig4(c.cost_median),
-                    sig4(c.optimal_cost),
+                    sig4(opt.map_or(f64::NAN, |o| o.cost_median)),
                     sig4(t),
                     pct(c.optimality_gap)
                 );

@@ -8,10 +8,12 @@
 //!   ([`crate::stats::bootstrap_mean_ci`], 2000 resamples), seeded by
 //!   [`bootstrap_seed`] from the group's name, so it never depends on the
 //!   order rows arrived in.
-//! - The optimality gap is median(cost) / cost_opt - 1, where cost_opt is the
-//!   `cost` (J_path of the path that descends T) of the `optimal` row with
-//!   the same (β, ρ, ū) and start. The optimal row's own `cost_native` is
-//!   the eikonal T(start); the report shows both.
+//! - The optimality gap is median(cost) / J* - 1, where J* is the eikonal
+//!   value T(start) of the `optimal` row with the same (β, ρ, ū) and start
+//!   (its `cost_native`, extrapolated to spacing 0 when that is on): the
+//!   best estimate of the true optimum. The descended path's own `cost` is
+//!   a feasible upper bound that keeps the grid's error, and RRT* can beat
+//!   it; the report shows both. Where T is missing, the path's cost serves.
 //! - Numbers are written losslessly (Rust's shortest round-trip form, as in
 //!   runs.csv); NaN is an empty cell. The report rounds to 4 significant
 //!   digits for display.
@@ -76,7 +78,7 @@ pub struct SummaryRow {
     pub cost_native_median: f64,
     pub train_s_median: f64,
     pub plan_s_median: f64,
-    /// `cost` of the matching `optimal` row, NaN when optimal did not run.
+    /// J* of the matching `optimal` row (its T(start)), NaN when optimal did not run.
     pub optimal_cost: f64,
     /// cost_median / optimal_cost - 1.
     pub optimality_gap: f64,
@@ -98,11 +100,13 @@ pub fn problem_key(r: &RunRow) -> (u64, u64, u64, usize) {
     (r.beta.to_bits(), r.rho.to_bits(), r.u_max.to_bits(), r.start_index)
 }
 
-/// The `optimal` row's `cost` for each problem (the first succeeding one).
+/// J* for each problem: the `optimal` row's T(start) (`cost_native`), or
+/// its path's `cost` where T is missing (the first succeeding row).
 pub fn optimal_costs(rows: &[RunRow]) -> BTreeMap<(u64, u64, u64, usize), f64> {
     let mut m = BTreeMap::new();
     for r in rows.iter().filter(|r| r.method == Method::Optimal && succeeded(r)) {
-        m.entry(problem_key(r)).or_insert(r.cost);
+        let j_star = if r.cost_native.is_finite() { r.cost_native } else { r.cost };
+        m.entry(problem_key(r)).or_insert(j_star);
     }
     m
 }

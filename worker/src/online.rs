@@ -132,8 +132,8 @@ mod tests {
         let mut wdot = vec![0.0; basis.len()];
         flow.eval(frame.p, &vec![0.0; basis.len()], &mut wdot).unwrap();
         let n = h.sigma.norm_squared() + 1.0;
-        for l in 0..basis.len() {
-            assert!((wdot[l] + 10.0 * h.sigma[l] * h.e / (n * n)).abs() < 1e-15);
+        for (d, s) in wdot.iter().zip(h.sigma.iter()) {
+            assert!((d + 10.0 * s * h.e / (n * n)).abs() < 1e-15);
         }
     }
 

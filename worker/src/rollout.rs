@@ -181,7 +181,7 @@ fn decimate(path: &[(f64, Vector2<f64>)], max: usize) -> Vec<[f64; 3]> {
     let stride = path.len().div_ceil(max.max(2) - 1).max(1);
     let mut out: Vec<[f64; 3]> = path.iter().step_by(stride).map(|(t, p)| [*t, p.x, p.y]).collect();
     if let Some((t, p)) = path.last() {
-        if (path.len() - 1) % stride != 0 {
+        if !(path.len() - 1).is_multiple_of(stride) {
             out.push([*t, p.x, p.y]);
         }
     }
