@@ -5,24 +5,11 @@
 
 use hapf_proto::geometry::Point;
 use hapf_proto::job::{CostParams, Job, MapParams, Method, OptimalParams, RolloutParams, RrtParams, RunRow, Status, Trajectory};
-use hapf_proto::workspace::Workspace;
+use hapf_proto::fixtures::{thesis_workspace, THESIS_STARTS};
 use hapf_worker::baselines::run_baselines;
 
-/// The reconstructed thesis workspace (reference/thesis_scenario.md).
-const THESIS: &str = r#"
-name = "thesis-square"
-[boundary]
-polygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]
-[[obstacle]]
-disk = { center = [-2.0, 0.5], radius = 1.0 }
-[[obstacle]]
-disk = { center = [0.5, 2.5], radius = 0.8 }
-[[obstacle]]
-disk = { center = [2.5, -1.5], radius = 1.0 }
-"#;
-
 const DISKS: [(Point, f64); 3] = [([-2.0, 0.5], 1.0), ([0.5, 2.5], 0.8), ([2.5, -1.5], 1.0)];
-const STARTS: [Point; 4] = [[-4.0, 0.0], [0.0, 4.0], [1.0, -4.0], [4.0, -4.0]];
+const STARTS: [Point; 4] = THESIS_STARTS;
 
 /// J* for β = ρ = ū = 1, extrapolated to spacing 0 from an independent
 /// second-order fast-marching solver (scikit-fmm) on grids of 1001, 2001 and
@@ -33,7 +20,7 @@ fn job(methods: Vec<Method>, seed: u64, iterations: usize) -> Job {
     let mut j = Job {
         id: String::new(),
         config: "baselines-test".into(),
-        workspace: Workspace::from_toml(THESIS, "inline.toml").unwrap(),
+        workspace: thesis_workspace(),
         goal: [1.0, 1.0],
         starts: STARTS.to_vec(),
         methods,

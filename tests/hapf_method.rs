@@ -2,57 +2,23 @@
 //! 4-8): agreement of the untrained controller with independent values,
 //! the safety claim on random starts, and that training does something.
 
+use hapf_proto::fixtures::{thesis_job, thesis_workspace, THESIS_STARTS};
 use hapf_proto::job::*;
 use hapf_proto::workspace::Workspace;
 use hapf_worker::hapf_job::run_hapf;
 
-const THESIS: &str = r#"
-name = "thesis-square"
-[boundary]
-polygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]
-[[obstacle]]
-disk = { center = [-2.0, 0.5], radius = 1.0 }
-[[obstacle]]
-disk = { center = [0.5, 2.5], radius = 0.8 }
-[[obstacle]]
-disk = { center = [2.5, -1.5], radius = 1.0 }
-"#;
 
-const STARTS: [[f64; 2]; 4] = [[-4.0, 0.0], [0.0, 4.0], [1.0, -4.0], [4.0, -4.0]];
+const STARTS: [[f64; 2]; 4] = THESIS_STARTS;
 
 fn thesis_ws() -> Workspace {
-    Workspace::from_toml(THESIS, "thesis.toml").unwrap()
+    thesis_workspace()
 }
 
 /// A job with the defaults of the sweep file (DESIGN.md section 10).
 fn job(ws: Workspace, goal: [f64; 2], starts: Vec<[f64; 2]>, methods: Vec<Method>) -> Job {
-    let mut j = Job {
-        id: String::new(),
-        config: "test".into(),
-        workspace: ws,
-        goal,
-        starts,
-        methods,
-        seed: 0,
-        cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
-        map: MapParams { boundary_panels: 800 },
-        rollout: RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 },
-        hapf: Some(HapfParams {
-            grid: 15,
-            overlap: 0.5,
-            gamma: 1.0,
-            samples: 2000,
-            width_factor: 4.0,
-            sampling: Sampling::Uniform,
-            margin: 0.1,
-            max_iterations: 15,
-            tolerance: 1e-3,
-            ridge: 1e-10,
-        }),
-        online: Some(OnlineParams { learning_rate: 10.0, width_factor: 2.0, init: OnlineInit::Zero }),
-        rrt: None,
-        optimal: None,
-    };
+    let mut j = thesis_job(methods);
+    j.config = "test".into();
+    (j.workspace, j.goal, j.starts) = (ws, goal, starts);
     j.id = j.content_id();
     j
 }

@@ -32,38 +32,48 @@ disk = { center = [0.5, 2.5], radius = 0.8 }
 disk = { center = [2.5, -1.5], radius = 1.0 }
 "#;
 
-/// 2 optimal jobs (one per β) + 2·5 rrt_star jobs (per β and seed) = 12 jobs of 2 starts.
-fn sweep_text(service: &str) -> String {
+/// 2·5 harmonic jobs (per β and seed) + 2·5 rrt_star jobs = 20 jobs of 2
+/// starts, cheap enough (small map, grid and tree) that the test is about
+/// the service, not the methods.
+fn sweep_text(seeds: &str, service: &str) -> String {
     format!(
         r#"name = "service-test"
 workspace = "workspace.toml"
 goal = [1.0, 1.0]
 starts = [[-4.0, 0.0], [4.0, -4.0]]
-methods = ["rrt_star", "optimal"]
-seeds = [0, 1, 2, 3, 4]
+methods = ["harmonic", "rrt_star"]
+seeds = {seeds}
 [cost]
 beta = [1.0, 2.0]
 rho = [1.0]
 u_max = [1.0]
+[hapf]
+grid = [4]
+samples = [50]
+[map]
+boundary_panels = 64
 [rrt_star]
 iterations = 400
-[optimal]
-resolution = 0.1
 {service}
 "#
     )
 }
 
-const JOBS: usize = 12;
+const SEEDS: &str = "[0, 1, 2, 3, 4]";
+const JOBS: usize = 20;
 
 /// A fresh scratch folder holding the sweep and its workspace.
 fn fixture(name: &str, service: &str) -> (PathBuf, PathBuf) {
+    fixture_with(name, SEEDS, service)
+}
+
+fn fixture_with(name: &str, seeds: &str, service: &str) -> (PathBuf, PathBuf) {
     let dir = std::env::temp_dir().join(format!("hapf-service-{name}-{}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
     fs::write(dir.join("workspace.toml"), WORKSPACE).unwrap();
     let sweep = dir.join("sweep.toml");
-    fs::write(&sweep, sweep_text(service)).unwrap();
+    fs::write(&sweep, sweep_text(seeds, service)).unwrap();
     (dir, sweep)
 }
 
@@ -248,6 +258,7 @@ fn killing_workers_mid_job_loses_and_duplicates_nothing() {
     assert!(killed.len() >= 5, "killed only {} workers", killed.len());
     assert!(summary_count(&err, "worker deaths") >= 5, "deaths not counted:\n{err}");
     assert_same_as_reference(&out, "run with killed workers");
+    assert!(column(&rows_without_timing(&out), "status").iter().all(|s| s == "ok"), "every row ok");
     let _ = fs::remove_dir_all(&dir);
 }
 
@@ -355,14 +366,15 @@ fn garbage_on_the_service_does_not_crash_the_coordinator() {
 
 #[test]
 fn a_job_past_its_time_limit_becomes_timeout_rows() {
-    let (dir, sweep) = fixture("timeout", "[service]\njob_timeout_s = 0.3\nretries = 1\n");
+    // One seed: 2 harmonic + 2 rrt_star jobs.
+    let (dir, sweep) = fixture_with("timeout", "[0]", "[service]\njob_timeout_s = 0.3\nretries = 1\n");
     let out = dir.join("run");
     let err = wait_ok(spawn_run(&sweep, &out, &[], 5000));
     let rows = rows_without_timing(&out);
-    assert_eq!(rows.len() - 1, JOBS * 2);
+    assert_eq!(rows.len() - 1, 4 * 2);
     assert!(column(&rows, "status").iter().all(|s| s == "timeout"), "{:?}", column(&rows, "status"));
     assert!(column(&rows, "reason").iter().all(|r| r.contains("0.3 s") && r.contains("2 attempts")));
-    assert_eq!(summary_count(&err, "retries"), JOBS as u64, "one retry per job:\n{err}");
+    assert_eq!(summary_count(&err, "retries"), 4, "one retry per job:\n{err}");
     let _ = fs::remove_dir_all(&dir);
 }
 

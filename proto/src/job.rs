@@ -149,6 +149,49 @@ pub struct OptimalParams {
     pub extrapolate: bool,
 }
 
+impl MapParams {
+    /// 800 panels on the outer boundary (0.05 m on the thesis square).
+    pub const DEFAULT: MapParams = MapParams { boundary_panels: 800 };
+}
+
+impl HapfParams {
+    /// The sweep file's defaults (DESIGN.md sections 5-6).
+    pub const DEFAULT: HapfParams = HapfParams {
+        grid: 15,
+        overlap: 0.5,
+        gamma: 1.0,
+        samples: 2000,
+        width_factor: 4.0,
+        sampling: Sampling::Uniform,
+        margin: 0.1,
+        max_iterations: 15,
+        tolerance: 1e-3,
+        ridge: 1e-10,
+    };
+}
+
+impl OnlineParams {
+    /// a = 10, the 2 ln λ width, ŵ starting at zero (DESIGN.md section 7).
+    pub const DEFAULT: OnlineParams = OnlineParams { learning_rate: 10.0, width_factor: 2.0, init: OnlineInit::Zero };
+}
+
+impl RolloutParams {
+    /// Goal tolerance 1e-2 m, 3000 s, stall below 1e-6 m/s for 10 s, rtol 1e-6, atol 1e-9.
+    pub const DEFAULT: RolloutParams =
+        RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 };
+}
+
+impl RrtParams {
+    /// 20,000 iterations and OMPL's defaults: range 0.2 x extent, goal bias 0.05, rewire factor 1.1.
+    pub const DEFAULT: RrtParams =
+        RrtParams { iterations: 20000, time_budget_s: None, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 };
+}
+
+impl OptimalParams {
+    /// 0.01 m, extrapolated from 0.01 and 0.02 m.
+    pub const DEFAULT: OptimalParams = OptimalParams { resolution: 0.01, extrapolate: true };
+}
+
 /// Everything one worker needs to produce the rows of one job.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Job {

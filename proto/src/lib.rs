@@ -17,6 +17,7 @@
 //! file, the field and the problem.
 
 pub mod error;
+pub mod fixtures;
 pub mod geometry;
 pub mod job;
 pub mod sweep;

@@ -68,17 +68,18 @@ struct RawHapf {
 
 impl Default for RawHapf {
     fn default() -> Self {
+        let d = HapfParams::DEFAULT;
         RawHapf {
-            grid: vec![15],
-            overlap: vec![0.5],
-            gamma: vec![1.0],
-            samples: vec![2000],
-            width_factor: 4.0,
+            grid: vec![d.grid as i64],
+            overlap: vec![d.overlap],
+            gamma: vec![d.gamma],
+            samples: vec![d.samples as i64],
+            width_factor: d.width_factor,
             sampling: "uniform".into(),
-            margin: 0.1,
-            max_iterations: 15,
-            tolerance: 1e-3,
-            ridge: 1e-10,
+            margin: d.margin,
+            max_iterations: d.max_iterations as i64,
+            tolerance: d.tolerance,
+            ridge: d.ridge,
         }
     }
 }
@@ -93,7 +94,8 @@ struct RawOnline {
 
 impl Default for RawOnline {
     fn default() -> Self {
-        RawOnline { learning_rate: vec![10.0], width_factor: 2.0, init: "zero".into() }
+        let d = OnlineParams::DEFAULT;
+        RawOnline { learning_rate: vec![d.learning_rate], width_factor: d.width_factor, init: "zero".into() }
     }
 }
 
@@ -110,7 +112,15 @@ struct RawRollout {
 
 impl Default for RawRollout {
     fn default() -> Self {
-        RawRollout { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 }
+        let d = RolloutParams::DEFAULT;
+        RawRollout {
+            goal_tolerance: d.goal_tolerance,
+            time_limit: d.time_limit,
+            stall_speed: d.stall_speed,
+            stall_time: d.stall_time,
+            rtol: d.rtol,
+            atol: d.atol,
+        }
     }
 }
 
@@ -126,7 +136,14 @@ struct RawRrt {
 
 impl Default for RawRrt {
     fn default() -> Self {
-        RawRrt { iterations: 20000, time_budget_s: None, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 }
+        let d = RrtParams::DEFAULT;
+        RawRrt {
+            iterations: d.iterations as i64,
+            time_budget_s: d.time_budget_s,
+            range_factor: d.range_factor,
+            goal_bias: d.goal_bias,
+            rewire_factor: d.rewire_factor,
+        }
     }
 }
 
@@ -139,7 +156,7 @@ struct RawOptimal {
 
 impl Default for RawOptimal {
     fn default() -> Self {
-        RawOptimal { resolution: 0.01, extrapolate: true }
+        RawOptimal { resolution: OptimalParams::DEFAULT.resolution, extrapolate: OptimalParams::DEFAULT.extrapolate }
     }
 }
 
@@ -151,7 +168,7 @@ struct RawMap {
 
 impl Default for RawMap {
     fn default() -> Self {
-        RawMap { boundary_panels: 800 }
+        RawMap { boundary_panels: MapParams::DEFAULT.boundary_panels as i64 }
     }
 }
 

@@ -219,48 +219,10 @@ fn value_field(job: &Job, ctl: &Controller, t: &Trained) -> ValueField {
 mod tests {
     use super::*;
     use hapf_proto::job::*;
-    use hapf_proto::workspace::Workspace;
 
-    pub(crate) const THESIS: &str = r#"
-name = "thesis-square"
-[boundary]
-polygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]
-[[obstacle]]
-disk = { center = [-2.0, 0.5], radius = 1.0 }
-[[obstacle]]
-disk = { center = [0.5, 2.5], radius = 0.8 }
-[[obstacle]]
-disk = { center = [2.5, -1.5], radius = 1.0 }
-"#;
 
     pub(crate) fn thesis_job(methods: Vec<Method>) -> Job {
-        Job {
-            id: "t".into(),
-            config: "test".into(),
-            workspace: Workspace::from_toml(THESIS, "thesis.toml").unwrap(),
-            goal: [1.0, 1.0],
-            starts: vec![[-4.0, 0.0], [0.0, 4.0], [1.0, -4.0], [4.0, -4.0]],
-            methods,
-            seed: 0,
-            cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
-            map: MapParams { boundary_panels: 800 },
-            rollout: RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 },
-            hapf: Some(HapfParams {
-                grid: 15,
-                overlap: 0.5,
-                gamma: 1.0,
-                samples: 2000,
-                width_factor: 4.0,
-                sampling: Sampling::Uniform,
-                margin: 0.1,
-                max_iterations: 15,
-                tolerance: 1e-3,
-                ridge: 1e-10,
-            }),
-            online: Some(OnlineParams { learning_rate: 10.0, width_factor: 2.0, init: OnlineInit::Zero }),
-            rrt: None,
-            optimal: None,
-        }
+        hapf_proto::fixtures::thesis_job(methods)
     }
 
     #[test]

@@ -1,11 +1,14 @@
-//! Any byte string must decode to a message or to an error, never a panic,
-//! and whatever decodes must encode again and decode to the same message.
+//! Fuzzes the wire decoder: any bytes decode to a message or an error,
+//! never a panic; an accepted message round-trips.
 #![no_main]
+
+use hapf_proto::wire::{decode, encode};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    if let Ok(msg) = hapf_proto::wire::decode(data) {
-        let again = hapf_proto::wire::encode(&msg).expect("a decoded message encodes");
-        assert_eq!(hapf_proto::wire::decode(&again).ok(), Some(msg));
+    if let Ok(msg) = decode(data) {
+        let bytes = encode(&msg).expect("a decoded message encodes");
+        let again = decode(&bytes).expect("an encoded message decodes");
+        assert_eq!(encode(&again).ok(), Some(bytes));
     }
 });

@@ -1,0 +1,54 @@
+//! The thesis scenario (chapter 5) as ready-made values, for tests and
+//! benchmarks across the workspace, so that no test carries its own copy.
+//!
+//! The workspace is the file the project ships,
+//! `experiments/workspaces/thesis_square.toml` (a reconstruction: the
+//! thesis's figures are lost), compiled in so tests need no path.
+
+use crate::geometry::Point;
+use crate::job::{CostParams, HapfParams, Job, MapParams, Method, OnlineParams, OptimalParams, RolloutParams, RrtParams};
+use crate::workspace::Workspace;
+
+/// The text of experiments/workspaces/thesis_square.toml.
+pub const THESIS_SQUARE_TOML: &str = include_str!("../../experiments/workspaces/thesis_square.toml");
+
+/// The goal p0 of every run in the thesis.
+pub const THESIS_GOAL: Point = [1.0, 1.0];
+
+/// The four starts of thesis Table 5.1.
+pub const THESIS_STARTS: [Point; 4] = [[-4.0, 0.0], [0.0, 4.0], [1.0, -4.0], [4.0, -4.0]];
+
+/// β = ρ = ū = 1, as in the reference values.
+pub const UNIT_COST: CostParams = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
+
+/// The thesis workspace: the square [-5, 5]² with three disks.
+pub fn thesis_workspace() -> Workspace {
+    // The file is part of this repository and checked by tests/bad_inputs
+    // and the workspace tests; it always parses.
+    Workspace::from_toml(THESIS_SQUARE_TOML, "experiments/workspaces/thesis_square.toml")
+        .unwrap_or_else(|e| panic!("the shipped thesis workspace is invalid: {e}"))
+}
+
+/// A job on the thesis scenario with every setting at the sweep file's
+/// default (G = 15, λ = 0.5, γ = 1, N = 2000, a = 10, 20,000 RRT*
+/// iterations, fast marching at 0.01 m), seed 0, its id set.
+pub fn thesis_job(methods: Vec<Method>) -> Job {
+    let mut j = Job {
+        id: String::new(),
+        config: "thesis".into(),
+        workspace: thesis_workspace(),
+        goal: THESIS_GOAL,
+        starts: THESIS_STARTS.to_vec(),
+        methods,
+        seed: 0,
+        cost: UNIT_COST,
+        map: MapParams::DEFAULT,
+        rollout: RolloutParams::DEFAULT,
+        hapf: Some(HapfParams::DEFAULT),
+        online: Some(OnlineParams::DEFAULT),
+        rrt: Some(RrtParams::DEFAULT),
+        optimal: Some(OptimalParams::DEFAULT),
+    };
+    j.id = j.content_id();
+    j
+}
