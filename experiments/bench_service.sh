@@ -24,19 +24,22 @@ trap 'rm -rf "$tmp"' EXIT
 
 elapsed() { grep -o '[0-9.]* s -> ' "$1" | tail -1 | cut -d' ' -f1; }
 busy() { grep -o 'coordinator busy [0-9.]* ms' "$1" | tail -1 | cut -d' ' -f3; }
+journal() { grep -o '([0-9.]* ms journal)' "$1" | tail -1 | tr -d '(' | cut -d' ' -f1; }
 jobs() { grep -o 'hapf run: [0-9]* jobs' "$1" | tail -1 | cut -d' ' -f3; }
 
 echo "== machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
 for w in 1 2; do
     $BIN/coordinator run "$SWEEP" --out "$tmp/w$w" --workers $w 2> "$tmp/w$w.log"
-    echo "run --workers $w: $(elapsed "$tmp/w$w.log") s, coordinator busy $(busy "$tmp/w$w.log") ms for $(jobs "$tmp/w$w.log") jobs"
+    echo "run --workers $w: $(elapsed "$tmp/w$w.log") s, coordinator busy $(busy "$tmp/w$w.log") ms (journal $(journal "$tmp/w$w.log") ms) for $(jobs "$tmp/w$w.log") jobs"
 done
 t1=$(elapsed "$tmp/w1.log"); t2=$(elapsed "$tmp/w2.log")
 echo "throughput 2 workers / 1 worker: $(echo "scale=3; $t1 / $t2" | bc)x"
-n=$(jobs "$tmp/w1.log"); b=$(busy "$tmp/w1.log")
-echo "coordinator overhead per job: $(echo "scale=3; $b / $n" | bc) ms, job time $(echo "scale=1; $t1 * 1000 / $n" | bc) ms: $(echo "scale=4; 100 * $b / ($t1 * 1000)" | bc) % of job time"
-/usr/bin/time -f '%e' -o "$tmp/plan.time" $BIN/coordinator plan "$SWEEP" --out "$tmp/plan" 2>/dev/null
-echo "plan (in-process, rayon): $(cat "$tmp/plan.time") s against run --workers 2: $t2 s"
+n=$(jobs "$tmp/w1.log"); b=$(busy "$tmp/w1.log"); j=$(journal "$tmp/w1.log")
+echo "coordinator time per job: $(echo "scale=3; $b / $n" | bc) ms, of which journal (side files + rows, fsynced; plan writes the same files) $(echo "scale=3; $j / $n" | bc) ms"
+echo "job time $(echo "scale=1; $t1 * 1000 / $n" | bc) ms: IPC + bookkeeping = $(echo "scale=4; 100 * ($b - $j) / ($t1 * 1000)" | bc) % of job time, with the journal $(echo "scale=4; 100 * $b / ($t1 * 1000)" | bc) %"
+t0=$(date +%s.%N)
+$BIN/coordinator plan "$SWEEP" --out "$tmp/plan" 2>/dev/null
+echo "plan (in-process, rayon): $(echo "scale=1; $(date +%s.%N) - $t0" | bc) s (incl. reports) against run --workers 2: $t2 s"
 
 # 3. pure overhead: jobs that only sleep.
 cat > "$tmp/ws.toml" <<'WS'

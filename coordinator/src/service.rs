@@ -124,6 +124,12 @@ pub struct RunSummary {
     /// fsync, encode, send) and checking workers: its per-job overhead is
     /// this over the jobs run.
     pub busy: Duration,
+    /// The part of `busy` spent journalling (side files and rows, each
+    /// fsynced): work that `plan` does as well.
+    pub journal: Duration,
+    /// CPU time of the coordinator process (not its workers), all of it
+    /// overhead against `plan`: polling, IPC, bookkeeping and the journal.
+    pub cpu: Duration,
     pub elapsed: Duration,
     pub out: PathBuf,
 }
@@ -132,7 +138,7 @@ impl fmt::Display for RunSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "hapf run: {} jobs ({} resumed), rows {} ok / {} failed / {} timeout; {} retries, {} worker deaths, {} timeouts, {} bad messages, {} duplicates; {} workers, coordinator busy {:.1} ms, {:.1} s -> {}",
+            "hapf run: {} jobs ({} resumed), rows {} ok / {} failed / {} timeout; {} retries, {} worker deaths, {} timeouts, {} bad messages, {} duplicates; {} workers, coordinator busy {:.1} ms ({:.1} ms journal), cpu {:.2} s, {:.1} s -> {}",
             self.jobs,
             self.resumed,
             self.rows_ok,
@@ -145,6 +151,8 @@ impl fmt::Display for RunSummary {
             self.duplicates,
             self.workers,
             self.busy.as_secs_f64() * 1e3,
+            self.journal.as_secs_f64() * 1e3,
+            self.cpu.as_secs_f64(),
             self.elapsed.as_secs_f64(),
             self.out.display()
         )
@@ -220,6 +228,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
         summary.bad_messages = b.bad_messages;
         summary.duplicates = b.duplicates;
         summary.busy = b.busy;
+        summary.journal = b.journal_time;
         outcome?;
     }
     let rows = journal.finish().map_err(runtime(out.join("runs.csv").display()))?;
@@ -233,6 +242,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
     }
     crate::report::write_reports(&out).map_err(|e| RunError::Runtime(format!("writing the reports: {e}")))?;
     summary.elapsed = t0.elapsed();
+    summary.cpu = own_cpu_time().unwrap_or_default();
     if opts.progress {
         eprintln!("{summary}");
     }
@@ -241,13 +251,30 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
 
 /// How long a started worker may take to say hello.
 const HELLO_DEADLINE: Duration = Duration::from_secs(30);
-/// How often worker health is checked.
+/// How often exit statuses and time limits are checked.
 const CHECK_EVERY: Duration = Duration::from_millis(50);
+/// How often iceoryx2's node list is read for dead nodes (the exit status
+/// usually tells first; this catches a worker whose node died otherwise).
+const LIST_NODES_EVERY: Duration = Duration::from_millis(250);
 /// How long workers get to exit after the last job.
 const SHUTDOWN_GRACE: Duration = Duration::from_secs(10);
 /// After any request, spin this long before sleeping (the next request
 /// usually follows within microseconds).
 const SPIN_AFTER_ACTIVITY: Duration = Duration::from_millis(2);
+/// Then poll every 1 ms for this long, then every [`IDLE_POLL`]: a result
+/// waits at most that long to be noticed, and an idle coordinator wakes
+/// 200 times a second instead of 1000.
+const FAST_POLL_FOR: Duration = Duration::from_millis(100);
+const IDLE_POLL: Duration = Duration::from_millis(5);
+
+/// CPU time (user + system) of this process so far, from /proc/self/stat.
+fn own_cpu_time() -> Option<Duration> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest: Vec<&str> = stat[stat.rfind(')')? + 1..].split_whitespace().collect();
+    // Fields 14 and 15 of stat (utime, stime) are rest[11], rest[12], in clock ticks (100 Hz on Linux).
+    let ticks: u64 = rest.get(11)?.parse::<u64>().ok()? + rest.get(12)?.parse::<u64>().ok()?;
+    Some(Duration::from_millis(ticks * 10))
+}
 
 /// One run of the service: the domain, and the bookkeeping of workers and jobs.
 struct Session<'a> {
@@ -273,6 +300,7 @@ struct Book<'a> {
     bad_messages: u64,
     duplicates: u64,
     busy: Duration,
+    journal_time: Duration,
 }
 
 impl<'a> Session<'a> {
@@ -308,6 +336,7 @@ impl<'a> Session<'a> {
             bad_messages: 0,
             duplicates: 0,
             busy: Duration::ZERO,
+            journal_time: Duration::ZERO,
         };
         book.top_up()?;
         Ok(Session { domain, book })
@@ -317,6 +346,7 @@ impl<'a> Session<'a> {
     /// journalled and every worker has left (or the grace period is over).
     fn drive(&mut self) -> Result<(), RunError> {
         let mut last_check = Instant::now();
+        let mut last_list = Instant::now();
         let mut last_activity = Instant::now();
         let mut finished_at = None;
         loop {
@@ -328,7 +358,12 @@ impl<'a> Session<'a> {
             }
             if last_check.elapsed() >= CHECK_EVERY {
                 last_check = Instant::now();
-                let dead = self.domain.dead_nodes();
+                let dead = if last_list.elapsed() >= LIST_NODES_EVERY {
+                    last_list = last_check;
+                    self.domain.dead_nodes()
+                } else {
+                    Vec::new()
+                };
                 self.book.check_workers(&dead)?;
                 self.book.busy += last_check.elapsed();
                 let b = &mut self.book;
@@ -340,9 +375,11 @@ impl<'a> Session<'a> {
                     }
                 }
             }
-            if last_activity.elapsed() < SPIN_AFTER_ACTIVITY {
+            let quiet = last_activity.elapsed();
+            let poll = if quiet < FAST_POLL_FOR { Duration::from_millis(1) } else { IDLE_POLL };
+            if quiet < SPIN_AFTER_ACTIVITY {
                 std::thread::yield_now();
-            } else if self.domain.node.wait(Duration::from_millis(1)).is_err() {
+            } else if self.domain.node.wait(poll).is_err() {
                 return Err(RunError::Runtime(
                     "interrupted by a signal; finished jobs are in the journal: continue with --resume".into(),
                 ));
@@ -445,7 +482,10 @@ impl Book<'_> {
 
     fn record(&mut self, res: &JobResult) -> Result<(), RunError> {
         self.rows_not_ok += res.rows.iter().filter(|r| r.status != Status::Ok).count();
-        self.journal.record(res).map_err(runtime("writing the journal"))
+        let t = Instant::now();
+        let r = self.journal.record(res).map_err(runtime("writing the journal"));
+        self.journal_time += t.elapsed();
+        r
     }
 
     /// Notices dead, hung and silent workers (`dead_nodes`: iceoryx2's dead

@@ -58,6 +58,9 @@ fn all_failed(job: &Job, methods: &[Method], reason: &str) -> HapfOutput {
 fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
     row.reached = r.reached;
     row.reason = r.reason.clone();
+    if r.numerical_failure {
+        row.status = hapf_proto::job::Status::Failed;
+    }
     row.cost = r.cost;
     row.cost_flown = r.cost_flown;
     row.cost_native = r.cost_native;

@@ -60,12 +60,26 @@ impl<P: Policy> Flow for PolicyFlow<'_, P> {
     }
 }
 
+/// Why the closed loop cannot be evaluated at y: the map is invalid there,
+/// or the dynamics (velocity, costs, online weights) are not finite.
+fn start_problem(rhs: &impl Fn(f64, &DVector<f64>) -> Option<DVector<f64>>, y: &DVector<f64>) -> &'static str {
+    match rhs(0.0, y) {
+        None => "the map is not valid there",
+        Some(f) if f.iter().any(|v| !v.is_finite()) => "the closed-loop dynamics are not finite there (an overflow in the cost or the adaptive law?)",
+        Some(_) => "the dynamics are finite there but no step could be taken",
+    }
+}
+
 /// What a rollout measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rollout {
     pub reached: bool,
     /// Empty when reached; otherwise why and where it stopped.
     pub reason: String,
+    /// The integration broke down (the map was invalid, or the dynamics or
+    /// the costs became non-finite): a numerical failure, not merely a run
+    /// that stopped short of the goal (a stall or the time limit).
+    pub numerical_failure: bool,
     /// J_path of the flown polyline.
     pub cost: f64,
     pub cost_flown: f64,
@@ -228,26 +242,34 @@ pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost:
         stop: None,
     };
     let opts = OdeOptions { max_steps: 500_000, ..OdeOptions::new(rp.rtol, rp.atol) };
-    let (y_end, t_end, reason, steps) = if (start_p - p0).norm() < rp.goal_tolerance {
-        (y0.clone(), 0.0, String::new(), 0)
+    // The last field says whether the integration broke down (a numerical
+    // failure) rather than stopping short of the goal for a stated reason.
+    let (y_end, t_end, reason, steps, numerical_failure) = if (start_p - p0).norm() < rp.goal_tolerance {
+        (y0.clone(), 0.0, String::new(), 0, false)
     } else {
-        match integrate(rhs, 0.0, y0.clone(), rp.time_limit, &opts, |s| mon.on_step(s)) {
+        match integrate(&rhs, 0.0, y0.clone(), rp.time_limit, &opts, |s| mon.on_step(s)) {
             Ok(out) => match mon.stop.take() {
-                Some((y, t, reason)) => (y, t, reason, out.accepted),
+                Some((y, t, reason)) => (y, t, reason, out.accepted, false),
                 None => {
                     let reason = format!("time limit at {}", at(pos(&out.y)));
-                    (out.y, out.t, reason, out.accepted)
+                    (out.y, out.t, reason, out.accepted, false)
                 }
             },
             Err(OdeError::StepTooSmall { t, y }) | Err(OdeError::TooManySteps { t, y }) => {
                 let reason = if t == 0.0 && y == y0 {
-                    format!("the map is not valid at the start {}", at(pos(&y)))
+                    format!("the integrator could not leave the start {}: {}", at(pos(&y)), start_problem(&rhs, &y))
                 } else {
-                    format!("the map failed near {} (the integrator could not step on)", at(pos(&y)))
+                    format!(
+                        "the integrator could not step on near {} at t = {t:.4} s (the map is invalid there or the dynamics are not finite)",
+                        at(pos(&y))
+                    )
                 };
-                (y, t, reason, 0)
+                (y, t, reason, 0, true)
             }
-            Err(OdeError::NotFinite { t, y }) => (y, t, format!("the map is not valid at {}", at(start_p)), 0),
+            Err(OdeError::NotFinite { t, y }) => {
+                let reason = format!("at the start {}: {}", at(pos(&y)), start_problem(&rhs, &y));
+                (y, t, reason, 0, true)
+            }
         }
     };
     let polyline: Vec<Point> = mon.path.iter().map(|(_, p)| [p.x, p.y]).collect();
@@ -257,6 +279,7 @@ pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost:
     let start_speed = flow.eval(start_p, &extra0, &mut scratch).map_or(0.0, |(u, _)| u.norm());
     Rollout {
         reached: reason.is_empty(),
+        numerical_failure,
         reason,
         cost: path_cost(cost, goal, &polyline),
         cost_flown: y_end[FLOWN],
@@ -358,8 +381,8 @@ mod tests {
         }
         let ws = disk_ws();
         let out = rollout(&Out(DiskMap { radius: 5.0, obstacles: vec![] }), &ws, [0.0, 0.0], [0.0, -3.0], &COST, &rp());
-        assert!(!out.reached);
-        assert!(out.reason.contains("free space") || out.reason.contains("map failed"), "{}", out.reason);
+        assert!(!out.reached && out.numerical_failure);
+        assert!(out.reason.contains("free space") || out.reason.contains("map is invalid there"), "{}", out.reason);
     }
 
     #[test]
