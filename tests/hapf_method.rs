@@ -7,6 +7,9 @@ use hapf_proto::job::*;
 use hapf_proto::workspace::Workspace;
 use hapf_worker::hapf_job::run_hapf;
 
+mod common;
+use common::{nonconvex_ws, random_starts};
+
 
 const STARTS: [[f64; 2]; 4] = THESIS_STARTS;
 
@@ -59,17 +62,6 @@ fn harmonic_rows_match_the_independent_reference() {
         assert!((r.cost_native - native).abs() <= 0.01 * native, "native {} vs {native}", r.cost_native);
         assert!((r.min_clearance - clearance).abs() <= 0.01, "clearance {} vs {clearance}", r.min_clearance);
     }
-}
-
-/// `count` seeded starts with clearance > 0.05, uniform in the workspace
-/// (the library's ChaCha8 sampler, so the set is fixed by the seed).
-fn random_starts(ws: &Workspace, count: usize, seed: u64) -> Vec<[f64; 2]> {
-    hapf_worker::samples::uniform(ws, count, 0.05, seed, &|_| true).unwrap().iter().map(|p| [p.x, p.y]).collect()
-}
-
-fn nonconvex_ws() -> Workspace {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/workspaces/nonconvex.toml");
-    Workspace::load(&path).unwrap()
 }
 
 /// The thesis's safety claim (Proposition 2), checked: from 200 random

@@ -175,7 +175,14 @@ impl Monitor<'_> {
         if speed < self.rp.stall_speed {
             let since = *self.slow_since.get_or_insert(step.t0);
             if step.t1 - since >= self.rp.stall_time {
-                self.stop = Some((step.y1.clone(), step.t1, format!("stalled at {}", at(pos(step.y1)))));
+                let reason = format!(
+                    "stalled at {}, {:.3} m from the goal: |u| < {:e} m/s for {} s, a false equilibrium (saddle or local minimum) of the field",
+                    at(pos(step.y1)),
+                    (pos(step.y1) - self.goal).norm(),
+                    self.rp.stall_speed,
+                    self.rp.stall_time
+                );
+                self.stop = Some((step.y1.clone(), step.t1, reason));
                 return Control::Stop;
             }
         } else {
@@ -251,7 +258,14 @@ pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost:
             Ok(out) => match mon.stop.take() {
                 Some((y, t, reason)) => (y, t, reason, out.accepted, false),
                 None => {
-                    let reason = format!("time limit at {}", at(pos(&out.y)));
+                    let speed = rhs(out.t, &out.y).map_or(f64::NAN, |f| Vector2::new(f[X], f[X + 1]).norm());
+                    let reason = format!(
+                        "time limit at {} after {} s, {:.3} m from the goal, moving at {:.2e} m/s (a slow field, as near the outer boundary where |u| vanishes)",
+                        at(pos(&out.y)),
+                        rp.time_limit,
+                        (pos(&out.y) - p0).norm(),
+                        speed
+                    );
                     (out.y, out.t, reason, out.accepted, false)
                 }
             },
