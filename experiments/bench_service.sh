@@ -28,8 +28,10 @@ journal() { grep -o '([0-9.]* ms journal)' "$1" | tail -1 | tr -d '(' | cut -d' 
 jobs() { grep -o 'hapf run: [0-9]* jobs' "$1" | tail -1 | cut -d' ' -f3; }
 
 echo "== machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
+# One rayon thread per worker in both runs (a single worker would
+# otherwise use every core, see HAPF_WORKER_THREADS in service.rs).
 for w in 1 2; do
-    $BIN/coordinator run "$SWEEP" --out "$tmp/w$w" --workers $w 2> "$tmp/w$w.log"
+    HAPF_WORKER_THREADS=1 $BIN/coordinator run "$SWEEP" --out "$tmp/w$w" --workers $w 2> "$tmp/w$w.log"
     echo "run --workers $w: $(elapsed "$tmp/w$w.log") s, coordinator busy $(busy "$tmp/w$w.log") ms (journal $(journal "$tmp/w$w.log") ms) for $(jobs "$tmp/w$w.log") jobs"
 done
 t1=$(elapsed "$tmp/w1.log"); t2=$(elapsed "$tmp/w2.log")
@@ -39,7 +41,7 @@ echo "coordinator time per job: $(echo "scale=3; $b / $n" | bc) ms, of which jou
 echo "job time $(echo "scale=1; $t1 * 1000 / $n" | bc) ms: IPC + bookkeeping = $(echo "scale=4; 100 * ($b - $j) / ($t1 * 1000)" | bc) % of job time, with the journal $(echo "scale=4; 100 * $b / ($t1 * 1000)" | bc) %"
 t0=$(date +%s.%N)
 $BIN/coordinator plan "$SWEEP" --out "$tmp/plan" 2>/dev/null
-echo "plan (in-process, rayon): $(echo "scale=1; $(date +%s.%N) - $t0" | bc) s (incl. reports) against run --workers 2: $t2 s"
+echo "plan (in-process, rayon over 2 cores): $(echo "scale=1; $(date +%s.%N) - $t0" | bc) s (incl. reports) against run --workers 2: $t2 s"
 
 # 3. pure overhead: jobs that only sleep.
 cat > "$tmp/ws.toml" <<'WS'

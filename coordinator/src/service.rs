@@ -168,6 +168,20 @@ pub fn default_workers() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+/// Environment variable that sets the rayon threads of each worker.
+pub const THREADS_ENV: &str = "HAPF_WORKER_THREADS";
+
+/// Threads per worker: $HAPF_WORKER_THREADS, else the cores shared out
+/// (at least 1), so that N workers do not oversubscribe the cores.
+pub fn worker_threads(workers: usize) -> usize {
+    std::env::var(THREADS_ENV)
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .filter(|t| *t > 0)
+        .unwrap_or_else(|| default_workers() / workers.max(1))
+        .max(1)
+}
+
 /// With `--resume`, DIR must hold the same sweep (and shard) it was started with.
 fn check_resumable(dir: &Path, sweep_text: &str, ws_text: &str, shard: Option<(u32, u32)>) -> Result<bool, InputError> {
     let name = dir.display().to_string();
@@ -214,7 +228,16 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
     if !todo.is_empty() {
         let workers = opts.workers.unwrap_or_else(default_workers).min(todo.len()).max(1);
         summary.workers = workers;
-        let threads = (default_workers() / workers).max(1);
+        let threads = worker_threads(workers);
+        if opts.progress {
+            let shard = opts.shard.map_or(String::new(), |(i, n)| format!(", shard {i}/{n}"));
+            eprintln!(
+                "hapf run: {} jobs{shard} ({} already done), {workers} workers x {threads} threads -> {}",
+                jobs.len(),
+                summary.resumed,
+                out.display()
+            );
+        }
         let progress = Progress::new(jobs.len(), summary.resumed, opts.progress);
         let mut session = Session::start(todo, sweep.service, workers, threads, &mut journal, progress)?;
         let outcome = session.drive();
