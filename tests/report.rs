@@ -272,7 +272,8 @@ fn summary_csv_agrees_with_an_independent_recomputation_from_runs_csv() {
         let opt = runs
             .iter()
             .find(|r| r["method"] == "optimal" && r["start_index"] == s["start_index"])
-            .map(|r| num(&r["cost"]))
+            // J* is the eikonal T(start) (cost_native), else the path's cost.
+            .map(|r| if num(&r["cost_native"]).is_finite() { num(&r["cost_native"]) } else { num(&r["cost"]) })
             .unwrap();
         assert_eq!(num(&s["optimal_cost"]), opt);
         assert!((num(&s["optimality_gap"]) - (med(costs) / opt - 1.0)).abs() < 1e-12);

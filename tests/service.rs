@@ -111,6 +111,14 @@ fn rows_without_timing(dir: &Path) -> Vec<Vec<String>> {
     out
 }
 
+/// summary.csv without its timing medians, as lines.
+fn summary_without_timing(dir: &Path) -> Vec<Vec<String>> {
+    let mut rdr = csv::Reader::from_path(dir.join("summary.csv")).expect("summary.csv exists");
+    let header = rdr.headers().unwrap().clone();
+    let keep: Vec<usize> = header.iter().enumerate().filter(|(_, h)| !h.ends_with("_s_median")).map(|(i, _)| i).collect();
+    rdr.records().map(|r| { let r = r.unwrap(); keep.iter().map(|&i| r[i].to_string()).collect() }).collect()
+}
+
 fn column(rows: &[Vec<String>], name: &str) -> Vec<String> {
     let i = rows[0].iter().position(|h| h == name).unwrap();
     rows[1..].iter().map(|r| r[i].clone()).collect()
@@ -326,6 +334,16 @@ fn two_shards_merged_equal_the_unsharded_run() {
     }
     run_ok(&mut coordinator(&["merge", p(&s0), p(&s1), "--out", p(&merged)]));
     assert_same_as_reference(&merged, "merge of 0/2 and 1/2");
+    // The merged report's statistics are those of the unsharded run.
+    let whole = dir.join("whole");
+    run_ok(&mut coordinator(&["run", p(&sweep), "--out", p(&whole), "--workers", "2"]));
+    assert_eq!(summary_without_timing(&merged), summary_without_timing(&whole), "summary.csv of the merge");
+    let plots = |d: &Path| {
+        let mut v: Vec<_> = fs::read_dir(d.join("plots")).unwrap().map(|e| e.unwrap().file_name()).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(plots(&merged), plots(&whole), "the same plots");
     let _ = fs::remove_dir_all(&dir);
 }
 

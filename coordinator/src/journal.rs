@@ -121,30 +121,13 @@ impl Journal {
 mod tests {
     use super::*;
     use hapf_proto::job::*;
-    use hapf_proto::workspace::Workspace;
 
     fn rows_for(job: &Job) -> JobResult {
         crate::service::scheduler::given_up(job, Status::Ok, "")
     }
 
     fn job(id: &str) -> Job {
-        let ws = Workspace::new("w".into(), vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], vec![], "t").unwrap();
-        Job {
-            id: id.into(),
-            config: format!("c{id}"),
-            workspace: ws,
-            goal: [0.5, 0.5],
-            starts: vec![[0.1, 0.1], [0.9, 0.9]],
-            methods: vec![Method::RrtStar, Method::Optimal],
-            seed: 0,
-            cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
-            map: MapParams { boundary_panels: 100 },
-            rollout: RolloutParams { goal_tolerance: 0.01, time_limit: 10.0, stall_speed: 1e-6, stall_time: 1.0, rtol: 1e-6, atol: 1e-9 },
-            hapf: None,
-            online: None,
-            rrt: None,
-            optimal: None,
-        }
+        hapf_proto::fixtures::unit_square_job(id, &format!("c{id}"), vec![Method::RrtStar, Method::Optimal])
     }
 
     #[test]

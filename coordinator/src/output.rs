@@ -390,27 +390,10 @@ pub fn copy_inputs(dir: &Path, sweep_text: &str, workspace_text: &str) -> io::Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hapf_proto::job::*;
-    use hapf_proto::workspace::Workspace;
 
     pub(crate) fn sample_row(method: Method, start: usize, seed: u64) -> RunRow {
-        let ws = Workspace::new("w".into(), vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], vec![], "t").unwrap();
-        let job = Job {
-            id: "abc".into(),
-            config: "cfg".into(),
-            workspace: ws,
-            goal: [0.5, 0.5],
-            starts: vec![[0.1, 0.1], [0.9, 0.9]],
-            methods: vec![method],
-            seed,
-            cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
-            map: MapParams { boundary_panels: 100 },
-            rollout: RolloutParams { goal_tolerance: 0.01, time_limit: 10.0, stall_speed: 1e-6, stall_time: 1.0, rtol: 1e-6, atol: 1e-9 },
-            hapf: None,
-            online: None,
-            rrt: None,
-            optimal: None,
-        };
+        let mut job = hapf_proto::fixtures::unit_square_job("abc", "cfg", vec![method]);
+        job.seed = seed;
         let mut r = RunRow::template(&job, method, start);
         r.cost = 1.0 / 3.0;
         r.reason = "stalled at (1, 2), \"quoted\"".into();

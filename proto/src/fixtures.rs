@@ -52,3 +52,28 @@ pub fn thesis_job(methods: Vec<Method>) -> Job {
     j.id = j.content_id();
     j
 }
+
+/// A small job for bookkeeping tests: the unit square without obstacles,
+/// goal (0.5, 0.5), two starts, short limits, no method settings. `id`
+/// and `config` are as given (not a content hash), so tests can name jobs.
+pub fn unit_square_job(id: &str, config: &str, methods: Vec<Method>) -> Job {
+    let square = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let workspace = Workspace::new("w".into(), square, vec![], "fixture")
+        .unwrap_or_else(|e| panic!("the unit square is a valid workspace: {e}"));
+    Job {
+        id: id.into(),
+        config: config.into(),
+        workspace,
+        goal: [0.5, 0.5],
+        starts: vec![[0.1, 0.1], [0.9, 0.9]],
+        methods,
+        seed: 0,
+        cost: UNIT_COST,
+        map: MapParams { boundary_panels: 100 },
+        rollout: RolloutParams { time_limit: 10.0, stall_time: 1.0, ..RolloutParams::DEFAULT },
+        hapf: None,
+        online: None,
+        rrt: None,
+        optimal: None,
+    }
+}

@@ -176,26 +176,9 @@ pub fn given_up(job: &Job, status: Status, reason: &str) -> JobResult {
 mod tests {
     use super::*;
     use hapf_proto::job::*;
-    use hapf_proto::workspace::Workspace;
 
     fn job(id: &str) -> Job {
-        let ws = Workspace::new("w".into(), vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], vec![], "t").unwrap();
-        Job {
-            id: id.into(),
-            config: "c".into(),
-            workspace: ws,
-            goal: [0.5, 0.5],
-            starts: vec![[0.1, 0.1], [0.9, 0.9]],
-            methods: vec![Method::RrtStar],
-            seed: 0,
-            cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
-            map: MapParams { boundary_panels: 100 },
-            rollout: RolloutParams { goal_tolerance: 0.01, time_limit: 10.0, stall_speed: 1e-6, stall_time: 1.0, rtol: 1e-6, atol: 1e-9 },
-            hapf: None,
-            online: None,
-            rrt: None,
-            optimal: None,
-        }
+        hapf_proto::fixtures::unit_square_job(id, "c", vec![Method::RrtStar])
     }
 
     #[test]

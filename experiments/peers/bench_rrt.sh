@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Side-by-side benchmark of issue 4: hapf's rrt_star against OMPL's C++
+# RRTstar (Debian libompl-dev) on the thesis scenario, same starts, seeds and
+# iteration budgets, one single-threaded process at a time, interleaved.
+#
+#     apt-get install -y libompl-dev libboost-dev libeigen3-dev   # once
+#     experiments/peers/bench_rrt.sh [SEEDS="1 2 3"] [BUDGETS="20000 5000"]
+#
+# Both sides: beta = rho = u_max = 1, exact segment costs and collision checks,
+# k-nearest, rewire factor 1.1, range 0.2 x extent, goal bias 0.05, goal p0.
+# Seconds: wall time of the planning call only (OMPL `solve`, hapf `plan`).
+# Output: raw rows in $OUT/runs.csv and a table per budget and start:
+# mean iterations/s and mean cost for each side, ours/OMPL iterations/s, and
+# cost ours/OMPL - 1 (of the means). Not part of CI or cargo test.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+OUT=${OUT:-/tmp/hapf_bench}
+SEEDS=${SEEDS:-"1 2 3"}          # OMPL's RNG refuses seed 0
+BUDGETS=${BUDGETS:-"20000 5000"}
+mkdir -p "$OUT"
+
+echo "== build" >&2
+g++ -O2 -std=c++17 -I/usr/include/ompl-1.5 -I/usr/include/eigen3 \
+    experiments/peers/ompl_rrtstar_bench.cpp -o "$OUT/ompl_rrtstar_bench" -lompl
+cargo build --release -q -p hapf-worker --example rrt_bench
+OURS=target/release/examples/rrt_bench
+
+echo "== check: OMPL objective on a straight line vs the closed form" >&2
+"$OUT/ompl_rrtstar_bench" --check >&2
+
+echo "== machine: $(nproc) cores, $(uptime)" >&2
+echo "== OMPL $(dpkg-query -W -f='${Version}' libompl-dev 2>/dev/null || echo '?'), $(g++ --version | head -1), $(rustc --version)" >&2
+
+STARTS=("-4 0" "0 4" "1 -4" "4 -4")
+echo "side,budget,start_x,start_y,seed,iterations,seconds,cost" > "$OUT/runs.csv"
+for n in $BUDGETS; do
+  for i in 0 1 2 3; do
+    read -r sx sy <<< "${STARTS[$i]}"
+    for s in $SEEDS; do
+      echo "ompl,$n,$(taskset -c 0 "$OUT/ompl_rrtstar_bench" "$sx" "$sy" "$s" "$n")" >> "$OUT/runs.csv"
+      echo "ours,$n,$(taskset -c 0 "$OURS" "$i" "$s" "$n")" >> "$OUT/runs.csv"
+    done
+  done
+done
+echo "== load after: $(uptime)" >&2
+
+python3 - "$OUT/runs.csv" <<'EOF'
+import csv, sys, statistics as st
+rows = list(csv.DictReader(open(sys.argv[1])))
+groups = {}
+for r in rows:
+    key = (int(r["budget"]), r["start_x"], r["start_y"])
+    groups.setdefault(key, {"ours": [], "ompl": []})[r["side"]].append(r)
+print(f"{'N':>6} {'start':>8} | {'ours it/s':>10} {'OMPL it/s':>10} {'ratio':>6} | {'ours cost':>10} {'OMPL cost':>10} {'ours/OMPL-1':>11}")
+for (n, x, y), g in sorted(groups.items(), key=lambda kv: (-kv[0][0], list(groups).index(kv[0]))):
+    def ips(rs): return st.mean(int(r["iterations"]) / float(r["seconds"]) for r in rs)
+    def cost(rs): return st.mean(float(r["cost"]) for r in rs)
+    a, b = ips(g["ours"]), ips(g["ompl"])
+    ca, cb = cost(g["ours"]), cost(g["ompl"])
+    print(f"{n:>6} {'('+x+','+y+')':>8} | {a:>10.0f} {b:>10.0f} {a/b:>6.2f} | {ca:>10.4f} {cb:>10.4f} {100*(ca/cb-1):>+10.3f}%")
+EOF
