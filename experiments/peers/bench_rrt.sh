@@ -45,17 +45,19 @@ done
 echo "== load after: $(uptime)" >&2
 
 python3 - "$OUT/runs.csv" <<'EOF'
-import csv, sys, statistics as st
+import csv, math, statistics as st, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 groups = {}
 for r in rows:
-    key = (int(r["budget"]), r["start_x"], r["start_y"])
-    groups.setdefault(key, {"ours": [], "ompl": []})[r["side"]].append(r)
-print(f"{'N':>6} {'start':>8} | {'ours it/s':>10} {'OMPL it/s':>10} {'ratio':>6} | {'ours cost':>10} {'OMPL cost':>10} {'ours/OMPL-1':>11}")
+    groups.setdefault((int(r["budget"]), r["start_x"], r["start_y"]), {"ours": [], "ompl": []})[r["side"]].append(r)
+def ips(rs): return sum(int(r["iterations"]) for r in rs) / sum(float(r["seconds"]) for r in rs)
+def costs(rs): return [float(r["cost"]) for r in rs]
+def se(xs): return st.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else float("nan")
+print(f"{'N':>6} {'start':>8} | {'ours it/s':>9} {'OMPL it/s':>9} {'ratio':>5} | {'ours cost':>16} {'OMPL cost':>16} | cost ours/OMPL-1")
 for (n, x, y), g in sorted(groups.items(), key=lambda kv: (-kv[0][0], list(groups).index(kv[0]))):
-    def ips(rs): return st.mean(int(r["iterations"]) / float(r["seconds"]) for r in rs)
-    def cost(rs): return st.mean(float(r["cost"]) for r in rs)
-    a, b = ips(g["ours"]), ips(g["ompl"])
-    ca, cb = cost(g["ours"]), cost(g["ompl"])
-    print(f"{n:>6} {'('+x+','+y+')':>8} | {a:>10.0f} {b:>10.0f} {a/b:>6.2f} | {ca:>10.4f} {cb:>10.4f} {100*(ca/cb-1):>+10.3f}%")
+    a, b = costs(g["ours"]), costs(g["ompl"])
+    rel, rel_se = st.mean(a) / st.mean(b) - 1, math.hypot(se(a), se(b)) / st.mean(b)
+    print(f"{n:>6} {'('+x+','+y+')':>8} | {ips(g['ours']):>9.0f} {ips(g['ompl']):>9.0f} {ips(g['ours'])/ips(g['ompl']):>5.2f} | "
+          f"{st.mean(a):>8.4f}±{se(a):.4f} {st.mean(b):>8.4f}±{se(b):.4f} | {100*rel:+.3f}% ± {100*rel_se:.3f}%")
+print("(it/s: total iterations / total seconds per cell; ±: standard error of the mean over seeds)")
 EOF

@@ -195,7 +195,8 @@ namespace
         }
         bool checkMotion(const ob::State *s1, const ob::State *s2) const override
         {
-            longest_ = std::max(longest_, si_->distance(s1, s2));
+            if (track_)
+                longest_ = std::max(longest_, si_->distance(s1, s2));
             bool ok = segment_free(xy(s1), xy(s2));
             if (ok)
                 ++valid_;
@@ -219,6 +220,7 @@ namespace
         /// The longest motion ever checked (to see whether RRTstar connects
         /// k-nearest neighbours farther than its range).
         mutable double longest_ = 0.0;
+        bool track_ = false;  // only in --check: keeps the benchmark's hot path lean
     };
 
     struct Problem
@@ -253,6 +255,7 @@ namespace
 
     int check()
     {
+        ompl::RNG::setSeed(1);
         // Straight lines against closed forms: (1,-4)->(1,1) costs 139/3 (R = 5,
         // u = 1); uncapped free space costs r^2 (needs u = inf).
         Problem p = make_problem(1.0, -4.0);
@@ -275,12 +278,13 @@ namespace
         auto planner = std::make_shared<og::RRTstar>(p.si);
         planner->setProblemDefinition(p.pdef);
         planner->setup();
+        auto mv = std::static_pointer_cast<ExactMotionValidator>(p.si->getMotionValidator());
+        mv->track_ = true;
         std::printf("range %.6f (0.2 x extent %.6f), goal bias %.3f, rewire factor %.2f, k-nearest %d, delayCC %d\n",
                     planner->getRange(), p.si->getMaximumExtent(), planner->getGoalBias(), planner->getRewireFactor(),
                     (int)planner->getKNearest(), (int)planner->getDelayCC());
         ob::PlannerTerminationCondition ptc([&planner] { return planner->numIterations() >= 2000; });
         planner->solve(ptc);
-        auto mv = std::static_pointer_cast<ExactMotionValidator>(p.si->getMotionValidator());
         std::printf("2000 iterations from (1,-4): best cost %.9f, longest motion checked %.6f (range %.6f)\n",
                     planner->bestCost().value(), mv->longest_, planner->getRange());
         bool ok = std::fabs(j - 139.0 / 3.0) < 1e-12 && std::fabs(jr - j) < 1e-12 && std::fabs(jn - 26.0) < 1e-12;
