@@ -9,9 +9,21 @@
 # Both sides: beta = rho = u_max = 1, exact segment costs and collision checks,
 # k-nearest, rewire factor 1.1, range 0.2 x extent, goal bias 0.05, goal p0.
 # Seconds: wall time of the planning call only (OMPL `solve`, hapf `plan`).
+# Both processes are pinned to CPU 0 (taskset) and alternate run by run, so
+# background load hits both alike; still, run it on a quiet machine.
 # Output: raw rows in $OUT/runs.csv and a table per budget and start:
-# mean iterations/s and mean cost for each side, ours/OMPL iterations/s, and
-# cost ours/OMPL - 1 (of the means). Not part of CI or cargo test.
+# iterations/s and mean cost (± standard error over seeds) for each side,
+# ours/OMPL iterations/s, and cost ours/OMPL - 1 of the means.
+# Not part of CI or cargo test; build products go to $OUT (default /tmp).
+#
+# Known differences from OMPL 1.5.2's RRTstar (checked by `--check`):
+# - OMPL connects a k-nearest neighbour only if it is closer than the range;
+#   hapf's rrt_star connects any of the k nearest (so it can find the exact
+#   straight line from (1,-4), cost 139/3, which OMPL approaches from above).
+# - OMPL stops goal-biased sampling once the goal vertex is in the tree
+#   (GoalState::maxSampleCount() = 1); hapf's rrt_star keeps drawing the goal
+#   with probability 0.05 and skips those draws as duplicates (cheap, but
+#   counted as iterations, as OMPL counts every loop).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 OUT=${OUT:-/tmp/hapf_bench}
@@ -23,7 +35,8 @@ echo "== build" >&2
 g++ -O2 -std=c++17 -I/usr/include/ompl-1.5 -I/usr/include/eigen3 \
     experiments/peers/ompl_rrtstar_bench.cpp -o "$OUT/ompl_rrtstar_bench" -lompl
 cargo build --release -q -p hapf-worker --example rrt_bench
-OURS=target/release/examples/rrt_bench
+cp target/release/examples/rrt_bench "$OUT/rrt_bench"   # immune to concurrent rebuilds
+OURS=$OUT/rrt_bench
 
 echo "== check: OMPL objective on a straight line vs the closed form" >&2
 "$OUT/ompl_rrtstar_bench" --check >&2

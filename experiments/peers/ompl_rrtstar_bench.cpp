@@ -253,6 +253,17 @@ namespace
         return {si, pdef};
     }
 
+    // Exposes how many goal vertices RRTstar added (OMPL samples the goal only
+    // until GoalState::maxSampleCount() = 1 goal vertex is in the tree).
+    struct CountingRRTstar : og::RRTstar
+    {
+        using og::RRTstar::RRTstar;
+        std::size_t goalVertices() const
+        {
+            return goalMotions_.size();
+        }
+    };
+
     int check()
     {
         ompl::RNG::setSeed(1);
@@ -275,7 +286,7 @@ namespace
         std::printf("uncapped (-4,0)->(1,1) = %.12f, closed form r^2 = %.12f\n", jn, 26.0);
         // One RRTstar run from (1,-4): the straight line is free, so the best
         // cost approaches 139/3 from above.
-        auto planner = std::make_shared<og::RRTstar>(p.si);
+        auto planner = std::make_shared<CountingRRTstar>(p.si);
         planner->setProblemDefinition(p.pdef);
         planner->setup();
         auto mv = std::static_pointer_cast<ExactMotionValidator>(p.si->getMotionValidator());
@@ -285,8 +296,10 @@ namespace
                     (int)planner->getKNearest(), (int)planner->getDelayCC());
         ob::PlannerTerminationCondition ptc([&planner] { return planner->numIterations() >= 2000; });
         planner->solve(ptc);
-        std::printf("2000 iterations from (1,-4): best cost %.9f, longest motion checked %.6f (range %.6f)\n",
-                    planner->bestCost().value(), mv->longest_, planner->getRange());
+        std::printf("2000 iterations from (1,-4): best cost %.9f, longest motion checked %.6f (range %.6f), "
+                    "%zu goal vertex(es), %u iterations\n",
+                    planner->bestCost().value(), mv->longest_, planner->getRange(), planner->goalVertices(),
+                    planner->numIterations());
         bool ok = std::fabs(j - 139.0 / 3.0) < 1e-12 && std::fabs(jr - j) < 1e-12 && std::fabs(jn - 26.0) < 1e-12;
         std::printf("%s\n", ok ? "OK" : "MISMATCH");
         return ok ? 0 : 1;

@@ -5,6 +5,7 @@
 //!
 //! - `offline_training_g15_n2000`: samples + policy iteration (G = 15,
 //!   N = 2000, c = 4, at most 15 iterations), the map already built;
+//! - `controller_frame_P_alpha_at_-4_0`: f, J_f⁻¹, P(p) and α(p) at one point;
 //! - `harmonic_rollout_start_-4_0`: one rollout of the untrained controller;
 //! - `offline_rollout_start_-4_0`: one rollout of the trained policy.
 
@@ -42,6 +43,7 @@ fn bench(c: &mut Criterion) {
         };
         let mut g = c.benchmark_group("thesis");
         g.sample_size(10);
+        g.bench_function("controller_frame_P_alpha_at_-4_0", |b| b.iter(|| black_box(ctl.frame(Vector2::new(-4.0, 0.0)))));
         g.bench_function("offline_training_g15_n2000", |b| b.iter(|| black_box(train_once())));
         g.bench_function("harmonic_rollout_start_-4_0", |b| {
             b.iter(|| black_box(rollout(&PolicyFlow { ctl: &ctl, policy: &Harmonic }, &ws, [-4.0, 0.0], GOAL, &COST, &ROLLOUT)))
