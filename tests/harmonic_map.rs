@@ -155,17 +155,7 @@ fn points_just_outside_obstacle_k_map_near_its_puncture() {
 fn map_is_invariant_under_translation_and_scaling() {
     let (ws, map) = &maps()[1];
     let (lambda, t) = (0.37, [12.0, -3.5]);
-    let f = |p: [f64; 2]| [lambda * p[0] + t[0], lambda * p[1] + t[1]];
-    let obstacles = ws
-        .obstacles
-        .iter()
-        .map(|o| match o {
-            Obstacle::Disk { center, radius } => Obstacle::Disk { center: f(*center), radius: lambda * radius },
-            Obstacle::Polygon { vertices } => Obstacle::Polygon { vertices: vertices.iter().map(|&p| f(p)).collect() },
-        })
-        .collect();
-    let moved =
-        Workspace::new(ws.name.clone(), ws.boundary.iter().map(|&p| f(p)).collect(), obstacles, "test").unwrap();
+    let moved = ws.similar(lambda, t).unwrap();
     let other = HarmonicMap::build(&moved, &MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS }).unwrap();
     for (a, b) in map.punctures().iter().zip(other.punctures()) {
         assert!((a - b).norm() < 1e-9, "punctures {a:?} vs {b:?}");

@@ -172,6 +172,21 @@ impl Workspace {
         Ok(Workspace { name, boundary, obstacles: oriented })
     }
 
+    /// The image of the workspace under the similarity p -> λ p + t
+    /// (λ > 0), validated like any other workspace.
+    pub fn similar(&self, lambda: f64, t: Point) -> Result<Workspace, InputError> {
+        let f = |p: Point| [lambda * p[0] + t[0], lambda * p[1] + t[1]];
+        let obstacles = self
+            .obstacles
+            .iter()
+            .map(|o| match o {
+                Obstacle::Disk { center, radius } => Obstacle::Disk { center: f(*center), radius: lambda * radius },
+                Obstacle::Polygon { vertices } => Obstacle::Polygon { vertices: vertices.iter().map(|&p| f(p)).collect() },
+            })
+            .collect();
+        Workspace::new(self.name.clone(), self.boundary.iter().map(|&p| f(p)).collect(), obstacles, "similarity")
+    }
+
     /// Axis-aligned bounding box of the outer boundary `[xmin, ymin, xmax, ymax]`.
     pub fn bbox(&self) -> [f64; 4] {
         bbox_of(&self.boundary)

@@ -51,16 +51,7 @@ fn interior_grid(ws: &Workspace, side: usize, min_clear: f64) -> Vec<Vector2<f64
 
 /// Applies p -> λ p + t to every part of a workspace.
 fn similar(ws: &Workspace, lambda: f64, t: [f64; 2]) -> Workspace {
-    let f = |p: [f64; 2]| [lambda * p[0] + t[0], lambda * p[1] + t[1]];
-    let obstacles = ws
-        .obstacles
-        .iter()
-        .map(|o| match o {
-            Obstacle::Disk { center, radius } => Obstacle::Disk { center: f(*center), radius: lambda * radius },
-            Obstacle::Polygon { vertices } => Obstacle::Polygon { vertices: vertices.iter().map(|&p| f(p)).collect() },
-        })
-        .collect();
-    Workspace::new(ws.name.clone(), ws.boundary.iter().map(|&p| f(p)).collect(), obstacles, "test").unwrap()
+    ws.similar(lambda, t).unwrap()
 }
 
 #[test]
