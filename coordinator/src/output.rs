@@ -6,7 +6,7 @@
 //! - `trajectories/<job>_<method>_<start>.csv`: `t,x,y`;
 //! - `training/<config>_seed<seed>.csv`: one line per policy-iteration step;
 //! - `anytime/<job>_<start>.csv`: RRT*'s `iteration,time_s,best_cost`;
-//! - `trees/<job>_<start>.csv`: RRT*'s tree edges `x1,y1,x2,y2`;
+//! - `trees/<job>_<start>.csv`: RRT*'s tree edges `x1,y1,x2,y2` (to 1e-6 m);
 //! - `value/<config>_seed<seed>.csv`: the trained `x,y,v,ux,uy` grid;
 //! - `sweep.toml`, `workspace.toml`: copies of the inputs, so the folder
 //!   describes itself (merge and report read them, never the user's files).
@@ -262,7 +262,10 @@ pub fn write_side_files(dir: &Path, res: &JobResult) -> io::Result<()> {
     for a in &res.anytime {
         let recs = a.checkpoints.iter().map(|(i, t, c)| vec![i.to_string(), fmt_f64(*t), fmt_f64(*c)]);
         write_atomic(&anytime_path(dir, &res.job, a.start_index), &csv_bytes(&["iteration", "time_s", "best_cost"], recs)?)?;
-        let recs = a.tree.iter().map(|[p, q]| vec![fmt_f64(p[0]), fmt_f64(p[1]), fmt_f64(q[0]), fmt_f64(q[1])]);
+        // The tree is plot material, tens of thousands of edges a start:
+        // micrometres are plenty, and halve the bytes journalled per job.
+        let um = |x: f64| format!("{x:.6}");
+        let recs = a.tree.iter().map(|[p, q]| vec![um(p[0]), um(p[1]), um(q[0]), um(q[1])]);
         write_atomic(&tree_path(dir, &res.job, a.start_index), &csv_bytes(&["x1", "y1", "x2", "y2"], recs)?)?;
     }
     if let Some(v) = &res.value {

@@ -53,6 +53,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod inverse;
+mod lu;
 mod panels;
 mod treecode;
 
@@ -300,8 +301,9 @@ fn solve_system(panels: &Panels) -> Result<Solved, MapError> {
     let m = panels.loops.len() - 1;
     let a = assemble(panels);
     let rhs = right_hand_sides(panels, m);
-    let lu = a.clone().lu();
-    let x = lu.solve(&rhs).ok_or_else(|| MapError("the collocation matrix is singular".into()))?;
+    let lu = lu::Lu::factor(a.clone()).ok_or_else(|| MapError("the collocation matrix is singular".into()))?;
+    let mut x = rhs.clone();
+    lu.solve_in_place(&mut x);
     if !x.iter().all(|v| v.is_finite()) {
         return Err(MapError("the solve produced non-finite densities".into()));
     }
@@ -375,26 +377,17 @@ fn right_hand_sides(panels: &Panels, m: usize) -> DMatrix<f64> {
 /// κ₁(A) ≈ ‖A‖₁ · est(‖A⁻¹‖₁), Hager's estimator (Higham, "Accuracy and
 /// Stability of Numerical Algorithms", alg. 15.1), using the LU factors
 /// P A = L U for solves with A and Aᵀ.
-fn condition_1norm(a: &DMatrix<f64>, lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>) -> f64 {
+fn condition_1norm(a: &DMatrix<f64>, lu: &lu::Lu) -> f64 {
     let n = a.nrows();
     let norm_a = (0..n).map(|j| a.column(j).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
-    let (l, u) = (lu.l(), lu.u());
-    let solve_t = |rhs: &nalgebra::DVector<f64>| -> Option<nalgebra::DVector<f64>> {
-        // Aᵀ = Uᵀ Lᵀ P, so Aᵀ z = b ⇔ z = P⁻¹ L⁻ᵀ U⁻ᵀ b.
-        let mut v = rhs.clone();
-        if !u.tr_solve_upper_triangular_mut(&mut v) || !l.tr_solve_lower_triangular_mut(&mut v) {
-            return None;
-        }
-        lu.p().inv_permute_rows(&mut v);
-        Some(v)
-    };
-    let mut x = nalgebra::DVector::<f64>::from_element(n, 1.0 / n as f64);
+    let mut x = DMatrix::<f64>::from_element(n, 1, 1.0 / n as f64);
     let mut estimate = 0.0;
     for iteration in 0..5 {
-        let Some(y) = lu.solve(&x) else { return f64::INFINITY };
+        let mut y = x.clone();
+        lu.solve_in_place(&mut y);
         estimate = y.iter().map(|v| v.abs()).sum::<f64>();
-        let xi = y.map(|v| if v >= 0.0 { 1.0 } else { -1.0 });
-        let Some(z) = solve_t(&xi) else { return f64::INFINITY };
+        let mut z = y.map(|v| if v >= 0.0 { 1.0 } else { -1.0 });
+        lu.solve_transpose_in_place(&mut z);
         let (jmax, zmax) =
             z.iter().enumerate().fold((0, 0.0f64), |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b });
         if iteration > 0 && zmax <= z.dot(&x) {

@@ -1,0 +1,92 @@
+//! Dense LU factorisation with partial pivoting, `P A = L U`, by faer's
+//! blocked, recursive kernel (cache-efficient, unlike nalgebra's unblocked
+//! LU: about 4x faster at the map's N+M ≈ 1200). It runs sequentially
+//! (`Par::Seq`): maps are built inside rayon tasks and worker processes
+//! whose thread budget must not be oversubscribed.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::lu::partial_pivoting::{factor, solve};
+use faer::perm::PermRef;
+use faer::{Conj, MatMut, MatRef, Par};
+use nalgebra::DMatrix;
+
+/// The packed factors of a nonsingular square matrix: the strict lower
+/// triangle holds L (unit diagonal implied), the upper triangle holds U,
+/// and `forward`/`inverse` the row permutation P and P⁻¹.
+pub(super) struct Lu {
+    packed: DMatrix<f64>,
+    forward: Vec<usize>,
+    inverse: Vec<usize>,
+}
+
+impl Lu {
+    /// Factors `a` in place, `P A = L U`. None when a pivot of U is zero or
+    /// not finite (A singular to working precision, or not finite itself).
+    pub(super) fn factor(mut a: DMatrix<f64>) -> Option<Lu> {
+        let n = a.nrows();
+        if a.ncols() != n {
+            return None;
+        }
+        let mut forward = vec![0usize; n];
+        let mut inverse = vec![0usize; n];
+        let scratch = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default());
+        factor::lu_in_place(
+            MatMut::from_column_major_slice_mut(a.as_mut_slice(), n, n),
+            &mut forward,
+            &mut inverse,
+            Par::Seq,
+            MemStack::new(&mut MemBuffer::new(scratch)),
+            Default::default(),
+        );
+        let pivots_ok = (0..n).all(|i| {
+            let u = a[(i, i)];
+            u != 0.0 && u.is_finite()
+        });
+        pivots_ok.then_some(Lu { packed: a, forward, inverse })
+    }
+
+    fn order(&self) -> usize {
+        self.packed.nrows()
+    }
+
+    fn factors(&self) -> MatRef<'_, f64> {
+        let n = self.order();
+        MatRef::from_column_major_slice(self.packed.as_slice(), n, n)
+    }
+
+    fn permutation(&self) -> PermRef<'_, usize> {
+        PermRef::new_checked(&self.forward, &self.inverse, self.order())
+    }
+
+    /// Overwrites the columns of `b` with A⁻¹ b: x = U⁻¹ L⁻¹ P b.
+    pub(super) fn solve_in_place(&self, b: &mut DMatrix<f64>) {
+        self.apply(b, solve::solve_in_place_scratch::<usize, f64>, solve::solve_in_place_with_conj);
+    }
+
+    /// Overwrites the columns of `b` with A⁻ᵀ b: Aᵀ = Uᵀ Lᵀ P, so
+    /// z = P⁻¹ L⁻ᵀ U⁻ᵀ b.
+    pub(super) fn solve_transpose_in_place(&self, b: &mut DMatrix<f64>) {
+        self.apply(
+            b,
+            solve::solve_transpose_in_place_scratch::<usize, f64>,
+            solve::solve_transpose_in_place_with_conj,
+        );
+    }
+
+    /// Runs one of faer's two packed-LU solves on `b` (the packed matrix
+    /// serves as both L and U: each triangular solve reads only its own
+    /// triangle).
+    fn apply(
+        &self,
+        b: &mut DMatrix<f64>,
+        scratch: fn(usize, usize, Par) -> faer::dyn_stack::StackReq,
+        kernel: fn(MatRef<'_, f64>, MatRef<'_, f64>, PermRef<'_, usize>, Conj, MatMut<'_, f64>, Par, &mut MemStack),
+    ) {
+        let (n, k) = b.shape();
+        assert_eq!(n, self.order(), "right-hand side has the wrong number of rows");
+        let mut buffer = MemBuffer::new(scratch(n, k, Par::Seq));
+        let rhs = MatMut::from_column_major_slice_mut(b.as_mut_slice(), n, k);
+        let lu = self.factors();
+        kernel(lu, lu, self.permutation(), Conj::No, rhs, Par::Seq, MemStack::new(&mut buffer));
+    }
+}
