@@ -390,8 +390,12 @@ fn value_plot(dir: &Path, rows: &[RunRow], ws: &Workspace, config: &str) -> Opti
     let v = read_value(&value_path(dir, config, seed)).ok()?;
     let goal = rows.iter().find(|r| r.config == config).map(|r| (r.goal_x, r.goal_y));
     let finite: Vec<f64> = v.value.iter().copied().filter(|x| x.is_finite()).collect();
-    let (lo, hi) = (crate::stats::quantile(&finite, 0.02), crate::stats::quantile(&finite, 0.98));
+    // The trained V grows steeply in a thin ring along the outer boundary;
+    // a scale up to the 90th percentile keeps the interior readable (values
+    // above it take the top colour, and the legend says so).
+    let (lo, hi) = (crate::stats::quantile(&finite, 0.02), crate::stats::quantile(&finite, 0.90));
     let (layout, x, y) = equal_aspect(ws.bbox(), 190);
+    let bb = ws.bbox();
     let title = format!("Trained value V(p) - V(p0) and direction of u, {config} (seed {seed})");
     Some(render(layout.size(), |root| {
         let mut chart = workspace_chart(root, &layout, x, y, &title, METRES)?;
@@ -405,7 +409,10 @@ fn value_plot(dir: &Path, rows: &[RunRow], ws: &Workspace, config: &str) -> Opti
             val.is_finite().then(|| {
                 let (cx, cy) = at(i, j);
                 let c = colormap((val - lo) / (hi - lo).max(1e-300));
-                Rectangle::new([(cx - dx / 2.0, cy - dy / 2.0), (cx + dx / 2.0, cy + dy / 2.0)], rgb(c).filled())
+                // Cells are centred on the nodes; clip them to the workspace's box.
+                let (x0, x1) = ((cx - dx / 2.0).max(bb[0]), (cx + dx / 2.0).min(bb[2]));
+                let (y0, y1) = ((cy - dy / 2.0).max(bb[1]), (cy + dy / 2.0).min(bb[3]));
+                Rectangle::new([(x0, y0), (x1, y1)], rgb(c).filled())
             })
         });
         chart.draw_series(cells).map_err(err)?;

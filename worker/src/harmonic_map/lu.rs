@@ -90,3 +90,39 @@ impl Lu {
         kernel(lu, lu, self.permutation(), Conj::No, rhs, Par::Seq, MemStack::new(&mut buffer));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A matrix whose leading entry is zero, so that the factorisation
+    /// must pivot, and which is otherwise well conditioned.
+    fn needs_pivoting(n: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(n, n, |i, j| if i == j { (i % 3) as f64 } else { 1.0 / (1.0 + (i + 2 * j) as f64) })
+    }
+
+    #[test]
+    fn solves_with_the_matrix_and_its_transpose() {
+        let a = needs_pivoting(9);
+        let lu = Lu::factor(a.clone()).unwrap();
+        let b = DMatrix::from_fn(9, 2, |i, j| (i as f64 - 3.0) * (j as f64 + 1.0));
+        let mut x = b.clone();
+        lu.solve_in_place(&mut x);
+        assert!((&a * &x - &b).amax() < 1e-12 * b.amax() * x.amax().max(1.0), "A x = b fails");
+        let mut z = b.clone();
+        lu.solve_transpose_in_place(&mut z);
+        assert!((a.transpose() * &z - &b).amax() < 1e-12 * b.amax() * z.amax().max(1.0), "Aᵀ z = b fails");
+    }
+
+    #[test]
+    fn a_singular_or_non_finite_matrix_is_refused() {
+        let mut a = needs_pivoting(6);
+        let row = a.row(2).clone_owned();
+        a.set_row(4, &row);
+        assert!(Lu::factor(a).is_none(), "two equal rows: singular");
+        let mut b = needs_pivoting(6);
+        b[(3, 1)] = f64::NAN;
+        assert!(Lu::factor(b).is_none(), "NaN entry");
+        assert!(Lu::factor(DMatrix::zeros(3, 4)).is_none(), "not square");
+    }
+}

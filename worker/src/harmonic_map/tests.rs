@@ -143,7 +143,7 @@ fn condition_number_stays_moderate_across_world_scales() {
 #[test]
 fn condition_estimator_matches_the_exact_norm_on_a_small_matrix() {
     let a = DMatrix::<f64>::from_fn(7, 7, |i, j| 1.0 / (1.0 + (i + 2 * j) as f64) + if i == j { 0.3 } else { 0.0 });
-    let lu = a.clone().lu();
+    let lu = lu::Lu::factor(a.clone()).unwrap();
     let inv = a.clone().try_inverse().unwrap();
     let norm1 = |m: &DMatrix<f64>| (0..m.ncols()).map(|j| m.column(j).abs().sum()).fold(0.0, f64::max);
     let exact = norm1(&a) * norm1(&inv);
