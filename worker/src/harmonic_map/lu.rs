@@ -10,6 +10,10 @@ use faer::perm::PermRef;
 use faer::{Conj, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
 
+/// faer's signature of a solve with packed factors (L, U, P, conj, rhs,
+/// par, scratch), shared by the plain and the transposed solve.
+type PackedSolve = fn(MatRef<'_, f64>, MatRef<'_, f64>, PermRef<'_, usize>, Conj, MatMut<'_, f64>, Par, &mut MemStack);
+
 /// The packed factors of a nonsingular square matrix: the strict lower
 /// triangle holds L (unit diagonal implied), the upper triangle holds U,
 /// and `forward`/`inverse` the row permutation P and P⁻¹.
@@ -80,7 +84,7 @@ impl Lu {
         &self,
         b: &mut DMatrix<f64>,
         scratch: fn(usize, usize, Par) -> faer::dyn_stack::StackReq,
-        kernel: fn(MatRef<'_, f64>, MatRef<'_, f64>, PermRef<'_, usize>, Conj, MatMut<'_, f64>, Par, &mut MemStack),
+        kernel: PackedSolve,
     ) {
         let (n, k) = b.shape();
         assert_eq!(n, self.order(), "right-hand side has the wrong number of rows");
