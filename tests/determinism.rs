@@ -1,0 +1,65 @@
+//! Determinism by seed across execution paths: every method, trained ones
+//! included, gives the same runs.csv (timing columns aside) in one process
+//! with rayon over the cores (`plan`) and in two single-threaded worker
+//! processes (`run --workers 2`), and the same again on a second `plan`.
+//! A parallel reduction whose order depended on the thread count would
+//! show up here.
+
+use std::path::Path;
+use std::process::Command;
+
+mod common;
+
+const SWEEP: &str = r#"
+name = "determinism"
+workspace = "ws.toml"
+goal = [1.0, 1.0]
+starts = [[-4.0, 0.0], [0.0, 4.0]]
+methods = ["harmonic", "offline", "online", "rrt_star", "optimal"]
+seeds = [3, 4]
+[cost]
+beta = [1.0]
+rho = [1.0]
+u_max = [1.0]
+[hapf]
+grid = [6]
+samples = [200]
+[rrt_star]
+iterations = 1000
+[optimal]
+resolution = 0.1
+"#;
+
+fn coordinator(dir: &Path, args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_coordinator")).args(args).current_dir(dir).output().unwrap();
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// runs.csv with the timing columns blanked.
+fn rows(path: &Path) -> Vec<Vec<String>> {
+    let mut rdr = csv::Reader::from_path(path).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let timing: Vec<bool> = h.iter().map(|c| c == "train_s" || c == "plan_s").collect();
+    rdr.records()
+        .map(|r| r.unwrap().iter().zip(&timing).map(|(v, t)| if *t { String::new() } else { v.to_string() }).collect())
+        .collect()
+}
+
+#[test]
+fn every_method_gives_the_same_rows_in_plan_and_in_two_workers() {
+    let dir = std::env::temp_dir().join(format!("hapf-determinism-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(common::experiments("workspaces/thesis_square.toml"), dir.join("ws.toml")).unwrap();
+    std::fs::write(dir.join("sweep.toml"), SWEEP).unwrap();
+    coordinator(&dir, &["plan", "sweep.toml", "--out", "plan"]);
+    coordinator(&dir, &["plan", "sweep.toml", "--out", "plan2"]);
+    coordinator(&dir, &["run", "sweep.toml", "--out", "run", "--workers", "2"]);
+    let plan = rows(&dir.join("plan/runs.csv"));
+    // 2 seeds x (3 HAPF methods + rrt_star) x 2 starts, plus optimal's 2.
+    assert_eq!(plan.len(), 2 * 4 * 2 + 2);
+    assert!(plan.iter().all(|r| r[18] == "ok"), "every row ok");
+    assert_eq!(rows(&dir.join("plan2/runs.csv")), plan, "plan twice");
+    assert_eq!(rows(&dir.join("run/runs.csv")), plan, "run --workers 2 against plan");
+    let _ = std::fs::remove_dir_all(&dir);
+}
