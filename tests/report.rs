@@ -5,28 +5,18 @@
 use hapf_coordinator::output::{runs_csv_bytes, write_atomic, write_side_files};
 use hapf_coordinator::report::write_reports;
 use hapf_proto::job::{Anytime, JobResult, Method, RunRow, Status, TrainingIter, Trajectory, ValueField};
-use hapf_proto::workspace::{Obstacle, Workspace};
+use hapf_proto::fixtures::{thesis_workspace, THESIS_SQUARE_TOML, THESIS_STARTS};
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
 const GOAL: [f64; 2] = [1.0, 1.0];
-const STARTS: [[f64; 2]; 4] = [[-4.0, 0.0], [0.0, 4.0], [1.0, -4.0], [4.0, -4.0]];
+const STARTS: [[f64; 2]; 4] = THESIS_STARTS;
 const SEEDS: [u64; 3] = [0, 1, 2];
 /// Base costs per start (the thesis scenario's optimal costs, u_max = 1,
 /// reference/thesis_scenario.md), scaled per method below.
 const BASE: [f64; 4] = [54.775, 16.053, 46.333, 77.679];
 
-fn thesis_workspace() -> Workspace {
-    let disk = |c: [f64; 2], r: f64| Obstacle::Disk { center: c, radius: r };
-    Workspace::new(
-        "thesis-square".into(),
-        vec![[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]],
-        vec![disk([-2.0, 0.5], 1.0), disk([0.5, 2.5], 0.8), disk([2.5, -1.5], 1.0)],
-        "test",
-    )
-    .unwrap()
-}
 
 fn hapf_config(grid: usize) -> String {
     format!("g{grid}_l0.5_gam1_n2000_a10_b1_r1_u1")
@@ -201,7 +191,7 @@ fn make_dir(name: &str, reverse: bool) -> (PathBuf, Vec<RunRow>) {
         lines[1..].reverse();
     }
     write_atomic(&dir.join("runs.csv"), (lines.join("\n") + "\n").as_bytes()).unwrap();
-    write_atomic(&dir.join("workspace.toml"), toml::to_string(&thesis_workspace()).unwrap().as_bytes()).unwrap();
+    write_atomic(&dir.join("workspace.toml"), THESIS_SQUARE_TOML.as_bytes()).unwrap();
     write_atomic(&dir.join("sweep.toml"), b"name = \"synthetic\"\n").unwrap();
     (dir, all)
 }

@@ -50,12 +50,12 @@ pub fn write_reports(dir: &Path) -> Result<(), InputError> {
     write_atomic(&rep, text.as_bytes()).map_err(|e| io(&rep, e))
 }
 
-/// The workspace copy in DIR: the serde form that `plan` writes, or the
-/// user's file format. None when absent or unreadable (plots need it).
+/// The workspace copy in DIR (the user's file, copied by plan and run).
+/// None when absent or invalid (then the report says the plots are missing).
 pub fn load_workspace(dir: &Path) -> Option<Workspace> {
     let path = dir.join("workspace.toml");
     let text = std::fs::read_to_string(&path).ok()?;
-    toml::from_str::<Workspace>(&text).ok().or_else(|| Workspace::from_toml(&text, &path.display().to_string()).ok())
+    Workspace::from_toml(&text, &path.display().to_string()).ok()
 }
 
 /// The sweep's name from DIR/sweep.toml, if any.
