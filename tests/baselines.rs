@@ -27,10 +27,10 @@ fn job(methods: Vec<Method>, seed: u64, iterations: usize) -> Job {
         seed,
         cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
         map: MapParams { boundary_panels: 400 },
-        rollout: RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 },
+        rollout: RolloutParams::DEFAULT,
         hapf: None,
         online: None,
-        rrt: Some(RrtParams { iterations, time_budget_s: None, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 }),
+        rrt: Some(RrtParams { iterations, ..RrtParams::DEFAULT }),
         optimal: Some(OptimalParams { resolution: 0.01, extrapolate: true }),
     };
     j.id = j.content_id();

@@ -209,40 +209,11 @@ mod tests {
     use super::*;
 
     fn row(method: Method, start: usize, seed: u64, cost: f64) -> RunRow {
-        RunRow {
-            job: format!("j{seed}"),
-            config: "c".into(),
-            workspace: "w".into(),
-            method,
-            seed,
-            grid: None,
-            overlap: f64::NAN,
-            beta: 1.0,
-            gamma: f64::NAN,
-            rho: 1.0,
-            u_max: 1.0,
-            samples: None,
-            learning_rate: f64::NAN,
-            start_index: start,
-            start_x: 0.0,
-            start_y: 0.0,
-            goal_x: 1.0,
-            goal_y: 1.0,
-            status: Status::Ok,
-            reason: String::new(),
-            reached: true,
-            cost,
-            cost_flown: f64::NAN,
-            cost_native: f64::NAN,
-            path_length: f64::NAN,
-            min_clearance: f64::NAN,
-            final_distance: f64::NAN,
-            max_speed: f64::NAN,
-            sim_time: f64::NAN,
-            iterations: 0,
-            train_s: f64::NAN,
-            plan_s: 0.5,
-            }
+        let mut job = hapf_proto::fixtures::unit_square_job(&format!("j{seed}"), "c", vec![method]);
+        (job.seed, job.goal, job.starts) = (seed, [1.0, 1.0], vec![[0.0, 0.0]; start + 1]);
+        let mut r = RunRow::template(&job, method, start);
+        (r.workspace, r.reached, r.cost, r.plan_s) = ("w".into(), true, cost, 0.5);
+        r
     }
 
     #[test]

@@ -186,10 +186,10 @@ mod tests {
                 seed,
                 cost: CostParams { beta: 1.0, rho: r, u_max: 1.0 },
                 map: MapParams { boundary_panels: 800 },
-                rollout: RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 },
+                rollout: RolloutParams::DEFAULT,
                 hapf: (!rrt).then_some(HapfParams { grid: g, overlap: lam, gamma: 1.0, samples: 2000, width_factor: 4.0,
                     sampling: Sampling::Uniform, margin: 0.1, max_iterations: 15, tolerance: 1e-3, ridge: 1e-10 }),
-                online: (!rrt).then_some(OnlineParams { learning_rate: 10.0, width_factor: 2.0, init: OnlineInit::Zero }),
+                online: (!rrt).then_some(OnlineParams::DEFAULT),
                 rrt: rrt.then_some(RrtParams { iterations: 20000, time_budget_s: budget, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 }),
                 optimal: None,
             };

@@ -150,7 +150,7 @@ mod tests {
             })
             .collect();
         let ws = Workspace::new("disk".into(), poly, vec![], "disk").unwrap();
-        let rp = RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 };
+        let rp = RolloutParams::DEFAULT;
         let out = rollout(&flow, &ws, [-3.0, -2.0], [1.0, 1.0], &COST, &rp);
         assert!(out.reached, "{}", out.reason);
         assert!(out.min_clearance > 0.0);

@@ -329,7 +329,7 @@ mod tests {
     const COST: CostParams = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
 
     fn rp() -> RolloutParams {
-        RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 }
+        RolloutParams::DEFAULT
     }
 
     /// u = -c (p - p0): a closed form to check the measurements against.

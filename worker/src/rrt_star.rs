@@ -351,7 +351,7 @@ mod tests {
     use rand::SeedableRng;
 
     fn params(iterations: usize) -> RrtParams {
-        RrtParams { iterations, time_budget_s: None, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 }
+        RrtParams { iterations, ..RrtParams::DEFAULT }
     }
 
     fn one_disk() -> Workspace {

@@ -194,21 +194,10 @@ mod tests {
     use super::*;
     use crate::controller::synthetic::DiskMap;
     use crate::controller::Policy;
-    use hapf_proto::job::{CostParams, Sampling};
+    use hapf_proto::job::CostParams;
 
     fn params(n: usize) -> HapfParams {
-        HapfParams {
-            grid: 9,
-            overlap: 0.5,
-            gamma: 1.0,
-            samples: n,
-            width_factor: 4.0,
-            sampling: Sampling::Uniform,
-            margin: 0.1,
-            max_iterations: 15,
-            tolerance: 1e-3,
-            ridge: 1e-10,
-        }
+        HapfParams { grid: 9, samples: n, ..HapfParams::DEFAULT }
     }
 
     fn disk_samples(n: usize) -> Vec<Vector2<f64>> {
