@@ -193,6 +193,21 @@ fn render(size: (u32, u32), draw: impl FnOnce(&DrawingArea<SVGBackend, plotters:
     Ok(buf)
 }
 
+/// Draws `title` in a strip `title_h` high across the top of `root` and
+/// returns the area below it, less `legend_w` on the right for the legend.
+fn titled_area<'b>(
+    root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    title: &str,
+    title_h: u32,
+    legend_w: u32,
+    left_margin: i32,
+) -> Result<DrawingArea<SVGBackend<'b>, plotters::coord::Shift>, String> {
+    let (top, rest) = root.split_vertically(title_h);
+    top.draw_text(title, &("sans-serif", 21).into_font().color(&BLACK), (left_margin, 9)).map_err(err)?;
+    let w = rest.dim_in_pixel().0;
+    Ok(rest.split_horizontally(w.saturating_sub(legend_w)).0)
+}
+
 /// A titled chart in metres on the left part of `root`, per `layout`.
 fn workspace_chart<'a, 'b>(
     root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
@@ -202,9 +217,7 @@ fn workspace_chart<'a, 'b>(
     title: &str,
     desc: (&str, &str),
 ) -> Result<Chart<'a, 'b>, String> {
-    let (top, rest) = root.split_vertically(layout.title_h);
-    top.draw_text(title, &("sans-serif", 21).into_font().color(&BLACK), (layout.margin as i32, 9)).map_err(err)?;
-    let (left, _) = rest.split_horizontally(layout.chart_w());
+    let left = titled_area(root, title, layout.title_h, layout.legend_w, layout.margin as i32)?;
     let mut chart = ChartBuilder::on(&left)
         .margin(layout.margin)
         .x_label_area_size(layout.x_label)
@@ -496,9 +509,7 @@ fn anytime_plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&Run
     let (w, h) = (860u32, 480u32);
     let title = format!("Anytime RRT* vs HAPF, {config}, start {} (seed {})", rrt.start_index + 1, rrt.seed);
     Some(render((w, h), |root| {
-        let (top, rest) = root.split_vertically(34);
-        top.draw_text(&title, &("sans-serif", 21).into_font().color(&BLACK), (12, 9)).map_err(err)?;
-        let (left, _) = rest.split_horizontally(w - 190);
+        let left = titled_area(root, &title, 34, 190, 12)?;
         let mut chart = ChartBuilder::on(&left)
             .margin(12)
             .x_label_area_size(42)
@@ -592,10 +603,8 @@ fn sweep_plot(rows: &[RunRow], axis: &SweptAxis) -> Result<String, String> {
     let n = axis.values.len();
     let values = axis.values.clone();
     render((w, h), |root| {
-        let (top, rest) = root.split_vertically(34);
         let title = format!("Cost against {} (median, 95% bootstrap CI of the median)", axis.name);
-        top.draw_text(&title, &("sans-serif", 21).into_font().color(&BLACK), (12, 9)).map_err(err)?;
-        let (left, _) = rest.split_horizontally(w - 160);
+        let left = titled_area(root, &title, 34, 160, 12)?;
         let mut chart = ChartBuilder::on(&left)
             .margin(12)
             .x_label_area_size(42)
