@@ -5,7 +5,7 @@
 use hapf_proto::fixtures::{thesis_job, thesis_workspace, THESIS_STARTS};
 use hapf_proto::job::*;
 use hapf_proto::workspace::Workspace;
-use hapf_worker::hapf_job::run_hapf;
+use hapf_worker::hapf::runner::run_hapf;
 
 mod common;
 use common::{nonconvex_ws, random_starts};

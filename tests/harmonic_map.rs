@@ -5,7 +5,7 @@
 use hapf_coordinator::probe::{probe, HEADER};
 use hapf_proto::job::MapParams;
 use hapf_proto::workspace::{Obstacle, Workspace};
-use hapf_worker::harmonic_map::{HarmonicMap, Matrix2, Vector2, DEFAULT_BOUNDARY_PANELS};
+use hapf_worker::map::harmonic_map::{HarmonicMap, Matrix2, Vector2, DEFAULT_BOUNDARY_PANELS};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 

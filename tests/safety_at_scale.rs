@@ -10,7 +10,7 @@
 use hapf_proto::fixtures::{thesis_job, thesis_workspace};
 use hapf_proto::job::{Method, Status};
 use hapf_proto::workspace::Workspace;
-use hapf_worker::hapf_job::run_hapf;
+use hapf_worker::hapf::runner::run_hapf;
 
 mod common;
 use common::{nonconvex_ws, random_starts};

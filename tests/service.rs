@@ -3,7 +3,7 @@
 //! resume, concurrent sweeps, shards and merge, garbage on the wire,
 //! timeouts and a job that crashes its worker every time.
 //!
-//! Test hooks of the worker (documented in `hapf_worker::job_loop`):
+//! Test hooks of the worker (documented in `hapf_worker::service::job_loop`):
 //! `HAPF_TEST_JOB_DELAY_MS` makes every job slow enough to be killed
 //! mid-flight, `HAPF_TEST_CRASH_JOB=<id>` makes a worker abort on that job,
 //! and `worker --garbage N` sends N malformed requests.

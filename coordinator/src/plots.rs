@@ -646,7 +646,7 @@ fn sweep_plot(rows: &[RunRow], axis: &SweptAxis) -> Result<String, String> {
 
 /// The workspace with a grid, and the grid's image under q in the unit disk.
 fn map_plot(ws: &Workspace) -> Result<String, String> {
-    use hapf_worker::harmonic_map::HarmonicMap;
+    use hapf_worker::map::harmonic_map::HarmonicMap;
     use nalgebra::Vector2;
     let params = hapf_proto::job::MapParams { boundary_panels: 800 };
     let map = HarmonicMap::build(ws, &params).map_err(|e| e.to_string())?;

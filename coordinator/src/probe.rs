@@ -11,7 +11,7 @@
 
 use hapf_proto::workspace::Workspace;
 use hapf_proto::InputError;
-use hapf_worker::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
+use hapf_worker::map::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
 use nalgebra::Vector2;
 use std::io::Write;
 use std::path::Path;

@@ -20,7 +20,7 @@
 //!   counted; they never stop the sweep;
 //! - a second result for a finished job is dropped: every job's rows are
 //!   journalled exactly once;
-//! - workers die with the coordinator (see `hapf_worker::job_loop`), and
+//! - workers die with the coordinator (see `hapf_worker::service::job_loop`), and
 //!   stale files of crashed earlier sweeps are cleaned up at start.
 
 mod domain;
@@ -335,7 +335,7 @@ impl<'a> Session<'a> {
         journal: &'a mut Journal,
         progress: Progress,
     ) -> Result<Session<'a>, RunError> {
-        hapf_worker::job_loop::quiet_iceoryx_logs();
+        hapf_worker::service::job_loop::quiet_iceoryx_logs();
         let exe = pool::worker_exe().map_err(RunError::Runtime)?;
         let cleaned = domain::clean_stale_sweeps();
         if cleaned > 0 {

@@ -221,6 +221,42 @@ impl Workspace {
         }
         !self.obstacles.iter().any(|o| o.hits_segment(a, b))
     }
+
+    /// The minimum clearance along a polyline, exact per segment: the distance
+    /// from each segment to every obstacle and to the outer boundary. A segment
+    /// that leaves the free space contributes min(0, clearance at points every
+    /// 1e-3 m), so any collision shows as a value ≤ 0.
+    pub fn path_clearance(&self, path: &[Point]) -> f64 {
+        match path {
+            [] => f64::NAN,
+            [p] => self.clearance(*p),
+            _ => path.windows(2).map(|w| self.segment_clearance(w[0], w[1])).fold(f64::INFINITY, f64::min),
+        }
+    }
+
+    /// The distance from the free segment ab to the nearest obstacle or boundary
+    /// edge (see [`Workspace::path_clearance`] for segments that are not free).
+    pub fn segment_clearance(&self, a: Point, b: Point) -> f64 {
+        if !self.segment_is_free(a, b) {
+            let n = (g::dist(a, b) / 1e-3).ceil().max(1.0) as usize;
+            let worst = (0..=n)
+                .map(|k| {
+                    let t = k as f64 / n as f64;
+                    self.clearance([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+                })
+                .fold(f64::INFINITY, f64::min);
+            return worst.min(0.0);
+        }
+        let to_edges = |poly: &[Point]| g::edges(poly).map(|(c, d)| g::segment_segment_distance(a, b, c, d)).fold(f64::INFINITY, f64::min);
+        let mut c = to_edges(&self.boundary);
+        for o in &self.obstacles {
+            c = c.min(match o {
+                Obstacle::Disk { center, radius } => g::point_segment_distance(*center, a, b) - radius,
+                Obstacle::Polygon { vertices } => to_edges(vertices),
+            });
+        }
+        c
+    }
 }
 
 /// Checks a polygon's vertex list and returns it counter-clockwise.
@@ -291,6 +327,20 @@ fn overlaps(a: &Obstacle, b: &Obstacle) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn segment_clearance_is_exact_for_a_disk_and_the_boundary() {
+        let text = "name = \"t\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]\n\
+                    [[obstacle]]\ndisk = { center = [0.0, 0.0], radius = 1.0 }\n\
+                    [[obstacle]]\npolygon = [[3.0, 2.0], [4.0, 2.0], [4.0, 3.0]]\n";
+        let ws = Workspace::from_toml(text, "inline.toml").unwrap();
+        assert!((ws.segment_clearance([-2.0, 1.5], [2.0, 1.5]) - 0.5).abs() < 1e-12);
+        assert!((ws.segment_clearance([-4.5, -4.0], [-4.5, 4.0]) - 0.5).abs() < 1e-12);
+        // (3, 2.5) is 0.5/√2 from the hypotenuse y = x - 1 of the triangle.
+        assert!((ws.segment_clearance([2.0, 2.5], [3.0, 2.5]) - 0.5 / 2f64.sqrt()).abs() < 1e-12);
+        assert!(ws.segment_clearance([-2.0, 0.5], [2.0, 0.5]) <= 0.0);
+        assert!(ws.path_clearance(&[[-2.0, 2.0], [2.0, 2.0], [2.0, -2.0]]) > 0.99);
+    }
 
     const THESIS: &str = r#"
 name = "thesis-square"

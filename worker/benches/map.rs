@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use hapf_proto::job::MapParams;
 use hapf_proto::workspace::{Obstacle, Workspace};
-use hapf_worker::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
+use hapf_worker::map::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
 use nalgebra::Vector2;
 use std::hint::black_box;
 

@@ -12,12 +12,12 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use hapf_proto::job::{CostParams, HapfParams, MapParams, RolloutParams};
 use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, UNIT_COST};
-use hapf_worker::basis::RbfBasis;
-use hapf_worker::controller::{Controller, Harmonic};
-use hapf_worker::harmonic_map::HarmonicMap;
-use hapf_worker::rollout::{rollout, PolicyFlow};
-use hapf_worker::samples;
-use hapf_worker::training::train;
+use hapf_worker::hapf::basis::RbfBasis;
+use hapf_worker::hapf::controller::{Controller, Harmonic};
+use hapf_worker::map::harmonic_map::HarmonicMap;
+use hapf_worker::hapf::rollout::{rollout, PolicyFlow};
+use hapf_worker::hapf::samples;
+use hapf_worker::hapf::training::train;
 use nalgebra::Vector2;
 use std::hint::black_box;
 

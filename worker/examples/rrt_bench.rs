@@ -10,7 +10,7 @@ use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, THESIS_STARTS, UNIT_CO
 use hapf_proto::job::RrtParams;
 use hapf_worker::baselines::rrt_rng;
 use hapf_worker::cost::Quadratic;
-use hapf_worker::rrt_star;
+use hapf_worker::baselines::rrt_star;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {

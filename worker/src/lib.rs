@@ -1,27 +1,22 @@
 //! The hapf method as a library, plus the worker's job loop.
 //!
 //! Everything a job needs arrives in a [`hapf_proto::job::Job`]: this crate
-//! never reads a user's file. Modules follow the thesis and DESIGN.md:
-//! the harmonic map and the plane map (sections 2-3), the controller (4),
-//! basis and samples (5), training (6), rollouts and the online law (7),
-//! the common cost (8), and the baselines (9).
+//! never reads a user's file. Folders name the ideas:
+//! - [`map`]: the harmonic map q: W -> punctured disk and the plane map v
+//!   (DESIGN.md sections 2-3);
+//! - [`hapf`]: the harmonic potential field method itself: controller,
+//!   basis, samples, training, the online law and rollouts (sections 4-7);
+//! - [`cost`]: the one functional every method is scored by (section 8);
+//! - [`baselines`]: RRT* and the fast-marching optimum (section 9);
+//! - [`run_job`]: one job to one result, the single entry point of `plan`
+//!   and of the worker;
+//! - [`service`]: the worker process and the iceoryx2 transport that the
+//!   coordinator shares.
 
-pub mod disk_plane;
-pub mod harmonic_map;
-
-pub mod basis;
-pub mod controller;
+pub mod map;
 pub mod ode;
-pub mod online;
-pub mod rollout;
-pub mod samples;
-pub mod training;
-pub mod hapf_job;
-
+pub mod hapf;
 pub mod cost;
-pub mod eikonal;
-pub mod rrt_star;
 pub mod baselines;
-
-pub mod job_loop;
 pub mod run_job;
+pub mod service;

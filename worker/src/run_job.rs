@@ -4,7 +4,7 @@
 //! so the two paths cannot drift apart.
 
 use crate::baselines::run_baselines;
-use crate::hapf_job::run_hapf;
+use crate::hapf::runner::run_hapf;
 use hapf_proto::job::{Job, JobResult};
 
 /// Runs a job to completion. Never panics on numerical trouble: a method

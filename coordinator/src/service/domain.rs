@@ -19,7 +19,7 @@
 //!   listing that prefix's nodes and removing the dead ones' resources.
 
 use hapf_proto::wire::MAX_MESSAGE_BYTES;
-use hapf_worker::job_loop::{domain_config, INITIAL_SLICE_LEN};
+use hapf_worker::service::job_loop::{domain_config, INITIAL_SLICE_LEN};
 use iceoryx2::node::NodeView;
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;

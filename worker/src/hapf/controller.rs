@@ -11,8 +11,8 @@
 //! images, so they can be tested with a map that is known in closed form,
 //! and they run unchanged on the panel-method [`HarmonicMap`].
 
-use crate::harmonic_map::HarmonicMap;
-use crate::basis::RbfBasis;
+use crate::map::harmonic_map::HarmonicMap;
+use crate::hapf::basis::RbfBasis;
 use hapf_proto::geometry::Point;
 use hapf_proto::job::CostParams;
 use nalgebra::{DVector, Matrix2, Matrix2xX, Vector2};
@@ -32,11 +32,11 @@ pub trait PlaneMap: Sync {
 
 impl PlaneMap for HarmonicMap {
     fn f_and_jf_inv(&self, p: Vector2<f64>) -> Option<(Vector2<f64>, Matrix2<f64>)> {
-        crate::disk_plane::f_and_jf_inv(self, p)
+        crate::map::disk_plane::f_and_jf_inv(self, p)
     }
     /// V_k = v(Q_k) (DESIGN.md section 3).
     fn obstacle_images(&self) -> Vec<Vector2<f64>> {
-        self.punctures().iter().map(|q| crate::disk_plane::v(*q)).collect()
+        self.punctures().iter().map(|q| crate::map::disk_plane::v(*q)).collect()
     }
 }
 

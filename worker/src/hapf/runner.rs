@@ -9,13 +9,13 @@
 //! failure fails the rows that need the trained weights, and the other
 //! methods still run.
 
-use crate::basis::RbfBasis;
-use crate::controller::{Controller, Harmonic, Policy};
-use crate::harmonic_map::HarmonicMap;
-use crate::online::OnlineFlow;
-use crate::rollout::{rollout, PolicyFlow, Rollout};
-use crate::samples;
-use crate::training::{train, Trained};
+use crate::hapf::basis::RbfBasis;
+use crate::hapf::controller::{Controller, Harmonic, Policy};
+use crate::map::harmonic_map::HarmonicMap;
+use crate::hapf::online::OnlineFlow;
+use crate::hapf::rollout::{rollout, PolicyFlow, Rollout};
+use crate::hapf::samples;
+use crate::hapf::training::{train, Trained};
 use hapf_proto::job::{Job, Method, OnlineInit, RunRow, TrainingIter, Trajectory, ValueField};
 use nalgebra::{DVector, Vector2};
 use rayon::prelude::*;
@@ -164,7 +164,7 @@ impl Context<'_> {
         }
     }
 
-    fn fly(&self, flow: &dyn crate::rollout::Flow, start: usize) -> Rollout {
+    fn fly(&self, flow: &dyn crate::hapf::rollout::Flow, start: usize) -> Rollout {
         rollout(flow, &self.job.workspace, self.job.starts[start], self.job.goal, &self.job.cost, &self.job.rollout)
     }
 

@@ -5,7 +5,7 @@
 // `!(x < 1.0)` is meant: it is true for NaN too, which must be refused.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crate::harmonic_map::HarmonicMap;
+use crate::map::harmonic_map::HarmonicMap;
 use nalgebra::{Matrix2, Vector2};
 
 /// v(q) = q / (1 - |q|²), DESIGN.md section 3. Only meaningful for |q| < 1.

@@ -20,8 +20,8 @@
 //! two N x L matrices ∂φ/∂x, ∂φ/∂y), P(p_n), α(p_n) and Q(p_n) are computed
 //! once; an iteration is one N x L QR, one L x L SVD and a few products.
 
-use crate::basis::RbfBasis;
-use crate::controller::{control_cost, Controller, Frame, Greedy};
+use crate::hapf::basis::RbfBasis;
+use crate::hapf::controller::{control_cost, Controller, Frame, Greedy};
 use hapf_proto::job::{HapfParams, TrainingIter};
 use nalgebra::{DMatrix, DVector, Vector2};
 use rayon::prelude::*;
@@ -192,8 +192,8 @@ pub fn train(ctl: &Controller, basis: RbfBasis, samples: &[Vector2<f64>], params
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::synthetic::DiskMap;
-    use crate::controller::Policy;
+    use crate::hapf::controller::synthetic::DiskMap;
+    use crate::hapf::controller::Policy;
     use hapf_proto::job::CostParams;
 
     fn params(n: usize) -> HapfParams {
@@ -202,7 +202,7 @@ mod tests {
 
     fn disk_samples(n: usize) -> Vec<Vector2<f64>> {
         // A deterministic sunflower in the disk of radius 4.5.
-        (0..n).map(|i| crate::samples::sunflower_point(i, n, 0.0) * 4.5).collect()
+        (0..n).map(|i| crate::hapf::samples::sunflower_point(i, n, 0.0) * 4.5).collect()
     }
 
     #[test]

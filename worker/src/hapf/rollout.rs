@@ -7,7 +7,7 @@
 //! C_flown = ∫ (β|p-p0|² + ρ|u|²) dt (the common functional with the
 //! controller's own, unclipped u), and the arc length s = ∫|u| dt, are
 //! integrated with the path, to the same tolerance. `extra` carries the
-//! online law's weights ŵ (see [`crate::online`]).
+//! online law's weights ŵ (see [`crate::hapf::online`]).
 //!
 //! A rollout stops
 //! - at the goal, |p - p0| < goal_tolerance: reached; the crossing time is
@@ -23,7 +23,7 @@
 //! of each step (dense output); `cost` is J_path (DESIGN.md section 8) of
 //! the polyline through all those points.
 
-use crate::controller::{Controller, Policy};
+use crate::hapf::controller::{Controller, Policy};
 use crate::cost::path_cost;
 use crate::ode::{integrate, Control, OdeError, OdeOptions, Step};
 use hapf_proto::geometry::Point;
@@ -312,8 +312,8 @@ pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost:
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::synthetic::DiskMap;
-    use crate::controller::Harmonic;
+    use crate::hapf::controller::synthetic::DiskMap;
+    use crate::hapf::controller::Harmonic;
 
     /// A 256-gon inscribed in the disk of radius 5 (the synthetic map's domain).
     fn disk_ws() -> Workspace {
@@ -388,7 +388,7 @@ mod tests {
         struct Out(DiskMap);
         impl Flow for Out {
             fn eval(&self, p: Vector2<f64>, _: &[f64], _: &mut [f64]) -> Option<(Vector2<f64>, f64)> {
-                use crate::controller::PlaneMap;
+                use crate::hapf::controller::PlaneMap;
                 self.0.f_and_jf_inv(p)?;
                 Some((Vector2::new(1.0, 0.0), 0.0))
             }

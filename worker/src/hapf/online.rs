@@ -12,11 +12,11 @@
 //!   derivative; the thesis's long σ₂ is this plus a term that vanishes.
 //!
 //! The joint state is integrated by the same Dormand–Prince 5(4) as every
-//! rollout ([`crate::rollout::rollout`] with the [`OnlineFlow`]).
+//! rollout ([`crate::hapf::rollout::rollout`] with the [`OnlineFlow`]).
 
-use crate::basis::RbfBasis;
-use crate::controller::{Controller, Frame};
-use crate::rollout::Flow;
+use crate::hapf::basis::RbfBasis;
+use crate::hapf::controller::{Controller, Frame};
+use crate::hapf::rollout::Flow;
 use nalgebra::{DVector, Vector2};
 
 /// The online law: closed loop ṗ = P(p) k(ŵ), ŵ̇ from the adaptive law.
@@ -78,8 +78,8 @@ impl Flow for OnlineFlow<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::synthetic::DiskMap;
-    use crate::rollout::rollout;
+    use crate::hapf::controller::synthetic::DiskMap;
+    use crate::hapf::rollout::rollout;
     use hapf_proto::geometry::Point;
     use hapf_proto::job::{CostParams, RolloutParams};
     use hapf_proto::workspace::Workspace;

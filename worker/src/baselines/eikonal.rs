@@ -378,7 +378,7 @@ pub fn refine_path(ws: &Workspace, f: &dyn Functional, path: &[Point], spacing: 
     if path.len() < 3 {
         return path.to_vec();
     }
-    let feasible = |a: Point, b: Point| crate::baselines::segment_clearance(ws, a, b) >= REFINE_MARGIN;
+    let feasible = |a: Point, b: Point| ws.segment_clearance(a, b) >= REFINE_MARGIN;
     let mut poly = shortcut(path, &feasible);
     loop {
         relax(ws, f, &mut poly, &feasible, 100);
@@ -629,7 +629,7 @@ mod tests {
         let want_off = (ra * ra - 1.0).sqrt() + 8f64.sqrt() + arc;
         assert!(want_off < want);
         assert!(len >= want_off - 1e-9 && len < want_off * 1.001, "refined {len} vs {want_off} (raw {})", PathLength.path(&raw));
-        assert!(path.windows(2).all(|w| crate::baselines::segment_clearance(&ws, w[0], w[1]) >= REFINE_MARGIN));
+        assert!(path.windows(2).all(|w| ws.segment_clearance(w[0], w[1]) >= REFINE_MARGIN));
         assert_eq!((path[0], *path.last().unwrap()), ([-3.0, 0.2], [3.0, 0.0]));
     }
 

@@ -15,12 +15,13 @@
 //! A failure (no path within the budget, an unreachable start) is a row with
 //! `reached = false` and a reason, never a panic.
 
+pub mod eikonal;
+pub mod rrt_star;
+
 use crate::cost::{Functional, Quadratic};
-use crate::eikonal;
-use crate::rrt_star;
 use hapf_proto::geometry::{self as g, Point};
 use hapf_proto::job::{Anytime, Job, Method, RunRow, Trajectory};
-use hapf_proto::workspace::{Obstacle, Workspace};
+use hapf_proto::workspace::Workspace;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -139,7 +140,7 @@ fn grid_nodes(ws: &Workspace, h: f64) -> u64 {
 fn score_path(row: &mut RunRow, ws: &Workspace, f: &dyn Functional, goal: Point, path: &[Point]) {
     row.cost = f.path(path);
     row.path_length = path.windows(2).map(|w| g::dist(w[0], w[1])).sum();
-    row.min_clearance = path_clearance(ws, path);
+    row.min_clearance = ws.path_clearance(path);
     let end = path.last().copied().unwrap_or([f64::NAN; 2]);
     row.final_distance = g::dist(end, goal);
     row.reached = row.final_distance == 0.0;
@@ -151,59 +152,3 @@ fn score_path(row: &mut RunRow, ws: &Workspace, f: &dyn Functional, goal: Point,
 fn trajectory(method: Method, start_index: usize, path: &[Point]) -> Trajectory {
     Trajectory { method, start_index, points: path.iter().map(|p| [f64::NAN, p[0], p[1]]).collect() }
 }
-
-/// The minimum clearance along a polyline, exact per segment: the distance
-/// from each segment to every obstacle and to the outer boundary. A segment
-/// that leaves the free space contributes min(0, clearance at points every
-/// 1e-3 m), so any collision shows as a value ≤ 0.
-pub fn path_clearance(ws: &Workspace, path: &[Point]) -> f64 {
-    match path {
-        [] => f64::NAN,
-        [p] => ws.clearance(*p),
-        _ => path.windows(2).map(|w| segment_clearance(ws, w[0], w[1])).fold(f64::INFINITY, f64::min),
-    }
-}
-
-/// The distance from the free segment ab to the nearest obstacle or boundary
-/// edge (see [`path_clearance`] for segments that are not free).
-pub fn segment_clearance(ws: &Workspace, a: Point, b: Point) -> f64 {
-    if !ws.segment_is_free(a, b) {
-        let n = (g::dist(a, b) / 1e-3).ceil().max(1.0) as usize;
-        let worst = (0..=n)
-            .map(|k| {
-                let t = k as f64 / n as f64;
-                ws.clearance([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
-            })
-            .fold(f64::INFINITY, f64::min);
-        return worst.min(0.0);
-    }
-    let to_edges = |poly: &[Point]| g::edges(poly).map(|(c, d)| g::segment_segment_distance(a, b, c, d)).fold(f64::INFINITY, f64::min);
-    let mut c = to_edges(&ws.boundary);
-    for o in &ws.obstacles {
-        c = c.min(match o {
-            Obstacle::Disk { center, radius } => g::point_segment_distance(*center, a, b) - radius,
-            Obstacle::Polygon { vertices } => to_edges(vertices),
-        });
-    }
-    c
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn segment_clearance_is_exact_for_a_disk_and_the_boundary() {
-        let text = "name = \"t\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]\n\
-                    [[obstacle]]\ndisk = { center = [0.0, 0.0], radius = 1.0 }\n\
-                    [[obstacle]]\npolygon = [[3.0, 2.0], [4.0, 2.0], [4.0, 3.0]]\n";
-        let ws = Workspace::from_toml(text, "inline.toml").unwrap();
-        assert!((segment_clearance(&ws, [-2.0, 1.5], [2.0, 1.5]) - 0.5).abs() < 1e-12);
-        assert!((segment_clearance(&ws, [-4.5, -4.0], [-4.5, 4.0]) - 0.5).abs() < 1e-12);
-        // (3, 2.5) is 0.5/√2 from the hypotenuse y = x - 1 of the triangle.
-        assert!((segment_clearance(&ws, [2.0, 2.5], [3.0, 2.5]) - 0.5 / 2f64.sqrt()).abs() < 1e-12);
-        assert!(segment_clearance(&ws, [-2.0, 0.5], [2.0, 0.5]) <= 0.0);
-        assert!(path_clearance(&ws, &[[-2.0, 2.0], [2.0, 2.0], [2.0, -2.0]]) > 0.99);
-    }
-}
-

@@ -1,0 +1,12 @@
+//! The harmonic potential field method (DESIGN.md sections 4-7, thesis
+//! chapters 3-4): the parametrised controller u = P(p) k, the RBF value
+//! basis and its samples, offline policy iteration, the online adaptive
+//! law, and closed-loop rollouts; [`runner`] runs these methods for a job.
+
+pub mod controller;
+pub mod basis;
+pub mod samples;
+pub mod training;
+pub mod online;
+pub mod rollout;
+pub mod runner;
