@@ -4,9 +4,9 @@
 //! determinism under a seed.
 
 use hapf_proto::geometry::Point;
-use hapf_proto::job::{CostParams, Job, MapParams, Method, OptimalParams, RolloutParams, RrtParams, RunRow, Status, Trajectory};
+use hapf_proto::job::{CostParams, Job, MapParams, Method, OptimalParams, Planner, RolloutParams, RrtParams, RunRow, Status, Trajectory};
 use hapf_proto::fixtures::{thesis_workspace, THESIS_STARTS};
-use hapf_worker::baselines::run_baselines;
+use hapf_worker::run_job::run_job;
 
 const DISKS: [(Point, f64); 3] = [([-2.0, 0.5], 1.0), ([0.5, 2.5], 0.8), ([2.5, -1.5], 1.0)];
 const STARTS: [Point; 4] = THESIS_STARTS;
@@ -23,17 +23,20 @@ fn job(methods: Vec<Method>, seed: u64, iterations: usize) -> Job {
         workspace: thesis_workspace(),
         goal: [1.0, 1.0],
         starts: STARTS.to_vec(),
-        methods,
+        methods: methods
+            .into_iter()
+            .map(|m| match m {
+                Method::RrtStar => Planner::RrtStar(RrtParams { iterations, ..RrtParams::DEFAULT }),
+                Method::Optimal => Planner::Optimal(OptimalParams { resolution: 0.01, extrapolate: true }),
+                m => Planner::default_for(m),
+            })
+            .collect(),
         seed,
         cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
         map: MapParams { boundary_panels: 400 },
         rollout: RolloutParams::DEFAULT,
-        hapf: None,
-        online: None,
-        rrt: Some(RrtParams { iterations, ..RrtParams::DEFAULT }),
-        optimal: Some(OptimalParams { resolution: 0.01, extrapolate: true }),
     };
-    j.id = j.content_id();
+    j.id = j.content_id().unwrap();
     j
 }
 
@@ -67,7 +70,7 @@ fn dense_min_clearance(points: &[[f64; 3]]) -> f64 {
 
 #[test]
 fn optimal_reference_matches_independent_fast_marching_within_half_percent() {
-    let out = run_baselines(&job(vec![Method::Optimal], 0, 0));
+    let out = run_job(&job(vec![Method::Optimal], 0, 0));
     let rows = rows_of(&out.rows, Method::Optimal);
     assert_eq!(rows.len(), 4);
     for (row, want) in rows.iter().zip(J_STAR) {
@@ -88,7 +91,7 @@ fn rrt_star_20k_iterations_is_within_two_percent_of_optimal_and_collision_free()
     let seeds = 5u64;
     let mut sums = [0.0; 4];
     for seed in 0..seeds {
-        let out = run_baselines(&job(vec![Method::RrtStar], seed, 20_000));
+        let out = run_job(&job(vec![Method::RrtStar], seed, 20_000));
         let rows = rows_of(&out.rows, Method::RrtStar);
         assert_eq!(rows.len(), 4);
         for row in &rows {
@@ -121,7 +124,7 @@ fn rrt_star_20k_iterations_is_within_two_percent_of_optimal_and_collision_free()
 fn rrt_star_same_seed_gives_the_same_path_and_another_seed_does_not() {
     // Compare the (x, y) points: t is NaN for geometric paths, and NaN != NaN.
     let xy = |t: &Trajectory| t.points.iter().map(|p| (p[1], p[2])).collect::<Vec<_>>();
-    let path = |seed| -> Vec<Vec<(f64, f64)>> { run_baselines(&job(vec![Method::RrtStar], seed, 2000)).trajectories.iter().map(xy).collect() };
+    let path = |seed| -> Vec<Vec<(f64, f64)>> { run_job(&job(vec![Method::RrtStar], seed, 2000)).trajectories.iter().map(xy).collect() };
     let (a, b, c) = (path(11), path(11), path(12));
     assert_eq!(a.len(), 4);
     assert_eq!(a, b);

@@ -5,7 +5,7 @@
 use hapf_proto::fixtures::{thesis_job, thesis_workspace, THESIS_STARTS};
 use hapf_proto::job::*;
 use hapf_proto::workspace::Workspace;
-use hapf_worker::hapf::runner::run_hapf;
+use hapf_worker::run_job::run_job;
 
 mod common;
 use common::{nonconvex_ws, random_starts};
@@ -22,7 +22,7 @@ fn job(ws: Workspace, goal: [f64; 2], starts: Vec<[f64; 2]>, methods: Vec<Method
     let mut j = thesis_job(methods);
     j.config = "test".into();
     (j.workspace, j.goal, j.starts) = (ws, goal, starts);
-    j.id = j.content_id();
+    j.id = j.content_id().unwrap();
     j
 }
 
@@ -46,7 +46,7 @@ const REFERENCE: [[f64; 4]; 4] = [
 
 #[test]
 fn harmonic_rows_match_the_independent_reference() {
-    let out = run_hapf(&job(thesis_ws(), [1.0, 1.0], STARTS.to_vec(), vec![Method::Harmonic]));
+    let out = run_job(&job(thesis_ws(), [1.0, 1.0], STARTS.to_vec(), vec![Method::Harmonic]));
     let rows = rows_of(&out.rows, Method::Harmonic);
     assert_eq!(rows.len(), 4);
     for (r, [cost, native, length, clearance]) in rows.iter().zip(REFERENCE) {
@@ -80,7 +80,7 @@ fn check_safety(name: &str, ws: Workspace, goal: [f64; 2], seed: u64) {
     let t = std::time::Instant::now();
     let mut j = job(ws, goal, starts, vec![Method::Harmonic, Method::Offline]);
     j.rollout.time_limit = 1e5;
-    let out = run_hapf(&j);
+    let out = run_job(&j);
     let harmonic = rows_of(&out.rows, Method::Harmonic);
     let offline = rows_of(&out.rows, Method::Offline);
     assert_eq!(harmonic.len(), 200);
@@ -122,7 +122,7 @@ fn random_starts_are_safe_on_the_nonconvex_workspace() {
 /// record and the offline rows (Lemma 4 is measured, not asserted).
 #[test]
 fn training_lowers_the_bellman_residual_on_the_thesis_scenario() {
-    let out = run_hapf(&job(thesis_ws(), [1.0, 1.0], STARTS.to_vec(), vec![Method::Harmonic, Method::Offline]));
+    let out = run_job(&job(thesis_ws(), [1.0, 1.0], STARTS.to_vec(), vec![Method::Harmonic, Method::Offline]));
     let it = &out.training;
     assert!(it.len() >= 2, "{it:?}");
     for r in it {
@@ -156,7 +156,7 @@ fn hapf_rows_are_deterministic() {
         }
         rows
     };
-    let (a, b) = (run_hapf(&j), run_hapf(&j));
+    let (a, b) = (run_job(&j), run_job(&j));
     // Debug text, because empty cells are NaN and NaN != NaN.
     assert_eq!(format!("{:?}", strip(a.rows)), format!("{:?}", strip(b.rows)));
     assert_eq!(a.training, b.training);
@@ -168,13 +168,15 @@ fn hapf_rows_are_deterministic() {
 #[test]
 fn training_failure_fails_only_the_rows_that_need_it() {
     let mut j = job(thesis_ws(), [1.0, 1.0], STARTS[..1].to_vec(), vec![Method::Harmonic, Method::Offline, Method::Online]);
-    if let Some(h) = j.hapf.as_mut() {
-        h.grid = 3; // no spacing: the basis cannot be built
+    for p in &mut j.methods {
+        if let Some(h) = p.hapf_mut() {
+            h.grid = 3; // no spacing: the basis cannot be built
+        }
+        if let Planner::Online(_, o) = p {
+            o.init = OnlineInit::Offline;
+        }
     }
-    if let Some(o) = j.online.as_mut() {
-        o.init = OnlineInit::Offline;
-    }
-    let out = run_hapf(&j);
+    let out = run_job(&j);
     let by = |m| rows_of(&out.rows, m)[0].clone();
     assert_eq!(by(Method::Harmonic).status, Status::Ok);
     assert!(by(Method::Harmonic).reached);

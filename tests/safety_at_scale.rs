@@ -10,7 +10,7 @@
 use hapf_proto::fixtures::{thesis_job, thesis_workspace};
 use hapf_proto::job::{Method, Status};
 use hapf_proto::workspace::Workspace;
-use hapf_worker::hapf::runner::run_hapf;
+use hapf_worker::run_job::run_job;
 
 mod common;
 use common::{nonconvex_ws, random_starts};
@@ -19,8 +19,8 @@ fn check(name: &str, ws: Workspace, goal: [f64; 2], seed: u64) {
     let starts = random_starts(&ws, 500, seed);
     let mut job = thesis_job(vec![Method::Offline]);
     (job.workspace, job.goal, job.starts) = (ws, goal, starts);
-    job.id = job.content_id();
-    let out = run_hapf(&job);
+    job.id = job.content_id().unwrap();
+    let out = run_job(&job);
     assert_eq!(out.rows.len(), 500);
     let unreached: Vec<_> = out.rows.iter().filter(|r| !r.reached).collect();
     println!("{name}: offline reached the goal from {} of 500 starts", 500 - unreached.len());

@@ -13,91 +13,48 @@
 //! Job ids are content hashes ([`Job::content_id`]), so they are stable
 //! across runs, orders and shards. The list is sorted by id.
 
-use hapf_proto::job::{CostParams, HapfParams, Job, Method, OnlineParams};
+use hapf_proto::job::{CostParams, Job};
+use hapf_proto::method::num;
 use hapf_proto::sweep::Sweep;
-
-/// `1` for 1.0, `0.5` for 0.5: short, and lossless (Rust's shortest form).
-fn num(x: f64) -> String {
-    format!("{x}")
-}
 
 /// The readable name of the cost part of a configuration.
 pub fn cost_config(c: &CostParams) -> String {
     format!("b{}_r{}_u{}", num(c.beta), num(c.rho), num(c.u_max))
 }
 
-/// The readable name of a HAPF configuration.
-pub fn hapf_config(c: &CostParams, h: &HapfParams, online: Option<&OnlineParams>) -> String {
-    let mut s = format!("g{}_l{}_gam{}_n{}", h.grid, num(h.overlap), num(h.gamma), h.samples);
-    if let Some(o) = online {
-        s.push_str(&format!("_a{}", num(o.learning_rate)));
-    }
-    format!("{s}_{}", cost_config(c))
-}
-
-/// Expands a validated sweep into its jobs, sorted by id.
-pub fn expand(sweep: &Sweep) -> Vec<Job> {
-    let hapf_methods: Vec<Method> = sweep.methods.iter().copied().filter(|m| m.is_hapf()).collect();
-    let wants_online = hapf_methods.contains(&Method::Online);
-    let base = |config: String, methods: Vec<Method>, seed: u64, cost: CostParams| Job {
-        id: String::new(),
-        config,
-        workspace: sweep.workspace.clone(),
-        goal: sweep.goal,
-        starts: sweep.starts.clone(),
-        methods,
-        seed,
-        cost,
-        map: sweep.map,
-        rollout: sweep.rollout,
-        hapf: None,
-        online: None,
-        rrt: None,
-        optimal: None,
-    };
+/// Expands a validated sweep into its jobs, sorted by id: for every cost
+/// configuration, the registry's job plans ([`hapf_proto::method::MethodSettings::job_plans`]),
+/// once per seed or, for a method without a seed, once with the first seed.
+/// Fails only if a job cannot be encoded for its id.
+pub fn expand(sweep: &Sweep) -> Result<Vec<Job>, String> {
+    let plans = sweep.settings.job_plans(&sweep.methods);
     let mut jobs = Vec::new();
     for cost in sweep.cost_params() {
-        if sweep.methods.contains(&Method::Optimal) {
-            let mut j = base(cost_config(&cost), vec![Method::Optimal], sweep.seeds[0], cost);
-            j.optimal = Some(sweep.optimal);
-            jobs.push(j);
-        }
-        for &seed in &sweep.seeds {
-            if sweep.methods.contains(&Method::RrtStar) {
-                let mut j = base(cost_config(&cost), vec![Method::RrtStar], seed, cost);
-                j.rrt = Some(sweep.rrt);
-                jobs.push(j);
-            }
-            if hapf_methods.is_empty() {
-                continue;
-            }
-            let rates: Vec<Option<f64>> =
-                if wants_online { sweep.learning_rate.iter().map(|a| Some(*a)).collect() } else { vec![None] };
-            for &grid in &sweep.grid {
-                for &overlap in &sweep.overlap {
-                    for &gamma in &sweep.gamma {
-                        for &samples in &sweep.samples {
-                            for rate in &rates {
-                                let hapf = HapfParams { grid, overlap, gamma, samples, ..sweep.hapf };
-                                let online = rate.map(|learning_rate| OnlineParams { learning_rate, ..sweep.online });
-                                let config = hapf_config(&cost, &hapf, online.as_ref());
-                                let mut j = base(config, hapf_methods.clone(), seed, cost);
-                                j.hapf = Some(hapf);
-                                j.online = online;
-                                jobs.push(j);
-                            }
-                        }
-                    }
-                }
+        for plan in &plans {
+            let seeds = if plan.seeded { &sweep.seeds[..] } else { &sweep.seeds[..1] };
+            let config = if plan.label.is_empty() { cost_config(&cost) } else { format!("{}_{}", plan.label, cost_config(&cost)) };
+            for &seed in seeds {
+                jobs.push(Job {
+                    id: String::new(),
+                    config: config.clone(),
+                    workspace: sweep.workspace.clone(),
+                    goal: sweep.goal,
+                    starts: sweep.starts.clone(),
+                    methods: plan.planners.clone(),
+                    seed,
+                    cost,
+                    map: sweep.map,
+                    rollout: sweep.rollout,
+                });
             }
         }
     }
     for j in &mut jobs {
-        j.id = j.content_id();
+        j.id = j.content_id()?;
     }
     jobs.sort_by(|a, b| a.id.cmp(&b.id));
     jobs.dedup_by(|a, b| a.id == b.id);
-    jobs
+    Ok(jobs)
 }
 
 /// The number of rows a job will produce: one per (method, start).
@@ -108,6 +65,7 @@ pub fn expected_rows(job: &Job) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hapf_proto::job::Method;
 
     const WS: &str = r#"
 name = "sq"
@@ -136,33 +94,33 @@ disk = { center = [-2.0, 0.5], radius = 1.0 }
     #[test]
     fn baselines_are_not_multiplied_by_hapf_axes() {
         let s = sweep(r#"["harmonic", "offline", "rrt_star", "optimal"]"#, "[6, 8]", "[0, 1, 2]");
-        let jobs = expand(&s);
-        let count = |m: Method| jobs.iter().filter(|j| j.methods.contains(&m)).count();
+        let jobs = expand(&s).unwrap();
+        let count = |m: Method| jobs.iter().filter(|j| j.method_tags().contains(&m)).count();
         // 2 betas; optimal has no seed; rrt_star one per seed; HAPF per grid x overlap x seed.
         assert_eq!(count(Method::Optimal), 2);
         assert_eq!(count(Method::RrtStar), 2 * 3);
         assert_eq!(count(Method::Offline), 2 * 3 * 2 * 2, "learning rate is no axis without online");
-        assert!(jobs.iter().all(|j| j.methods.iter().all(|m| m.is_hapf()) == j.hapf.is_some()));
+        assert!(jobs.iter().all(|j| j.methods.iter().all(|p| p.hapf().is_some() == p.method().is_hapf())));
     }
 
     #[test]
     fn learning_rate_is_an_axis_only_for_online() {
         let s = sweep(r#"["online"]"#, "[6]", "[0]");
-        assert_eq!(expand(&s).len(), 2 * 2 * 2);
+        assert_eq!(expand(&s).unwrap().len(), 2 * 2 * 2);
     }
 
     #[test]
     fn ids_are_content_hashes_stable_across_expansions_and_unique() {
         let s = sweep(r#"["harmonic", "rrt_star"]"#, "[6, 8]", "[0, 1]");
-        let a = expand(&s);
-        let b = expand(&s);
+        let a = expand(&s).unwrap();
+        let b = expand(&s).unwrap();
         assert_eq!(a.iter().map(|j| &j.id).collect::<Vec<_>>(), b.iter().map(|j| &j.id).collect::<Vec<_>>());
         let mut ids: Vec<_> = a.iter().map(|j| j.id.clone()).collect();
         ids.dedup();
         assert_eq!(ids.len(), a.len());
-        assert!(a.iter().all(|j| j.id == j.content_id() && j.id.len() == 16));
+        assert!(a.iter().all(|j| j.content_id().as_ref() == Ok(&j.id) && j.id.len() == 16));
         // Adding a seed keeps every earlier job's id.
-        let more = expand(&sweep(r#"["harmonic", "rrt_star"]"#, "[6, 8]", "[0, 1, 2]"));
+        let more = expand(&sweep(r#"["harmonic", "rrt_star"]"#, "[6, 8]", "[0, 1, 2]")).unwrap();
         assert!(a.iter().all(|j| more.iter().any(|k| k.id == j.id)));
     }
 }

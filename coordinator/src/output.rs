@@ -397,7 +397,7 @@ mod tests {
     pub(crate) fn sample_row(method: Method, start: usize, seed: u64) -> RunRow {
         let mut job = hapf_proto::fixtures::unit_square_job("abc", "cfg", vec![method]);
         job.seed = seed;
-        let mut r = RunRow::template(&job, method, start);
+        let mut r = RunRow::template(&job, &job.methods[0].clone(), start);
         r.cost = 1.0 / 3.0;
         r.reason = "stalled at (1, 2), \"quoted\"".into();
         r

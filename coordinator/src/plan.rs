@@ -40,7 +40,7 @@ pub fn plan(sweep_path: &Path, out: &Path) -> Result<usize, PlanError> {
     prepare_out_dir(out, false)?;
     let io = |e: std::io::Error| PlanError::Io(format!("{}: {e}", out.display()));
     copy_inputs(out, &sweep_text, &ws_text).map_err(io)?;
-    let jobs = expand(&sweep);
+    let jobs = expand(&sweep).map_err(PlanError::Io)?;
     let t0 = Instant::now();
     let done = AtomicUsize::new(0);
     let n = jobs.len();

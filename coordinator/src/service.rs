@@ -221,7 +221,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
         copy_inputs(&out, &sweep_text, &ws_text).map_err(runtime(out.display()))?;
         write_shard_file(&out, opts.shard, false).map_err(runtime(out.display()))?;
     }
-    let jobs: Vec<_> = expand(&sweep).into_iter().filter(|j| opts.shard.is_none_or(|(i, n)| in_shard(&j.id, i, n))).collect();
+    let jobs: Vec<_> = expand(&sweep).map_err(RunError::Runtime)?.into_iter().filter(|j| opts.shard.is_none_or(|(i, n)| in_shard(&j.id, i, n))).collect();
     let mut journal = Journal::open(&out, &jobs, opts.resume)?;
     let todo: Vec<_> = jobs.iter().filter(|j| !journal.is_done(&j.id)).cloned().collect();
     let mut summary = RunSummary { jobs: jobs.len(), resumed: jobs.len() - todo.len(), out: out.clone(), ..Default::default() };

@@ -33,6 +33,57 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// Checks of user values; each failure is an [`InputError`] for `file`.
+#[derive(Clone, Copy)]
+pub struct Checker<'a> {
+    pub file: &'a str,
+}
+
+impl Checker<'_> {
+    pub fn err(&self, field: &str, problem: impl Into<String>) -> InputError {
+        InputError::new(self.file, field, problem)
+    }
+
+    pub fn nonempty<T>(&self, field: &str, v: &[T]) -> Result<(), InputError> {
+        if v.is_empty() {
+            return Err(self.err(field, "must list at least one value"));
+        }
+        Ok(())
+    }
+
+    pub fn positive(&self, field: &str, x: f64) -> Result<f64, InputError> {
+        if !x.is_finite() || x <= 0.0 {
+            return Err(self.err(field, format!("must be a positive finite number, got {x}")));
+        }
+        Ok(x)
+    }
+
+    pub fn positives(&self, field: &str, v: &[f64]) -> Result<Vec<f64>, InputError> {
+        self.nonempty(field, v)?;
+        v.iter().map(|x| self.positive(field, *x)).collect()
+    }
+
+    pub fn count(&self, field: &str, x: i64) -> Result<usize, InputError> {
+        if x <= 0 {
+            return Err(self.err(field, format!("must be a positive whole number, got {x}")));
+        }
+        Ok(x as usize)
+    }
+
+    pub fn counts(&self, field: &str, v: &[i64]) -> Result<Vec<usize>, InputError> {
+        self.nonempty(field, v)?;
+        v.iter().map(|x| self.count(field, *x)).collect()
+    }
+
+    pub fn nonnegative(&self, field: &str, x: f64) -> Result<f64, InputError> {
+        if !x.is_finite() || x < 0.0 {
+            return Err(self.err(field, format!("must be a finite number >= 0, got {x}")));
+        }
+        Ok(x)
+    }
+}
+
+
 /// Turns a `toml` parse error into an [`InputError`], keeping the line and
 /// column and the key toml names.
 pub fn from_toml(file: &str, err: &toml::de::Error) -> InputError {

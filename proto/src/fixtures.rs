@@ -6,7 +6,7 @@
 //! thesis's figures are lost), compiled in so tests need no path.
 
 use crate::geometry::Point;
-use crate::job::{CostParams, HapfParams, Job, MapParams, Method, OnlineParams, OptimalParams, RolloutParams, RrtParams};
+use crate::job::{CostParams, Job, MapParams, Method, Planner, RolloutParams};
 use crate::workspace::Workspace;
 
 /// The text of experiments/workspaces/thesis_square.toml.
@@ -33,6 +33,11 @@ pub fn thesis_workspace() -> Workspace {
 /// default (G = 15, λ = 0.5, γ = 1, N = 2000, a = 10, 20,000 RRT*
 /// iterations, fast marching at 0.01 m), seed 0, its id set.
 pub fn thesis_job(methods: Vec<Method>) -> Job {
+    thesis_job_with(methods.into_iter().map(Planner::default_for).collect())
+}
+
+/// The thesis scenario's job with these planners (settings as given).
+pub fn thesis_job_with(methods: Vec<Planner>) -> Job {
     let mut j = Job {
         id: String::new(),
         config: "thesis".into(),
@@ -44,17 +49,13 @@ pub fn thesis_job(methods: Vec<Method>) -> Job {
         cost: UNIT_COST,
         map: MapParams::DEFAULT,
         rollout: RolloutParams::DEFAULT,
-        hapf: Some(HapfParams::DEFAULT),
-        online: Some(OnlineParams::DEFAULT),
-        rrt: Some(RrtParams::DEFAULT),
-        optimal: Some(OptimalParams::DEFAULT),
     };
-    j.id = j.content_id();
+    j.id = j.content_id().unwrap_or_else(|e| panic!("the thesis fixture job encodes: {e}"));
     j
 }
 
 /// A small job for bookkeeping tests: the unit square without obstacles,
-/// goal (0.5, 0.5), two starts, short limits, no method settings. `id`
+/// goal (0.5, 0.5), two starts, short limits, default method settings. `id`
 /// and `config` are as given (not a content hash), so tests can name jobs.
 pub fn unit_square_job(id: &str, config: &str, methods: Vec<Method>) -> Job {
     let square = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
@@ -66,14 +67,10 @@ pub fn unit_square_job(id: &str, config: &str, methods: Vec<Method>) -> Job {
         workspace,
         goal: [0.5, 0.5],
         starts: vec![[0.1, 0.1], [0.9, 0.9]],
-        methods,
+        methods: methods.into_iter().map(Planner::default_for).collect(),
         seed: 0,
         cost: UNIT_COST,
         map: MapParams { boundary_panels: 100 },
         rollout: RolloutParams { time_limit: 10.0, stall_time: 1.0, ..RolloutParams::DEFAULT },
-        hapf: None,
-        online: None,
-        rrt: None,
-        optimal: None,
     }
 }

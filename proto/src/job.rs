@@ -10,43 +10,7 @@ use crate::geometry::Point;
 use crate::workspace::Workspace;
 use serde::{Deserialize, Serialize};
 
-/// The planning methods hapf compares.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub enum Method {
-    /// The untrained harmonic controller, k = α(p)·1.
-    Harmonic,
-    /// Offline policy iteration (thesis Algorithm 2).
-    Offline,
-    /// The online adaptive law along one trajectory (thesis chapter 4).
-    Online,
-    /// RRT* (Karaman & Frazzoli 2011), OMPL's defaults.
-    RrtStar,
-    /// Fast marching on the eikonal equation: the optimal reference.
-    Optimal,
-}
-
-impl Method {
-    pub const ALL: [Method; 5] = [Method::Harmonic, Method::Offline, Method::Online, Method::RrtStar, Method::Optimal];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Harmonic => "harmonic",
-            Method::Offline => "offline",
-            Method::Online => "online",
-            Method::RrtStar => "rrt_star",
-            Method::Optimal => "optimal",
-        }
-    }
-
-    pub fn parse(s: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == s)
-    }
-
-    /// Whether the method depends on the HAPF axes (grid, overlap, γ, samples, learning rate).
-    pub fn is_hapf(self) -> bool {
-        matches!(self, Method::Harmonic | Method::Offline | Method::Online)
-    }
-}
+pub use crate::method::{Method, Planner};
 
 /// The common cost functional J = ∫ (β|p-p0|² + ρ|u|²) dt, |u| ≤ ū (DESIGN.md section 8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -202,38 +166,73 @@ pub struct Job {
     pub workspace: Workspace,
     pub goal: Point,
     pub starts: Vec<Point>,
-    pub methods: Vec<Method>,
+    /// The methods to run, each with its settings (see [`Planner`]).
+    pub methods: Vec<Planner>,
     pub seed: u64,
     pub cost: CostParams,
     pub map: MapParams,
     pub rollout: RolloutParams,
-    /// Set when any HAPF method is requested.
-    pub hapf: Option<HapfParams>,
-    pub online: Option<OnlineParams>,
-    pub rrt: Option<RrtParams>,
-    pub optimal: Option<OptimalParams>,
+}
+
+/// What to solve, apart from how (OMPL's ProblemDefinition): the workspace
+/// (which is also the validity checker), the goal, the starts, and the
+/// objective, the common functional of DESIGN.md section 8.
+#[derive(Debug, Clone, Copy)]
+pub struct Problem<'a> {
+    pub workspace: &'a Workspace,
+    pub goal: Point,
+    pub starts: &'a [Point],
+    pub cost: CostParams,
 }
 
 impl Job {
     /// A stable 64-bit FNV-1a hash of the job's content (everything but the
     /// id), as 16 hex digits. bincode's encoding is fixed for a given struct
     /// layout, so equal jobs hash equal on every machine and run.
-    pub fn content_id(&self) -> String {
+    ///
+    /// The hash is fed straight by the encoder through a writer that cannot
+    /// fail; an encoding error is returned, never turned into a shared
+    /// default id (which would merge distinct jobs).
+    pub fn content_id(&self) -> Result<String, String> {
         let mut j = self.clone();
         j.id.clear();
-        let bytes = bincode::serde::encode_to_vec(&j, bincode::config::standard()).unwrap_or_default();
-        format!("{:016x}", fnv1a64(&bytes))
+        let mut h = Fnv1a(FNV_OFFSET);
+        bincode::serde::encode_into_writer(&j, &mut h, bincode::config::standard())
+            .map_err(|e| format!("job `{}` cannot be encoded for its id: {e}", self.config))?;
+        Ok(format!("{:016x}", h.0))
+    }
+
+    /// The problem this job solves.
+    pub fn problem(&self) -> Problem<'_> {
+        Problem { workspace: &self.workspace, goal: self.goal, starts: &self.starts, cost: self.cost }
+    }
+
+    /// The methods of the job, in job order.
+    pub fn method_tags(&self) -> Vec<Method> {
+        self.methods.iter().map(|p| p.method()).collect()
+    }
+}
+
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// FNV-1a, 64 bit, as a bincode writer: it hashes what it is given.
+struct Fnv1a(u64);
+
+impl bincode::enc::write::Writer for Fnv1a {
+    fn write(&mut self, bytes: &[u8]) -> Result<(), bincode::error::EncodeError> {
+        for b in bytes {
+            self.0 ^= u64::from(*b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        Ok(())
     }
 }
 
 /// FNV-1a, 64 bit: small, stable, and independent of Rust's hasher.
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+    let mut h = Fnv1a(FNV_OFFSET);
+    let _ = bincode::enc::write::Writer::write(&mut h, bytes);
+    h.0
 }
 
 /// The state of a row.
@@ -364,12 +363,31 @@ pub struct JobResult {
     pub value: Option<ValueField>,
 }
 
+impl JobResult {
+    /// An empty result for job `id`.
+    pub fn new(id: &str) -> JobResult {
+        JobResult { job: id.into(), rows: vec![], training: vec![], trajectories: vec![], anytime: vec![], value: None }
+    }
+
+    /// Adds what another method of the same job produced.
+    pub fn absorb(&mut self, other: JobResult) {
+        self.rows.extend(other.rows);
+        self.training.extend(other.training);
+        self.trajectories.extend(other.trajectories);
+        self.anytime.extend(other.anytime);
+        if other.value.is_some() {
+            self.value = other.value;
+        }
+    }
+}
+
 impl RunRow {
     /// A row for `method` from start `start_index` of `job`, with the job's
     /// parameters filled in and every measured field empty (NaN), status ok.
     /// Methods then fill in what they measured.
-    pub fn template(job: &Job, method: Method, start_index: usize) -> RunRow {
-        let hapf = job.hapf.filter(|_| method.is_hapf());
+    pub fn template(job: &Job, planner: &Planner, start_index: usize) -> RunRow {
+        let method = planner.method();
+        let hapf = planner.hapf();
         let start = job.starts[start_index];
         RunRow {
             job: job.id.clone(),
@@ -384,10 +402,7 @@ impl RunRow {
             rho: job.cost.rho,
             u_max: job.cost.u_max,
             samples: hapf.map(|h| h.samples),
-            learning_rate: match (method, job.online) {
-                (Method::Online, Some(o)) => o.learning_rate,
-                _ => f64::NAN,
-            },
+            learning_rate: planner.online().map_or(f64::NAN, |o| o.learning_rate),
             start_index,
             start_x: start[0],
             start_y: start[1],

@@ -20,6 +20,7 @@ pub mod error;
 pub mod fixtures;
 pub mod geometry;
 pub mod job;
+pub mod method;
 pub mod sweep;
 pub mod wire;
 pub mod workspace;

@@ -7,18 +7,18 @@
 //! coordinator can expand it without further checks. Each error names the
 //! file, the field and the problem.
 
-use crate::error::{from_toml, InputError};
+use crate::error::{from_toml, Checker, InputError};
 use crate::geometry::Point;
-use crate::job::{
-    CostParams, HapfParams, MapParams, Method, OnlineInit, OnlineParams, OptimalParams, RolloutParams, RrtParams,
-    Sampling,
-};
+use crate::job::{CostParams, MapParams, RolloutParams};
+use crate::method::{Method, MethodSettings, RawSections, SectionContext};
 use crate::workspace::Workspace;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// The fixed part of a sweep file. Not `deny_unknown_fields`: the other
+/// top-level keys are the method sections, which the registry takes
+/// ([`RawSections::from_table`]); a key that is neither is an error there.
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawSweep {
     name: String,
     workspace: String,
@@ -28,19 +28,13 @@ struct RawSweep {
     seeds: Vec<u64>,
     cost: RawCost,
     #[serde(default)]
-    hapf: RawHapf,
-    #[serde(default)]
-    online: RawOnline,
-    #[serde(default)]
     rollout: RawRollout,
-    #[serde(default)]
-    rrt_star: RawRrt,
-    #[serde(default)]
-    optimal: RawOptimal,
     #[serde(default)]
     map: RawMap,
     #[serde(default)]
     service: RawService,
+    #[serde(flatten)]
+    sections: toml::Table,
 }
 
 #[derive(Deserialize)]
@@ -49,54 +43,6 @@ struct RawCost {
     beta: Vec<f64>,
     rho: Vec<f64>,
     u_max: Vec<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, default)]
-struct RawHapf {
-    grid: Vec<i64>,
-    overlap: Vec<f64>,
-    gamma: Vec<f64>,
-    samples: Vec<i64>,
-    width_factor: f64,
-    sampling: String,
-    margin: f64,
-    max_iterations: i64,
-    tolerance: f64,
-    ridge: f64,
-}
-
-impl Default for RawHapf {
-    fn default() -> Self {
-        let d = HapfParams::DEFAULT;
-        RawHapf {
-            grid: vec![d.grid as i64],
-            overlap: vec![d.overlap],
-            gamma: vec![d.gamma],
-            samples: vec![d.samples as i64],
-            width_factor: d.width_factor,
-            sampling: "uniform".into(),
-            margin: d.margin,
-            max_iterations: d.max_iterations as i64,
-            tolerance: d.tolerance,
-            ridge: d.ridge,
-        }
-    }
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, default)]
-struct RawOnline {
-    learning_rate: Vec<f64>,
-    width_factor: f64,
-    init: String,
-}
-
-impl Default for RawOnline {
-    fn default() -> Self {
-        let d = OnlineParams::DEFAULT;
-        RawOnline { learning_rate: vec![d.learning_rate], width_factor: d.width_factor, init: "zero".into() }
-    }
 }
 
 #[derive(Deserialize)]
@@ -121,42 +67,6 @@ impl Default for RawRollout {
             rtol: d.rtol,
             atol: d.atol,
         }
-    }
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, default)]
-struct RawRrt {
-    iterations: i64,
-    time_budget_s: Option<f64>,
-    range_factor: f64,
-    goal_bias: f64,
-    rewire_factor: f64,
-}
-
-impl Default for RawRrt {
-    fn default() -> Self {
-        let d = RrtParams::DEFAULT;
-        RawRrt {
-            iterations: d.iterations as i64,
-            time_budget_s: d.time_budget_s,
-            range_factor: d.range_factor,
-            goal_bias: d.goal_bias,
-            rewire_factor: d.rewire_factor,
-        }
-    }
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, default)]
-struct RawOptimal {
-    resolution: f64,
-    extrapolate: bool,
-}
-
-impl Default for RawOptimal {
-    fn default() -> Self {
-        RawOptimal { resolution: OptimalParams::DEFAULT.resolution, extrapolate: OptimalParams::DEFAULT.extrapolate }
     }
 }
 
@@ -209,62 +119,20 @@ pub struct Sweep {
     pub beta: Vec<f64>,
     pub rho: Vec<f64>,
     pub u_max: Vec<f64>,
-    pub grid: Vec<usize>,
-    pub overlap: Vec<f64>,
-    pub gamma: Vec<f64>,
-    pub samples: Vec<usize>,
-    pub learning_rate: Vec<f64>,
-    /// The HAPF settings that are not axes; grid/overlap/gamma/samples here
-    /// are placeholders that expansion overwrites.
-    pub hapf: HapfParams,
-    pub online: OnlineParams,
+    /// The method sections (`[hapf]`, `[online]`, `[rrt_star]`, ...): their
+    /// axes and settings, validated by the registry.
+    pub settings: MethodSettings,
     pub rollout: RolloutParams,
-    pub rrt: RrtParams,
-    pub optimal: OptimalParams,
     pub map: MapParams,
     pub service: ServiceParams,
 }
 
-struct Checker<'a> {
-    file: &'a str,
+/// The sweep's own check beside the shared [`Checker`] ones.
+trait PointCheck {
+    fn point(&self, field: &str, p: Point, ws: &Workspace) -> Result<Point, InputError>;
 }
 
-impl Checker<'_> {
-    fn err(&self, field: &str, problem: impl Into<String>) -> InputError {
-        InputError::new(self.file, field, problem)
-    }
-
-    fn nonempty<T>(&self, field: &str, v: &[T]) -> Result<(), InputError> {
-        if v.is_empty() {
-            return Err(self.err(field, "must list at least one value"));
-        }
-        Ok(())
-    }
-
-    fn positive(&self, field: &str, x: f64) -> Result<f64, InputError> {
-        if !x.is_finite() || x <= 0.0 {
-            return Err(self.err(field, format!("must be a positive finite number, got {x}")));
-        }
-        Ok(x)
-    }
-
-    fn positives(&self, field: &str, v: &[f64]) -> Result<Vec<f64>, InputError> {
-        self.nonempty(field, v)?;
-        v.iter().map(|x| self.positive(field, *x)).collect()
-    }
-
-    fn count(&self, field: &str, x: i64) -> Result<usize, InputError> {
-        if x <= 0 {
-            return Err(self.err(field, format!("must be a positive whole number, got {x}")));
-        }
-        Ok(x as usize)
-    }
-
-    fn counts(&self, field: &str, v: &[i64]) -> Result<Vec<usize>, InputError> {
-        self.nonempty(field, v)?;
-        v.iter().map(|x| self.count(field, *x)).collect()
-    }
-
+impl PointCheck for Checker<'_> {
     fn point(&self, field: &str, p: Point, ws: &Workspace) -> Result<Point, InputError> {
         if !(p[0].is_finite() && p[1].is_finite()) {
             return Err(self.err(field, format!("must be finite, got {p:?}")));
@@ -324,7 +192,7 @@ impl Sweep {
             let m = Method::parse(m).ok_or_else(|| {
                 c.err(
                     &format!("methods[{i}]"),
-                    format!("unknown method `{m}`; known: harmonic, offline, online, rrt_star, optimal"),
+                    format!("unknown method `{m}`; known: {}", Method::known_names()),
                 )
             })?;
             if methods.contains(&m) {
@@ -336,62 +204,6 @@ impl Sweep {
         let beta = c.positives("[cost].beta", &raw.cost.beta)?;
         let rho = c.positives("[cost].rho", &raw.cost.rho)?;
         let u_max = c.positives("[cost].u_max", &raw.cost.u_max)?;
-        let h = &raw.hapf;
-        let grid = c.counts("[hapf].grid", &h.grid)?;
-        c.nonempty("[hapf].overlap", &h.overlap)?;
-        for l in &h.overlap {
-            if !(l.is_finite() && *l > 0.0 && *l < 1.0) {
-                return Err(c.err("[hapf].overlap", format!("must be in (0, 1), got {l}")));
-            }
-        }
-        let gamma = c.positives("[hapf].gamma", &h.gamma)?;
-        let samples = c.counts("[hapf].samples", &h.samples)?;
-        let gmax = grid.iter().max().copied().unwrap_or(0);
-        if methods.iter().any(|m| matches!(m, Method::Offline)) {
-            if let Some(n) = samples.iter().find(|n| **n < gmax * gmax) {
-                return Err(c.err(
-                    "[hapf].samples",
-                    format!("{n} samples are fewer than the {} basis functions of grid {gmax}; least squares would be underdetermined", gmax * gmax),
-                ));
-            }
-        }
-        let sampling = match h.sampling.as_str() {
-            "uniform" => Sampling::Uniform,
-            "sunflower" => Sampling::Sunflower,
-            s => return Err(c.err("[hapf].sampling", format!("unknown sampling `{s}`; known: uniform, sunflower"))),
-        };
-        let margin = h.margin;
-        if !margin.is_finite() || margin < 0.0 {
-            return Err(c.err("[hapf].margin", format!("must be a finite number >= 0, got {margin}")));
-        }
-        let hapf = HapfParams {
-            grid: grid[0],
-            overlap: h.overlap[0],
-            gamma: gamma[0],
-            samples: samples[0],
-            width_factor: c.positive("[hapf].width_factor", h.width_factor)?,
-            sampling,
-            margin,
-            max_iterations: c.count("[hapf].max_iterations", h.max_iterations)?,
-            tolerance: c.positive("[hapf].tolerance", h.tolerance)?,
-            ridge: {
-                if !h.ridge.is_finite() || h.ridge < 0.0 {
-                    return Err(c.err("[hapf].ridge", format!("must be a finite number >= 0, got {}", h.ridge)));
-                }
-                h.ridge
-            },
-        };
-        let learning_rate = c.positives("[online].learning_rate", &raw.online.learning_rate)?;
-        let init = match raw.online.init.as_str() {
-            "zero" => OnlineInit::Zero,
-            "offline" => OnlineInit::Offline,
-            s => return Err(c.err("[online].init", format!("unknown init `{s}`; known: zero, offline"))),
-        };
-        let online = OnlineParams {
-            learning_rate: learning_rate[0],
-            width_factor: c.positive("[online].width_factor", raw.online.width_factor)?,
-            init,
-        };
         let r = &raw.rollout;
         let rollout = RolloutParams {
             goal_tolerance: c.positive("[rollout].goal_tolerance", r.goal_tolerance)?,
@@ -401,30 +213,9 @@ impl Sweep {
             rtol: c.positive("[rollout].rtol", r.rtol)?,
             atol: c.positive("[rollout].atol", r.atol)?,
         };
-        let q = &raw.rrt_star;
-        let goal_bias = q.goal_bias;
-        if !(goal_bias.is_finite() && (0.0..1.0).contains(&goal_bias)) {
-            return Err(c.err("[rrt_star].goal_bias", format!("must be in [0, 1), got {goal_bias}")));
-        }
-        let rrt = RrtParams {
-            iterations: c.count("[rrt_star].iterations", q.iterations)?,
-            time_budget_s: match q.time_budget_s {
-                Some(t) => Some(c.positive("[rrt_star].time_budget_s", t)?),
-                None => None,
-            },
-            range_factor: c.positive("[rrt_star].range_factor", q.range_factor)?,
-            goal_bias,
-            rewire_factor: c.positive("[rrt_star].rewire_factor", q.rewire_factor)?,
-        };
-        let optimal = OptimalParams {
-            resolution: c.positive("[optimal].resolution", raw.optimal.resolution)?,
-            extrapolate: raw.optimal.extrapolate,
-        };
         let bb = workspace.bbox();
-        let extent = (bb[2] - bb[0]).max(bb[3] - bb[1]);
-        if methods.contains(&Method::Optimal) && extent / optimal.resolution > 20000.0 {
-            return Err(c.err("[optimal].resolution", format!("{} gives more than 20000 cells a side on a workspace {extent} wide", optimal.resolution)));
-        }
+        let context = SectionContext { check: c, methods: &methods, extent: (bb[2] - bb[0]).max(bb[3] - bb[1]) };
+        let settings = RawSections::from_table(&file, raw.sections)?.validate(&context)?;
         let map = MapParams { boundary_panels: c.count("[map].boundary_panels", raw.map.boundary_panels)? };
         if map.boundary_panels < 16 {
             return Err(c.err("[map].boundary_panels", format!("must be at least 16, got {}", map.boundary_panels)));
@@ -446,16 +237,8 @@ impl Sweep {
             beta,
             rho,
             u_max,
-            grid,
-            overlap: h.overlap.clone(),
-            gamma,
-            samples,
-            learning_rate,
-            hapf,
-            online,
+            settings,
             rollout,
-            rrt,
-            optimal,
             map,
             service,
         })

@@ -28,7 +28,7 @@ use std::fmt;
 /// The first four bytes of every message.
 pub const MAGIC: [u8; 4] = *b"HAPF";
 /// The wire version; bump it whenever [`Message`] or anything it carries changes shape.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 /// Length of the header: magic and version.
 pub const HEADER_LEN: usize = 6;
 /// The largest message either side encodes or decodes (and bincode's decode limit).
@@ -182,18 +182,19 @@ mod tests {
                 workspace: workspace(r),
                 goal: [1.0, 1.0],
                 starts: starts.into_iter().map(|(x, y)| [x, y]).collect(),
-                methods: if rrt { vec![Method::RrtStar] } else { vec![Method::Harmonic, Method::Offline, Method::Online] },
+                methods: if rrt {
+                    vec![Planner::RrtStar(RrtParams { iterations: 20000, time_budget_s: budget, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 })]
+                } else {
+                    let h = HapfParams { grid: g, overlap: lam, gamma: 1.0, samples: 2000, width_factor: 4.0,
+                        sampling: Sampling::Uniform, margin: 0.1, max_iterations: 15, tolerance: 1e-3, ridge: 1e-10 };
+                    vec![Planner::Harmonic(h), Planner::Offline(h), Planner::Online(h, OnlineParams::DEFAULT)]
+                },
                 seed,
                 cost: CostParams { beta: 1.0, rho: r, u_max: 1.0 },
                 map: MapParams { boundary_panels: 800 },
                 rollout: RolloutParams::DEFAULT,
-                hapf: (!rrt).then_some(HapfParams { grid: g, overlap: lam, gamma: 1.0, samples: 2000, width_factor: 4.0,
-                    sampling: Sampling::Uniform, margin: 0.1, max_iterations: 15, tolerance: 1e-3, ridge: 1e-10 }),
-                online: (!rrt).then_some(OnlineParams::DEFAULT),
-                rrt: rrt.then_some(RrtParams { iterations: 20000, time_budget_s: budget, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 }),
-                optimal: None,
             };
-            j.id = j.content_id();
+            j.id = j.content_id().unwrap();
             j
         }
     }
@@ -203,7 +204,7 @@ mod tests {
                         reason in "\\PC{0,40}", pts in prop::collection::vec((0f64..1.0, -5f64..5.0, -5f64..5.0), 0..50),
                         nan in any::<bool>()) -> JobResult {
             let rows = costs.iter().enumerate().map(|(i, c)| {
-                let mut r = RunRow::template(&Job { starts: vec![[0.0, 0.0]], ..job.clone() }, Method::ALL[i % 5], 0);
+                let mut r = RunRow::template(&Job { starts: vec![[0.0, 0.0]], ..job.clone() }, &Planner::default_for(Method::ALL[i % Method::ALL.len()]), 0);
                 r.cost = if nan { f64::NAN } else { *c };
                 r.final_distance = f64::INFINITY;
                 r.reason = reason.clone();

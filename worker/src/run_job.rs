@@ -2,21 +2,29 @@
 //! rows and side data into a [`JobResult`]. This is the single entry point
 //! that both `coordinator plan` (in-process) and the worker's job loop call,
 //! so the two paths cannot drift apart.
+//!
+//! The one match from a [`Planner`] to the code that runs it is here.
 
-use crate::baselines::run_baselines;
+use crate::baselines;
 use crate::hapf::runner::run_hapf;
-use hapf_proto::job::{Job, JobResult};
+use hapf_proto::job::{Job, JobResult, Planner};
 
 /// Runs a job to completion. Never panics on numerical trouble: a method
 /// that fails produces `failed` rows with a reason, and the others still run.
-/// The HAPF methods and the baselines of one job are disjoint sets (see
-/// the coordinator's expansion), but a hand-made job may ask for both.
+/// The thesis methods of a job run together, because they share the map,
+/// the controller and the offline training.
 pub fn run_job(job: &Job) -> JobResult {
-    let hapf = run_hapf(job);
-    let base = run_baselines(job);
-    let mut rows = hapf.rows;
-    rows.extend(base.rows);
-    let mut trajectories = hapf.trajectories;
-    trajectories.extend(base.trajectories);
-    JobResult { job: job.id.clone(), rows, training: hapf.training, trajectories, anytime: base.anytime, value: hapf.value }
+    let mut out = JobResult::new(&job.id);
+    let thesis: Vec<&Planner> = job.methods.iter().filter(|p| p.method().is_hapf()).collect();
+    if !thesis.is_empty() {
+        out.absorb(run_hapf(job, &thesis));
+    }
+    for planner in &job.methods {
+        match planner {
+            Planner::Harmonic(_) | Planner::Offline(_) | Planner::Online(..) => {} // with the thesis methods above
+            Planner::RrtStar(params) => out.absorb(baselines::run_rrt_star(job, params)),
+            Planner::Optimal(params) => out.absorb(baselines::run_optimal(job, params)),
+        }
+    }
+    out
 }

@@ -162,7 +162,7 @@ impl Scheduler {
 /// One row per (method, start) of `job`, all with `status` and `reason`.
 pub fn given_up(job: &Job, status: Status, reason: &str) -> JobResult {
     let mut rows = Vec::with_capacity(expected_rows(job));
-    for &m in &job.methods {
+    for m in &job.methods {
         for s in 0..job.starts.len() {
             let mut r = RunRow::template(job, m, s).failed(reason);
             r.status = status;

@@ -1,4 +1,4 @@
-//! Runs the baseline methods of a job: `rrt_star` and `optimal` (DESIGN.md
+//! The baseline methods: `rrt_star` and `optimal` (DESIGN.md
 //! section 9), each scored by the common functional (section 8).
 //!
 //! Every row's `cost` is J_path of the path the method produced
@@ -20,33 +20,12 @@ pub mod rrt_star;
 
 use crate::cost::{Functional, Quadratic};
 use hapf_proto::geometry::{self as g, Point};
-use hapf_proto::job::{Anytime, Job, Method, RunRow, Trajectory};
+use hapf_proto::job::{Anytime, Job, JobResult, Method, OptimalParams, Planner, RrtParams, RunRow, Trajectory};
 use hapf_proto::workspace::Workspace;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::time::Instant;
-
-/// What the baselines of one job produced.
-#[derive(Debug, Clone, Default)]
-pub struct BaselineOutput {
-    pub rows: Vec<RunRow>,
-    pub trajectories: Vec<Trajectory>,
-    pub anytime: Vec<Anytime>,
-}
-
-/// Runs `rrt_star` and `optimal` (whichever `job.methods` asks for) from
-/// every start; other methods are ignored. Starts run in parallel.
-pub fn run_baselines(job: &Job) -> BaselineOutput {
-    let mut out = BaselineOutput::default();
-    if job.methods.contains(&Method::RrtStar) {
-        run_rrt_star(job, &mut out);
-    }
-    if job.methods.contains(&Method::Optimal) {
-        run_optimal(job, &mut out);
-    }
-    out
-}
 
 /// The RNG of one RRT* run: the job seed, one ChaCha stream per start, so a
 /// run does not depend on how starts are scheduled.
@@ -56,24 +35,21 @@ pub fn rrt_rng(seed: u64, start_index: usize) -> ChaCha8Rng {
     rng
 }
 
-fn run_rrt_star(job: &Job, out: &mut BaselineOutput) {
-    let Some(params) = job.rrt else {
-        for i in 0..job.starts.len() {
-            out.rows.push(RunRow::template(job, Method::RrtStar, i).failed("the job has no [rrt_star] settings"));
-        }
-        return;
-    };
+/// `rrt_star` from every start of the job, in parallel.
+pub fn run_rrt_star(job: &Job, params: &RrtParams) -> JobResult {
+    let planner = Planner::RrtStar(*params);
+    let mut out = JobResult::new(&job.id);
     let f = Quadratic::new(&job.cost, job.goal);
     let results: Vec<_> = (0..job.starts.len())
         .into_par_iter()
         .map(|i| {
             let start = job.starts[i];
-            let mut row = RunRow::template(job, Method::RrtStar, i);
+            let mut row = RunRow::template(job, &planner, i);
             if !job.workspace.is_free(start) {
                 return (row.failed(format!("start ({}, {}) is not in the free space", start[0], start[1])), None, None);
             }
             let mut rng = rrt_rng(job.seed, i);
-            let o = rrt_star::plan(&job.workspace, start, job.goal, &f, &params, &mut rng);
+            let o = rrt_star::plan(&job.workspace, start, job.goal, &f, params, &mut rng);
             row.iterations = o.iterations;
             row.plan_s = o.wall_s;
             let anytime = Anytime { start_index: i, checkpoints: o.checkpoints, tree: o.tree };
@@ -96,22 +72,21 @@ fn run_rrt_star(job: &Job, out: &mut BaselineOutput) {
         out.trajectories.extend(traj);
         out.anytime.extend(any);
     }
+    out
 }
 
-fn run_optimal(job: &Job, out: &mut BaselineOutput) {
-    let Some(params) = job.optimal else {
-        for i in 0..job.starts.len() {
-            out.rows.push(RunRow::template(job, Method::Optimal, i).failed("the job has no [optimal] settings"));
-        }
-        return;
-    };
+/// `optimal` from every start of the job: one solve (two with
+/// extrapolation) serves every start.
+pub fn run_optimal(job: &Job, params: &OptimalParams) -> JobResult {
+    let planner = Planner::Optimal(*params);
+    let mut out = JobResult::new(&job.id);
     let f = Quadratic::new(&job.cost, job.goal);
     let clock = Instant::now();
     let solved = eikonal::optimal_paths(&job.workspace, job.goal, &f, params.resolution, params.extrapolate, &job.starts);
     let wall = clock.elapsed().as_secs_f64();
     let nodes = grid_nodes(&job.workspace, params.resolution);
     for i in 0..job.starts.len() {
-        let mut row = RunRow::template(job, Method::Optimal, i);
+        let mut row = RunRow::template(job, &planner, i);
         row.iterations = nodes;
         row.plan_s = wall;
         match &solved {
@@ -127,6 +102,7 @@ fn run_optimal(job: &Job, out: &mut BaselineOutput) {
         }
         out.rows.push(row);
     }
+    out
 }
 
 fn grid_nodes(ws: &Workspace, h: f64) -> u64 {

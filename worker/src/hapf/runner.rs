@@ -16,42 +16,21 @@ use crate::hapf::online::OnlineFlow;
 use crate::hapf::rollout::{rollout, PolicyFlow, Rollout};
 use crate::hapf::samples;
 use crate::hapf::training::{train, Trained};
-use hapf_proto::job::{Job, Method, OnlineInit, RunRow, TrainingIter, Trajectory, ValueField};
+use hapf_proto::job::{HapfParams, Job, JobResult, Method, OnlineInit, OnlineParams, Planner, RunRow, Trajectory, ValueField};
 use nalgebra::{DVector, Vector2};
 use rayon::prelude::*;
 use std::time::Instant;
 
-/// What the HAPF methods of a job produce.
-#[derive(Debug, Clone, PartialEq)]
-pub struct HapfOutput {
-    pub rows: Vec<RunRow>,
-    /// The offline training record (empty when no training ran).
-    pub training: Vec<TrainingIter>,
-    pub trajectories: Vec<Trajectory>,
-    /// V(p) - V(p0) and u of the trained offline policy, when it ran.
-    pub value: Option<ValueField>,
-}
-
 /// Grid points per axis of the value field.
 const VALUE_GRID: usize = 40;
 
-/// The HAPF methods requested by the job, in job order, without repeats.
-fn hapf_methods(job: &Job) -> Vec<Method> {
-    let mut out: Vec<Method> = Vec::new();
-    for m in &job.methods {
-        if m.is_hapf() && !out.contains(m) {
-            out.push(*m);
-        }
-    }
-    out
-}
-
-fn all_failed(job: &Job, methods: &[Method], reason: &str) -> HapfOutput {
-    let rows = methods
+fn all_failed(job: &Job, planners: &[&Planner], reason: &str) -> JobResult {
+    let mut out = JobResult::new(&job.id);
+    out.rows = planners
         .iter()
-        .flat_map(|m| (0..job.starts.len()).map(move |s| RunRow::template(job, *m, s).failed(reason)))
+        .flat_map(|p| (0..job.starts.len()).map(move |s| RunRow::template(job, p, s).failed(reason)))
         .collect();
-    HapfOutput { rows, training: vec![], trajectories: vec![], value: None }
+    out
 }
 
 /// Copies a rollout's measurements into a row.
@@ -72,56 +51,67 @@ fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
     row
 }
 
-/// Runs every requested HAPF method from every start of the job.
-pub fn run_hapf(job: &Job) -> HapfOutput {
-    let methods = hapf_methods(job);
-    if methods.is_empty() {
-        return HapfOutput { rows: vec![], training: vec![], trajectories: vec![], value: None };
-    }
-    let Some(hapf) = job.hapf else {
-        return all_failed(job, &methods, "the job has no [hapf] settings");
+/// Runs the thesis methods `planners` (each once; they share one HAPF
+/// configuration) from every start of the job.
+pub fn run_hapf(job: &Job, planners: &[&Planner]) -> JobResult {
+    let mut planners: Vec<&Planner> = planners.to_vec();
+    let mut seen = Vec::new();
+    planners.retain(|p| !seen.contains(&p.method()) && {
+        seen.push(p.method());
+        true
+    });
+    let Some(&hapf) = planners.first().and_then(|p| p.hapf()) else {
+        return JobResult::new(&job.id);
     };
+    if planners.iter().any(|p| p.hapf() != Some(&hapf)) {
+        return all_failed(job, &planners, "the thesis methods of one job must share one [hapf] configuration");
+    }
+    let online = planners.iter().find_map(|p| p.online().copied());
     let map = match HarmonicMap::build(&job.workspace, &job.map) {
         Ok(m) => m,
-        Err(e) => return all_failed(job, &methods, &e.to_string()),
+        Err(e) => return all_failed(job, &planners, &e.to_string()),
     };
     let ctl = match Controller::new(&map, job.goal, &job.cost, hapf.gamma) {
         Ok(c) => c,
-        Err(e) => return all_failed(job, &methods, &e),
+        Err(e) => return all_failed(job, &planners, &e),
     };
-    let needs_training = methods.contains(&Method::Offline)
-        || (methods.contains(&Method::Online) && job.online.is_some_and(|o| o.init == OnlineInit::Offline));
+    let wants = |m: Method| planners.iter().any(|p| p.method() == m);
+    let online_from_offline = online.is_some_and(|o| o.init == OnlineInit::Offline);
+    let needs_training = wants(Method::Offline) || online_from_offline;
     let (trained, train_s) = if needs_training {
         let t = Instant::now();
-        let result = train_offline(job, &map, &ctl);
+        let result = train_offline(job, &hapf, &map, &ctl);
         (Some(result), t.elapsed().as_secs_f64())
     } else {
         (None, f64::NAN)
     };
-    let tasks: Vec<(Method, usize)> = methods.iter().flat_map(|m| (0..job.starts.len()).map(move |s| (*m, s))).collect();
-    let ctx = Context { job, ctl: &ctl, trained: trained.as_ref(), train_s };
-    let results: Vec<(RunRow, Option<Trajectory>)> = tasks.par_iter().map(|(m, s)| ctx.run(*m, *s)).collect();
+    let tasks: Vec<(&Planner, usize)> = planners.iter().flat_map(|p| (0..job.starts.len()).map(move |s| (*p, s))).collect();
+    let ctx = Context { job, hapf, ctl: &ctl, trained: trained.as_ref(), train_s };
+    let results: Vec<(RunRow, Option<Trajectory>)> = tasks.par_iter().map(|(p, s)| ctx.run(p, *s)).collect();
     let (rows, trajectories): (Vec<RunRow>, Vec<Option<Trajectory>>) = results.into_iter().unzip();
-    let (training, value) = match &trained {
-        Some(Ok(t)) => (t.iterations.clone(), Some(value_field(job, &ctl, t))),
-        _ => (vec![], None),
-    };
-    HapfOutput { rows, training, trajectories: trajectories.into_iter().flatten().collect(), value }
+    let mut out = JobResult::new(&job.id);
+    out.rows = rows;
+    out.trajectories = trajectories.into_iter().flatten().collect();
+    if let Some(Ok(t)) = &trained {
+        out.training = t.iterations.clone();
+        out.value = Some(value_field(job, &ctl, t));
+    }
+    out
 }
 
 /// Samples, basis and policy iteration (DESIGN.md sections 5-6).
-fn train_offline(job: &Job, map: &HarmonicMap, ctl: &Controller) -> Result<Trained, String> {
-    let hapf = job.hapf.ok_or("the job has no [hapf] settings")?;
+fn train_offline(job: &Job, hapf: &HapfParams, map: &HarmonicMap, ctl: &Controller) -> Result<Trained, String> {
     let inverse = |q: Vector2<f64>| map.inverse(q);
     let valid = |p: Vector2<f64>| ctl.frame(p).is_some();
-    let pts = samples::draw(&job.workspace, &hapf, job.seed, &inverse, &valid)?;
+    let pts = samples::draw(&job.workspace, hapf, job.seed, &inverse, &valid)?;
     let basis = RbfBasis::new(job.workspace.bbox(), hapf.grid, hapf.overlap, hapf.width_factor)?;
-    train(ctl, basis, &pts, &hapf)
+    train(ctl, basis, &pts, hapf)
 }
 
 /// What every (method, start) task shares.
 struct Context<'a> {
     job: &'a Job,
+    hapf: HapfParams,
     ctl: &'a Controller<'a>,
     trained: Option<&'a Result<Trained, String>>,
     train_s: f64,
@@ -136,14 +126,15 @@ impl Context<'_> {
         }
     }
 
-    fn run(&self, method: Method, start: usize) -> (RunRow, Option<Trajectory>) {
-        let row = RunRow::template(self.job, method, start);
+    fn run(&self, planner: &Planner, start: usize) -> (RunRow, Option<Trajectory>) {
+        let method = planner.method();
+        let row = RunRow::template(self.job, planner, start);
         let t = Instant::now();
-        let outcome = match method {
-            Method::Harmonic => Ok(self.fly(&PolicyFlow { ctl: self.ctl, policy: &Harmonic }, start)),
-            Method::Offline => self.trained().map(|tr| self.fly(&PolicyFlow { ctl: self.ctl, policy: &tr.policy() }, start)),
-            Method::Online => self.online(start),
-            _ => Err(format!("{} is not a HAPF method", method.name())),
+        let outcome = match planner {
+            Planner::Harmonic(_) => Ok(self.fly(&PolicyFlow { ctl: self.ctl, policy: &Harmonic }, start)),
+            Planner::Offline(_) => self.trained().map(|tr| self.fly(&PolicyFlow { ctl: self.ctl, policy: &tr.policy() }, start)),
+            Planner::Online(_, o) => self.online(o, start),
+            _ => Err(format!("{} is not a thesis method", method.name())),
         };
         let plan_s = t.elapsed().as_secs_f64();
         match outcome {
@@ -151,12 +142,15 @@ impl Context<'_> {
             Ok(r) => {
                 let mut row = fill(row, &r);
                 row.plan_s = plan_s;
-                match method {
-                    Method::Offline => {
+                // train_s is each method's own preparation: the offline
+                // training for `offline`, and for `online` only when it
+                // starts from the offline weights.
+                match planner {
+                    Planner::Offline(_) => {
                         row.train_s = self.train_s;
                         row.iterations = self.trained().map_or(0, |t| t.iterations.len() as u64);
                     }
-                    Method::Online if self.trained.is_some() => row.train_s = self.train_s,
+                    Planner::Online(_, o) if o.init == OnlineInit::Offline => row.train_s = self.train_s,
                     _ => {}
                 }
                 (row, Some(Trajectory { method, start_index: start, points: r.points }))
@@ -170,9 +164,8 @@ impl Context<'_> {
 
     /// The online law from ŵ = 0 on the online basis (width factor c of
     /// [online]), or from the offline weights on the offline basis.
-    fn online(&self, start: usize) -> Result<Rollout, String> {
-        let o = self.job.online.ok_or("the job has no [online] settings")?;
-        let hapf = self.job.hapf.ok_or("the job has no [hapf] settings")?;
+    fn online(&self, o: &OnlineParams, start: usize) -> Result<Rollout, String> {
+        let hapf = self.hapf;
         let (basis, init) = match o.init {
             OnlineInit::Zero => {
                 let b = RbfBasis::new(self.job.workspace.bbox(), hapf.grid, hapf.overlap, o.width_factor)?;
@@ -232,22 +225,24 @@ mod tests {
     fn only_hapf_methods_run_once_each() {
         let mut job = thesis_job(vec![Method::RrtStar, Method::Harmonic, Method::Optimal, Method::Harmonic]);
         job.starts.truncate(2);
-        let out = run_hapf(&job);
+        let thesis: Vec<&Planner> = job.methods.iter().filter(|p| p.method().is_hapf()).collect();
+        let out = run_hapf(&job, &thesis);
         assert_eq!(out.rows.len(), 2);
         assert!(out.rows.iter().all(|r| r.method == Method::Harmonic && r.status == Status::Ok && r.reached));
         assert_eq!(out.trajectories.len(), 2);
         assert!(out.training.is_empty() && out.value.is_none());
-        assert!(run_hapf(&thesis_job(vec![Method::RrtStar])).rows.is_empty());
+        assert!(run_hapf(&thesis_job(vec![Method::RrtStar]), &[]).rows.is_empty());
     }
 
     #[test]
     fn online_can_start_from_the_offline_weights() {
-        let mut job = thesis_job(vec![Method::Offline, Method::Online]);
+        let online = OnlineParams { init: OnlineInit::Offline, ..OnlineParams::DEFAULT };
+        let mut job = hapf_proto::fixtures::thesis_job_with(vec![
+            Planner::Offline(HapfParams::DEFAULT),
+            Planner::Online(HapfParams::DEFAULT, online),
+        ]);
         job.starts = vec![[0.0, 4.0]];
-        if let Some(o) = job.online.as_mut() {
-            o.init = OnlineInit::Offline;
-        }
-        let out = run_hapf(&job);
+        let out = crate::run_job::run_job(&job);
         let online = out.rows.iter().find(|r| r.method == Method::Online).unwrap();
         let offline = out.rows.iter().find(|r| r.method == Method::Offline).unwrap();
         assert_eq!(online.status, Status::Ok, "{}", online.reason);
