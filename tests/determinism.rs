@@ -58,7 +58,8 @@ fn every_method_gives_the_same_rows_in_plan_and_in_two_workers() {
     let plan = rows(&dir.join("plan/runs.csv"));
     // 2 seeds x (3 HAPF methods + rrt_star) x 2 starts, plus optimal's 2.
     assert_eq!(plan.len(), 2 * 4 * 2 + 2);
-    assert!(plan.iter().all(|r| r[18] == "ok"), "every row ok");
+    let status = csv::Reader::from_path(dir.join("plan/runs.csv")).unwrap().headers().unwrap().iter().position(|c| c == "status").unwrap();
+    assert!(plan.iter().all(|r| r[status] == "ok"), "every row ok");
     assert_eq!(rows(&dir.join("plan2/runs.csv")), plan, "plan twice");
     assert_eq!(rows(&dir.join("run/runs.csv")), plan, "run --workers 2 against plan");
     let _ = std::fs::remove_dir_all(&dir);

@@ -15,7 +15,8 @@ use std::path::{Path, PathBuf};
     about = "hapf: harmonic potential fields tuned towards the HJB optimum, against RRT*, at sweep scale",
     long_about = "hapf: harmonic potential fields tuned towards the HJB optimum, against RRT*, at sweep scale.\n\n\
 Expands a sweep file into jobs, runs them (in worker processes over iceoryx2 with `run`, or in this process with \
-`plan`), and writes runs.csv, summary.csv, report.md and plots/*.svg into the output folder."
+`plan`), and writes runs.csv, summary.csv, report.md and plots/*.svg into the output folder.",
+    after_long_help = methods_help()
 )]
 struct Cli {
     #[command(subcommand)]
@@ -69,6 +70,15 @@ enum Command {
         #[arg(long)]
         punctures: Option<PathBuf>,
     },
+}
+
+/// The `methods = [...]` a sweep file may name, from the method registry.
+fn methods_help() -> String {
+    let mut s = String::from("Methods (a sweep file's `methods = [...]`):\n");
+    for i in &hapf_proto::method::REGISTRY {
+        s.push_str(&format!("  {:<10} {}\n", i.name, i.summary));
+    }
+    s
 }
 
 /// The default output folder for a sweep file: results/<sweep name>.

@@ -294,9 +294,12 @@ const IDLE_POLL: Duration = Duration::from_millis(5);
 fn own_cpu_time() -> Option<Duration> {
     let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
     let rest: Vec<&str> = stat[stat.rfind(')')? + 1..].split_whitespace().collect();
-    // Fields 14 and 15 of stat (utime, stime) are rest[11], rest[12], in clock ticks (100 Hz on Linux).
+    // Fields 14 and 15 of stat (utime, stime) are rest[11], rest[12], in
+    // clock ticks of sysconf(_SC_CLK_TCK) per second (asked, not assumed).
     let ticks: u64 = rest.get(11)?.parse::<u64>().ok()? + rest.get(12)?.parse::<u64>().ok()?;
-    Some(Duration::from_millis(ticks * 10))
+    // SAFETY: sysconf has no preconditions; it returns -1 for an unknown name.
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
+    (hz > 0).then(|| Duration::from_secs_f64(ticks as f64 / hz as f64))
 }
 
 /// One run of the service: the domain, and the bookkeeping of workers and jobs.

@@ -202,6 +202,28 @@ impl Job {
         Ok(format!("{:016x}", h.0))
     }
 
+    /// Checks a job that arrived from outside (the wire) as a sweep file is
+    /// checked: the workspace passes the same validation as a TOML file
+    /// ([`Workspace::new`]) and comes out unchanged, the goal and starts are
+    /// finite points of its free space, and some method is asked for.
+    pub fn validate(&self) -> Result<(), String> {
+        let w = &self.workspace;
+        let again = Workspace::new(w.name.clone(), w.boundary.clone(), w.obstacles.clone(), "job")
+            .map_err(|e| format!("job {}: invalid workspace: {e}", self.id))?;
+        if &again != w {
+            return Err(format!("job {}: the workspace is not in its validated form", self.id));
+        }
+        for (what, p) in std::iter::once(("goal".to_string(), self.goal)).chain(self.starts.iter().enumerate().map(|(i, p)| (format!("starts[{i}]"), *p))) {
+            if !(p[0].is_finite() && p[1].is_finite() && w.clearance(p) > 0.0) {
+                return Err(format!("job {}: {what} {p:?} is not a finite point of the free space", self.id));
+            }
+        }
+        if self.methods.is_empty() {
+            return Err(format!("job {}: no method", self.id));
+        }
+        Ok(())
+    }
+
     /// The problem this job solves.
     pub fn problem(&self) -> Problem<'_> {
         Problem { workspace: &self.workspace, goal: self.goal, starts: &self.starts, cost: self.cost }
@@ -369,6 +391,44 @@ impl JobResult {
         JobResult { job: id.into(), rows: vec![], training: vec![], trajectories: vec![], anytime: vec![], value: None }
     }
 
+    /// Whether this result answers `job`: its id, and exactly one row per
+    /// (method, start) of the job, each carrying the job's id, configuration,
+    /// seed and start; side data only for the job's methods and starts.
+    /// A result that does not is refused as a bad message, so that nothing
+    /// from the wire names a file or a row the job did not ask for.
+    pub fn answers(&self, job: &Job) -> Result<(), String> {
+        let bad = |why: String| Err(format!("result for job {}: {why}", job.id));
+        if self.job != job.id {
+            return bad(format!("it names job `{}`", self.job));
+        }
+        let methods = job.method_tags();
+        let want = methods.len() * job.starts.len();
+        if self.rows.len() != want {
+            return bad(format!("{} rows, expected {want}", self.rows.len()));
+        }
+        let mut seen = std::collections::HashSet::new();
+        for r in &self.rows {
+            let start = job.starts.get(r.start_index);
+            if r.job != job.id || r.config != job.config || r.seed != job.seed || r.workspace != job.workspace.name {
+                return bad(format!("a row of job `{}`, configuration `{}`, seed {}", r.job, r.config, r.seed));
+            }
+            if !methods.contains(&r.method) || start.is_none_or(|s| s[0].to_bits() != r.start_x.to_bits() || s[1].to_bits() != r.start_y.to_bits()) {
+                return bad(format!("a row for {} from start {} ({}, {}) the job did not ask for", r.method.name(), r.start_index, r.start_x, r.start_y));
+            }
+            if !seen.insert((r.method, r.start_index)) {
+                return bad(format!("two rows for {} from start {}", r.method.name(), r.start_index));
+            }
+        }
+        let side_ok = |m: Method, s: usize| methods.contains(&m) && s < job.starts.len();
+        if let Some(t) = self.trajectories.iter().find(|t| !side_ok(t.method, t.start_index)) {
+            return bad(format!("a trajectory of {} from start {}", t.method.name(), t.start_index));
+        }
+        if let Some(a) = self.anytime.iter().find(|a| !side_ok(Method::RrtStar, a.start_index)) {
+            return bad(format!("an anytime curve from start {}", a.start_index));
+        }
+        Ok(())
+    }
+
     /// Adds what another method of the same job produced.
     pub fn absorb(&mut self, other: JobResult) {
         self.rows.extend(other.rows);
@@ -431,5 +491,49 @@ impl RunRow {
         self.reason = reason.into();
         self.reached = false;
         self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn answer(job: &Job) -> JobResult {
+        let mut r = JobResult::new(&job.id);
+        for p in &job.methods {
+            for s in 0..job.starts.len() {
+                r.rows.push(RunRow::template(job, p, s));
+            }
+        }
+        r
+    }
+
+    #[test]
+    fn a_result_answers_its_job_and_nothing_else() {
+        let job = crate::fixtures::unit_square_job("j1", "c", vec![Method::RrtStar, Method::Optimal]);
+        assert_eq!(answer(&job).answers(&job), Ok(()));
+        let mut wrong_config = answer(&job);
+        wrong_config.rows[0].config = "../../etc".into();
+        let mut wrong_start = answer(&job);
+        wrong_start.rows[1].start_x = 0.3;
+        let mut twice = answer(&job);
+        twice.rows[1] = twice.rows[0].clone();
+        let mut foreign_method = answer(&job);
+        foreign_method.rows[0].method = Method::Offline;
+        let mut stray_path = answer(&job);
+        stray_path.trajectories.push(Trajectory { method: Method::RrtStar, start_index: 7, points: vec![] });
+        let mut short = answer(&job);
+        short.rows.pop();
+        for (bad, what) in [
+            (wrong_config, "configuration"),
+            (wrong_start, "did not ask for"),
+            (twice, "two rows"),
+            (foreign_method, "did not ask for"),
+            (stray_path, "trajectory"),
+            (short, "rows, expected"),
+        ] {
+            let e = bad.answers(&job).unwrap_err();
+            assert!(e.contains(what), "{e}");
+        }
     }
 }

@@ -91,6 +91,8 @@ pub enum WireError {
     Decode(String),
     /// The body decoded but bytes were left over.
     Trailing(usize),
+    /// A job that decoded but fails the checks a sweep file passes.
+    Invalid(String),
     /// bincode could not encode the message.
     Encode(String),
 }
@@ -104,6 +106,7 @@ impl fmt::Display for WireError {
             WireError::TooLarge(n) => write!(f, "message of {n} bytes exceeds the {MAX_MESSAGE_BYTES}-byte limit"),
             WireError::Decode(e) => write!(f, "undecodable message body: {e}"),
             WireError::Trailing(n) => write!(f, "{n} trailing bytes after the message body"),
+            WireError::Invalid(e) => write!(f, "invalid job: {e}"),
             WireError::Encode(e) => write!(f, "cannot encode message: {e}"),
         }
     }
@@ -150,6 +153,9 @@ pub fn decode(bytes: &[u8]) -> Result<Message, WireError> {
     if used != body.len() {
         return Err(WireError::Trailing(body.len() - used));
     }
+    if let Message::Job(job) = &msg {
+        job.validate().map_err(WireError::Invalid)?;
+    }
     Ok(msg)
 }
 
@@ -160,15 +166,13 @@ mod tests {
     use crate::workspace::{Obstacle, Workspace};
     use proptest::prelude::*;
 
+    /// A workspace in its validated form, as every job carries it.
     fn workspace(r: f64) -> Workspace {
-        Workspace {
-            name: "square".into(),
-            boundary: vec![[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]],
-            obstacles: vec![
-                Obstacle::Disk { center: [-2.0, 0.5], radius: r },
-                Obstacle::Polygon { vertices: vec![[3.0, 2.0], [4.0, 2.0], [4.0, 3.0]] },
-            ],
-        }
+        let obstacles = vec![
+            Obstacle::Disk { center: [-2.0, 0.5], radius: r },
+            Obstacle::Polygon { vertices: vec![[3.0, 2.0], [4.0, 2.0], [4.0, 3.0]] },
+        ];
+        Workspace::new("square".into(), vec![[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]], obstacles, "test").unwrap()
     }
 
     prop_compose! {
@@ -176,12 +180,14 @@ mod tests {
                      starts in prop::collection::vec((-4.9f64..4.9, -4.9f64..4.9), 0..6),
                      rrt in any::<bool>(), budget in prop::option::of(0.1f64..10.0),
                      name in "[a-z0-9_]{0,24}") -> Job {
+            let ws = workspace(r);
+            let starts = starts.into_iter().map(|(x, y)| [x, y]).filter(|p| ws.clearance(*p) > 0.0).collect();
             let mut j = Job {
                 id: String::new(),
                 config: name,
-                workspace: workspace(r),
+                workspace: ws,
                 goal: [1.0, 1.0],
-                starts: starts.into_iter().map(|(x, y)| [x, y]).collect(),
+                starts,
                 methods: if rrt {
                     vec![Planner::RrtStar(RrtParams { iterations: 20000, time_budget_s: budget, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 })]
                 } else {
@@ -285,6 +291,26 @@ mod tests {
             let i = at.index(bytes.len());
             bytes[i] ^= x;
             let _ = decode(&bytes);
+        }
+    }
+
+    #[test]
+    fn a_decoded_job_is_validated_like_a_sweep_file() {
+        let good = crate::fixtures::thesis_job(vec![Method::Harmonic]);
+        assert!(decode(&encode(&Message::Job(Box::new(good.clone()))).unwrap()).is_ok());
+        let mut crossing = good.clone();
+        crossing.workspace.boundary = vec![[-5.0, -5.0], [5.0, 5.0], [5.0, -5.0], [-5.0, 5.0]];
+        let mut start_inside = good.clone();
+        start_inside.starts[0] = [-2.0, 0.5];
+        let mut nan_goal = good.clone();
+        nan_goal.goal = [f64::NAN, 0.0];
+        let mut no_method = good;
+        no_method.methods.clear();
+        for (job, what) in [(crossing, "invalid workspace"), (start_inside, "starts[0]"), (nan_goal, "goal"), (no_method, "no method")] {
+            match decode(&encode(&Message::Job(Box::new(job))).unwrap()) {
+                Err(WireError::Invalid(e)) => assert!(e.contains(what), "{e}"),
+                other => panic!("expected an invalid job ({what}), got {other:?}"),
+            }
         }
     }
 

@@ -185,28 +185,10 @@ impl Functional for PathLength {
     }
 }
 
-/// c(p): the optimal cost per unit length at p under the speed bound
-/// (DESIGN.md section 8).
-pub fn c(params: &CostParams, goal: Point, p: Point) -> f64 {
-    Quadratic::new(params, goal).rate(p)
-}
-
-/// Exact J_path of the straight segment ab (DESIGN.md section 8).
-pub fn segment_cost(params: &CostParams, goal: Point, a: Point, b: Point) -> f64 {
-    Quadratic::new(params, goal).segment(a, b)
-}
-
 /// J_path = ∫ c ds of a polyline, exact per segment (DESIGN.md section 8).
 /// This is the `cost` column of runs.csv for every method.
 pub fn path_cost(params: &CostParams, goal: Point, pts: &[Point]) -> f64 {
     Quadratic::new(params, goal).path(pts)
-}
-
-/// The running cost `β |p - p0|² + ρ |u|²` of J (DESIGN.md section 8), for
-/// integrating J along a trajectory flown with velocity u.
-pub fn running_cost_rate(params: &CostParams, goal: Point, p: Point, u: Point) -> f64 {
-    let r = g::dist(p, goal);
-    params.beta * r * r + params.rho * g::dot(u, u)
 }
 
 #[cfg(test)]
@@ -322,11 +304,5 @@ mod tests {
                 assert!(q.beta * r * r / w + q.rho * w >= at_v - 1e-12);
             }
         }
-    }
-
-    #[test]
-    fn running_cost_rate_matches_its_definition() {
-        let j = running_cost_rate(&CostParams { beta: 2.0, rho: 3.0, u_max: 1.0 }, [1.0, 1.0], [4.0, 5.0], [0.5, -1.0]);
-        assert!((j - (2.0 * 25.0 + 3.0 * 1.25)).abs() < 1e-12);
     }
 }

@@ -105,13 +105,7 @@ impl Scheduler {
     /// start), every row naming the job. Returns the job's index.
     pub fn check(&self, res: &JobResult) -> Result<usize, String> {
         let i = *self.by_id.get(&res.job).ok_or_else(|| format!("result for unknown job `{}`", res.job))?;
-        let want = expected_rows(&self.jobs[i]);
-        if res.rows.len() != want {
-            return Err(format!("job {} returned {} rows, expected {want}", res.job, res.rows.len()));
-        }
-        if let Some(r) = res.rows.iter().find(|r| r.job != res.job) {
-            return Err(format!("job {} returned a row of job {}", res.job, r.job));
-        }
+        res.answers(&self.jobs[i])?;
         Ok(i)
     }
 

@@ -91,7 +91,6 @@ pub struct Rollout {
     pub sim_time: f64,
     /// (t, x, y), decimated to at most [`MAX_OUTPUT_POINTS`].
     pub points: Vec<[f64; 3]>,
-    pub accepted_steps: usize,
     /// The extra states at the end (the online law's final ŵ).
     pub extra_final: Vec<f64>,
 }
@@ -251,7 +250,7 @@ pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost:
     let opts = OdeOptions { max_steps: 500_000, ..OdeOptions::new(rp.rtol, rp.atol) };
     // The last field says whether the integration broke down (a numerical
     // failure) rather than stopping short of the goal for a stated reason.
-    let (y_end, t_end, reason, steps, numerical_failure) = if (start_p - p0).norm() < rp.goal_tolerance {
+    let (y_end, t_end, reason, _accepted_steps, numerical_failure) = if (start_p - p0).norm() < rp.goal_tolerance {
         (y0.clone(), 0.0, String::new(), 0, false)
     } else {
         match integrate(&rhs, 0.0, y0.clone(), rp.time_limit, &opts, |s| mon.on_step(s)) {
@@ -304,7 +303,6 @@ pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost:
         max_speed: mon.max_speed.max(start_speed),
         sim_time: t_end,
         points: decimate(&mon.path, MAX_OUTPUT_POINTS),
-        accepted_steps: steps,
         extra_final: y_end.as_slice()[EXTRA..].to_vec(),
     }
 }
