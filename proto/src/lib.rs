@@ -21,6 +21,7 @@ pub mod fixtures;
 pub mod geometry;
 pub mod job;
 pub mod method;
+pub mod starts;
 pub mod sweep;
 pub mod wire;
 pub mod workspace;

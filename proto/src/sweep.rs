@@ -11,6 +11,7 @@ use crate::error::{from_toml, Checker, InputError};
 use crate::geometry::Point;
 use crate::job::{CostParams, MapParams, RolloutParams};
 use crate::method::{Method, MethodSettings, RawSections, SectionContext};
+use crate::starts::{random_starts, MAX_RANDOM_STARTS};
 use crate::workspace::Workspace;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -23,7 +24,9 @@ struct RawSweep {
     name: String,
     workspace: String,
     goal: Point,
+    #[serde(default)]
     starts: Vec<Point>,
+    random_starts: Option<RawRandomStarts>,
     methods: Vec<String>,
     seeds: Vec<u64>,
     cost: RawCost,
@@ -35,6 +38,21 @@ struct RawSweep {
     service: RawService,
     #[serde(flatten)]
     sections: toml::Table,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRandomStarts {
+    count: i64,
+    seed: u64,
+    #[serde(default = "default_min_clearance")]
+    min_clearance: f64,
+}
+
+/// 0.1 m, the training samples' margin: starts a few panel lengths from
+/// every boundary, where the harmonic map is accurate (DESIGN.md section 2).
+fn default_min_clearance() -> f64 {
+    0.1
 }
 
 #[derive(Deserialize)]
@@ -179,13 +197,26 @@ impl Sweep {
             }
         })?;
         let goal = c.point("goal", raw.goal, &workspace)?;
-        c.nonempty("starts", &raw.starts)?;
-        let starts = raw
+        let mut starts = raw
             .starts
             .iter()
             .enumerate()
             .map(|(i, p)| c.point(&format!("starts[{i}]"), *p, &workspace))
             .collect::<Result<Vec<_>, _>>()?;
+        if let Some(r) = &raw.random_starts {
+            let count = c.count("[random_starts].count", r.count)?;
+            if count > MAX_RANDOM_STARTS {
+                return Err(c.err("[random_starts].count", format!("{count} is more than the {MAX_RANDOM_STARTS} starts a sweep may draw")));
+            }
+            if !r.min_clearance.is_finite() || r.min_clearance < 0.0 {
+                return Err(c.err("[random_starts].min_clearance", format!("must be a finite number >= 0, got {}", r.min_clearance)));
+            }
+            let drawn = random_starts(&workspace, count, r.seed, r.min_clearance).map_err(|e| c.err("[random_starts].min_clearance", e))?;
+            starts.extend(drawn);
+        }
+        if starts.is_empty() {
+            return Err(c.err("starts", "must list at least one value (or give [random_starts])"));
+        }
         c.nonempty("methods", &raw.methods)?;
         let mut methods = Vec::new();
         for (i, m) in raw.methods.iter().enumerate() {
