@@ -2,10 +2,13 @@
 //! node, and the request-response service with the coordinator as the
 //! only server (DESIGN.md section 12).
 //!
-//! Settings (iceoryx2 0.10):
+//! Settings (iceoryx2 0.10; those the worker shares are in
+//! `hapf_worker::service::transport`):
 //! - config: `Config::default()` (no config file lookup, so no notice on
-//!   stderr) with `global.prefix = hapf_<pid>_<random>_`, unique per sweep
-//!   and process, so two sweeps on one host never share a service;
+//!   stderr) with this user's root folder `/tmp/hapf-<uid>/` (so several
+//!   users can run on one host) and `global.prefix = hapf_<pid>_<random>_`,
+//!   unique per sweep and process, so two sweeps on one host never share a
+//!   service;
 //! - service `hapf-sweep`: `request_response::<[u8], [u8]>()`,
 //!   `max_servers(1)`, `max_clients`/`max_nodes` = 4·N + 16 (dead workers
 //!   hold a slot until they are cleaned up), safe overflow off for
@@ -17,19 +20,18 @@
 //! - stale files of earlier sweeps whose coordinator died (prefix
 //!   `hapf_<pid>_…` with no live process `pid`) are removed at start, by
 //!   listing that prefix's nodes and removing the dead ones' resources.
+//!   Only this user's files are considered: /dev/shm is shared by every
+//!   user of the host, and root could otherwise remove other users' files.
 
 use hapf_proto::wire::MAX_MESSAGE_BYTES;
-use hapf_worker::service::job_loop::{domain_config, INITIAL_SLICE_LEN};
+use hapf_worker::service::transport::{domain_config, ipc_dir, new_prefix, owned_by_me, prefix_pid, INITIAL_SLICE_LEN, PREFIX_HEAD};
 use iceoryx2::node::NodeView;
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
 use std::collections::BTreeSet;
 use std::path::Path;
 
-/// The name of the one service of a sweep's domain.
-pub const SERVICE_NAME: &str = "hapf-sweep";
-/// Every hapf prefix starts with this.
-const PREFIX_HEAD: &str = "hapf_";
+pub use hapf_worker::service::transport::SERVICE_NAME;
 
 type WireServer = Server<ipc::Service, [u8], (), [u8], ()>;
 
@@ -39,13 +41,6 @@ pub struct Domain {
     pub cfg: Config,
     pub node: Node<ipc::Service>,
     server: WireServer,
-}
-
-/// A fresh prefix `hapf_<pid>_<8 hex>_`.
-pub fn new_prefix() -> String {
-    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
-    let salt = hapf_proto::job::fnv1a64(format!("{nanos}:{}", std::process::id()).as_bytes());
-    format!("{PREFIX_HEAD}{}_{:08x}_", std::process::id(), salt as u32)
 }
 
 fn err<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> String {
@@ -132,17 +127,12 @@ fn dead_nodes_of(cfg: &Config) -> Vec<String> {
     dead
 }
 
-/// The pid in a hapf prefix `hapf_<pid>_<salt>_`.
-fn prefix_pid(prefix: &str) -> Option<u32> {
-    prefix.strip_prefix(PREFIX_HEAD)?.split('_').next()?.parse().ok()
-}
-
-/// Prefixes of hapf domains that appear in the iceoryx2 folders and in
-/// /dev/shm, as `hapf_<pid>_<salt>_`.
+/// Prefixes of hapf domains that appear, in files of this user, in the
+/// iceoryx2 folders and in /dev/shm, as `hapf_<pid>_<salt>_`.
 fn hapf_prefixes(roots: &[&Path]) -> BTreeSet<String> {
     let mut out = BTreeSet::new();
-    let mut visit = |name: &str| {
-        if let Some(rest) = name.strip_prefix(PREFIX_HEAD) {
+    let mut visit = |name: &str, path: &Path| {
+        if let Some(rest) = name.strip_prefix(PREFIX_HEAD).filter(|_| owned_by_me(path)) {
             let mut parts = rest.splitn(3, '_');
             if let (Some(pid), Some(salt), Some(_)) = (parts.next(), parts.next(), parts.next()) {
                 if pid.chars().all(|c| c.is_ascii_digit()) && salt.len() == 8 && salt.chars().all(|c| c.is_ascii_hexdigit()) {
@@ -157,21 +147,20 @@ fn hapf_prefixes(roots: &[&Path]) -> BTreeSet<String> {
     out
 }
 
-fn walk(dir: &Path, depth: usize, visit: &mut impl FnMut(&str)) {
+fn walk(dir: &Path, depth: usize, visit: &mut impl FnMut(&str, &Path)) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().to_string();
-        visit(&name);
+        visit(&name, &e.path());
         if depth > 0 && e.file_type().is_ok_and(|t| t.is_dir()) {
             walk(&e.path(), depth - 1, visit);
         }
     }
 }
 
-/// Where iceoryx2 keeps files: its root folder and /dev/shm.
+/// Where iceoryx2 keeps hapf's files: this user's root folder and /dev/shm.
 fn roots() -> Vec<std::path::PathBuf> {
-    let root = Config::default().global.root_path().to_string();
-    vec![std::path::PathBuf::from(root), std::path::PathBuf::from("/dev/shm")]
+    vec![ipc_dir(), std::path::PathBuf::from("/dev/shm")]
 }
 
 /// Removes every file of `prefix` once no node of the domain is alive
@@ -191,8 +180,8 @@ fn remove_if_unused(prefix: &str, cfg: &Config) -> usize {
     dead
 }
 
-/// Removes the files named `prefix…` under `dir`, and the folders that this
-/// leaves empty. Returns whether anything was removed.
+/// Removes this user's files named `prefix…` under `dir`, and the folders
+/// that this leaves empty. Returns whether anything was removed.
 fn remove_files_with_prefix(dir: &Path, prefix: &str, depth: usize) -> bool {
     let Ok(entries) = std::fs::read_dir(dir) else { return false };
     let mut removed = false;
@@ -204,7 +193,7 @@ fn remove_files_with_prefix(dir: &Path, prefix: &str, depth: usize) -> bool {
                 // Fails, harmlessly, unless the folder is now empty.
                 let _ = std::fs::remove_dir(e.path());
             }
-        } else if !is_dir && e.file_name().to_string_lossy().starts_with(prefix) {
+        } else if !is_dir && e.file_name().to_string_lossy().starts_with(prefix) && owned_by_me(&e.path()) {
             removed |= std::fs::remove_file(e.path()).is_ok();
         }
     }
@@ -240,15 +229,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn prefixes_are_unique_and_carry_the_pid() {
-        let a = new_prefix();
-        std::thread::sleep(std::time::Duration::from_millis(2));
-        let b = new_prefix();
-        assert_ne!(a, b);
-        assert_eq!(prefix_pid(&a), Some(std::process::id()));
-    }
-
-    #[test]
     fn hapf_prefixes_are_found_in_file_names() {
         let dir = std::env::temp_dir().join(format!("hapf-prefix-test-{}", std::process::id()));
         std::fs::create_dir_all(dir.join("nodes")).unwrap();
@@ -257,6 +237,27 @@ mod tests {
         std::fs::write(dir.join("hapf_x_0badcafe_junk"), b"").unwrap();
         let found = hapf_prefixes(&[dir.as_path()]);
         assert_eq!(found.into_iter().collect::<Vec<_>>(), vec!["hapf_123_0badcafe_".to_string()]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn another_users_files_are_neither_listed_nor_removed() {
+        if hapf_worker::service::transport::my_uid() != 0 {
+            eprintln!("skipped: only root can give a file to another user");
+            return;
+        }
+        let dir = std::env::temp_dir().join(format!("hapf-owner-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let theirs = dir.join("hapf_123_0badcafe_theirs.data");
+        std::fs::write(&theirs, b"").unwrap();
+        std::os::unix::fs::chown(&theirs, Some(65534), Some(65534)).unwrap();
+        let mine = dir.join("hapf_124_0badcafe_mine.data");
+        std::fs::write(&mine, b"").unwrap();
+        let found = hapf_prefixes(&[dir.as_path()]);
+        assert_eq!(found.into_iter().collect::<Vec<_>>(), vec!["hapf_124_0badcafe_".to_string()]);
+        assert!(!remove_files_with_prefix(&dir, "hapf_123_0badcafe_", 0), "another user's file was removed");
+        assert!(theirs.exists());
+        assert!(remove_files_with_prefix(&dir, "hapf_124_0badcafe_", 0) && !mine.exists());
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

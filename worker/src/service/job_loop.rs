@@ -24,9 +24,13 @@
 //! - `--garbage N`: instead of working, send N malformed requests (random,
 //!   truncated and version-mismatched bytes) and exit.
 //!
+//! The iceoryx2 settings it shares with the coordinator (root folder,
+//! prefix, port sizes) are in [`super::transport`].
+//!
 //! Timing mode: `--ping N` sends N heartbeats to a running coordinator and
 //! prints the round-trip latency percentiles of one message (the bench).
 
+use super::transport::{domain_config, quiet_iceoryx_logs, INITIAL_SLICE_LEN};
 use crate::run_job::run_job;
 use hapf_proto::wire::{self, Message, WireError};
 use iceoryx2::port::client::Client;
@@ -41,9 +45,6 @@ pub const TEST_CRASH_ENV: &str = "HAPF_TEST_CRASH_JOB";
 
 /// How long a worker waits for any answer before it assumes its coordinator is gone.
 pub const RESPONSE_DEADLINE: Duration = Duration::from_secs(60);
-
-/// The first slice size of every port; larger messages grow it by powers of two.
-pub const INITIAL_SLICE_LEN: usize = 64 * 1024;
 
 /// What the worker was told on its command line.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,7 +80,8 @@ usage: worker --prefix PREFIX --service NAME [--worker-id K] [--threads T]
   --ping N               timing mode: N heartbeats, print round-trip percentiles
 
 environment: HAPF_TEST_JOB_DELAY_MS=n sleeps n ms before each job (test hook);
-IOX2_LOG_LEVEL sets iceoryx2's log level (default: error).
+IOX2_LOG_LEVEL sets iceoryx2's log level (default: error);
+HAPF_IPC_DIR is the folder of the iceoryx2 files (default /tmp/hapf-<uid>).
 ";
 
 /// The outcome of parsing the command line.
@@ -142,20 +144,6 @@ impl std::fmt::Display for LoopError {
 
 fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> LoopError {
     move |e| LoopError::Ipc(format!("{what}: {e:?}"))
-}
-
-/// Sets iceoryx2's log level from IOX2_LOG_LEVEL, default error, so that
-/// neither side prints iceoryx2's informational notices.
-pub fn quiet_iceoryx_logs() {
-    set_log_level_from_env_or(LogLevel::Error);
-}
-
-/// The iceoryx2 configuration of one sweep's domain: the built-in defaults
-/// (no config file is looked up) with the sweep's prefix.
-pub fn domain_config(prefix: &str) -> Result<Config, String> {
-    let mut cfg = Config::default();
-    cfg.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| format!("bad iceoryx2 prefix `{prefix}`: {e:?}"))?;
-    Ok(cfg)
 }
 
 /// Asks the kernel to SIGKILL this process when its parent dies, then
