@@ -30,8 +30,8 @@ pub mod scheduler;
 
 use crate::expand::expand;
 use crate::journal::Journal;
-use crate::output::{copy_inputs, prepare_out_dir};
-use crate::shard::{in_shard, read_shard_file, write_shard_file};
+use crate::output::prepare_out_dir;
+use crate::shard::{in_shard, read_shard_file, start_folder, write_shard_file};
 use domain::{Domain, SERVICE_NAME};
 use hapf_proto::job::{JobResult, Status};
 use hapf_proto::wire::{self, Message};
@@ -163,16 +163,37 @@ fn runtime<E: fmt::Display>(what: impl fmt::Display) -> impl FnOnce(E) -> RunErr
     move |e| RunError::Runtime(format!("{what}: {e}"))
 }
 
-/// The default worker count: one per core.
+/// Slurm's CPU allocation of the task, set in the job's environment.
+pub const SLURM_CPUS_ENV: &str = "SLURM_CPUS_PER_TASK";
+
+/// The CPUs this process may use: the smaller of Slurm's allocation
+/// (`$SLURM_CPUS_PER_TASK`, when it is a positive number) and
+/// `std::thread::available_parallelism`, which on Linux counts the CPUs of
+/// the process's affinity mask (`sched_getaffinity`) and cgroup quota, not
+/// the node's cores. Slurm with `task/none` sets no affinity, so without
+/// the variable a task of 1 CPU would count every core of its node.
+pub fn available_cpus() -> usize {
+    allocated_cpus(std::env::var(SLURM_CPUS_ENV).ok().as_deref(), std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// [`available_cpus`] from its two sources: min(slurm, parallelism), or
+/// parallelism when `slurm` is absent or not a positive number; at least 1.
+pub fn allocated_cpus(slurm: Option<&str>, parallelism: usize) -> usize {
+    let slurm = slurm.and_then(|v| v.trim().parse::<usize>().ok()).filter(|n| *n > 0);
+    slurm.map_or(parallelism, |n| n.min(parallelism)).max(1)
+}
+
+/// The default worker count: one per CPU of this process's allocation.
 pub fn default_workers() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+    available_cpus()
 }
 
 /// Environment variable that sets the rayon threads of each worker.
 pub const THREADS_ENV: &str = "HAPF_WORKER_THREADS";
 
-/// Threads per worker: $HAPF_WORKER_THREADS, else the cores shared out
-/// (at least 1), so that N workers do not oversubscribe the cores.
+/// Threads per worker: $HAPF_WORKER_THREADS, else the allocated CPUs
+/// ([`available_cpus`]) shared out (at least 1), so that N workers do not
+/// oversubscribe the allocation.
 pub fn worker_threads(workers: usize) -> usize {
     std::env::var(THREADS_ENV)
         .ok()
@@ -218,8 +239,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
     let out = opts.out.clone();
     let started_before = opts.resume && check_resumable(&out, &sweep_text, &ws_text, opts.shard)?;
     if !started_before {
-        copy_inputs(&out, &sweep_text, &ws_text).map_err(runtime(out.display()))?;
-        write_shard_file(&out, opts.shard, false).map_err(runtime(out.display()))?;
+        start_folder(&out, opts.shard, &sweep_text, &ws_text).map_err(runtime(out.display()))?;
     }
     let jobs: Vec<_> = expand(&sweep).into_iter().filter(|j| opts.shard.is_none_or(|(i, n)| in_shard(&j.id, i, n))).collect();
     let mut journal = Journal::open(&out, &jobs, opts.resume)?;
@@ -335,7 +355,7 @@ impl<'a> Session<'a> {
         journal: &'a mut Journal,
         progress: Progress,
     ) -> Result<Session<'a>, RunError> {
-        hapf_worker::service::job_loop::quiet_iceoryx_logs();
+        hapf_worker::service::transport::quiet_iceoryx_logs();
         let exe = pool::worker_exe().map_err(RunError::Runtime)?;
         let cleaned = domain::clean_stale_sweeps();
         if cleaned > 0 {
@@ -600,5 +620,21 @@ impl Book<'_> {
             }
             slot.gone = true;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::allocated_cpus;
+
+    #[test]
+    fn slurms_allocation_caps_the_cpus_and_bad_values_are_ignored() {
+        assert_eq!(allocated_cpus(Some("1"), 16), 1, "a 1-CPU task on a 16-core node");
+        assert_eq!(allocated_cpus(Some("4"), 2), 2, "affinity smaller than the allocation wins");
+        assert_eq!(allocated_cpus(None, 8), 8);
+        for bad in ["", "0", "-3", "two", "2(x3)"] {
+            assert_eq!(allocated_cpus(Some(bad), 8), 8, "{bad:?}");
+        }
+        assert_eq!(allocated_cpus(None, 0), 1);
     }
 }
