@@ -385,9 +385,12 @@ pub fn prepare_out_dir(dir: &Path, resume: bool) -> Result<(), InputError> {
 
 /// Copies the sweep file and its workspace into DIR (as sweep.toml and
 /// workspace.toml), so the folder can be reported on and merged alone.
+/// Each appears atomically, and sweep.toml last: `run --resume` takes a
+/// folder without sweep.toml for one whose run never started, so a crash
+/// between the two files cannot leave a folder that resume refuses.
 pub fn copy_inputs(dir: &Path, sweep_text: &str, workspace_text: &str) -> io::Result<()> {
-    write_atomic(&dir.join("sweep.toml"), sweep_text.as_bytes())?;
-    write_atomic(&dir.join("workspace.toml"), workspace_text.as_bytes())
+    write_atomic(&dir.join("workspace.toml"), workspace_text.as_bytes())?;
+    write_atomic(&dir.join("sweep.toml"), sweep_text.as_bytes())
 }
 
 #[cfg(test)]

@@ -14,11 +14,20 @@
 //! - shards of different sweeps (sweep.toml or workspace.toml differ);
 //! - the same job id in two shards.
 //!
-//! It copies sweep.toml, workspace.toml and every side file into OUT,
-//! writes runs.csv sorted, and writes the reports, so OUT looks like the
-//! folder of one unsharded run.
+//! It copies sweep.toml, workspace.toml and every side file, writes
+//! runs.csv sorted, and writes the reports, so OUT looks like the folder
+//! of one unsharded run (plus the hidden marker [`MERGE_MARKER`]).
+//!
+//! A merge never leaves a half-written OUT: it writes into a staging
+//! folder beside OUT (`.<name>.merging`) and renames it to OUT at the end.
+//! A merge that was killed leaves only the staging folder, which the next
+//! merge removes, so a requeued merge job succeeds. OUT may already exist
+//! when it is empty or an earlier merge of the same sweep (it has the
+//! marker and the same sweep.toml and workspace.toml): that folder is then
+//! replaced, so running a merge again gives the same folder. Anything
+//! else in OUT is refused, untouched. One merge at a time per OUT.
 
-use crate::output::{prepare_out_dir, read_runs, write_atomic, write_runs_sorted};
+use crate::output::{copy_inputs, prepare_out_dir, read_runs, write_atomic, write_runs_sorted};
 use hapf_proto::job::RunRow;
 use hapf_proto::InputError;
 use std::collections::{BTreeMap, BTreeSet};
@@ -28,6 +37,10 @@ use std::path::{Path, PathBuf};
 
 /// The shard file of a folder.
 pub const SHARD_FILE: &str = "shard.txt";
+
+/// The hidden file that marks a folder as the output of `merge`; it lists
+/// the shard folders, one a line.
+pub const MERGE_MARKER: &str = ".hapf-merge";
 
 /// Parses `I/N` with 0 <= I < N.
 pub fn parse_shard(s: &str) -> Result<(u32, u32), String> {
@@ -62,6 +75,17 @@ pub fn write_shard_file(dir: &Path, shard: Option<(u32, u32)>, complete: bool) -
     let Some((i, n)) = shard else { return Ok(()) };
     let text = if complete { format!("{i}/{n} complete\n") } else { format!("{i}/{n}\n") };
     write_atomic(&dir.join(SHARD_FILE), text.as_bytes())
+}
+
+/// Starts a run's folder: shard.txt (for a sharded run), then the input
+/// copies ([`copy_inputs`], sweep.toml last), each atomically. The order
+/// matters to `run --resume`: a folder without sweep.toml is one whose run
+/// never started, and one with sweep.toml is checked against its shard.txt;
+/// so whenever sweep.toml exists, shard.txt already does, and a task killed
+/// at any point of this function is resumed rather than refused.
+pub fn start_folder(dir: &Path, shard: Option<(u32, u32)>, sweep_text: &str, workspace_text: &str) -> io::Result<()> {
+    write_shard_file(dir, shard, false)?;
+    copy_inputs(dir, sweep_text, workspace_text)
 }
 
 /// Reads DIR/shard.txt; None when the folder is not a shard.
@@ -106,6 +130,12 @@ fn files_under(root: &Path, dir: &Path, out: &mut Vec<PathBuf>) -> io::Result<()
 /// returns their rows.
 fn checked_shards(dirs: &[PathBuf]) -> Result<Vec<RunRow>, InputError> {
     let first = dirs.first().ok_or_else(|| InputError::new("merge", "", "needs at least one shard folder"))?;
+    for d in dirs {
+        if !d.is_dir() {
+            let what = if d.exists() { "is not a folder" } else { "does not exist" };
+            return Err(InputError::new(d.display().to_string(), "", format!("{what}: a merge takes the output folders of `run --shard I/N`")));
+        }
+    }
     let text = |d: &Path, f: &str| {
         fs::read_to_string(d.join(f))
             .map_err(|e| InputError::new(d.join(f).display().to_string(), "", format!("cannot read ({e}); is this a hapf output folder?")))
@@ -149,11 +179,55 @@ fn checked_shards(dirs: &[PathBuf]) -> Result<Vec<RunRow>, InputError> {
     Ok(rows)
 }
 
+/// A folder beside `out` named `.<out's name>.<what>`.
+fn beside(out: &Path, what: &str) -> PathBuf {
+    let name = out.file_name().map_or_else(|| "merge".to_string(), |n| n.to_string_lossy().to_string());
+    out.with_file_name(format!(".{name}.{what}"))
+}
+
+/// Checks that `out` may receive this merge: absent, empty, or an earlier
+/// merge of the same sweep (see the module doc). Returns whether it exists
+/// with files (and must be replaced).
+fn check_merge_target(out: &Path, first_shard: &Path) -> Result<bool, InputError> {
+    let name = out.display().to_string();
+    if !out.exists() {
+        return Ok(false);
+    }
+    if !out.is_dir() {
+        return Err(InputError::new(&name, "--out", "exists and is not a folder (nothing was changed)"));
+    }
+    if fs::read_dir(out).map(|mut d| d.next().is_none()).unwrap_or(false) {
+        return Ok(false);
+    }
+    let same = |f: &str| fs::read(out.join(f)).ok().is_some_and(|a| fs::read(first_shard.join(f)).ok().is_some_and(|b| a == b));
+    if out.join(MERGE_MARKER).is_file() && same("sweep.toml") && same("workspace.toml") {
+        return Ok(true);
+    }
+    Err(InputError::new(
+        &name,
+        "--out",
+        "already holds files that are not an earlier merge of this sweep; choose an empty or new folder, or remove it (nothing was changed)",
+    ))
+}
+
+/// Removes a folder left by an earlier, interrupted merge (absent is fine).
+fn remove_leftover(dir: &Path) -> io::Result<()> {
+    match fs::remove_dir_all(dir) {
+        Err(e) if e.kind() != io::ErrorKind::NotFound => Err(e),
+        _ => Ok(()),
+    }
+}
+
 /// Merges shard folders into `out` (see the module doc).
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, InputError> {
     let rows = checked_shards(dirs)?;
-    prepare_out_dir(out, false)?;
+    let replace = check_merge_target(out, &dirs[0])?;
     let io = |p: &Path, e: io::Error| InputError::new(p.display().to_string(), "", format!("cannot write: {e}"));
+    let (staging, old) = (beside(out, "merging"), beside(out, "replaced"));
+    for d in [&staging, &old] {
+        remove_leftover(d).map_err(|e| io(d, e))?;
+    }
+    prepare_out_dir(&staging, false)?;
     for (k, d) in dirs.iter().enumerate() {
         let mut files = Vec::new();
         files_under(d, d, &mut files).map_err(|e| io(d, e))?;
@@ -163,11 +237,21 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, InputError> {
                 continue;
             }
             let bytes = fs::read(d.join(rel)).map_err(|e| io(&d.join(rel), e))?;
-            write_atomic(&out.join(rel), &bytes).map_err(|e| io(&out.join(rel), e))?;
+            write_atomic(&staging.join(rel), &bytes).map_err(|e| io(&staging.join(rel), e))?;
         }
     }
-    write_runs_sorted(&out.join("runs.csv"), &rows).map_err(|e| io(&out.join("runs.csv"), e))?;
-    crate::report::write_reports(out)?;
+    write_runs_sorted(&staging.join("runs.csv"), &rows).map_err(|e| io(&staging.join("runs.csv"), e))?;
+    crate::report::write_reports(&staging)?;
+    let listing: String = dirs.iter().map(|d| format!("{}\n", d.display())).collect();
+    write_atomic(&staging.join(MERGE_MARKER), listing.as_bytes()).map_err(|e| io(&staging, e))?;
+    // The earlier merge is moved aside, not removed, until the new one is in place.
+    if replace {
+        fs::rename(out, &old).map_err(|e| io(out, e))?;
+    }
+    fs::rename(&staging, out).map_err(|e| io(out, e))?;
+    if replace {
+        remove_leftover(&old).map_err(|e| io(&old, e))?;
+    }
     let jobs = rows.iter().map(|r| r.job.as_str()).collect::<BTreeSet<_>>().len();
     eprintln!("hapf merge: {} shards, {jobs} jobs, {} rows -> {}", dirs.len(), rows.len(), out.display());
     Ok(MergeSummary { shards: dirs.len(), jobs, rows: rows.len(), out: out.to_path_buf() })
