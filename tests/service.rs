@@ -180,7 +180,7 @@ fn worker_arg(pid: u32, flag: &str) -> String {
     args[args.iter().position(|a| a == flag).unwrap() + 1].clone()
 }
 
-/// iceoryx2 files (in /dev/shm and /tmp/iceoryx2) whose names start with `prefix`.
+/// iceoryx2 files (in /dev/shm and this user's iceoryx2 folder) whose names start with `prefix`.
 fn files_with_prefix(prefix: &str) -> Vec<PathBuf> {
     fn walk(dir: &Path, prefix: &str, out: &mut Vec<PathBuf>) {
         for e in fs::read_dir(dir).into_iter().flatten().flatten() {
@@ -193,7 +193,7 @@ fn files_with_prefix(prefix: &str) -> Vec<PathBuf> {
     }
     let mut out = Vec::new();
     walk(Path::new("/dev/shm"), prefix, &mut out);
-    walk(Path::new("/tmp/iceoryx2"), prefix, &mut out);
+    walk(&hapf_worker::service::transport::ipc_dir(), prefix, &mut out);
     out
 }
 
