@@ -10,7 +10,8 @@
 # system Slurm: everything lives in one scratch folder (kept with --keep or
 # on failure): a MUNGE key and socket of its own, and a slurm.conf for this
 # machine (CPUs from nproc, select/cons_tres, proctrack/linuxproc,
-# task/none, no accounting, daemons on loopback, free ports). It starts
+# task/none, no accounting, daemons on loopback, free ports, requeued
+# jobs held back 10 s instead of 120 s and scheduled within 2 s). It starts
 # munged, slurmctld and slurmd, and stops them afterwards by their PIDs.
 #
 # What it checks, submitting from a folder other than the repository and
@@ -120,7 +121,8 @@ SlurmctldPort=$ctld_port
 SlurmdPort=$slurmd_port
 AuthType=auth/munge
 CredType=cred/munge
-AuthInfo=socket=$munge_socket
+# cred_expire is also how long a requeued job waits (default 120 s).
+AuthInfo=socket=$munge_socket,cred_expire=10
 StateSaveLocation=$work/state
 SlurmdSpoolDir=$work/spool
 SlurmctldPidFile=$work/slurmctld.pid
@@ -138,6 +140,8 @@ ReturnToService=2
 KillWait=5
 MinJobAge=600
 SchedulerType=sched/builtin
+# Test pending jobs every 2 s, not 60 s: a requeued job starts soon after its wait.
+SchedulerParameters=sched_interval=2
 NodeName=$node NodeAddr=127.0.0.1 CPUs=$cpus State=UNKNOWN
 PartitionName=selftest Nodes=$node Default=YES MaxTime=INFINITE State=UP
 EOF
@@ -239,11 +243,6 @@ done
 grep -q complete "$shard/shard.txt" && die "task $task finished before it could be requeued: raise the delay"
 before=$(($(wc -l <"$shard/runs.csv") - 1))
 scontrol requeue "$task"
-# Slurm holds a requeued job back by a begin time ~2 min ahead; release it now.
-for _ in $(seq 50); do
-    [[ "$(job_states "$task" | head -n 1)" == PENDING ]] && scontrol update JobId="$task" StartTime=now 2>/dev/null && break
-    sleep 0.2
-done
 say "2. requeued $task with $before rows journalled"
 wait_done "$array" "array job $array after the requeue"
 wait_done "$merge" "merge job $merge after the requeue"
