@@ -26,7 +26,7 @@
 //! prints a notice when there is none, and hapf sets every field it needs.
 
 use iceoryx2::prelude::{set_log_level_from_env_or, Config, FileName, LogLevel, Path as IoxPath, SemanticString};
-use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
+use std::os::unix::fs::{DirBuilderExt, MetadataExt};
 use std::path::{Path, PathBuf};
 
 /// The name of the one service of a sweep's domain.
@@ -68,9 +68,9 @@ pub fn ipc_dir() -> PathBuf {
     }
 }
 
-/// Checks that `dir` is a private folder of user `uid`: a folder (not a
-/// symlink to one) owned by `uid`. Group and other permission bits are
-/// removed if present (the folder is the user's own, so this is allowed).
+/// Checks that `dir` may hold user `uid`'s iceoryx2 files: a folder (not
+/// a symlink to one), owned by `uid`, that no one else can write to. It is
+/// not changed: `$HAPF_IPC_DIR` may name a folder the user keeps as it is.
 pub fn check_private_dir(dir: &Path, uid: u32) -> Result<(), String> {
     let shown = dir.display();
     let meta = std::fs::symlink_metadata(dir).map_err(|e| format!("cannot inspect {shown}: {e}"))?;
@@ -83,8 +83,8 @@ pub fn check_private_dir(dir: &Path, uid: u32) -> Result<(), String> {
             meta.uid()
         ));
     }
-    if meta.mode() & 0o077 != 0 {
-        std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o700)).map_err(|e| format!("cannot make {shown} private: {e}"))?;
+    if meta.mode() & 0o022 != 0 {
+        return Err(format!("{shown} can be written by other users (mode {:o}); `chmod go-w` it or set {IPC_DIR_ENV}", meta.mode() & 0o777));
     }
     Ok(())
 }
@@ -142,6 +142,7 @@ pub fn domain_config_at(root: &Path, prefix: &str) -> Result<Config, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::os::unix::fs::PermissionsExt;
 
     fn scratch(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("hapf-transport-{name}-{}", std::process::id()));
@@ -174,11 +175,13 @@ mod tests {
     }
 
     #[test]
-    fn a_private_folder_is_accepted_and_made_private() {
+    fn a_folder_of_ones_own_is_accepted_unless_others_can_write_to_it() {
         let d = scratch("private");
         std::fs::DirBuilder::new().mode(0o755).create(&d).unwrap();
         check_private_dir(&d, my_uid()).unwrap();
-        assert_eq!(std::fs::metadata(&d).unwrap().mode() & 0o777, 0o700);
+        assert_eq!(std::fs::metadata(&d).unwrap().mode() & 0o777, 0o755, "left as it was");
+        std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o777)).unwrap();
+        assert!(check_private_dir(&d, my_uid()).unwrap_err().contains("written by other users"));
         let _ = std::fs::remove_dir_all(&d);
     }
 
