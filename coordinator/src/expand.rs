@@ -96,11 +96,14 @@ disk = { center = [-2.0, 0.5], radius = 1.0 }
         let s = sweep(r#"["harmonic", "offline", "rrt_star", "optimal"]"#, "[6, 8]", "[0, 1, 2]");
         let jobs = expand(&s).unwrap();
         let count = |m: Method| jobs.iter().filter(|j| j.method_tags().contains(&m)).count();
-        // 2 betas; optimal has no seed; rrt_star one per seed; HAPF per grid x overlap x seed.
+        // 2 betas; optimal has no seed; rrt_star and harmonic one per seed;
+        // offline per grid x overlap x seed.
         assert_eq!(count(Method::Optimal), 2);
         assert_eq!(count(Method::RrtStar), 2 * 3);
+        assert_eq!(count(Method::Harmonic), 2 * 3, "harmonic once per cost configuration and seed");
         assert_eq!(count(Method::Offline), 2 * 3 * 2 * 2, "learning rate is no axis without online");
-        assert!(jobs.iter().all(|j| j.methods.iter().all(|p| p.hapf().is_some() == p.method().is_hapf())));
+        assert!(jobs.iter().all(|j| j.methods.len() == 1), "each method alone in its jobs here");
+        assert!(jobs.iter().filter(|j| j.method_tags() == [Method::Harmonic]).all(|j| j.config == "b1_r1_u1" || j.config == "b2_r1_u1"));
     }
 
     #[test]

@@ -42,7 +42,8 @@ pub enum Method {
 /// shares the harmonic map, the controller and the offline training).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Group {
-    /// `harmonic`, `offline`, `online`: one job per HAPF configuration and seed.
+    /// `offline`, `online`: one job per HAPF configuration and seed, so that
+    /// `online` can start from the offline weights without training twice.
     Thesis,
     /// A method alone in its jobs.
     Alone,
@@ -79,7 +80,7 @@ pub const REGISTRY: [MethodInfo; 5] = [
         dash: Some((3, 3)),
         baseline: false,
         seeded: true,
-        group: Group::Thesis,
+        group: Group::Alone,
     },
     MethodInfo {
         method: Method::Offline,
@@ -160,19 +161,21 @@ impl Method {
         REGISTRY.iter().filter(|i| i.baseline).map(|i| i.method)
     }
 
-    /// Whether the method depends on the HAPF axes (grid, overlap, γ,
-    /// samples, learning rate): the thesis's own methods.
+    /// Whether the method is the harmonic field of the thesis: the untrained
+    /// `harmonic` and the trained `offline` and `online` (they share the
+    /// map and the controller, and run in the worker's HAPF runner).
     pub fn is_hapf(self) -> bool {
-        self.info().group == Group::Thesis
+        matches!(self, Method::Harmonic | Method::Offline | Method::Online)
     }
 }
 
 /// A method with its settings: what a job asks a worker to run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Planner {
-    /// k = α·1. It uses none of the HAPF settings, but its rows carry the
-    /// configuration it is shown beside.
-    Harmonic(HapfParams),
+    /// k = α·1: it depends on none of the HAPF axes, so it runs once per
+    /// cost configuration and seed, and the report shows it beside every
+    /// HAPF configuration.
+    Harmonic,
     Offline(HapfParams),
     /// The online law; the HAPF settings give its basis grid and overlap,
     /// and the offline training when it starts from the offline weights.
@@ -184,7 +187,7 @@ pub enum Planner {
 impl Planner {
     pub fn method(&self) -> Method {
         match self {
-            Planner::Harmonic(_) => Method::Harmonic,
+            Planner::Harmonic => Method::Harmonic,
             Planner::Offline(_) => Method::Offline,
             Planner::Online(..) => Method::Online,
             Planner::RrtStar(_) => Method::RrtStar,
@@ -195,16 +198,16 @@ impl Planner {
     /// The HAPF settings, for the methods that have them.
     pub fn hapf(&self) -> Option<&HapfParams> {
         match self {
-            Planner::Harmonic(h) | Planner::Offline(h) | Planner::Online(h, _) => Some(h),
-            Planner::RrtStar(_) | Planner::Optimal(_) => None,
+            Planner::Offline(h) | Planner::Online(h, _) => Some(h),
+            Planner::Harmonic | Planner::RrtStar(_) | Planner::Optimal(_) => None,
         }
     }
 
     /// The HAPF settings to change, for the methods that have them.
     pub fn hapf_mut(&mut self) -> Option<&mut HapfParams> {
         match self {
-            Planner::Harmonic(h) | Planner::Offline(h) | Planner::Online(h, _) => Some(h),
-            Planner::RrtStar(_) | Planner::Optimal(_) => None,
+            Planner::Offline(h) | Planner::Online(h, _) => Some(h),
+            Planner::Harmonic | Planner::RrtStar(_) | Planner::Optimal(_) => None,
         }
     }
 
@@ -274,7 +277,7 @@ impl MethodSettings {
     /// axis values of one configuration.
     fn planner(&self, method: Method, hapf: &HapfParams, online: &OnlineParams) -> Planner {
         match method {
-            Method::Harmonic => Planner::Harmonic(*hapf),
+            Method::Harmonic => Planner::Harmonic,
             Method::Offline => Planner::Offline(*hapf),
             Method::Online => Planner::Online(*hapf, *online),
             Method::RrtStar => Planner::RrtStar(self.rrt),
@@ -555,7 +558,7 @@ mod tests {
         for m in Method::ALL {
             let p = Planner::default_for(m);
             assert_eq!(p.method(), m);
-            assert_eq!(p.hapf().is_some(), m.is_hapf(), "{}", m.name());
+            assert_eq!(p.hapf().is_some(), m.info().group == Group::Thesis, "{}", m.name());
         }
     }
 
@@ -569,11 +572,14 @@ mod tests {
             learning_rate: vec![1.0, 10.0],
             ..MethodSettings::DEFAULT
         };
-        let plans = s.job_plans(&[Method::Harmonic, Method::Offline, Method::RrtStar, Method::Optimal]);
-        assert_eq!(plans.len(), 2 * 2 + 2, "the learning rate is no axis without online");
-        assert!(plans[..4].iter().all(|p| p.planners.len() == 2 && p.seeded));
-        assert_eq!(plans[0].label, "g6_l0.3_gam1_n500");
-        assert!(!plans[5].seeded && plans[5].label.is_empty(), "optimal has no seed");
+        let plans = s.job_plans(&[Method::Harmonic, Method::Offline, Method::Online, Method::RrtStar, Method::Optimal]);
+        assert_eq!(plans.len(), 2 * 2 * 2 + 3, "offline and online share a job per configuration and learning rate");
+        assert!(plans[..8].iter().all(|p| p.planners.len() == 2 && p.seeded));
+        assert_eq!(plans[0].label, "g6_l0.3_gam1_n500_a1");
+        let alone: Vec<_> = plans[8..].iter().map(|p| (p.planners[0].method(), p.label.as_str(), p.seeded)).collect();
+        assert_eq!(alone, [(Method::Harmonic, "", true), (Method::RrtStar, "", true), (Method::Optimal, "", false)], "harmonic once per cost configuration and seed; optimal has no seed");
+        let no_online = s.job_plans(&[Method::Offline]);
+        assert_eq!((no_online.len(), no_online[0].label.as_str()), (4, "g6_l0.3_gam1_n500"), "the learning rate is no axis without online");
         let online = s.job_plans(&[Method::Online]);
         assert_eq!(online.len(), 2 * 2 * 2);
         assert_eq!(online[1].label, "g6_l0.3_gam1_n500_a10");

@@ -193,7 +193,7 @@ mod tests {
                 } else {
                     let h = HapfParams { grid: g, overlap: lam, gamma: 1.0, samples: 2000, width_factor: 4.0,
                         sampling: Sampling::Uniform, margin: 0.1, max_iterations: 15, tolerance: 1e-3, ridge: 1e-10 };
-                    vec![Planner::Harmonic(h), Planner::Offline(h), Planner::Online(h, OnlineParams::DEFAULT)]
+                    vec![Planner::Harmonic, Planner::Offline(h), Planner::Online(h, OnlineParams::DEFAULT)]
                 },
                 seed,
                 cost: CostParams { beta: 1.0, rho: r, u_max: 1.0 },

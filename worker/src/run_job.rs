@@ -21,7 +21,7 @@ pub fn run_job(job: &Job) -> JobResult {
     }
     for planner in &job.methods {
         match planner {
-            Planner::Harmonic(_) | Planner::Offline(_) | Planner::Online(..) => {} // with the thesis methods above
+            Planner::Harmonic | Planner::Offline(_) | Planner::Online(..) => {} // with the thesis methods above
             Planner::RrtStar(params) => out.absorb(baselines::run_rrt_star(job, params)),
             Planner::Optimal(params) => out.absorb(baselines::run_optimal(job, params)),
         }

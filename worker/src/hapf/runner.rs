@@ -60,10 +60,13 @@ pub fn run_hapf(job: &Job, planners: &[&Planner]) -> JobResult {
         seen.push(p.method());
         true
     });
-    let Some(&hapf) = planners.first().and_then(|p| p.hapf()) else {
+    if planners.is_empty() {
         return JobResult::new(&job.id);
-    };
-    if planners.iter().any(|p| p.hapf() != Some(&hapf)) {
+    }
+    // `harmonic` uses no HAPF setting (W ≡ 0 at k = α·1, whatever γ), so a
+    // job of `harmonic` alone runs at the defaults.
+    let hapf = planners.iter().find_map(|p| p.hapf().copied()).unwrap_or(HapfParams::DEFAULT);
+    if planners.iter().any(|p| p.hapf().is_some_and(|h| *h != hapf)) {
         return all_failed(job, &planners, "the thesis methods of one job must share one [hapf] configuration");
     }
     let online = planners.iter().find_map(|p| p.online().copied());
@@ -131,7 +134,7 @@ impl Context<'_> {
         let row = RunRow::template(self.job, planner, start);
         let t = Instant::now();
         let outcome = match planner {
-            Planner::Harmonic(_) => Ok(self.fly(&PolicyFlow { ctl: self.ctl, policy: &Harmonic }, start)),
+            Planner::Harmonic => Ok(self.fly(&PolicyFlow { ctl: self.ctl, policy: &Harmonic }, start)),
             Planner::Offline(_) => self.trained().map(|tr| self.fly(&PolicyFlow { ctl: self.ctl, policy: &tr.policy() }, start)),
             Planner::Online(_, o) => self.online(o, start),
             _ => Err(format!("{} is not a thesis method", method.name())),
