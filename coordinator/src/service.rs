@@ -342,6 +342,8 @@ struct Book<'a> {
     rows_not_ok: usize,
     deaths: u64,
     timeouts: u64,
+    /// A busy worker silent for this long is killed ([`Failure::Silent`]).
+    silence: Duration,
     early_deaths: u64,
     bad_messages: u64,
     duplicates: u64,
@@ -365,7 +367,8 @@ impl<'a> Session<'a> {
             progress.note(&format!("hapf run: removed the stale iceoryx2 files of {cleaned} dead nodes of earlier sweeps"));
         }
         let domain = Domain::create(workers).map_err(RunError::Runtime)?;
-        let launcher = Launcher { exe, prefix: domain.prefix.clone(), service: SERVICE_NAME.into(), threads };
+        let silence = Duration::from_secs_f64(service.heartbeat_timeout_s);
+        let launcher = Launcher { exe, prefix: domain.prefix.clone(), service: SERVICE_NAME.into(), threads, heartbeat: silence / 5 };
         let mut book = Book {
             launcher,
             slots: Vec::new(),
@@ -373,6 +376,7 @@ impl<'a> Session<'a> {
             sched: Scheduler::new(todo, service.retries),
             journal,
             timeout: Duration::from_secs_f64(service.job_timeout_s),
+            silence,
             want: workers,
             progress,
             rows_not_ok: 0,
@@ -461,6 +465,13 @@ impl Book<'_> {
     }
 
     fn on_message(&mut self, msg: Message) -> Result<Message, RunError> {
+        let from = match &msg {
+            Message::Hello { worker_id, .. } | Message::Ready { worker_id } | Message::Result { worker_id, .. } | Message::Heartbeat { worker_id } => Some(*worker_id),
+            _ => None,
+        };
+        if let Some(slot) = from.and_then(|w| self.slot_mut(w)) {
+            slot.last_seen = Instant::now();
+        }
         Ok(match msg {
             Message::Hello { worker_id, node_id, .. } => match self.slot_mut(worker_id) {
                 Some(slot) => {
@@ -471,7 +482,10 @@ impl Book<'_> {
             },
             Message::Ready { worker_id } => self.on_ready(worker_id),
             Message::Result { worker_id, result } => self.on_result(worker_id, &result)?,
-            Message::Heartbeat { .. } => Message::Ack,
+            Message::Heartbeat { worker_id } => match self.slot_mut(worker_id) {
+                Some(_) => Message::Ack,
+                None => self.bad(format!("heartbeat from unknown worker {worker_id}")),
+            },
             other => self.bad(format!("unexpected `{}` request", other.kind())),
         })
     }
@@ -537,7 +551,7 @@ impl Book<'_> {
     /// Notices dead, hung and silent workers (`dead_nodes`: iceoryx2's dead
     /// node ids), re-queues their jobs, and starts replacements.
     fn check_workers(&mut self, dead_nodes: &[String]) -> Result<(), RunError> {
-        let timeout = self.timeout;
+        let (timeout, silence) = (self.timeout, self.silence);
         let mut ended = Vec::new();
         for (k, slot) in self.slots.iter_mut().enumerate().filter(|(_, s)| !s.gone) {
             let cause = if let Some(how) = slot.exited() {
@@ -548,6 +562,9 @@ impl Book<'_> {
             } else if slot.job.is_some_and(|(_, since)| since.elapsed() > timeout) {
                 slot.kill();
                 Some(Failure::TimedOut(timeout.as_secs_f64()))
+            } else if slot.job.is_some() && slot.last_seen.elapsed() > silence {
+                slot.kill();
+                Some(Failure::Silent(silence.as_secs_f64()))
             } else if slot.node_id.is_none() && slot.started.elapsed() > HELLO_DEADLINE {
                 slot.kill();
                 Some(Failure::Died(format!("no hello within {HELLO_DEADLINE:?}")))
@@ -583,6 +600,7 @@ impl Book<'_> {
         let what = match &cause {
             Failure::Died(how) => format!("died ({how})"),
             Failure::TimedOut(t) => format!("was killed after the {t} s job time limit"),
+            Failure::Silent(t) => format!("was killed after {t} s without a heartbeat (stopped or hung)"),
             Failure::BadResult(w) => w.clone(),
         };
         let about = job.map_or(String::new(), |(i, _)| format!(" during job {}", self.sched.job(i).id));

@@ -105,11 +105,12 @@ impl Default for RawMap {
 struct RawService {
     job_timeout_s: f64,
     retries: i64,
+    heartbeat_timeout_s: f64,
 }
 
 impl Default for RawService {
     fn default() -> Self {
-        RawService { job_timeout_s: 3600.0, retries: 2 }
+        RawService { job_timeout_s: 3600.0, retries: 2, heartbeat_timeout_s: ServiceParams::DEFAULT_HEARTBEAT_TIMEOUT_S }
     }
 }
 
@@ -120,6 +121,16 @@ pub struct ServiceParams {
     pub job_timeout_s: f64,
     /// Retries after a timeout or a worker death before a `timeout` row.
     pub retries: u32,
+    /// A busy worker sends a heartbeat every fifth of this; one silent for
+    /// this long (stopped, hung in the kernel, livelocked outside Rust) is
+    /// killed and its job retried, long before `job_timeout_s`.
+    pub heartbeat_timeout_s: f64,
+}
+
+impl ServiceParams {
+    /// 30 s: heartbeats every 6 s cost nothing, and a hung worker is
+    /// replaced within half a minute.
+    pub const DEFAULT_HEARTBEAT_TIMEOUT_S: f64 = 30.0;
 }
 
 /// A validated sweep: the fixed parts and one list per axis.
@@ -255,6 +266,7 @@ impl Sweep {
             job_timeout_s: c.positive("[service].job_timeout_s", raw.service.job_timeout_s)?,
             retries: u32::try_from(raw.service.retries)
                 .map_err(|_| c.err("[service].retries", format!("must be a whole number >= 0, got {}", raw.service.retries)))?,
+            heartbeat_timeout_s: c.positive("[service].heartbeat_timeout_s", raw.service.heartbeat_timeout_s)?,
         };
         Ok(Sweep {
             name: raw.name,

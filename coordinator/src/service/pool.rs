@@ -32,6 +32,8 @@ pub struct Slot {
     pub node_id: Option<String>,
     /// The job index it works on, and since when.
     pub job: Option<(usize, Instant)>,
+    /// Its last message (a heartbeat while busy, or any request).
+    pub last_seen: Instant,
     pub started: Instant,
     /// It was answered `Shutdown`, so its exit is expected.
     pub told_to_stop: bool,
@@ -72,6 +74,8 @@ pub struct Launcher {
     pub prefix: String,
     pub service: String,
     pub threads: usize,
+    /// How often a busy worker sends a heartbeat.
+    pub heartbeat: std::time::Duration,
 }
 
 impl Launcher {
@@ -81,12 +85,14 @@ impl Launcher {
             .args(["--prefix", &self.prefix, "--service", &self.service])
             .args(["--worker-id", &id.to_string(), "--threads", &self.threads.to_string()])
             .args(["--coordinator-pid", &std::process::id().to_string()])
+            .args(["--heartbeat-ms", &self.heartbeat.as_millis().max(1).to_string()])
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit())
             .spawn()
             .map_err(|e| format!("cannot start worker {}: {e}", self.exe.display()))?;
         let pid = child.id();
-        Ok(Slot { id, child, pid, node_id: None, job: None, started: Instant::now(), told_to_stop: false, gone: false })
+        let now = Instant::now();
+        Ok(Slot { id, child, pid, node_id: None, job: None, last_seen: now, started: now, told_to_stop: false, gone: false })
     }
 }

@@ -22,6 +22,9 @@ pub enum Failure {
     Died(String),
     /// The job ran past its time limit [s] and its worker was killed.
     TimedOut(f64),
+    /// The busy worker sent no heartbeat for this long [s] (stopped or
+    /// hung) and was killed.
+    Silent(f64),
     /// The worker's result could not be used.
     BadResult(String),
 }
@@ -31,6 +34,7 @@ impl Failure {
         match self {
             Failure::Died(how) => format!("worker died ({how})"),
             Failure::TimedOut(limit) => format!("exceeded the {limit} s job time limit"),
+            Failure::Silent(t) => format!("worker sent no heartbeat for {t} s and was killed"),
             Failure::BadResult(why) => format!("unusable result ({why})"),
         }
     }

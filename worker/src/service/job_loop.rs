@@ -32,6 +32,7 @@
 
 use super::transport::{domain_config, quiet_iceoryx_logs, INITIAL_SLICE_LEN};
 use crate::run_job::run_job;
+use hapf_proto::job::{Job, JobResult, RunRow};
 use hapf_proto::wire::{self, Message, WireError};
 use iceoryx2::port::client::Client;
 use iceoryx2::prelude::*;
@@ -63,19 +64,25 @@ pub struct WorkerArgs {
     pub garbage: usize,
     /// Timing mode: send this many heartbeats, print latencies, exit.
     pub ping: usize,
+    /// How often to send a heartbeat while a job runs.
+    pub heartbeat: Duration,
 }
+
+/// The heartbeat period when the coordinator names none.
+pub const DEFAULT_HEARTBEAT: Duration = Duration::from_secs(6);
 
 pub const HELP: &str = "\
 worker: a hapf sweep worker. Started by `coordinator run`, not by users.
 
 usage: worker --prefix PREFIX --service NAME [--worker-id K] [--threads T]
-              [--coordinator-pid PID] [--garbage N] [--ping N]
+              [--coordinator-pid PID] [--heartbeat-ms MS] [--garbage N] [--ping N]
 
   --prefix PREFIX        the sweep's iceoryx2 prefix (one domain per sweep)
   --service NAME         the coordinator's request-response service
   --worker-id K          the id the coordinator gave this worker (default 0)
   --threads T            rayon threads for this worker (default 1)
   --coordinator-pid PID  exit when the parent process is no longer PID
+  --heartbeat-ms MS      send a heartbeat every MS ms while a job runs (default 6000)
   --garbage N            test hook: send N malformed requests, then exit
   --ping N               timing mode: N heartbeats, print round-trip percentiles
 
@@ -95,7 +102,7 @@ pub enum Parsed {
 pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Parsed, String> {
     let mut it = args.into_iter();
     let (mut prefix, mut service) = (None, None);
-    let mut a = WorkerArgs { prefix: String::new(), service: String::new(), worker_id: 0, threads: 1, coordinator_pid: None, garbage: 0, ping: 0 };
+    let mut a = WorkerArgs { prefix: String::new(), service: String::new(), worker_id: 0, threads: 1, coordinator_pid: None, garbage: 0, ping: 0, heartbeat: DEFAULT_HEARTBEAT };
     while let Some(flag) = it.next() {
         if flag == "--help" || flag == "-h" {
             return Ok(Parsed::Help);
@@ -110,6 +117,7 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Parsed, Str
             "--coordinator-pid" => a.coordinator_pid = Some(u32::try_from(number(&value)?).map_err(|_| format!("{flag}: too large"))?),
             "--garbage" => a.garbage = number(&value)? as usize,
             "--ping" => a.ping = number(&value)? as usize,
+            "--heartbeat-ms" => a.heartbeat = Duration::from_millis(number(&value)?.max(1)),
             _ => return Err(format!("unknown option `{flag}` (see --help)")),
         }
     }
@@ -287,14 +295,11 @@ pub fn serve(args: &WorkerArgs, conn: &Connection) -> Result<(), LoopError> {
     loop {
         match conn.request(&Message::Ready { worker_id: args.worker_id })? {
             Message::Job(job) => {
-                if let Some(d) = delay {
-                    conn.sleep(d)?;
-                }
                 if crash_on.as_deref() == Some(job.id.as_str()) {
                     std::process::abort();
                 }
-                let result = Message::Result { worker_id: args.worker_id, result: Box::new(run_job(&job)) };
-                deliver(conn, &result)?;
+                let result = run_with_heartbeats(args, conn, &job, delay)?;
+                deliver(conn, &Message::Result { worker_id: args.worker_id, result: Box::new(result) })?;
             }
             Message::Wait { retry_ms } => conn.sleep(Duration::from_millis(u64::from(retry_ms.clamp(1, 5000))))?,
             Message::Shutdown => return Ok(()),
@@ -302,6 +307,48 @@ pub fn serve(args: &WorkerArgs, conn: &Connection) -> Result<(), LoopError> {
             other => return Err(LoopError::CoordinatorGone(format!("unexpected `{}` in answer to ready", other.kind()))),
         }
     }
+}
+
+/// Runs the job on a thread of its own while this thread, which owns the
+/// iceoryx2 ports, sends a heartbeat every `args.heartbeat`: the
+/// coordinator tells a busy worker from a stopped or hung one by them
+/// (`[service] heartbeat_timeout_s`). A panic inside the job becomes
+/// failed rows with its message, not a dead worker.
+fn run_with_heartbeats(args: &WorkerArgs, conn: &Connection, job: &Job, delay: Option<Duration>) -> Result<JobResult, LoopError> {
+    std::thread::scope(|scope| {
+        let work = scope.spawn(|| {
+            if let Some(d) = delay {
+                std::thread::sleep(d);
+            }
+            run_job(job)
+        });
+        let mut last = Instant::now();
+        while !work.is_finished() {
+            conn.sleep(Duration::from_millis(5).min(args.heartbeat))?;
+            if last.elapsed() >= args.heartbeat && !work.is_finished() {
+                expect_ack(conn.request(&Message::Heartbeat { worker_id: args.worker_id })?)?;
+                last = Instant::now();
+            }
+        }
+        Ok(match work.join() {
+            Ok(result) => result,
+            Err(panic) => {
+                let what = panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned());
+                panicked(job, &what.unwrap_or_else(|| "no message".into()))
+            }
+        })
+    })
+}
+
+/// Failed rows for every (method, start) of a job that panicked.
+fn panicked(job: &Job, what: &str) -> JobResult {
+    let mut out = JobResult::new(&job.id);
+    for p in &job.methods {
+        for s in 0..job.starts.len() {
+            out.rows.push(RunRow::template(job, p, s).failed(format!("the job panicked: {what}")));
+        }
+    }
+    out
 }
 
 fn expect_ack(m: Message) -> Result<(), LoopError> {
@@ -331,7 +378,14 @@ pub fn garbage_messages(n: usize, seed: u64) -> Vec<Vec<u8>> {
     let valid = wire::encode(&Message::Ready { worker_id: u32::MAX }).unwrap_or_default();
     (0..n)
         .map(|i| match i % 4 {
-            0 => (0..rng.random_range(1..200)).map(|_| rng.random::<u8>()).collect(),
+            0 => {
+                // Random bytes, never starting with the magic's first byte.
+                let mut v: Vec<u8> = (0..rng.random_range(1..200)).map(|_| rng.random::<u8>()).collect();
+                if v[0] == wire::MAGIC[0] {
+                    v[0] ^= 0x01;
+                }
+                v
+            }
             1 => valid[..rng.random_range(0..valid.len().max(1))].to_vec(),
             2 => {
                 let mut v = valid.clone();
@@ -438,7 +492,7 @@ mod tests {
         let p = parse_args(s(&["--prefix", "p_", "--service", "svc", "--worker-id", "3", "--threads", "2"])).unwrap();
         assert_eq!(
             p,
-            Parsed::Run(WorkerArgs { prefix: "p_".into(), service: "svc".into(), worker_id: 3, threads: 2, coordinator_pid: None, garbage: 0, ping: 0 })
+            Parsed::Run(WorkerArgs { prefix: "p_".into(), service: "svc".into(), worker_id: 3, threads: 2, coordinator_pid: None, garbage: 0, ping: 0, heartbeat: DEFAULT_HEARTBEAT })
         );
         assert_eq!(parse_args(s(&["--help"])).unwrap(), Parsed::Help);
         assert!(parse_args(s(&["--prefix", "p"])).is_err(), "service is required");
@@ -447,10 +501,22 @@ mod tests {
         assert!(parse_args(s(&["--prefix"])).is_err());
     }
 
+    /// What the garbage hook guarantees, kind by kind (i % 4): random bytes
+    /// without the magic, strict prefixes of a valid message, and a wrong
+    /// version never decode; a valid header followed by random bytes may
+    /// happen to be a message (a one-byte body can be `Ack`), so for those
+    /// the guarantee is only that decoding returns, and that what decodes is
+    /// the canonical encoding of a message.
     #[test]
-    fn garbage_never_decodes() {
-        for g in garbage_messages(200, 1) {
-            assert!(wire::decode(&g).is_err(), "{g:?} decoded");
+    fn garbage_is_rejected_where_rejection_is_guaranteed() {
+        for seed in 0..20 {
+            for (i, g) in garbage_messages(200, seed).iter().enumerate() {
+                match (i % 4, wire::decode(g)) {
+                    (0..=2, Ok(m)) => panic!("kind {} decoded as {m:?}: {g:?}", i % 4),
+                    (3, Ok(m)) => assert_eq!(wire::encode(&m).ok().as_ref(), Some(g), "a decoded message re-encodes to its bytes"),
+                    _ => {}
+                }
+            }
         }
     }
 }
