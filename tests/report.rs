@@ -429,3 +429,33 @@ fn report_does_not_depend_on_row_order_so_merge_matches_unsharded() {
     cleanup(&a);
     cleanup(&b);
 }
+
+#[test]
+fn training_note_says_whether_training_met_its_tolerance_or_ended_at_the_cap() {
+    let (dir, _) = make_dir("training", false);
+    // The synthetic training's last policy change is 0.1/6 ≈ 0.0167.
+    write_reports(&dir).unwrap();
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("below the tolerance 0.001 in 0 of 3 seeds"), "{report}");
+    assert!(report.contains("ended at the iteration cap (15 iterations) without meeting it for seeds 0, 1, 2"), "{report}");
+    write_atomic(&dir.join("sweep.toml"), b"name = \"synthetic\"\n[hapf]\ntolerance = 0.02\n").unwrap();
+    write_reports(&dir).unwrap();
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("below the tolerance 0.02 in 3 of 3 seeds (met: seeds 0, 1, 2)"), "{report}");
+    assert!(!report.contains("ended at the iteration cap"), "{report}");
+    cleanup(&dir);
+}
+
+#[test]
+fn a_failed_write_is_an_io_error_with_its_path_not_bad_input() {
+    let (dir, _) = make_dir("io-error", false);
+    // A folder where report.md should go: the atomic rename onto it fails.
+    fs::create_dir_all(dir.join("report.md").join("x")).unwrap();
+    let e = write_reports(&dir).unwrap_err();
+    assert_eq!(e.exit_code(), 1, "{e}");
+    assert!(e.to_string().contains("report.md"), "{e}");
+    // A missing runs.csv is bad input.
+    fs::remove_file(dir.join("runs.csv")).unwrap();
+    assert_eq!(write_reports(&dir).unwrap_err().exit_code(), 2);
+    cleanup(&dir);
+}

@@ -133,7 +133,10 @@ pub fn main() -> i32 {
         }
         Command::Merge { dirs, out } => match crate::shard::merge(&dirs, &out) {
             Ok(_) => 0,
-            Err(e) => input_error(&e),
+            Err(e) => {
+                eprintln!("error: {e}");
+                e.exit_code()
+            }
         },
         Command::Probe { workspace, points, punctures } => {
             let stdout = std::io::stdout();

@@ -12,6 +12,9 @@ pub mod journal;
 pub mod service;
 pub mod shard;
 
+pub mod axes;
+pub mod ctx;
+pub mod format;
 pub mod plots;
 pub mod report;
 pub mod stats;

@@ -16,38 +16,91 @@
 //! its own, because the thesis compared it against RRT*'s quadratic cost.
 
 mod claims;
-pub use claims::{axis_value, swept_axes, SweptAxis};
 mod paired;
+mod training;
 
+pub use crate::format::{pct, sig4};
+use crate::ctx::Ctx;
+use crate::format::point;
 use crate::output::{read_runs, write_atomic};
-use crate::summary::{problem_key, summarize, summary_csv_bytes, SummaryRow};
-use hapf_proto::job::{Method, RunRow};
+use crate::summary::{summarize, summary_csv_bytes, SummaryRow};
+use hapf_proto::job::Method;
 use hapf_proto::workspace::Workspace;
 use hapf_proto::InputError;
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// Why the reports could not be written: the folder's runs.csv is bad input
+/// (exit 2, nothing written), or writing a file failed (exit 1).
+#[derive(Debug)]
+pub enum ReportError {
+    /// runs.csv is missing or unreadable.
+    Input(InputError),
+    /// A write failed; the path and the OS error.
+    Io { path: PathBuf, error: std::io::Error },
+}
+
+impl std::fmt::Display for ReportError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReportError::Input(e) => write!(f, "{e}"),
+            ReportError::Io { path, error } => write!(f, "{}: cannot write: {error}", path.display()),
+        }
+    }
+}
+
+impl std::error::Error for ReportError {}
+
+impl From<InputError> for ReportError {
+    fn from(e: InputError) -> Self {
+        ReportError::Input(e)
+    }
+}
+
+/// `plan`: bad input stays exit 2, a failed write is exit 1.
+impl From<ReportError> for crate::plan::PlanError {
+    fn from(e: ReportError) -> Self {
+        match e {
+            ReportError::Input(i) => crate::plan::PlanError::Input(i),
+            io => crate::plan::PlanError::Io(io.to_string()),
+        }
+    }
+}
+
+impl ReportError {
+    /// The exit status: 2 for bad input, 1 for a failed write (ARCHITECTURE.md: exit 2 changes nothing).
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            ReportError::Input(_) => 2,
+            ReportError::Io { .. } => 1,
+        }
+    }
+}
 
 /// Reads DIR/runs.csv and its side files and (re)writes DIR/summary.csv,
 /// DIR/report.md and DIR/plots/*.svg. A missing or unreadable runs.csv is
-/// an error; a missing side file only leaves its plot or figure out (the
-/// report says so).
-pub fn write_reports(dir: &Path) -> Result<(), InputError> {
+/// an input error; a failed write an I/O error; a missing side file only
+/// leaves its plot or figure out (the report says so).
+pub fn write_reports(dir: &Path) -> Result<(), ReportError> {
     let runs = dir.join("runs.csv");
     let mut rows = read_runs(&runs, true)?;
     // runs.csv is sorted when hapf writes it; sort anyway, so that nothing
     // below can depend on the order rows arrived in (merge = unsharded).
     crate::output::sort_rows(&mut rows);
     let summary = summarize(&rows);
-    let io = |file: &Path, e: std::io::Error| InputError::new(file.display().to_string(), "", format!("cannot write: {e}"));
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |error| ReportError::Io { path, error }
+    };
     let sum_path = dir.join("summary.csv");
-    let bytes = summary_csv_bytes(&summary).map_err(|e| io(&sum_path, e))?;
-    write_atomic(&sum_path, &bytes).map_err(|e| io(&sum_path, e))?;
+    let bytes = summary_csv_bytes(&summary).map_err(io(&sum_path))?;
+    write_atomic(&sum_path, &bytes).map_err(io(&sum_path))?;
     let ws = load_workspace(dir);
-    let plots = crate::plots::write_plots(dir, &rows, ws.as_ref());
-    let text = render(dir, &rows, &summary, &plots);
+    let ctx = Ctx::new(dir, &rows, &summary);
+    let plots = crate::plots::write_plots(&ctx, ws.as_ref(), &ctx.table_configs());
+    let text = render(&ctx, &plots);
     let rep = dir.join("report.md");
-    write_atomic(&rep, text.as_bytes()).map_err(|e| io(&rep, e))
+    write_atomic(&rep, text.as_bytes()).map_err(io(&rep))
 }
 
 /// The workspace copy in DIR (the user's file, copied by plan and run).
@@ -56,148 +109,6 @@ pub fn load_workspace(dir: &Path) -> Option<Workspace> {
     let path = dir.join("workspace.toml");
     let text = std::fs::read_to_string(&path).ok()?;
     Workspace::from_toml(&text, &path.display().to_string()).ok()
-}
-
-/// The sweep's name from DIR/sweep.toml, if any.
-fn sweep_name(dir: &Path) -> Option<String> {
-    let text = std::fs::read_to_string(dir.join("sweep.toml")).ok()?;
-    let t: toml::Table = toml::from_str(&text).ok()?;
-    t.get("name").and_then(|v| v.as_str()).map(str::to_string)
-}
-
-/// A number with 4 significant digits: fixed notation for 1e-3 ≤ |x| < 1e6,
-/// scientific otherwise; NaN is "—" and infinities "∞"/"-∞". The one
-/// rounding used everywhere in report.md.
-pub fn sig4(x: f64) -> String {
-    if x.is_nan() {
-        return "—".into();
-    }
-    if x.is_infinite() {
-        return if x > 0.0 { "∞".into() } else { "-∞".into() };
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let a = x.abs();
-    if !(1e-3..1e6).contains(&a) {
-        return format!("{x:.3e}");
-    }
-    // Round first, so that 9.9996 becomes 10.00 and not 10.000.
-    let mag = a.log10().floor() as i32;
-    let rounded = {
-        let scale = 10f64.powi(3 - mag);
-        (x * scale).round() / scale
-    };
-    let mag = rounded.abs().log10().floor() as i32;
-    let decimals = (3 - mag).max(0) as usize;
-    format!("{rounded:.decimals$}")
-}
-
-/// A fraction as a percentage with 4 significant digits.
-pub fn pct(x: f64) -> String {
-    if x.is_finite() {
-        format!("{}%", sig4(100.0 * x))
-    } else {
-        sig4(x)
-    }
-}
-
-/// A point as the thesis writes it: (-4, 0); non-integers with 4 significant digits.
-fn point(x: f64, y: f64) -> String {
-    format!("({}, {})", crate::plots::axis_label(x), crate::plots::axis_label(y))
-}
-
-/// What the report needs, indexed.
-pub(crate) struct Ctx<'a> {
-    pub rows: &'a [RunRow],
-    pub summary: &'a [SummaryRow],
-    /// HAPF configurations, sorted.
-    pub hapf_configs: Vec<String>,
-    /// Summary lines by (config, start, method).
-    by_group: BTreeMap<(&'a str, usize, Method), &'a SummaryRow>,
-    /// Summary lines of rrt_star and optimal by (problem, method).
-    by_problem: BTreeMap<((u64, u64, u64, usize), Method), &'a SummaryRow>,
-}
-
-impl<'a> Ctx<'a> {
-    pub fn new(rows: &'a [RunRow], summary: &'a [SummaryRow]) -> Ctx<'a> {
-        let mut hapf_configs: Vec<String> =
-            rows.iter().filter(|r| r.method.is_hapf()).map(|r| r.config.clone()).collect();
-        hapf_configs.sort();
-        hapf_configs.dedup();
-        let by_group = summary.iter().map(|s| ((s.config.as_str(), s.start_index, s.method), s)).collect();
-        let by_problem = summary
-            .iter()
-            .filter(|s| !s.method.is_hapf())
-            .map(|s| (((s.beta.to_bits(), s.rho.to_bits(), s.u_max.to_bits(), s.start_index), s.method), s))
-            .collect();
-        Ctx { rows, summary, hapf_configs, by_group, by_problem }
-    }
-
-    /// The configurations a table is made for: every HAPF configuration, or
-    /// the baseline configurations when no HAPF method ran.
-    pub fn table_configs(&self) -> Vec<String> {
-        if !self.hapf_configs.is_empty() {
-            return self.hapf_configs.clone();
-        }
-        let mut c: Vec<String> = self.summary.iter().map(|s| s.config.clone()).collect();
-        c.dedup();
-        c
-    }
-
-    /// The HAPF methods that ran in `config`, in Method order.
-    pub fn hapf_methods(&self, config: &str) -> Vec<Method> {
-        let mut m: Vec<Method> =
-            self.summary.iter().filter(|s| s.config == config && s.method.is_hapf()).map(|s| s.method).collect();
-        m.sort();
-        m.dedup();
-        m
-    }
-
-    /// The starts of `config`, with their summary lines for every method in
-    /// the table (HAPF methods of the config, then rrt_star and optimal of
-    /// the same cost parameters).
-    pub fn table(&self, config: &str) -> (Vec<Method>, Vec<(usize, Vec<Option<&'a SummaryRow>>)>) {
-        let mut methods = self.hapf_methods(config);
-        let mut starts: Vec<&SummaryRow> = self.summary.iter().filter(|s| s.config == config).collect();
-        starts.dedup_by_key(|s| s.start_index);
-        for m in [Method::RrtStar, Method::Optimal] {
-            let present = starts.iter().any(|s| self.line(config, s.start_index, m, s).is_some());
-            if present && !methods.contains(&m) {
-                methods.push(m);
-            }
-        }
-        let lines = starts
-            .iter()
-            .map(|s| (s.start_index, methods.iter().map(|&m| self.line(config, s.start_index, m, s)).collect()))
-            .collect();
-        (methods, lines)
-    }
-
-    fn line(&self, config: &str, start: usize, m: Method, any: &SummaryRow) -> Option<&'a SummaryRow> {
-        if let Some(s) = self.by_group.get(&(config, start, m)) {
-            return Some(*s);
-        }
-        if m.is_hapf() {
-            return None;
-        }
-        let key = (any.beta.to_bits(), any.rho.to_bits(), any.u_max.to_bits(), start);
-        self.by_problem.get(&(key, m)).copied()
-    }
-
-    /// The rows of `method` in `config`.
-    pub fn rows_of(&self, config: &str, method: Method) -> Vec<&'a RunRow> {
-        self.rows.iter().filter(|r| r.config == config && r.method == method).collect()
-    }
-
-    /// The row of `method` on the same problem and seed as `r` (for the baselines).
-    pub fn partner(&self, r: &RunRow, method: Method) -> Option<&'a RunRow> {
-        let key = problem_key(r);
-        let seed_matters = method != Method::Optimal;
-        self.rows
-            .iter()
-            .find(|o| o.method == method && problem_key(o) == key && (!seed_matters || o.seed == r.seed))
-    }
 }
 
 /// A cost cell: the median over succeeding seeds, with (k/n) when not all succeeded.
@@ -280,20 +191,6 @@ fn ranking(out: &mut String, lines: &[(usize, Vec<Option<&SummaryRow>>)]) {
     }
 }
 
-fn training_note(out: &mut String, ctx: &Ctx, config: &str) {
-    let notes: Vec<String> = ctx
-        .hapf_methods(config)
-        .into_iter()
-        .filter_map(|m| {
-            let t: Vec<f64> = ctx.rows_of(config, m).iter().map(|r| r.train_s).filter(|x| x.is_finite()).collect();
-            (!t.is_empty()).then(|| format!("{} {} s", m.name(), sig4(crate::stats::median(&t))))
-        })
-        .collect();
-    if !notes.is_empty() {
-        let _ = writeln!(out, "Training time (median train_s over seeds, not included in run time): {}.\n", notes.join(", "));
-    }
-}
-
 /// The optimality-gap table: median cost against the `optimal` row's cost.
 fn gap_tables(out: &mut String, ctx: &Ctx) {
     out.push_str("## Optimality gap\n\n");
@@ -330,14 +227,12 @@ fn gap_tables(out: &mut String, ctx: &Ctx) {
     }
 }
 
-fn header(out: &mut String, dir: &Path, ctx: &Ctx) {
-    let name = sweep_name(dir).unwrap_or_else(|| "sweep".into());
+fn header(out: &mut String, ctx: &Ctx) {
+    let name = ctx.settings.name.clone().unwrap_or_else(|| "sweep".into());
     let mut seeds: Vec<u64> = ctx.rows.iter().map(|r| r.seed).collect();
     seeds.sort();
     seeds.dedup();
-    let mut methods: Vec<Method> = ctx.rows.iter().map(|r| r.method).collect();
-    methods.sort();
-    methods.dedup();
+    let methods: Vec<Method> = Method::ALL.into_iter().filter(|m| ctx.rows.iter().any(|r| r.method == *m)).collect();
     let ws: Vec<&str> = {
         let mut w: Vec<&str> = ctx.rows.iter().map(|r| r.workspace.as_str()).collect();
         w.sort();
@@ -366,17 +261,17 @@ fn header(out: &mut String, dir: &Path, ctx: &Ctx) {
 }
 
 /// The whole report text.
-fn render(dir: &Path, rows: &[RunRow], summary: &[SummaryRow], plots: &[crate::plots::PlotOutcome]) -> String {
-    let ctx = Ctx::new(rows, summary);
+fn render(ctx: &Ctx, plots: &[crate::plots::PlotOutcome]) -> String {
+    let dir = ctx.dir;
     let mut out = String::new();
-    header(&mut out, dir, &ctx);
+    header(&mut out, ctx);
     out.push_str("## Results in the layout of thesis Table 5.1 (ranked by `cost`)\n\n");
     for config in ctx.table_configs() {
         let _ = writeln!(out, "### {config}\n");
-        table_5_1(&mut out, &ctx, &config, false);
-        training_note(&mut out, &ctx, &config);
+        table_5_1(&mut out, ctx, &config, false);
+        training::note(&mut out, ctx, &config);
     }
-    if ctx.summary.iter().any(|s| s.method.is_hapf()) {
+    if !ctx.hapf_configs.is_empty() {
         out.push_str(
             "## Thesis-style table: native cost\n\nAs the thesis compared them: the HAPF methods' `cost_native` \
              (∫(Q+W)dt) beside RRT*'s quadratic `cost`, and the eikonal T(start) for `optimal`. Different \
@@ -384,13 +279,13 @@ fn render(dir: &Path, rows: &[RunRow], summary: &[SummaryRow], plots: &[crate::p
         );
         for config in &ctx.hapf_configs {
             let _ = writeln!(out, "### {config}\n");
-            table_5_1(&mut out, &ctx, config, true);
+            table_5_1(&mut out, ctx, config, true);
         }
     }
-    gap_tables(&mut out, &ctx);
-    paired::section(&mut out, dir, &ctx);
-    claims::section(&mut out, dir, &ctx);
-    claims::sweeps(&mut out, &ctx);
+    gap_tables(&mut out, ctx);
+    paired::section(&mut out, dir, ctx);
+    claims::section(&mut out, dir, ctx);
+    claims::sweeps(&mut out, ctx);
     plots_section(&mut out, plots);
     out
 }
@@ -409,24 +304,5 @@ fn plots_section(out: &mut String, plots: &[crate::plots::PlotOutcome]) {
                 let _ = writeln!(out, "- {}: not drawn ({e})", p.file);
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn sig4_rounds_to_four_significant_digits() {
-        assert_eq!(sig4(576.0), "576.0");
-        assert_eq!(sig4(1234.56), "1235");
-        assert_eq!(sig4(0.0390625), "0.03906");
-        assert_eq!(sig4(9.99961), "10.00");
-        assert_eq!(sig4(-3.14159), "-3.142");
-        assert_eq!(sig4(123456.0), "123500");
-        assert_eq!(sig4(2.5e-5), "2.500e-5");
-        assert_eq!(sig4(f64::NAN), "—");
-        assert_eq!(sig4(0.0), "0");
-        assert_eq!(pct(0.2345), "23.45%");
     }
 }

@@ -150,10 +150,10 @@ fn checked_shards(dirs: &[PathBuf]) -> Result<Vec<RunRow>, InputError> {
 }
 
 /// Merges shard folders into `out` (see the module doc).
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, InputError> {
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, crate::report::ReportError> {
     let rows = checked_shards(dirs)?;
     prepare_out_dir(out, false)?;
-    let io = |p: &Path, e: io::Error| InputError::new(p.display().to_string(), "", format!("cannot write: {e}"));
+    let io = |p: &Path, error: io::Error| crate::report::ReportError::Io { path: p.to_path_buf(), error };
     for (k, d) in dirs.iter().enumerate() {
         let mut files = Vec::new();
         files_under(d, d, &mut files).map_err(|e| io(d, e))?;

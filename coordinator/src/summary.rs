@@ -18,6 +18,7 @@
 //!   runs.csv); NaN is an empty cell. The report rounds to 4 significant
 //!   digits for display.
 
+use crate::axes::problem_key;
 use crate::output::fmt_f64;
 use crate::stats::{bootstrap_mean_ci, mean, median, sd, BOOTSTRAP_RESAMPLES};
 use hapf_proto::job::{fnv1a64, Method, RunRow, Status};
@@ -92,12 +93,6 @@ pub fn succeeded(r: &RunRow) -> bool {
 /// The bootstrap seed of a group: FNV-1a of `config|start|method`.
 pub fn bootstrap_seed(config: &str, start_index: usize, method: Method) -> u64 {
     fnv1a64(format!("{config}|{start_index}|{}", method.name()).as_bytes())
-}
-
-/// The key that pairs rows of different methods on the same problem:
-/// (β, ρ, ū) as bits, and the start.
-pub fn problem_key(r: &RunRow) -> (u64, u64, u64, usize) {
-    (r.beta.to_bits(), r.rho.to_bits(), r.u_max.to_bits(), r.start_index)
 }
 
 /// J* for each problem: the `optimal` row's T(start) (`cost_native`), or

@@ -3,6 +3,8 @@
 //! failures, the unreached starts, and the sweep sensitivity.
 
 use super::{pct, sig4, Ctx};
+use crate::axes::{axis_value, swept_axes};
+use crate::format::axis_label;
 use crate::output::{read_training, training_path};
 use crate::stats::median;
 use crate::summary::succeeded;
@@ -14,7 +16,7 @@ use std::path::Path;
 /// increase from one policy-iteration step to the next?
 fn lemma4(out: &mut String, dir: &Path, ctx: &Ctx) {
     let mut runs: Vec<(String, u64)> =
-        ctx.rows.iter().filter(|r| r.method == Method::Offline).map(|r| (r.config.clone(), r.seed)).collect();
+        ctx.rows.iter().filter(|r| r.method == Method::Offline && ctx.hapf_configs.contains(&r.config)).map(|r| (r.config.clone(), r.seed)).collect();
     runs.sort();
     runs.dedup();
     out.push_str("- **Lemma 4 (V does not increase across policy iterations).** ");
@@ -59,15 +61,13 @@ fn lemma4(out: &mut String, dir: &Path, ctx: &Ctx) {
     }
 }
 
-/// `a` against `b` on the same (config, start, seed), by a cost column.
+/// `a` against `b` on the same (config, start, seed), by a cost column;
+/// `b`'s row is the one [`Ctx::partner`] sets beside `a`'s.
 fn versus(ctx: &Ctx, a: Method, b: Method, col: fn(&RunRow) -> f64) -> (usize, usize, f64) {
     let mut wins = 0;
     let mut ratios = Vec::new();
     for ra in ctx.rows.iter().filter(|r| r.method == a && succeeded(r)) {
-        let rb = ctx.rows.iter().find(|r| {
-            r.method == b && r.config == ra.config && r.start_index == ra.start_index && r.seed == ra.seed && succeeded(r)
-        });
-        if let Some(rb) = rb {
+        if let Some(rb) = ctx.partner(ra, b).filter(|r| succeeded(r)) {
             let (x, y) = (col(ra), col(rb));
             if x.is_finite() && y.is_finite() {
                 ratios.push(x / y);
@@ -103,7 +103,7 @@ fn versus_line(out: &mut String, ctx: &Ctx, a: Method, b: Method, col: fn(&RunRo
 }
 
 fn speed_and_safety(out: &mut String, ctx: &Ctx) {
-    for m in [Method::Harmonic, Method::Offline, Method::Online] {
+    for m in Method::ALL.into_iter().filter(|m| !m.info().baseline) {
         let rows: Vec<&RunRow> = ctx.rows.iter().filter(|r| r.method == m && r.max_speed.is_finite()).collect();
         if rows.is_empty() {
             continue;
@@ -120,7 +120,7 @@ fn speed_and_safety(out: &mut String, ctx: &Ctx) {
         );
     }
     let hapf: Vec<&RunRow> =
-        ctx.rows.iter().filter(|r| r.method.is_hapf() && r.status == Status::Ok && r.min_clearance.is_finite()).collect();
+        ctx.rows.iter().filter(|r| !r.method.info().baseline && r.status == Status::Ok && r.min_clearance.is_finite()).collect();
     if !hapf.is_empty() {
         let unsafe_rows = hapf.iter().filter(|r| r.min_clearance <= 0.0).count();
         let least = hapf.iter().map(|r| r.min_clearance).fold(f64::INFINITY, f64::min);
@@ -176,42 +176,6 @@ pub(crate) fn section(out: &mut String, dir: &Path, ctx: &Ctx) {
     }
 }
 
-/// One sweep axis and the values it took in the rows.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SweptAxis {
-    pub name: &'static str,
-    pub values: Vec<f64>,
-}
-
-/// The axes and how to read each from a row (NaN when it does not apply).
-pub const AXES: [(&str, fn(&RunRow) -> f64); 8] = [
-    ("grid", |r| r.grid.map_or(f64::NAN, |g| g as f64)),
-    ("overlap", |r| r.overlap),
-    ("gamma", |r| r.gamma),
-    ("samples", |r| r.samples.map_or(f64::NAN, |n| n as f64)),
-    ("learning_rate", |r| r.learning_rate),
-    ("beta", |r| r.beta),
-    ("rho", |r| r.rho),
-    ("u_max", |r| r.u_max),
-];
-
-/// The value of axis `name` in row `r`.
-pub fn axis_value(name: &str, r: &RunRow) -> f64 {
-    AXES.iter().find(|a| a.0 == name).map_or(f64::NAN, |a| (a.1)(r))
-}
-
-/// The axes with more than one value among the rows, values sorted.
-pub fn swept_axes(rows: &[RunRow]) -> Vec<SweptAxis> {
-    AXES.iter()
-        .filter_map(|(name, get)| {
-            let mut v: Vec<f64> = rows.iter().map(get).filter(|x| x.is_finite()).collect();
-            v.sort_by(f64::total_cmp);
-            v.dedup();
-            (v.len() > 1).then_some(SweptAxis { name, values: v })
-        })
-        .collect()
-}
-
 /// Best configuration per start, and the sensitivity of cost to each axis.
 pub(crate) fn sweeps(out: &mut String, ctx: &Ctx) {
     let axes = swept_axes(ctx.rows);
@@ -226,7 +190,7 @@ pub(crate) fn sweeps(out: &mut String, ctx: &Ctx) {
         let best = ctx
             .summary
             .iter()
-            .filter(|l| l.start_index == s && l.method.is_hapf() && l.cost_median.is_finite())
+            .filter(|l| l.start_index == s && !l.method.info().baseline && ctx.hapf_configs.contains(&l.config) && l.cost_median.is_finite())
             .min_by(|a, b| a.cost_median.total_cmp(&b.cost_median));
         let rrt: Vec<f64> = ctx
             .summary
@@ -243,9 +207,7 @@ pub(crate) fn sweeps(out: &mut String, ctx: &Ctx) {
         "\n### Sensitivity of cost to each swept axis\n\nMedian `cost` over every succeeding row (all starts, seeds and \
          other axes) at each value; spread = (largest - smallest median) / smallest.\n\n",
     );
-    let mut methods: Vec<Method> = ctx.rows.iter().map(|r| r.method).collect();
-    methods.sort();
-    methods.dedup();
+    let methods: Vec<Method> = Method::ALL.into_iter().filter(|m| ctx.rows.iter().any(|r| r.method == *m)).collect();
     for a in axes {
         let _ = writeln!(out, "#### {}\n", a.name);
         let used: Vec<Method> =
@@ -257,7 +219,7 @@ pub(crate) fn sweeps(out: &mut String, ctx: &Ctx) {
         let _ = writeln!(out, "{head}\n|---:|{}", "---:|".repeat(used.len()));
         let mut per_method: Vec<Vec<f64>> = vec![Vec::new(); used.len()];
         for v in &a.values {
-            let mut line = format!("| {} |", crate::plots::axis_label(*v));
+            let mut line = format!("| {} |", axis_label(*v));
             for (k, m) in used.iter().enumerate() {
                 let c: Vec<f64> = ctx
                     .rows

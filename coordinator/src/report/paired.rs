@@ -31,7 +31,7 @@ pub(crate) struct Paired {
 
 /// Every (HAPF row, RRT* row) pair of `method` in `config`.
 pub(crate) fn pairs<'a>(ctx: &Ctx<'a>, config: &str, method: Method) -> Vec<(&'a RunRow, &'a RunRow)> {
-    ctx.rows_of(config, method).into_iter().filter_map(|h| ctx.partner(h, Method::RrtStar).map(|r| (h, r))).collect()
+    ctx.rows_in(config, method).into_iter().filter_map(|h| ctx.partner(h, Method::RrtStar).map(|r| (h, r))).collect()
 }
 
 pub(crate) fn paired(ctx: &Ctx, config: &str, method: Method) -> Paired {
@@ -222,7 +222,7 @@ pub(crate) fn section(out: &mut String, dir: &Path, ctx: &Ctx) {
          corrections, marked (normal). Win rate: share of pairs where HAPF is cheaper, ties counted one half.\n\n",
     );
     for config in &ctx.hapf_configs {
-        let methods = ctx.hapf_methods(config);
+        let methods = ctx.tested(config);
         let stats: Vec<Paired> = methods.iter().map(|&m| paired(ctx, config, m)).collect();
         let _ = writeln!(out, "### {config}\n");
         stats_table(out, &stats);
