@@ -3,7 +3,7 @@
 //! runs.csv read with the csv crate alone.
 
 use hapf_coordinator::output::{runs_csv_bytes, write_atomic, write_side_files};
-use hapf_coordinator::report::write_reports;
+use hapf_coordinator::report::{write_reports, write_reports_with};
 use hapf_proto::job::{Anytime, JobResult, Method, RunRow, Status, TrainingIter, Trajectory, ValueField};
 use hapf_proto::fixtures::{thesis_workspace, THESIS_SQUARE_TOML, THESIS_STARTS};
 use std::collections::BTreeMap;
@@ -161,27 +161,76 @@ fn result_for(rows: Vec<RunRow>, with_training: bool, increasing_v: bool) -> Job
     JobResult { job, rows, training, trajectories, anytime, value }
 }
 
+/// How the synthetic sweep is laid out.
+struct Layout {
+    /// HAPF configurations as (grid, overlap, γ); each adds its own cost offset.
+    configs: Vec<(usize, f64, f64)>,
+    /// harmonic as one job per (cost configuration, seed), its rows without
+    /// HAPF axes (the registry's later layout), instead of one per HAPF configuration.
+    harmonic_per_cost: bool,
+    /// Side files (trajectories, training, value, anytime) are written.
+    side_files: bool,
+}
+
+impl Layout {
+    fn two_grids() -> Layout {
+        Layout { configs: vec![(11, 0.5, 1.0), (15, 0.5, 1.0)], harmonic_per_cost: false, side_files: true }
+    }
+}
+
+fn config_name(grid: usize, overlap: f64, gamma: f64) -> String {
+    format!("g{grid}_l{overlap}_gam{gamma}_n2000_a10_b1_r1_u1")
+}
+
 /// Writes a synthetic sweep folder; `reverse` writes runs.csv in reverse
 /// row order (as an unsorted merge might) to check order independence.
 fn make_dir(name: &str, reverse: bool) -> (PathBuf, Vec<RunRow>) {
+    make_dir_with(name, reverse, &Layout::two_grids())
+}
+
+fn make_dir_with(name: &str, reverse: bool, layout: &Layout) -> (PathBuf, Vec<RunRow>) {
     let dir = std::env::temp_dir().join(format!("hapf-report-test-{name}-{}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
     let mut all = Vec::new();
     let mut results = Vec::new();
+    let hapf: Vec<Method> = Method::ALL
+        .into_iter()
+        .filter(|m| m.is_hapf() && !(layout.harmonic_per_cost && *m == Method::Harmonic))
+        .collect();
     for &seed in &SEEDS {
-        for grid in [11, 15] {
-            let rows: Vec<RunRow> = [Method::Harmonic, Method::Offline, Method::Online]
-                .into_iter()
-                .flat_map(|m| (0..4).map(move |s| row(m, grid, seed, s)))
+        for (k, &(grid, overlap, gamma)) in layout.configs.iter().enumerate() {
+            let config = config_name(grid, overlap, gamma);
+            let rows: Vec<RunRow> = hapf
+                .iter()
+                .flat_map(|&m| (0..4).map(move |s| row(m, grid, seed, s)))
+                .map(|mut r| {
+                    let scale = 1.0 + 0.01 * (k % 9) as f64 * f64::from(u8::from(gamma != 1.0 || overlap != 0.5));
+                    (r.config, r.overlap, r.gamma, r.cost) = (config.clone(), overlap, gamma, r.cost * scale);
+                    r.job = format!("{}k{k}", r.job);
+                    r
+                })
                 .collect();
-            results.push(result_for(rows, true, grid == 15 && seed == 2));
+            results.push(result_for(rows, true, grid == 15 && seed == 2 && k == 1));
         }
         results.push(result_for((0..4).map(|s| row(Method::RrtStar, 0, seed, s)).collect(), false, false));
+        if layout.harmonic_per_cost {
+            let rows = (0..4)
+                .map(|s| {
+                    let mut r = row(Method::Harmonic, 0, seed, s);
+                    (r.job, r.config) = (format!("harm{seed}"), "b1_r1_u1".into());
+                    (r.grid, r.overlap, r.gamma, r.samples, r.learning_rate) = (None, f64::NAN, f64::NAN, None, f64::NAN);
+                    r
+                })
+                .collect();
+            results.push(result_for(rows, false, false));
+        }
     }
     results.push(result_for((0..4).map(|s| row(Method::Optimal, 0, 0, s)).collect(), false, false));
     for r in &results {
-        write_side_files(&dir, r).unwrap();
+        if layout.side_files {
+            write_side_files(&dir, r).unwrap();
+        }
         all.extend(r.rows.iter().cloned());
     }
     let bytes = runs_csv_bytes(&all).unwrap();
@@ -286,7 +335,8 @@ fn table_after(report: &str, section: &str, config: &str) -> Vec<Vec<String>> {
 #[test]
 fn report_numbers_match_runs_csv() {
     let (dir, _) = make_dir("numbers", false);
-    write_reports(&dir).unwrap();
+    // g15 is every method's best; g11 is detailed because it is named.
+    write_reports_with(&dir, &[hapf_config(11)]).unwrap();
     let report = fs::read_to_string(dir.join("report.md")).unwrap();
     let runs = read_raw(&dir.join("runs.csv"));
     assert!(report.contains("ranked by `cost`"), "the ranking column is stated");
@@ -329,7 +379,7 @@ fn report_numbers_match_runs_csv() {
     assert_eq!(online[1], pairs_online_15.to_string());
     // Every synthetic HAPF cost exceeds RRT*'s: a significant loss, said plainly.
     assert!(report.contains("does not reproduce here"), "{report}");
-    assert!(report.contains("## Sweep") && report.contains("#### grid"));
+    assert!(report.contains("## Sweep summary") && report.contains("#### grid"));
     cleanup(&dir);
 }
 
@@ -347,7 +397,7 @@ fn in_legend(n: roxmltree::Node) -> bool {
 #[test]
 fn every_plot_is_valid_svg_and_paths_lie_inside_the_drawn_workspace() {
     let (dir, _) = make_dir("plots", false);
-    write_reports(&dir).unwrap();
+    write_reports_with(&dir, &[hapf_config(11)]).unwrap();
     let plots: Vec<PathBuf> = fs::read_dir(dir.join("plots")).unwrap().map(|e| e.unwrap().path()).collect();
     let names: Vec<String> = plots.iter().map(|p| p.file_name().unwrap().to_string_lossy().to_string()).collect();
     for want in [
@@ -457,5 +507,165 @@ fn a_failed_write_is_an_io_error_with_its_path_not_bad_input() {
     // A missing runs.csv is bad input.
     fs::remove_file(dir.join("runs.csv")).unwrap();
     assert_eq!(write_reports(&dir).unwrap_err().exit_code(), 2);
+    cleanup(&dir);
+}
+
+/// The 27 configurations of the researcher's sweep (issue 12): grid x overlap x γ.
+fn layout27(harmonic_per_cost: bool) -> Layout {
+    let mut configs = Vec::new();
+    for grid in [10, 15, 20] {
+        for overlap in [0.3, 0.5, 0.7] {
+            for gamma in [0.1, 1.0, 10.0] {
+                configs.push((grid, overlap, gamma));
+            }
+        }
+    }
+    Layout { configs, harmonic_per_cost, side_files: true }
+}
+
+/// The `| rank | configuration | median gap | ...` table under `#### method` of the sweep summary.
+fn ranking_table(report: &str, method: &str) -> Vec<Vec<String>> {
+    let sec = report.find("### Configurations ranked by optimality gap").expect("ranking section");
+    let at = sec + report[sec..].find(&format!("#### {method}\n")).expect("method heading");
+    report[at..]
+        .lines()
+        .skip_while(|l| !l.starts_with('|'))
+        .take_while(|l| l.starts_with('|'))
+        .skip(2)
+        .map(|l| l.trim_matches('|').split('|').map(|c| c.trim().to_string()).collect())
+        .collect()
+}
+
+#[test]
+fn a_multi_config_report_opens_with_the_ranking_by_gap_and_stays_small() {
+    let (dir, _) = make_dir_with("sweep27", false, &layout27(false));
+    write_reports(&dir).unwrap();
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.len() < 40_000, "report.md is {} bytes", report.len());
+    let first = report.lines().find(|l| l.starts_with("## ")).unwrap();
+    assert_eq!(first, "## Sweep summary", "the sweep summary comes first");
+    // The ranking is by the median over starts of summary.csv's gap, ascending.
+    let summary = read_raw(&dir.join("summary.csv"));
+    for method in ["harmonic", "offline", "online"] {
+        let t = ranking_table(&report, method);
+        assert_eq!(t.len(), 27, "{method}: every configuration ranked");
+        let mut prev = f64::NEG_INFINITY;
+        for line in &t {
+            let gaps: Vec<f64> = summary
+                .iter()
+                .filter(|s| s["config"] == line[1] && s["method"] == method)
+                .map(|s| num(&s["optimality_gap"]))
+                .filter(|g| g.is_finite())
+                .collect();
+            let want = med(gaps);
+            let shown: f64 = line[2].trim_end_matches('%').parse().unwrap();
+            assert!(shown_with_4_digits(shown, 100.0 * want), "{method} {}: {shown} vs {want}", line[1]);
+            assert!(want >= prev, "{method}: not ranked by gap");
+            prev = want;
+        }
+    }
+    // Only the best configuration of each method is detailed.
+    let detailed = report.matches("\n### g").count();
+    assert!(detailed <= 4 * 3, "{detailed} detailed configuration headings");
+    assert!(report.contains("Holm p"));
+    cleanup(&dir);
+}
+
+#[test]
+fn harmonic_as_one_job_per_cost_configuration_is_shown_beside_every_hapf_configuration() {
+    let (dir, _) = make_dir_with("harmonic-per-cost", false, &Layout { harmonic_per_cost: true, ..Layout::two_grids() });
+    write_reports_with(&dir, &[hapf_config(11)]).unwrap();
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    let runs = read_raw(&dir.join("runs.csv"));
+    for grid in [11, 15] {
+        let t = table_after(&report, "## Results in the layout of thesis Table 5.1", &hapf_config(grid));
+        let col = t[0].iter().position(|h| h == "cost harmonic").expect("harmonic column beside the HAPF configuration");
+        for line in &t[2..] {
+            let start = (line[0].parse::<usize>().unwrap() - 1).to_string();
+            let costs: Vec<f64> = runs
+                .iter()
+                .filter(|r| r["method"] == "harmonic" && r["start_index"] == start && ok_row(r))
+                .map(|r| num(&r["cost"]))
+                .collect();
+            assert!(shown_with_4_digits(line[col].parse().unwrap(), med(costs)), "{grid}: {line:?}");
+        }
+        // Paired against RRT* on the same start and seed: 4 starts x 3 seeds.
+        let stats = table_after(&report, "## Paired statistics against RRT*", &hapf_config(grid));
+        assert_eq!(stats.iter().find(|l| l[0] == "harmonic").expect("harmonic paired")[1], "12");
+    }
+    // Claims pair offline with harmonic by start and seed.
+    assert!(report.contains("offline has the lower `cost` in"), "{report}");
+    // In the summary, harmonic's tests are made once (its own configuration), not once per HAPF configuration.
+    let sec = &report[report.find("### Paired tests against RRT*, every configuration").unwrap()..];
+    let table: Vec<&str> = sec.lines().skip_while(|l| !l.starts_with('|')).take_while(|l| l.starts_with('|')).collect();
+    assert_eq!(table.iter().filter(|l| l.contains("| harmonic |")).count(), 1, "{table:?}");
+    cleanup(&dir);
+}
+
+/// The CSV in `<metadata class="values">` of a plot.
+fn plotted_values(svg: &str) -> Vec<BTreeMap<String, String>> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    let meta = doc.descendants().find(|n| n.has_tag_name("metadata") && n.attribute("class") == Some("values")).expect("values");
+    let text = meta.text().unwrap().trim();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines.map(|l| header.iter().map(|h| h.to_string()).zip(l.split(',').map(str::to_string)).collect()).collect()
+}
+
+#[test]
+fn sweep_plots_show_the_median_gap_of_summary_csv_per_axis_value() {
+    let (dir, _) = make_dir_with("sweep-plot", false, &layout27(false));
+    write_reports(&dir).unwrap();
+    let summary = read_raw(&dir.join("summary.csv"));
+    let runs = read_raw(&dir.join("runs.csv"));
+    let colors: BTreeMap<&str, String> = Method::ALL
+        .iter()
+        .map(|m| {
+            let c = hapf_coordinator::plots::method_color(*m);
+            (m.name(), format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2))
+        })
+        .collect();
+    for axis in ["grid", "overlap", "gamma"] {
+        let svg = fs::read_to_string(dir.join("plots").join(format!("sweep_{axis}.svg"))).unwrap();
+        let values = plotted_values(&svg);
+        assert!(!values.is_empty());
+        for v in &values {
+            let method = v["method"].as_str();
+            let at = num(&v["value"]);
+            // The configurations whose rows take this axis value (rrt_star: every start of its cost configuration).
+            let configs: std::collections::BTreeSet<String> = runs
+                .iter()
+                .filter(|r| r["config"] != "b1_r1_u1" && num(&r[axis]) == at)
+                .map(|r| r["config"].clone())
+                .collect();
+            let gaps: Vec<f64> = summary
+                .iter()
+                .filter(|s| s["method"] == method && (configs.contains(&s["config"]) || (method == "rrt_star" && s["config"] == "b1_r1_u1")))
+                .map(|s| num(&s["optimality_gap"]))
+                .filter(|g| g.is_finite())
+                .collect();
+            assert_eq!(num(&v["n"]) as usize, gaps.len(), "{axis} {method} {at}");
+            let want = med(gaps);
+            assert!((num(&v["median"]) - want).abs() <= 1e-12 * want.abs().max(1.0), "{axis} {method} {at}: {} vs {want}", v["median"]);
+            assert!(num(&v["lo"]) <= num(&v["median"]) && num(&v["median"]) <= num(&v["hi"]));
+        }
+        // One marker per plotted value, higher gaps drawn higher (smaller y).
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        for (method, color) in &colors {
+            let mut mine: Vec<f64> = values.iter().filter(|v| v["method"] == *method).map(|v| num(&v["median"])).collect();
+            let ys: Vec<f64> = doc
+                .descendants()
+                .filter(|n| n.has_tag_name("circle") && !in_legend(*n) && n.attribute("fill") == Some(color.as_str()))
+                .map(|n| num(n.attribute("cy").unwrap()))
+                .collect();
+            assert_eq!(ys.len(), mine.len(), "{axis} {method}: markers");
+            let mut order: Vec<usize> = (0..mine.len()).collect();
+            order.sort_by(|&a, &b| mine[a].total_cmp(&mine[b]));
+            for w in order.windows(2) {
+                assert!(ys[w[0]] >= ys[w[1]], "{axis} {method}: marker heights do not follow the gaps");
+            }
+            mine.clear();
+        }
+    }
     cleanup(&dir);
 }

@@ -40,6 +40,9 @@ enum Command {
         /// Run only shard I of N (0-based), chosen by the stable job id; merge the shards later.
         #[arg(long, value_name = "I/N")]
         shard: Option<String>,
+        /// Also detail this configuration in report.md (repeatable); the best of each method always is.
+        #[arg(long, value_name = "CONFIG")]
+        detail: Vec<String>,
     },
     /// Run a sweep in this one process (no IPC): for debugging and for comparing against `run`.
     Plan {
@@ -48,6 +51,9 @@ enum Command {
         /// Output folder [default: results/<sweep name>-plan].
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also detail this configuration in report.md (repeatable); the best of each method always is.
+        #[arg(long, value_name = "CONFIG")]
+        detail: Vec<String>,
     },
     /// Merge the output folders of shards into one folder and one report.
     Merge {
@@ -57,6 +63,9 @@ enum Command {
         /// The merged output folder.
         #[arg(long)]
         out: PathBuf,
+        /// Also detail this configuration in report.md (repeatable); the best of each method always is.
+        #[arg(long, value_name = "CONFIG")]
+        detail: Vec<String>,
     },
     /// Evaluate the harmonic map at points: reads x,y rows, writes x,y,inside,qx,qy,j11,j12,j21,j22.
     Probe {
@@ -93,12 +102,12 @@ pub fn main() -> i32 {
         }
     };
     match cli.command {
-        Command::Plan { sweep, out } => {
+        Command::Plan { sweep, out, detail } => {
             let out = match out.map_or_else(|| default_out(&sweep, "-plan"), Ok) {
                 Ok(o) => o,
                 Err(e) => return input_error(&e),
             };
-            match crate::plan::plan(&sweep, &out) {
+            match crate::plan::plan(&sweep, &out, &detail) {
                 Ok(_) => 0,
                 Err(crate::plan::PlanError::Input(e)) => input_error(&e),
                 Err(crate::plan::PlanError::Io(m)) => {
@@ -107,7 +116,7 @@ pub fn main() -> i32 {
                 }
             }
         }
-        Command::Run { sweep, out, workers, resume, shard } => {
+        Command::Run { sweep, out, workers, resume, shard, detail } => {
             let out = match out.map_or_else(|| default_out(&sweep, ""), Ok) {
                 Ok(o) => o,
                 Err(e) => return input_error(&e),
@@ -123,6 +132,7 @@ pub fn main() -> i32 {
             opts.workers = workers;
             opts.resume = resume;
             opts.shard = shard;
+            opts.detail = detail;
             match crate::service::run(&opts) {
                 Ok(_) => 0,
                 Err(e) => {
@@ -131,7 +141,7 @@ pub fn main() -> i32 {
                 }
             }
         }
-        Command::Merge { dirs, out } => match crate::shard::merge(&dirs, &out) {
+        Command::Merge { dirs, out, detail } => match crate::shard::merge(&dirs, &out, &detail) {
             Ok(_) => 0,
             Err(e) => {
                 eprintln!("error: {e}");

@@ -35,7 +35,8 @@ pub fn load_with_texts(path: &Path) -> Result<(Sweep, String, String), InputErro
 }
 
 /// Runs a sweep in-process into `out`. Returns the number of rows written.
-pub fn plan(sweep_path: &Path, out: &Path) -> Result<usize, PlanError> {
+/// `detail`: configurations to detail in report.md (`--detail`).
+pub fn plan(sweep_path: &Path, out: &Path, detail: &[String]) -> Result<usize, PlanError> {
     let (sweep, sweep_text, ws_text) = load_with_texts(sweep_path)?;
     prepare_out_dir(out, false)?;
     let io = |e: std::io::Error| PlanError::Io(format!("{}: {e}", out.display()));
@@ -60,7 +61,7 @@ pub fn plan(sweep_path: &Path, out: &Path) -> Result<usize, PlanError> {
         rows.extend(r.rows.iter().cloned());
     }
     write_runs_sorted(&out.join("runs.csv"), &rows).map_err(io)?;
-    crate::report::write_reports(out)?;
+    crate::report::write_reports_with(out, detail)?;
     let failed = rows.iter().filter(|r| r.status != hapf_proto::job::Status::Ok).count();
     eprintln!(
         "hapf plan: {} jobs, {} rows ({} not ok) in {:.1} s -> {}",

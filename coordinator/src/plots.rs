@@ -10,8 +10,9 @@
 //! - `rrt_tree_<config>_<start>.svg`: the RRT* tree and its path (Fig. 5.3);
 //! - `anytime_<config>_<start>.svg`: RRT*'s best cost against wall time, and
 //!   each HAPF method's (plan_s, cost) as a marked point;
-//! - `sweep_<axis>.svg`: median cost with a 95% bootstrap CI of the median
-//!   against each swept axis, per method (only for axes with > 1 value);
+//! - `sweep_<axis>.svg`: the optimality gap (median, 95% bootstrap CI over
+//!   starts and configurations) against each swept axis, per method (only
+//!   for axes with > 1 value);
 //! - `map_<workspace>.svg`: the workspace and its image under the harmonic
 //!   map q in the unit disk, with a grid pushed through q, built with the
 //!   sweep's `[map] boundary_panels` (from DIR/sweep.toml).
@@ -91,7 +92,7 @@ pub fn write_plots(ctx: &Ctx, ws: Option<&Workspace>, figures: &[String]) -> Vec
         }
     }
     for axis in crate::axes::swept_axes(ctx.rows) {
-        save(format!("sweep_{}.svg", axis.name), sweep::plot(ctx.rows, &axis));
+        save(format!("sweep_{}.svg", axis.name), sweep::plot(ctx, &axis));
     }
     if let Some(ws) = ws {
         save(format!("map_{}.svg", ws.name), map::plot(ws, ctx.settings.boundary_panels));

@@ -16,6 +16,7 @@
 //! its own, because the thesis compared it against RRT*'s quadratic cost.
 
 mod claims;
+mod overview;
 mod paired;
 mod training;
 
@@ -24,7 +25,8 @@ use crate::ctx::Ctx;
 use crate::format::point;
 use crate::output::{read_runs, write_atomic};
 use crate::summary::{summarize, summary_csv_bytes, SummaryRow};
-use hapf_proto::job::Method;
+use crate::axes::{cost_key, is_configured};
+use hapf_proto::job::{Method, RunRow};
 use hapf_proto::workspace::Workspace;
 use hapf_proto::InputError;
 use std::fmt::Write as _;
@@ -77,11 +79,17 @@ impl ReportError {
     }
 }
 
-/// Reads DIR/runs.csv and its side files and (re)writes DIR/summary.csv,
-/// DIR/report.md and DIR/plots/*.svg. A missing or unreadable runs.csv is
-/// an input error; a failed write an I/O error; a missing side file only
-/// leaves its plot or figure out (the report says so).
+/// [`write_reports_with`] with no `--detail` configurations.
 pub fn write_reports(dir: &Path) -> Result<(), ReportError> {
+    write_reports_with(dir, &[])
+}
+
+/// Reads DIR/runs.csv and its side files and (re)writes DIR/summary.csv,
+/// DIR/report.md and DIR/plots/*.svg. `detail` names configurations to
+/// detail besides the best of each method (`--detail CONFIG`). A missing or
+/// unreadable runs.csv is an input error; a failed write an I/O error; a
+/// missing side file only leaves its plot or figure out (the report says so).
+pub fn write_reports_with(dir: &Path, detail: &[String]) -> Result<(), ReportError> {
     let runs = dir.join("runs.csv");
     let mut rows = read_runs(&runs, true)?;
     // runs.csv is sorted when hapf writes it; sort anyway, so that nothing
@@ -97,8 +105,9 @@ pub fn write_reports(dir: &Path) -> Result<(), ReportError> {
     write_atomic(&sum_path, &bytes).map_err(io(&sum_path))?;
     let ws = load_workspace(dir);
     let ctx = Ctx::new(dir, &rows, &summary);
-    let plots = crate::plots::write_plots(&ctx, ws.as_ref(), &ctx.table_configs());
-    let text = render(&ctx, &plots);
+    let (detail, unknown) = overview::detail_configs(&ctx, detail);
+    let plots = crate::plots::write_plots(&ctx, ws.as_ref(), &detail);
+    let text = render(&ctx, &plots, &detail, &unknown);
     let rep = dir.join("report.md");
     write_atomic(&rep, text.as_bytes()).map_err(io(&rep))
 }
@@ -260,11 +269,23 @@ fn header(out: &mut String, ctx: &Ctx) {
     );
 }
 
-/// The whole report text.
-fn render(ctx: &Ctx, plots: &[crate::plots::PlotOutcome]) -> String {
-    let dir = ctx.dir;
+/// The whole report text: the header, the sweep summary (more than one
+/// configuration), then the detailed sections for the `detail`
+/// configurations only (with their partners' rows), then the plot list.
+fn render(full: &Ctx, plots: &[crate::plots::PlotOutcome], detail: &[String], unknown: &[String]) -> String {
     let mut out = String::new();
-    header(&mut out, ctx);
+    header(&mut out, full);
+    let multi = full.table_configs().len() > 1;
+    if multi {
+        overview::section(&mut out, full, detail, unknown);
+    }
+    let (rows, summary) = detail_subset(full, detail);
+    let ctx = &Ctx::new(full.dir, &rows, &summary);
+    let dir = ctx.dir;
+    if multi {
+        let _ = writeln!(out, "# Detailed results: {}
+", detail.join(", "));
+    }
     out.push_str("## Results in the layout of thesis Table 5.1 (ranked by `cost`)\n\n");
     for config in ctx.table_configs() {
         let _ = writeln!(out, "### {config}\n");
@@ -285,9 +306,23 @@ fn render(ctx: &Ctx, plots: &[crate::plots::PlotOutcome]) -> String {
     gap_tables(&mut out, ctx);
     paired::section(&mut out, dir, ctx);
     claims::section(&mut out, dir, ctx);
-    claims::sweeps(&mut out, ctx);
     plots_section(&mut out, plots);
     out
+}
+
+/// The rows and summary lines of the `detail` configurations and of the
+/// partner rows on their cost parameters.
+fn detail_subset(ctx: &Ctx, detail: &[String]) -> (Vec<RunRow>, Vec<SummaryRow>) {
+    let costs: Vec<_> = ctx.rows.iter().filter(|r| detail.contains(&r.config)).map(cost_key).collect();
+    let rows: Vec<RunRow> = ctx
+        .rows
+        .iter()
+        .filter(|r| detail.contains(&r.config) || (!is_configured(r) && costs.contains(&cost_key(r))))
+        .cloned()
+        .collect();
+    let configs: std::collections::BTreeSet<&str> = rows.iter().map(|r| r.config.as_str()).collect();
+    let summary = ctx.summary.iter().filter(|s| configs.contains(s.config.as_str())).cloned().collect();
+    (rows, summary)
 }
 
 fn plots_section(out: &mut String, plots: &[crate::plots::PlotOutcome]) {

@@ -56,11 +56,13 @@ pub struct RunOptions {
     pub shard: Option<(u32, u32)>,
     /// Show a progress bar (TTY) or periodic log lines; false is quiet.
     pub progress: bool,
+    /// Configurations to detail in report.md (`--detail`).
+    pub detail: Vec<String>,
 }
 
 impl RunOptions {
     pub fn new(sweep_path: impl Into<PathBuf>, out: impl Into<PathBuf>) -> RunOptions {
-        RunOptions { sweep_path: sweep_path.into(), out: out.into(), workers: None, resume: false, shard: None, progress: true }
+        RunOptions { sweep_path: sweep_path.into(), out: out.into(), workers: None, resume: false, shard: None, progress: true, detail: Vec::new() }
     }
 }
 
@@ -263,7 +265,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
             Status::Timeout => summary.rows_timeout += 1,
         }
     }
-    crate::report::write_reports(&out).map_err(|e| RunError::Runtime(format!("writing the reports: {e}")))?;
+    crate::report::write_reports_with(&out, &opts.detail).map_err(|e| RunError::Runtime(format!("writing the reports: {e}")))?;
     summary.elapsed = t0.elapsed();
     summary.cpu = own_cpu_time().unwrap_or_default();
     if opts.progress {

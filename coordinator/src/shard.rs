@@ -150,7 +150,7 @@ fn checked_shards(dirs: &[PathBuf]) -> Result<Vec<RunRow>, InputError> {
 }
 
 /// Merges shard folders into `out` (see the module doc).
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, crate::report::ReportError> {
+pub fn merge(dirs: &[PathBuf], out: &Path, detail: &[String]) -> Result<MergeSummary, crate::report::ReportError> {
     let rows = checked_shards(dirs)?;
     prepare_out_dir(out, false)?;
     let io = |p: &Path, error: io::Error| crate::report::ReportError::Io { path: p.to_path_buf(), error };
@@ -167,7 +167,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, crate::report
         }
     }
     write_runs_sorted(&out.join("runs.csv"), &rows).map_err(|e| io(&out.join("runs.csv"), e))?;
-    crate::report::write_reports(out)?;
+    crate::report::write_reports_with(out, detail)?;
     let jobs = rows.iter().map(|r| r.job.as_str()).collect::<BTreeSet<_>>().len();
     eprintln!("hapf merge: {} shards, {jobs} jobs, {} rows -> {}", dirs.len(), rows.len(), out.display());
     Ok(MergeSummary { shards: dirs.len(), jobs, rows: rows.len(), out: out.to_path_buf() })

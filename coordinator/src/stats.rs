@@ -153,6 +153,25 @@ fn normal_p(n: usize, ties: &[usize], w_plus: f64) -> f64 {
     }
 }
 
+/// Holm's step-down correction (Holm 1979) of a family of p-values, in the
+/// input's order: with the m finite p-values sorted ascending,
+/// p̃_(i) = max_{j ≤ i} min(1, (m - j + 1) p_(j)). It controls the
+/// family-wise error rate at α without assuming independence, and is never
+/// less powerful than Bonferroni (p̃ ≤ m p). NaN p-values (tests that could
+/// not be made) are not in the family and stay NaN.
+pub fn holm(p: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..p.len()).filter(|&i| p[i].is_finite()).collect();
+    order.sort_by(|&a, &b| p[a].total_cmp(&p[b]).then(a.cmp(&b)));
+    let m = order.len();
+    let mut out = vec![f64::NAN; p.len()];
+    let mut running = 0.0f64;
+    for (j, &i) in order.iter().enumerate() {
+        running = running.max(((m - j) as f64 * p[i]).min(1.0));
+        out[i] = running;
+    }
+    out
+}
+
 /// The arithmetic mean; NaN for no values.
 pub fn mean(v: &[f64]) -> f64 {
     if v.is_empty() {
@@ -341,5 +360,20 @@ mod tests {
         assert_eq!(quantile(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.25), 2.0);
         let ranks = average_ranks(&[10.0, 20.0, 20.0, 5.0]);
         assert_eq!(ranks, (vec![2.0, 3.5, 3.5, 1.0], vec![1, 1, 2]));
+    }
+
+    #[test]
+    fn holm_matches_the_step_down_closed_form_and_skips_nan() {
+        // m = 4 finite: sorted 0.01, 0.02, 0.03, 0.5 -> 0.04, 0.06, 0.06 (monotone), 0.5.
+        let adj = holm(&[0.03, 0.5, 0.01, f64::NAN, 0.02]);
+        let want = [0.06, 0.5, 0.04, f64::NAN, 0.06];
+        for (a, w) in adj.iter().zip(want) {
+            assert!((a.is_nan() && w.is_nan()) || (a - w).abs() < 1e-15, "{adj:?}");
+        }
+        // Capped at 1, and never below the raw p.
+        let big = holm(&[0.4, 0.6]);
+        assert_eq!(big, vec![0.8, 0.8]);
+        assert_eq!(holm(&[0.9, 0.6]), vec![1.0, 1.0]);
+        assert!(holm(&[]).is_empty());
     }
 }

@@ -1,50 +1,95 @@
-//! `sweep_<axis>.svg`: a swept axis against the methods' outcome.
+//! `sweep_<axis>.svg`: the optimality gap against one swept axis, one line
+//! per method: at each axis value, the median and a 95% percentile-bootstrap
+//! CI of the median (2000 resamples) of the start gaps (summary.csv's
+//! `optimality_gap` = median cost over seeds / T(start) - 1) of every
+//! configuration with that value, so across starts and the other axes. Gaps,
+//! not costs: costs differ several-fold between starts (16 to 96 on the
+//! thesis scenario), so pooled costs mostly show which starts were drawn.
+//!
+//! The plotted numbers are also written into the SVG as
+//! `<metadata class="values">` (CSV: method,value,median,lo,hi,n), so a test
+//! can check them against summary.csv.
 
 use super::svg::*;
-use plotters::prelude::*;
 use crate::axes::{axis_value, SweptAxis};
+use crate::ctx::Ctx;
 use crate::format::axis_label;
 use crate::stats::{bootstrap_ci, median};
-use crate::summary::succeeded;
-use hapf_proto::job::{Method, RunRow};
+use hapf_proto::job::Method;
+use plotters::prelude::*;
+use std::fmt::Write as _;
 
-/// Median cost and a 95% bootstrap CI of the median against one swept axis.
-pub(crate) fn plot(rows: &[RunRow], axis: &SweptAxis) -> Result<String, String> {
-    let mut methods: Vec<Method> = rows.iter().filter(|r| axis_value(axis.name, r).is_finite()).map(|r| r.method).collect();
-    methods.sort();
-    methods.dedup();
+/// The start gaps of `m` at each value of `axis`: the summary lines of `m`
+/// shown beside each configuration whose rows take that value (each line
+/// once, however many configurations it is shown beside).
+pub(crate) fn gaps(ctx: &Ctx, axis: &SweptAxis, m: Method) -> Vec<Vec<f64>> {
+    let configs = ctx.table_configs();
+    axis.values
+        .iter()
+        .map(|v| {
+            let mut seen = std::collections::BTreeSet::new();
+            let mut g = Vec::new();
+            for c in &configs {
+                let has = ctx.own_methods(c).iter().any(|o| ctx.config_row(c, *o).is_some_and(|r| axis_value(axis.name, r) == *v));
+                if !has {
+                    continue;
+                }
+                let (_, lines) = ctx.table(c);
+                for (start, _) in lines {
+                    if let Some(l) = ctx.line(c, start, m).filter(|l| l.optimality_gap.is_finite()) {
+                        if seen.insert((l.config.as_str(), l.start_index)) {
+                            g.push(l.optimality_gap);
+                        }
+                    }
+                }
+            }
+            g.sort_by(f64::total_cmp);
+            g
+        })
+        .collect()
+}
+
+/// The gap against one swept axis (see the module doc).
+pub(crate) fn plot(ctx: &Ctx, axis: &SweptAxis) -> Result<String, String> {
+    // `optimal` is the yardstick the gap is measured against.
+    let methods: Vec<Method> = Method::ALL.into_iter().filter(|m| *m != Method::Optimal).collect();
     let mut series: Vec<(Method, Vec<(f64, f64, f64, f64)>)> = Vec::new();
-    for (k, m) in methods.iter().enumerate() {
-        let off = (k as f64 - (methods.len() as f64 - 1.0) / 2.0) * 0.06;
-        let pts = axis
-            .values
-            .iter()
-            .enumerate()
-            .filter_map(|(i, v)| {
-                let mut c: Vec<f64> = rows
-                    .iter()
-                    .filter(|r| r.method == *m && succeeded(r) && axis_value(axis.name, r) == *v)
-                    .map(|r| r.cost)
-                    .collect();
-                c.sort_by(f64::total_cmp);
-                let (lo, hi) = bootstrap_ci(&c, median, 2000, 0.05, 0x5eed ^ i as u64);
-                let med = median(&c);
-                med.is_finite().then_some((i as f64 + off, med, lo, hi))
-            })
-            .collect();
-        series.push((*m, pts));
+    let mut meta = String::from("method,value,median,lo,hi,n\n");
+    for m in methods {
+        let per_value = gaps(ctx, axis, m);
+        if per_value.iter().all(|g| g.is_empty()) {
+            continue;
+        }
+        series.push((m, Vec::new()));
+        for (i, g) in per_value.iter().enumerate() {
+            let (lo, hi) = bootstrap_ci(g, median, 2000, 0.05, 0x5eed ^ i as u64);
+            let med = median(g);
+            if med.is_finite() {
+                let _ = writeln!(meta, "{},{},{med},{lo},{hi},{}", m.name(), axis.values[i], g.len());
+                if let Some(s) = series.last_mut() {
+                    s.1.push((i as f64, 100.0 * med, 100.0 * lo, 100.0 * hi));
+                }
+            }
+        }
+    }
+    let k = series.len() as f64;
+    for (j, s) in series.iter_mut().enumerate() {
+        let off = (j as f64 - (k - 1.0) / 2.0) * 0.06;
+        for p in &mut s.1 {
+            p.0 += off;
+        }
     }
     let all = series.iter().flat_map(|s| s.1.iter()).flat_map(|p| [p.2, p.3]);
     let (c0, c1) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), c| (l.min(c), h.max(c)));
     if !c0.is_finite() {
-        return Err("no succeeding rows on this axis".into());
+        return Err("no finite optimality gap on this axis (did `optimal` run?)".into());
     }
     let pad = 0.08 * (c1 - c0).max(1e-9 * c1.abs().max(1.0));
     let (w, h) = (820u32, 460u32);
     let n = axis.values.len();
     let values = axis.values.clone();
     render((w, h), |root| {
-        let title = format!("Cost against {} (median, 95% bootstrap CI of the median)", axis.name);
+        let title = format!("Optimality gap against {} (median over starts and configurations, 95% bootstrap CI)", axis.name);
         let left = titled_area(root, &title, 34, 160, 12)?;
         let mut chart = ChartBuilder::on(&left)
             .margin(12)
@@ -65,7 +110,7 @@ pub(crate) fn plot(rows: &[RunRow], axis: &SweptAxis) -> Result<String, String> 
             .x_labels(n.max(2) * 2 + 1)
             .x_label_formatter(&fmt)
             .x_desc(axis.name)
-            .y_desc("cost J_path")
+            .y_desc("gap = cost / T(start) - 1 [%]")
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
             .light_line_style(RGBColor(235, 235, 235))
@@ -81,6 +126,6 @@ pub(crate) fn plot(rows: &[RunRow], axis: &SweptAxis) -> Result<String, String> 
         }
         let entries: Vec<(Swatch, String)> =
             series.iter().map(|(m, _)| (Swatch::Line { color: method_color(*m), dash: None, width: 2 }, m.name().to_string())).collect();
-        Ok(legend_svg((w - 152, 46), "Method", &entries))
+        Ok(format!("<metadata class=\"values\">\n{meta}</metadata>\n{}", legend_svg((w - 152, 46), "Method", &entries)))
     })
 }

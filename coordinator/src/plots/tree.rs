@@ -1,10 +1,19 @@
 //! `rrt_tree_<config>_<start>.svg`: the RRT* tree and its path from one start (thesis Fig. 5.3).
+//!
+//! A 20000-iteration tree has ~17000 edges; one SVG element per edge made
+//! the figure 1.7 MB. The tree is drawn as one `<path class="tree">`: edge
+//! ends rounded to whole pixels (the SVG backend rounds everything else to
+//! pixels too), edges shorter than a pixel and duplicate edges dropped,
+//! edges chained end to start so that a chain costs one relative `l dx dy`
+//! per edge, and a straight run of collinear steps merged into one. What a
+//! reader can see is unchanged; the best path is drawn on top as before.
 
 use super::svg::*;
 use plotters::prelude::*;
 use crate::output::read_anytime;
 use hapf_proto::job::{Method, RunRow};
 use hapf_proto::workspace::Workspace;
+use std::fmt::Write as _;
 use std::path::Path;
 
 /// The RRT* tree and its path from one start (Fig. 5.3).
@@ -13,11 +22,17 @@ pub(crate) fn plot(dir: &Path, ws: &Workspace, rrt: &RunRow) -> Option<Result<St
     let path = read_points(dir, rrt);
     let (layout, x, y) = equal_aspect(ws.bbox(), 170);
     let title = format!("RRT* tree, {}, start {} (seed {})", rrt.config, rrt.start_index + 1, rrt.seed);
-    Some(render(layout.size(), |root| {
+    let (x0, y0) = (x.start, y.start);
+    let mut tree_d = String::new();
+    let svg = render(layout.size(), |root| {
         let mut chart = workspace_chart(root, &layout, x, y, &title, METRES)?;
         draw_workspace(&mut chart, ws, Some((rrt.goal_x, rrt.goal_y)))?;
-        let edge = RGBColor(120, 140, 200).stroke_width(1);
-        chart.draw_series(a.tree.iter().map(|[p, q]| PathElement::new(vec![(p[0], p[1]), (q[0], q[1])], edge))).map_err(err)?;
+        let px: Vec<[(i32, i32); 2]> =
+            a.tree.iter().map(|[p, q]| [chart.backend_coord(&(p[0], p[1])), chart.backend_coord(&(q[0], q[1]))]).collect();
+        tree_d = tree_path_data(&px);
+        // A placeholder where the tree goes, so it lies under the path (replaced below).
+        let at = (x0, y0);
+        chart.draw_series(std::iter::once(Text::new(MARK, at, ("sans-serif", 1)))).map_err(err)?;
         if let Some(p) = &path {
             draw_path(&mut chart, Method::RrtStar, p)?;
         }
@@ -28,5 +43,126 @@ pub(crate) fn plot(dir: &Path, ws: &Workspace, rrt: &RunRow) -> Option<Result<St
             (Swatch::Marker { color: (0, 0, 0) }, "start".into()),
         ];
         Ok(legend_svg(layout.legend_origin(), "RRT*", &entries))
+    });
+    Some(svg.and_then(|s| {
+        let (a, b) = marker_span(&s).ok_or("the tree placeholder was not drawn")?;
+        let tree = format!("<path class=\"tree\" fill=\"none\" stroke=\"{}\" stroke-width=\"1\" d=\"{tree_d}\"/>", hex(TREE));
+        Ok(format!("{}{tree}{}", &s[..a], &s[b..]))
     }))
+}
+
+const MARK: &str = "hapf-tree-placeholder";
+const TREE: (u8, u8, u8) = (120, 140, 200);
+
+/// The byte span of the `<text>` element holding [`MARK`].
+fn marker_span(s: &str) -> Option<(usize, usize)> {
+    let m = s.find(MARK)?;
+    let a = s[..m].rfind("<text")?;
+    let b = m + s[m..].find("</text>")? + "</text>".len();
+    Some((a, b))
+}
+
+/// SVG path data for edges in pixels: sub-pixel and duplicate edges
+/// dropped, edges chained (`M` at a chain's start, then relative `l`), and
+/// collinear steps in one direction merged.
+pub(crate) fn tree_path_data(edges: &[[(i32, i32); 2]]) -> String {
+    use std::collections::{BTreeMap, BTreeSet};
+    let mut seen = BTreeSet::new();
+    let mut kept: Vec<[(i32, i32); 2]> = Vec::new();
+    for &[p, q] in edges {
+        let key = if p <= q { (p, q) } else { (q, p) };
+        if p != q && seen.insert(key) {
+            kept.push([p, q]);
+        }
+    }
+    // Outgoing edges of each pixel, in input order.
+    let mut out: BTreeMap<(i32, i32), Vec<usize>> = BTreeMap::new();
+    for (i, e) in kept.iter().enumerate() {
+        out.entry(e[0]).or_default().push(i);
+    }
+    let mut used = vec![false; kept.len()];
+    let mut d = String::new();
+    for start in 0..kept.len() {
+        if used[start] {
+            continue;
+        }
+        let mut at = kept[start][0];
+        let _ = write!(d, "M{} {}", at.0, at.1);
+        let mut next = Some(start);
+        let mut pending: Option<(i32, i32)> = None;
+        while let Some(i) = next {
+            used[i] = true;
+            let to = kept[i][1];
+            let step = (to.0 - at.0, to.1 - at.1);
+            pending = match pending {
+                // Same direction as the pending run: extend it.
+                Some(p) if p.0 * step.1 == p.1 * step.0 && p.0 * step.0 + p.1 * step.1 > 0 => Some((p.0 + step.0, p.1 + step.1)),
+                Some(p) => {
+                    let _ = write!(d, "l{} {}", p.0, p.1);
+                    Some(step)
+                }
+                None => Some(step),
+            };
+            at = to;
+            next = out.get(&at).and_then(|v| v.iter().copied().find(|j| !used[*j]));
+        }
+        if let Some(p) = pending {
+            let _ = write!(d, "l{} {}", p.0, p.1);
+        }
+    }
+    d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The segments a path's data draws, by replaying it.
+    fn segments(d: &str) -> Vec<((i32, i32), (i32, i32))> {
+        let mut segs = Vec::new();
+        let mut at = (0, 0);
+        for cmd in d.replace('M', "|M").replace('l', "|l").split('|') {
+            let Some(op) = cmd.chars().next() else { continue };
+            let nums: Vec<i32> = cmd[1..].split(' ').filter(|t| !t.is_empty()).map(|t| t.parse().unwrap()).collect();
+            match op {
+                'M' => at = (nums[0], nums[1]),
+                _ => {
+                    let to = (at.0 + nums[0], at.1 + nums[1]);
+                    segs.push((at, to));
+                    at = to;
+                }
+            }
+        }
+        segs
+    }
+
+    /// Whether pixel point `c` lies on segment a-b.
+    fn on(c: (i32, i32), a: (i32, i32), b: (i32, i32)) -> bool {
+        let cross = (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0);
+        cross == 0 && c.0 >= a.0.min(b.0) && c.0 <= a.0.max(b.0) && c.1 >= a.1.min(b.1) && c.1 <= a.1.max(b.1)
+    }
+
+    #[test]
+    fn every_visible_edge_is_drawn_and_nothing_else() {
+        // A chain with a collinear run, a branch, a duplicate, a reversed duplicate and a sub-pixel edge.
+        let e = [
+            [(0, 0), (2, 0)],
+            [(2, 0), (4, 0)],
+            [(4, 0), (4, 3)],
+            [(2, 0), (2, 5)],
+            [(2, 0), (4, 0)],
+            [(4, 0), (2, 0)],
+            [(7, 7), (7, 7)],
+        ];
+        let d = tree_path_data(&e);
+        let segs = segments(&d);
+        // Every edge longer than a pixel is covered by a drawn segment...
+        for [p, q] in e.iter().filter(|[p, q]| p != q) {
+            assert!(segs.iter().any(|(a, b)| on(*p, *a, *b) && on(*q, *a, *b)), "{p:?}-{q:?} not drawn by {d}");
+        }
+        // ...every drawn segment lies on edges, and the collinear run is one segment.
+        assert_eq!(segs.len(), 3, "{d}");
+        assert!(segs.iter().all(|(a, b)| e.iter().any(|[p, q]| on(*a, *p, *q)) && e.iter().any(|[p, q]| on(*b, *p, *q))));
+        assert!(d.starts_with("M0 0l4 0"), "{d}");
+    }
 }

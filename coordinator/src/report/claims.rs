@@ -1,10 +1,8 @@
 //! "Claims vs measured": what the thesis claims, and what these rows show
 //! (DESIGN.md section 11: measured and reported, never asserted). Also the
-//! failures, the unreached starts, and the sweep sensitivity.
+//! failures and the unreached starts.
 
-use super::{pct, sig4, Ctx};
-use crate::axes::{axis_value, swept_axes};
-use crate::format::axis_label;
+use super::{sig4, Ctx};
 use crate::output::{read_training, training_path};
 use crate::stats::median;
 use crate::summary::succeeded;
@@ -173,73 +171,5 @@ pub(crate) fn section(out: &mut String, dir: &Path, ctx: &Ctx) {
         out.push_str("None: every row with status ok reached the goal.\n\n");
     } else {
         rows_table(out, &unreached, true);
-    }
-}
-
-/// Best configuration per start, and the sensitivity of cost to each axis.
-pub(crate) fn sweeps(out: &mut String, ctx: &Ctx) {
-    let axes = swept_axes(ctx.rows);
-    if axes.is_empty() {
-        return;
-    }
-    out.push_str("## Sweep\n\n### Best configuration per start (lowest median cost)\n\n| # | best HAPF config | method | median cost | RRT* median cost |\n|:---:|:---|:---|---:|---:|\n");
-    let mut starts: Vec<usize> = ctx.summary.iter().map(|s| s.start_index).collect();
-    starts.sort();
-    starts.dedup();
-    for s in starts {
-        let best = ctx
-            .summary
-            .iter()
-            .filter(|l| l.start_index == s && !l.method.info().baseline && ctx.hapf_configs.contains(&l.config) && l.cost_median.is_finite())
-            .min_by(|a, b| a.cost_median.total_cmp(&b.cost_median));
-        let rrt: Vec<f64> = ctx
-            .summary
-            .iter()
-            .filter(|l| l.start_index == s && l.method == Method::RrtStar && l.cost_median.is_finite())
-            .map(|l| l.cost_median)
-            .collect();
-        let rrt_best = rrt.iter().copied().fold(f64::NAN, f64::min);
-        if let Some(b) = best {
-            let _ = writeln!(out, "| {} | {} | {} | {} | {} |", s + 1, b.config, b.method.name(), sig4(b.cost_median), sig4(rrt_best));
-        }
-    }
-    out.push_str(
-        "\n### Sensitivity of cost to each swept axis\n\nMedian `cost` over every succeeding row (all starts, seeds and \
-         other axes) at each value; spread = (largest - smallest median) / smallest.\n\n",
-    );
-    let methods: Vec<Method> = Method::ALL.into_iter().filter(|m| ctx.rows.iter().any(|r| r.method == *m)).collect();
-    for a in axes {
-        let _ = writeln!(out, "#### {}\n", a.name);
-        let used: Vec<Method> =
-            methods.iter().copied().filter(|m| ctx.rows.iter().any(|r| r.method == *m && axis_value(a.name, r).is_finite())).collect();
-        let mut head = format!("| {} |", a.name);
-        for m in &used {
-            let _ = write!(head, " {} |", m.name());
-        }
-        let _ = writeln!(out, "{head}\n|---:|{}", "---:|".repeat(used.len()));
-        let mut per_method: Vec<Vec<f64>> = vec![Vec::new(); used.len()];
-        for v in &a.values {
-            let mut line = format!("| {} |", axis_label(*v));
-            for (k, m) in used.iter().enumerate() {
-                let c: Vec<f64> = ctx
-                    .rows
-                    .iter()
-                    .filter(|r| r.method == *m && succeeded(r) && axis_value(a.name, r) == *v)
-                    .map(|r| r.cost)
-                    .collect();
-                let med = median(&c);
-                if med.is_finite() {
-                    per_method[k].push(med);
-                }
-                let _ = write!(line, " {} |", sig4(med));
-            }
-            let _ = writeln!(out, "{line}");
-        }
-        let mut line = String::from("| spread |");
-        for meds in &per_method {
-            let (lo, hi) = meds.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
-            let _ = write!(line, " {} |", if meds.len() > 1 { pct(hi / lo - 1.0) } else { "—".into() });
-        }
-        let _ = writeln!(out, "{line}\n");
     }
 }

@@ -1,0 +1,246 @@
+//! The sweep summary that opens report.md when a sweep has more than one
+//! configuration: which configuration is best for each method, by how much,
+//! and which axes matter; then the paired tests against RRT* of every
+//! configuration with Holm-corrected p-values. The detailed sections follow
+//! only for the configurations [`detail_configs`] picks.
+//!
+//! - Gap of a start: median cost over seeds / T(start) - 1 (summary.csv's
+//!   `optimality_gap`; ARCHITECTURE.md, "The optimality gap"). A
+//!   configuration's score is the median gap over its starts; its worst gap
+//!   is the largest, ∞ when some start was never reached.
+//! - Main effect of an axis on the gap: at each value of the axis, the
+//!   median of the start gaps of every configuration with that value (so
+//!   taken across the other axes), per method.
+//! - Holm's correction ([`crate::stats::holm`]) over the family of every
+//!   (configuration, method) test made in the report, so that "significant"
+//!   survives the number of configurations tried.
+
+use super::paired::paired;
+use super::{pct, sig4, Ctx};
+use crate::axes::{axis_value, swept_axes};
+use crate::format::axis_label;
+use crate::stats::{holm, median};
+use hapf_proto::job::Method;
+use std::fmt::Write as _;
+
+/// One configuration of one method, scored by its start gaps.
+#[derive(Debug, Clone)]
+pub(crate) struct Scored<'a> {
+    pub config: &'a str,
+    /// Median over starts of the start gaps (finite ones).
+    pub median_gap: f64,
+    /// Largest start gap; ∞ when a start has no succeeding seed.
+    pub worst_gap: f64,
+    /// Succeeding rows / rows, over all starts and seeds.
+    pub reach: f64,
+    pub median_train_s: f64,
+}
+
+/// The methods ranked: those under test, in registry order.
+fn ranked_methods(ctx: &Ctx) -> Vec<Method> {
+    Method::ALL.into_iter().filter(|m| !m.info().baseline && !ctx.own_configs(*m).is_empty()).collect()
+}
+
+/// Each configuration of `method`, best (lowest median gap) first; ties and
+/// NaN by name.
+pub(crate) fn ranking<'a>(ctx: &Ctx<'a>, method: Method) -> Vec<Scored<'a>> {
+    let mut v: Vec<Scored> = ctx
+        .own_configs(method)
+        .into_iter()
+        .map(|config| {
+            let lines: Vec<_> = ctx.summary.iter().filter(|s| s.config == config && s.method == method).collect();
+            let gaps: Vec<f64> = lines.iter().map(|s| s.optimality_gap).filter(|g| g.is_finite()).collect();
+            let unreached = lines.iter().any(|s| s.n_success == 0);
+            let worst = if unreached { f64::INFINITY } else { gaps.iter().copied().fold(f64::NAN, f64::max) };
+            let (ok, n) = lines.iter().fold((0, 0), |(a, b), s| (a + s.n_success, b + s.n));
+            let train: Vec<f64> = ctx.rows_in(config, method).iter().map(|r| r.train_s).filter(|x| x.is_finite()).collect();
+            Scored {
+                config,
+                median_gap: median(&gaps),
+                worst_gap: worst,
+                reach: if n == 0 { f64::NAN } else { ok as f64 / n as f64 },
+                median_train_s: median(&train),
+            }
+        })
+        .collect();
+    let key = |s: &Scored| if s.median_gap.is_nan() { f64::INFINITY } else { s.median_gap };
+    v.sort_by(|a, b| key(a).total_cmp(&key(b)).then(a.config.cmp(b.config)));
+    v
+}
+
+/// The configurations the detailed sections cover: the best of each method
+/// and those named with `--detail`, in the table order; and the names
+/// given that are not configurations of this sweep.
+pub(crate) fn detail_configs(ctx: &Ctx, requested: &[String]) -> (Vec<String>, Vec<String>) {
+    let all = ctx.table_configs();
+    if all.len() <= 1 {
+        return (all, Vec::new());
+    }
+    let best: Vec<String> = ranked_methods(ctx)
+        .into_iter()
+        .filter_map(|m| ranking(ctx, m).into_iter().find(|s| s.median_gap.is_finite()).map(|s| s.config.to_string()))
+        .collect();
+    let unknown = requested.iter().filter(|r| !all.contains(r)).cloned().collect();
+    let chosen: Vec<String> = all.iter().filter(|c| best.contains(c) || requested.contains(c)).cloned().collect();
+    // Without a gap (no `optimal`, or nothing reached) there is no best: detail everything.
+    (if chosen.is_empty() { all } else { chosen }, unknown)
+}
+
+fn ranking_tables(out: &mut String, ctx: &Ctx) {
+    out.push_str(
+        "### Configurations ranked by optimality gap\n\nGap of a start = median cost over seeds / T(start) - 1 \
+         (see \"Optimality gap\"); the ranking is by the median gap over starts. Worst gap: the largest over \
+         starts (∞: some start never reached the goal). Reach rate: rows that reached the goal, over all starts \
+         and seeds. Train time: median `train_s` over seeds.\n\n",
+    );
+    for m in ranked_methods(ctx) {
+        let r = ranking(ctx, m);
+        let _ = writeln!(
+            out,
+            "#### {}\n\n| rank | configuration | median gap | worst gap | reach rate | median train time [s] |\n|---:|:---|---:|---:|---:|---:|",
+            m.name()
+        );
+        for (k, s) in r.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} | {} |",
+                k + 1,
+                s.config,
+                pct(s.median_gap),
+                pct(s.worst_gap),
+                pct(s.reach),
+                sig4(s.median_train_s)
+            );
+        }
+        out.push('\n');
+    }
+}
+
+fn best_line(out: &mut String, ctx: &Ctx) {
+    let best: Vec<String> = ranked_methods(ctx)
+        .into_iter()
+        .filter_map(|m| {
+            let r = ranking(ctx, m);
+            let b = r.iter().find(|s| s.median_gap.is_finite())?;
+            let worst_cfg = r.iter().rev().find(|s| s.median_gap.is_finite()).filter(|w| w.config != b.config);
+            let mut t = format!("**{}**: {} (median gap {}, reach rate {})", m.name(), b.config, pct(b.median_gap), pct(b.reach));
+            if let Some(w) = worst_cfg {
+                let _ = write!(t, "; the worst of its {} configurations, {}, has {}", r.len(), w.config, pct(w.median_gap));
+            }
+            Some(t)
+        })
+        .collect();
+    if best.is_empty() {
+        out.push_str("No configuration has a finite optimality gap (did `optimal` run, and did any start reach the goal?).\n\n");
+        return;
+    }
+    let _ = writeln!(out, "### Best configuration per method\n\n{}.\n", best.join(".\n"));
+}
+
+fn main_effects(out: &mut String, ctx: &Ctx) {
+    let axes = swept_axes(ctx.rows);
+    if axes.is_empty() {
+        return;
+    }
+    out.push_str(
+        "### Main effect of each swept axis on the gap\n\nAt each value of the axis: the median start gap over every \
+         configuration with that value (so across the other axes), per method. Spread: largest minus smallest \
+         of these medians, in percentage points.\n\n",
+    );
+    for a in axes {
+        let methods: Vec<Method> = ranked_methods(ctx)
+            .into_iter()
+            .filter(|m| ctx.own_configs(*m).iter().any(|c| ctx.config_row(c, *m).is_some_and(|r| axis_value(a.name, r).is_finite())))
+            .collect();
+        if methods.is_empty() {
+            continue;
+        }
+        let mut head = format!("#### {}\n\n| {} |", a.name, a.name);
+        for m in &methods {
+            let _ = write!(head, " {} |", m.name());
+        }
+        let _ = writeln!(out, "{head}\n|---:|{}", "---:|".repeat(methods.len()));
+        let mut per_method: Vec<Vec<f64>> = vec![Vec::new(); methods.len()];
+        for v in &a.values {
+            let mut line = format!("| {} |", axis_label(*v));
+            for (k, m) in methods.iter().enumerate() {
+                let gaps: Vec<f64> = ctx
+                    .summary
+                    .iter()
+                    .filter(|s| s.method == *m && s.optimality_gap.is_finite())
+                    .filter(|s| ctx.config_row(&s.config, *m).is_some_and(|r| axis_value(a.name, r) == *v))
+                    .map(|s| s.optimality_gap)
+                    .collect();
+                let med = median(&gaps);
+                if med.is_finite() {
+                    per_method[k].push(med);
+                }
+                let _ = write!(line, " {} |", pct(med));
+            }
+            let _ = writeln!(out, "{line}");
+        }
+        let mut line = String::from("| spread |");
+        for meds in &per_method {
+            let (lo, hi) = meds.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
+            let _ = write!(line, " {} |", if meds.len() > 1 { format!("{} pp", sig4(100.0 * (hi - lo))) } else { "—".into() });
+        }
+        let _ = writeln!(out, "{line}\n");
+    }
+}
+
+/// Every (configuration, method) paired test against RRT*, with Holm's
+/// correction over all of them. A partner method (one set of rows per cost
+/// configuration) is tested once, in its own configuration.
+fn paired_tests(out: &mut String, ctx: &Ctx) {
+    if !ctx.rows.iter().any(|r| r.method == Method::RrtStar) {
+        return;
+    }
+    let mut tests = Vec::new();
+    for m in ranked_methods(ctx) {
+        for config in ctx.own_configs(m) {
+            tests.push((config, paired(ctx, config, m)));
+        }
+    }
+    let p: Vec<f64> = tests.iter().map(|(_, s)| s.wilcoxon.filter(|w| w.n > 0).map_or(f64::NAN, |w| w.p_value)).collect();
+    let adj = holm(&p);
+    let family = p.iter().filter(|x| x.is_finite()).count();
+    let _ = writeln!(
+        out,
+        "### Paired tests against RRT*, every configuration\n\nWilcoxon signed-rank on d = cost - cost(RRT*), pairs \
+         matched by start, seed and cost parameters (as in the detailed section). Holm p: Holm's step-down \
+         correction over the family of all {family} tests in this table; read significance from it.\n\n\
+         | configuration | method | pairs | median cost ratio vs RRT* | win rate | p | Holm p |\n|:---|:---|---:|---:|---:|---:|---:|"
+    );
+    for (k, (config, s)) in tests.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "| {config} | {} | {} | {} | {} | {} | {} |",
+            s.method.name(),
+            s.n,
+            sig4(s.median_ratio),
+            pct(s.win_rate),
+            sig4(p[k]),
+            sig4(adj[k])
+        );
+    }
+    out.push('\n');
+}
+
+/// The sweep summary section (only for more than one configuration).
+pub(crate) fn section(out: &mut String, ctx: &Ctx, detail: &[String], unknown: &[String]) {
+    let _ = writeln!(
+        out,
+        "## Sweep summary\n\n{} configurations. This section ranks them; the detailed sections below cover only {} \
+         (the best configuration of each method, and any named with `--detail CONFIG`). summary.csv has every \
+         configuration's numbers at full precision.\n",
+        ctx.table_configs().len(),
+        if detail.is_empty() { "none".to_string() } else { detail.join(", ") }
+    );
+    for u in unknown {
+        let _ = writeln!(out, "`--detail {u}`: no such configuration in this sweep.\n");
+    }
+    best_line(out, ctx);
+    ranking_tables(out, ctx);
+    main_effects(out, ctx);
+    paired_tests(out, ctx);
+}
