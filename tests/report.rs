@@ -669,3 +669,59 @@ fn sweep_plots_show_the_median_gap_of_summary_csv_per_axis_value() {
     }
     cleanup(&dir);
 }
+
+#[test]
+fn many_starts_give_a_gap_cdf_and_a_gap_map_that_agree_with_summary_csv() {
+    // 12 starts (random starts: more than 8): the thesis starts, moved a little each round.
+    let dir = std::env::temp_dir().join(format!("hapf-report-test-many-starts-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    let spread = |mut r: RunRow, s: usize| {
+        r.start_index = s;
+        (r.start_x, r.start_y) = (r.start_x + 0.2 * (s / 4) as f64, r.start_y + 0.1 * (s / 4) as f64);
+        r.cost *= 1.0 + 0.03 * (s / 4) as f64;
+        r
+    };
+    let mut rows = Vec::new();
+    for &seed in &SEEDS {
+        for m in [Method::Offline, Method::RrtStar] {
+            rows.extend((0..12).map(|s| spread(row(m, 15, seed, s % 4), s)));
+        }
+    }
+    rows.extend((0..12).map(|s| spread(row(Method::Optimal, 0, 0, s % 4), s)));
+    write_atomic(&dir.join("runs.csv"), &runs_csv_bytes(&rows).unwrap()).unwrap();
+    write_atomic(&dir.join("workspace.toml"), THESIS_SQUARE_TOML.as_bytes()).unwrap();
+    write_atomic(&dir.join("sweep.toml"), b"name = \"many\"\n").unwrap();
+    write_reports(&dir).unwrap();
+    let summary = read_raw(&dir.join("summary.csv"));
+    let config = hapf_config(15);
+    let lines_of = |method: &str| -> Vec<&BTreeMap<String, String>> {
+        summary.iter().filter(|s| s["method"] == method && (s["config"] == config || (method == "rrt_star" && s["config"] == "b1_r1_u1"))).collect()
+    };
+    let cdf = fs::read_to_string(dir.join("plots").join(format!("gap_cdf_{config}.svg"))).unwrap();
+    let values = plotted_values(&cdf);
+    for method in ["offline", "rrt_star"] {
+        let lines = lines_of(method);
+        assert_eq!(lines.len(), 12);
+        let mut gaps: Vec<f64> = lines.iter().map(|s| num(&s["optimality_gap"])).collect();
+        gaps.sort_by(f64::total_cmp);
+        let shown: Vec<(f64, f64)> = values.iter().filter(|v| v["method"] == method).map(|v| (num(&v["gap"]), num(&v["fraction"]))).collect();
+        assert_eq!(shown.len(), 12, "{method}");
+        for (i, (g, f)) in shown.iter().enumerate() {
+            assert_eq!(*g, gaps[i], "{method}: ECDF step {i}");
+            assert_eq!(*f, (i + 1) as f64 / 12.0);
+        }
+    }
+    let map = fs::read_to_string(dir.join("plots").join(format!("gap_map_{config}.svg"))).unwrap();
+    for v in plotted_values(&map) {
+        let line = lines_of(&v["method"])
+            .into_iter()
+            .find(|s| num(&s["start_x"]) == num(&v["x"]) && num(&s["start_y"]) == num(&v["y"]))
+            .expect("a start of summary.csv");
+        assert_eq!(num(&v["gap"]), num(&line["optimality_gap"]));
+    }
+    // Per-start figures stay at 8 however many starts there are.
+    let anytime = fs::read_dir(dir.join("plots")).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("anytime_")).count();
+    assert!(anytime <= 8, "{anytime} anytime figures");
+    cleanup(&dir);
+}

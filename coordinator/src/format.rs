@@ -41,10 +41,17 @@ pub fn pct(x: f64) -> String {
     }
 }
 
-/// An axis value as a label: integers without decimals, else 4 significant digits.
+/// An axis value as a label: integers without decimals; a value that has
+/// at most 4 significant digits as written (0.3, 2.5) in its shortest form
+/// (within sig4's fixed-notation range); else 4 significant digits.
 pub fn axis_label(v: f64) -> String {
     if v.fract() == 0.0 && v.abs() < 1e15 {
-        format!("{v}")
+        return format!("{v}");
+    }
+    let short = format!("{v}");
+    let digits = short.trim_start_matches(['-', '0', '.']).chars().filter(char::is_ascii_digit).count();
+    if (1e-3..1e6).contains(&v.abs()) && digits <= 4 {
+        short
     } else {
         sig4(v)
     }
@@ -76,6 +83,10 @@ mod tests {
     #[test]
     fn points_show_integers_without_decimals() {
         assert_eq!(point(-4.0, 0.0), "(-4, 0)");
-        assert_eq!(point(0.12345, 2.5), "(0.1235, 2.500)");
+        assert_eq!(point(0.12345, 2.5), "(0.1235, 2.5)");
+        assert_eq!(axis_label(0.3), "0.3");
+        assert_eq!(axis_label(-0.0625), "-0.0625");
+        assert_eq!(axis_label(1.0 / 3.0), "0.3333");
+        assert_eq!(axis_label(1e-7), "1.000e-7");
     }
 }

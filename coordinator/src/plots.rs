@@ -13,6 +13,9 @@
 //! - `sweep_<axis>.svg`: the optimality gap (median, 95% bootstrap CI over
 //!   starts and configurations) against each swept axis, per method (only
 //!   for axes with > 1 value);
+//! - with many starts (more than 8, as random starts give):
+//!   `gap_cdf_<config>.svg` (ECDF of the gap per method) and
+//!   `gap_map_<config>.svg` (the starts coloured by gap, a panel per method);
 //! - `map_<workspace>.svg`: the workspace and its image under the harmonic
 //!   map q in the unit disk, with a grid pushed through q, built with the
 //!   sweep's `[map] boundary_panels` (from DIR/sweep.toml).
@@ -25,6 +28,7 @@
 //! through [`Ctx`], the same pairing the report uses.
 
 mod anytime;
+mod gaps;
 mod map;
 mod svg;
 mod sweep;
@@ -67,7 +71,14 @@ pub fn write_plots(ctx: &Ctx, ws: Option<&Workspace>, figures: &[String]) -> Vec
                 save(format!("value_{config}.svg"), svg);
             }
         }
-        for &s in &starts {
+        if starts.len() > gaps::MANY_STARTS {
+            save(format!("gap_cdf_{config}.svg"), gaps::cdf_plot(ctx, config));
+            if let Some(ws) = ws {
+                save(format!("gap_map_{config}.svg"), gaps::map_plot(ctx, ws, config));
+            }
+        }
+        // Per-start figures for at most MANY_STARTS starts (random starts give hundreds).
+        for &s in starts.iter().take(gaps::MANY_STARTS) {
             let anchor = methods.iter().find_map(|m| ctx.first_row(config, *m, s));
             let Some(anchor) = anchor else { continue };
             let Some(rrt) = ctx.partner_or_first(anchor, Method::RrtStar) else { continue };
@@ -79,12 +90,19 @@ pub fn write_plots(ctx: &Ctx, ws: Option<&Workspace>, figures: &[String]) -> Vec
             }
         }
     }
-    // One tree figure per RRT* configuration and start (lowest seed).
+    // One tree figure per RRT* configuration and start (lowest seed), for
+    // at most MANY_STARTS starts of each.
     if let Some(ws) = ws {
         let mut keys: Vec<(String, usize)> =
             ctx.rows.iter().filter(|r| r.method == Method::RrtStar).map(|r| (r.config.clone(), r.start_index)).collect();
         keys.sort();
         keys.dedup();
+        let mut per_config: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
+        keys.retain(|(c, _)| {
+            let k = per_config.entry(c.clone()).or_default();
+            *k += 1;
+            *k <= gaps::MANY_STARTS
+        });
         for (config, s) in keys {
             if let Some(svg) = ctx.first_row(&config, Method::RrtStar, s).and_then(|r| tree::plot(dir, ws, r)) {
                 save(format!("rrt_tree_{config}_{s}.svg"), svg);

@@ -6,11 +6,15 @@
 //!
 //! - Gap of a start: median cost over seeds / T(start) - 1 (summary.csv's
 //!   `optimality_gap`; ARCHITECTURE.md, "The optimality gap"). A
-//!   configuration's score is the median gap over its starts; its worst gap
-//!   is the largest, ∞ when some start was never reached.
+//!   configuration's score is the median gap over its starts, a start that
+//!   no seed reached counting as ∞ (ties: the higher reach rate first); its
+//!   worst gap is the largest.
 //! - Main effect of an axis on the gap: at each value of the axis, the
 //!   median of the start gaps of every configuration with that value (so
 //!   taken across the other axes), per method.
+//! - A method whose costs are the same in every configuration (it uses
+//!   none of their settings) gets one line and one test, not one per
+//!   configuration, so it neither fills the tables nor inflates the family.
 //! - Holm's correction ([`crate::stats::holm`]) over the family of every
 //!   (configuration, method) test made in the report, so that "significant"
 //!   survives the number of configurations tried.
@@ -49,14 +53,18 @@ pub(crate) fn ranking<'a>(ctx: &Ctx<'a>, method: Method) -> Vec<Scored<'a>> {
         .into_iter()
         .map(|config| {
             let lines: Vec<_> = ctx.summary.iter().filter(|s| s.config == config && s.method == method).collect();
-            let gaps: Vec<f64> = lines.iter().map(|s| s.optimality_gap).filter(|g| g.is_finite()).collect();
-            let unreached = lines.iter().any(|s| s.n_success == 0);
-            let worst = if unreached { f64::INFINITY } else { gaps.iter().copied().fold(f64::NAN, f64::max) };
+            // A start no seed reached has an unbounded gap.
+            let gaps: Vec<f64> = lines
+                .iter()
+                .map(|s| if s.n_success == 0 { f64::INFINITY } else { s.optimality_gap })
+                .filter(|g| !g.is_nan())
+                .collect();
+            let worst = gaps.iter().copied().fold(f64::NAN, f64::max);
             let (ok, n) = lines.iter().fold((0, 0), |(a, b), s| (a + s.n_success, b + s.n));
             let train: Vec<f64> = ctx.rows_in(config, method).iter().map(|r| r.train_s).filter(|x| x.is_finite()).collect();
             Scored {
                 config,
-                median_gap: median(&gaps),
+                median_gap: median_unbounded(&gaps),
                 worst_gap: worst,
                 reach: if n == 0 { f64::NAN } else { ok as f64 / n as f64 },
                 median_train_s: median(&train),
@@ -64,8 +72,31 @@ pub(crate) fn ranking<'a>(ctx: &Ctx<'a>, method: Method) -> Vec<Scored<'a>> {
         })
         .collect();
     let key = |s: &Scored| if s.median_gap.is_nan() { f64::INFINITY } else { s.median_gap };
-    v.sort_by(|a, b| key(a).total_cmp(&key(b)).then(a.config.cmp(b.config)));
+    v.sort_by(|a, b| key(a).total_cmp(&key(b)).then(b.reach.total_cmp(&a.reach)).then(a.config.cmp(b.config)));
     v
+}
+
+/// The median of values that may be +∞ (unreached starts): ∞ when the
+/// upper middle value is, else the type-7 median (which ∞ - ∞ would spoil).
+fn median_unbounded(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    match s.get(s.len() / 2) {
+        Some(x) if x.is_infinite() => f64::INFINITY,
+        _ => median(&s),
+    }
+}
+
+/// Whether every configuration of `method` gave the same median costs at
+/// every start (a method that uses none of the configurations' settings,
+/// such as harmonic while it still runs once per HAPF configuration):
+/// then one line stands for all.
+fn invariant(ctx: &Ctx, method: Method) -> bool {
+    let configs = ctx.own_configs(method);
+    let costs = |c: &str| -> Vec<(usize, u64)> {
+        ctx.summary.iter().filter(|s| s.config == c && s.method == method).map(|s| (s.start_index, s.cost_median.to_bits())).collect()
+    };
+    configs.len() > 1 && configs.iter().all(|c| costs(c) == costs(configs[0]))
 }
 
 /// The configurations the detailed sections cover: the best of each method
@@ -78,6 +109,7 @@ pub(crate) fn detail_configs(ctx: &Ctx, requested: &[String]) -> (Vec<String>, V
     }
     let best: Vec<String> = ranked_methods(ctx)
         .into_iter()
+        .filter(|m| !invariant(ctx, *m))
         .filter_map(|m| ranking(ctx, m).into_iter().find(|s| s.median_gap.is_finite()).map(|s| s.config.to_string()))
         .collect();
     let unknown = requested.iter().filter(|r| !all.contains(r)).cloned().collect();
@@ -89,12 +121,26 @@ pub(crate) fn detail_configs(ctx: &Ctx, requested: &[String]) -> (Vec<String>, V
 fn ranking_tables(out: &mut String, ctx: &Ctx) {
     out.push_str(
         "### Configurations ranked by optimality gap\n\nGap of a start = median cost over seeds / T(start) - 1 \
-         (see \"Optimality gap\"); the ranking is by the median gap over starts. Worst gap: the largest over \
-         starts (∞: some start never reached the goal). Reach rate: rows that reached the goal, over all starts \
+         (see \"Optimality gap\"); the ranking is by the median gap over starts, a start no seed reached counting as \
+         ∞. Worst gap: the largest over starts (∞: some start never reached the goal). Reach rate: rows that reached the goal, over all starts \
          and seeds. Train time: median `train_s` over seeds.\n\n",
     );
     for m in ranked_methods(ctx) {
         let r = ranking(ctx, m);
+        if invariant(ctx, m) {
+            let s = &r[0];
+            let _ = writeln!(
+                out,
+                "#### {}\n\nThe same costs in all {} configurations (it uses none of their settings): median gap {}, worst gap {}, \
+                 reach rate {}.\n",
+                m.name(),
+                r.len(),
+                pct(s.median_gap),
+                pct(s.worst_gap),
+                pct(s.reach)
+            );
+            continue;
+        }
         let _ = writeln!(
             out,
             "#### {}\n\n| rank | configuration | median gap | worst gap | reach rate | median train time [s] |\n|---:|:---|---:|---:|---:|---:|",
@@ -123,6 +169,9 @@ fn best_line(out: &mut String, ctx: &Ctx) {
             let r = ranking(ctx, m);
             let b = r.iter().find(|s| s.median_gap.is_finite())?;
             let worst_cfg = r.iter().rev().find(|s| s.median_gap.is_finite()).filter(|w| w.config != b.config);
+            if invariant(ctx, m) {
+                return Some(format!("**{}**: the same in every configuration (median gap {}, reach rate {})", m.name(), pct(b.median_gap), pct(b.reach)));
+            }
             let mut t = format!("**{}**: {} (median gap {}, reach rate {})", m.name(), b.config, pct(b.median_gap), pct(b.reach));
             if let Some(w) = worst_cfg {
                 let _ = write!(t, "; the worst of its {} configurations, {}, has {}", r.len(), w.config, pct(w.median_gap));
@@ -134,7 +183,11 @@ fn best_line(out: &mut String, ctx: &Ctx) {
         out.push_str("No configuration has a finite optimality gap (did `optimal` run, and did any start reach the goal?).\n\n");
         return;
     }
-    let _ = writeln!(out, "### Best configuration per method\n\n{}.\n", best.join(".\n"));
+    out.push_str("### Best configuration per method\n\n");
+    for b in best {
+        let _ = writeln!(out, "- {b}.");
+    }
+    out.push('\n');
 }
 
 fn main_effects(out: &mut String, ctx: &Ctx) {
@@ -197,8 +250,10 @@ fn paired_tests(out: &mut String, ctx: &Ctx) {
     }
     let mut tests = Vec::new();
     for m in ranked_methods(ctx) {
-        for config in ctx.own_configs(m) {
-            tests.push((config, paired(ctx, config, m)));
+        let configs = ctx.own_configs(m);
+        let once = invariant(ctx, m);
+        for config in configs.iter().take(if once { 1 } else { configs.len() }) {
+            tests.push((if once { "(every configuration)" } else { config }, paired(ctx, config, m)));
         }
     }
     let p: Vec<f64> = tests.iter().map(|(_, s)| s.wilcoxon.filter(|w| w.n > 0).map_or(f64::NAN, |w| w.p_value)).collect();
