@@ -10,8 +10,8 @@
 //!   no seed reached counting as ∞ (ties: the higher reach rate first); its
 //!   worst gap is the largest.
 //! - Main effect of an axis on the gap: at each value of the axis, the
-//!   median of the start gaps of every configuration with that value (so
-//!   taken across the other axes), per method.
+//!   median of the (finite) start gaps of every configuration with that
+//!   value (so taken across the other axes), per method.
 //! - A method whose costs are the same in every configuration (it uses
 //!   none of their settings) gets one line and one test, not one per
 //!   configuration, so it neither fills the tables nor inflates the family.
@@ -196,8 +196,8 @@ fn main_effects(out: &mut String, ctx: &Ctx) {
         return;
     }
     out.push_str(
-        "### Main effect of each swept axis on the gap\n\nAt each value of the axis: the median start gap over every \
-         configuration with that value (so across the other axes), per method. Spread: largest minus smallest \
+        "### Main effect of each swept axis on the gap\n\nAt each value of the axis: the median gap of the reached \
+         starts of every configuration with that value (so across the other axes), per method. Spread: largest minus smallest \
          of these medians, in percentage points.\n\n",
     );
     for a in axes {
