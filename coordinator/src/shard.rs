@@ -219,10 +219,10 @@ fn remove_leftover(dir: &Path) -> io::Result<()> {
 }
 
 /// Merges shard folders into `out` (see the module doc).
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, InputError> {
+pub fn merge(dirs: &[PathBuf], out: &Path, detail: &[String]) -> Result<MergeSummary, crate::report::ReportError> {
     let rows = checked_shards(dirs)?;
     let replace = check_merge_target(out, &dirs[0])?;
-    let io = |p: &Path, e: io::Error| InputError::new(p.display().to_string(), "", format!("cannot write: {e}"));
+    let io = |p: &Path, error: io::Error| crate::report::ReportError::Io { path: p.to_path_buf(), error };
     let (staging, old) = (beside(out, "merging"), beside(out, "replaced"));
     for d in [&staging, &old] {
         remove_leftover(d).map_err(|e| io(d, e))?;
@@ -241,7 +241,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary, InputError> {
         }
     }
     write_runs_sorted(&staging.join("runs.csv"), &rows).map_err(|e| io(&staging.join("runs.csv"), e))?;
-    crate::report::write_reports(&staging)?;
+    crate::report::write_reports_with(&staging, detail)?;
     let listing: String = dirs.iter().map(|d| format!("{}\n", d.display())).collect();
     write_atomic(&staging.join(MERGE_MARKER), listing.as_bytes()).map_err(|e| io(&staging, e))?;
     // The earlier merge is moved aside, not removed, until the new one is in place.
