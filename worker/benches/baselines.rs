@@ -9,7 +9,7 @@ use hapf_proto::job::RrtParams;
 use hapf_proto::workspace::Workspace;
 use hapf_worker::baselines::rrt_rng;
 use hapf_worker::cost::Quadratic;
-use hapf_worker::{eikonal, rrt_star};
+use hapf_worker::baselines::{eikonal, rrt_star};
 use std::hint::black_box;
 
 fn setup() -> (Workspace, Quadratic) {

@@ -19,10 +19,11 @@
 //! at h and 2h and extrapolate, `T_0 ≈ 2 T_h - T_2h`.
 //!
 //! The path from a start descends T ([`Field::descend`]) and is then polished
-//! into a locally optimal feasible polyline ([`refine_path`]): the raw descent
-//! carries the grid's first-order error (its cost sits near T_h), which would
-//! otherwise leave the yardstick behind a good RRT*.
+//! into a locally optimal feasible polyline ([`polish::refine_path`]): the raw
+//! descent carries the grid's first-order error (its cost sits near T_h),
+//! which would otherwise leave the yardstick behind a good RRT*.
 
+use super::polish::{self, push_out, REFINE_SPACING};
 use crate::cost::Functional;
 use hapf_proto::geometry::{self as g, Point};
 use hapf_proto::workspace::Workspace;
@@ -236,10 +237,6 @@ impl Field {
         j * self.nx + i
     }
 
-    fn node(&self, i: usize, j: usize) -> Point {
-        [self.origin[0] + i as f64 * self.h, self.origin[1] + j as f64 * self.h]
-    }
-
     /// The cell containing p and p's position in it, clamped to the grid.
     fn cell(&self, p: Point) -> (usize, usize, f64, f64) {
         let fx = ((p[0] - self.origin[0]) / self.h).clamp(0.0, (self.nx - 1) as f64);
@@ -336,160 +333,6 @@ impl Field {
     }
 }
 
-/// Moves p along the clearance gradient until its clearance is at least
-/// `margin` (a few Newton steps on the signed distance).
-fn push_out(ws: &Workspace, mut p: Point, margin: f64) -> Point {
-    for _ in 0..8 {
-        let c = ws.clearance(p);
-        if c >= margin {
-            break;
-        }
-        let e = 1e-7;
-        let gx = (ws.clearance([p[0] + e, p[1]]) - ws.clearance([p[0] - e, p[1]])) / (2.0 * e);
-        let gy = (ws.clearance([p[0], p[1] + e]) - ws.clearance([p[0], p[1] - e])) / (2.0 * e);
-        let n = gx.hypot(gy);
-        if n == 0.0 {
-            break;
-        }
-        p = [p[0] + (margin - c) * gx / n, p[1] + (margin - c) * gy / n];
-    }
-    p
-}
-
-/// Target vertex spacing of the refined optimal path [m].
-pub const REFINE_SPACING: f64 = 0.05;
-
-/// Clearance kept by [`refine_path`]'s polyline [m].
-pub const REFINE_MARGIN: f64 = 1e-6;
-
-/// A locally optimal polyline under `f` near a feasible `path`.
-///
-/// The descended path inherits the grid's first-order error (its cost sits
-/// near T_h, not near the extrapolated T), which would make the yardstick
-/// worse than a good RRT*. So it is polished: greedy shortcuts give a coarse
-/// free polyline; then, level by level, every interior vertex is moved by
-/// damped Newton steps on `J(prev, v) + J(v, next)` (finite-difference
-/// derivatives, Gauss–Seidel sweeps) with each step kept only if it lowers
-/// the cost and both segments keep clearance ≥ [`REFINE_MARGIN`]; then every
-/// segment is halved, until the vertices are about `spacing` apart. The result
-/// is feasible, so its cost is an upper bound on J*, converging to it from
-/// above. The cheaper of the input and the result is returned.
-pub fn refine_path(ws: &Workspace, f: &dyn Functional, path: &[Point], spacing: f64) -> Vec<Point> {
-    if path.len() < 3 {
-        return path.to_vec();
-    }
-    let feasible = |a: Point, b: Point| ws.segment_clearance(a, b) >= REFINE_MARGIN;
-    let mut poly = shortcut(path, &feasible);
-    loop {
-        relax(ws, f, &mut poly, &feasible, 100);
-        let longest = poly.windows(2).map(|w| g::dist(w[0], w[1])).fold(0.0, f64::max);
-        if longest <= 2.0 * spacing || poly.len() > 4096 {
-            break;
-        }
-        poly = subdivide(&poly);
-    }
-    if f.path(&poly) <= f.path(path) {
-        poly
-    } else {
-        path.to_vec()
-    }
-}
-
-/// Greedy shortcuts: from each kept vertex, jump to the farthest later
-/// vertex reachable by one feasible segment (scanning until the first
-/// infeasible one). Falls back to the next vertex, so the result keeps the
-/// path's end points.
-fn shortcut(path: &[Point], feasible: &dyn Fn(Point, Point) -> bool) -> Vec<Point> {
-    let mut out = vec![path[0]];
-    let mut i = 0;
-    while i + 1 < path.len() {
-        let mut j = i + 1;
-        while j + 1 < path.len() && feasible(path[i], path[j + 1]) {
-            j += 1;
-        }
-        out.push(path[j]);
-        i = j;
-    }
-    out
-}
-
-/// Inserts the midpoint of every segment (a free segment's halves are free).
-fn subdivide(poly: &[Point]) -> Vec<Point> {
-    let mut out = Vec::with_capacity(2 * poly.len());
-    for w in poly.windows(2) {
-        out.push(w[0]);
-        out.push([0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])]);
-    }
-    out.extend(poly.last());
-    out
-}
-
-/// Gauss–Seidel sweeps of damped Newton steps on each interior vertex (see
-/// [`refine_path`]). A step that would bring a segment too close to an
-/// obstacle is first pushed back out along the clearance gradient, so that
-/// vertices can slide along an obstacle instead of sticking to it. Stops when
-/// a sweep lowers the cost by less than 1e-12 relative.
-fn relax(ws: &Workspace, f: &dyn Functional, poly: &mut [Point], feasible: &dyn Fn(Point, Point) -> bool, max_sweeps: usize) {
-    let mut total = f.path(poly);
-    for _ in 0..max_sweeps {
-        for i in 1..poly.len() - 1 {
-            let (a, v, b) = (poly[i - 1], poly[i], poly[i + 1]);
-            let e = |p: Point| f.segment(a, p) + f.segment(p, b);
-            let reach = g::dist(a, v).min(g::dist(v, b));
-            if reach == 0.0 {
-                continue;
-            }
-            let d = newton_direction(&e, v, 1e-4 * reach);
-            let cap = 0.5 * reach / g::norm(d).max(1e-300);
-            let (e0, mut t) = (e(v), cap.min(1.0));
-            for _ in 0..12 {
-                let cand = [v[0] + t * d[0], v[1] + t * d[1]];
-                let ok = |p: Point| feasible(a, p) && feasible(p, b);
-                let cand = if ok(cand) {
-                    Some(cand)
-                } else {
-                    // Push the vertex out until its segments clear the obstacle.
-                    let mut m = REFINE_MARGIN;
-                    (0..3).find_map(|_| {
-                        let p = push_out(ws, cand, m);
-                        m *= 16.0;
-                        ok(p).then_some(p)
-                    })
-                };
-                if let Some(c) = cand.filter(|&c| e(c) < e0) {
-                    poly[i] = c;
-                    break;
-                }
-                t *= 0.5;
-            }
-        }
-        let now = f.path(poly);
-        if total - now < 1e-12 * total {
-            break;
-        }
-        total = now;
-    }
-}
-
-/// The Newton step `-H⁻¹ ∇e` at v from central differences with step eps;
-/// the steepest-descent step `-∇e · eps/|∇e|·100` where H is not positive definite.
-fn newton_direction(e: &dyn Fn(Point) -> f64, v: Point, eps: f64) -> Point {
-    let at = |dx: f64, dy: f64| e([v[0] + dx, v[1] + dy]);
-    let (e0, exp, exm, eyp, eym) = (at(0.0, 0.0), at(eps, 0.0), at(-eps, 0.0), at(0.0, eps), at(0.0, -eps));
-    let gx = (exp - exm) / (2.0 * eps);
-    let gy = (eyp - eym) / (2.0 * eps);
-    let hxx = (exp - 2.0 * e0 + exm) / (eps * eps);
-    let hyy = (eyp - 2.0 * e0 + eym) / (eps * eps);
-    let hxy = (at(eps, eps) - at(eps, -eps) - at(-eps, eps) + at(-eps, -eps)) / (4.0 * eps * eps);
-    let det = hxx * hyy - hxy * hxy;
-    if hxx > 0.0 && det > 0.0 {
-        [-(hyy * gx - hxy * gy) / det, -(hxx * gy - hxy * gx) / det]
-    } else {
-        let n = gx.hypot(gy).max(1e-300);
-        [-gx / n * 100.0 * eps, -gy / n * 100.0 * eps]
-    }
-}
-
 /// The optimal reference from one start.
 #[derive(Debug, Clone)]
 pub struct OptimalPath {
@@ -500,7 +343,7 @@ pub struct OptimalPath {
     /// `2 T_h - T_2h` when extrapolating (first order), else T_h.
     pub extrapolated: f64,
     /// The path from the start to p0 descending the fine T, then polished
-    /// by [`refine_path`].
+    /// by [`polish::refine_path`].
     pub path: Vec<Point>,
 }
 
@@ -531,7 +374,7 @@ pub fn optimal_paths(
                 None => None,
             };
             let extrapolated = value_coarse.map_or(value, |vc| 2.0 * value - vc);
-            let path = refine_path(ws, f, &fine.descend(ws, s)?, REFINE_SPACING);
+            let path = polish::refine_path(ws, f, &fine.descend(ws, s)?, REFINE_SPACING);
             Ok(OptimalPath { value, value_coarse, extrapolated, path })
         })
         .collect())
@@ -541,16 +384,6 @@ impl Field {
     /// The node count, for the `iterations` column.
     pub fn nodes(&self) -> usize {
         self.nx * self.ny
-    }
-
-    /// Whether node (i, j) is reachable (finite T).
-    pub fn is_reached(&self, i: usize, j: usize) -> bool {
-        self.t[self.index(i, j)].is_finite()
-    }
-
-    /// Position of node (i, j).
-    pub fn node_position(&self, i: usize, j: usize) -> Point {
-        self.node(i, j)
     }
 }
 
@@ -615,22 +448,34 @@ mod tests {
     }
 
     #[test]
-    fn refined_descent_round_one_disk_is_feasible_and_near_tangent_plus_arc() {
-        let ws = square("[[obstacle]]\ndisk = { center = [0.0, 0.0], radius = 1.0 }\n");
-        let want = 2.0 * 8f64.sqrt() + (std::f64::consts::PI - 2.0 * (1.0f64 / 3.0).acos());
-        let field = solve(&ws, [3.0, 0.0], &PathLength, 0.02).unwrap();
-        let raw = field.descend(&ws, [-3.0, 0.2]).unwrap();
-        let path = refine_path(&ws, &PathLength, &raw, REFINE_SPACING);
-        let len = PathLength.path(&path);
-        // The optimum from (-3, 0.2) over the top: tangents plus the arc between the tangent points.
-        let a: Point = [-3.0, 0.2];
-        let ra = g::norm(a);
-        let arc = a[1].atan2(a[0]) - (1.0 / ra).acos() - (1.0f64 / 3.0).acos();
-        let want_off = (ra * ra - 1.0).sqrt() + 8f64.sqrt() + arc;
-        assert!(want_off < want);
-        assert!(len >= want_off - 1e-9 && len < want_off * 1.001, "refined {len} vs {want_off} (raw {})", PathLength.path(&raw));
-        assert!(path.windows(2).all(|w| ws.segment_clearance(w[0], w[1]) >= REFINE_MARGIN));
-        assert_eq!((path[0], *path.last().unwrap()), ([-3.0, 0.2], [3.0, 0.0]));
+    fn thesis_square_values_at_2cm_stay_pinned_to_the_reference_solver() {
+        // T at nodes (i, j) of the thesis square at h = 0.02 (goal (1, 1), β = ρ = ū = 1),
+        // as the straightforward solver of commit 302a1ad computed them; a faster solver
+        // must march the same nodes in the same order with the same arithmetic. Nodes:
+        // the four thesis starts, behind each disk, two far corners, one beside the seed.
+        let ws = hapf_proto::fixtures::thesis_workspace();
+        let q = Quadratic::new(&hapf_proto::fixtures::UNIT_COST, [1.0, 1.0]);
+        let field = solve(&ws, [1.0, 1.0], &q, 0.02).unwrap();
+        assert_eq!((field.nx, field.ny), (501, 501));
+        let pins = [
+            ((50, 250), 55.22777892579806),
+            ((250, 450), 16.297235595489237),
+            ((300, 50), 46.33439600000093),
+            ((450, 50), 78.14942193258716),
+            ((75, 275), 41.53314939807606),
+            ((1, 499), 130.407820810211),
+            ((499, 1), 134.9433231058815),
+            ((310, 255), 0.8503370967003908),
+            ((170, 60), 59.352424461337165),
+        ];
+        for ((i, j), want) in pins {
+            let got = field.t[j * field.nx + i];
+            assert!((got - want).abs() <= 1e-12 * want, "T({i}, {j}) = {got:?}, pinned {want:?}");
+        }
+        let finite: Vec<f64> = field.t.iter().copied().filter(|v| v.is_finite()).collect();
+        assert_eq!(finite.len(), 228592, "reached node count");
+        let sum: f64 = finite.iter().sum();
+        assert!((sum - 8772965.16182809).abs() <= 1e-12 * sum, "sum of T = {sum:?}");
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! - `optimal`: `cost_native` = the fast-marching value T(start), Richardson
 //!   extrapolated (`2 T_h - T_2h`) when `[optimal].extrapolate` is set, else
 //!   T_h; `cost` = J_path of the path found by descending T and polishing it
-//!   ([`eikonal::refine_path`]): a feasible path, so `cost ≥ J*`, while
+//!   ([`polish::refine_path`]): a feasible path, so `cost ≥ J*`, while
 //!   `cost_native` may lie on either side of J* by the grid error; `iterations` = nodes of the fine
 //!   grid; `plan_s` = wall time of the solve(s) plus this start's descent.
 //!
@@ -16,6 +16,7 @@
 //! `reached = false` and a reason, never a panic.
 
 pub mod eikonal;
+pub mod polish;
 pub mod rrt_star;
 
 use crate::cost::{Functional, Quadratic};
