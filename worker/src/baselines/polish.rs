@@ -49,14 +49,21 @@ pub const REFINE_MARGIN: f64 = 1e-6;
 /// damped Newton steps on `J(prev, v) + J(v, next)` (finite-difference
 /// derivatives, Gauss–Seidel sweeps) with each step kept only if it lowers
 /// the cost and both segments keep clearance ≥ [`REFINE_MARGIN`]; then every
-/// segment is halved, until the vertices are about `spacing` apart. The result
-/// is feasible, so its cost is an upper bound on J*, converging to it from
-/// above. The cheaper of the input and the result is returned.
+/// segment longer than 2·`spacing` is halved, until none is. Halving only the
+/// long ones keeps the vertex count near length/spacing: halving all of them
+/// let a few long segments (vertices drift along straight stretches) drive
+/// the thesis paths to 1025 vertices, where Gauss–Seidel converges too slowly
+/// to pay off (its costs were up to 5e-4 higher than the adaptive levels'). The
+/// result is feasible, so its cost is an upper bound on J*, converging to it
+/// from above. The cheaper of the input and the result is returned.
 pub fn refine_path(ws: &Workspace, f: &dyn Functional, path: &[Point], spacing: f64) -> Vec<Point> {
     if path.len() < 3 {
         return path.to_vec();
     }
-    let feasible = |a: Point, b: Point| ws.segment_clearance(a, b) >= REFINE_MARGIN;
+    // The exact free test first: `segment_clearance` of a segment that is not
+    // free samples the clearance every millimetre only to return a value ≤ 0,
+    // which is below the margin anyway.
+    let feasible = |a: Point, b: Point| ws.segment_is_free(a, b) && ws.segment_clearance(a, b) >= REFINE_MARGIN;
     let mut poly = shortcut(path, &feasible);
     loop {
         relax(ws, f, &mut poly, &feasible, 100);
@@ -64,7 +71,7 @@ pub fn refine_path(ws: &Workspace, f: &dyn Functional, path: &[Point], spacing: 
         if longest <= 2.0 * spacing || poly.len() > 4096 {
             break;
         }
-        poly = subdivide(&poly);
+        poly = subdivide(&poly, 2.0 * spacing);
     }
     if f.path(&poly) <= f.path(path) {
         poly
@@ -91,12 +98,15 @@ fn shortcut(path: &[Point], feasible: &dyn Fn(Point, Point) -> bool) -> Vec<Poin
     out
 }
 
-/// Inserts the midpoint of every segment (a free segment's halves are free).
-fn subdivide(poly: &[Point]) -> Vec<Point> {
+/// Inserts the midpoint of every segment longer than `longer_than` (a free
+/// segment's halves are free).
+fn subdivide(poly: &[Point], longer_than: f64) -> Vec<Point> {
     let mut out = Vec::with_capacity(2 * poly.len());
     for w in poly.windows(2) {
         out.push(w[0]);
-        out.push([0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])]);
+        if g::dist(w[0], w[1]) > longer_than {
+            out.push([0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])]);
+        }
     }
     out.extend(poly.last());
     out
@@ -106,11 +116,22 @@ fn subdivide(poly: &[Point]) -> Vec<Point> {
 /// [`refine_path`]). A step that would bring a segment too close to an
 /// obstacle is first pushed back out along the clearance gradient, so that
 /// vertices can slide along an obstacle instead of sticking to it. Stops when
-/// a sweep lowers the cost by less than 1e-12 relative.
+/// a sweep lowers the cost by less than 1e-9 relative (the next level, and
+/// the 1e-3 at which the yardstick is read, need no more).
+///
+/// A vertex is revisited only when it or a neighbour moved since its last
+/// visit: its step is a deterministic function of (prev, v, next), so a vertex
+/// that could not move stays unable to until a neighbour moves. The skip is
+/// exact (same polyline as visiting every vertex) and cut the thesis job's
+/// line-search tries from 177k to 31k.
 fn relax(ws: &Workspace, f: &dyn Functional, poly: &mut [Point], feasible: &dyn Fn(Point, Point) -> bool, max_sweeps: usize) {
     let mut total = f.path(poly);
+    let mut stale = vec![true; poly.len()];
     for _ in 0..max_sweeps {
         for i in 1..poly.len() - 1 {
+            if !std::mem::take(&mut stale[i]) {
+                continue;
+            }
             let (a, v, b) = (poly[i - 1], poly[i], poly[i + 1]);
             let e = |p: Point| f.segment(a, p) + f.segment(p, b);
             let reach = g::dist(a, v).min(g::dist(v, b));
@@ -136,13 +157,14 @@ fn relax(ws: &Workspace, f: &dyn Functional, poly: &mut [Point], feasible: &dyn 
                 };
                 if let Some(c) = cand.filter(|&c| e(c) < e0) {
                     poly[i] = c;
+                    stale[i - 1..=i + 1].fill(true);
                     break;
                 }
                 t *= 0.5;
             }
         }
         let now = f.path(poly);
-        if total - now < 1e-12 * total {
+        if total - now < 1e-9 * total {
             break;
         }
         total = now;
@@ -196,5 +218,27 @@ mod tests {
         assert!(len >= want_off - 1e-9 && len < want_off * 1.001, "refined {len} vs {want_off} (raw {})", PathLength.path(&raw));
         assert!(path.windows(2).all(|w| ws.segment_clearance(w[0], w[1]) >= REFINE_MARGIN));
         assert_eq!((path[0], *path.last().unwrap()), ([-3.0, 0.2], [3.0, 0.0]));
+    }
+
+    #[test]
+    fn polished_thesis_paths_keep_the_margin_and_cost_no_more_than_the_descent() {
+        use crate::cost::Quadratic;
+        use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, THESIS_STARTS, UNIT_COST};
+        let ws = thesis_workspace();
+        let q = Quadratic::new(&UNIT_COST, THESIS_GOAL);
+        let field = solve(&ws, THESIS_GOAL, &q, 0.02).unwrap();
+        for s in THESIS_STARTS {
+            let raw = field.descend(&ws, s).unwrap();
+            let path = refine_path(&ws, &q, &raw, REFINE_SPACING);
+            assert_eq!((path[0], *path.last().unwrap()), (s, THESIS_GOAL), "{s:?}: end points kept");
+            let clearance = ws.path_clearance(&path);
+            assert!(clearance >= REFINE_MARGIN, "{s:?}: polished path clearance {clearance:e} below the margin");
+            let (polished, descended) = (q.path(&path), q.path(&raw));
+            assert!(polished <= descended, "{s:?}: polished {polished} costs more than the descent {descended}");
+            // The capped straight line from (1, -4) is optimal (no obstacle in the way): 139/3.
+            if s == [1.0, -4.0] {
+                assert!((polished - 139.0 / 3.0).abs() < 1e-9 * polished, "{polished}");
+            }
+        }
     }
 }
