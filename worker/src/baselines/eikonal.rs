@@ -75,6 +75,16 @@ impl Ord for Entry {
 
 /// Solves `|∇T| = f.rate(p)`, `T(source) = 0` by fast marching with spacing h.
 ///
+/// Sethian's method: nodes become Known in increasing T (ties by node index),
+/// each Far neighbour of a new Known node is re-solved from its Known
+/// neighbours ([`Grid::update`]) and queued when its value falls; a min-heap
+/// with lazy deletion orders them. The node order and every update's
+/// arithmetic are those of the straightforward solver (the pin test keeps T
+/// to 1e-12); what makes it fast is around them: the free-space mask is
+/// decided per 8×8 block where the clearance allows ([`free_nodes`]), the
+/// grid carries a two-node Blocked border so the stencil needs no bounds
+/// checks, and updates allocate nothing.
+///
 /// Returns an error string when the spacing is not positive, the grid would
 /// be too large, or the source is not in the free space.
 pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Result<Field, String> {
@@ -91,12 +101,20 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
         return Err(format!("source {source:?} is not in the free space"));
     }
     let node = |i: usize, j: usize| [x0 + i as f64 * h, y0 + j as f64 * h];
-    let mut state: Vec<State> = (0..ny)
-        .into_par_iter()
-        .flat_map_iter(|j| (0..nx).map(move |i| if ws.is_free(node(i, j)) { State::Far } else { State::Blocked }))
-        .collect();
-    let rate: Vec<f64> = (0..ny).into_par_iter().flat_map_iter(|j| (0..nx).map(move |i| f.rate(node(i, j)))).collect();
-    let mut t = vec![f64::INFINITY; nx * ny];
+    let grid = Grid::new(nx, ny, h);
+    let free = free_nodes(ws, [x0, y0], h, nx, ny);
+    let mut state = vec![State::Blocked; grid.len()];
+    let mut rate = vec![0.0; grid.len()];
+    state.par_chunks_mut(grid.w).zip(rate.par_chunks_mut(grid.w)).enumerate().skip(PAD).take(ny).for_each(|(pj, (st, rt))| {
+        let j = pj - PAD;
+        for i in 0..nx {
+            if free[j * nx + i] {
+                st[i + PAD] = State::Far;
+                rt[i + PAD] = f.rate(node(i, j));
+            }
+        }
+    });
+    let mut t = vec![f64::INFINITY; grid.len()];
     let mut heap = BinaryHeap::with_capacity(4 * (nx + ny));
 
     // Seed: the exact straight-line value on nodes near the source that see it.
@@ -107,7 +125,7 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
     for j in (cj - reach).max(0)..=(cj + reach).min(ny as isize - 1) {
         for i in (ci - reach).max(0)..=(ci + reach).min(nx as isize - 1) {
             let (i, j) = (i as usize, j as usize);
-            let k = j * nx + i;
+            let k = grid.at(i, j);
             let p = node(i, j);
             if state[k] == State::Far && g::dist(p, source) <= seed_radius && ws.segment_is_free(source, p) {
                 t[k] = f.segment(source, p);
@@ -119,7 +137,6 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
     if seeded.is_empty() {
         return Err(format!("no free grid node within {seed_radius} of the source {source:?}"));
     }
-    let grid = Grid { nx, ny, h };
     for &k in &seeded {
         for nb in grid.neighbours(k) {
             grid.relax(nb, &mut t, &state, &rate, &mut heap);
@@ -135,31 +152,78 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
             grid.relax(nb, &mut t, &state, &rate, &mut heap);
         }
     }
+    let t = (0..ny).flat_map(|j| t[grid.at(0, j)..grid.at(0, j) + nx].iter().copied()).collect();
     Ok(Field { origin: [x0, y0], h, nx, ny, t, source, seed_radius })
 }
 
+/// Whether each grid node (row-major, y outer) is free: exactly
+/// `ws.is_free(node)`, decided for a whole 8×8 block at once where possible.
+///
+/// The clearance is a signed distance (to the nearest obstacle or the outer
+/// boundary), hence 1-Lipschitz: a block whose centre has |clearance| above the
+/// centre-to-corner distance, plus a slack far above rounding, lies wholly on
+/// the centre's side. Only blocks straddling a wall (about 6% of the thesis
+/// square at 0.01 m) are tested node by node; away from walls a node's
+/// clearance is far from 0, so its sign is what `is_free` computes.
+fn free_nodes(ws: &Workspace, origin: Point, h: f64, nx: usize, ny: usize) -> Vec<bool> {
+    const B: usize = 8;
+    let [x0, y0, x1, y1] = ws.bbox();
+    let slack = 1e-9 * (1.0 + x0.abs().max(y0.abs()).max(x1.abs()).max(y1.abs()));
+    let node = |i: usize, j: usize| [origin[0] + i as f64 * h, origin[1] + j as f64 * h];
+    let mut free = vec![false; nx * ny];
+    free.par_chunks_mut(nx * B).enumerate().for_each(|(bj, rows)| {
+        let (j0, nj) = (bj * B, rows.len() / nx);
+        for i0 in (0..nx).step_by(B) {
+            let ni = (nx - i0).min(B);
+            let (di, dj) = ((ni - 1) as f64 * h / 2.0, (nj - 1) as f64 * h / 2.0);
+            let centre = [origin[0] + i0 as f64 * h + di, origin[1] + j0 as f64 * h + dj];
+            let c = ws.clearance(centre);
+            let whole = (c.abs() > di.hypot(dj) + slack).then_some(c > 0.0);
+            for j in 0..nj {
+                for i in i0..i0 + ni {
+                    rows[j * nx + i] = whole.unwrap_or_else(|| ws.is_free(node(i, j0 + j)));
+                }
+            }
+        }
+    });
+    free
+}
+
+/// Width of the Blocked border around the marching grid: the second-order
+/// stencil reaches two nodes out.
+const PAD: usize = 2;
+
+/// The marching grid: `nx × ny` nodes inside a [`PAD`]-wide Blocked border,
+/// row-major with rows of `w = nx + 2 PAD` (the border order keeps the
+/// index order of the nodes, so ties in T break as on the bare grid).
 struct Grid {
-    nx: usize,
-    ny: usize,
+    w: usize,
+    rows: usize,
     h: f64,
 }
 
 impl Grid {
-    fn neighbours(&self, k: usize) -> impl Iterator<Item = usize> {
-        let (i, j, nx, ny) = (k % self.nx, k / self.nx, self.nx, self.ny);
-        [
-            (i > 0).then(|| k - 1),
-            (i + 1 < nx).then(|| k + 1),
-            (j > 0).then(|| k - nx),
-            (j + 1 < ny).then(|| k + nx),
-        ]
-        .into_iter()
-        .flatten()
+    fn new(nx: usize, ny: usize, h: f64) -> Grid {
+        Grid { w: nx + 2 * PAD, rows: ny + 2 * PAD, h }
+    }
+
+    fn len(&self) -> usize {
+        self.w * self.rows
+    }
+
+    /// The index of node (i, j) of the bare grid.
+    fn at(&self, i: usize, j: usize) -> usize {
+        (j + PAD) * self.w + i + PAD
+    }
+
+    /// The four axis neighbours of an inner node (the border makes them exist).
+    fn neighbours(&self, k: usize) -> [usize; 4] {
+        [k - 1, k + 1, k - self.w, k + self.w]
     }
 
     /// Recomputes T at node k from its known neighbours and queues it if it fell.
     fn relax(&self, k: usize, t: &mut [f64], state: &[State], rate: &[f64], heap: &mut BinaryHeap<Entry>) {
-        if matches!(state[k], State::Known | State::Blocked) {
+        if state[k] != State::Far {
             return;
         }
         let v = self.update(k, t, state, rate[k]);
@@ -169,24 +233,23 @@ impl Grid {
         }
     }
 
-    /// The upwind term along one axis: `(α, b, T1)` with the difference
+    /// The upwind term along one axis: `(α, b, T1, second)` with the difference
     /// `α (T - b)²/h²` standing for `(∂T)²`, from the smaller known neighbour
     /// T1 on either side. Second order, `(3T - 4T1 + T2)/(2h)`, i.e. α = 9/4
-    /// and b = (4T1 - T2)/3, when the node beyond T1 is known with T2 ≤ T1;
-    /// first order, α = 1 and b = T1, otherwise. None when neither side is known.
-    /// `pos` is the node's index along the axis, `len` the axis's node count.
-    fn axis_term(&self, k: usize, t: &[f64], state: &[State], step: usize, pos: usize, len: usize) -> Option<[f64; 4]> {
-        let (lo_ok, hi_ok, lo2_ok, hi2_ok) = (pos > 0, pos + 1 < len, pos > 1, pos + 2 < len);
+    /// and b = (4T1 - T2)/3 (`second` = 1), when the node beyond T1 is known
+    /// with T2 ≤ T1; first order, α = 1 and b = T1, otherwise. None when
+    /// neither side is known. `step` is the index stride of the axis.
+    fn axis_term(k: usize, t: &[f64], state: &[State], step: usize) -> Option<[f64; 4]> {
         let known = |idx: usize| state[idx] == State::Known;
-        let lo = (lo_ok && known(k - step)).then(|| t[k - step]);
-        let hi = (hi_ok && known(k + step)).then(|| t[k + step]);
-        let (t1, second) = match (lo, hi) {
-            (Some(a), Some(b)) if b < a => (b, (hi2_ok && known(k + 2 * step)).then(|| t[k + 2 * step])),
-            (Some(a), _) => (a, (lo2_ok && known(k - 2 * step)).then(|| t[k - 2 * step])),
-            (None, Some(b)) => (b, (hi2_ok && known(k + 2 * step)).then(|| t[k + 2 * step])),
+        let lo = known(k - step).then(|| t[k - step]);
+        let hi = known(k + step).then(|| t[k + step]);
+        let (t1, beyond) = match (lo, hi) {
+            (Some(a), Some(b)) if b < a => (b, k + 2 * step),
+            (Some(a), _) => (a, k - 2 * step),
+            (None, Some(b)) => (b, k + 2 * step),
             (None, None) => return None,
         };
-        match second {
+        match known(beyond).then(|| t[beyond]) {
             Some(t2) if t2 <= t1 => Some([2.25, (4.0 * t1 - t2) / 3.0, t1, 1.0]),
             _ => Some([1.0, t1, t1, 0.0]),
         }
@@ -196,40 +259,40 @@ impl Grid {
     /// falling back from second to first order and then to one axis when the
     /// quadratic has no root above the upwind values.
     fn update(&self, k: usize, t: &[f64], state: &[State], c: f64) -> f64 {
-        let (i, j) = (k % self.nx, k / self.nx);
-        let x = self.axis_term(k, t, state, 1, i, self.nx);
-        let y = self.axis_term(k, t, state, self.nx, j, self.ny);
+        let terms = [Self::axis_term(k, t, state, 1), Self::axis_term(k, t, state, self.w)];
+        let terms = terms.iter().flatten();
         let ch = c * self.h;
-        let terms: Vec<[f64; 4]> = [x, y].into_iter().flatten().collect();
-        for order in [true, false] {
-            let used: Vec<(f64, f64, f64)> =
-                terms.iter().map(|&[a, b, t1, second]| if order && second > 0.0 { (a, b, t1) } else { (1.0, t1, t1) }).collect();
-            if let Some(v) = solve_quadratic(&used, ch) {
+        let any_second = terms.clone().any(|&[_, _, _, second]| second > 0.0);
+        // The first-order pass repeats the second-order one when no axis has a second-order term.
+        for order in [true, false].into_iter().take(if any_second { 2 } else { 1 }) {
+            let used = terms.clone().map(|&[a, b, t1, second]| if order && second > 0.0 { (a, b, t1) } else { (1.0, t1, t1) });
+            if let Some(v) = solve_quadratic(used, ch) {
                 return v;
             }
         }
-        terms.iter().map(|&[_, _, t1, _]| t1 + ch).fold(f64::INFINITY, f64::min)
+        terms.map(|&[_, _, t1, _]| t1 + ch).fold(f64::INFINITY, f64::min)
     }
 }
 
 /// The largest root of `Σ α (T - b)² = ch²`, if it lies above every upwind
-/// value T1 (so the update is causal).
-fn solve_quadratic(terms: &[(f64, f64, f64)], ch: f64) -> Option<f64> {
-    if terms.is_empty() {
-        return None;
-    }
-    let (mut a, mut b, mut cc) = (0.0, 0.0, -ch * ch);
-    for &(alpha, beta, _) in terms {
+/// value T1 (so the update is causal). None without terms.
+fn solve_quadratic(terms: impl Iterator<Item = (f64, f64, f64)> + Clone, ch: f64) -> Option<f64> {
+    let (mut n, mut a, mut b, mut cc) = (0, 0.0, 0.0, -ch * ch);
+    for (alpha, beta, _) in terms.clone() {
+        n += 1;
         a += alpha;
         b += alpha * beta;
         cc += alpha * beta * beta;
+    }
+    if n == 0 {
+        return None;
     }
     let disc = b * b - a * cc;
     if disc < 0.0 {
         return None;
     }
     let v = (b + disc.sqrt()) / a;
-    terms.iter().all(|&(_, _, t1)| v >= t1).then_some(v)
+    terms.into_iter().all(|(_, _, t1)| v >= t1).then_some(v)
 }
 
 impl Field {
@@ -425,10 +488,12 @@ mod tests {
     #[test]
     fn second_order_update_is_exact_for_a_plane_wave_along_an_axis() {
         // T = x with two known upwind nodes: (3T - 4T1 + T2)/(2h) = 1 exactly.
-        let grid = Grid { nx: 3, ny: 1, h: 0.5 };
-        let t = [0.0, 0.5, f64::INFINITY];
-        let state = [State::Known, State::Known, State::Far];
-        assert!((grid.update(2, &t, &state, 1.0) - 1.0).abs() < 1e-15);
+        let grid = Grid::new(3, 1, 0.5);
+        let (mut t, mut state) = (vec![f64::INFINITY; grid.len()], vec![State::Blocked; grid.len()]);
+        for (i, (ti, si)) in [(0.0, State::Known), (0.5, State::Known), (f64::INFINITY, State::Far)].into_iter().enumerate() {
+            (t[grid.at(i, 0)], state[grid.at(i, 0)]) = (ti, si);
+        }
+        assert!((grid.update(grid.at(2, 0), &t, &state, 1.0) - 1.0).abs() < 1e-15);
     }
 
     #[test]
