@@ -28,7 +28,7 @@ use crate::cost::Functional;
 use hapf_proto::geometry::{self as g, Point};
 use hapf_proto::workspace::Workspace;
 use rayon::prelude::*;
-use std::cmp::Ordering;
+use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 /// Radius of the exactly seeded disk around the source, in grid spacings.
@@ -58,18 +58,31 @@ enum State {
     Blocked,
 }
 
-/// A heap entry ordered so that `BinaryHeap` pops the smallest T first.
-#[derive(Clone, Copy, PartialEq)]
-struct Entry(f64, u32);
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
+/// A heap entry: (T, node) packed into one integer ordered as
+/// `f64::total_cmp` on T, then by node index, so that the max-heap of
+/// `Reverse` entries pops the smallest T first and breaks ties by the lower
+/// index. One integer comparison instead of a float total order and a
+/// tie-break: the heap was 40% of a solve.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct Entry(Reverse<u128>);
+
+impl Entry {
+    const SIGN: u64 = 1 << 63;
+
+    fn new(v: f64, k: usize) -> Entry {
+        // total_cmp's key: flip every bit of a negative, only the sign of a positive.
+        let b = v.to_bits();
+        let key = if b & Self::SIGN != 0 { !b } else { b | Self::SIGN };
+        Entry(Reverse(((key as u128) << 64) | k as u128))
     }
-}
-impl Ord for Entry {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+
+    fn value(self) -> f64 {
+        let key = (self.0 .0 >> 64) as u64;
+        f64::from_bits(if key & Self::SIGN != 0 { key ^ Self::SIGN } else { !key })
+    }
+
+    fn node(self) -> usize {
+        self.0 .0 as u64 as usize
     }
 }
 
@@ -142,8 +155,8 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
             grid.relax(nb, &mut t, &state, &rate, &mut heap);
         }
     }
-    while let Some(Entry(v, k)) = heap.pop() {
-        let k = k as usize;
+    while let Some(e) = heap.pop() {
+        let (v, k) = (e.value(), e.node());
         if state[k] == State::Known || v > t[k] {
             continue; // lazy deletion: a stale entry
         }
@@ -229,7 +242,7 @@ impl Grid {
         let v = self.update(k, t, state, rate[k]);
         if v < t[k] {
             t[k] = v;
-            heap.push(Entry(v, k as u32));
+            heap.push(Entry::new(v, k));
         }
     }
 
@@ -541,6 +554,20 @@ mod tests {
         assert_eq!(finite.len(), 228592, "reached node count");
         let sum: f64 = finite.iter().sum();
         assert!((sum - 8772965.16182809).abs() <= 1e-12 * sum, "sum of T = {sum:?}");
+    }
+
+    #[test]
+    fn heap_entries_order_as_total_cmp_then_index_and_round_trip() {
+        let values = [0.0, -0.0, 1e-300, 0.5, 0.5, 2.0, 1e300, f64::INFINITY, -1.0];
+        for (i, &a) in values.iter().enumerate() {
+            let e = Entry::new(a, 7 * i + 3);
+            assert_eq!((e.value().to_bits(), e.node()), (a.to_bits(), 7 * i + 3));
+            for (j, &b) in values.iter().enumerate() {
+                // Entries compare reversed: the greater entry is the one popped first.
+                let want = b.total_cmp(&a).then((7 * j + 3).cmp(&(7 * i + 3)));
+                assert_eq!(Entry::new(a, 7 * i + 3).cmp(&Entry::new(b, 7 * j + 3)), want, "{a} #{i} vs {b} #{j}");
+            }
+        }
     }
 
     #[test]
