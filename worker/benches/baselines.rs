@@ -1,11 +1,16 @@
 //! Benchmarks of the baselines on the thesis scenario (DESIGN.md section 9):
 //! RRT* samples per second at 20,000 iterations (criterion reports it as
-//! throughput, elements = iterations), and one fast-marching solve at
-//! spacings 0.02 and 0.01. Run with `cargo bench -p hapf-worker --bench baselines`.
+//! throughput, elements = iterations); one fast-marching solve at spacings
+//! 0.02 and 0.01 (experiments/peers/bench_fmm.py compares the 0.01 median
+//! with scikit-fmm); and the `optimal` method's work for one job of the
+//! thesis sweep (solves at 0.01 and 0.02 m, then descent and polish per
+//! start) with one start and with the four thesis starts, whose difference
+//! is the cost of the extra starts. Run with
+//! `cargo bench -p hapf-worker --bench baselines`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, UNIT_COST};
-use hapf_proto::job::RrtParams;
+use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, THESIS_STARTS, UNIT_COST};
+use hapf_proto::job::{OptimalParams, RrtParams};
 use hapf_proto::workspace::Workspace;
 use hapf_worker::baselines::rrt_rng;
 use hapf_worker::cost::Quadratic;
@@ -45,5 +50,19 @@ fn fmm(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, rrt, fmm);
+fn optimal(c: &mut Criterion) {
+    let (ws, f) = setup();
+    let OptimalParams { resolution, extrapolate } = OptimalParams::DEFAULT;
+    let mut group = c.benchmark_group("optimal");
+    group.sample_size(10);
+    for n in [1, THESIS_STARTS.len()] {
+        let starts = &THESIS_STARTS[..n];
+        group.bench_function(format!("thesis_{n}_starts"), |b| {
+            b.iter(|| black_box(eikonal::optimal_paths(&ws, THESIS_GOAL, &f, resolution, extrapolate, starts).map(|v| v.len())))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, rrt, fmm, optimal);
 criterion_main!(benches);

@@ -10,7 +10,9 @@
 //!   T_h; `cost` = J_path of the path found by descending T and polishing it
 //!   ([`polish::refine_path`]): a feasible path, so `cost ≥ J*`, while
 //!   `cost_native` may lie on either side of J* by the grid error; `iterations` = nodes of the fine
-//!   grid; `plan_s` = wall time of the solve(s) plus this start's descent.
+//!   grid; `plan_s` = wall time of the job's solve(s) (one fine grid, or the
+//!   h/2h pair, serves every start) plus every start's descent and polish
+//!   (starts run in parallel), the same in each of the job's rows.
 //!
 //! A failure (no path within the budget, an unreachable start) is a row with
 //! `reached = false` and a reason, never a panic.
