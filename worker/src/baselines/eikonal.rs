@@ -571,6 +571,33 @@ mod tests {
     }
 
     #[test]
+    fn block_free_mask_equals_is_free_at_every_node() {
+        // Brute force: disks, a triangle, a non-convex boundary, spacings that put nodes
+        // on walls (0.05 hits x = 0.5 exactly) and ones that do not, partial edge blocks.
+        let ws = Workspace::from_toml(
+            "name = \"t\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [0.5, 5.0], [0.5, 1.0], [-5.0, 1.0]]\n\
+             [[obstacle]]\ndisk = { center = [-2.0, -1.5], radius = 1.0 }\n\
+             [[obstacle]]\npolygon = [[2.0, 2.0], [4.0, 2.0], [3.0, 3.5]]\n",
+            "inline.toml",
+        )
+        .unwrap();
+        for h in [0.05, 0.0371, 0.1] {
+            let [x0, y0, x1, y1] = ws.bbox();
+            let (nx, ny) = (((x1 - x0) / h).ceil() as usize + 1, ((y1 - y0) / h).ceil() as usize + 1);
+            let free = free_nodes(&ws, [x0, y0], h, nx, ny);
+            let mut on_walls = 0;
+            for j in 0..ny {
+                for i in 0..nx {
+                    let p = [x0 + i as f64 * h, y0 + j as f64 * h];
+                    assert_eq!(free[j * nx + i], ws.is_free(p), "h = {h}, node ({i}, {j}) at {p:?}");
+                    on_walls += usize::from(ws.clearance(p).abs() < 1e-12);
+                }
+            }
+            assert!(h != 0.05 || on_walls > 0, "the 5 cm grid should put nodes on walls");
+        }
+    }
+
+    #[test]
     fn blocked_source_is_an_error_not_a_panic() {
         let ws = square("[[obstacle]]\ndisk = { center = [0.0, 0.0], radius = 1.0 }\n");
         assert!(solve(&ws, [0.0, 0.0], &PathLength, 0.05).is_err());
