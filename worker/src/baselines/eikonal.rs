@@ -62,7 +62,9 @@ enum State {
 /// `f64::total_cmp` on T, then by node index, so that the max-heap of
 /// `Reverse` entries pops the smallest T first and breaks ties by the lower
 /// index. One integer comparison instead of a float total order and a
-/// tie-break: the heap was 40% of a solve.
+/// tie-break (the heap's pops were 40% of a solve with those). A hand-written
+/// 4-ary heap of the same entries measured slower than std's binary heap,
+/// whose pop sifts to the bottom first.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 struct Entry(Reverse<u128>);
 
@@ -96,7 +98,8 @@ impl Entry {
 /// to 1e-12); what makes it fast is around them: the free-space mask is
 /// decided per 8×8 block where the clearance allows ([`free_nodes`]), the
 /// grid carries a two-node Blocked border so the stencil needs no bounds
-/// checks, and updates allocate nothing.
+/// checks, heap entries compare as one integer ([`Entry`]), and updates
+/// allocate nothing.
 ///
 /// Returns an error string when the spacing is not positive, the grid would
 /// be too large, or the source is not in the free space.
