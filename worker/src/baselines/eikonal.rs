@@ -19,15 +19,16 @@
 //! at h and 2h and extrapolate, `T_0 ≈ 2 T_h - T_2h`.
 //!
 //! The path from a start descends T ([`Field::descend`]) and is then polished
-//! into a locally optimal feasible polyline ([`refine_path`]): the raw descent
-//! carries the grid's first-order error (its cost sits near T_h), which would
-//! otherwise leave the yardstick behind a good RRT*.
+//! into a locally optimal feasible polyline ([`polish::refine_path`]): the raw
+//! descent carries the grid's first-order error (its cost sits near T_h),
+//! which would otherwise leave the yardstick behind a good RRT*.
 
+use super::polish::{self, push_out, REFINE_SPACING};
 use crate::cost::Functional;
 use hapf_proto::geometry::{self as g, Point};
 use hapf_proto::workspace::Workspace;
 use rayon::prelude::*;
-use std::cmp::Ordering;
+use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 /// Radius of the exactly seeded disk around the source, in grid spacings.
@@ -57,22 +58,48 @@ enum State {
     Blocked,
 }
 
-/// A heap entry ordered so that `BinaryHeap` pops the smallest T first.
-#[derive(Clone, Copy, PartialEq)]
-struct Entry(f64, u32);
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
+/// A heap entry: (T, node) packed into one integer ordered as
+/// `f64::total_cmp` on T, then by node index, so that the max-heap of
+/// `Reverse` entries pops the smallest T first and breaks ties by the lower
+/// index. One integer comparison instead of a float total order and a
+/// tie-break (the heap's pops were 40% of a solve with those). A hand-written
+/// 4-ary heap of the same entries measured slower than std's binary heap,
+/// whose pop sifts to the bottom first.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct Entry(Reverse<u128>);
+
+impl Entry {
+    const SIGN: u64 = 1 << 63;
+
+    fn new(v: f64, k: usize) -> Entry {
+        // total_cmp's key: flip every bit of a negative, only the sign of a positive.
+        let b = v.to_bits();
+        let key = if b & Self::SIGN != 0 { !b } else { b | Self::SIGN };
+        Entry(Reverse(((key as u128) << 64) | k as u128))
     }
-}
-impl Ord for Entry {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+
+    fn value(self) -> f64 {
+        let key = (self.0 .0 >> 64) as u64;
+        f64::from_bits(if key & Self::SIGN != 0 { key ^ Self::SIGN } else { !key })
+    }
+
+    fn node(self) -> usize {
+        self.0 .0 as u64 as usize
     }
 }
 
 /// Solves `|∇T| = f.rate(p)`, `T(source) = 0` by fast marching with spacing h.
+///
+/// Sethian's method: nodes become Known in increasing T (ties by node index),
+/// each Far neighbour of a new Known node is re-solved from its Known
+/// neighbours ([`Grid::update`]) and queued when its value falls; a min-heap
+/// with lazy deletion orders them. The node order and every update's
+/// arithmetic are those of the straightforward solver (the pin test keeps T
+/// to 1e-12); what makes it fast is around them: the free-space mask is
+/// decided per 8×8 block where the clearance allows ([`free_nodes`]), the
+/// grid carries a two-node Blocked border so the stencil needs no bounds
+/// checks, heap entries compare as one integer ([`Entry`]), and updates
+/// allocate nothing.
 ///
 /// Returns an error string when the spacing is not positive, the grid would
 /// be too large, or the source is not in the free space.
@@ -90,12 +117,20 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
         return Err(format!("source {source:?} is not in the free space"));
     }
     let node = |i: usize, j: usize| [x0 + i as f64 * h, y0 + j as f64 * h];
-    let mut state: Vec<State> = (0..ny)
-        .into_par_iter()
-        .flat_map_iter(|j| (0..nx).map(move |i| if ws.is_free(node(i, j)) { State::Far } else { State::Blocked }))
-        .collect();
-    let rate: Vec<f64> = (0..ny).into_par_iter().flat_map_iter(|j| (0..nx).map(move |i| f.rate(node(i, j)))).collect();
-    let mut t = vec![f64::INFINITY; nx * ny];
+    let grid = Grid::new(nx, ny, h);
+    let free = free_nodes(ws, [x0, y0], h, nx, ny);
+    let mut state = vec![State::Blocked; grid.len()];
+    let mut rate = vec![0.0; grid.len()];
+    state.par_chunks_mut(grid.w).zip(rate.par_chunks_mut(grid.w)).enumerate().skip(PAD).take(ny).for_each(|(pj, (st, rt))| {
+        let j = pj - PAD;
+        for i in 0..nx {
+            if free[j * nx + i] {
+                st[i + PAD] = State::Far;
+                rt[i + PAD] = f.rate(node(i, j));
+            }
+        }
+    });
+    let mut t = vec![f64::INFINITY; grid.len()];
     let mut heap = BinaryHeap::with_capacity(4 * (nx + ny));
 
     // Seed: the exact straight-line value on nodes near the source that see it.
@@ -106,7 +141,7 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
     for j in (cj - reach).max(0)..=(cj + reach).min(ny as isize - 1) {
         for i in (ci - reach).max(0)..=(ci + reach).min(nx as isize - 1) {
             let (i, j) = (i as usize, j as usize);
-            let k = j * nx + i;
+            let k = grid.at(i, j);
             let p = node(i, j);
             if state[k] == State::Far && g::dist(p, source) <= seed_radius && ws.segment_is_free(source, p) {
                 t[k] = f.segment(source, p);
@@ -118,14 +153,13 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
     if seeded.is_empty() {
         return Err(format!("no free grid node within {seed_radius} of the source {source:?}"));
     }
-    let grid = Grid { nx, ny, h };
     for &k in &seeded {
         for nb in grid.neighbours(k) {
             grid.relax(nb, &mut t, &state, &rate, &mut heap);
         }
     }
-    while let Some(Entry(v, k)) = heap.pop() {
-        let k = k as usize;
+    while let Some(e) = heap.pop() {
+        let (v, k) = (e.value(), e.node());
         if state[k] == State::Known || v > t[k] {
             continue; // lazy deletion: a stale entry
         }
@@ -134,58 +168,104 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
             grid.relax(nb, &mut t, &state, &rate, &mut heap);
         }
     }
+    let t = (0..ny).flat_map(|j| t[grid.at(0, j)..grid.at(0, j) + nx].iter().copied()).collect();
     Ok(Field { origin: [x0, y0], h, nx, ny, t, source, seed_radius })
 }
 
+/// Whether each grid node (row-major, y outer) is free: exactly
+/// `ws.is_free(node)`, decided for a whole 8×8 block at once where possible.
+///
+/// The clearance is a signed distance (to the nearest obstacle or the outer
+/// boundary), hence 1-Lipschitz: a block whose centre has |clearance| above the
+/// centre-to-corner distance, plus a slack far above rounding, lies wholly on
+/// the centre's side. Only blocks straddling a wall (about 6% of the thesis
+/// square at 0.01 m) are tested node by node; away from walls a node's
+/// clearance is far from 0, so its sign is what `is_free` computes.
+fn free_nodes(ws: &Workspace, origin: Point, h: f64, nx: usize, ny: usize) -> Vec<bool> {
+    const B: usize = 8;
+    let [x0, y0, x1, y1] = ws.bbox();
+    let slack = 1e-9 * (1.0 + x0.abs().max(y0.abs()).max(x1.abs()).max(y1.abs()));
+    let node = |i: usize, j: usize| [origin[0] + i as f64 * h, origin[1] + j as f64 * h];
+    let mut free = vec![false; nx * ny];
+    free.par_chunks_mut(nx * B).enumerate().for_each(|(bj, rows)| {
+        let (j0, nj) = (bj * B, rows.len() / nx);
+        for i0 in (0..nx).step_by(B) {
+            let ni = (nx - i0).min(B);
+            let (di, dj) = ((ni - 1) as f64 * h / 2.0, (nj - 1) as f64 * h / 2.0);
+            let centre = [origin[0] + i0 as f64 * h + di, origin[1] + j0 as f64 * h + dj];
+            let c = ws.clearance(centre);
+            let whole = (c.abs() > di.hypot(dj) + slack).then_some(c > 0.0);
+            for j in 0..nj {
+                for i in i0..i0 + ni {
+                    rows[j * nx + i] = whole.unwrap_or_else(|| ws.is_free(node(i, j0 + j)));
+                }
+            }
+        }
+    });
+    free
+}
+
+/// Width of the Blocked border around the marching grid: the second-order
+/// stencil reaches two nodes out.
+const PAD: usize = 2;
+
+/// The marching grid: `nx × ny` nodes inside a [`PAD`]-wide Blocked border,
+/// row-major with rows of `w = nx + 2 PAD` (the border order keeps the
+/// index order of the nodes, so ties in T break as on the bare grid).
 struct Grid {
-    nx: usize,
-    ny: usize,
+    w: usize,
+    rows: usize,
     h: f64,
 }
 
 impl Grid {
-    fn neighbours(&self, k: usize) -> impl Iterator<Item = usize> {
-        let (i, j, nx, ny) = (k % self.nx, k / self.nx, self.nx, self.ny);
-        [
-            (i > 0).then(|| k - 1),
-            (i + 1 < nx).then(|| k + 1),
-            (j > 0).then(|| k - nx),
-            (j + 1 < ny).then(|| k + nx),
-        ]
-        .into_iter()
-        .flatten()
+    fn new(nx: usize, ny: usize, h: f64) -> Grid {
+        Grid { w: nx + 2 * PAD, rows: ny + 2 * PAD, h }
+    }
+
+    fn len(&self) -> usize {
+        self.w * self.rows
+    }
+
+    /// The index of node (i, j) of the bare grid.
+    fn at(&self, i: usize, j: usize) -> usize {
+        (j + PAD) * self.w + i + PAD
+    }
+
+    /// The four axis neighbours of an inner node (the border makes them exist).
+    fn neighbours(&self, k: usize) -> [usize; 4] {
+        [k - 1, k + 1, k - self.w, k + self.w]
     }
 
     /// Recomputes T at node k from its known neighbours and queues it if it fell.
     fn relax(&self, k: usize, t: &mut [f64], state: &[State], rate: &[f64], heap: &mut BinaryHeap<Entry>) {
-        if matches!(state[k], State::Known | State::Blocked) {
+        if state[k] != State::Far {
             return;
         }
         let v = self.update(k, t, state, rate[k]);
         if v < t[k] {
             t[k] = v;
-            heap.push(Entry(v, k as u32));
+            heap.push(Entry::new(v, k));
         }
     }
 
-    /// The upwind term along one axis: `(α, b, T1)` with the difference
+    /// The upwind term along one axis: `(α, b, T1, second)` with the difference
     /// `α (T - b)²/h²` standing for `(∂T)²`, from the smaller known neighbour
     /// T1 on either side. Second order, `(3T - 4T1 + T2)/(2h)`, i.e. α = 9/4
-    /// and b = (4T1 - T2)/3, when the node beyond T1 is known with T2 ≤ T1;
-    /// first order, α = 1 and b = T1, otherwise. None when neither side is known.
-    /// `pos` is the node's index along the axis, `len` the axis's node count.
-    fn axis_term(&self, k: usize, t: &[f64], state: &[State], step: usize, pos: usize, len: usize) -> Option<[f64; 4]> {
-        let (lo_ok, hi_ok, lo2_ok, hi2_ok) = (pos > 0, pos + 1 < len, pos > 1, pos + 2 < len);
+    /// and b = (4T1 - T2)/3 (`second` = 1), when the node beyond T1 is known
+    /// with T2 ≤ T1; first order, α = 1 and b = T1, otherwise. None when
+    /// neither side is known. `step` is the index stride of the axis.
+    fn axis_term(k: usize, t: &[f64], state: &[State], step: usize) -> Option<[f64; 4]> {
         let known = |idx: usize| state[idx] == State::Known;
-        let lo = (lo_ok && known(k - step)).then(|| t[k - step]);
-        let hi = (hi_ok && known(k + step)).then(|| t[k + step]);
-        let (t1, second) = match (lo, hi) {
-            (Some(a), Some(b)) if b < a => (b, (hi2_ok && known(k + 2 * step)).then(|| t[k + 2 * step])),
-            (Some(a), _) => (a, (lo2_ok && known(k - 2 * step)).then(|| t[k - 2 * step])),
-            (None, Some(b)) => (b, (hi2_ok && known(k + 2 * step)).then(|| t[k + 2 * step])),
+        let lo = known(k - step).then(|| t[k - step]);
+        let hi = known(k + step).then(|| t[k + step]);
+        let (t1, beyond) = match (lo, hi) {
+            (Some(a), Some(b)) if b < a => (b, k + 2 * step),
+            (Some(a), _) => (a, k - 2 * step),
+            (None, Some(b)) => (b, k + 2 * step),
             (None, None) => return None,
         };
-        match second {
+        match known(beyond).then(|| t[beyond]) {
             Some(t2) if t2 <= t1 => Some([2.25, (4.0 * t1 - t2) / 3.0, t1, 1.0]),
             _ => Some([1.0, t1, t1, 0.0]),
         }
@@ -195,49 +275,45 @@ impl Grid {
     /// falling back from second to first order and then to one axis when the
     /// quadratic has no root above the upwind values.
     fn update(&self, k: usize, t: &[f64], state: &[State], c: f64) -> f64 {
-        let (i, j) = (k % self.nx, k / self.nx);
-        let x = self.axis_term(k, t, state, 1, i, self.nx);
-        let y = self.axis_term(k, t, state, self.nx, j, self.ny);
+        let terms = [Self::axis_term(k, t, state, 1), Self::axis_term(k, t, state, self.w)];
+        let terms = terms.iter().flatten();
         let ch = c * self.h;
-        let terms: Vec<[f64; 4]> = [x, y].into_iter().flatten().collect();
-        for order in [true, false] {
-            let used: Vec<(f64, f64, f64)> =
-                terms.iter().map(|&[a, b, t1, second]| if order && second > 0.0 { (a, b, t1) } else { (1.0, t1, t1) }).collect();
-            if let Some(v) = solve_quadratic(&used, ch) {
+        let any_second = terms.clone().any(|&[_, _, _, second]| second > 0.0);
+        // The first-order pass repeats the second-order one when no axis has a second-order term.
+        for order in [true, false].into_iter().take(if any_second { 2 } else { 1 }) {
+            let used = terms.clone().map(|&[a, b, t1, second]| if order && second > 0.0 { (a, b, t1) } else { (1.0, t1, t1) });
+            if let Some(v) = solve_quadratic(used, ch) {
                 return v;
             }
         }
-        terms.iter().map(|&[_, _, t1, _]| t1 + ch).fold(f64::INFINITY, f64::min)
+        terms.map(|&[_, _, t1, _]| t1 + ch).fold(f64::INFINITY, f64::min)
     }
 }
 
 /// The largest root of `Σ α (T - b)² = ch²`, if it lies above every upwind
-/// value T1 (so the update is causal).
-fn solve_quadratic(terms: &[(f64, f64, f64)], ch: f64) -> Option<f64> {
-    if terms.is_empty() {
-        return None;
-    }
-    let (mut a, mut b, mut cc) = (0.0, 0.0, -ch * ch);
-    for &(alpha, beta, _) in terms {
+/// value T1 (so the update is causal). None without terms.
+fn solve_quadratic(terms: impl Iterator<Item = (f64, f64, f64)> + Clone, ch: f64) -> Option<f64> {
+    let (mut n, mut a, mut b, mut cc) = (0, 0.0, 0.0, -ch * ch);
+    for (alpha, beta, _) in terms.clone() {
+        n += 1;
         a += alpha;
         b += alpha * beta;
         cc += alpha * beta * beta;
+    }
+    if n == 0 {
+        return None;
     }
     let disc = b * b - a * cc;
     if disc < 0.0 {
         return None;
     }
     let v = (b + disc.sqrt()) / a;
-    terms.iter().all(|&(_, _, t1)| v >= t1).then_some(v)
+    terms.into_iter().all(|(_, _, t1)| v >= t1).then_some(v)
 }
 
 impl Field {
     fn index(&self, i: usize, j: usize) -> usize {
         j * self.nx + i
-    }
-
-    fn node(&self, i: usize, j: usize) -> Point {
-        [self.origin[0] + i as f64 * self.h, self.origin[1] + j as f64 * self.h]
     }
 
     /// The cell containing p and p's position in it, clamped to the grid.
@@ -336,160 +412,6 @@ impl Field {
     }
 }
 
-/// Moves p along the clearance gradient until its clearance is at least
-/// `margin` (a few Newton steps on the signed distance).
-fn push_out(ws: &Workspace, mut p: Point, margin: f64) -> Point {
-    for _ in 0..8 {
-        let c = ws.clearance(p);
-        if c >= margin {
-            break;
-        }
-        let e = 1e-7;
-        let gx = (ws.clearance([p[0] + e, p[1]]) - ws.clearance([p[0] - e, p[1]])) / (2.0 * e);
-        let gy = (ws.clearance([p[0], p[1] + e]) - ws.clearance([p[0], p[1] - e])) / (2.0 * e);
-        let n = gx.hypot(gy);
-        if n == 0.0 {
-            break;
-        }
-        p = [p[0] + (margin - c) * gx / n, p[1] + (margin - c) * gy / n];
-    }
-    p
-}
-
-/// Target vertex spacing of the refined optimal path [m].
-pub const REFINE_SPACING: f64 = 0.05;
-
-/// Clearance kept by [`refine_path`]'s polyline [m].
-pub const REFINE_MARGIN: f64 = 1e-6;
-
-/// A locally optimal polyline under `f` near a feasible `path`.
-///
-/// The descended path inherits the grid's first-order error (its cost sits
-/// near T_h, not near the extrapolated T), which would make the yardstick
-/// worse than a good RRT*. So it is polished: greedy shortcuts give a coarse
-/// free polyline; then, level by level, every interior vertex is moved by
-/// damped Newton steps on `J(prev, v) + J(v, next)` (finite-difference
-/// derivatives, Gauss–Seidel sweeps) with each step kept only if it lowers
-/// the cost and both segments keep clearance ≥ [`REFINE_MARGIN`]; then every
-/// segment is halved, until the vertices are about `spacing` apart. The result
-/// is feasible, so its cost is an upper bound on J*, converging to it from
-/// above. The cheaper of the input and the result is returned.
-pub fn refine_path(ws: &Workspace, f: &dyn Functional, path: &[Point], spacing: f64) -> Vec<Point> {
-    if path.len() < 3 {
-        return path.to_vec();
-    }
-    let feasible = |a: Point, b: Point| ws.segment_clearance(a, b) >= REFINE_MARGIN;
-    let mut poly = shortcut(path, &feasible);
-    loop {
-        relax(ws, f, &mut poly, &feasible, 100);
-        let longest = poly.windows(2).map(|w| g::dist(w[0], w[1])).fold(0.0, f64::max);
-        if longest <= 2.0 * spacing || poly.len() > 4096 {
-            break;
-        }
-        poly = subdivide(&poly);
-    }
-    if f.path(&poly) <= f.path(path) {
-        poly
-    } else {
-        path.to_vec()
-    }
-}
-
-/// Greedy shortcuts: from each kept vertex, jump to the farthest later
-/// vertex reachable by one feasible segment (scanning until the first
-/// infeasible one). Falls back to the next vertex, so the result keeps the
-/// path's end points.
-fn shortcut(path: &[Point], feasible: &dyn Fn(Point, Point) -> bool) -> Vec<Point> {
-    let mut out = vec![path[0]];
-    let mut i = 0;
-    while i + 1 < path.len() {
-        let mut j = i + 1;
-        while j + 1 < path.len() && feasible(path[i], path[j + 1]) {
-            j += 1;
-        }
-        out.push(path[j]);
-        i = j;
-    }
-    out
-}
-
-/// Inserts the midpoint of every segment (a free segment's halves are free).
-fn subdivide(poly: &[Point]) -> Vec<Point> {
-    let mut out = Vec::with_capacity(2 * poly.len());
-    for w in poly.windows(2) {
-        out.push(w[0]);
-        out.push([0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])]);
-    }
-    out.extend(poly.last());
-    out
-}
-
-/// Gauss–Seidel sweeps of damped Newton steps on each interior vertex (see
-/// [`refine_path`]). A step that would bring a segment too close to an
-/// obstacle is first pushed back out along the clearance gradient, so that
-/// vertices can slide along an obstacle instead of sticking to it. Stops when
-/// a sweep lowers the cost by less than 1e-12 relative.
-fn relax(ws: &Workspace, f: &dyn Functional, poly: &mut [Point], feasible: &dyn Fn(Point, Point) -> bool, max_sweeps: usize) {
-    let mut total = f.path(poly);
-    for _ in 0..max_sweeps {
-        for i in 1..poly.len() - 1 {
-            let (a, v, b) = (poly[i - 1], poly[i], poly[i + 1]);
-            let e = |p: Point| f.segment(a, p) + f.segment(p, b);
-            let reach = g::dist(a, v).min(g::dist(v, b));
-            if reach == 0.0 {
-                continue;
-            }
-            let d = newton_direction(&e, v, 1e-4 * reach);
-            let cap = 0.5 * reach / g::norm(d).max(1e-300);
-            let (e0, mut t) = (e(v), cap.min(1.0));
-            for _ in 0..12 {
-                let cand = [v[0] + t * d[0], v[1] + t * d[1]];
-                let ok = |p: Point| feasible(a, p) && feasible(p, b);
-                let cand = if ok(cand) {
-                    Some(cand)
-                } else {
-                    // Push the vertex out until its segments clear the obstacle.
-                    let mut m = REFINE_MARGIN;
-                    (0..3).find_map(|_| {
-                        let p = push_out(ws, cand, m);
-                        m *= 16.0;
-                        ok(p).then_some(p)
-                    })
-                };
-                if let Some(c) = cand.filter(|&c| e(c) < e0) {
-                    poly[i] = c;
-                    break;
-                }
-                t *= 0.5;
-            }
-        }
-        let now = f.path(poly);
-        if total - now < 1e-12 * total {
-            break;
-        }
-        total = now;
-    }
-}
-
-/// The Newton step `-H⁻¹ ∇e` at v from central differences with step eps;
-/// the steepest-descent step `-∇e · eps/|∇e|·100` where H is not positive definite.
-fn newton_direction(e: &dyn Fn(Point) -> f64, v: Point, eps: f64) -> Point {
-    let at = |dx: f64, dy: f64| e([v[0] + dx, v[1] + dy]);
-    let (e0, exp, exm, eyp, eym) = (at(0.0, 0.0), at(eps, 0.0), at(-eps, 0.0), at(0.0, eps), at(0.0, -eps));
-    let gx = (exp - exm) / (2.0 * eps);
-    let gy = (eyp - eym) / (2.0 * eps);
-    let hxx = (exp - 2.0 * e0 + exm) / (eps * eps);
-    let hyy = (eyp - 2.0 * e0 + eym) / (eps * eps);
-    let hxy = (at(eps, eps) - at(eps, -eps) - at(-eps, eps) + at(-eps, -eps)) / (4.0 * eps * eps);
-    let det = hxx * hyy - hxy * hxy;
-    if hxx > 0.0 && det > 0.0 {
-        [-(hyy * gx - hxy * gy) / det, -(hxx * gy - hxy * gx) / det]
-    } else {
-        let n = gx.hypot(gy).max(1e-300);
-        [-gx / n * 100.0 * eps, -gy / n * 100.0 * eps]
-    }
-}
-
 /// The optimal reference from one start.
 #[derive(Debug, Clone)]
 pub struct OptimalPath {
@@ -500,7 +422,7 @@ pub struct OptimalPath {
     /// `2 T_h - T_2h` when extrapolating (first order), else T_h.
     pub extrapolated: f64,
     /// The path from the start to p0 descending the fine T, then polished
-    /// by [`refine_path`].
+    /// by [`polish::refine_path`].
     pub path: Vec<Point>,
 }
 
@@ -531,7 +453,7 @@ pub fn optimal_paths(
                 None => None,
             };
             let extrapolated = value_coarse.map_or(value, |vc| 2.0 * value - vc);
-            let path = refine_path(ws, f, &fine.descend(ws, s)?, REFINE_SPACING);
+            let path = polish::refine_path(ws, f, &fine.descend(ws, s)?, REFINE_SPACING);
             Ok(OptimalPath { value, value_coarse, extrapolated, path })
         })
         .collect())
@@ -541,16 +463,6 @@ impl Field {
     /// The node count, for the `iterations` column.
     pub fn nodes(&self) -> usize {
         self.nx * self.ny
-    }
-
-    /// Whether node (i, j) is reachable (finite T).
-    pub fn is_reached(&self, i: usize, j: usize) -> bool {
-        self.t[self.index(i, j)].is_finite()
-    }
-
-    /// Position of node (i, j).
-    pub fn node_position(&self, i: usize, j: usize) -> Point {
-        self.node(i, j)
     }
 }
 
@@ -592,10 +504,12 @@ mod tests {
     #[test]
     fn second_order_update_is_exact_for_a_plane_wave_along_an_axis() {
         // T = x with two known upwind nodes: (3T - 4T1 + T2)/(2h) = 1 exactly.
-        let grid = Grid { nx: 3, ny: 1, h: 0.5 };
-        let t = [0.0, 0.5, f64::INFINITY];
-        let state = [State::Known, State::Known, State::Far];
-        assert!((grid.update(2, &t, &state, 1.0) - 1.0).abs() < 1e-15);
+        let grid = Grid::new(3, 1, 0.5);
+        let (mut t, mut state) = (vec![f64::INFINITY; grid.len()], vec![State::Blocked; grid.len()]);
+        for (i, (ti, si)) in [(0.0, State::Known), (0.5, State::Known), (f64::INFINITY, State::Far)].into_iter().enumerate() {
+            (t[grid.at(i, 0)], state[grid.at(i, 0)]) = (ti, si);
+        }
+        assert!((grid.update(grid.at(2, 0), &t, &state, 1.0) - 1.0).abs() < 1e-15);
     }
 
     #[test]
@@ -615,22 +529,75 @@ mod tests {
     }
 
     #[test]
-    fn refined_descent_round_one_disk_is_feasible_and_near_tangent_plus_arc() {
-        let ws = square("[[obstacle]]\ndisk = { center = [0.0, 0.0], radius = 1.0 }\n");
-        let want = 2.0 * 8f64.sqrt() + (std::f64::consts::PI - 2.0 * (1.0f64 / 3.0).acos());
-        let field = solve(&ws, [3.0, 0.0], &PathLength, 0.02).unwrap();
-        let raw = field.descend(&ws, [-3.0, 0.2]).unwrap();
-        let path = refine_path(&ws, &PathLength, &raw, REFINE_SPACING);
-        let len = PathLength.path(&path);
-        // The optimum from (-3, 0.2) over the top: tangents plus the arc between the tangent points.
-        let a: Point = [-3.0, 0.2];
-        let ra = g::norm(a);
-        let arc = a[1].atan2(a[0]) - (1.0 / ra).acos() - (1.0f64 / 3.0).acos();
-        let want_off = (ra * ra - 1.0).sqrt() + 8f64.sqrt() + arc;
-        assert!(want_off < want);
-        assert!(len >= want_off - 1e-9 && len < want_off * 1.001, "refined {len} vs {want_off} (raw {})", PathLength.path(&raw));
-        assert!(path.windows(2).all(|w| ws.segment_clearance(w[0], w[1]) >= REFINE_MARGIN));
-        assert_eq!((path[0], *path.last().unwrap()), ([-3.0, 0.2], [3.0, 0.0]));
+    fn thesis_square_values_at_2cm_stay_pinned_to_the_reference_solver() {
+        // T at nodes (i, j) of the thesis square at h = 0.02 (goal (1, 1), β = ρ = ū = 1),
+        // as the straightforward solver of commit 302a1ad computed them; a faster solver
+        // must march the same nodes in the same order with the same arithmetic. Nodes:
+        // the four thesis starts, behind each disk, two far corners, one beside the seed.
+        let ws = hapf_proto::fixtures::thesis_workspace();
+        let q = Quadratic::new(&hapf_proto::fixtures::UNIT_COST, [1.0, 1.0]);
+        let field = solve(&ws, [1.0, 1.0], &q, 0.02).unwrap();
+        assert_eq!((field.nx, field.ny), (501, 501));
+        let pins = [
+            ((50, 250), 55.22777892579806),
+            ((250, 450), 16.297235595489237),
+            ((300, 50), 46.33439600000093),
+            ((450, 50), 78.14942193258716),
+            ((75, 275), 41.53314939807606),
+            ((1, 499), 130.407820810211),
+            ((499, 1), 134.9433231058815),
+            ((310, 255), 0.8503370967003908),
+            ((170, 60), 59.352424461337165),
+        ];
+        for ((i, j), want) in pins {
+            let got = field.t[j * field.nx + i];
+            assert!((got - want).abs() <= 1e-12 * want, "T({i}, {j}) = {got:?}, pinned {want:?}");
+        }
+        let finite: Vec<f64> = field.t.iter().copied().filter(|v| v.is_finite()).collect();
+        assert_eq!(finite.len(), 228592, "reached node count");
+        let sum: f64 = finite.iter().sum();
+        assert!((sum - 8772965.16182809).abs() <= 1e-12 * sum, "sum of T = {sum:?}");
+    }
+
+    #[test]
+    fn heap_entries_order_as_total_cmp_then_index_and_round_trip() {
+        let values = [0.0, -0.0, 1e-300, 0.5, 0.5, 2.0, 1e300, f64::INFINITY, -1.0];
+        for (i, &a) in values.iter().enumerate() {
+            let e = Entry::new(a, 7 * i + 3);
+            assert_eq!((e.value().to_bits(), e.node()), (a.to_bits(), 7 * i + 3));
+            for (j, &b) in values.iter().enumerate() {
+                // Entries compare reversed: the greater entry is the one popped first.
+                let want = b.total_cmp(&a).then((7 * j + 3).cmp(&(7 * i + 3)));
+                assert_eq!(Entry::new(a, 7 * i + 3).cmp(&Entry::new(b, 7 * j + 3)), want, "{a} #{i} vs {b} #{j}");
+            }
+        }
+    }
+
+    #[test]
+    fn block_free_mask_equals_is_free_at_every_node() {
+        // Brute force: disks, a triangle, a non-convex boundary, spacings that put nodes
+        // on walls (0.05 hits x = 0.5 exactly) and ones that do not, partial edge blocks.
+        let ws = Workspace::from_toml(
+            "name = \"t\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [0.5, 5.0], [0.5, 1.0], [-5.0, 1.0]]\n\
+             [[obstacle]]\ndisk = { center = [-2.0, -1.5], radius = 1.0 }\n\
+             [[obstacle]]\npolygon = [[2.0, 2.0], [4.0, 2.0], [3.0, 3.5]]\n",
+            "inline.toml",
+        )
+        .unwrap();
+        for h in [0.05, 0.0371, 0.1] {
+            let [x0, y0, x1, y1] = ws.bbox();
+            let (nx, ny) = (((x1 - x0) / h).ceil() as usize + 1, ((y1 - y0) / h).ceil() as usize + 1);
+            let free = free_nodes(&ws, [x0, y0], h, nx, ny);
+            let mut on_walls = 0;
+            for j in 0..ny {
+                for i in 0..nx {
+                    let p = [x0 + i as f64 * h, y0 + j as f64 * h];
+                    assert_eq!(free[j * nx + i], ws.is_free(p), "h = {h}, node ({i}, {j}) at {p:?}");
+                    on_walls += usize::from(ws.clearance(p).abs() < 1e-12);
+                }
+            }
+            assert!(h != 0.05 || on_walls > 0, "the 5 cm grid should put nodes on walls");
+        }
     }
 
     #[test]
