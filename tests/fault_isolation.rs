@@ -52,14 +52,15 @@ fn broken_configurations_fail_with_a_reason_and_the_rest_completes() {
         .unwrap();
     assert!(out.status.success(), "run failed: {}", String::from_utf8_lossy(&out.stderr));
     let rows = read(&dir.join("out/runs.csv"));
-    // 2 β x 2 G x 2 λ x 2 γ configurations, 3 methods, 2 starts.
-    assert_eq!(rows.len(), 16 * 3 * 2);
+    // 2 β x 2 G x 2 λ x 2 γ configurations of offline and online, 2 starts;
+    // harmonic once per β (it depends on no HAPF axis).
+    assert_eq!(rows.len(), 16 * 2 * 2 + 2 * 2);
     let mut seen = BTreeMap::new();
     for r in &rows {
         *seen.entry((r["config"].clone(), r["method"].clone(), r["start_index"].clone())).or_insert(0) += 1;
     }
     assert!(seen.values().all(|&n| n == 1), "a row appears twice");
-    assert_eq!(seen.len(), 96);
+    assert_eq!(seen.len(), 16 * 2 * 2 + 2 * 2);
     for r in &rows {
         let (method, status, reason) = (r["method"].as_str(), r["status"].as_str(), r["reason"].as_str());
         let what = format!("{} {} start {}: {status} {reason}", r["config"], method, r["start_index"]);
