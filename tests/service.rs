@@ -419,3 +419,36 @@ fn a_job_that_crashes_its_worker_every_time_becomes_failed_rows() {
     let _ = fs::remove_dir_all(&dir);
 }
 
+
+fn signal(pid: u32, sig: &str) {
+    let _ = Command::new("kill").args([sig, &pid.to_string()]).status();
+}
+
+/// A busy worker keeps sending heartbeats, so a job longer than
+/// `heartbeat_timeout_s` is not mistaken for a hung one; a worker stopped
+/// with SIGSTOP sends none, and is killed and replaced within about that
+/// time (far below the job time limit), its job run again, nothing lost.
+#[test]
+fn a_stopped_worker_is_found_by_its_missing_heartbeats_and_replaced() {
+    // One seed: 2 harmonic + 2 rrt_star jobs, each held 3 s by the delay
+    // hook, three times the 1 s heartbeat timeout.
+    let (dir, sweep) = fixture_with("heartbeat", "[0]", "[service]\nheartbeat_timeout_s = 1.0\njob_timeout_s = 600\nretries = 5\n");
+    let out = dir.join("run");
+    let child = spawn_run(&sweep, &out, &[], 3000);
+    let coord = child.id();
+    wait_for(|| worker_children(coord).len() == 2, "two workers");
+    std::thread::sleep(Duration::from_millis(300));
+    let victim = worker_children(coord)[0];
+    signal(victim, "-STOP");
+    let stopped = Instant::now();
+    wait_for(|| !running(victim) || !worker_children(coord).contains(&victim), "the stopped worker to be killed");
+    let noticed = stopped.elapsed();
+    let err = wait_ok(child);
+    assert!(noticed < Duration::from_secs(30), "took {noticed:?}: the job time limit, not the heartbeat, ended it");
+    assert!(err.contains("without a heartbeat"), "no note of the silent worker:\n{err}");
+    assert_eq!(summary_count(&err, "worker deaths"), 1, "only the stopped worker counts, busy ones kept beating:\n{err}");
+    let rows = rows_without_timing(&out);
+    assert_eq!(rows.len() - 1, 4 * 2);
+    assert!(column(&rows, "status").iter().all(|s| s == "ok"), "{:?}", column(&rows, "reason"));
+    let _ = fs::remove_dir_all(&dir);
+}
