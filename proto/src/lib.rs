@@ -10,6 +10,8 @@
 //! - [`sweep`]: the sweep file (the experiment specification) and its axes;
 //! - [`job`]: a [`job::Job`] (everything a worker needs, so a worker never
 //!   reads a user's file) and a [`job::JobResult`] (the rows it produced);
+//! - [`resources`]: the up-front estimate of a job's peak memory, and the
+//!   check that refuses a sweep whose jobs exceed `[service].max_job_memory`;
 //! - [`wire`]: versioned, bincode-2 framed messages between the two sides.
 //!   Decoding never panics.
 //!
@@ -21,6 +23,7 @@ pub mod fixtures;
 pub mod geometry;
 pub mod job;
 pub mod method;
+pub mod resources;
 pub mod sweep;
 pub mod wire;
 pub mod workspace;

@@ -87,21 +87,40 @@ impl Default for RawMap {
 struct RawService {
     job_timeout_s: f64,
     retries: i64,
+    /// Bytes (an integer) or a size string such as "12 GB"; None: half of
+    /// physical memory.
+    max_job_memory: Option<toml::Value>,
 }
 
 impl Default for RawService {
     fn default() -> Self {
-        RawService { job_timeout_s: 3600.0, retries: 2 }
+        RawService { job_timeout_s: 3600.0, retries: 2, max_job_memory: None }
     }
 }
 
-/// Fault-handling settings of the sweep service.
+/// Fault-handling and resource settings of the sweep service.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ServiceParams {
     /// A job running longer than this has its worker killed and is retried.
     pub job_timeout_s: f64,
     /// Retries after a timeout or a worker death before a `timeout` row.
     pub retries: u32,
+    /// The most memory one job may take [bytes]: a sweep with a job whose
+    /// estimate ([`crate::resources::estimate`]) exceeds it is refused, and
+    /// each worker's address space is capped near it. Default: half of
+    /// physical memory ([`crate::resources::default_max_job_memory`]).
+    pub max_job_memory: u64,
+}
+
+/// `[service].max_job_memory`: an integer number of bytes or a size string.
+fn max_job_memory(c: &Checker, v: &Option<toml::Value>) -> Result<u64, InputError> {
+    const FIELD: &str = "[service].max_job_memory";
+    match v {
+        None => Ok(crate::resources::default_max_job_memory()),
+        Some(toml::Value::Integer(b)) if *b > 0 => Ok(*b as u64),
+        Some(toml::Value::String(s)) => crate::resources::parse_bytes(s).map_err(|e| c.err(FIELD, e)),
+        Some(other) => Err(c.err(FIELD, format!("must be a positive number of bytes or a size such as \"12 GB\", got {other}"))),
+    }
 }
 
 /// A validated sweep: the fixed parts and one list per axis.
@@ -224,6 +243,7 @@ impl Sweep {
             job_timeout_s: c.positive("[service].job_timeout_s", raw.service.job_timeout_s)?,
             retries: u32::try_from(raw.service.retries)
                 .map_err(|_| c.err("[service].retries", format!("must be a whole number >= 0, got {}", raw.service.retries)))?,
+            max_job_memory: max_job_memory(&c, &raw.service.max_job_memory)?,
         };
         Ok(Sweep {
             name: raw.name,
