@@ -3,11 +3,40 @@
 //! print a message containing its expected fragment (which names the file
 //! or field and the problem), never panic, and leave its folder exactly as
 //! it was: nothing written, nothing overwritten.
+//!
+//! Each case runs under a capped address space ([`ADDRESS_SPACE`], the
+//! 8 GB of issue 14) and CPU time ([`CPU_SECONDS`]), so that a case whose
+//! refusal regresses (a job too large for the host, an RRT* run without a
+//! reachable end) fails here instead of stalling or swapping the machine.
 
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::os::unix::process::CommandExt;
 use std::process::Command;
+
+/// RLIMIT_AS of every case [bytes].
+const ADDRESS_SPACE: u64 = 8_000_000_000;
+/// RLIMIT_CPU of every case [s]: far above any refusal (which takes milliseconds).
+const CPU_SECONDS: u64 = 60;
+
+/// Caps the address space and the CPU time of the command's process (and
+/// of the workers it starts, which inherit the limits).
+fn capped(cmd: &mut Command) -> &mut Command {
+    let set = |resource, value: u64| {
+        let lim = libc::rlimit { rlim_cur: value as libc::rlim_t, rlim_max: value as libc::rlim_t };
+        // SAFETY: setrlimit only reads the struct passed.
+        if unsafe { libc::setrlimit(resource, &lim) } == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
+    };
+    // SAFETY: the closure runs in the child between fork and exec and only
+    // calls setrlimit, which is async-signal-safe.
+    unsafe {
+        cmd.pre_exec(move || {
+            set(libc::RLIMIT_AS, ADDRESS_SPACE)?;
+            set(libc::RLIMIT_CPU, CPU_SECONDS)
+        })
+    }
+}
 
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -66,7 +95,7 @@ fn every_bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
         let work = tmp.join(&name);
         copy_dir(case_dir, &work);
         let before = snapshot(&work);
-        let out = Command::new(env!("CARGO_BIN_EXE_coordinator"))
+        let out = capped(&mut Command::new(env!("CARGO_BIN_EXE_coordinator")))
             .args(&case.args)
             .current_dir(&work)
             .env("RUST_BACKTRACE", "1")

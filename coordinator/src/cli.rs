@@ -48,6 +48,9 @@ enum Command {
         /// Output folder [default: results/<sweep name>-plan].
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Continue the sweep already in --out: run only the jobs missing from its runs.csv.
+        #[arg(long)]
+        resume: bool,
     },
     /// Merge the output folders of shards into one folder and one report.
     Merge {
@@ -93,12 +96,12 @@ pub fn main() -> i32 {
         }
     };
     match cli.command {
-        Command::Plan { sweep, out } => {
+        Command::Plan { sweep, out, resume } => {
             let out = match out.map_or_else(|| default_out(&sweep, "-plan"), Ok) {
                 Ok(o) => o,
                 Err(e) => return input_error(&e),
             };
-            match crate::plan::plan(&sweep, &out) {
+            match crate::plan::plan(&sweep, &out, resume) {
                 Ok(_) => 0,
                 Err(crate::plan::PlanError::Input(e)) => input_error(&e),
                 Err(crate::plan::PlanError::Io(m)) => {

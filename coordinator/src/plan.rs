@@ -1,14 +1,28 @@
 //! `coordinator plan`: every job of a sweep in this one process, with rayon
 //! across jobs and no IPC. It is the reference that `run` must reproduce
 //! row for row (timings aside), and the easy path for debugging a method.
+//!
+//! Like `run`, it refuses a sweep whose jobs would not fit in
+//! `[service].max_job_memory` before anything is written
+//! ([`hapf_proto::resources::check_sweep`]), and it journals: every finished
+//! job's side files and rows are in runs.csv as soon as it completes (the
+//! same [`Journal`] `run` uses), so a plan that is killed keeps its finished
+//! jobs and `--resume` runs only the rest. A job that panics becomes
+//! `failed` rows with the panic's message, and the sweep goes on.
 
 use crate::expand::expand;
-use crate::output::{copy_inputs, prepare_out_dir, write_runs_sorted, write_side_files};
+use crate::journal::Journal;
+use crate::output::{copy_inputs, prepare_out_dir};
+use crate::service::check_resumable;
+use crate::service::scheduler::given_up;
+use hapf_proto::job::{Job, JobResult, Status};
 use hapf_proto::sweep::Sweep;
 use hapf_proto::InputError;
 use rayon::prelude::*;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Why `plan` stopped: bad input (exit 2) or a failure writing results (exit 1).
@@ -34,34 +48,56 @@ pub fn load_with_texts(path: &Path) -> Result<(Sweep, String, String), InputErro
     Ok((sweep, sweep_text, ws_text))
 }
 
-/// Runs a sweep in-process into `out`. Returns the number of rows written.
-pub fn plan(sweep_path: &Path, out: &Path) -> Result<usize, PlanError> {
-    let (sweep, sweep_text, ws_text) = load_with_texts(sweep_path)?;
-    prepare_out_dir(out, false)?;
-    let io = |e: std::io::Error| PlanError::Io(format!("{}: {e}", out.display()));
-    copy_inputs(out, &sweep_text, &ws_text).map_err(io)?;
-    let jobs = expand(&sweep).map_err(PlanError::Io)?;
-    let t0 = Instant::now();
-    let done = AtomicUsize::new(0);
-    let n = jobs.len();
-    eprintln!("hapf plan: {} jobs from {}", n, sweep_path.display());
-    let results: Vec<_> = jobs
-        .par_iter()
-        .map(|job| {
-            let r = hapf_worker::run_job::run_job(job);
-            let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-            eprintln!("hapf plan: [{k}/{n}] {} ({}) done after {:.1} s", job.config, job.id, t0.elapsed().as_secs_f64());
-            r
-        })
-        .collect();
-    let mut rows = Vec::new();
-    for r in &results {
-        write_side_files(out, r).map_err(io)?;
-        rows.extend(r.rows.iter().cloned());
+/// The message of a panic payload (a `&str` or a `String`; anything else unnamed).
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic without a message".into())
+}
+
+/// Runs one job; a panic becomes one `failed` row per (method, start) with
+/// its message, so one broken job does not end the sweep.
+pub fn run_job_guarded(job: &Job) -> JobResult {
+    match catch_unwind(AssertUnwindSafe(|| hapf_worker::run_job::run_job(job))) {
+        Ok(r) => r,
+        Err(p) => given_up(job, Status::Failed, &format!("the job panicked: {}", panic_message(p.as_ref()))),
     }
-    write_runs_sorted(&out.join("runs.csv"), &rows).map_err(io)?;
+}
+
+/// Runs a sweep in-process into `out` (continuing the sweep already there
+/// with `resume`). Returns the number of rows in runs.csv.
+pub fn plan(sweep_path: &Path, out: &Path, resume: bool) -> Result<usize, PlanError> {
+    let (sweep, sweep_text, ws_text) = load_with_texts(sweep_path)?;
+    let jobs = expand(&sweep).map_err(PlanError::Io)?;
+    hapf_proto::resources::check_sweep(&sweep, &jobs)?;
+    prepare_out_dir(out, resume)?;
+    let io = |e: std::io::Error| PlanError::Io(format!("{}: {e}", out.display()));
+    if !(resume && check_resumable(out, &sweep_text, &ws_text, None)?) {
+        copy_inputs(out, &sweep_text, &ws_text).map_err(io)?;
+    }
+    let journal = Journal::open(out, &jobs, resume)?;
+    let todo: Vec<&Job> = jobs.iter().filter(|j| !journal.is_done(&j.id)).collect();
+    let t0 = Instant::now();
+    let n = jobs.len();
+    let done = AtomicUsize::new(n - todo.len());
+    eprintln!("hapf plan: {} jobs from {} ({} already done)", n, sweep_path.display(), n - todo.len());
+    let journal = Mutex::new(journal);
+    todo.par_iter().try_for_each(|job| {
+        let r = run_job_guarded(job);
+        // A poisoned lock means another job's journal write panicked; the
+        // journal itself is still consistent (each record is one write).
+        let mut j = journal.lock().unwrap_or_else(|e| e.into_inner());
+        j.record(&r).map_err(io)?;
+        let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+        eprintln!("hapf plan: [{k}/{n}] {} ({}) done after {:.1} s", job.config, job.id, t0.elapsed().as_secs_f64());
+        Ok::<(), PlanError>(())
+    })?;
+    let journal = journal.into_inner().unwrap_or_else(|e| e.into_inner());
+    let rows = journal.finish().map_err(io)?;
     crate::report::write_reports(out)?;
-    let failed = rows.iter().filter(|r| r.status != hapf_proto::job::Status::Ok).count();
+    let failed = rows.iter().filter(|r| r.status != Status::Ok).count();
     eprintln!(
         "hapf plan: {} jobs, {} rows ({} not ok) in {:.1} s -> {}",
         n,

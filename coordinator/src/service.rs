@@ -183,7 +183,7 @@ pub fn worker_threads(workers: usize) -> usize {
 }
 
 /// With `--resume`, DIR must hold the same sweep (and shard) it was started with.
-fn check_resumable(dir: &Path, sweep_text: &str, ws_text: &str, shard: Option<(u32, u32)>) -> Result<bool, InputError> {
+pub(crate) fn check_resumable(dir: &Path, sweep_text: &str, ws_text: &str, shard: Option<(u32, u32)>) -> Result<bool, InputError> {
     let name = dir.display().to_string();
     let read = |f: &str| std::fs::read_to_string(dir.join(f)).ok();
     let Some(old_sweep) = read("sweep.toml") else { return Ok(false) };
@@ -214,6 +214,8 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
     if opts.workers == Some(0) {
         return Err(InputError::new("--workers", "", "must be at least 1").into());
     }
+    let jobs: Vec<_> = expand(&sweep).map_err(RunError::Runtime)?.into_iter().filter(|j| opts.shard.is_none_or(|(i, n)| in_shard(&j.id, i, n))).collect();
+    hapf_proto::resources::check_sweep(&sweep, &jobs)?;
     prepare_out_dir(&opts.out, opts.resume)?;
     let out = opts.out.clone();
     let started_before = opts.resume && check_resumable(&out, &sweep_text, &ws_text, opts.shard)?;
@@ -221,7 +223,6 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
         copy_inputs(&out, &sweep_text, &ws_text).map_err(runtime(out.display()))?;
         write_shard_file(&out, opts.shard, false).map_err(runtime(out.display()))?;
     }
-    let jobs: Vec<_> = expand(&sweep).map_err(RunError::Runtime)?.into_iter().filter(|j| opts.shard.is_none_or(|(i, n)| in_shard(&j.id, i, n))).collect();
     let mut journal = Journal::open(&out, &jobs, opts.resume)?;
     let todo: Vec<_> = jobs.iter().filter(|j| !journal.is_done(&j.id)).cloned().collect();
     let mut summary = RunSummary { jobs: jobs.len(), resumed: jobs.len() - todo.len(), out: out.clone(), ..Default::default() };
@@ -342,12 +343,13 @@ impl<'a> Session<'a> {
             progress.note(&format!("hapf run: removed the stale iceoryx2 files of {cleaned} dead nodes of earlier sweeps"));
         }
         let domain = Domain::create(workers).map_err(RunError::Runtime)?;
-        let launcher = Launcher { exe, prefix: domain.prefix.clone(), service: SERVICE_NAME.into(), threads };
+        let address_space = hapf_proto::resources::worker_address_space(service.max_job_memory, threads);
+        let launcher = Launcher { exe, prefix: domain.prefix.clone(), service: SERVICE_NAME.into(), threads, address_space };
         let mut book = Book {
             launcher,
             slots: Vec::new(),
             next_id: 0,
-            sched: Scheduler::new(todo, service.retries),
+            sched: Scheduler::new(todo, service.retries).with_memory_limit(service.max_job_memory),
             journal,
             timeout: Duration::from_secs_f64(service.job_timeout_s),
             want: workers,
@@ -517,8 +519,8 @@ impl Book<'_> {
         let timeout = self.timeout;
         let mut ended = Vec::new();
         for (k, slot) in self.slots.iter_mut().enumerate().filter(|(_, s)| !s.gone) {
-            let cause = if let Some(how) = slot.exited() {
-                Some(Failure::Died(how))
+            let cause = if let Some(ending) = slot.exited() {
+                Some(ending)
             } else if slot.node_id.as_ref().is_some_and(|n| dead_nodes.contains(n)) {
                 slot.kill();
                 Some(Failure::Died("iceoryx2 reports its node dead".into()))
@@ -557,11 +559,7 @@ impl Book<'_> {
         if !said_hello {
             self.early_deaths += 1;
         }
-        let what = match &cause {
-            Failure::Died(how) => format!("died ({how})"),
-            Failure::TimedOut(t) => format!("was killed after the {t} s job time limit"),
-            Failure::BadResult(w) => w.clone(),
-        };
+        let what = cause.what();
         let about = job.map_or(String::new(), |(i, _)| format!(" during job {}", self.sched.job(i).id));
         self.progress.note(&format!("hapf run: worker {id} (pid {pid}) {what}{about}"));
         if let Some((i, _)) = job {

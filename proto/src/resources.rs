@@ -354,6 +354,34 @@ pub fn check_jobs(file: &str, jobs: &[Job], limit: u64) -> Result<(), InputError
     ))
 }
 
+/// The environment variable by which `coordinator run` gives each worker
+/// its address-space cap [bytes]; `worker/main.rs` sets RLIMIT_AS to it
+/// before anything else.
+pub const WORKER_ADDRESS_SPACE_ENV: &str = "HAPF_WORKER_ADDRESS_SPACE";
+
+/// Address space a worker reserves without using it, before its first job:
+/// measured VmPeak of a worker on a tiny job is 88 MB + 68 MB per rayon
+/// thread (glibc's 64 MB malloc arena per thread, its stack, iceoryx2's
+/// mappings); the allowance is 128 MB + 80 MB per thread.
+pub fn worker_reserved_address_space(threads: usize) -> u64 {
+    128_000_000 + 80_000_000 * threads as u64
+}
+
+/// A worker's RLIMIT_AS: the job budget plus what the process reserves
+/// anyway. RLIMIT_AS counts virtual memory, while the estimate and the
+/// budget are resident memory, so without the allowance an idle worker
+/// would already be near a small limit.
+pub fn worker_address_space(max_job_memory: u64, threads: usize) -> u64 {
+    max_job_memory.saturating_add(worker_reserved_address_space(threads))
+}
+
+/// [`check_jobs`] for a loaded sweep's jobs, at its `[service].max_job_memory`:
+/// the one call `plan` and `run` make after expansion, before the output
+/// folder is touched.
+pub fn check_sweep(sweep: &crate::sweep::Sweep, jobs: &[Job]) -> Result<(), InputError> {
+    check_jobs(&sweep.file.display().to_string(), jobs, sweep.service.max_job_memory)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,17 @@
 //! The worker processes: where the executable is, how one is started, and
 //! how its end is observed (exit status, or a kill by the coordinator).
+//!
+//! Each worker is started with its address-space cap in
+//! $HAPF_WORKER_ADDRESS_SPACE (`worker/main.rs` sets RLIMIT_AS from it). A
+//! worker killed by SIGABRT is reported as [`Failure::Aborted`]: under the
+//! cap, a failed allocation is what aborts a worker (Rust's allocation
+//! error handler calls `abort`), so the scheduler turns it into an "out of
+//! memory" row with the job's estimate and the limit. (A panic exits with
+//! status 101 instead; other aborts are rare, and the reason says which
+//! signal it was.)
 
+use super::scheduler::Failure;
+use hapf_proto::resources::WORKER_ADDRESS_SPACE_ENV;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::Instant;
@@ -46,23 +57,27 @@ impl Slot {
         let _ = self.child.wait();
     }
 
-    /// Whether the process has ended; reaps it and describes how.
-    pub fn exited(&mut self) -> Option<String> {
+    /// Whether the process has ended; reaps it and says how it ended.
+    pub fn exited(&mut self) -> Option<Failure> {
         match self.child.try_wait() {
-            Ok(Some(status)) => Some(describe_exit(status)),
+            Ok(Some(status)) => Some(ending(status)),
             Ok(None) => None,
-            Err(e) => Some(format!("cannot be waited for: {e}")),
+            Err(e) => Some(Failure::Died(format!("cannot be waited for: {e}"))),
         }
     }
 }
 
-fn describe_exit(status: std::process::ExitStatus) -> String {
+/// SIGABRT: how a failed allocation ends a Rust process.
+const SIGABRT: i32 = 6;
+
+/// How a worker ended, as a failure of its job (if it had one).
+fn ending(status: std::process::ExitStatus) -> Failure {
     use std::os::unix::process::ExitStatusExt;
     match (status.code(), status.signal()) {
-        (Some(c), _) => format!("exit status {c}"),
-        (None, Some(9)) => "killed by signal 9".into(),
-        (None, Some(s)) => format!("killed by signal {s}"),
-        _ => "ended".into(),
+        (Some(c), _) => Failure::Died(format!("exit status {c}")),
+        (None, Some(SIGABRT)) => Failure::Aborted,
+        (None, Some(s)) => Failure::Died(format!("killed by signal {s}")),
+        _ => Failure::Died("ended".into()),
     }
 }
 
@@ -72,6 +87,8 @@ pub struct Launcher {
     pub prefix: String,
     pub service: String,
     pub threads: usize,
+    /// RLIMIT_AS of each worker [bytes] ([`hapf_proto::resources::worker_address_space`]).
+    pub address_space: u64,
 }
 
 impl Launcher {
@@ -81,6 +98,7 @@ impl Launcher {
             .args(["--prefix", &self.prefix, "--service", &self.service])
             .args(["--worker-id", &id.to_string(), "--threads", &self.threads.to_string()])
             .args(["--coordinator-pid", &std::process::id().to_string()])
+            .env(WORKER_ADDRESS_SPACE_ENV, self.address_space.to_string())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit())
@@ -88,5 +106,19 @@ impl Launcher {
             .map_err(|e| format!("cannot start worker {}: {e}", self.exe.display()))?;
         let pid = child.id();
         Ok(Slot { id, child, pid, node_id: None, job: None, started: Instant::now(), told_to_stop: false, gone: false })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::process::ExitStatusExt;
+
+    #[test]
+    fn an_abort_is_told_apart_from_other_endings() {
+        // Raw wait statuses: a signal number alone, or an exit code << 8.
+        assert_eq!(ending(std::process::ExitStatus::from_raw(6)), Failure::Aborted);
+        assert_eq!(ending(std::process::ExitStatus::from_raw(9)), Failure::Died("killed by signal 9".into()));
+        assert_eq!(ending(std::process::ExitStatus::from_raw(101 << 8)), Failure::Died("exit status 101".into()));
     }
 }

@@ -8,11 +8,16 @@
 //!   failed more than `retries` times; then it is given up and becomes one
 //!   `timeout` row (if the last attempt timed out) or `failed` row per
 //!   (method, start), with the reason;
+//! - a worker that aborted (SIGABRT: under its RLIMIT_AS, a failed
+//!   allocation) is not retried, since the same job would fail the same
+//!   way: its rows are `failed` with "out of memory: job estimate X, limit
+//!   Y" ([`hapf_proto::resources::estimate`] and `[service].max_job_memory`);
 //! - a result is accepted once per job: a second result for a finished job
 //!   (say from a worker presumed dead) is a duplicate and is dropped.
 
 use crate::expand::expected_rows;
 use hapf_proto::job::{Job, JobResult, RunRow, Status};
+use hapf_proto::resources::{estimate, fmt_bytes};
 use std::collections::{HashMap, VecDeque};
 
 /// Why an attempt at a job failed.
@@ -20,6 +25,9 @@ use std::collections::{HashMap, VecDeque};
 pub enum Failure {
     /// The worker process died (exit status or iceoryx2's dead-node state).
     Died(String),
+    /// The worker was killed by SIGABRT: under its address-space cap, an
+    /// allocation that failed.
+    Aborted,
     /// The job ran past its time limit [s] and its worker was killed.
     TimedOut(f64),
     /// The worker's result could not be used.
@@ -27,9 +35,20 @@ pub enum Failure {
 }
 
 impl Failure {
+    /// What happened to the worker, for the log.
+    pub fn what(&self) -> String {
+        match self {
+            Failure::Died(how) => format!("died ({how})"),
+            Failure::Aborted => "aborted (killed by signal 6, as a failed allocation does)".into(),
+            Failure::TimedOut(t) => format!("was killed after the {t} s job time limit"),
+            Failure::BadResult(w) => w.clone(),
+        }
+    }
+
     fn describe(&self) -> String {
         match self {
             Failure::Died(how) => format!("worker died ({how})"),
+            Failure::Aborted => "worker aborted (signal 6)".into(),
             Failure::TimedOut(limit) => format!("exceeded the {limit} s job time limit"),
             Failure::BadResult(why) => format!("unusable result ({why})"),
         }
@@ -60,6 +79,8 @@ pub struct Scheduler {
     failures: Vec<u32>,
     queue: VecDeque<usize>,
     retries: u32,
+    /// `[service].max_job_memory`, for the reason of an out-of-memory row.
+    max_job_memory: Option<u64>,
     done: usize,
     /// Attempts put back in the queue after a failure.
     pub requeues: u64,
@@ -70,7 +91,13 @@ impl Scheduler {
     pub fn new(jobs: Vec<Job>, retries: u32) -> Scheduler {
         let by_id = jobs.iter().enumerate().map(|(i, j)| (j.id.clone(), i)).collect();
         let n = jobs.len();
-        Scheduler { jobs, by_id, state: vec![State::Queued; n], failures: vec![0; n], queue: (0..n).collect(), retries, done: 0, requeues: 0 }
+        Scheduler { jobs, by_id, state: vec![State::Queued; n], failures: vec![0; n], queue: (0..n).collect(), retries, max_job_memory: None, done: 0, requeues: 0 }
+    }
+
+    /// The memory limit the workers hold to, named in out-of-memory rows.
+    pub fn with_memory_limit(mut self, bytes: u64) -> Scheduler {
+        self.max_job_memory = Some(bytes);
+        self
     }
 
     pub fn total(&self) -> usize {
@@ -146,6 +173,17 @@ impl Scheduler {
             return None;
         }
         self.failures[i] += 1;
+        if *failure == Failure::Aborted {
+            self.finish(i);
+            let job = &self.jobs[i];
+            let limit = self.max_job_memory.map_or("unknown".to_string(), fmt_bytes);
+            let reason = format!(
+                "out of memory: job estimate {}, limit {limit} (the worker aborted with signal 6, as a failed allocation does under \
+                 its address-space cap); not retried; raise [service].max_job_memory or make the job smaller",
+                fmt_bytes(estimate(job).bytes)
+            );
+            return Some(given_up(job, Status::Failed, &reason));
+        }
         if self.failures[i] <= self.retries {
             self.requeues += 1;
             self.release(i);
@@ -210,6 +248,20 @@ mod tests {
         }
         assert!(s.next_for(9).is_none(), "a given-up job is not queued again");
         assert_eq!(s.requeues, 2);
+    }
+
+    #[test]
+    fn an_aborted_job_is_not_retried_and_its_rows_say_out_of_memory() {
+        let mut s = Scheduler::new(vec![job("a"), job("b")], 5).with_memory_limit(8_000_000_000);
+        let (i, _) = s.next_for(1).unwrap();
+        let r = s.fail(i, &Failure::Aborted).expect("given up at once");
+        assert!(r.rows.iter().all(|r| r.status == Status::Failed), "{r:?}");
+        let reason = &r.rows[0].reason;
+        assert!(reason.starts_with("out of memory: job estimate ") && reason.contains("limit 8.00 GB"), "{reason}");
+        assert_eq!(s.requeues, 0);
+        let (k, _) = s.next_for(2).unwrap();
+        assert_ne!(i, k, "the aborted job is not handed out again");
+        assert!(s.next_for(3).is_none());
     }
 
     #[test]
