@@ -60,7 +60,12 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// Runs one job; a panic becomes one `failed` row per (method, start) with
 /// its message, so one broken job does not end the sweep.
 pub fn run_job_guarded(job: &Job) -> JobResult {
-    match catch_unwind(AssertUnwindSafe(|| hapf_worker::run_job::run_job(job))) {
+    guarded(job, || hapf_worker::run_job::run_job(job))
+}
+
+/// `run()` for `job`, with a panic turned into its failed rows.
+fn guarded(job: &Job, run: impl FnOnce() -> JobResult) -> JobResult {
+    match catch_unwind(AssertUnwindSafe(run)) {
         Ok(r) => r,
         Err(p) => given_up(job, Status::Failed, &format!("the job panicked: {}", panic_message(p.as_ref()))),
     }
@@ -107,4 +112,21 @@ pub fn plan(sweep_path: &Path, out: &Path, resume: bool) -> Result<usize, PlanEr
         out.display()
     );
     Ok(rows.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hapf_proto::job::Method;
+
+    #[test]
+    fn a_panicking_job_becomes_failed_rows_with_the_panic_message() {
+        let job = hapf_proto::fixtures::unit_square_job("p", "c", vec![Method::RrtStar, Method::Optimal]);
+        let r = guarded(&job, || panic!("index out of bounds: {}", 7));
+        assert_eq!(r.job, "p");
+        assert_eq!(r.rows.len(), crate::expand::expected_rows(&job));
+        assert!(r.rows.iter().all(|r| r.status == Status::Failed && r.reason == "the job panicked: index out of bounds: 7"), "{:?}", r.rows);
+        let ok = guarded(&job, || JobResult::new("p"));
+        assert!(ok.rows.is_empty(), "a job that returns is passed through");
+    }
 }
