@@ -119,7 +119,7 @@ fn a_worker_out_of_memory_fails_its_job_with_the_estimate_and_the_rest_completes
     assert!(reason.starts_with("out of memory: job estimate ") && reason.contains("limit 4.00 GB"), "{reason}");
     assert!(reason.contains("not retried"), "{reason}");
     assert_eq!(&by_method("rrt_star")[18], "ok");
-    assert!(stderr.contains("0 retries"), "an aborted job is not retried: {stderr}");
+    assert!(stderr.contains("0 retries"), "a job out of memory is not retried: {stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -11,7 +11,12 @@
 //! Faults ([`scheduler`] holds the rules):
 //! - a worker that dies (kill -9, panic, OOM) is noticed by its exit status
 //!   (`try_wait`) or by iceoryx2's dead-node state, whichever comes first;
-//!   its job is queued again and a replacement is started;
+//!   its job is queued again and a replacement is started; one killed by
+//!   SIGABRT (under its RLIMIT_AS, a failed allocation) is not retried but
+//!   gives "out of memory: job estimate X, limit Y" rows ([`scheduler`]);
+//! - a sweep with a job whose memory estimate exceeds
+//!   `[service].max_job_memory` is refused (exit 2) before the folder is
+//!   touched ([`hapf_proto::resources`]);
 //! - a job running past `[service].job_timeout_s` has its worker killed and
 //!   is retried; a job whose attempts fail more than `[service].retries`
 //!   times becomes `timeout` (or `failed`) rows with the reason, so a job

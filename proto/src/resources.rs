@@ -309,8 +309,10 @@ const LISTED: usize = 8;
 /// whole sweep, before anything is written. The error names the sweep
 /// `file`, the field that sets the largest job's size, every job that does
 /// not fit with its estimate and the phase at its peak, the limit, the jobs
-/// that would fit (they do not run either), and how to raise the limit.
-pub fn check_jobs(file: &str, jobs: &[Job], limit: u64) -> Result<(), InputError> {
+/// that would fit (they do not run either), and how to raise the limit, or,
+/// when the largest job would not fit even in `host` (physical memory, when
+/// known), that only smaller sizes help.
+pub fn check_jobs(file: &str, jobs: &[Job], limit: u64, host: Option<u64>) -> Result<(), InputError> {
     let estimates: Vec<(&Job, Estimate)> = jobs.iter().map(|j| (j, estimate(j))).collect();
     let mut over: Vec<&(&Job, Estimate)> = estimates.iter().filter(|(_, e)| e.bytes > limit).collect();
     if over.is_empty() {
@@ -337,19 +339,27 @@ pub fn check_jobs(file: &str, jobs: &[Job], limit: u64) -> Result<(), InputError
             fmt_bytes(e.bytes)
         ));
     }
+    let largest = over[0].1.bytes;
+    let host_text = host.map_or(String::new(), |h| format!(" ({} of physical memory here)", fmt_bytes(h)));
+    let advice = if host.is_some_and(|h| largest > h) {
+        format!("No limit makes the largest job fit this host{host_text}: lower the sizes named above")
+    } else {
+        format!(
+            "Lower the sizes named above, or raise the limit in the sweep file, e.g. `[service] max_job_memory = \"{}\"` \
+             (the default is half of physical memory{host_text})",
+            fmt_bytes(largest.saturating_add(largest / 4))
+        )
+    };
     Err(InputError::new(
         file,
         field,
         format!(
-            "{} of {} jobs would need more memory than [service].max_job_memory = {} ({} bytes):\n{}\n\
-             Lower the sizes named above, or raise the limit in the sweep file, e.g. `[service] max_job_memory = \"{}\"` \
-             (the default is half of physical memory); nothing was run or written",
+            "{} of {} jobs would need more memory than [service].max_job_memory = {} ({} bytes):\n{}\n{advice}; nothing was run or written",
             over.len(),
             jobs.len(),
             fmt_bytes(limit),
             limit,
             lines.join("\n"),
-            fmt_bytes(over[0].1.bytes.saturating_add(over[0].1.bytes / 4)),
         ),
     ))
 }
@@ -358,6 +368,12 @@ pub fn check_jobs(file: &str, jobs: &[Job], limit: u64) -> Result<(), InputError
 /// its address-space cap [bytes]; `worker/main.rs` sets RLIMIT_AS to it
 /// before anything else.
 pub const WORKER_ADDRESS_SPACE_ENV: &str = "HAPF_WORKER_ADDRESS_SPACE";
+
+/// The exit status of a worker whose allocation failed (`worker/main.rs`'s
+/// allocator exits with it instead of aborting), so that the coordinator
+/// can tell "out of memory" from any other death (a SIGABRT may be
+/// anything). Not one of the worker's other statuses (0-3, 101 for a panic).
+pub const OUT_OF_MEMORY_EXIT: i32 = 86;
 
 /// Address space a worker reserves without using it, before its first job:
 /// measured VmPeak of a worker on a tiny job is 88 MB + 68 MB per rayon
@@ -379,7 +395,7 @@ pub fn worker_address_space(max_job_memory: u64, threads: usize) -> u64 {
 /// the one call `plan` and `run` make after expansion, before the output
 /// folder is touched.
 pub fn check_sweep(sweep: &crate::sweep::Sweep, jobs: &[Job]) -> Result<(), InputError> {
-    check_jobs(&sweep.file.display().to_string(), jobs, sweep.service.max_job_memory)
+    check_jobs(&sweep.file.display().to_string(), jobs, sweep.service.max_job_memory, physical_memory())
 }
 
 #[cfg(test)]
@@ -479,12 +495,18 @@ mod tests {
         let h = HapfParams { grid: 200, samples: 50_000, ..HapfParams::DEFAULT };
         let big = thesis_job_with(vec![Planner::Offline(h)]);
         let limit = 8_000_000_000;
-        assert_eq!(check_jobs("s.toml", std::slice::from_ref(&small), limit), Ok(()));
-        let e = check_jobs("s.toml", &[small.clone(), big.clone()], limit).unwrap_err();
+        assert_eq!(check_jobs("s.toml", std::slice::from_ref(&small), limit, None), Ok(()));
+        let e = check_jobs("s.toml", &[small.clone(), big.clone()], limit, Some(1_000_000_000_000)).unwrap_err();
         assert_eq!((e.file.as_str(), e.field.as_str()), ("s.toml", "[hapf].samples"));
         assert!(e.problem.contains("1 of 2 jobs"), "{}", e.problem);
         assert!(e.problem.contains(&big.id) && e.problem.contains(&small.id), "{}", e.problem);
         assert!(e.problem.contains("8.00 GB") && e.problem.contains("max_job_memory"), "{}", e.problem);
         assert!(e.problem.contains("refused whole"), "{}", e.problem);
+        // 128 GB fits a 1 TB host: raise the limit to 1.25 x the estimate.
+        assert!(e.problem.contains("max_job_memory = \"160 GB\"") && e.problem.contains("1.00 TB of physical memory"), "{}", e.problem);
+        // It does not fit a 24 GB host: only smaller sizes help.
+        let e = check_jobs("s.toml", &[small, big], limit, Some(24_000_000_000)).unwrap_err();
+        assert!(e.problem.contains("No limit makes the largest job fit this host (24.0 GB"), "{}", e.problem);
+        assert!(!e.problem.contains("e.g."), "{}", e.problem);
     }
 }

@@ -3,15 +3,14 @@
 //!
 //! Each worker is started with its address-space cap in
 //! $HAPF_WORKER_ADDRESS_SPACE (`worker/main.rs` sets RLIMIT_AS from it). A
-//! worker killed by SIGABRT is reported as [`Failure::Aborted`]: under the
-//! cap, a failed allocation is what aborts a worker (Rust's allocation
-//! error handler calls `abort`), so the scheduler turns it into an "out of
-//! memory" row with the job's estimate and the limit. (A panic exits with
-//! status 101 instead; other aborts are rare, and the reason says which
-//! signal it was.)
+//! worker whose allocation fails exits with status
+//! [`OUT_OF_MEMORY_EXIT`] (its allocator does that instead of Rust's
+//! abort, because a SIGABRT could be anything), which is reported as
+//! [`Failure::OutOfMemory`]: the scheduler turns it into an "out of memory"
+//! row with the job's estimate and the limit.
 
 use super::scheduler::Failure;
-use hapf_proto::resources::WORKER_ADDRESS_SPACE_ENV;
+use hapf_proto::resources::{OUT_OF_MEMORY_EXIT, WORKER_ADDRESS_SPACE_ENV};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::Instant;
@@ -67,15 +66,12 @@ impl Slot {
     }
 }
 
-/// SIGABRT: how a failed allocation ends a Rust process.
-const SIGABRT: i32 = 6;
-
 /// How a worker ended, as a failure of its job (if it had one).
 fn ending(status: std::process::ExitStatus) -> Failure {
     use std::os::unix::process::ExitStatusExt;
     match (status.code(), status.signal()) {
+        (Some(OUT_OF_MEMORY_EXIT), _) => Failure::OutOfMemory,
         (Some(c), _) => Failure::Died(format!("exit status {c}")),
-        (None, Some(SIGABRT)) => Failure::Aborted,
         (None, Some(s)) => Failure::Died(format!("killed by signal {s}")),
         _ => Failure::Died("ended".into()),
     }
@@ -115,9 +111,10 @@ mod tests {
     use std::os::unix::process::ExitStatusExt;
 
     #[test]
-    fn an_abort_is_told_apart_from_other_endings() {
+    fn an_allocation_failure_is_told_apart_from_other_endings() {
         // Raw wait statuses: a signal number alone, or an exit code << 8.
-        assert_eq!(ending(std::process::ExitStatus::from_raw(6)), Failure::Aborted);
+        assert_eq!(ending(std::process::ExitStatus::from_raw(OUT_OF_MEMORY_EXIT << 8)), Failure::OutOfMemory);
+        assert_eq!(ending(std::process::ExitStatus::from_raw(6)), Failure::Died("killed by signal 6".into()));
         assert_eq!(ending(std::process::ExitStatus::from_raw(9)), Failure::Died("killed by signal 9".into()));
         assert_eq!(ending(std::process::ExitStatus::from_raw(101 << 8)), Failure::Died("exit status 101".into()));
     }

@@ -8,8 +8,8 @@
 //!   failed more than `retries` times; then it is given up and becomes one
 //!   `timeout` row (if the last attempt timed out) or `failed` row per
 //!   (method, start), with the reason;
-//! - a worker that aborted (SIGABRT: under its RLIMIT_AS, a failed
-//!   allocation) is not retried, since the same job would fail the same
+//! - a worker whose allocation failed under its RLIMIT_AS (it exits with
+//!   [`hapf_proto::resources::OUT_OF_MEMORY_EXIT`]) is not retried, since the same job would fail the same
 //!   way: its rows are `failed` with "out of memory: job estimate X, limit
 //!   Y" ([`hapf_proto::resources::estimate`] and `[service].max_job_memory`);
 //! - a result is accepted once per job: a second result for a finished job
@@ -25,9 +25,8 @@ use std::collections::{HashMap, VecDeque};
 pub enum Failure {
     /// The worker process died (exit status or iceoryx2's dead-node state).
     Died(String),
-    /// The worker was killed by SIGABRT: under its address-space cap, an
-    /// allocation that failed.
-    Aborted,
+    /// An allocation of the worker failed under its address-space cap.
+    OutOfMemory,
     /// The job ran past its time limit [s] and its worker was killed.
     TimedOut(f64),
     /// The worker's result could not be used.
@@ -39,7 +38,7 @@ impl Failure {
     pub fn what(&self) -> String {
         match self {
             Failure::Died(how) => format!("died ({how})"),
-            Failure::Aborted => "aborted (killed by signal 6, as a failed allocation does)".into(),
+            Failure::OutOfMemory => "ran out of memory (an allocation failed under its address-space cap)".into(),
             Failure::TimedOut(t) => format!("was killed after the {t} s job time limit"),
             Failure::BadResult(w) => w.clone(),
         }
@@ -48,7 +47,7 @@ impl Failure {
     fn describe(&self) -> String {
         match self {
             Failure::Died(how) => format!("worker died ({how})"),
-            Failure::Aborted => "worker aborted (signal 6)".into(),
+            Failure::OutOfMemory => "worker out of memory".into(),
             Failure::TimedOut(limit) => format!("exceeded the {limit} s job time limit"),
             Failure::BadResult(why) => format!("unusable result ({why})"),
         }
@@ -173,13 +172,13 @@ impl Scheduler {
             return None;
         }
         self.failures[i] += 1;
-        if *failure == Failure::Aborted {
+        if *failure == Failure::OutOfMemory {
             self.finish(i);
             let job = &self.jobs[i];
             let limit = self.max_job_memory.map_or("unknown".to_string(), fmt_bytes);
             let reason = format!(
-                "out of memory: job estimate {}, limit {limit} (the worker aborted with signal 6, as a failed allocation does under \
-                 its address-space cap); not retried; raise [service].max_job_memory or make the job smaller",
+                "out of memory: job estimate {}, limit {limit} (an allocation of the worker failed under its address-space cap); \
+                 not retried; raise [service].max_job_memory or make the job smaller",
                 fmt_bytes(estimate(job).bytes)
             );
             return Some(given_up(job, Status::Failed, &reason));
@@ -251,16 +250,16 @@ mod tests {
     }
 
     #[test]
-    fn an_aborted_job_is_not_retried_and_its_rows_say_out_of_memory() {
+    fn a_job_out_of_memory_is_not_retried_and_its_rows_say_so() {
         let mut s = Scheduler::new(vec![job("a"), job("b")], 5).with_memory_limit(8_000_000_000);
         let (i, _) = s.next_for(1).unwrap();
-        let r = s.fail(i, &Failure::Aborted).expect("given up at once");
+        let r = s.fail(i, &Failure::OutOfMemory).expect("given up at once");
         assert!(r.rows.iter().all(|r| r.status == Status::Failed), "{r:?}");
         let reason = &r.rows[0].reason;
         assert!(reason.starts_with("out of memory: job estimate ") && reason.contains("limit 8.00 GB"), "{reason}");
         assert_eq!(s.requeues, 0);
         let (k, _) = s.next_for(2).unwrap();
-        assert_ne!(i, k, "the aborted job is not handed out again");
+        assert_ne!(i, k, "the job is not handed out again");
         assert!(s.next_for(3).is_none());
     }
 
