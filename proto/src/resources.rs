@@ -277,7 +277,7 @@ pub fn parse_bytes(s: &str) -> Result<u64, String> {
         _ => return Err(format!("`{s}`: unknown unit `{unit}` (use B, kB, MB, GB, TB, KiB, MiB, GiB or TiB)")),
     };
     let bytes = value * scale;
-    if !(bytes.is_finite() && bytes >= 1.0 && bytes < 1.8e19) {
+    if !(1.0..1.8e19).contains(&bytes) {
         return Err(format!("`{s}` must be at least 1 byte and below 18 EB"));
     }
     Ok(bytes as u64)
@@ -318,7 +318,7 @@ pub fn check_jobs(file: &str, jobs: &[Job], limit: u64, host: Option<u64>) -> Re
     if over.is_empty() {
         return Ok(());
     }
-    over.sort_by(|a, b| b.1.bytes.cmp(&a.1.bytes));
+    over.sort_by_key(|o| std::cmp::Reverse(o.1.bytes));
     let field = over[0].1.peak.as_ref().map_or("", |p| p.field);
     let mut lines = Vec::new();
     for (job, e) in over.iter().take(LISTED) {
