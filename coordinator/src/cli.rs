@@ -55,6 +55,9 @@ enum Command {
         /// Also detail this configuration in report.md (repeatable); the best of each method always is.
         #[arg(long, value_name = "CONFIG")]
         detail: Vec<String>,
+        /// Continue the sweep already in --out: run only the jobs missing from its runs.csv.
+        #[arg(long)]
+        resume: bool,
     },
     /// Merge the output folders of shards into one folder and one report.
     Merge {
@@ -112,12 +115,12 @@ pub fn main() -> i32 {
         }
     };
     match cli.command {
-        Command::Plan { sweep, out, detail } => {
+        Command::Plan { sweep, out, resume, detail } => {
             let out = match out.map_or_else(|| default_out(&sweep, "-plan"), Ok) {
                 Ok(o) => o,
                 Err(e) => return input_error(&e),
             };
-            match crate::plan::plan(&sweep, &out, &detail) {
+            match crate::plan::plan(&sweep, &out, resume, &detail) {
                 Ok(_) => 0,
                 Err(crate::plan::PlanError::Input(e)) => input_error(&e),
                 Err(crate::plan::PlanError::Io(m)) => {

@@ -106,15 +106,18 @@ struct RawService {
     job_timeout_s: f64,
     retries: i64,
     heartbeat_timeout_s: f64,
+    /// Bytes (an integer) or a size string such as "12 GB"; None: half of
+    /// physical memory.
+    max_job_memory: Option<toml::Value>,
 }
 
 impl Default for RawService {
     fn default() -> Self {
-        RawService { job_timeout_s: 3600.0, retries: 2, heartbeat_timeout_s: ServiceParams::DEFAULT_HEARTBEAT_TIMEOUT_S }
+        RawService { job_timeout_s: 3600.0, retries: 2, heartbeat_timeout_s: ServiceParams::DEFAULT_HEARTBEAT_TIMEOUT_S, max_job_memory: None }
     }
 }
 
-/// Fault-handling settings of the sweep service.
+/// Fault-handling and resource settings of the sweep service.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ServiceParams {
     /// A job running longer than this has its worker killed and is retried.
@@ -125,12 +128,28 @@ pub struct ServiceParams {
     /// this long (stopped, hung in the kernel, livelocked outside Rust) is
     /// killed and its job retried, long before `job_timeout_s`.
     pub heartbeat_timeout_s: f64,
+    /// The most memory one job may take [bytes]: a sweep with a job whose
+    /// estimate ([`crate::resources::estimate`]) exceeds it is refused, and
+    /// each worker's address space is capped near it. Default: half of
+    /// physical memory ([`crate::resources::default_max_job_memory`]).
+    pub max_job_memory: u64,
 }
 
 impl ServiceParams {
     /// 30 s: heartbeats every 6 s cost nothing, and a hung worker is
     /// replaced within half a minute.
     pub const DEFAULT_HEARTBEAT_TIMEOUT_S: f64 = 30.0;
+}
+
+/// `[service].max_job_memory`: an integer number of bytes or a size string.
+fn max_job_memory(c: &Checker, v: &Option<toml::Value>) -> Result<u64, InputError> {
+    const FIELD: &str = "[service].max_job_memory";
+    match v {
+        None => Ok(crate::resources::default_max_job_memory()),
+        Some(toml::Value::Integer(b)) if *b > 0 => Ok(*b as u64),
+        Some(toml::Value::String(s)) => crate::resources::parse_bytes(s).map_err(|e| c.err(FIELD, e)),
+        Some(other) => Err(c.err(FIELD, format!("must be a positive number of bytes or a size such as \"12 GB\", got {other}"))),
+    }
 }
 
 /// A validated sweep: the fixed parts and one list per axis.
@@ -267,6 +286,7 @@ impl Sweep {
             retries: u32::try_from(raw.service.retries)
                 .map_err(|_| c.err("[service].retries", format!("must be a whole number >= 0, got {}", raw.service.retries)))?,
             heartbeat_timeout_s: c.positive("[service].heartbeat_timeout_s", raw.service.heartbeat_timeout_s)?,
+            max_job_memory: max_job_memory(&c, &raw.service.max_job_memory)?,
         };
         Ok(Sweep {
             name: raw.name,

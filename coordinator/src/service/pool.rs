@@ -1,6 +1,16 @@
 //! The worker processes: where the executable is, how one is started, and
 //! how its end is observed (exit status, or a kill by the coordinator).
+//!
+//! Each worker is started with its address-space cap in
+//! $HAPF_WORKER_ADDRESS_SPACE (`worker/main.rs` sets RLIMIT_AS from it). A
+//! worker whose allocation fails exits with status
+//! [`OUT_OF_MEMORY_EXIT`] (its allocator does that instead of Rust's
+//! abort, because a SIGABRT could be anything), which is reported as
+//! [`Failure::OutOfMemory`]: the scheduler turns it into an "out of memory"
+//! row with the job's estimate and the limit.
 
+use super::scheduler::Failure;
+use hapf_proto::resources::{OUT_OF_MEMORY_EXIT, WORKER_ADDRESS_SPACE_ENV};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::Instant;
@@ -48,23 +58,24 @@ impl Slot {
         let _ = self.child.wait();
     }
 
-    /// Whether the process has ended; reaps it and describes how.
-    pub fn exited(&mut self) -> Option<String> {
+    /// Whether the process has ended; reaps it and says how it ended.
+    pub fn exited(&mut self) -> Option<Failure> {
         match self.child.try_wait() {
-            Ok(Some(status)) => Some(describe_exit(status)),
+            Ok(Some(status)) => Some(ending(status)),
             Ok(None) => None,
-            Err(e) => Some(format!("cannot be waited for: {e}")),
+            Err(e) => Some(Failure::Died(format!("cannot be waited for: {e}"))),
         }
     }
 }
 
-fn describe_exit(status: std::process::ExitStatus) -> String {
+/// How a worker ended, as a failure of its job (if it had one).
+fn ending(status: std::process::ExitStatus) -> Failure {
     use std::os::unix::process::ExitStatusExt;
     match (status.code(), status.signal()) {
-        (Some(c), _) => format!("exit status {c}"),
-        (None, Some(9)) => "killed by signal 9".into(),
-        (None, Some(s)) => format!("killed by signal {s}"),
-        _ => "ended".into(),
+        (Some(OUT_OF_MEMORY_EXIT), _) => Failure::OutOfMemory,
+        (Some(c), _) => Failure::Died(format!("exit status {c}")),
+        (None, Some(s)) => Failure::Died(format!("killed by signal {s}")),
+        _ => Failure::Died("ended".into()),
     }
 }
 
@@ -76,6 +87,8 @@ pub struct Launcher {
     pub threads: usize,
     /// How often a busy worker sends a heartbeat.
     pub heartbeat: std::time::Duration,
+    /// RLIMIT_AS of each worker [bytes] ([`hapf_proto::resources::worker_address_space`]).
+    pub address_space: u64,
 }
 
 impl Launcher {
@@ -86,6 +99,7 @@ impl Launcher {
             .args(["--worker-id", &id.to_string(), "--threads", &self.threads.to_string()])
             .args(["--coordinator-pid", &std::process::id().to_string()])
             .args(["--heartbeat-ms", &self.heartbeat.as_millis().max(1).to_string()])
+            .env(WORKER_ADDRESS_SPACE_ENV, self.address_space.to_string())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit())
@@ -94,5 +108,20 @@ impl Launcher {
         let pid = child.id();
         let now = Instant::now();
         Ok(Slot { id, child, pid, node_id: None, job: None, last_seen: now, started: now, told_to_stop: false, gone: false })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::process::ExitStatusExt;
+
+    #[test]
+    fn an_allocation_failure_is_told_apart_from_other_endings() {
+        // Raw wait statuses: a signal number alone, or an exit code << 8.
+        assert_eq!(ending(std::process::ExitStatus::from_raw(OUT_OF_MEMORY_EXIT << 8)), Failure::OutOfMemory);
+        assert_eq!(ending(std::process::ExitStatus::from_raw(6)), Failure::Died("killed by signal 6".into()));
+        assert_eq!(ending(std::process::ExitStatus::from_raw(9)), Failure::Died("killed by signal 9".into()));
+        assert_eq!(ending(std::process::ExitStatus::from_raw(101 << 8)), Failure::Died("exit status 101".into()));
     }
 }
