@@ -156,6 +156,12 @@ pub fn sort_rows(rows: &mut [RunRow]) {
 /// Writes `bytes` to `path` atomically: a temporary file in the same
 /// folder, flushed and synced, then renamed over the target.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_replacing(path, bytes, true)
+}
+
+/// A temporary file in the same folder renamed over `path`, synced first
+/// when `sync`: readers see the old file or the new one, never a torn one.
+fn write_replacing(path: &Path, bytes: &[u8], sync: bool) -> io::Result<()> {
     let dir = path.parent().unwrap_or(Path::new("."));
     fs::create_dir_all(dir)?;
     let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
@@ -163,9 +169,32 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     {
         let mut f = fs::File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
+        if sync {
+            f.sync_all()?;
+        }
     }
     fs::rename(&tmp, path)
+}
+
+/// Makes everything written so far on `dir`'s file system durable: one
+/// syncfs(2) instead of an fsync per file (elsewhere than Linux, a sync(2)).
+fn sync_file_system(dir: &Path) -> io::Result<()> {
+    let f = fs::File::open(dir)?;
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: the descriptor is open for the duration of the call.
+        if unsafe { libc::syncfs(f.as_raw_fd()) } != 0 {
+            return Err(io::Error::last_os_error());
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        drop(f);
+        // SAFETY: sync has no preconditions.
+        unsafe { libc::sync() };
+    }
+    Ok(())
 }
 
 fn csv_bytes(header: &[&str], records: impl IntoIterator<Item = Vec<String>>) -> io::Result<Vec<u8>> {
@@ -237,9 +266,22 @@ pub fn value_path(dir: &Path, config: &str, seed: u64) -> PathBuf {
 pub const TRAINING_COLUMNS: [&str; 7] =
     ["iteration", "residual", "condition", "mean_v", "min_v", "policy_change", "weight_norm"];
 
-/// Writes a result's side files (everything but its rows), each atomically.
+/// Writes a result's side files (everything but its rows), each atomically
+/// (renamed into place), and makes them durable with one file-system sync
+/// at the end rather than an fsync per file: a job's side files are
+/// durable before its rows are journalled, at a fraction of the cost.
 pub fn write_side_files(dir: &Path, res: &JobResult) -> io::Result<()> {
-    let Some(first) = res.rows.first() else { return Ok(()) };
+    let wrote = write_side_files_unsynced(dir, res)?;
+    if wrote {
+        sync_file_system(dir)?;
+    }
+    Ok(())
+}
+
+/// The side files of [`write_side_files`], unsynced; whether any was written.
+fn write_side_files_unsynced(dir: &Path, res: &JobResult) -> io::Result<bool> {
+    let write_atomic = |path: &Path, bytes: &[u8]| write_replacing(path, bytes, false);
+    let Some(first) = res.rows.first() else { return Ok(false) };
     let (config, seed) = (first.config.as_str(), first.seed);
     for t in &res.trajectories {
         let recs = t.points.iter().map(|p| p.iter().map(|x| fmt_f64(*x)).collect());
@@ -281,7 +323,7 @@ pub fn write_side_files(dir: &Path, res: &JobResult) -> io::Result<()> {
         }
         write_atomic(&value_path(dir, config, seed), &csv_bytes(&["x", "y", "v", "ux", "uy"], recs)?)?;
     }
-    Ok(())
+    Ok(!(res.trajectories.is_empty() && res.training.is_empty() && res.anytime.is_empty() && res.value.is_none()))
 }
 
 fn read_numeric_csv(path: &Path, cols: usize) -> Result<Vec<Vec<f64>>, InputError> {
