@@ -16,6 +16,7 @@
 //! Every user-facing failure is an [`error::InputError`] that names the
 //! file, the field and the problem.
 
+pub mod beyond;
 pub mod error;
 pub mod fixtures;
 pub mod geometry;

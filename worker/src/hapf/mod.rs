@@ -10,3 +10,4 @@ pub mod training;
 pub mod online;
 pub mod rollout;
 pub mod runner;
+pub mod box_projection;
