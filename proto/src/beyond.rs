@@ -25,8 +25,10 @@ pub struct CeilingParams {
 }
 
 impl CeilingParams {
-    /// ε = 0.05, K = 20, 0.01 m, δ = 1e-4 (measured: see `hapf::ceiling`).
-    pub const DEFAULT: CeilingParams = CeilingParams { k_floor: 0.05, k_cap: 20.0, resolution: 0.01, tikhonov: 1e-4 };
+    /// ε = 0.05, K = 1000, 0.01 m, δ = 1e-4 (measured on seeded random
+    /// starts of the thesis, nonconvex and cluttered workspaces: see
+    /// `hapf::ceiling`).
+    pub const DEFAULT: CeilingParams = CeilingParams { k_floor: 0.05, k_cap: 1000.0, resolution: 0.01, tikhonov: 1e-4 };
 }
 
 /// Method `energy`: policy iteration on the common functional plus a small

@@ -232,7 +232,7 @@ fn solve_quadratic(terms: &[(f64, f64, f64)], ch: f64) -> Option<f64> {
 }
 
 impl Field {
-    fn index(&self, i: usize, j: usize) -> usize {
+    pub fn index(&self, i: usize, j: usize) -> usize {
         j * self.nx + i
     }
 
@@ -252,7 +252,7 @@ impl Field {
     /// Bilinear interpolation of a per-node quantity over the finite corners
     /// of p's cell, renormalised when some corners are blocked. None when no
     /// corner with positive weight is finite.
-    fn interpolate<const N: usize>(&self, p: Point, value: impl Fn(usize, usize) -> Option<[f64; N]>) -> Option<[f64; N]> {
+    pub fn interpolate<const N: usize>(&self, p: Point, value: impl Fn(usize, usize) -> Option<[f64; N]>) -> Option<[f64; N]> {
         let (i, j, fx, fy) = self.cell(p);
         let corners = [(i, j, (1.0 - fx) * (1.0 - fy)), (i + 1, j, fx * (1.0 - fy)), (i, j + 1, (1.0 - fx) * fy), (i + 1, j + 1, fx * fy)];
         let (mut acc, mut wsum) = ([0.0; N], 0.0);

@@ -135,6 +135,21 @@ impl GainBox {
         }
         k
     }
+
+    /// [`GainBox::project`], then k scaled down so that |P k| ≤ ū (DESIGN.md
+    /// section 13) and raised back to the floor where scaling crossed it.
+    /// The target is usually clipped to ū already, but the nearest box
+    /// point to a target can be faster than the target itself (when the
+    /// floor is active), so the speed bound is enforced on P k.
+    pub fn project_capped(&self, pm: &Matrix2xX<f64>, alpha: f64, target: Vector2<f64>, u_max: f64) -> DVector<f64> {
+        let mut k = self.project(pm, alpha, target);
+        let speed = (pm * &k).norm();
+        if speed > u_max {
+            let lo = self.floor * alpha;
+            k.apply(|v| *v = (*v * (u_max / speed)).max(lo));
+        }
+        k
+    }
 }
 
 /// The desired velocity of a critic V: u* = -∇V/(2ρ), the minimiser of the
@@ -296,6 +311,20 @@ mod tests {
         let k = above.project(&pm, 0.5, Vector2::new(-5.0, 5.0));
         assert!(k.iter().all(|&v| (1.0..=1.5).contains(&v)));
         assert!(GainBox::new(0.0, 1.0, 1e-4).is_err() && GainBox::new(0.5, 0.4, 1e-4).is_err() && GainBox::new(0.1, 1.0, 0.0).is_err());
+    }
+
+    #[test]
+    fn capped_projection_keeps_the_speed_bound_and_the_box() {
+        let mut rng = ChaCha8Rng::seed_from_u64(14);
+        let bx = GainBox::new(0.05, 20.0, 1e-4).unwrap();
+        for _ in 0..2000 {
+            let (pm, alpha, target) = random_case(&mut rng, 4);
+            let k = bx.project_capped(&pm, alpha, target * 3.0, 1.0);
+            assert!(k.iter().all(|&v| v >= bx.floor * alpha && v <= bx.cap * alpha));
+            // The floor's own speed |P εα·1| is the only excess allowed.
+            let floor_speed = (&pm * DVector::from_element(4, bx.floor * alpha)).norm();
+            assert!((&pm * &k).norm() <= 1.0 + floor_speed + 1e-12);
+        }
     }
 
     #[test]

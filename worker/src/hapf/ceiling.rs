@@ -1,0 +1,255 @@
+//! Method `ceiling` (DESIGN.md section 13): the safe controller class
+//! u = P(p) k driven by the exact critic, the fast-marching value T of the
+//! common functional, through the box projection actor.
+//!
+//! For ṗ = u and J = ∫ (β|p - p0|² + ρ|u|²) dt with |u| ≤ ū, T (the
+//! viscosity solution of |∇T| = c(p), DESIGN.md sections 8-9) is the exact
+//! value function, and its Hamiltonian min over |u| ≤ ū of
+//! ∇T·u + β|p - p0|² + ρ|u|² is attained at
+//!
+//!   u*(p) = -∇T(p)/(2ρ), clipped to |u*| ≤ ū   ([`desired_velocity`]).
+//!
+//! The actor is k(p) = argmin over ε·α ≤ k_i ≤ K·α of |P k - u*|² (plus the
+//! small Tikhonov term of [`GainBox`]), ε = `k_floor`, K = `k_cap`. This is
+//! the class ceiling: the best a k-field of this structure reaches given a
+//! perfect critic.
+//!
+//! The critic ([`FmmCritic`]), chosen by measurement:
+//! - T from [`eikonal::solve`] at `resolution` (default 0.01 m), once per
+//!   job: that solve is the method's training time.
+//! - A node gradient field: central differences (T(i+1) - T(i-1))/(2h) along
+//!   each axis where both neighbours are finite, the one-sided difference
+//!   towards the finite neighbour where only one is, and 0 along an axis
+//!   with none. Never across a blocked node (T = +∞ there). Central
+//!   differences are second order and smooth, which the Dormand–Prince
+//!   integrator needs (its error control rejects steps across jumps of the
+//!   field); the solver's own upwind differences were measured too (module
+//!   tests and the report).
+//! - ∇T(p) by bilinear interpolation of the node gradients over the finite
+//!   corners of p's cell (renormalised next to obstacles), the same
+//!   interpolation as T itself ([`Field::interpolate`]).
+//! - Inside the exactly seeded disk around the goal (radius 3h, far inside
+//!   the cap radius ū√(ρ/β)), the analytic free-space gradient
+//!   ∇T = 2√(βρ)(p - p0): the grid gradient there is dominated by the seed's
+//!   discretisation, and near p0 T is tiny against grid error.
+//! - Where no corner of p's cell is finite (p within a cell of a staircased
+//!   obstacle), the gains fall back to the box point nearest α·1: the
+//!   harmonic controller, which is safe.
+
+use crate::baselines::eikonal::{self, Field};
+use crate::cost::Quadratic;
+use crate::hapf::box_projection::{desired_velocity, GainBox};
+use crate::hapf::controller::{Controller, Frame, Policy};
+use hapf_proto::beyond::CeilingParams;
+use hapf_proto::geometry::Point;
+use hapf_proto::job::CostParams;
+use hapf_proto::workspace::Workspace;
+use nalgebra::{DVector, Vector2};
+
+/// The fast-marching critic T and its smooth gradient (module doc).
+#[derive(Debug, Clone)]
+pub struct FmmCritic {
+    pub field: Field,
+    /// ∇T at every node, [NaN, NaN] where T is not finite.
+    node_grad: Vec<[f64; 2]>,
+    goal: Vector2<f64>,
+    /// 2√(βρ), the slope of the analytic gradient in the seed disk.
+    two_sqrt_br: f64,
+}
+
+impl FmmCritic {
+    /// Solves T at spacing h and builds the node gradients.
+    pub fn solve(ws: &Workspace, goal: Point, cost: &CostParams, h: f64) -> Result<FmmCritic, String> {
+        let q = Quadratic::new(cost, goal);
+        let field = eikonal::solve(ws, goal, &q, h)?;
+        Ok(FmmCritic::from_field(field, cost))
+    }
+
+    /// The node gradients of a solved field (central where both
+    /// neighbours are finite, one-sided otherwise; module doc).
+    pub fn from_field(field: Field, cost: &CostParams) -> FmmCritic {
+        let (nx, ny, h) = (field.nx, field.ny, field.h);
+        let t = &field.t;
+        let axis = |k: usize, lo: Option<usize>, hi: Option<usize>| -> f64 {
+            let lo = lo.map(|i| t[i]).filter(|v| v.is_finite());
+            let hi = hi.map(|i| t[i]).filter(|v| v.is_finite());
+            match (lo, hi) {
+                (Some(a), Some(b)) => (b - a) / (2.0 * h),
+                (Some(a), None) => (t[k] - a) / h,
+                (None, Some(b)) => (b - t[k]) / h,
+                (None, None) => 0.0,
+            }
+        };
+        let node_grad = (0..nx * ny)
+            .map(|k| {
+                if !t[k].is_finite() {
+                    return [f64::NAN; 2];
+                }
+                let (i, j) = (k % nx, k / nx);
+                let gx = axis(k, (i > 0).then(|| k - 1), (i + 1 < nx).then(|| k + 1));
+                let gy = axis(k, (j > 0).then(|| k - nx), (j + 1 < ny).then(|| k + nx));
+                [gx, gy]
+            })
+            .collect();
+        let goal = Vector2::new(field.source[0], field.source[1]);
+        FmmCritic { field, node_grad, goal, two_sqrt_br: 2.0 * (cost.beta * cost.rho).sqrt() }
+    }
+
+    /// T(p) (bilinear, as the `optimal` method reads it).
+    pub fn value(&self, p: Vector2<f64>) -> Option<f64> {
+        self.field.value_at([p.x, p.y])
+    }
+
+    /// ∇T(p): analytic in the seed disk, else the bilinear interpolation of
+    /// the node gradients; None where no corner of p's cell is finite.
+    pub fn gradient(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
+        let d = p - self.goal;
+        if d.norm() <= self.field.seed_radius {
+            return Some(d * self.two_sqrt_br);
+        }
+        let g = self.field.interpolate([p.x, p.y], |i, j| {
+            let v = self.node_grad[self.field.index(i, j)];
+            v[0].is_finite().then_some(v)
+        })?;
+        Some(Vector2::new(g[0], g[1]))
+    }
+}
+
+/// The `ceiling` policy: k(p) = box projection of u* = -∇T/(2ρ) clipped to ū.
+#[derive(Debug, Clone)]
+pub struct CeilingPolicy {
+    pub critic: FmmCritic,
+    pub gains: GainBox,
+    rho: f64,
+    u_max: f64,
+}
+
+impl CeilingPolicy {
+    /// Builds the policy of one job: one fast-marching solve at
+    /// `params.resolution` (the method's training time).
+    pub fn build(ws: &Workspace, goal: Point, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPolicy, String> {
+        let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?;
+        if !(cost.rho > 0.0) {
+            return Err(format!("ceiling needs ρ > 0 (u* = -∇T/(2ρ)), got {}", cost.rho));
+        }
+        let critic = FmmCritic::solve(ws, goal, cost, params.resolution)?;
+        Ok(CeilingPolicy { critic, gains, rho: cost.rho, u_max: cost.u_max })
+    }
+
+    /// The desired velocity u*(p), or None where the critic has no gradient.
+    pub fn desired(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
+        self.critic.gradient(p).map(|g| desired_velocity(g, self.rho, self.u_max))
+    }
+}
+
+impl Policy for CeilingPolicy {
+    fn gains(&self, _ctl: &Controller, frame: &Frame) -> DVector<f64> {
+        match self.desired(frame.p) {
+            Some(u) => self.gains.project_capped(&frame.pm, frame.alpha, u, self.u_max),
+            // The box point nearest α·1 (P = 0 makes project return it).
+            None => self.gains.project(&nalgebra::Matrix2xX::zeros(frame.pm.ncols()), frame.alpha, Vector2::zeros()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cost::Functional;
+    use hapf_proto::geometry as g;
+
+    fn square(obstacles: &str) -> Workspace {
+        let text = format!("name = \"t\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]\n{obstacles}");
+        Workspace::from_toml(&text, "inline.toml").unwrap()
+    }
+
+    #[test]
+    fn critic_gradient_matches_the_analytic_free_space_gradient() {
+        // No cap: T = √(βρ)|p - p0|², ∇T = 2√(βρ)(p - p0). β = 2, ρ = 0.5.
+        let ws = square("");
+        let cost = CostParams { beta: 2.0, rho: 0.5, u_max: f64::INFINITY };
+        let goal = [1.0, 1.0];
+        let critic = FmmCritic::solve(&ws, goal, &cost, 0.02).unwrap();
+        let mut worst: f64 = 0.0;
+        for p in [[-4.0, 0.0], [0.0, 4.0], [1.0, -4.0], [4.0, -4.0], [1.3, 1.1], [-2.7, 3.3], [1.05, 0.98]] {
+            let p = Vector2::new(p[0], p[1]);
+            let want = (p - Vector2::new(goal[0], goal[1])) * 2.0;
+            let got = critic.gradient(p).unwrap();
+            let err = (got - want).norm() / want.norm();
+            worst = worst.max(err);
+            assert!(err < 1e-2, "{p}: {got} vs {want}");
+        }
+        // At a seed-disk point the gradient is the analytic one exactly.
+        let p = Vector2::new(1.01, 1.0);
+        assert!((critic.gradient(p).unwrap() - Vector2::new(0.02, 0.0)).norm() < 1e-15);
+        println!("worst relative gradient error in free space at 0.02 m: {worst:.2e}");
+    }
+
+    #[test]
+    fn critic_gradient_matches_the_capped_free_space_gradient() {
+        // ū = 1: |∇T| = c(r) = βr²/ū + ρū beyond r_cap = 1, along p - p0.
+        let ws = square("");
+        let cost = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
+        let q = Quadratic::new(&cost, [1.0, 1.0]);
+        let critic = FmmCritic::solve(&ws, [1.0, 1.0], &cost, 0.02).unwrap();
+        for p in [[-4.0, 0.0], [3.0, 3.5], [1.0, -4.0], [1.5, 1.2]] {
+            let d = g::sub(p, [1.0, 1.0]);
+            let r = g::norm(d);
+            let want = Vector2::new(d[0], d[1]) * (q.rate_at_radius(r) / r);
+            let got = critic.gradient(Vector2::new(p[0], p[1])).unwrap();
+            assert!((got - want).norm() < 1e-2 * want.norm(), "{p:?}: {got} vs {want}");
+        }
+    }
+
+    /// The disk of radius 5 as a 256-gon (the synthetic map's domain).
+    fn disk_ws() -> Workspace {
+        let poly: Vec<Point> = (0..256)
+            .map(|i| {
+                let t = i as f64 * std::f64::consts::TAU / 256.0;
+                [5.0 * t.cos(), 5.0 * t.sin()]
+            })
+            .collect();
+        Workspace::new("disk".into(), poly, vec![], "disk").unwrap()
+    }
+
+    #[test]
+    fn ceiling_in_a_free_disk_flies_the_straight_optimum() {
+        // Goal at the centre of the synthetic disk map with no obstacle: the
+        // harmonic field is radial, u* is radial, so the rollout is the
+        // straight line and J_path = √(βρ) r² (no cap) or the capped closed
+        // form ∫_0^1 2r dr + ∫_1^3 (r² + 1) dr = 1 + 26/3 + 2 (ū = 1).
+        use crate::hapf::controller::synthetic::DiskMap;
+        use crate::hapf::rollout::{rollout, PolicyFlow};
+        use hapf_proto::job::RolloutParams;
+        let ws = disk_ws();
+        let map = DiskMap { radius: 5.0, obstacles: vec![] };
+        let params = CeilingParams { resolution: 0.02, ..CeilingParams::DEFAULT };
+        for (u_max, want) in [(100.0, 9.0), (1.0, 1.0 + 26.0 / 3.0 + 2.0)] {
+            let cost = CostParams { beta: 1.0, rho: 1.0, u_max };
+            let ctl = Controller::new(&map, [0.0, 0.0], &cost, 1.0).unwrap();
+            let pol = CeilingPolicy::build(&ws, [0.0, 0.0], &cost, &params).unwrap();
+            let out = rollout(&PolicyFlow { ctl: &ctl, policy: &pol }, &ws, [3.0, 0.0], [0.0, 0.0], &cost, &RolloutParams::DEFAULT);
+            assert!(out.reached, "{}", out.reason);
+            // The rollout stops 1e-2 from the goal, which costs ε² less.
+            assert!((out.cost - want).abs() < 5e-3 * want, "ū = {u_max}: J_path {} vs {want}", out.cost);
+            assert!(out.max_speed <= u_max * (1.0 + 1e-9));
+        }
+    }
+
+    #[test]
+    fn gradient_is_never_taken_across_an_obstacle() {
+        // Beside a disk, every node gradient is finite, and none is built
+        // from a blocked (+∞) neighbour: it stays near |∇T| = c.
+        let ws = square("[[obstacle]]\ndisk = { center = [-2.0, 0.5], radius = 1.0 }\n");
+        let cost = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
+        let q = Quadratic::new(&cost, [1.0, 1.0]);
+        let critic = FmmCritic::solve(&ws, [1.0, 1.0], &cost, 0.02).unwrap();
+        for k in 0..360 {
+            let t = k as f64 * std::f64::consts::TAU / 360.0;
+            let p = Vector2::new(-2.0 + 1.03 * t.cos(), 0.5 + 1.03 * t.sin());
+            let gr = critic.gradient(p).unwrap();
+            let c = q.rate([p.x, p.y]);
+            assert!(gr.iter().all(|v| v.is_finite()) && gr.norm() < 1.6 * c, "{p}: |∇T| = {} vs c = {c}", gr.norm());
+        }
+    }
+}
