@@ -45,6 +45,8 @@ pub struct EnergyParams {
     pub tikhonov: f64,
     /// Policy iterations (evaluations of the critic).
     pub iterations: usize,
+    /// Ridge factor of the critic's least squares: the ridge is ridge·‖X‖_F².
+    pub ridge: f64,
     /// η in w ← (1-η) w_old + η w_new: the damping of the critic's update.
     pub blend: f64,
     /// Radius a of the goal window s(p) = 1 - exp(-(|p-p0|/a)²) of the
@@ -60,13 +62,16 @@ pub struct EnergyParams {
 }
 
 impl EnergyParams {
-    /// Measured defaults (see `hapf::energy`).
+    /// Measured defaults on seeded random starts of the thesis square (see
+    /// `hapf::energy`): b = 0.001, ε = 0.2, K = 20, δ = 0.01, 8 iterations,
+    /// ridge 1e-8, η = 0.5, a = 0.5 m, pin weight 100, 6 selection starts.
     pub const DEFAULT: EnergyParams = EnergyParams {
-        barrier: 1e-2,
+        barrier: 1e-3,
         k_floor: 0.2,
         k_cap: 20.0,
-        tikhonov: 1e-4,
+        tikhonov: 1e-2,
         iterations: 8,
+        ridge: 1e-8,
         blend: 0.5,
         window: 0.5,
         pin_weight: 100.0,

@@ -11,3 +11,5 @@ pub mod online;
 pub mod rollout;
 pub mod runner;
 pub mod box_projection;
+pub mod ceiling;
+pub mod energy;

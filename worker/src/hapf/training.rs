@@ -86,15 +86,15 @@ fn precompute(ctl: &Controller, basis: &RbfBasis, samples: &[Vector2<f64>]) -> R
 }
 
 /// The solution of one regularised least-squares problem min |Xw + y|.
-struct Solve {
-    w: DVector<f64>,
-    condition: f64,
+pub(crate) struct Solve {
+    pub(crate) w: DVector<f64>,
+    pub(crate) condition: f64,
     /// |Xw + y|, from the factors: |R w + (Qᵀy)₁..L|² + |(Qᵀy)_L+1..N|².
-    residual: f64,
+    pub(crate) residual: f64,
 }
 
 /// w = -V diag(s/(s² + r)) Uᵀ Qᵀ y, from X = Q R and R = U S Vᵀ.
-fn least_squares(x: DMatrix<f64>, y: &DVector<f64>, ridge: f64) -> Result<Solve, String> {
+pub(crate) fn least_squares(x: DMatrix<f64>, y: &DVector<f64>, ridge: f64) -> Result<Solve, String> {
     let (n, l) = x.shape();
     if n < l {
         return Err(format!("{n} samples are fewer than the {l} basis functions"));
@@ -128,7 +128,7 @@ fn least_squares(x: DMatrix<f64>, y: &DVector<f64>, ridge: f64) -> Result<Solve,
 }
 
 /// max_n,i |k_new - k_old| / k_old.
-fn policy_change(old: &[DVector<f64>], new: &[DVector<f64>]) -> f64 {
+pub(crate) fn policy_change(old: &[DVector<f64>], new: &[DVector<f64>]) -> f64 {
     old.iter().zip(new).flat_map(|(a, b)| a.iter().zip(b.iter()).map(|(x, y)| (y - x).abs() / x.abs())).fold(0.0, f64::max)
 }
 
