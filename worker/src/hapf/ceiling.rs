@@ -21,10 +21,27 @@
 //!   each axis where both neighbours are finite, the one-sided difference
 //!   towards the finite neighbour where only one is, and 0 along an axis
 //!   with none. Never across a blocked node (T = +∞ there). Central
-//!   differences are second order and smooth, which the Dormand–Prince
-//!   integrator needs (its error control rejects steps across jumps of the
-//!   field); the solver's own upwind differences were measured too (module
-//!   tests and the report).
+//!   differences are second order and vary smoothly from node to node,
+//!   which the Dormand–Prince integrator needs (its error control rejects
+//!   steps across jumps of the field). The solver's own upwind differences
+//!   (which switch side at shocks) were not measured here. Free-space error
+//!   of the interpolated gradient at 0.02 m: below 1% (tests).
+//!
+//! Defaults, measured on 30 seeded random starts (seed 7) of each of the
+//! thesis square, the nonconvex U-room and the cluttered room (goal
+//! (1.5, 1.5) in the rooms), never on the thesis starts:
+//! - K = `k_cap`: 100 → medians 0.23% (thesis square), 3.8% (nonconvex), 5.1% (cluttered);
+//!   1000 → 0.14%, 2.0%, 2.0%, every start reached; 10000 → 5 of 30
+//!   cluttered starts fail: paths graze an obstacle corner within 1 mm,
+//!   where the harmonic map is no longer valid. Default 1000.
+//! - ε = `k_floor` ∈ {0.02, 0.05, 0.1, 0.2} at K = 1000 changed medians by
+//!   < 0.1 point; 0.05 kept (the reference saw ε = 1e-3 fail once).
+//! - δ = `tikhonov` 1e-4 and 1e-8 gave the same gaps; 1e-4 kept, as the
+//!   smoother field (Lipschitz constant ∝ 1/δ).
+//! - The remaining large gaps (up to 50% from the top of the U-room's right
+//!   arm) are the class's: there u* lies outside the cone {P k : k > 0}
+//!   (angle deficits of 40-140° measured along the path) and the projection
+//!   can only creep; the critic is exact.
 //! - ∇T(p) by bilinear interpolation of the node gradients over the finite
 //!   corners of p's cell (renormalised next to obstacles), the same
 //!   interpolation as T itself ([`Field::interpolate`]).

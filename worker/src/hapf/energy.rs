@@ -38,6 +38,28 @@
 //! kept. Policy iteration with an approximate critic does not improve
 //! monotonically (Lemma 4 needs an exact evaluation), so this keeps the
 //! best policy seen rather than the last one.
+//!
+//! Defaults, measured on 12 seeded random starts (seed 7) of the thesis
+//! square, never on the thesis starts (median gap; the one start that no
+//! variant reached is 0.08 m from a corner, where harmonic stalls too):
+//! - K = `k_cap` 20: 5% median; K = 100: 15% median, training 24-120 s
+//!   (stiff fields: rollouts of a poor critic with large gains crawl);
+//!   K = 1000 did not finish. The class ceiling wants K large, the learned
+//!   critic does not tolerate it.
+//! - ridge 1e-10 / 1e-8 / 1e-6: 5.5% / 4.9% / 6.8%.
+//! - ε = 0.2 against 0.05: 4.9% against 5.9%.
+//! - δ = 0.01 / 1e-4 / 0.04: 4.6% / 4.9% / 6.5%.
+//! - k⁽⁰⁾ = α·1 against the greedy policy of J_free: 1 against 3 starts
+//!   unreached (the latter stalled on an obstacle's far side, where the
+//!   smoothed critic points into the obstacle).
+//! - 15 iterations or no damping (η = 1): no better (5.8%, 5.9%).
+//! - b = 0.001 against 0.01: 5.4% against 5.7%, and a lighter tail.
+//!
+//! Known limits: the Bellman residual stays near 0.5-0.66 (the critic is
+//! poor in the least-squares sense; V goes negative on some samples); with
+//! many obstacles (the cluttered room, M = 9) the critic fails outright:
+//! many rollouts creep to the time limit and training's selection rollouts
+//! take over a minute.
 
 use crate::cost::{Functional, Quadratic};
 use crate::hapf::basis::RbfBasis;
