@@ -166,13 +166,15 @@ fn ceiling_is_safe_from_1000_starts_on_the_thesis_and_cluttered_workspaces() {
 
 #[test]
 fn energy_is_safe_from_1000_starts_on_the_thesis_and_nonconvex_workspaces() {
+    // Measured 1000 and 990 of 1000 reached (the 10 in the nonconvex
+    // room stop at the time limit at the top of its arms, in a slow field).
     // Not the cluttered room: there (M = 9) the critic fails and many
     // rollouts creep to the time limit, which makes the test far too slow.
     for (name, ws, goal) in [("thesis", thesis_workspace(), THESIS_GOAL), ("nonconvex", common::nonconvex_ws(), ROOM_GOAL)] {
         let m = map(&ws);
         let ctl = Controller::new(&m, goal, &UNIT_COST, 1.0).unwrap();
         let trained = energy(&ctl, &m, &ws, &UNIT_COST, &EnergyParams::DEFAULT);
-        thousand_starts(&format!("energy on {name}"), &ctl, &trained.policy, &ws, goal, 800);
+        thousand_starts(&format!("energy on {name}"), &ctl, &trained.policy, &ws, goal, 980);
     }
 }
 
