@@ -16,9 +16,9 @@
 //! starts from. Scaling δ by ‖P‖_F² makes the choice invariant to the size
 //! of P (which vanishes like |p - p0| at the goal): the Tikhonov term
 //! always weighs δ relative to the data term, so it changes the velocity by
-//! a relative O(δ) where the box is not active (δ = 1e-4 by default: the
-//! velocity error is far below the rollout's 1e-6 tolerance effects on the
-//! cost, and larger δ did not make the rollouts cheaper; see `ceiling`).
+//! a relative O(δ) where the box is not active. `ceiling` uses δ = 1e-4
+//! (1e-4 and 1e-8 gave the same gaps, and the larger δ the smoother
+//! field); `energy` uses δ = 0.01, measured better with its learned critic.
 //!
 //! The solver is the primal active-set method for a strictly convex QP with
 //! bounds (Nocedal & Wright, Numerical Optimization, Alg. 16.3), started at
