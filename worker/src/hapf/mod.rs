@@ -10,3 +10,6 @@ pub mod training;
 pub mod online;
 pub mod rollout;
 pub mod runner;
+pub mod box_projection;
+pub mod ceiling;
+pub mod energy;
