@@ -458,7 +458,7 @@ impl RunRow {
             grid: hapf.map(|h| h.grid),
             overlap: hapf.map_or(f64::NAN, |h| h.overlap),
             beta: job.cost.beta,
-            gamma: hapf.map_or(f64::NAN, |h| h.gamma),
+            gamma: planner.gamma().unwrap_or(f64::NAN),
             rho: job.cost.rho,
             u_max: job.cost.u_max,
             samples: hapf.map(|h| h.samples),

@@ -18,6 +18,7 @@
 //! method without them.
 
 use crate::error::{Checker, InputError};
+use crate::beyond::{CeilingParams, EnergyParams};
 use crate::job::{HapfParams, OnlineInit, OnlineParams, OptimalParams, RrtParams, Sampling};
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +32,12 @@ pub enum Method {
     Offline,
     /// The online adaptive law along one trajectory (thesis chapter 4).
     Online,
+    /// Beyond the thesis: the safe class with the exact critic (fast
+    /// marching) and the box-projection actor (DESIGN.md section 13).
+    Ceiling,
+    /// Beyond the thesis: policy iteration with the physical energy term
+    /// and a log barrier (DESIGN.md section 13, thesis chapter 6).
+    Energy,
     /// RRT* (Karaman & Frazzoli 2011), OMPL's defaults.
     RrtStar,
     /// Fast marching on the eikonal equation: the optimal reference.
@@ -71,7 +78,7 @@ pub struct MethodInfo {
 }
 
 /// Every method, in the order of runs.csv, tables and legends.
-pub const REGISTRY: [MethodInfo; 5] = [
+pub const REGISTRY: [MethodInfo; 7] = [
     MethodInfo {
         method: Method::Harmonic,
         name: "harmonic",
@@ -101,6 +108,26 @@ pub const REGISTRY: [MethodInfo; 5] = [
         baseline: false,
         seeded: true,
         group: Group::Thesis,
+    },
+    MethodInfo {
+        method: Method::Ceiling,
+        name: "ceiling",
+        summary: "beyond the thesis: u = P(p)k with k in a box above 0 projected onto -∇T/(2ρ), T the fast-marching value (the class ceiling)",
+        color: (140, 86, 75),
+        dash: Some((2, 2)),
+        baseline: false,
+        seeded: false,
+        group: Group::Alone,
+    },
+    MethodInfo {
+        method: Method::Energy,
+        name: "energy",
+        summary: "beyond the thesis: policy iteration on the common functional plus a log barrier on k (thesis chapter 6)",
+        color: (227, 119, 194),
+        dash: Some((6, 2)),
+        baseline: false,
+        seeded: true,
+        group: Group::Alone,
     },
     MethodInfo {
         method: Method::RrtStar,
@@ -180,6 +207,10 @@ pub enum Planner {
     /// The online law; the HAPF settings give its basis grid and overlap,
     /// and the offline training when it starts from the offline weights.
     Online(HapfParams, OnlineParams),
+    Ceiling(CeilingParams),
+    /// Energy training on the `[hapf]` grid, overlap and samples (its γ is
+    /// not used: the barrier weight takes its place).
+    Energy(HapfParams, EnergyParams),
     RrtStar(RrtParams),
     Optimal(OptimalParams),
 }
@@ -190,6 +221,8 @@ impl Planner {
             Planner::Harmonic => Method::Harmonic,
             Planner::Offline(_) => Method::Offline,
             Planner::Online(..) => Method::Online,
+            Planner::Ceiling(_) => Method::Ceiling,
+            Planner::Energy(..) => Method::Energy,
             Planner::RrtStar(_) => Method::RrtStar,
             Planner::Optimal(_) => Method::Optimal,
         }
@@ -198,16 +231,24 @@ impl Planner {
     /// The HAPF settings, for the methods that have them.
     pub fn hapf(&self) -> Option<&HapfParams> {
         match self {
-            Planner::Offline(h) | Planner::Online(h, _) => Some(h),
-            Planner::Harmonic | Planner::RrtStar(_) | Planner::Optimal(_) => None,
+            Planner::Offline(h) | Planner::Online(h, _) | Planner::Energy(h, _) => Some(h),
+            Planner::Harmonic | Planner::Ceiling(_) | Planner::RrtStar(_) | Planner::Optimal(_) => None,
+        }
+    }
+
+    /// γ, the weight of the thesis's W(k), for the methods that use it.
+    pub fn gamma(&self) -> Option<f64> {
+        match self {
+            Planner::Offline(h) | Planner::Online(h, _) => Some(h.gamma),
+            _ => None,
         }
     }
 
     /// The HAPF settings to change, for the methods that have them.
     pub fn hapf_mut(&mut self) -> Option<&mut HapfParams> {
         match self {
-            Planner::Offline(h) | Planner::Online(h, _) => Some(h),
-            Planner::Harmonic | Planner::RrtStar(_) | Planner::Optimal(_) => None,
+            Planner::Offline(h) | Planner::Online(h, _) | Planner::Energy(h, _) => Some(h),
+            Planner::Harmonic | Planner::Ceiling(_) | Planner::RrtStar(_) | Planner::Optimal(_) => None,
         }
     }
 
@@ -242,6 +283,13 @@ pub struct MethodSettings {
     pub online: OnlineParams,
     pub rrt: RrtParams,
     pub optimal: OptimalParams,
+    /// `[ceiling]`: the k_floor (ε) and k_cap (K) axes, and the rest.
+    pub k_floor: Vec<f64>,
+    pub k_cap: Vec<f64>,
+    pub ceiling: CeilingParams,
+    /// `[energy]`: the barrier-weight axis, and the rest.
+    pub barrier: Vec<f64>,
+    pub energy: EnergyParams,
 }
 
 /// One job's worth of planners before the cost configuration and the seed
@@ -271,6 +319,11 @@ impl MethodSettings {
         online: OnlineParams::DEFAULT,
         rrt: RrtParams::DEFAULT,
         optimal: OptimalParams::DEFAULT,
+        k_floor: Vec::new(),
+        k_cap: Vec::new(),
+        ceiling: CeilingParams::DEFAULT,
+        barrier: Vec::new(),
+        energy: EnergyParams::DEFAULT,
     };
 
     /// The planner of `method` at these settings, with the HAPF and online
@@ -280,6 +333,8 @@ impl MethodSettings {
             Method::Harmonic => Planner::Harmonic,
             Method::Offline => Planner::Offline(*hapf),
             Method::Online => Planner::Online(*hapf, *online),
+            Method::Ceiling => Planner::Ceiling(self.ceiling),
+            Method::Energy => Planner::Energy(*hapf, self.energy),
             Method::RrtStar => Planner::RrtStar(self.rrt),
             Method::Optimal => Planner::Optimal(self.optimal),
         }
@@ -318,8 +373,38 @@ impl MethodSettings {
             }
         }
         for m in methods.iter().filter(|m| m.info().group == Group::Alone) {
-            let planner = self.planner(*m, &self.hapf, &self.online);
-            plans.push(JobPlan { label: String::new(), seeded: m.info().seeded, planners: vec![planner] });
+            match m {
+                // ε x K: one job each, no seed (fast marching and the
+                // projection are deterministic).
+                Method::Ceiling => {
+                    for &k_floor in &self.k_floor {
+                        for &k_cap in &self.k_cap {
+                            let p = Planner::Ceiling(CeilingParams { k_floor, k_cap, ..self.ceiling });
+                            let label = format!("ceiling_kf{}_kc{}", num(k_floor), num(k_cap));
+                            plans.push(JobPlan { label, seeded: false, planners: vec![p] });
+                        }
+                    }
+                }
+                // G x λ x N x b, per seed (the samples are drawn).
+                Method::Energy => {
+                    for &grid in &self.grid {
+                        for &overlap in &self.overlap {
+                            for &samples in &self.samples {
+                                for &barrier in &self.barrier {
+                                    let hapf = HapfParams { grid, overlap, samples, ..self.hapf };
+                                    let p = Planner::Energy(hapf, EnergyParams { barrier, ..self.energy });
+                                    let label = format!("energy_g{grid}_l{}_n{samples}_bar{}", num(overlap), num(barrier));
+                                    plans.push(JobPlan { label, seeded: true, planners: vec![p] });
+                                }
+                            }
+                        }
+                    }
+                }
+                _ => {
+                    let planner = self.planner(*m, &self.hapf, &self.online);
+                    plans.push(JobPlan { label: String::new(), seeded: m.info().seeded, planners: vec![planner] });
+                }
+            }
         }
         plans
     }
@@ -341,10 +426,12 @@ pub struct RawSections {
     online: RawOnline,
     rrt_star: RawRrt,
     optimal: RawOptimal,
+    ceiling: RawCeiling,
+    energy: RawEnergy,
 }
 
 /// The names of the method sections.
-pub const SECTIONS: [&str; 4] = ["hapf", "online", "rrt_star", "optimal"];
+pub const SECTIONS: [&str; 6] = ["hapf", "online", "rrt_star", "optimal", "ceiling", "energy"];
 
 /// One section's table as its raw struct; an error names the section.
 fn section<T: serde::de::DeserializeOwned + Default>(file: &str, name: &str, v: Option<toml::Value>) -> Result<T, InputError> {
@@ -363,6 +450,8 @@ impl RawSections {
             online: section(file, "online", rest.remove("online"))?,
             rrt_star: section(file, "rrt_star", rest.remove("rrt_star"))?,
             optimal: section(file, "optimal", rest.remove("optimal"))?,
+            ceiling: section(file, "ceiling", rest.remove("ceiling"))?,
+            energy: section(file, "energy", rest.remove("energy"))?,
         };
         match rest.keys().next() {
             Some(k) => Err(InputError::new(file, k.as_str(), format!("unknown field `{k}` (method sections: {})", SECTIONS.join(", ")))),
@@ -455,6 +544,55 @@ impl Default for RawOptimal {
     }
 }
 
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct RawCeiling {
+    k_floor: Vec<f64>,
+    k_cap: Vec<f64>,
+    resolution: f64,
+    tikhonov: f64,
+}
+
+impl Default for RawCeiling {
+    fn default() -> Self {
+        let d = CeilingParams::DEFAULT;
+        RawCeiling { k_floor: vec![d.k_floor], k_cap: vec![d.k_cap], resolution: d.resolution, tikhonov: d.tikhonov }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct RawEnergy {
+    barrier: Vec<f64>,
+    k_floor: f64,
+    k_cap: f64,
+    tikhonov: f64,
+    iterations: i64,
+    ridge: f64,
+    blend: f64,
+    window: f64,
+    pin_weight: f64,
+    selection_starts: i64,
+}
+
+impl Default for RawEnergy {
+    fn default() -> Self {
+        let d = EnergyParams::DEFAULT;
+        RawEnergy {
+            barrier: vec![d.barrier],
+            k_floor: d.k_floor,
+            k_cap: d.k_cap,
+            tikhonov: d.tikhonov,
+            iterations: d.iterations as i64,
+            ridge: d.ridge,
+            blend: d.blend,
+            window: d.window,
+            pin_weight: d.pin_weight,
+            selection_starts: d.selection_starts as i64,
+        }
+    }
+}
+
 impl RawSections {
     /// Validates every method section; each error names the file, the field
     /// and the problem.
@@ -532,7 +670,69 @@ impl RawSections {
                 format!("{} gives more than 20000 cells a side on a workspace {} wide", optimal.resolution, ctx.extent),
             ));
         }
-        Ok(MethodSettings { grid, overlap: h.overlap.clone(), gamma, samples, hapf, learning_rate, online, rrt, optimal })
+        let cs = &self.ceiling;
+        let k_floor = c.positives("[ceiling].k_floor", &cs.k_floor)?;
+        let k_cap = c.positives("[ceiling].k_cap", &cs.k_cap)?;
+        if let Some((f, k)) = k_floor.iter().flat_map(|f| k_cap.iter().map(move |k| (*f, *k))).find(|(f, k)| f >= k) {
+            return Err(c.err("[ceiling].k_cap", format!("every k_cap must exceed every k_floor (the box ε·α <= k <= K·α), got k_floor {f} and k_cap {k}")));
+        }
+        let ceiling = CeilingParams {
+            k_floor: k_floor[0],
+            k_cap: k_cap[0],
+            resolution: c.positive("[ceiling].resolution", cs.resolution)?,
+            tikhonov: c.positive("[ceiling].tikhonov", cs.tikhonov)?,
+        };
+        if ctx.methods.contains(&Method::Ceiling) && ctx.extent / ceiling.resolution > 20000.0 {
+            return Err(c.err(
+                "[ceiling].resolution",
+                format!("{} gives more than 20000 cells a side on a workspace {} wide", ceiling.resolution, ctx.extent),
+            ));
+        }
+        let e = &self.energy;
+        let barrier = c.positives("[energy].barrier", &e.barrier)?;
+        let (ek_floor, ek_cap) = (c.positive("[energy].k_floor", e.k_floor)?, c.positive("[energy].k_cap", e.k_cap)?);
+        if ek_floor >= ek_cap {
+            return Err(c.err("[energy].k_cap", format!("must exceed [energy].k_floor {ek_floor}, got {ek_cap}")));
+        }
+        if !(e.blend.is_finite() && e.blend > 0.0 && e.blend <= 1.0) {
+            return Err(c.err("[energy].blend", format!("must be in (0, 1], got {}", e.blend)));
+        }
+        if ctx.methods.contains(&Method::Energy) {
+            if let Some(n) = samples.iter().find(|n| **n < gmax * gmax) {
+                return Err(c.err(
+                    "[hapf].samples",
+                    format!("{n} samples are fewer than the {} basis functions of grid {gmax}; least squares would be underdetermined", gmax * gmax),
+                ));
+            }
+        }
+        let energy = EnergyParams {
+            barrier: barrier[0],
+            k_floor: ek_floor,
+            k_cap: ek_cap,
+            tikhonov: c.positive("[energy].tikhonov", e.tikhonov)?,
+            iterations: c.count("[energy].iterations", e.iterations)?,
+            ridge: c.nonnegative("[energy].ridge", e.ridge)?,
+            blend: e.blend,
+            window: c.positive("[energy].window", e.window)?,
+            pin_weight: c.positive("[energy].pin_weight", e.pin_weight)?,
+            selection_starts: c.count("[energy].selection_starts", e.selection_starts)?,
+        };
+        Ok(MethodSettings {
+            grid,
+            overlap: h.overlap.clone(),
+            gamma,
+            samples,
+            hapf,
+            learning_rate,
+            online,
+            rrt,
+            optimal,
+            k_floor,
+            k_cap,
+            ceiling,
+            barrier,
+            energy,
+        })
     }
 }
 

@@ -226,6 +226,17 @@ pub fn planner_phases(job: &Job, planner: &Planner) -> Vec<Phase> {
             }
             phases
         }
+        // The critic is a fast-marching field (kept for the rollouts, with
+        // a gradient per node: three times the solver's grid, no 2h grid).
+        Planner::Ceiling(c) => {
+            let mut fmm = fast_marching(job, c.resolution, false);
+            fmm.field = "[ceiling].resolution";
+            fmm.bytes *= 3.0;
+            vec![map_build(job), Phase { bytes: fmm.bytes + map_retained(job), ..fmm }]
+        }
+        // Like offline's least squares (the same matrices on the same grid
+        // and samples), plus the selection rollouts.
+        Planner::Energy(h, _) => vec![map_build(job), training(job, h), rollouts(job, h, 0.0, "starts")],
         Planner::RrtStar(r) => vec![rrt_tree(job, r.iterations)],
         Planner::Optimal(o) => vec![fast_marching(job, o.resolution, o.extrapolate)],
     }

@@ -7,6 +7,7 @@
 
 use crate::baselines;
 use crate::hapf::runner::run_hapf;
+use crate::hapf::{ceiling, energy};
 use hapf_proto::job::{Job, JobResult, Planner};
 
 /// Runs a job to completion. Never panics on numerical trouble: a method
@@ -22,6 +23,8 @@ pub fn run_job(job: &Job) -> JobResult {
     for planner in &job.methods {
         match planner {
             Planner::Harmonic | Planner::Offline(_) | Planner::Online(..) => {} // with the thesis methods above
+            Planner::Ceiling(params) => out.absorb(ceiling::run(job, params)),
+            Planner::Energy(hapf, params) => out.absorb(energy::run(job, hapf, params)),
             Planner::RrtStar(params) => out.absorb(baselines::run_rrt_star(job, params)),
             Planner::Optimal(params) => out.absorb(baselines::run_optimal(job, params)),
         }

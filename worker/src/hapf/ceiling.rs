@@ -169,6 +169,16 @@ impl Policy for CeilingPolicy {
     }
 }
 
+/// Method `ceiling` for a job: the policy (one fast-marching solve, its
+/// train_s), then one rollout per start.
+pub fn run(job: &hapf_proto::job::Job, params: &CeilingParams) -> hapf_proto::job::JobResult {
+    let planner = hapf_proto::job::Planner::Ceiling(*params);
+    crate::hapf::runner::run_prepared(job, &planner, |_, _| {
+        let policy = CeilingPolicy::build(&job.workspace, job.goal, &job.cost, params)?;
+        Ok(crate::hapf::runner::Prepared { policy, training: vec![], iterations: 0 })
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -337,3 +337,15 @@ pub fn train_energy(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samp
     let (policy, kept_iteration, selection) = best.unwrap_or((policy, last, (0, f64::NAN)));
     Ok(TrainedEnergy { policy, iterations: records, kept_iteration, selection })
 }
+
+/// Method `energy` for a job: training on the `[hapf]` grid, overlap and
+/// samples (its train_s; every iteration goes to training/), then one
+/// rollout per start with the kept policy.
+pub fn run(job: &hapf_proto::job::Job, hapf: &HapfParams, params: &EnergyParams) -> hapf_proto::job::JobResult {
+    let planner = hapf_proto::job::Planner::Energy(*hapf, *params);
+    crate::hapf::runner::run_prepared(job, &planner, |map, ctl| {
+        let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf, params };
+        let t = train_energy_on_map(map, ctl, &setup, job.seed)?;
+        Ok(crate::hapf::runner::Prepared { policy: t.policy, iterations: t.iterations.len() as u64, training: t.iterations })
+    })
+}

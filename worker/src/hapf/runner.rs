@@ -16,7 +16,7 @@ use crate::hapf::online::OnlineFlow;
 use crate::hapf::rollout::{rollout, PolicyFlow, Rollout};
 use crate::hapf::samples;
 use crate::hapf::training::{train, Trained};
-use hapf_proto::job::{HapfParams, Job, JobResult, Method, OnlineInit, OnlineParams, Planner, RunRow, Trajectory, ValueField};
+use hapf_proto::job::{HapfParams, Job, JobResult, Method, OnlineInit, OnlineParams, Planner, RunRow, TrainingIter, Trajectory, ValueField};
 use nalgebra::{DVector, Vector2};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -49,6 +49,57 @@ fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
     row.max_speed = r.max_speed;
     row.sim_time = r.sim_time;
     row
+}
+
+/// What a method prepares once per job before its rollouts (`ceiling`: a
+/// fast-marching critic; `energy`: its training): the policy, the training
+/// record for training/, and the `iterations` column.
+pub struct Prepared<P> {
+    pub policy: P,
+    pub training: Vec<TrainingIter>,
+    pub iterations: u64,
+}
+
+/// Runs a method whose policy is prepared once per job: the map and the
+/// controller, then `prepare` (its wall time is the rows' train_s), then
+/// one rollout per start, in parallel, measured like every HAPF rollout.
+/// The controller's γ is the default's: it enters only `cost_native`
+/// (∫ Q + γW, the thesis's functional), never the policy. A failure of the
+/// map or of `prepare` fails every row of the method with its reason.
+pub fn run_prepared<P: Policy>(
+    job: &Job,
+    planner: &Planner,
+    prepare: impl FnOnce(&HarmonicMap, &Controller) -> Result<Prepared<P>, String>,
+) -> JobResult {
+    let map = match HarmonicMap::build(&job.workspace, &job.map) {
+        Ok(m) => m,
+        Err(e) => return all_failed(job, &[planner], &e.to_string()),
+    };
+    let ctl = match Controller::new(&map, job.goal, &job.cost, HapfParams::DEFAULT.gamma) {
+        Ok(c) => c,
+        Err(e) => return all_failed(job, &[planner], &e),
+    };
+    let t = Instant::now();
+    let prepared = match prepare(&map, &ctl) {
+        Ok(p) => p,
+        Err(e) => return all_failed(job, &[planner], &format!("{} failed to prepare: {e}", planner.method().name())),
+    };
+    let train_s = t.elapsed().as_secs_f64();
+    let flow = PolicyFlow { ctl: &ctl, policy: &prepared.policy };
+    let per_start: Vec<(RunRow, Trajectory)> = (0..job.starts.len())
+        .into_par_iter()
+        .map(|s| {
+            let t = Instant::now();
+            let r = rollout(&flow, &job.workspace, job.starts[s], job.goal, &job.cost, &job.rollout);
+            let mut row = fill(RunRow::template(job, planner, s), &r);
+            (row.plan_s, row.train_s, row.iterations) = (t.elapsed().as_secs_f64(), train_s, prepared.iterations);
+            (row, Trajectory { method: planner.method(), start_index: s, points: r.points })
+        })
+        .collect();
+    let mut out = JobResult::new(&job.id);
+    (out.rows, out.trajectories) = per_start.into_iter().unzip();
+    out.training = prepared.training;
+    out
 }
 
 /// Runs the thesis methods `planners` (each once; they share one HAPF
