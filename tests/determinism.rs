@@ -15,7 +15,7 @@ name = "determinism"
 workspace = "ws.toml"
 goal = [1.0, 1.0]
 starts = [[-4.0, 0.0], [0.0, 4.0]]
-methods = ["harmonic", "offline", "online", "rrt_star", "optimal"]
+methods = ["harmonic", "offline", "online", "ceiling", "energy", "rrt_star", "optimal"]
 seeds = [3, 4]
 [cost]
 beta = [1.0]
@@ -28,6 +28,10 @@ samples = [200]
 iterations = 1000
 [optimal]
 resolution = 0.1
+[ceiling]
+resolution = 0.05
+[energy]
+iterations = 3
 "#;
 
 fn coordinator(dir: &Path, args: &[&str]) {
@@ -56,8 +60,9 @@ fn every_method_gives_the_same_rows_in_plan_and_in_two_workers() {
     coordinator(&dir, &["plan", "sweep.toml", "--out", "plan2"]);
     coordinator(&dir, &["run", "sweep.toml", "--out", "run", "--workers", "2"]);
     let plan = rows(&dir.join("plan/runs.csv"));
-    // 2 seeds x (3 HAPF methods + rrt_star) x 2 starts, plus optimal's 2.
-    assert_eq!(plan.len(), 2 * 4 * 2 + 2);
+    // 2 seeds x (3 HAPF methods + energy + rrt_star) x 2 starts, plus the
+    // 2 rows each of optimal and ceiling (no seed).
+    assert_eq!(plan.len(), 2 * 5 * 2 + 2 + 2);
     let status = csv::Reader::from_path(dir.join("plan/runs.csv")).unwrap().headers().unwrap().iter().position(|c| c == "status").unwrap();
     assert!(plan.iter().all(|r| r[status] == "ok"), "every row ok");
     assert_eq!(rows(&dir.join("plan2/runs.csv")), plan, "plan twice");
