@@ -16,6 +16,7 @@
 //! its own, because the thesis compared it against RRT*'s quadratic cost.
 
 mod claims;
+mod gap_sources;
 mod overview;
 mod paired;
 mod training;
@@ -279,6 +280,7 @@ fn render(full: &Ctx, plots: &[crate::plots::PlotOutcome], detail: &[String], un
     if multi {
         overview::section(&mut out, full, detail, unknown);
     }
+    gap_sources::section(&mut out, full);
     let (rows, summary) = detail_subset(full, detail);
     let ctx = &Ctx::new(full.dir, &rows, &summary);
     let dir = ctx.dir;

@@ -1,0 +1,122 @@
+//! "Where the gap comes from": per start, the optimality gaps of the
+//! untrained field (`harmonic`), of the thesis's training (`offline`), of
+//! training with the physical energy term (`energy`) and of the class
+//! ceiling (`ceiling`: the same safe class u = P(p) k with the exact
+//! critic, DESIGN.md section 13), and the share of the untrained gap each
+//! trained method closes,
+//!
+//! `share = (gap_harmonic - gap_method) / (gap_harmonic - gap_ceiling)`,
+//!
+//! 1 when it reaches the ceiling, 0 when it adds nothing, negative when it
+//! is worse than the untrained field. Each method is taken at its best
+//! configuration (lowest median gap, as in the sweep summary). RRT*'s gap
+//! and the time it needs to match each method's cost give the verdict.
+
+use super::overview::ranking;
+use super::paired::{time_to_match, Match};
+use super::{pct, sig4, Ctx};
+use crate::format::point;
+use crate::stats::median;
+use hapf_proto::job::Method;
+use std::fmt::Write as _;
+
+/// The methods of the comparison, in column order; the last is the ceiling.
+const COLUMNS: [Method; 4] = [Method::Harmonic, Method::Offline, Method::Energy, Method::Ceiling];
+
+/// The section, when harmonic and ceiling both ran (else nothing).
+pub(crate) fn section(out: &mut String, ctx: &Ctx) {
+    let best: Vec<(Method, &str)> =
+        COLUMNS.iter().filter_map(|m| ranking(ctx, *m).first().map(|s| (*m, s.config))).collect();
+    let config_of = |m: Method| best.iter().find(|(b, _)| *b == m).map(|(_, c)| *c);
+    let (Some(harmonic), Some(ceiling)) = (config_of(Method::Harmonic), config_of(Method::Ceiling)) else { return };
+    let trained: Vec<(Method, &str)> = best.iter().copied().filter(|(m, _)| *m == Method::Offline || *m == Method::Energy).collect();
+    out.push_str("## Where the gap comes from\n\n");
+    let _ = writeln!(
+        out,
+        "Optimality gap per start (median over seeds) of the untrained field, the trained fields and the class ceiling: \
+         `ceiling` is the same safe class u = P(p)k, k in a box above zero, steered by the exact fast-marching critic, so \
+         what separates a trained field from it is its critic and its improvement step, not the controller class. \
+         Share closed = (gap harmonic − gap method) / (gap harmonic − gap ceiling). Configurations: {}.\n",
+        best.iter().map(|(m, c)| format!("{} `{c}`", m.name())).collect::<Vec<_>>().join(", ")
+    );
+    let mut head = String::from("| start |");
+    let mut rule = String::from("|:---|");
+    for (m, _) in &best {
+        let _ = write!(head, " {} |", m.name());
+        rule.push_str("---:|");
+    }
+    for (m, _) in &trained {
+        let _ = write!(head, " share closed by {} |", m.name());
+        rule.push_str("---:|");
+    }
+    head.push_str(" rrt_star |");
+    rule.push_str("---:|");
+    let _ = writeln!(out, "{head}\n{rule}");
+    let starts: Vec<usize> = {
+        let mut v: Vec<usize> = ctx.summary.iter().filter(|s| s.config == ceiling && s.method == Method::Ceiling).map(|s| s.start_index).collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    let gap = |config: &str, m: Method, s: usize| ctx.line(config, s, m).filter(|l| l.n_success > 0).map_or(f64::NAN, |l| l.optimality_gap);
+    let mut shares: Vec<Vec<f64>> = vec![Vec::new(); trained.len()];
+    for &s in &starts {
+        let Some(line) = ctx.line(ceiling, s, Method::Ceiling) else { continue };
+        let _ = write!(out, "| {} |", point(line.start_x, line.start_y));
+        for (m, c) in &best {
+            let _ = write!(out, " {} |", pct(gap(c, *m, s)));
+        }
+        let (h, top) = (gap(harmonic, Method::Harmonic, s), gap(ceiling, Method::Ceiling, s));
+        for (k, (m, c)) in trained.iter().enumerate() {
+            let share = (h - gap(c, *m, s)) / (h - top);
+            if share.is_finite() {
+                shares[k].push(share);
+            }
+            let _ = write!(out, " {} |", if share.is_finite() { format!("{:.0}%", 100.0 * share) } else { "—".into() });
+        }
+        let _ = writeln!(out, " {} |", pct(gap(ceiling, Method::RrtStar, s)));
+    }
+    out.push('\n');
+    for (k, (m, _)) in trained.iter().enumerate() {
+        let _ = writeln!(out, "- **{}** closes a median {} of the untrained gap over {} starts.", m.name(), share_text(median(&shares[k])), shares[k].len());
+    }
+    // The verdict against RRT*: how long RRT* needs to match each method.
+    for (m, c) in best.iter().filter(|(m, _)| *m != Method::Harmonic) {
+        let rows = ctx.rows_in(c, *m);
+        let (mut matched, mut total, mut times) = (0, 0, Vec::new());
+        for r in rows.iter().filter(|r| r.reached && r.cost.is_finite()) {
+            let Some(rrt) = ctx.partner(r, Method::RrtStar) else { continue };
+            total += 1;
+            if let Some(Match::At(_, t)) = time_to_match(ctx.dir, rrt, r.cost) {
+                matched += 1;
+                times.push(t);
+            }
+        }
+        if total == 0 {
+            continue;
+        }
+        let plan: Vec<f64> = rows.iter().map(|r| r.plan_s).filter(|x| x.is_finite()).collect();
+        let train: Vec<f64> = rows.iter().map(|r| r.train_s).filter(|x| x.is_finite()).collect();
+        let n_starts = starts.len().max(1) as f64;
+        let _ = writeln!(
+            out,
+            "- **{}** against RRT*: RRT* matched its cost in {matched} of {total} paired runs (median {} s when it did); {} plans in {} s a start, after {} s of preparation ({} s a start, amortised over {} starts).",
+            m.name(),
+            sig4(median(&times)),
+            m.name(),
+            sig4(median(&plan)),
+            sig4(median(&train)),
+            sig4(median(&train) / n_starts),
+            starts.len()
+        );
+    }
+    out.push('\n');
+}
+
+fn share_text(x: f64) -> String {
+    if x.is_finite() {
+        format!("{:.0}%", 100.0 * x)
+    } else {
+        "—".into()
+    }
+}
