@@ -42,6 +42,8 @@ fn row(method: Method, grid: usize, seed: u64, start: usize) -> RunRow {
         Method::Harmonic => 1.40,
         Method::Offline => 1.18,
         Method::Online => 1.30,
+        Method::Ceiling => 1.01,
+        Method::Energy => 1.08,
         Method::RrtStar => 1.10,
         Method::Optimal => 1.0,
     } + if hapf && grid == 11 { 0.05 } else { 0.0 };
