@@ -69,3 +69,36 @@ fn every_method_gives_the_same_rows_in_plan_and_in_two_workers() {
     assert_eq!(rows(&dir.join("run/runs.csv")), plan, "run --workers 2 against plan");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 12: 2 configurations x 40 random starts on the U-shaped room give
+/// the same rows under `plan` and `run --workers 2`, every row keeps its
+/// start index and drawn coordinates, and the starts are the same for every
+/// method and configuration.
+#[test]
+fn random_starts_give_the_same_rows_in_plan_and_run_on_the_nonconvex_room() {
+    let dir = std::env::temp_dir().join(format!("hapf-random-starts-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(common::experiments("workspaces/nonconvex.toml"), dir.join("ws.toml")).unwrap();
+    let sweep = "name = \"random\"\nworkspace = \"ws.toml\"\ngoal = [1.5, 1.5]\nmethods = [\"harmonic\", \"offline\", \"ceiling\"]\nseeds = [0]\n\
+                 [random_starts]\ncount = 40\nseed = 11\n[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n\
+                 [hapf]\ngrid = [6, 8]\nsamples = [200]\n[map]\nboundary_panels = 400\n[ceiling]\nresolution = 0.05\n";
+    std::fs::write(dir.join("sweep.toml"), sweep).unwrap();
+    coordinator(&dir, &["plan", "sweep.toml", "--out", "plan"]);
+    coordinator(&dir, &["run", "sweep.toml", "--out", "run", "--workers", "2"]);
+    let plan = rows(&dir.join("plan/runs.csv"));
+    // offline: 2 configurations x 40; harmonic and ceiling: 40 each.
+    assert_eq!(plan.len(), 2 * 40 + 40 + 40);
+    assert_eq!(rows(&dir.join("run/runs.csv")), plan, "run --workers 2 against plan");
+    let mut rdr = csv::Reader::from_path(dir.join("plan/runs.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let (i, x, y) = (col("start_index"), col("start_x"), col("start_y"));
+    let mut at = std::collections::BTreeMap::new();
+    for r in &plan {
+        let prev = at.insert(r[i].parse::<usize>().unwrap(), (r[x].clone(), r[y].clone()));
+        assert!(prev.is_none_or(|p| p == (r[x].clone(), r[y].clone())), "start {} moved between rows", r[i]);
+    }
+    assert_eq!(at.keys().copied().collect::<Vec<_>>(), (0..40).collect::<Vec<_>>());
+    let _ = std::fs::remove_dir_all(&dir);
+}

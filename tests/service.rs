@@ -33,8 +33,9 @@ disk = { center = [2.5, -1.5], radius = 1.0 }
 "#;
 
 /// 2·5 harmonic jobs (per β and seed) + 2·5 rrt_star jobs = 20 jobs of 2
-/// starts, cheap enough (small map, grid and tree) that the test is about
-/// the service, not the methods.
+/// listed starts and 2 random ones (so kill -9, resume, shards and merge
+/// cover start sets too), cheap enough (small map, grid and tree) that the
+/// test is about the service, not the methods.
 fn sweep_text(seeds: &str, service: &str) -> String {
     format!(
         r#"name = "service-test"
@@ -42,6 +43,7 @@ workspace = "workspace.toml"
 goal = [1.0, 1.0]
 starts = [[-4.0, 0.0], [4.0, -4.0]]
 methods = ["harmonic", "rrt_star"]
+random_starts = {{ count = 2, seed = 5 }}
 seeds = {seeds}
 [cost]
 beta = [1.0, 2.0]
@@ -61,6 +63,8 @@ iterations = 400
 
 const SEEDS: &str = "[0, 1, 2, 3, 4]";
 const JOBS: usize = 20;
+/// Starts per job: 2 listed, 2 drawn.
+const STARTS: usize = 4;
 
 /// A fresh scratch folder holding the sweep and its workspace.
 fn fixture(name: &str, service: &str) -> (PathBuf, PathBuf) {
@@ -132,7 +136,7 @@ fn reference() -> &'static Vec<Vec<String>> {
         let out = dir.join("plan");
         run_ok(&mut coordinator(&["plan", p(&sweep), "--out", p(&out)]));
         let rows = rows_without_timing(&out);
-        assert_eq!(rows.len() - 1, JOBS * 2, "one row per (job, start)");
+        assert_eq!(rows.len() - 1, JOBS * STARTS, "one row per (job, start)");
         let jobs: BTreeSet<String> = column(&rows, "job").into_iter().collect();
         assert_eq!(jobs.len(), JOBS);
         rows
@@ -255,7 +259,7 @@ fn killing_workers_mid_job_loses_and_duplicates_nothing() {
     let mut killed = Vec::new();
     // Kill a worker 6 times, at different moments of its job (the delay is 250 ms).
     for k in 0..6u64 {
-        wait_for(|| worker_children(coord).len() == 2 || journalled(&out) >= JOBS * 2, "two workers");
+        wait_for(|| worker_children(coord).len() == 2 || journalled(&out) >= JOBS * STARTS, "two workers");
         let ws = worker_children(coord);
         let Some(&victim) = ws.get((k % 2) as usize).or(ws.first()) else { break };
         std::thread::sleep(Duration::from_millis(40 + 37 * k));
@@ -283,7 +287,7 @@ fn killing_the_coordinator_then_resuming_gives_the_same_file() {
     kill9(coord);
     let _ = child.wait();
     wait_for(|| workers.iter().all(|&w| !running(w)), "the orphaned workers to exit");
-    assert!(journalled(&out) < JOBS * 2, "the sweep was interrupted");
+    assert!(journalled(&out) < JOBS * STARTS, "the sweep was interrupted");
 
     // Without --resume the folder is refused and left as it is.
     let before = fs::read(out.join("runs.csv")).unwrap();
@@ -320,7 +324,7 @@ fn two_shards_merged_equal_the_unsharded_run() {
     run_ok(&mut coordinator(&["run", p(&sweep), "--out", p(&s0), "--workers", "2", "--shard", "0/2"]));
     run_ok(&mut coordinator(&["run", p(&sweep), "--out", p(&s1), "--workers", "2", "--shard", "1/2"]));
     let (n0, n1) = (journalled(&s0), journalled(&s1));
-    assert!(n0 > 0 && n1 > 0 && n0 + n1 == JOBS * 2, "shards split {n0} + {n1}");
+    assert!(n0 > 0 && n1 > 0 && n0 + n1 == JOBS * STARTS, "shards split {n0} + {n1}");
 
     // Incomplete and overlapping sets are refused, with nothing written.
     for bad in [vec![p(&s0)], vec![p(&s0), p(&s0)]] {
@@ -389,7 +393,7 @@ fn a_job_past_its_time_limit_becomes_timeout_rows() {
     let out = dir.join("run");
     let err = wait_ok(spawn_run(&sweep, &out, &[], 5000));
     let rows = rows_without_timing(&out);
-    assert_eq!(rows.len() - 1, 4 * 2);
+    assert_eq!(rows.len() - 1, 4 * STARTS);
     assert!(column(&rows, "status").iter().all(|s| s == "timeout"), "{:?}", column(&rows, "status"));
     assert!(column(&rows, "reason").iter().all(|r| r.contains("0.3 s") && r.contains("2 attempts")));
     assert_eq!(summary_count(&err, "retries"), 4, "one retry per job:\n{err}");
@@ -448,7 +452,7 @@ fn a_stopped_worker_is_found_by_its_missing_heartbeats_and_replaced() {
     assert!(err.contains("without a heartbeat"), "no note of the silent worker:\n{err}");
     assert_eq!(summary_count(&err, "worker deaths"), 1, "only the stopped worker counts, busy ones kept beating:\n{err}");
     let rows = rows_without_timing(&out);
-    assert_eq!(rows.len() - 1, 4 * 2);
+    assert_eq!(rows.len() - 1, 4 * STARTS);
     assert!(column(&rows, "status").iter().all(|s| s == "ok"), "{:?}", column(&rows, "reason"));
     let _ = fs::remove_dir_all(&dir);
 }
