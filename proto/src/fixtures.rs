@@ -29,6 +29,13 @@ pub fn thesis_workspace() -> Workspace {
         .unwrap_or_else(|e| panic!("the shipped thesis workspace is invalid: {e}"))
 }
 
+/// The 10 m square [-5, 5]² with these `[[obstacle]]` tables (TOML text),
+/// for tests that need a workspace of their own.
+pub fn square(obstacles: &str) -> Workspace {
+    let text = format!("name = \"t\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]\n{obstacles}");
+    Workspace::from_toml(&text, "inline.toml").unwrap_or_else(|e| panic!("a test's square workspace is invalid: {e}"))
+}
+
 /// A job on the thesis scenario with every setting at the sweep file's
 /// default (G = 15, λ = 0.5, γ = 1, N = 2000, a = 10, 20,000 RRT*
 /// iterations, fast marching at 0.01 m), seed 0, its id set.

@@ -472,10 +472,7 @@ mod tests {
     use crate::cost::{PathLength, Quadratic};
     use hapf_proto::job::CostParams;
 
-    fn square(obstacles: &str) -> Workspace {
-        let text = format!("name = \"t\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]\n{obstacles}");
-        Workspace::from_toml(&text, "inline.toml").unwrap()
-    }
+    use hapf_proto::fixtures::square;
 
     #[test]
     fn free_space_value_matches_sqrt_beta_rho_r_squared() {

@@ -196,10 +196,7 @@ mod tests {
     use crate::baselines::eikonal::solve;
     use crate::cost::PathLength;
 
-    fn square(obstacles: &str) -> Workspace {
-        let text = format!("name = \"t\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]\n{obstacles}");
-        Workspace::from_toml(&text, "inline.toml").unwrap()
-    }
+    use hapf_proto::fixtures::square;
 
     #[test]
     fn refined_descent_round_one_disk_is_feasible_and_near_tangent_plus_arc() {

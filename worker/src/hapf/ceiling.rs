@@ -185,10 +185,7 @@ mod tests {
     use crate::cost::Functional;
     use hapf_proto::geometry as g;
 
-    fn square(obstacles: &str) -> Workspace {
-        let text = format!("name = \"t\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]\n{obstacles}");
-        Workspace::from_toml(&text, "inline.toml").unwrap()
-    }
+    use hapf_proto::fixtures::square;
 
     #[test]
     fn critic_gradient_matches_the_analytic_free_space_gradient() {
