@@ -758,7 +758,9 @@ mod tests {
         for m in Method::ALL {
             let p = Planner::default_for(m);
             assert_eq!(p.method(), m);
-            assert_eq!(p.hapf().is_some(), m.info().group == Group::Thesis, "{}", m.name());
+            // The [hapf] settings travel with the methods that use them:
+            // the thesis's training group, and energy (its grid, overlap, samples).
+            assert_eq!(p.hapf().is_some(), m.info().group == Group::Thesis || m == Method::Energy, "{}", m.name());
         }
     }
 
