@@ -280,7 +280,7 @@ fn killing_the_coordinator_then_resuming_gives_the_same_file() {
     let out = dir.join("run");
     let mut child = spawn_run(&sweep, &out, &[], 200);
     let coord = child.id();
-    wait_for(|| journalled(&out) >= 6, "some journalled rows");
+    wait_for(|| journalled(&out) >= 3 * STARTS, "three journalled jobs");
     let workers = worker_children(coord);
     assert!(!workers.is_empty(), "the coordinator has workers");
     let prefix = worker_arg(workers[0], "--prefix");
