@@ -63,14 +63,28 @@ fn complete_jobs(rows: Vec<RunRow>, jobs: &[Job]) -> (Vec<RunRow>, HashSet<Strin
     (kept, done)
 }
 
+/// Why a journal could not be opened: an earlier runs.csv that is not one
+/// (bad input, exit 2), or a failure to write (exit 1, with the path).
+#[derive(Debug)]
+pub enum OpenError {
+    Input(InputError),
+    Io(String),
+}
+
+impl From<InputError> for OpenError {
+    fn from(e: InputError) -> Self {
+        OpenError::Input(e)
+    }
+}
+
 impl Journal {
     /// Opens DIR/runs.csv for `jobs`. Without `resume` it starts a new
     /// journal (just the header); with `resume` it recovers the existing
     /// one as described in the module doc.
-    pub fn open(dir: &Path, jobs: &[Job], resume: bool) -> Result<Journal, InputError> {
+    pub fn open(dir: &Path, jobs: &[Job], resume: bool) -> Result<Journal, OpenError> {
         let path = dir.join("runs.csv");
         let name = path.display().to_string();
-        let io_err = |e: io::Error| InputError::new(&name, "", format!("cannot write the journal: {e}"));
+        let io_err = |e: io::Error| OpenError::Io(format!("{name}: cannot write the journal: {e}"));
         let (rows, done) = if resume && path.exists() {
             complete_jobs(read_runs(&path, true)?, jobs)
         } else {

@@ -38,6 +38,15 @@ impl From<InputError> for PlanError {
     }
 }
 
+impl From<crate::journal::OpenError> for PlanError {
+    fn from(e: crate::journal::OpenError) -> Self {
+        match e {
+            crate::journal::OpenError::Input(e) => PlanError::Input(e),
+            crate::journal::OpenError::Io(m) => PlanError::Io(m),
+        }
+    }
+}
+
 /// Loads a sweep and the text of its files, for copying into DIR.
 pub fn load_with_texts(path: &Path) -> Result<(Sweep, String, String), InputError> {
     let sweep = Sweep::load(path)?;

@@ -106,6 +106,15 @@ impl From<InputError> for RunError {
     }
 }
 
+impl From<crate::journal::OpenError> for RunError {
+    fn from(e: crate::journal::OpenError) -> Self {
+        match e {
+            crate::journal::OpenError::Input(e) => RunError::Input(e),
+            crate::journal::OpenError::Io(m) => RunError::Runtime(m),
+        }
+    }
+}
+
 /// What a finished run did (also printed as one line on stderr).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RunSummary {

@@ -104,14 +104,6 @@ impl Scheduler {
         self
     }
 
-    pub fn total(&self) -> usize {
-        self.jobs.len()
-    }
-
-    pub fn done(&self) -> usize {
-        self.done
-    }
-
     /// Jobs not finished (queued or in flight).
     pub fn remaining(&self) -> usize {
         self.jobs.len() - self.done

@@ -31,10 +31,9 @@ use rayon::prelude::*;
 pub struct Trained {
     pub basis: RbfBasis,
     pub weights: DVector<f64>,
-    /// One record per policy evaluation (iteration 0 evaluates α·1).
+    /// One record per policy evaluation (iteration 0 evaluates α·1); the
+    /// report reads convergence from the last policy change (training/).
     pub iterations: Vec<TrainingIter>,
-    /// Whether the policy change fell below the tolerance.
-    pub converged: bool,
 }
 
 impl Trained {
@@ -144,7 +143,6 @@ pub fn train(ctl: &Controller, basis: RbfBasis, samples: &[Vector2<f64>], params
     let mut k: Vec<DVector<f64>> = fixed.frames.iter().map(|f| DVector::from_element(ctl.gains_len(), f.alpha)).collect();
     let mut records = Vec::new();
     let mut weights = DVector::zeros(l);
-    let mut converged = false;
     for iteration in 0..params.max_iterations {
         // Policy evaluation: X = diag(u_x) ∂φ/∂x + diag(u_y) ∂φ/∂y, u_n = P_n k_n.
         let u: Vec<Vector2<f64>> = fixed.frames.iter().zip(&k).map(|(f, kn)| &f.pm * kn).collect();
@@ -182,11 +180,10 @@ pub fn train(ctl: &Controller, basis: RbfBasis, samples: &[Vector2<f64>], params
         weights = solve.w;
         k = k_new;
         if change < params.tolerance {
-            converged = true;
             break;
         }
     }
-    Ok(Trained { basis, weights, iterations: records, converged })
+    Ok(Trained { basis, weights, iterations: records })
 }
 
 #[cfg(test)]

@@ -68,8 +68,9 @@ use rayon::prelude::*;
 use std::sync::OnceLock;
 use treecode::{Accum, Tree};
 
-/// Panels on the outer boundary unless a sweep says otherwise.
-pub const DEFAULT_BOUNDARY_PANELS: usize = 800;
+/// Panels on the outer boundary unless a sweep says otherwise: the one
+/// default, [`hapf_proto::job::MapParams::DEFAULT`].
+pub const DEFAULT_BOUNDARY_PANELS: usize = hapf_proto::job::MapParams::DEFAULT.boundary_panels;
 
 /// Half-diagonal of the bounding box in the normalised frame.
 pub const NORMALISED_HALF_DIAGONAL: f64 = 0.5;
