@@ -397,6 +397,16 @@ pub fn read_value(path: &Path) -> Result<ValueField, InputError> {
     })
 }
 
+/// Loads a sweep and the text of its files, for copying into DIR.
+pub fn load_with_texts(path: &Path) -> Result<(hapf_proto::sweep::Sweep, String, String), InputError> {
+    let sweep = hapf_proto::sweep::Sweep::load(path)?;
+    let sweep_text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(path.display().to_string(), "", format!("cannot read: {e}")))?;
+    let ws_text = std::fs::read_to_string(&sweep.workspace_file)
+        .map_err(|e| InputError::new(sweep.workspace_file.display().to_string(), "", format!("cannot read: {e}")))?;
+    Ok((sweep, sweep_text, ws_text))
+}
+
 /// Checks that DIR may receive results: it is a folder (or can be made
 /// one), it is writable, and without `resume` it holds no results. Fails
 /// before anything is written, so a refused folder stays untouched.

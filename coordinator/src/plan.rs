@@ -16,7 +16,6 @@ use crate::output::{copy_inputs, prepare_out_dir};
 use crate::service::check_resumable;
 use crate::service::scheduler::given_up;
 use hapf_proto::job::{Job, JobResult, Status};
-use hapf_proto::sweep::Sweep;
 use hapf_proto::InputError;
 use rayon::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -38,6 +37,16 @@ impl From<InputError> for PlanError {
     }
 }
 
+/// Bad input stays exit 2, a failed write is exit 1.
+impl From<crate::report::ReportError> for PlanError {
+    fn from(e: crate::report::ReportError) -> Self {
+        match e {
+            crate::report::ReportError::Input(i) => PlanError::Input(i),
+            io => PlanError::Io(io.to_string()),
+        }
+    }
+}
+
 impl From<crate::journal::OpenError> for PlanError {
     fn from(e: crate::journal::OpenError) -> Self {
         match e {
@@ -45,16 +54,6 @@ impl From<crate::journal::OpenError> for PlanError {
             crate::journal::OpenError::Io(m) => PlanError::Io(m),
         }
     }
-}
-
-/// Loads a sweep and the text of its files, for copying into DIR.
-pub fn load_with_texts(path: &Path) -> Result<(Sweep, String, String), InputError> {
-    let sweep = Sweep::load(path)?;
-    let sweep_text = std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(path.display().to_string(), "", format!("cannot read: {e}")))?;
-    let ws_text = std::fs::read_to_string(&sweep.workspace_file)
-        .map_err(|e| InputError::new(sweep.workspace_file.display().to_string(), "", format!("cannot read: {e}")))?;
-    Ok((sweep, sweep_text, ws_text))
 }
 
 /// The message of a panic payload (a `&str` or a `String`; anything else unnamed).
@@ -84,9 +83,9 @@ fn guarded(job: &Job, run: impl FnOnce() -> JobResult) -> JobResult {
 /// with `resume`). Returns the number of rows in runs.csv.
 /// `detail`: configurations to detail in report.md (`--detail`).
 pub fn plan(sweep_path: &Path, out: &Path, resume: bool, detail: &[String]) -> Result<usize, PlanError> {
-    let (sweep, sweep_text, ws_text) = load_with_texts(sweep_path)?;
+    let (sweep, sweep_text, ws_text) = crate::output::load_with_texts(sweep_path)?;
     let jobs = expand(&sweep).map_err(PlanError::Io)?;
-    hapf_proto::resources::check_sweep(&sweep, &jobs)?;
+    hapf_proto::resources::check_sweep(&sweep.file, sweep.service.max_job_memory, &jobs)?;
     prepare_out_dir(out, resume)?;
     let io = |e: std::io::Error| PlanError::Io(format!("{}: {e}", out.display()));
     if !(resume && check_resumable(out, &sweep_text, &ws_text, None)?) {

@@ -60,16 +60,6 @@ impl From<InputError> for ReportError {
     }
 }
 
-/// `plan`: bad input stays exit 2, a failed write is exit 1.
-impl From<ReportError> for crate::plan::PlanError {
-    fn from(e: ReportError) -> Self {
-        match e {
-            ReportError::Input(i) => crate::plan::PlanError::Input(i),
-            io => crate::plan::PlanError::Io(io.to_string()),
-        }
-    }
-}
-
 impl ReportError {
     /// The exit status: 2 for bad input, 1 for a failed write (ARCHITECTURE.md: exit 2 changes nothing).
     pub fn exit_code(&self) -> i32 {

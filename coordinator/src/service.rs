@@ -242,7 +242,7 @@ pub(crate) fn check_resumable(dir: &Path, sweep_text: &str, ws_text: &str, shard
 /// Runs a sweep with worker processes; see the module doc.
 pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
     let t0 = Instant::now();
-    let (sweep, sweep_text, ws_text) = crate::plan::load_with_texts(&opts.sweep_path)?;
+    let (sweep, sweep_text, ws_text) = crate::output::load_with_texts(&opts.sweep_path)?;
     if let Some((i, n)) = opts.shard {
         if n == 0 || i >= n {
             return Err(InputError::new("--shard", "", format!("{i}/{n} is not a shard: need 0 <= I < N")).into());
@@ -252,7 +252,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
         return Err(InputError::new("--workers", "", "must be at least 1").into());
     }
     let jobs: Vec<_> = expand(&sweep).map_err(RunError::Runtime)?.into_iter().filter(|j| opts.shard.is_none_or(|(i, n)| in_shard(&j.id, i, n))).collect();
-    hapf_proto::resources::check_sweep(&sweep, &jobs)?;
+    hapf_proto::resources::check_sweep(&sweep.file, sweep.service.max_job_memory, &jobs)?;
     prepare_out_dir(&opts.out, opts.resume)?;
     let out = opts.out.clone();
     let started_before = opts.resume && check_resumable(&out, &sweep_text, &ws_text, opts.shard)?;

@@ -10,7 +10,7 @@ use crate::geometry::Point;
 use crate::workspace::Workspace;
 use serde::{Deserialize, Serialize};
 
-pub use crate::method::{Method, Planner};
+pub use crate::method::{HapfParams, Method, OnlineInit, OnlineParams, OptimalParams, Planner, RrtParams, Sampling};
 
 /// The common cost functional J = ∫ (β|p-p0|² + ρ|u|²) dt, |u| ≤ ū (DESIGN.md section 8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -20,60 +20,11 @@ pub struct CostParams {
     pub u_max: f64,
 }
 
-/// How the offline training samples are drawn (DESIGN.md section 5).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Sampling {
-    /// Uniform in W by rejection, a margin from every boundary (default).
-    Uniform,
-    /// The golden-angle set in the disk, mapped back through q⁻¹.
-    Sunflower,
-}
-
-/// Where the online weights ŵ start.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum OnlineInit {
-    Zero,
-    Offline,
-}
-
 /// The harmonic map's discretisation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MapParams {
     /// Panels on the outer boundary; obstacles get panels of the same length.
     pub boundary_panels: usize,
-}
-
-/// The HAPF axes and training settings for one configuration.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct HapfParams {
-    /// G: the basis is a G x G grid of Gaussians.
-    pub grid: usize,
-    /// λ ∈ (0,1): overlap of neighbouring Gaussians.
-    pub overlap: f64,
-    /// γ: weight of the control cost W(k).
-    pub gamma: f64,
-    /// N: training samples.
-    pub samples: usize,
-    /// c in μ = sqrt(-Δ²/(c ln λ)); 4 offline by default.
-    pub width_factor: f64,
-    pub sampling: Sampling,
-    /// Distance kept from every boundary by the samples [m].
-    pub margin: f64,
-    pub max_iterations: usize,
-    /// Stop when max relative change of k over the samples is below this.
-    pub tolerance: f64,
-    /// Ridge factor: the ridge is ridge·‖X‖_F².
-    pub ridge: f64,
-}
-
-/// The online adaptive law's settings (DESIGN.md section 7).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct OnlineParams {
-    /// a in ẇ = -a σ e / (σᵀσ + 1)².
-    pub learning_rate: f64,
-    /// c in the width formula, 2 online by default.
-    pub width_factor: f64,
-    pub init: OnlineInit,
 }
 
 /// Integration and stopping of HAPF rollouts (DESIGN.md section 7).
@@ -90,70 +41,15 @@ pub struct RolloutParams {
     pub atol: f64,
 }
 
-/// RRT* settings (OMPL defaults, DESIGN.md section 9).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct RrtParams {
-    pub iterations: usize,
-    /// Optional wall-time budget [s]; the iteration budget always applies.
-    /// Off by default, because a time budget makes rows machine-dependent.
-    pub time_budget_s: Option<f64>,
-    /// Steering range as a fraction of the workspace extent (OMPL: 0.2).
-    pub range_factor: f64,
-    pub goal_bias: f64,
-    /// k_rrt = rewire_factor · 2^(d+1) e (1 + 1/d) (OMPL: 1.1).
-    pub rewire_factor: f64,
-}
-
-/// Fast-marching settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct OptimalParams {
-    /// Grid spacing [m].
-    pub resolution: f64,
-    /// Also solve at twice the spacing and extrapolate T to spacing 0.
-    pub extrapolate: bool,
-}
-
 impl MapParams {
     /// 800 panels on the outer boundary (0.05 m on the thesis square).
     pub const DEFAULT: MapParams = MapParams { boundary_panels: 800 };
-}
-
-impl HapfParams {
-    /// The sweep file's defaults (DESIGN.md sections 5-6).
-    pub const DEFAULT: HapfParams = HapfParams {
-        grid: 15,
-        overlap: 0.5,
-        gamma: 1.0,
-        samples: 2000,
-        width_factor: 4.0,
-        sampling: Sampling::Uniform,
-        margin: 0.1,
-        max_iterations: 15,
-        tolerance: 1e-3,
-        ridge: 1e-10,
-    };
-}
-
-impl OnlineParams {
-    /// a = 10, the 2 ln λ width, ŵ starting at zero (DESIGN.md section 7).
-    pub const DEFAULT: OnlineParams = OnlineParams { learning_rate: 10.0, width_factor: 2.0, init: OnlineInit::Zero };
 }
 
 impl RolloutParams {
     /// Goal tolerance 1e-2 m, 3000 s, stall below 1e-6 m/s for 10 s, rtol 1e-6, atol 1e-9.
     pub const DEFAULT: RolloutParams =
         RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 };
-}
-
-impl RrtParams {
-    /// 20,000 iterations and OMPL's defaults: range 0.2 x extent, goal bias 0.05, rewire factor 1.1.
-    pub const DEFAULT: RrtParams =
-        RrtParams { iterations: 20000, time_budget_s: None, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 };
-}
-
-impl OptimalParams {
-    /// 0.01 m, extrapolated from 0.01 and 0.02 m.
-    pub const DEFAULT: OptimalParams = OptimalParams { resolution: 0.01, extrapolate: true };
 }
 
 /// Everything one worker needs to produce the rows of one job.

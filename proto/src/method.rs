@@ -19,7 +19,6 @@
 
 use crate::error::{Checker, InputError};
 use crate::beyond::{CeilingParams, EnergyParams};
-use crate::job::{HapfParams, OnlineInit, OnlineParams, OptimalParams, RrtParams, Sampling};
 use serde::{Deserialize, Serialize};
 
 /// The planning methods hapf compares: a tag, as it appears in runs.csv.
@@ -264,6 +263,113 @@ impl Planner {
     pub fn default_for(method: Method) -> Planner {
         MethodSettings::DEFAULT.planner(method, &HapfParams::DEFAULT, &OnlineParams::DEFAULT)
     }
+}
+
+// The settings of the thesis's methods and the baselines (the two beyond
+// the thesis are in crate::beyond). job.rs re-exports them.
+
+/// How the offline training samples are drawn (DESIGN.md section 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Sampling {
+    /// Uniform in W by rejection, a margin from every boundary (default).
+    Uniform,
+    /// The golden-angle set in the disk, mapped back through q⁻¹.
+    Sunflower,
+}
+
+/// Where the online weights ŵ start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum OnlineInit {
+    Zero,
+    Offline,
+}
+
+/// The HAPF axes and training settings for one configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HapfParams {
+    /// G: the basis is a G x G grid of Gaussians.
+    pub grid: usize,
+    /// λ ∈ (0,1): overlap of neighbouring Gaussians.
+    pub overlap: f64,
+    /// γ: weight of the control cost W(k).
+    pub gamma: f64,
+    /// N: training samples.
+    pub samples: usize,
+    /// c in μ = sqrt(-Δ²/(c ln λ)); 4 offline by default.
+    pub width_factor: f64,
+    pub sampling: Sampling,
+    /// Distance kept from every boundary by the samples [m].
+    pub margin: f64,
+    pub max_iterations: usize,
+    /// Stop when max relative change of k over the samples is below this.
+    pub tolerance: f64,
+    /// Ridge factor: the ridge is ridge·‖X‖_F².
+    pub ridge: f64,
+}
+
+/// The online adaptive law's settings (DESIGN.md section 7).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OnlineParams {
+    /// a in ẇ = -a σ e / (σᵀσ + 1)².
+    pub learning_rate: f64,
+    /// c in the width formula, 2 online by default.
+    pub width_factor: f64,
+    pub init: OnlineInit,
+}
+
+/// RRT* settings (OMPL defaults, DESIGN.md section 9).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RrtParams {
+    pub iterations: usize,
+    /// Optional wall-time budget [s]; the iteration budget always applies.
+    /// Off by default, because a time budget makes rows machine-dependent.
+    pub time_budget_s: Option<f64>,
+    /// Steering range as a fraction of the workspace extent (OMPL: 0.2).
+    pub range_factor: f64,
+    pub goal_bias: f64,
+    /// k_rrt = rewire_factor · 2^(d+1) e (1 + 1/d) (OMPL: 1.1).
+    pub rewire_factor: f64,
+}
+
+/// Fast-marching settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OptimalParams {
+    /// Grid spacing [m].
+    pub resolution: f64,
+    /// Also solve at twice the spacing and extrapolate T to spacing 0.
+    pub extrapolate: bool,
+}
+
+impl HapfParams {
+    /// The sweep file's defaults (DESIGN.md sections 5-6).
+    pub const DEFAULT: HapfParams = HapfParams {
+        grid: 15,
+        overlap: 0.5,
+        gamma: 1.0,
+        samples: 2000,
+        width_factor: 4.0,
+        sampling: Sampling::Uniform,
+        margin: 0.1,
+        max_iterations: 15,
+        tolerance: 1e-3,
+        ridge: 1e-10,
+    };
+}
+
+impl OnlineParams {
+    /// a = 10, the 2 ln λ width, ŵ starting at zero (DESIGN.md section 7).
+    pub const DEFAULT: OnlineParams = OnlineParams { learning_rate: 10.0, width_factor: 2.0, init: OnlineInit::Zero };
+}
+
+impl RrtParams {
+    /// 20,000 iterations and OMPL's defaults: range 0.2 x extent, goal bias 0.05, rewire factor 1.1.
+    pub const DEFAULT: RrtParams =
+        RrtParams { iterations: 20000, time_budget_s: None, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 };
+}
+
+impl OptimalParams {
+    /// 0.01 m, extrapolated from 0.01 and 0.02 m.
+    pub const DEFAULT: OptimalParams = OptimalParams { resolution: 0.01, extrapolate: true };
 }
 
 /// The method sections of a sweep file, validated: the axes (lists) and

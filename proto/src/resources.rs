@@ -402,11 +402,13 @@ pub fn worker_address_space(max_job_memory: u64, threads: usize) -> u64 {
     max_job_memory.saturating_add(worker_reserved_address_space(threads))
 }
 
-/// [`check_jobs`] for a loaded sweep's jobs, at its `[service].max_job_memory`:
-/// the one call `plan` and `run` make after expansion, before the output
-/// folder is touched.
-pub fn check_sweep(sweep: &crate::sweep::Sweep, jobs: &[Job]) -> Result<(), InputError> {
-    check_jobs(&sweep.file.display().to_string(), jobs, sweep.service.max_job_memory, physical_memory())
+/// [`check_jobs`] for a sweep file's jobs at its `[service].max_job_memory`,
+/// on this host: the one call `plan` and `run` make after expansion, before
+/// the output folder is touched. (It takes the file and the limit, not the
+/// sweep, so that this module stays below the sweep parser, which uses its
+/// size parsing.)
+pub fn check_sweep(file: &std::path::Path, max_job_memory: u64, jobs: &[Job]) -> Result<(), InputError> {
+    check_jobs(&file.display().to_string(), jobs, max_job_memory, physical_memory())
 }
 
 #[cfg(test)]
