@@ -500,10 +500,10 @@ impl Book<'_> {
             },
             Message::Ready { worker_id } => self.on_ready(worker_id),
             Message::Result { worker_id, result } => self.on_result(worker_id, &result)?,
-            Message::Heartbeat { worker_id } => match self.slot_mut(worker_id) {
-                Some(_) => Message::Ack,
-                None => self.bad(format!("heartbeat from unknown worker {worker_id}")),
-            },
+            // A heartbeat changes nothing but the sender's last sign of life
+            // (above), so one from a process that is not a slot (the
+            // latency probe, `worker --ping`) is simply acknowledged.
+            Message::Heartbeat { .. } => Message::Ack,
             other => self.bad(format!("unexpected `{}` request", other.kind())),
         })
     }
