@@ -14,11 +14,9 @@ use crate::expand::expand;
 use crate::journal::Journal;
 use crate::output::{copy_inputs, prepare_out_dir};
 use crate::service::check_resumable;
-use crate::service::scheduler::given_up;
-use hapf_proto::job::{Job, JobResult, Status};
+use hapf_proto::job::{Job, Status};
 use hapf_proto::InputError;
 use rayon::prelude::*;
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -56,29 +54,6 @@ impl From<crate::journal::OpenError> for PlanError {
     }
 }
 
-/// The message of a panic payload (a `&str` or a `String`; anything else unnamed).
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic without a message".into())
-}
-
-/// Runs one job; a panic becomes one `failed` row per (method, start) with
-/// its message, so one broken job does not end the sweep.
-pub fn run_job_guarded(job: &Job) -> JobResult {
-    guarded(job, || hapf_worker::run_job::run_job(job))
-}
-
-/// `run()` for `job`, with a panic turned into its failed rows.
-fn guarded(job: &Job, run: impl FnOnce() -> JobResult) -> JobResult {
-    match catch_unwind(AssertUnwindSafe(run)) {
-        Ok(r) => r,
-        Err(p) => given_up(job, Status::Failed, &format!("the job panicked: {}", panic_message(p.as_ref()))),
-    }
-}
-
 /// Runs a sweep in-process into `out` (continuing the sweep already there
 /// with `resume`). Returns the number of rows in runs.csv.
 /// `detail`: configurations to detail in report.md (`--detail`).
@@ -99,7 +74,7 @@ pub fn plan(sweep_path: &Path, out: &Path, resume: bool, detail: &[String]) -> R
     eprintln!("hapf plan: {} jobs from {} ({} already done)", n, sweep_path.display(), n - todo.len());
     let journal = Mutex::new(journal);
     todo.par_iter().try_for_each(|job| {
-        let r = run_job_guarded(job);
+        let r = hapf_worker::run_job::run_job_guarded(job);
         // A poisoned lock means another job's journal write panicked; the
         // journal itself is still consistent (each record is one write).
         let mut j = journal.lock().unwrap_or_else(|e| e.into_inner());
@@ -127,6 +102,8 @@ pub fn plan(sweep_path: &Path, out: &Path, resume: bool, detail: &[String]) -> R
 mod tests {
     use super::*;
     use hapf_proto::job::Method;
+    use hapf_proto::job::JobResult;
+    use hapf_worker::run_job::guarded;
 
     #[test]
     fn a_panicking_job_becomes_failed_rows_with_the_panic_message() {

@@ -325,6 +325,21 @@ impl JobResult {
         Ok(())
     }
 
+    /// One row per (method, start) of `job`, all with `status` and
+    /// `reason`: a job given up (retries spent, a panic), so that the sweep
+    /// still has its rows.
+    pub fn given_up(job: &Job, status: Status, reason: &str) -> JobResult {
+        let mut out = JobResult::new(&job.id);
+        for p in &job.methods {
+            for s in 0..job.starts.len() {
+                let mut r = RunRow::template(job, p, s).failed(reason);
+                r.status = status;
+                out.rows.push(r);
+            }
+        }
+        out
+    }
+
     /// Adds what another method of the same job produced.
     pub fn absorb(&mut self, other: JobResult) {
         self.rows.extend(other.rows);

@@ -8,7 +8,8 @@
 use crate::baselines;
 use crate::hapf::runner::run_hapf;
 use crate::hapf::{ceiling, energy};
-use hapf_proto::job::{Job, JobResult, Planner};
+use hapf_proto::job::{Job, JobResult, Planner, Status};
+use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Runs a job to completion. Never panics on numerical trouble: a method
 /// that fails produces `failed` rows with a reason, and the others still run.
@@ -30,4 +31,28 @@ pub fn run_job(job: &Job) -> JobResult {
         }
     }
     out
+}
+
+/// [`run_job`], with a panic turned into one `failed` row per (method,
+/// start) carrying its message, so one broken job does not end a sweep:
+/// `plan` and the worker process both call this.
+pub fn run_job_guarded(job: &Job) -> JobResult {
+    guarded(job, || run_job(job))
+}
+
+/// `run()` for `job`, with a panic turned into its failed rows.
+pub fn guarded(job: &Job, run: impl FnOnce() -> JobResult) -> JobResult {
+    match catch_unwind(AssertUnwindSafe(run)) {
+        Ok(r) => r,
+        Err(p) => JobResult::given_up(job, Status::Failed, &format!("the job panicked: {}", panic_message(p.as_ref()))),
+    }
+}
+
+/// The message of a panic payload (a `&str` or a `String`; anything else unnamed).
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic without a message".into())
 }

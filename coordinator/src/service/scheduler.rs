@@ -15,8 +15,7 @@
 //! - a result is accepted once per job: a second result for a finished job
 //!   (say from a worker presumed dead) is a duplicate and is dropped.
 
-use crate::expand::expected_rows;
-use hapf_proto::job::{Job, JobResult, RunRow, Status};
+use hapf_proto::job::{Job, JobResult, Status};
 use hapf_proto::resources::{estimate, fmt_bytes};
 use std::collections::{HashMap, VecDeque};
 
@@ -187,17 +186,10 @@ impl Scheduler {
     }
 }
 
-/// One row per (method, start) of `job`, all with `status` and `reason`.
+/// One row per (method, start) of `job`, all with `status` and `reason`
+/// ([`JobResult::given_up`]).
 pub fn given_up(job: &Job, status: Status, reason: &str) -> JobResult {
-    let mut rows = Vec::with_capacity(expected_rows(job));
-    for m in &job.methods {
-        for s in 0..job.starts.len() {
-            let mut r = RunRow::template(job, m, s).failed(reason);
-            r.status = status;
-            rows.push(r);
-        }
-    }
-    JobResult { job: job.id.clone(), rows, training: vec![], trajectories: vec![], anytime: vec![], value: None }
+    JobResult::given_up(job, status, reason)
 }
 
 #[cfg(test)]

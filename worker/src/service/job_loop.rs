@@ -31,8 +31,8 @@
 //! prints the round-trip latency percentiles of one message (the bench).
 
 use super::transport::{domain_config, quiet_iceoryx_logs, INITIAL_SLICE_LEN};
-use crate::run_job::run_job;
-use hapf_proto::job::{Job, JobResult, RunRow};
+use crate::run_job::{guarded, run_job_guarded};
+use hapf_proto::job::{Job, JobResult};
 use hapf_proto::wire::{self, Message, WireError};
 use iceoryx2::port::client::Client;
 use iceoryx2::prelude::*;
@@ -320,7 +320,7 @@ fn run_with_heartbeats(args: &WorkerArgs, conn: &Connection, job: &Job, delay: O
             if let Some(d) = delay {
                 std::thread::sleep(d);
             }
-            run_job(job)
+            run_job_guarded(job)
         });
         let mut last = Instant::now();
         while !work.is_finished() {
@@ -330,25 +330,10 @@ fn run_with_heartbeats(args: &WorkerArgs, conn: &Connection, job: &Job, delay: O
                 last = Instant::now();
             }
         }
-        Ok(match work.join() {
-            Ok(result) => result,
-            Err(panic) => {
-                let what = panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned());
-                panicked(job, &what.unwrap_or_else(|| "no message".into()))
-            }
-        })
+        // The job catches its own panics; a join can fail only if that
+        // catch itself panicked, which ends in the same failed rows.
+        Ok(work.join().unwrap_or_else(|_| guarded(job, || panic!("the job's thread panicked"))))
     })
-}
-
-/// Failed rows for every (method, start) of a job that panicked.
-fn panicked(job: &Job, what: &str) -> JobResult {
-    let mut out = JobResult::new(&job.id);
-    for p in &job.methods {
-        for s in 0..job.starts.len() {
-            out.rows.push(RunRow::template(job, p, s).failed(format!("the job panicked: {what}")));
-        }
-    }
-    out
 }
 
 fn expect_ack(m: Message) -> Result<(), LoopError> {
