@@ -32,6 +32,13 @@ pub trait Functional: Sync {
     fn rate(&self, p: Point) -> f64;
     /// `∫_a^b c(p) ds` along the straight segment from a to b.
     fn segment(&self, a: Point, b: Point) -> f64;
+    /// A lower bound on [`Functional::segment`]`(a, b)`, cheaper to evaluate,
+    /// given `len = |b - a|`. RRT* compares it against the costs in its
+    /// tree to skip exact edge costs that cannot change its choices. The
+    /// default, 0, is always valid.
+    fn segment_lower_bound(&self, _a: Point, _b: Point, _len: f64) -> f64 {
+        0.0
+    }
     /// `Σ segment` over consecutive points of a polyline (0 for fewer than two).
     fn path(&self, pts: &[Point]) -> f64 {
         pts.windows(2).map(|w| self.segment(w[0], w[1])).sum()
@@ -169,6 +176,22 @@ impl Functional for Quadratic {
         let h = g::cross(e, ap).abs();
         self.line_integral(t1, t1 + len, h)
     }
+
+    /// `len · c(|m - p0|)`, m the segment's midpoint (Jensen): c is convex
+    /// and non-decreasing in r (linear, then quadratic with the same value
+    /// and slope at r_cap), and r is convex along the line, so c is convex
+    /// along the segment and its mean is at least its value at the mean
+    /// point. The gap is second order, about (len/r)²/24 relative.
+    ///
+    /// Lowered by 1e-12 relative and by 1e-13 (r + len) in length, so that
+    /// rounding never lifts it above the closed form of
+    /// [`Functional::segment`], which forms `t1 + len` with t1 about r and
+    /// so loses about an ulp of r in length on short segments.
+    fn segment_lower_bound(&self, a: Point, b: Point, len: f64) -> f64 {
+        let (mx, my) = (0.5 * (a[0] + b[0]) - self.goal[0], 0.5 * (a[1] + b[1]) - self.goal[1]);
+        let r = (mx * mx + my * my).sqrt();
+        (self.rate_at_radius(r) * (len * (1.0 - 1e-12) - 1e-13 * (r + len))).max(0.0)
+    }
 }
 
 /// Path length: c ≡ 1. For closed-form tests of the planners (a shortest
@@ -182,6 +205,9 @@ impl Functional for PathLength {
     }
     fn segment(&self, a: Point, b: Point) -> f64 {
         g::dist(a, b)
+    }
+    fn segment_lower_bound(&self, _a: Point, _b: Point, len: f64) -> f64 {
+        len * (1.0 - 1e-12)
     }
 }
 
@@ -272,6 +298,39 @@ mod tests {
                 assert!((exact - q.segment(b, a)).abs() <= 1e-12 * exact, "not symmetric");
             }
         }
+    }
+
+    #[test]
+    fn segment_lower_bound_never_exceeds_the_closed_form() {
+        // Segments near and far from p0, across the cap radius (1 here),
+        // through p0, short and long; and the path-length functional.
+        let f = Quadratic::new(&UNIT, [1.0, 1.0]);
+        let mut worst_gap = 0.0f64;
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for i in 0..20_000 {
+            let a = [1.0 + 8.0 * (next() - 0.5), 1.0 + 8.0 * (next() - 0.5)];
+            let scale = [1e-7, 1e-3, 0.1, 1.0, 5.0][i % 5];
+            let b = [a[0] + scale * (next() - 0.5), a[1] + scale * (next() - 0.5)];
+            let len = g::dist(a, b);
+            let (lb, exact) = (f.segment_lower_bound(a, b, len), f.segment(a, b));
+            assert!(lb <= exact, "{a:?} {b:?}: bound {lb} above {exact}");
+            if exact > 0.0 {
+                worst_gap = worst_gap.max(1.0 - lb / exact);
+            }
+            assert!(PathLength.segment_lower_bound(a, b, len) <= PathLength.segment(a, b));
+        }
+        // A segment through p0 (r from 0), where Jensen is least tight.
+        let (a, b) = ([0.0, 1.0], [2.0, 1.0]);
+        assert!(f.segment_lower_bound(a, b, 2.0) <= f.segment(a, b));
+        // It is a useful bound, not just a valid one: within 0.1% for short
+        // segments far from p0.
+        let (a, b) = ([4.0, 1.0], [4.0, 1.2]);
+        assert!(f.segment_lower_bound(a, b, 0.2) > 0.999 * f.segment(a, b));
+        assert!(worst_gap < 1.0);
     }
 
     #[test]

@@ -18,6 +18,7 @@
 //! `reached = false` and a reason, never a panic.
 
 pub mod eikonal;
+pub mod neighbours;
 pub mod polish;
 pub mod rrt_star;
 

@@ -8,11 +8,21 @@
 //!   where the extent is the bounding box diagonal (OMPL's "maximum extent" of a
 //!   real vector space; 0.2 · 10√2 ≈ 2.83 m on the thesis square);
 //! - k-nearest neighbourhoods, `k = ceil(k_rrt ln(n + 1))` with n the tree
-//!   size and `k_rrt = rewire_factor · 2^(d+1) e (1 + 1/d)`, d = 2;
-//! - choose-parent over the neighbours sorted by cost through them, checking
-//!   segments lazily in that order (OMPL's delayed collision checking); then
-//!   rewiring of the neighbours through the new node, with the cost change
-//!   propagated to every descendant;
+//!   size and `k_rrt = rewire_factor · 2^(d+1) e (1 + 1/d)`, d = 2, from a
+//!   bucket grid ([`super::neighbours`]);
+//! - choose-parent: the neighbour with the least cost through it whose edge
+//!   is free, segments checked lazily, only for a neighbour that would win
+//!   (OMPL's delayed collision checking); then rewiring of the neighbours
+//!   through the new node, in order of cost through them, with the cost
+//!   change propagated to every descendant;
+//! - exact edge costs only where they can matter: a neighbour whose cost
+//!   plus a lower bound on its edge ([`Functional::segment_lower_bound`])
+//!   already loses is never costed exactly. Choose-parent is a branch and
+//!   bound on those bounds; in rewiring, costs in the tree only fall, so a
+//!   neighbour ruled out before the loop stays ruled out. The bounds change
+//!   no choice, only the work: the tree is the one the plain algorithm
+//!   (every edge costed, all neighbours sorted) builds, bit for bit, but
+//!   where two parents give exactly equal costs (collinear nodes);
 //! - exact segment collision checks ([`Workspace::segment_is_free`]);
 //! - edge costs from a [`Functional`], exact per segment (`∫ c ds`).
 //!
@@ -29,9 +39,10 @@ use crate::cost::Functional;
 use hapf_proto::geometry::{self as g, Point};
 use hapf_proto::job::RrtParams;
 use hapf_proto::workspace::Workspace;
-use kiddo::{KdTree, SquaredEuclidean};
+use super::neighbours::{BucketGrid, Neighbour};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use std::collections::BinaryHeap;
 use std::time::Instant;
 
 const NONE: u32 = u32::MAX;
@@ -91,11 +102,11 @@ struct Tree {
     first_child: Vec<u32>,
     next_sibling: Vec<u32>,
     prev_sibling: Vec<u32>,
-    kd: KdTree<f64, 2>,
+    grid: BucketGrid,
 }
 
 impl Tree {
-    fn new(root: Point, capacity: usize) -> Tree {
+    fn new(root: Point, bbox: [f64; 4], capacity: usize) -> Tree {
         let mut t = Tree {
             pos: Vec::with_capacity(capacity),
             parent: Vec::with_capacity(capacity),
@@ -104,7 +115,7 @@ impl Tree {
             first_child: Vec::with_capacity(capacity),
             next_sibling: Vec::with_capacity(capacity),
             prev_sibling: Vec::with_capacity(capacity),
-            kd: KdTree::with_capacity(capacity.max(64)),
+            grid: BucketGrid::new(bbox),
         };
         t.push(root, NONE, 0.0, 0.0);
         t
@@ -126,7 +137,7 @@ impl Tree {
         if parent != NONE {
             self.attach(id, parent);
         }
-        self.kd.add(&p, u64::from(id));
+        self.grid.push(p);
         id
     }
 
@@ -188,14 +199,49 @@ impl Tree {
     }
 }
 
-/// One neighbour of a new node: its id, the edge cost to the new node, the
-/// cost through it, and whether the edge was checked (0 unknown, 1 free, -1 blocked).
+/// One neighbour of a new node: its id, a lower bound on the edge cost to
+/// the new node, the exact edge cost once needed (NaN before), and whether
+/// the edge was checked (0 unknown, 1 free, -1 blocked).
 #[derive(Clone, Copy)]
 struct Near {
     id: u32,
+    lower: f64,
+    /// The neighbour's cost plus `lower`: a lower bound on the cost through it.
+    floor: f64,
     edge: f64,
-    through: f64,
     valid: i8,
+}
+
+/// Reused buffers of [`extend`]: the neighbours, and (key, index into the
+/// neighbours) lists for choose-parent and rewiring.
+#[derive(Default)]
+struct Scratch {
+    found: Vec<Neighbour>,
+    /// The last k-nearest query's k-th distance (see [`BucketGrid::k_nearest`]).
+    radius: f64,
+    near: Vec<Near>,
+    order: Vec<(f64, u32)>,
+    cheapest: Vec<Cheapest>,
+    stack: Vec<u32>,
+}
+
+/// A neighbour's index and its floor, ordered so that a max-heap pops the
+/// least floor first (ties by index).
+#[derive(Clone, Copy, PartialEq)]
+struct Cheapest(f64, u32);
+
+impl Eq for Cheapest {}
+
+impl Ord for Cheapest {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+    }
+}
+
+impl PartialOrd for Cheapest {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
 }
 
 /// Runs RRT* from `start` to `goal` under the functional `f`.
@@ -213,10 +259,9 @@ pub fn plan<F: Functional + ?Sized>(ws: &Workspace, start: Point, goal: Point, f
     let mut next_checkpoint = 0usize;
     let mut checkpoints = Vec::with_capacity(schedule.len() + 1);
 
-    let mut tree = Tree::new(start, (params.iterations + 1).min(4_000_000));
+    let mut tree = Tree::new(start, [x0, y0, x1, y1], (params.iterations + 1).min(4_000_000));
     let mut goal_node = if g::dist(start, goal) == 0.0 { 0 } else { NONE };
-    let mut near: Vec<Near> = Vec::with_capacity(512);
-    let mut stack: Vec<u32> = Vec::with_capacity(256);
+    let mut scratch = Scratch::default();
     let mut iterations = 0u64;
 
     while iterations < budget {
@@ -233,7 +278,7 @@ pub fn plan<F: Functional + ?Sized>(ws: &Workspace, start: Point, goal: Point, f
         } else {
             [x0 + (x1 - x0) * rng.random::<f64>(), y0 + (y1 - y0) * rng.random::<f64>()]
         };
-        extend(ws, f, &mut tree, sample, goal, range, k_rrt, &mut goal_node, &mut near, &mut stack);
+        extend(ws, f, &mut tree, sample, goal, range, k_rrt, &mut goal_node, &mut scratch);
         if next_checkpoint < schedule.len() && iterations == schedule[next_checkpoint] {
             checkpoints.push((iterations, clock.elapsed().as_secs_f64(), best_cost(&tree, goal_node)));
             next_checkpoint += 1;
@@ -273,10 +318,10 @@ fn extend<F: Functional + ?Sized>(
     range: f64,
     k_rrt: f64,
     goal_node: &mut u32,
-    near: &mut Vec<Near>,
-    stack: &mut Vec<u32>,
+    scratch: &mut Scratch,
 ) {
-    let nearest = tree.kd.nearest_one::<SquaredEuclidean>(&sample).item as u32;
+    let Some(nearest) = tree.grid.nearest(sample) else { return };
+    let nearest = nearest.id;
     let from = tree.pos[nearest as usize];
     let d = g::dist(from, sample);
     let new = if d > range {
@@ -294,38 +339,81 @@ fn extend<F: Functional + ?Sized>(
     }
 
     let k = (k_rrt * ((tree.len() + 1) as f64).ln()).ceil() as usize;
+    let Scratch { found, radius, near, order, cheapest, stack } = scratch;
+    tree.grid.k_nearest(new, k.max(1), radius, found);
     near.clear();
-    for nb in tree.kd.nearest_n::<SquaredEuclidean>(&new, k.max(1)) {
-        let id = nb.item as u32;
-        let edge = f.segment(tree.pos[id as usize], new);
-        near.push(Near { id, edge, through: tree.cost[id as usize] + edge, valid: if id == nearest { 1 } else { 0 } });
-    }
-    near.sort_unstable_by(|a, b| a.through.total_cmp(&b.through));
-
-    // Choose the parent: the cheapest neighbour whose edge is free.
-    let mut parent = None;
-    for n in near.iter_mut() {
-        if n.valid == 0 {
-            n.valid = if ws.segment_is_free(tree.pos[n.id as usize], new) { 1 } else { -1 };
+    // The cost through the nearest node (known free) bounds the parent's.
+    let mut bound = f64::INFINITY;
+    for nb in found.iter() {
+        let p = tree.pos[nb.id as usize];
+        let lower = f.segment_lower_bound(p, new, nb.d2.sqrt());
+        let mut n = Near { id: nb.id, lower, floor: tree.cost[nb.id as usize] + lower, edge: f64::NAN, valid: 0 };
+        if nb.id == nearest {
+            n.edge = f.segment(p, new);
+            n.valid = 1;
+            bound = tree.cost[nb.id as usize] + n.edge;
         }
-        if n.valid == 1 {
-            parent = Some((n.id, n.edge, n.through));
+        near.push(n);
+    }
+
+    // Choose the parent: the neighbour with the least cost through it whose
+    // edge is free. Branch and bound on the floors: pop the neighbour with
+    // the least floor; if it is below the best so far, cost its edge
+    // exactly and check it if it would win. Once the least floor left is at
+    // least the best, so is every cost left: the best is the minimum.
+    let mut parent = None;
+    for n in near.iter() {
+        if n.id == nearest {
+            parent = Some((n.id, n.edge, bound));
+        }
+    }
+    cheapest.extend(near.iter().enumerate().filter(|(_, n)| n.valid == 0 && n.floor < bound).map(|(i, n)| Cheapest(n.floor, i as u32)));
+    let mut heap = BinaryHeap::from(std::mem::take(cheapest)); // heapified in O(len)
+    while let Some(Cheapest(floor, i)) = heap.pop() {
+        if floor >= bound {
             break;
         }
+        let n = &mut near[i as usize];
+        if n.edge.is_nan() {
+            n.edge = f.segment(tree.pos[n.id as usize], new);
+        }
+        let through = tree.cost[n.id as usize] + n.edge;
+        if through < bound {
+            n.valid = if ws.segment_is_free(tree.pos[n.id as usize], new) { 1 } else { -1 };
+            if n.valid == 1 {
+                bound = through;
+                parent = Some((n.id, n.edge, through));
+            }
+        }
     }
+    *cheapest = heap.into_vec();
+    cheapest.clear();
     let Some((parent, edge, cost)) = parent else {
-        return; // cannot happen (the nearest node is a free neighbour), but never panic
+        return; // every neighbour blocked and the nearest not among them
     };
     let id = tree.push(new, parent, edge, cost);
     if is_goal {
         *goal_node = id;
     }
 
-    // Rewire: route neighbours through the new node where that is cheaper.
-    for n in near.iter_mut() {
-        if n.id == parent {
+    // Rewire: route neighbours through the new node where that is cheaper,
+    // in order of their cost through themselves (as choose-parent sorted).
+    order.clear();
+    for (i, n) in near.iter_mut().enumerate() {
+        let c = tree.cost[n.id as usize];
+        if n.id == parent || cost + n.lower >= c {
             continue;
         }
+        if n.edge.is_nan() {
+            n.edge = f.segment(tree.pos[n.id as usize], new);
+        }
+        if cost + n.edge < c {
+            order.push((c + n.edge, i as u32));
+        }
+    }
+    order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    for &(_, i) in order.iter() {
+        let n = &mut near[i as usize];
         let through_new = cost + n.edge;
         if through_new >= tree.cost[n.id as usize] {
             continue;
@@ -389,12 +477,12 @@ mod tests {
         let ws = one_disk();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let (x0, y0) = (-5.0, -5.0);
-        let mut tree = Tree::new([-3.0, 0.0], 100);
+        let mut tree = Tree::new([-3.0, 0.0], [-5.0, -5.0, 5.0, 5.0], 100);
         let mut goal_node = NONE;
-        let (mut near, mut stack) = (Vec::new(), Vec::new());
+        let mut scratch = Scratch::default();
         for _ in 0..3000 {
             let s = [x0 + 10.0 * rng.random::<f64>(), y0 + 10.0 * rng.random::<f64>()];
-            extend(&ws, &PathLength, &mut tree, s, [3.0, 0.0], 2.0, k_rrt(1.1), &mut goal_node, &mut near, &mut stack);
+            extend(&ws, &PathLength, &mut tree, s, [3.0, 0.0], 2.0, k_rrt(1.1), &mut goal_node, &mut scratch);
         }
         for i in 1..tree.len() {
             let p = tree.parent[i] as usize;
