@@ -71,11 +71,12 @@ pub fn run_prepared<P: Policy>(
     planner: &Planner,
     prepare: impl FnOnce(&HarmonicMap, &Controller) -> Result<Prepared<P>, String>,
 ) -> JobResult {
-    let map = match HarmonicMap::build(&job.workspace, &job.map) {
+    let map = match HarmonicMap::shared(&job.workspace, &job.map) {
         Ok(m) => m,
         Err(e) => return all_failed(job, &[planner], &e.to_string()),
     };
-    let ctl = match Controller::new(&map, job.goal, &job.cost, HapfParams::DEFAULT.gamma) {
+    let map: &HarmonicMap = &map;
+    let ctl = match Controller::new(map, job.goal, &job.cost, HapfParams::DEFAULT.gamma) {
         Ok(c) => c,
         Err(e) => return all_failed(job, &[planner], &e),
     };
@@ -121,11 +122,12 @@ pub fn run_hapf(job: &Job, planners: &[&Planner]) -> JobResult {
         return all_failed(job, &planners, "the thesis methods of one job must share one [hapf] configuration");
     }
     let online = planners.iter().find_map(|p| p.online().copied());
-    let map = match HarmonicMap::build(&job.workspace, &job.map) {
+    let map = match HarmonicMap::shared(&job.workspace, &job.map) {
         Ok(m) => m,
         Err(e) => return all_failed(job, &planners, &e.to_string()),
     };
-    let ctl = match Controller::new(&map, job.goal, &job.cost, hapf.gamma) {
+    let map: &HarmonicMap = &map;
+    let ctl = match Controller::new(map, job.goal, &job.cost, hapf.gamma) {
         Ok(c) => c,
         Err(e) => return all_failed(job, &planners, &e),
     };

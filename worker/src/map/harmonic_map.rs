@@ -65,7 +65,7 @@ use nalgebra::DMatrix;
 pub use nalgebra::{Matrix2, Vector2};
 use panels::{Loop, Panels};
 use rayon::prelude::*;
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock};
 use treecode::{Accum, Tree};
 
 /// Panels on the outer boundary unless a sweep says otherwise: the one
@@ -124,7 +124,36 @@ pub struct HarmonicMap {
     lookup: OnceLock<Vec<(Vector2<f64>, Vector2<f64>)>>,
 }
 
+/// The last map this process built, with what it was built from: the jobs
+/// of a sweep share one workspace, so a worker (or `plan`) builds the map
+/// once rather than once a job (71–81 ms each on the thesis square).
+static SHARED: Mutex<Option<(Workspace, MapParams, Arc<HarmonicMap>)>> = Mutex::new(None);
+
 impl HarmonicMap {
+    /// The map of `ws` at `params`: the one built last if it matches, else
+    /// built now and kept in its place (a failed build keeps nothing). The
+    /// map is a pure function of its inputs, so sharing changes no result.
+    /// Jobs running at once in one process wait for one build rather than
+    /// each doing it.
+    pub fn shared(ws: &Workspace, params: &MapParams) -> Result<Arc<HarmonicMap>, MapError> {
+        let mut last = SHARED.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((w, p, map)) = last.as_ref() {
+            if w == ws && p == params {
+                return Ok(Arc::clone(map));
+            }
+        }
+        *last = None;
+        let map = Arc::new(HarmonicMap::build(ws, params)?);
+        *last = Some((ws.clone(), *params, Arc::clone(&map)));
+        Ok(map)
+    }
+
+    /// Drops the kept map (a job that needs none should not carry it under
+    /// the worker's address-space cap).
+    pub fn release_shared() {
+        *SHARED.lock().unwrap_or_else(|poisoned| poisoned.into_inner()) = None;
+    }
+
     /// Builds the map: panels, the (N+M)x(N+M) system, one factorisation,
     /// then the treecode over the solved densities.
     pub fn build(ws: &Workspace, params: &MapParams) -> Result<HarmonicMap, MapError> {
