@@ -48,10 +48,13 @@ const MAP_BYTES_PER_PANEL: f64 = 1024.0;
 const ROLLOUT_BYTES: f64 = 1e6;
 
 /// Bytes per RRT* tree node: the tree's arrays (position 16, parent 4,
-/// edge cost 8, cost 8, three child-list links 12 = 48), the k-d tree
-/// (point and item 24, buckets half full on average: 48), the edge list of
-/// the result (32) and its encoded copy on the way to the coordinator (32).
-const RRT_BYTES_PER_NODE: f64 = 160.0;
+/// edge cost 8, cost 8, three child-list links 12 = 48), the bucket grid of
+/// `worker/src/baselines/neighbours.rs` (a point copy 16; an entry of 24 in
+/// a cell vector grown by doubling, and the cell headers: about 64; its old
+/// and new cells both alive while it is rebuilt: 144 then), the edge list
+/// of the result (32) and its encoded copy on the way to the coordinator
+/// (32): the larger of 48 + 144 and 48 + 80 + 64, rounded up.
+const RRT_BYTES_PER_NODE: f64 = 200.0;
 
 /// Bytes per fast-marching grid node at the solver's high point: the state
 /// (1), the rate (8) and the arrival times T (8), plus the heap's share and
@@ -67,7 +70,8 @@ fn sample_bytes(obstacles: usize) -> f64 {
     16.0 + 64.0 + 24.0 + 16.0 * m1 + 2.0 * (24.0 + 8.0 * m1)
 }
 
-/// One phase of a planner: what is alive at its high point.
+/// One phase of a planner: what is alive at its high point, and roughly
+/// how long it runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Phase {
     /// What runs, in words: "the panel system (1201 x 1201, LU)".
@@ -75,6 +79,10 @@ pub struct Phase {
     /// The sweep field that sets its size, for the message.
     pub field: &'static str,
     pub bytes: f64,
+    /// Seconds of one core, from the leading term of its work with a
+    /// constant fitted to the README's Performance table: good to a factor
+    /// of about 2, used only to hand out long jobs first ([`work_seconds`]).
+    pub seconds: f64,
 }
 
 /// A job's estimated peak memory: the largest phase of any of its planners.
@@ -145,6 +153,8 @@ fn map_build(job: &Job) -> Phase {
         what: format!("the harmonic map's panel system ({s} x {s}, and its LU copy)"),
         field: "[map].boundary_panels",
         bytes: 2.0 * s * s * F64 + map_retained(job),
+        // LU is (2/3) s³ flops: 71–81 ms at s = 1204.
+        seconds: 4.5e-11 * s * s * s,
     }
 }
 
@@ -165,6 +175,9 @@ fn training(job: &Job, h: &HapfParams) -> Phase {
         what: format!("offline training's least squares ({n} samples x {l} basis functions)"),
         field: "[hapf].samples",
         bytes: F64 * (4.0 * n * l + 5.0 * l * l) + n * sample_bytes(job.workspace.obstacles.len()) + map_retained(job),
+        // A QR of the N x L regression per iteration: 0.86 s for 15
+        // iterations at N = 2000, L = 225.
+        seconds: 5.7e-10 * h.max_iterations as f64 * n * l * l,
     }
 }
 
@@ -180,6 +193,9 @@ fn rollouts(job: &Job, h: &HapfParams, extra: f64, field: &'static str) -> Phase
         what: format!("rollouts from {starts} starts"),
         field,
         bytes: starts * (ROLLOUT_BYTES + 16.0 * (5.0 + extra) * F64) + l * F64 + map_retained(job),
+        // 1.3–6 ms a rollout; the online law's extra states cost about
+        // 0.1 ms each (10–30 ms at L = 225).
+        seconds: starts * (4e-3 + 1e-4 * extra),
     }
 }
 
@@ -195,6 +211,8 @@ fn rrt_tree(job: &Job, iterations: usize) -> Phase {
         what: format!("RRT* trees of {nodes} nodes from {} starts", job.starts.len()),
         field: "[rrt_star].iterations",
         bytes: job.starts.len() as f64 * nodes * RRT_BYTES_PER_NODE * slack,
+        // k ∝ ln n neighbours a sample: 0.23 s for 20,000 iterations.
+        seconds: job.starts.len() as f64 * nodes * nodes.ln() * 1.2e-6,
     }
 }
 
@@ -210,6 +228,9 @@ fn fast_marching(job: &Job, resolution: f64, extrapolate: bool) -> Phase {
         what: format!("the fast-marching grid ({n} nodes)"),
         field: "[optimal].resolution",
         bytes: n * FMM_BYTES_PER_NODE,
+        // A heap of n nodes: 0.38 s for 1001² nodes; then about 10 ms a
+        // start for the descent and its polish.
+        seconds: 2.8e-8 * n * n.max(2.0).ln() + 0.01 * job.starts.len() as f64,
     }
 }
 
@@ -232,14 +253,30 @@ pub fn planner_phases(job: &Job, planner: &Planner) -> Vec<Phase> {
             let mut fmm = fast_marching(job, c.resolution, false);
             fmm.field = "[ceiling].resolution";
             fmm.bytes *= 3.0;
-            vec![map_build(job), Phase { bytes: fmm.bytes + map_retained(job), ..fmm }]
+            // Time: node gradients (0.50 s in all at 0.01 m against 0.38 s)
+            // and a rollout a start (its buffers are below the grid's).
+            let seconds = 1.3 * fmm.seconds + 6e-3 * job.starts.len() as f64;
+            vec![map_build(job), Phase { bytes: fmm.bytes + map_retained(job), seconds, ..fmm }]
         }
         // Like offline's least squares (the same matrices on the same grid
         // and samples), plus the selection rollouts.
-        Planner::Energy(h, _) => vec![map_build(job), training(job, h), rollouts(job, h, 0.0, "starts")],
+        // Its own iteration count, and six selection rollouts besides.
+        Planner::Energy(h, e) => {
+            let t = training(job, h);
+            let seconds = t.seconds * e.iterations as f64 / h.max_iterations.max(1) as f64 + 6.0 * 4e-3;
+            vec![map_build(job), Phase { seconds, ..t }, rollouts(job, h, 0.0, "starts")]
+        }
         Planner::RrtStar(r) => vec![rrt_tree(job, r.iterations)],
         Planner::Optimal(o) => vec![fast_marching(job, o.resolution, o.extrapolate)],
     }
+}
+
+/// The job's estimated run time on one core [s]: the sum of its planners'
+/// phases. Rough (see [`Phase::seconds`]); `run` hands out jobs in
+/// decreasing order of it, so that the sweep does not end waiting on one
+/// long job that started last.
+pub fn work_seconds(job: &Job) -> f64 {
+    job.methods.iter().flat_map(|p| planner_phases(job, p)).map(|p| p.seconds).sum()
 }
 
 /// The job's estimated peak: [`PROCESS_BASE`] plus its largest phase.

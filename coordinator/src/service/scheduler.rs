@@ -1,8 +1,11 @@
 //! Which job goes to which worker, and what happens when an attempt fails.
 //!
 //! Pure bookkeeping, without IPC, so the rules can be tested alone:
-//! - jobs are handed out in id order from a queue; a job is in flight on at
-//!   most one worker at a time;
+//! - jobs are handed out from a queue, the longest first by
+//!   [`hapf_proto::resources::work_seconds`] (ties in id order), so that a
+//!   sweep does not end with one worker busy on a long job that started
+//!   last while the others idle; a job is in flight on at most one worker
+//!   at a time. The order changes no row, only when each is written;
 //! - a failed attempt (the worker died, timed out, or returned an unusable
 //!   result) puts the job back at the front of the queue, until it has
 //!   failed more than `retries` times; then it is given up and becomes one
@@ -16,7 +19,7 @@
 //!   (say from a worker presumed dead) is a duplicate and is dropped.
 
 use hapf_proto::job::{Job, JobResult, Status};
-use hapf_proto::resources::{estimate, fmt_bytes};
+use hapf_proto::resources::{estimate, fmt_bytes, work_seconds};
 use std::collections::{HashMap, VecDeque};
 
 /// Why an attempt at a job failed.
@@ -90,11 +93,15 @@ pub struct Scheduler {
 }
 
 impl Scheduler {
-    /// A scheduler for `jobs` (sorted by id), each allowed `retries` failed attempts before it is given up.
+    /// A scheduler for `jobs` (sorted by id), each allowed `retries` failed
+    /// attempts before it is given up; the queue holds the longest first.
     pub fn new(jobs: Vec<Job>, retries: u32) -> Scheduler {
         let by_id = jobs.iter().enumerate().map(|(i, j)| (j.id.clone(), i)).collect();
         let n = jobs.len();
-        Scheduler { jobs, by_id, state: vec![State::Queued; n], failures: vec![0; n], queue: (0..n).collect(), retries, max_job_memory: None, done: 0, requeues: 0 }
+        let work: Vec<f64> = jobs.iter().map(work_seconds).collect();
+        let mut queue: Vec<usize> = (0..n).collect();
+        queue.sort_by(|&a, &b| work[b].total_cmp(&work[a]).then(a.cmp(&b)));
+        Scheduler { jobs, by_id, state: vec![State::Queued; n], failures: vec![0; n], queue: queue.into(), retries, max_job_memory: None, done: 0, requeues: 0 }
     }
 
     /// The memory limit the workers hold to, named in out-of-memory rows.
@@ -199,6 +206,26 @@ mod tests {
 
     fn job(id: &str) -> Job {
         hapf_proto::fixtures::unit_square_job(id, "c", vec![Method::RrtStar])
+    }
+
+    #[test]
+    fn the_longest_job_is_handed_out_first_and_ties_keep_id_order() {
+        let with_iterations = |id: &str, iterations: usize| {
+            let mut j = job(id);
+            j.methods = vec![Planner::RrtStar(RrtParams { iterations, ..RrtParams::DEFAULT })];
+            j
+        };
+        let jobs = vec![with_iterations("a", 100), with_iterations("b", 20_000), with_iterations("c", 100), with_iterations("d", 5000)];
+        let mut s = Scheduler::new(jobs, 0);
+        let order: Vec<String> = std::iter::from_fn(|| s.next_for(1).map(|(_, j)| j.id.clone())).collect();
+        assert_eq!(order, ["b", "d", "a", "c"]);
+        // A requeued job goes back to the front, whatever its length.
+        let mut s = Scheduler::new(vec![with_iterations("a", 100), with_iterations("b", 20_000)], 1);
+        let (i, j) = s.next_for(1).unwrap();
+        assert_eq!(j.id, "b");
+        let _ = s.next_for(2).unwrap();
+        assert!(s.fail(i, &Failure::Died("killed".into())).is_none(), "one retry is left");
+        assert_eq!(s.next_for(1).map(|(_, j)| j.id.clone()), Some("b".into()));
     }
 
     #[test]

@@ -94,7 +94,7 @@ impl BucketGrid {
         let dims = [((self.extent[0] / side).ceil() as usize).clamp(1, 1 << 12), ((self.extent[1] / side).ceil() as usize).clamp(1, 1 << 12)];
         self.side = side;
         self.dims = dims;
-        self.cells = vec![Vec::with_capacity(4 * OCCUPANCY); dims[0] * dims[1]];
+        self.cells = vec![Vec::new(); dims[0] * dims[1]];
         for (id, &p) in self.points.iter().enumerate() {
             let c = {
                 let cell = cell_of(self.origin, self.side, self.dims, p);
