@@ -92,6 +92,37 @@ pub(crate) struct Solve {
     pub(crate) residual: f64,
 }
 
+/// X = Q R (X is N x L, N ≥ L): returns the L x L upper triangle R and Qᵀy.
+///
+/// By faer's blocked Householder QR, sequential (`Par::Seq`, as the map's
+/// LU: jobs run inside rayon tasks and workers with a thread budget).
+/// nalgebra's unblocked QR was about half of a thesis training job's time
+/// (ARCHITECTURE.md, Decisions). Householder signs may differ from
+/// nalgebra's (rows of R and entries of Qᵀy flip together), which leaves
+/// every least-squares solution unchanged.
+fn householder_qr(mut x: DMatrix<f64>, y: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>) {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::householder::{apply_block_householder_sequence_transpose_on_the_left_in_place_scratch as apply_scratch, apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj as apply_qt};
+    use faer::linalg::qr::no_pivoting::factor::{qr_in_place, qr_in_place_scratch, recommended_block_size};
+    use faer::{Conj, Mat, MatMut, MatRef, Par};
+    let (n, l) = x.shape();
+    let block = recommended_block_size::<f64>(n, l);
+    let mut coeff = Mat::<f64>::zeros(block, l.min(n));
+    let mut mem = MemBuffer::new(qr_in_place_scratch::<f64>(n, l, block, Par::Seq, Default::default()).or(apply_scratch::<f64>(n, block, 1)));
+    qr_in_place(MatMut::from_column_major_slice_mut(x.as_mut_slice(), n, l), coeff.as_mut(), Par::Seq, MemStack::new(&mut mem), Default::default());
+    let mut qty = y.clone();
+    apply_qt(
+        MatRef::from_column_major_slice(x.as_slice(), n, l),
+        coeff.as_ref(),
+        Conj::No,
+        MatMut::from_column_major_slice_mut(qty.as_mut_slice(), n, 1),
+        Par::Seq,
+        MemStack::new(&mut mem),
+    );
+    let r = DMatrix::from_fn(l, l, |i, j| if i <= j { x[(i, j)] } else { 0.0 });
+    (r, qty)
+}
+
 /// w = -V diag(s/(s² + r)) Uᵀ Qᵀ y, from X = Q R and R = U S Vᵀ.
 pub(crate) fn least_squares(x: DMatrix<f64>, y: &DVector<f64>, ridge: f64) -> Result<Solve, String> {
     let (n, l) = x.shape();
@@ -99,10 +130,8 @@ pub(crate) fn least_squares(x: DMatrix<f64>, y: &DVector<f64>, ridge: f64) -> Re
         return Err(format!("{n} samples are fewer than the {l} basis functions"));
     }
     let r2 = ridge * x.norm_squared();
-    let qr = x.qr();
-    let mut qty = y.clone();
-    qr.q_tr_mul(&mut qty);
-    let svd = qr.r().svd(true, true);
+    let (r, qty) = householder_qr(x, y);
+    let svd = r.clone().svd(true, true);
     let (u, vt) = match (&svd.u, &svd.v_t) {
         (Some(u), Some(vt)) => (u, vt),
         _ => return Err("SVD of the least-squares R factor failed".into()),
@@ -121,7 +150,7 @@ pub(crate) fn least_squares(x: DMatrix<f64>, y: &DVector<f64>, ridge: f64) -> Re
     if w.iter().any(|v| !v.is_finite()) {
         return Err("least-squares weights are not finite".into());
     }
-    let head = qr.r() * &w + qty.rows(0, l);
+    let head = &r * &w + qty.rows(0, l);
     let residual = (head.norm_squared() + qty.rows(l, n - l).norm_squared()).sqrt();
     Ok(Solve { w, condition: s_max / s_min, residual })
 }
