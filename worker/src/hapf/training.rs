@@ -123,6 +123,23 @@ fn householder_qr(mut x: DMatrix<f64>, y: &DVector<f64>) -> (DMatrix<f64>, DVect
     (r, qty)
 }
 
+/// R = U S Vᵀ (R square): returns (U, the singular values, V), by faer's
+/// SVD, sequential, for the same reasons as [`householder_qr`] (nalgebra's
+/// was a quarter of a training job after the QR moved to faer).
+fn svd(r: &DMatrix<f64>) -> Result<(DMatrix<f64>, DVector<f64>, DMatrix<f64>), String> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::svd::{svd as faer_svd, svd_scratch, ComputeSvdVectors};
+    use faer::diag::Diag;
+    use faer::{Mat, MatRef, Par};
+    let l = r.nrows();
+    let (mut u, mut v, mut sv) = (Mat::<f64>::zeros(l, l), Mat::<f64>::zeros(l, l), Diag::<f64>::zeros(l));
+    let mut mem = MemBuffer::new(svd_scratch::<f64>(l, l, ComputeSvdVectors::Full, ComputeSvdVectors::Full, Par::Seq, Default::default()));
+    faer_svd(MatRef::from_column_major_slice(r.as_slice(), l, l), sv.as_mut(), Some(u.as_mut()), Some(v.as_mut()), Par::Seq, MemStack::new(&mut mem), Default::default())
+        .map_err(|e| format!("SVD of the least-squares R factor failed ({e:?})"))?;
+    let to_na = |m: &Mat<f64>| DMatrix::from_fn(l, l, |i, j| m[(i, j)]);
+    Ok((to_na(&u), DVector::from_fn(l, |i, _| sv[i]), to_na(&v)))
+}
+
 /// w = -V diag(s/(s² + r)) Uᵀ Qᵀ y, from X = Q R and R = U S Vᵀ.
 pub(crate) fn least_squares(x: DMatrix<f64>, y: &DVector<f64>, ridge: f64) -> Result<Solve, String> {
     let (n, l) = x.shape();
@@ -131,12 +148,7 @@ pub(crate) fn least_squares(x: DMatrix<f64>, y: &DVector<f64>, ridge: f64) -> Re
     }
     let r2 = ridge * x.norm_squared();
     let (r, qty) = householder_qr(x, y);
-    let svd = r.clone().svd(true, true);
-    let (u, vt) = match (&svd.u, &svd.v_t) {
-        (Some(u), Some(vt)) => (u, vt),
-        _ => return Err("SVD of the least-squares R factor failed".into()),
-    };
-    let s = &svd.singular_values;
+    let (u, s, v) = svd(&r)?;
     let s_max = s.max();
     let s_min = s.min();
     if !(s_max.is_finite() && s_max > 0.0) {
@@ -146,7 +158,7 @@ pub(crate) fn least_squares(x: DMatrix<f64>, y: &DVector<f64>, ridge: f64) -> Re
     let filter = |si: f64| if r2 > 0.0 { si / (si * si + r2) } else if si > cutoff { 1.0 / si } else { 0.0 };
     let uty = u.tr_mul(&qty.rows(0, l));
     let scaled = DVector::from_fn(l, |i, _| filter(s[i]) * uty[i]);
-    let w = -(vt.tr_mul(&scaled));
+    let w = -(&v * &scaled);
     if w.iter().any(|v| !v.is_finite()) {
         return Err("least-squares weights are not finite".into());
     }
