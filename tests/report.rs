@@ -714,6 +714,39 @@ fn many_starts_give_a_gap_cdf_and_a_gap_map_that_agree_with_summary_csv() {
             assert_eq!(*f, (i + 1) as f64 / 12.0);
         }
     }
+    // The gap axis is logarithmic: each ECDF step of rrt_star (a solid line)
+    // sits where log10(gap) falls between the outermost tick labels, gaps
+    // below the floor (the first tick) at the floor.
+    let doc = roxmltree::Document::parse(&cdf).unwrap();
+    let ticks: Vec<(f64, f64)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text") && !in_legend(*n))
+        .filter_map(|n| {
+            let t = n.text()?.trim();
+            let v: f64 = t.trim_start_matches('≤').strip_suffix('%')?.parse().ok()?;
+            Some((v / 100.0, num(n.attribute("x")?)))
+        })
+        .collect();
+    assert!(ticks.len() >= 2, "gap ticks: {ticks:?}");
+    let ((g0, x0), (g1, x1)) = (ticks[0], ticks[ticks.len() - 1]);
+    assert!(g1 >= 10.0 * g0 && x1 > x0, "ticks a decade or more apart, left to right: {ticks:?}");
+    let px = |g: f64| x0 + (g.max(g0).log10() - g0.log10()) / (g1.log10() - g0.log10()) * (x1 - x0);
+    let rrt = hapf_coordinator::plots::method_color(Method::RrtStar);
+    let rrt = format!("#{:02X}{:02X}{:02X}", rrt.0, rrt.1, rrt.2);
+    let line = doc.descendants().find(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(rrt.as_str())).expect("rrt_star ECDF");
+    let pts = points_of(line.attribute("points").unwrap());
+    let mut step_x: Vec<f64> = pts[1..pts.len() - 1].iter().map(|p| p.0).collect();
+    step_x.dedup();
+    let mut gaps: Vec<f64> = lines_of("rrt_star").iter().map(|s| num(&s["optimality_gap"])).collect();
+    gaps.sort_by(f64::total_cmp);
+    let want: Vec<f64> = gaps.iter().map(|g| px(*g)).collect();
+    let near = |a: &[f64], x: f64| a.iter().any(|w| (x - w).abs() <= 1.5);
+    for x in &step_x {
+        assert!(near(&want, *x), "an ECDF step at x = {x} where the log axis puts no gap: {want:?}");
+    }
+    for w in &want {
+        assert!(near(&step_x, *w), "no ECDF step where the log axis puts a gap, x = {w}: {step_x:?}");
+    }
     let map = fs::read_to_string(dir.join("plots").join(format!("gap_map_{config}.svg"))).unwrap();
     for v in plotted_values(&map) {
         let line = lines_of(&v["method"])

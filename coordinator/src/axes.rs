@@ -5,6 +5,13 @@
 
 use hapf_proto::job::RunRow;
 
+/// More distinct starts than this in a configuration make a sweep one of
+/// "many starts" (random starts): the plots then draw the gap CDF and map
+/// instead of one figure per start, and report.md summarises its per-start
+/// tables over starts instead of listing every start. The thesis's sweeps
+/// have four starts and keep the thesis layout.
+pub const MANY_STARTS: usize = 8;
+
 /// What an axis parameterises: a HAPF configuration (grid, overlap, γ,
 /// samples, learning rate) or the cost functional every method shares
 /// (β, ρ, ū).
