@@ -760,3 +760,115 @@ fn many_starts_give_a_gap_cdf_and_a_gap_map_that_agree_with_summary_csv() {
     assert!(anytime <= 8, "{anytime} anytime figures");
     cleanup(&dir);
 }
+
+/// A sweep folder (runs.csv, workspace, sweep.toml; no side files) with `n`
+/// starts: the thesis starts moved a little each round of four, each run's
+/// cost scaled by its own pseudo-noise (so every start has its own gap), one
+/// HAPF configuration (harmonic, offline, ceiling) against RRT* and the
+/// optimum, three seeds; offline never reaches start #6 (index 5).
+fn many_starts_dir(name: &str, n: usize) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hapf-report-test-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    let spread = |mut r: RunRow, s: usize| {
+        let round = ((s / 4) % 12) as f64;
+        r.start_index = s;
+        (r.start_x, r.start_y) = (r.start_x + 0.2 * round, r.start_y + 0.1 * round);
+        if r.method != Method::Optimal {
+            r.cost *= 1.0 + 0.5 * noise(s as u64, r.seed, r.method as u64);
+        }
+        if r.method == Method::Offline && s == 5 {
+            r.reached = false;
+            r.reason = "stalled".into();
+        }
+        r
+    };
+    let mut rows = Vec::new();
+    for &seed in &SEEDS {
+        for m in [Method::Harmonic, Method::Offline, Method::Ceiling, Method::RrtStar] {
+            rows.extend((0..n).map(|s| spread(row(m, 15, seed, s % 4), s)));
+        }
+    }
+    rows.extend((0..n).map(|s| spread(row(Method::Optimal, 0, 0, s % 4), s)));
+    write_atomic(&dir.join("runs.csv"), &runs_csv_bytes(&rows).unwrap()).unwrap();
+    write_atomic(&dir.join("workspace.toml"), THESIS_SQUARE_TOML.as_bytes()).unwrap();
+    write_atomic(&dir.join("sweep.toml"), format!("name = \"{name}\"\n").as_bytes()).unwrap();
+    dir
+}
+
+#[test]
+fn with_many_starts_report_md_stays_small_and_does_not_grow_with_the_starts() {
+    let size = |n: usize| {
+        let dir = many_starts_dir(&format!("size{n}"), n);
+        write_reports(&dir).unwrap();
+        let report = fs::read_to_string(dir.join("report.md")).unwrap();
+        cleanup(&dir);
+        report
+    };
+    let (r40, r200) = (size(40), size(200));
+    assert!(r40.len() < 30_000, "report.md with 40 starts is {} bytes", r40.len());
+    let growth = (r200.len() as f64 - r40.len() as f64) * 100.0 / 160.0;
+    assert!(growth < 400.0, "report.md grows {growth:.0} bytes per 100 starts ({} -> {} bytes)", r40.len(), r200.len());
+    // Not one line per start in any table: no table has as many lines as there are starts.
+    let longest = r200.split("\n\n").filter(|b| b.starts_with('|')).map(|b| b.lines().count()).max().unwrap_or(0);
+    assert!(longest < 40, "a table of {longest} lines");
+}
+
+/// The first table under `heading` and then `### config`, without its header lines.
+fn body_after(report: &str, heading: &str, config: &str) -> Vec<Vec<String>> {
+    table_after(report, heading, config).into_iter().skip(2).collect()
+}
+
+#[test]
+fn many_start_tables_show_the_quantiles_and_worst_starts_of_summary_csv() {
+    let dir = many_starts_dir("many-tables", 40);
+    write_reports(&dir).unwrap();
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    let summary = read_raw(&dir.join("summary.csv"));
+    let config = hapf_config(15);
+    // A method's own lines in the configuration, or its partner lines (one set per cost configuration).
+    let lines_of = |method: &str| -> Vec<&BTreeMap<String, String>> {
+        let own: Vec<_> = summary.iter().filter(|s| s["method"] == method && s["config"] == config).collect();
+        if !own.is_empty() {
+            return own;
+        }
+        summary.iter().filter(|s| s["method"] == method && s["config"] == "b1_r1_u1").collect()
+    };
+    // A start no seed reached has an unbounded gap.
+    let gap = |s: &BTreeMap<String, String>| if num(&s["n_success"]) == 0.0 { f64::INFINITY } else { num(&s["optimality_gap"]) };
+    let gaps = body_after(&report, "## Optimality gap", &config);
+    assert_eq!(gaps.len(), 4, "one line per method but optimal: {gaps:?}");
+    for line in &gaps {
+        let mine = lines_of(&line[0]);
+        let mut g: Vec<(f64, usize)> = mine.iter().map(|s| (gap(s), num(&s["start_index"]) as usize)).collect();
+        assert_eq!(line[1].parse::<usize>().unwrap(), g.len(), "{line:?}");
+        assert_eq!(line[2].parse::<usize>().unwrap(), g.iter().filter(|x| x.0.is_infinite()).count(), "{line:?}");
+        // The median (type 7: the mean of the 20th and 21st of 40, neither unbounded here).
+        g.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let want = 0.5 * (g[19].0 + g[20].0);
+        let shown: f64 = line[5].trim_end_matches('%').parse().unwrap();
+        assert!(shown_with_4_digits(shown, 100.0 * want), "{}: median gap {shown} vs {want}", line[0]);
+        // The worst starts, largest gap first, by index from 1.
+        let worst: Vec<String> = g.iter().rev().take(3).map(|x| format!("#{} ", x.1 + 1)).collect();
+        let named: Vec<&str> = line[8].split("; ").collect();
+        assert_eq!(named.len(), 3, "{line:?}");
+        for (n, w) in named.iter().zip(&worst) {
+            assert!(n.starts_with(w.as_str()), "{}: worst starts {named:?}, want {worst:?}", line[0]);
+        }
+    }
+    let offline = gaps.iter().find(|l| l[0] == "offline").unwrap();
+    assert_eq!(offline[2], "1");
+    assert!(offline[8].starts_with("#6 ") && offline[8].contains(": ∞"), "{offline:?}");
+    // Table 5.1 over starts: the starts every seed reached, and the median run time over starts.
+    let t51 = body_after(&report, "## Results in the layout of thesis Table 5.1", &config);
+    for line in &t51 {
+        let mine = lines_of(&line[0]);
+        let all = mine.iter().filter(|s| s["n_success"] == s["n"]).count();
+        assert_eq!(line[2].parse::<usize>().unwrap(), all, "{line:?}");
+        let want = med(mine.iter().map(|s| num(&s["plan_s_median"])).collect());
+        assert!(shown_with_4_digits(line[4].parse().unwrap(), want), "{line:?} vs {want}");
+    }
+    assert_eq!(t51.iter().find(|l| l[0] == "offline").unwrap()[2], "39");
+    assert!(report.contains("summary.csv has every start"), "the report names where every start is");
+    cleanup(&dir);
+}

@@ -17,6 +17,7 @@
 
 mod claims;
 mod gap_sources;
+mod many;
 mod overview;
 mod paired;
 mod training;
@@ -135,8 +136,12 @@ fn time_cell(s: Option<&SummaryRow>) -> String {
 }
 
 /// The thesis Table 5.1 layout for one configuration: #, start, goal, the
-/// cost of each method, the run time (median plan_s) of each method.
+/// cost of each method, the run time (median plan_s) of each method; with
+/// many starts, the same summarised over starts ([`many`]).
 fn table_5_1(out: &mut String, ctx: &Ctx, config: &str, native: bool) {
+    if many::many_starts(ctx, config) {
+        return if native { many::native_table(out, ctx, config) } else { many::table_5_1(out, ctx, config) };
+    }
     let (methods, lines) = ctx.table(config);
     let mut head = String::from("| # | Start [m] | Goal [m] |");
     for m in &methods {
@@ -191,7 +196,8 @@ fn ranking(out: &mut String, lines: &[(usize, Vec<Option<&SummaryRow>>)]) {
     }
 }
 
-/// The optimality-gap table: median cost against the `optimal` row's cost.
+/// The optimality-gap table: median cost against the `optimal` row's cost
+/// (with many starts, its quantiles over starts and the worst starts).
 fn gap_tables(out: &mut String, ctx: &Ctx) {
     out.push_str("## Optimality gap\n\n");
     if !ctx.summary.iter().any(|s| s.method == Method::Optimal) {
@@ -204,6 +210,11 @@ fn gap_tables(out: &mut String, ctx: &Ctx) {
          path that descends T; it is feasible but keeps the grid's error, so RRT* may beat it.\n\n",
     );
     for config in ctx.table_configs() {
+        if many::many_starts(ctx, &config) {
+            let _ = writeln!(out, "### {config}\n");
+            many::gap_table(out, ctx, &config);
+            continue;
+        }
         let (methods, lines) = ctx.table(&config);
         let _ = writeln!(out, "### {config}\n\n| # | method | median cost | cost(optimal path) | J* = T(start) | gap |\n|:---:|:---|---:|---:|---:|---:|");
         for (start, cells) in &lines {

@@ -205,6 +205,24 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
     quantile_sorted(&s, q)
 }
 
+/// The type-7 `q`-quantile of values that may be +∞ (a start no seed
+/// reached has an unbounded gap): ∞ when the upper of the two order
+/// statistics it interpolates is ∞ and it has weight, else [`quantile`]
+/// (whose ∞ - ∞ would give NaN). NaN for no values.
+pub fn quantile_unbounded(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let h = (s.len() - 1) as f64 * q.clamp(0.0, 1.0);
+    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    if s[hi].is_infinite() && (h > lo as f64 || s[lo].is_infinite()) {
+        return s[hi];
+    }
+    quantile_sorted(&s, q)
+}
+
 fn quantile_sorted(s: &[f64], q: f64) -> f64 {
     let h = (s.len() - 1) as f64 * q.clamp(0.0, 1.0);
     let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
@@ -375,5 +393,21 @@ mod tests {
         assert_eq!(big, vec![0.8, 0.8]);
         assert_eq!(holm(&[0.9, 0.6]), vec![1.0, 1.0]);
         assert!(holm(&[]).is_empty());
+    }
+
+    #[test]
+    fn unbounded_quantiles_are_type_7_on_finite_values_and_infinite_only_where_an_infinity_has_weight() {
+        let finite = [4.0, 1.0, 3.0, 2.0];
+        for q in [0.0, 0.1, 0.25, 0.5, 0.9, 1.0] {
+            assert_eq!(quantile_unbounded(&finite, q), quantile(&finite, q));
+        }
+        // 1, 2, 3, ∞: h = 3q; the median interpolates 2 and 3, the 75% quantile 3 and ∞.
+        let v = [f64::INFINITY, 1.0, 3.0, 2.0];
+        assert_eq!(quantile_unbounded(&v, 0.5), 2.5);
+        assert_eq!(quantile_unbounded(&v, 2.0 / 3.0), 3.0, "weight 0 on ∞");
+        assert_eq!(quantile_unbounded(&v, 0.75), f64::INFINITY);
+        assert!(quantile(&v, 0.75).is_infinite() || quantile(&v, 0.75).is_nan());
+        assert_eq!(quantile_unbounded(&[f64::INFINITY, f64::INFINITY], 0.5), f64::INFINITY, "not ∞ - ∞ = NaN");
+        assert!(quantile_unbounded(&[], 0.5).is_nan());
     }
 }

@@ -132,16 +132,29 @@ fn speed_and_safety(out: &mut String, ctx: &Ctx) {
     }
 }
 
+/// Rows a failure table lists before it counts the rest (runs.csv has them
+/// all): with hundreds of random starts a failing method would otherwise
+/// add a line per start.
+const LISTED_ROWS: usize = 20;
+
 fn rows_table(out: &mut String, rows: &[&RunRow], with_distance: bool) {
     out.push_str(if with_distance {
         "| config | method | # | seed | final distance [m] | reason |\n|:---|:---|:---:|---:|---:|:---|\n"
     } else {
         "| config | method | # | seed | status | reason |\n|:---|:---|:---:|---:|:---|:---|\n"
     });
-    for r in rows {
+    for r in rows.iter().take(LISTED_ROWS) {
         let mid = if with_distance { sig4(r.final_distance) } else { r.status.name().to_string() };
         let reason = r.reason.replace('|', "\\|").replace('\n', " ");
         let _ = writeln!(out, "| {} | {} | {} | {} | {mid} | {reason} |", r.config, r.method.name(), r.start_index + 1, r.seed);
+    }
+    if rows.len() > LISTED_ROWS {
+        let mut per: std::collections::BTreeMap<(&str, &str), usize> = std::collections::BTreeMap::new();
+        for r in &rows[LISTED_ROWS..] {
+            *per.entry((r.config.as_str(), r.method.name())).or_default() += 1;
+        }
+        let counts: Vec<String> = per.iter().map(|((c, m), n)| format!("{n} of {m} in {c}")).collect();
+        let _ = writeln!(out, "\n… and {} more rows ({}); runs.csv has them all (columns status, reached, reason).", rows.len() - LISTED_ROWS, counts.join(", "));
     }
     out.push('\n');
 }

@@ -16,7 +16,8 @@ use super::overview::ranking;
 use super::paired::{time_to_match, Match};
 use super::{pct, sig4, Ctx};
 use crate::format::point;
-use crate::stats::median;
+use super::many::{self, MANY_STARTS};
+use crate::stats::{median, quantile};
 use hapf_proto::job::Method;
 use std::fmt::Write as _;
 
@@ -39,19 +40,6 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
          Share closed = (gap harmonic − gap method) / (gap harmonic − gap ceiling). Configurations: {}.\n",
         best.iter().map(|(m, c)| format!("{} `{c}`", m.name())).collect::<Vec<_>>().join(", ")
     );
-    let mut head = String::from("| start |");
-    let mut rule = String::from("|:---|");
-    for (m, _) in &best {
-        let _ = write!(head, " {} |", m.name());
-        rule.push_str("---:|");
-    }
-    for (m, _) in &trained {
-        let _ = write!(head, " share closed by {} |", m.name());
-        rule.push_str("---:|");
-    }
-    head.push_str(" rrt_star |");
-    rule.push_str("---:|");
-    let _ = writeln!(out, "{head}\n{rule}");
     let starts: Vec<usize> = {
         let mut v: Vec<usize> = ctx.summary.iter().filter(|s| s.config == ceiling && s.method == Method::Ceiling).map(|s| s.start_index).collect();
         v.sort();
@@ -59,24 +47,45 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
         v
     };
     let gap = |config: &str, m: Method, s: usize| ctx.line(config, s, m).filter(|l| l.n_success > 0).map_or(f64::NAN, |l| l.optimality_gap);
-    let mut shares: Vec<Vec<f64>> = vec![Vec::new(); trained.len()];
+    // Per start: its point, the gap of each column and of RRT*, the share closed by each trained method.
+    let mut per_start: Vec<(usize, (f64, f64), Vec<f64>, f64, Vec<f64>)> = Vec::new();
     for &s in &starts {
         let Some(line) = ctx.line(ceiling, s, Method::Ceiling) else { continue };
-        let _ = write!(out, "| {} |", point(line.start_x, line.start_y));
-        for (m, c) in &best {
-            let _ = write!(out, " {} |", pct(gap(c, *m, s)));
-        }
+        let gaps: Vec<f64> = best.iter().map(|(m, c)| gap(c, *m, s)).collect();
         let (h, top) = (gap(harmonic, Method::Harmonic, s), gap(ceiling, Method::Ceiling, s));
-        for (k, (m, c)) in trained.iter().enumerate() {
-            let share = (h - gap(c, *m, s)) / (h - top);
-            if share.is_finite() {
-                shares[k].push(share);
-            }
-            let _ = write!(out, " {} |", if share.is_finite() { format!("{:.0}%", 100.0 * share) } else { "—".into() });
-        }
-        let _ = writeln!(out, " {} |", pct(gap(ceiling, Method::RrtStar, s)));
+        let share: Vec<f64> = trained.iter().map(|(m, c)| (h - gap(c, *m, s)) / (h - top)).collect();
+        per_start.push((s, (line.start_x, line.start_y), gaps, gap(ceiling, Method::RrtStar, s), share));
     }
-    out.push('\n');
+    let shares: Vec<Vec<f64>> =
+        (0..trained.len()).map(|k| per_start.iter().map(|p| p.4[k]).filter(|x| x.is_finite()).collect()).collect();
+    if starts.len() > MANY_STARTS {
+        over_starts(out, &best, &trained, &per_start);
+    } else {
+        let mut head = String::from("| start |");
+        let mut rule = String::from("|:---|");
+        for (m, _) in &best {
+            let _ = write!(head, " {} |", m.name());
+            rule.push_str("---:|");
+        }
+        for (m, _) in &trained {
+            let _ = write!(head, " share closed by {} |", m.name());
+            rule.push_str("---:|");
+        }
+        head.push_str(" rrt_star |");
+        rule.push_str("---:|");
+        let _ = writeln!(out, "{head}\n{rule}");
+        for (_, p, gaps, rrt, share) in &per_start {
+            let _ = write!(out, "| {} |", point(p.0, p.1));
+            for g in gaps {
+                let _ = write!(out, " {} |", pct(*g));
+            }
+            for x in share {
+                let _ = write!(out, " {} |", share_text(*x));
+            }
+            let _ = writeln!(out, " {} |", pct(*rrt));
+        }
+        out.push('\n');
+    }
     for (k, (m, _)) in trained.iter().enumerate() {
         let _ = writeln!(out, "- **{}** closes a median {} of the untrained gap over {} starts.", m.name(), share_text(median(&shares[k])), shares[k].len());
     }
@@ -108,6 +117,43 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
             sig4(median(&train)),
             sig4(median(&train) / n_starts),
             starts.len()
+        );
+    }
+    out.push('\n');
+}
+
+/// The table over starts (many starts): per method, the quartiles and worst
+/// of its start gaps, and of the share closed for the trained methods.
+fn over_starts(
+    out: &mut String,
+    best: &[(Method, &str)],
+    trained: &[(Method, &str)],
+    per_start: &[(usize, (f64, f64), Vec<f64>, f64, Vec<f64>)],
+) {
+    many::where_every_start_is(out, per_start.len());
+    out.push_str(
+        "| method | 25% gap | median gap | 75% gap | worst starts | 25% share closed | median share closed | 75% share closed |\n\
+         |:---|---:|---:|---:|:---|---:|---:|---:|\n",
+    );
+    let columns = best.iter().map(|b| Some(b.0)).chain(std::iter::once(None));
+    for (k, m) in columns.enumerate() {
+        let gap_of = |p: &(usize, (f64, f64), Vec<f64>, f64, Vec<f64>)| if m.is_some() { p.2[k] } else { p.3 };
+        let gaps: Vec<f64> = per_start.iter().map(gap_of).filter(|g| g.is_finite()).collect();
+        let items: Vec<_> = per_start.iter().map(|p| (p.0, p.1, gap_of(p))).collect();
+        let t = m.and_then(|m| trained.iter().position(|(t, _)| *t == m));
+        let share: Vec<f64> = t.map_or(Vec::new(), |t| per_start.iter().map(|p| p.4[t]).filter(|x| x.is_finite()).collect());
+        let q = |v: &[f64], q: f64, f: fn(f64) -> String| if v.is_empty() { "—".to_string() } else { f(quantile(v, q)) };
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            m.map_or("rrt_star", |m| m.name()),
+            q(&gaps, 0.25, pct),
+            q(&gaps, 0.5, pct),
+            q(&gaps, 0.75, pct),
+            many::worst_starts(&items, pct),
+            q(&share, 0.25, share_text),
+            q(&share, 0.5, share_text),
+            q(&share, 0.75, share_text)
         );
     }
     out.push('\n');

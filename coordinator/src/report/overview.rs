@@ -79,12 +79,7 @@ pub(crate) fn ranking<'a>(ctx: &Ctx<'a>, method: Method) -> Vec<Scored<'a>> {
 /// The median of values that may be +∞ (unreached starts): ∞ when the
 /// upper middle value is, else the type-7 median (which ∞ - ∞ would spoil).
 fn median_unbounded(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    match s.get(s.len() / 2) {
-        Some(x) if x.is_infinite() => f64::INFINITY,
-        _ => median(&s),
-    }
+    crate::stats::quantile_unbounded(v, 0.5)
 }
 
 /// Whether every configuration of `method` gave the same median costs at

@@ -107,20 +107,33 @@ fn stats_table(out: &mut String, stats: &[Paired]) {
     out.push('\n');
 }
 
-/// Time-to-match per start: how long RRT* needed to reach each HAPF run's cost.
+/// Time-to-match per start: how long RRT* needed to reach each HAPF run's
+/// cost; with many starts, per method over starts and seeds ([`super::many`]).
 fn match_table(out: &mut String, dir: &Path, ctx: &Ctx, config: &str, methods: &[Method]) -> Vec<(Method, usize, usize)> {
+    let many = super::many::many_starts(ctx, config);
     out.push_str(
         "Time-to-match: for each seed, the first RRT* anytime checkpoint whose best cost is at most the HAPF run's \
-         cost (medians over the seeds where it happened).\n\n\
-         | # | method | median cost HAPF | median cost RRT* (final) | RRT* matched | median iterations to match | median time to match [s] |\n\
-         |:---:|:---|---:|---:|:---|---:|---:|\n",
+         cost (medians over the seeds where it happened).\n\n",
     );
+    if many {
+        super::many::where_every_start_is(out, ctx.table(config).1.len());
+        out.push_str(
+            "| method | runs | RRT* matched | median iterations to match | median time to match [s] | starts RRT* never matched |\n\
+             |:---|---:|---:|---:|---:|:---|\n",
+        );
+    } else {
+        out.push_str(
+            "| # | method | median cost HAPF | median cost RRT* (final) | RRT* matched | median iterations to match | median time to match [s] |\n\
+             |:---:|:---|---:|---:|:---|---:|---:|\n",
+        );
+    }
     let mut totals = Vec::new();
     for &m in methods {
         let ps = pairs(ctx, config, m);
         let mut starts: Vec<usize> = ps.iter().map(|(h, _)| h.start_index).collect();
         starts.dedup();
         let (mut matched_all, mut n_all) = (0, 0);
+        let (mut all_hits, mut never): (Vec<(u64, f64)>, Vec<usize>) = (Vec::new(), Vec::new());
         for s in starts {
             let these: Vec<_> = ps.iter().filter(|(h, r)| h.start_index == s && succeeded(h) && r.status == hapf_proto::job::Status::Ok).collect();
             let matches: Vec<(Option<Match>, &RunRow, &RunRow)> =
@@ -131,6 +144,13 @@ fn match_table(out: &mut String, dir: &Path, ctx: &Ctx, config: &str, methods: &
             let budget = known.iter().find_map(|m| if let Match::NotReached(b) = m { Some(*b) } else { None });
             matched_all += hits.len();
             n_all += known.len();
+            if many {
+                if !known.is_empty() && hits.is_empty() {
+                    never.push(s);
+                }
+                all_hits.extend(&hits);
+                continue;
+            }
             let matched = if known.is_empty() {
                 "no anytime curve".to_string()
             } else if hits.is_empty() {
@@ -152,10 +172,31 @@ fn match_table(out: &mut String, dir: &Path, ctx: &Ctx, config: &str, methods: &
                 sig4(median(&hits.iter().map(|h| h.1).collect::<Vec<_>>())),
             );
         }
+        if many {
+            let _ = writeln!(
+                out,
+                "| {} | {n_all} | {matched_all} | {} | {} | {} |",
+                m.name(),
+                sig4(median(&all_hits.iter().map(|h| h.0 as f64).collect::<Vec<_>>())),
+                sig4(median(&all_hits.iter().map(|h| h.1).collect::<Vec<_>>())),
+                start_list(&never)
+            );
+        }
         totals.push((m, matched_all, n_all));
     }
     out.push('\n');
     totals
+}
+
+/// Start indices (#, from 1), at most [`super::many::WORST`] named and the rest counted.
+fn start_list(starts: &[usize]) -> String {
+    if starts.is_empty() {
+        return "none".into();
+    }
+    let named: Vec<String> = starts.iter().take(super::many::WORST).map(|s| format!("#{}", s + 1)).collect();
+    let rest = starts.len().saturating_sub(super::many::WORST);
+    let more = if rest > 0 { format!(" and {rest} more") } else { String::new() };
+    format!("{}{more}", named.join(", "))
 }
 
 /// The plain-language verdict sentence for one method.
