@@ -872,3 +872,31 @@ fn many_start_tables_show_the_quantiles_and_worst_starts_of_summary_csv() {
     assert!(report.contains("summary.csv has every start"), "the report names where every start is");
     cleanup(&dir);
 }
+
+#[test]
+fn a_best_configuration_that_misses_the_goal_is_flagged_with_the_best_that_always_reaches_it() {
+    let (dir, mut rows) = make_dir_with("reaching", false, &Layout::two_grids());
+    let (g11, g15) = (config_name(11, 0.5, 1.0), config_name(15, 0.5, 1.0));
+    // offline g15 (the lower gaps) never reaches start #1; offline g11 reaches every start in every seed.
+    for r in rows.iter_mut().filter(|r| r.method == Method::Offline && r.grid == Some(15) && r.start_index == 0) {
+        (r.reached, r.reason) = (false, "stalled".into());
+    }
+    let ok = rows.iter().find(|r| r.method == Method::Offline && r.config == g11 && r.start_index == 1 && r.seed == 1).unwrap().clone();
+    for r in rows.iter_mut().filter(|r| r.method == Method::Offline && r.config == g11 && r.status != Status::Ok) {
+        *r = RunRow { seed: r.seed, job: r.job.clone(), ..ok.clone() };
+    }
+    write_atomic(&dir.join("runs.csv"), &runs_csv_bytes(&rows).unwrap()).unwrap();
+    write_reports(&dir).unwrap();
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    let best = report.lines().find(|l| l.starts_with("- **offline**: ")).expect("offline's best line");
+    assert!(best.starts_with(&format!("- **offline**: {g15} (")), "{best}");
+    assert!(
+        best.contains(&format!("It misses the goal in 25.00% of its runs; the best configuration that reaches it in every run is {g11} (rank 2")),
+        "{best}"
+    );
+    // The main effect of grid shows the reach rate beside the median gap.
+    let sec = &report[report.find("#### grid\n").expect("grid main effect")..];
+    let cells = |v: &str| sec.lines().find(|l| l.starts_with(&format!("| {v} |"))).unwrap().split('|').map(str::trim).collect::<Vec<_>>().join("|");
+    assert!(cells("11").contains("(100.0%)") && cells("15").contains("(75.00%)"), "{}\n{}", cells("11"), cells("15"));
+    cleanup(&dir);
+}

@@ -309,7 +309,7 @@ fn render(full: &Ctx, plots: &[crate::plots::PlotOutcome], detail: &[String], un
     gap_tables(&mut out, ctx);
     paired::section(&mut out, dir, ctx);
     claims::section(&mut out, dir, ctx);
-    plots_section(&mut out, plots);
+    plots_section(&mut out, plots, ctx);
     out
 }
 
@@ -328,19 +328,36 @@ fn detail_subset(ctx: &Ctx, detail: &[String]) -> (Vec<RunRow>, Vec<SummaryRow>)
     (rows, summary)
 }
 
-fn plots_section(out: &mut String, plots: &[crate::plots::PlotOutcome]) {
+/// The plot list. The per-start figures (anytime, RRT* tree) of a
+/// configuration with many starts go on one line per figure kind, linked by
+/// start number, so that the list stays short.
+fn plots_section(out: &mut String, plots: &[crate::plots::PlotOutcome], ctx: &Ctx) {
     out.push_str("## Plots\n\n");
     if plots.is_empty() {
         out.push_str("No plots were made (workspace.toml missing from DIR?).\n");
     }
+    // Each entry: a plain line, or a group ((kind, config), links) in the place of its first figure.
+    let mut entries: Vec<Result<String, ((&str, &str), Vec<String>)>> = Vec::new();
     for p in plots {
-        match &p.error {
-            None => {
-                let _ = writeln!(out, "- [{}](plots/{})", p.file, p.file);
+        let per_start = ["anytime_", "rrt_tree_"].into_iter().find_map(|kind| {
+            let (config, start) = p.file.strip_prefix(kind)?.strip_suffix(".svg")?.rsplit_once('_')?;
+            let start: usize = start.parse().ok()?;
+            many::many_starts(ctx, config).then_some((kind.trim_end_matches('_'), config, start))
+        });
+        match (&p.error, per_start) {
+            (None, Some((kind, config, start))) => {
+                let link = format!("[#{}](plots/{})", start + 1, p.file);
+                match entries.iter_mut().find_map(|e| e.as_mut().err().filter(|g| g.0 == (kind, config))) {
+                    Some(g) => g.1.push(link),
+                    None => entries.push(Err(((kind, config), vec![link]))),
+                }
             }
-            Some(e) => {
-                let _ = writeln!(out, "- {}: not drawn ({e})", p.file);
-            }
+            (None, None) => entries.push(Ok(format!("- [{}](plots/{})", p.file, p.file))),
+            (Some(e), _) => entries.push(Ok(format!("- {}: not drawn ({e})", p.file))),
         }
+    }
+    for e in entries {
+        let line = e.unwrap_or_else(|((kind, config), links)| format!("- {kind}_{config}_<start>.svg, by start: {}", links.join(", ")));
+        let _ = writeln!(out, "{line}");
     }
 }

@@ -150,7 +150,7 @@ fn over_starts(
             q(&gaps, 0.25, pct),
             q(&gaps, 0.5, pct),
             q(&gaps, 0.75, pct),
-            many::worst_starts(&items, pct),
+            many::worst_starts(&items, many::WORST, pct),
             q(&share, 0.25, share_text),
             q(&share, 0.5, share_text),
             q(&share, 0.75, share_text)

@@ -43,13 +43,13 @@ pub(crate) fn start_gap(s: &SummaryRow) -> f64 {
     }
 }
 
-/// The `WORST` largest values with their start index (#, from 1), largest
+/// The `count` largest values with their start index (#, from 1), largest
 /// first, as "#36 (2.772, 4.534): 785.9%"; ties by start.
-pub(crate) fn worst_starts(items: &[(usize, (f64, f64), f64)], show: impl Fn(f64) -> String) -> String {
+pub(crate) fn worst_starts(items: &[(usize, (f64, f64), f64)], count: usize, show: impl Fn(f64) -> String) -> String {
     let mut v: Vec<&(usize, (f64, f64), f64)> = items.iter().filter(|i| !i.2.is_nan()).collect();
     v.sort_by(|a, b| b.2.total_cmp(&a.2).then(a.0.cmp(&b.0)));
     v.iter()
-        .take(WORST)
+        .take(count)
         .map(|(s, p, x)| format!("#{} {}: {}", s + 1, crate::format::point(p.0, p.1), show(*x)))
         .collect::<Vec<_>>()
         .join("; ")
@@ -62,12 +62,12 @@ fn quantile_cells(v: &[f64], show: &impl Fn(f64) -> String) -> String {
 
 /// Table 5.1 over starts: per method, the starts every seed reached and
 /// the run time over starts (median and 90% of the per-start medians, and
-/// the slowest starts); then how often each method placed first by cost.
+/// the slowest start); then how often each method placed first by cost.
 pub(crate) fn table_5_1(out: &mut String, ctx: &Ctx, config: &str) {
     let (methods, lines) = ctx.table(config);
     where_every_start_is(out, lines.len());
     out.push_str(
-        "| method | starts | every seed reached | some seed reached | median run time [s] | 90% run time [s] | slowest starts [s] |\n\
+        "| method | starts | every seed reached | some seed reached | median run time [s] | 90% run time [s] | slowest start [s] |\n\
          |:---|---:|---:|---:|---:|---:|:---|\n",
     );
     for (k, m) in methods.iter().enumerate() {
@@ -83,7 +83,7 @@ pub(crate) fn table_5_1(out: &mut String, ctx: &Ctx, config: &str) {
             cells.len(),
             sig4(quantile(&times, 0.5)),
             sig4(quantile(&times, 0.9)),
-            worst_starts(&items, sig4)
+            worst_starts(&items, 1, sig4)
         );
     }
     out.push('\n');
@@ -156,7 +156,7 @@ pub(crate) fn gap_table(out: &mut String, ctx: &Ctx, config: &str) {
             gaps.len(),
             gaps.iter().filter(|g| g.is_infinite()).count(),
             quantile_cells(&gaps, &pct),
-            worst_starts(&items, pct)
+            worst_starts(&items, WORST, pct)
         );
     }
     out.push('\n');

@@ -105,12 +105,29 @@ pub(crate) fn detail_configs(ctx: &Ctx, requested: &[String]) -> (Vec<String>, V
     let best: Vec<String> = ranked_methods(ctx)
         .into_iter()
         .filter(|m| !invariant(ctx, *m))
-        .filter_map(|m| ranking(ctx, m).into_iter().find(|s| s.median_gap.is_finite()).map(|s| s.config.to_string()))
+        .filter_map(|m| best_of(&ranking(ctx, m)).map(|s| s.config.to_string()))
         .collect();
     let unknown = requested.iter().filter(|r| !all.contains(r)).cloned().collect();
     let chosen: Vec<String> = all.iter().filter(|c| best.contains(c) || requested.contains(c)).cloned().collect();
     // Without a gap (no `optimal`, or nothing reached) there is no best: detail everything.
     (if chosen.is_empty() { all } else { chosen }, unknown)
+}
+
+/// The best configuration of a ranking: the first with a finite median gap.
+fn best_of<'r, 'a>(r: &'r [Scored<'a>]) -> Option<&'r Scored<'a>> {
+    r.iter().find(|s| s.median_gap.is_finite())
+}
+
+/// When the best configuration misses the goal in some run: the best one
+/// that reaches it in every run, if any. "Which setting works" needs both:
+/// the median gap is over starts, so a configuration that never reaches one
+/// start of four can still have the lowest.
+fn best_reaching<'r, 'a>(r: &'r [Scored<'a>]) -> Option<&'r Scored<'a>> {
+    let best = best_of(r)?;
+    if best.reach >= 1.0 {
+        return None;
+    }
+    r.iter().find(|s| s.median_gap.is_finite() && s.reach >= 1.0)
 }
 
 fn ranking_tables(out: &mut String, ctx: &Ctx) {
@@ -162,7 +179,7 @@ fn best_line(out: &mut String, ctx: &Ctx) {
         .into_iter()
         .filter_map(|m| {
             let r = ranking(ctx, m);
-            let b = r.iter().find(|s| s.median_gap.is_finite())?;
+            let b = best_of(&r)?;
             let worst_cfg = r.iter().rev().find(|s| s.median_gap.is_finite()).filter(|w| w.config != b.config);
             if invariant(ctx, m) {
                 return Some(format!("**{}**: the same in every configuration (median gap {}, reach rate {})", m.name(), pct(b.median_gap), pct(b.reach)));
@@ -170,6 +187,23 @@ fn best_line(out: &mut String, ctx: &Ctx) {
             let mut t = format!("**{}**: {} (median gap {}, reach rate {})", m.name(), b.config, pct(b.median_gap), pct(b.reach));
             if let Some(w) = worst_cfg {
                 let _ = write!(t, "; the worst of its {} configurations, {}, has {}", r.len(), w.config, pct(w.median_gap));
+            }
+            if b.reach < 1.0 {
+                match best_reaching(&r) {
+                    Some(a) => {
+                        let rank = r.iter().position(|s| s.config == a.config).map_or(0, |k| k + 1);
+                        let _ = write!(
+                            t,
+                            ". It misses the goal in {} of its runs; the best configuration that reaches it in every run is {} (rank {rank}, median gap {}; `--detail` it to see it in full)",
+                            pct(1.0 - b.reach),
+                            a.config,
+                            pct(a.median_gap)
+                        );
+                    }
+                    None => {
+                        let _ = write!(t, ". It misses the goal in {} of its runs, and no configuration reaches it in every run", pct(1.0 - b.reach));
+                    }
+                }
             }
             Some(t)
         })
@@ -185,19 +219,27 @@ fn best_line(out: &mut String, ctx: &Ctx) {
     out.push('\n');
 }
 
+/// The main effect of each swept axis: per value and method, the median
+/// start gap and the reach rate of the configurations with that value; then
+/// the axes ordered by how much they move each method's median gap.
 fn main_effects(out: &mut String, ctx: &Ctx) {
     let axes = swept_axes(ctx.rows);
     if axes.is_empty() {
         return;
     }
     out.push_str(
-        "### Main effect of each swept axis on the gap\n\nAt each value of the axis: the median gap of the reached \
-         starts of every configuration with that value (so across the other axes), per method. Spread: largest minus smallest \
-         of these medians, in percentage points.\n\n",
+        "### Main effect of each swept axis on the gap\n\nAt each value of the axis, per method: the median gap of the reached \
+         starts of every configuration with that value (so across the other axes), and in brackets the reach rate of those \
+         configurations (rows that reached the goal, over all their rows): the median skips unreached starts, so a value \
+         whose median gap looks best may be the one that fails most. Spread: largest minus smallest over the values, in \
+         percentage points.\n\n",
     );
-    for a in axes {
+    // Per method: (axis, spread of the median gap in pp).
+    let mut spreads: Vec<(Method, Vec<(&str, f64)>)> = Vec::new();
+    for a in &axes {
         let methods: Vec<Method> = ranked_methods(ctx)
             .into_iter()
+            .filter(|m| !invariant(ctx, *m))
             .filter(|m| ctx.own_configs(*m).iter().any(|c| ctx.config_row(c, *m).is_some_and(|r| axis_value(a.name, r).is_finite())))
             .collect();
         if methods.is_empty() {
@@ -208,31 +250,58 @@ fn main_effects(out: &mut String, ctx: &Ctx) {
             let _ = write!(head, " {} |", m.name());
         }
         let _ = writeln!(out, "{head}\n|---:|{}", "---:|".repeat(methods.len()));
-        let mut per_method: Vec<Vec<f64>> = vec![Vec::new(); methods.len()];
+        let mut per_method: Vec<(Vec<f64>, Vec<f64>)> = vec![(Vec::new(), Vec::new()); methods.len()];
         for v in &a.values {
             let mut line = format!("| {} |", axis_label(*v));
             for (k, m) in methods.iter().enumerate() {
-                let gaps: Vec<f64> = ctx
+                let lines: Vec<_> = ctx
                     .summary
                     .iter()
-                    .filter(|s| s.method == *m && s.optimality_gap.is_finite())
+                    .filter(|s| s.method == *m)
                     .filter(|s| ctx.config_row(&s.config, *m).is_some_and(|r| axis_value(a.name, r) == *v))
-                    .map(|s| s.optimality_gap)
                     .collect();
+                let gaps: Vec<f64> = lines.iter().map(|s| s.optimality_gap).filter(|g| g.is_finite()).collect();
+                let (ok, n) = lines.iter().fold((0, 0), |(a, b), s| (a + s.n_success, b + s.n));
+                let reach = if n == 0 { f64::NAN } else { ok as f64 / n as f64 };
                 let med = median(&gaps);
                 if med.is_finite() {
-                    per_method[k].push(med);
+                    per_method[k].0.push(med);
                 }
-                let _ = write!(line, " {} |", pct(med));
+                if reach.is_finite() {
+                    per_method[k].1.push(reach);
+                }
+                let _ = write!(line, " {} ({}) |", pct(med), pct(reach));
             }
             let _ = writeln!(out, "{line}");
         }
+        let spread = |v: &[f64]| {
+            let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
+            if v.len() > 1 { 100.0 * (hi - lo) } else { f64::NAN }
+        };
+        let pp = |x: f64| if x.is_finite() { format!("{} pp", sig4(x)) } else { "—".into() };
         let mut line = String::from("| spread |");
-        for meds in &per_method {
-            let (lo, hi) = meds.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(*x), h.max(*x)));
-            let _ = write!(line, " {} |", if meds.len() > 1 { format!("{} pp", sig4(100.0 * (hi - lo))) } else { "—".into() });
+        for (k, (gaps, reach)) in per_method.iter().enumerate() {
+            let _ = write!(line, " {} ({}) |", pp(spread(gaps)), pp(spread(reach)));
+            match spreads.iter_mut().find(|s| s.0 == methods[k]) {
+                Some(s) => s.1.push((a.name, spread(gaps))),
+                None => spreads.push((methods[k], vec![(a.name, spread(gaps))])),
+            }
         }
         let _ = writeln!(out, "{line}\n");
+    }
+    // Which axis matters most, per method.
+    let parts: Vec<String> = spreads
+        .into_iter()
+        .filter(|s| s.1.len() > 1)
+        .map(|(m, mut v)| {
+            v.retain(|x| x.1.is_finite());
+            v.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(b.0)));
+            let axes: Vec<String> = v.iter().map(|(a, x)| format!("{a} {} pp", sig4(*x))).collect();
+            format!("**{}**: {}", m.name(), axes.join(", "))
+        })
+        .collect();
+    if !parts.is_empty() {
+        let _ = writeln!(out, "Axes by how much they move the median gap: {}.\n", parts.join("; "));
     }
 }
 
