@@ -802,6 +802,11 @@ fn with_many_starts_report_md_stays_small_and_does_not_grow_with_the_starts() {
         let dir = many_starts_dir(&format!("size{n}"), n);
         write_reports(&dir).unwrap();
         let report = fs::read_to_string(dir.join("report.md")).unwrap();
+        // Every figure drawn is linked.
+        for f in fs::read_dir(dir.join("plots")).unwrap() {
+            let name = f.unwrap().file_name().to_string_lossy().to_string();
+            assert!(report.contains(&format!("(plots/{name})")), "{name} is not linked from report.md");
+        }
         cleanup(&dir);
         report
     };
@@ -894,6 +899,20 @@ fn a_best_configuration_that_misses_the_goal_is_flagged_with_the_best_that_alway
         best.contains(&format!("It misses the goal in 25.00% of its runs; the best configuration that reaches it in every run is {g11} (rank 2")),
         "{best}"
     );
+    // Against the runner-up: the starts both reached, and where the best has the lower gap (from summary.csv).
+    let summary = read_raw(&dir.join("summary.csv"));
+    let gap = |c: &str, k: usize| {
+        summary
+            .iter()
+            .find(|s| s["method"] == "offline" && s["config"] == c && s["start_index"] == k.to_string() && s["n_success"] != "0")
+            .map(|s| num(&s["optimality_gap"]))
+    };
+    let both: Vec<(f64, f64)> = (0..4).filter_map(|k| Some((gap(&g15, k)?, gap(&g11, k)?))).collect();
+    let lower = both.iter().filter(|(a, b)| a < b).count();
+    assert_eq!(both.len(), 3);
+    assert!(best.contains(&format!("runner-up {g11} (")), "{best}");
+    assert!(best.contains(&format!("the best's gap is lower at {lower} of 3 starts both reached (paired Wilcoxon p = ")), "{best}");
+    assert!(best.contains("with fewer than 6 starts no p below 0.05 is possible"), "{best}");
     // The main effect of grid shows the reach rate beside the median gap.
     let sec = &report[report.find("#### grid\n").expect("grid main effect")..];
     let cells = |v: &str| sec.lines().find(|l| l.starts_with(&format!("| {v} |"))).unwrap().split('|').map(str::trim).collect::<Vec<_>>().join("|");

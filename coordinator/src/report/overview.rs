@@ -130,6 +130,32 @@ fn best_reaching<'r, 'a>(r: &'r [Scored<'a>]) -> Option<&'r Scored<'a>> {
     r.iter().find(|s| s.median_gap.is_finite() && s.reach >= 1.0)
 }
 
+/// Whether the best configuration's lead over the runner-up is more than
+/// start-to-start noise: the start gaps of both, paired by start (both
+/// reached), the number of starts where the best is lower, and the
+/// two-sided Wilcoxon signed-rank p on the paired differences (unadjusted:
+/// one comparison per method).
+fn against_runner_up(ctx: &Ctx, m: Method, best: &str, next: &str) -> String {
+    let starts: Vec<usize> = ctx.summary.iter().filter(|s| s.config == best && s.method == m).map(|s| s.start_index).collect();
+    let d: Vec<f64> = starts
+        .iter()
+        .filter_map(|&k| Some((ctx.line(best, k, m)?, ctx.line(next, k, m)?)))
+        .filter(|(a, b)| a.n_success > 0 && b.n_success > 0 && a.optimality_gap.is_finite() && b.optimality_gap.is_finite())
+        .map(|(a, b)| a.optimality_gap - b.optimality_gap)
+        .collect();
+    let Some(w) = crate::stats::wilcoxon_signed_rank(&d).filter(|w| w.n > 0) else { return "the same gap at every start both reached".into() };
+    let lower = d.iter().filter(|x| **x < 0.0).count();
+    let mut t = format!(
+        "the best's gap is lower at {lower} of {} starts both reached (paired Wilcoxon p = {})",
+        d.len(),
+        sig4(w.p_value)
+    );
+    if w.p_value >= 0.05 {
+        t.push_str(if w.n < 6 { ": with fewer than 6 starts no p below 0.05 is possible" } else { ": the lead may be noise" });
+    }
+    t
+}
+
 fn ranking_tables(out: &mut String, ctx: &Ctx) {
     out.push_str(
         "### Configurations ranked by optimality gap\n\nGap of a start = median cost over seeds / T(start) - 1 \
@@ -185,8 +211,13 @@ fn best_line(out: &mut String, ctx: &Ctx) {
                 return Some(format!("**{}**: the same in every configuration (median gap {}, reach rate {})", m.name(), pct(b.median_gap), pct(b.reach)));
             }
             let mut t = format!("**{}**: {} (median gap {}, reach rate {})", m.name(), b.config, pct(b.median_gap), pct(b.reach));
-            if let Some(w) = worst_cfg {
-                let _ = write!(t, "; the worst of its {} configurations, {}, has {}", r.len(), w.config, pct(w.median_gap));
+            let next = r.iter().filter(|s| s.median_gap.is_finite()).nth(1);
+            if let Some(w) = worst_cfg.filter(|w| next.is_none_or(|n| n.config != w.config)) {
+                let _ = write!(t, "; worst of its {}: {} ({})", r.len(), w.config, pct(w.median_gap));
+            }
+            if let Some(next) = next {
+                let _ = write!(t, "; runner-up {} ({}): ", next.config, pct(next.median_gap));
+                t.push_str(&against_runner_up(ctx, m, b.config, next.config));
             }
             if b.reach < 1.0 {
                 match best_reaching(&r) {
@@ -194,7 +225,7 @@ fn best_line(out: &mut String, ctx: &Ctx) {
                         let rank = r.iter().position(|s| s.config == a.config).map_or(0, |k| k + 1);
                         let _ = write!(
                             t,
-                            ". It misses the goal in {} of its runs; the best configuration that reaches it in every run is {} (rank {rank}, median gap {}; `--detail` it to see it in full)",
+                            ". It misses the goal in {} of its runs; the best configuration that reaches it in every run is {} (rank {rank}, median gap {})",
                             pct(1.0 - b.reach),
                             a.config,
                             pct(a.median_gap)
@@ -229,9 +260,8 @@ fn main_effects(out: &mut String, ctx: &Ctx) {
     }
     out.push_str(
         "### Main effect of each swept axis on the gap\n\nAt each value of the axis, per method: the median gap of the reached \
-         starts of every configuration with that value (so across the other axes), and in brackets the reach rate of those \
-         configurations (rows that reached the goal, over all their rows): the median skips unreached starts, so a value \
-         whose median gap looks best may be the one that fails most. Spread: largest minus smallest over the values, in \
+         starts of every configuration with that value (across the other axes) and, in brackets, their reach rate (rows \
+         that reached the goal): the median skips unreached starts, so read both. Spread: largest minus smallest, in \
          percentage points.\n\n",
     );
     // Per method: (axis, spread of the median gap in pp).
