@@ -11,6 +11,12 @@
 //! a cost is shown only from rows that succeeded (status ok, reached,
 //! finite cost), with `(k/n)` when some seeds did not.
 //!
+//! With many starts (more than [`crate::axes::MANY_STARTS`] in a
+//! configuration, as random starts give) the per-start tables of the
+//! detailed configurations show one line per method over starts instead
+//! (report/many.rs), so report.md does not grow with the starts; four starts
+//! keep the thesis layout.
+//!
 //! Ranking is by `cost`, the common functional J_path of DESIGN.md section 8;
 //! `cost_native` (the thesis's ∫(Q+W)dt) is shown in a thesis-style table of
 //! its own, because the thesis compared it against RRT*'s quadratic cost.

@@ -132,7 +132,8 @@ fn over_starts(
 ) {
     many::where_every_start_is(out, per_start.len());
     out.push_str(
-        "| method | 25% gap | median gap | 75% gap | worst starts | 25% share closed | median share closed | 75% share closed |\n\
+        "Quantiles over the starts each method reached (the unreached are in \"Starts that did not reach the goal\").\n\n\
+         | method | 25% gap | median gap | 75% gap | worst starts | 25% share closed | median share closed | 75% share closed |\n\
          |:---|---:|---:|---:|:---|---:|---:|---:|\n",
     );
     let columns = best.iter().map(|b| Some(b.0)).chain(std::iter::once(None));
