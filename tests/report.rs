@@ -765,8 +765,8 @@ fn many_starts_give_a_gap_cdf_and_a_gap_map_that_agree_with_summary_csv() {
 /// starts: the thesis starts moved a little each round of four, each run's
 /// cost scaled by its own pseudo-noise (so every start has its own gap), one
 /// HAPF configuration (harmonic, offline, ceiling) against RRT* and the
-/// optimum, three seeds; offline never reaches start #6 (index 5).
-fn many_starts_dir(name: &str, n: usize) -> PathBuf {
+/// optimum, three seeds; offline never reaches the starts (indices) `misses` picks.
+fn many_starts_dir(name: &str, n: usize, misses: fn(usize) -> bool) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("hapf-report-test-{name}-{}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
@@ -777,7 +777,7 @@ fn many_starts_dir(name: &str, n: usize) -> PathBuf {
         if r.method != Method::Optimal {
             r.cost *= 1.0 + 0.5 * noise(s as u64, r.seed, r.method as u64);
         }
-        if r.method == Method::Offline && s == 5 {
+        if r.method == Method::Offline && misses(s) {
             r.reached = false;
             r.reason = "stalled".into();
         }
@@ -799,7 +799,8 @@ fn many_starts_dir(name: &str, n: usize) -> PathBuf {
 #[test]
 fn with_many_starts_report_md_stays_small_and_does_not_grow_with_the_starts() {
     let size = |n: usize| {
-        let dir = many_starts_dir(&format!("size{n}"), n);
+        // Offline misses a start in four: 30 unreached rows with 40 starts, 150 with 200.
+        let dir = many_starts_dir(&format!("size{n}"), n, |s| s % 4 == 1);
         write_reports(&dir).unwrap();
         let report = fs::read_to_string(dir.join("report.md")).unwrap();
         // Every figure drawn is linked.
@@ -826,7 +827,7 @@ fn body_after(report: &str, heading: &str, config: &str) -> Vec<Vec<String>> {
 
 #[test]
 fn many_start_tables_show_the_quantiles_and_worst_starts_of_summary_csv() {
-    let dir = many_starts_dir("many-tables", 40);
+    let dir = many_starts_dir("many-tables", 40, |s| s == 5);
     write_reports(&dir).unwrap();
     let report = fs::read_to_string(dir.join("report.md")).unwrap();
     let summary = read_raw(&dir.join("summary.csv"));

@@ -179,7 +179,7 @@ fn match_table(out: &mut String, dir: &Path, ctx: &Ctx, config: &str, methods: &
                 m.name(),
                 sig4(median(&all_hits.iter().map(|h| h.0 as f64).collect::<Vec<_>>())),
                 sig4(median(&all_hits.iter().map(|h| h.1).collect::<Vec<_>>())),
-                start_list(&never)
+                if n_all == 0 { "no anytime curve".into() } else { start_list(&never) }
             );
         }
         totals.push((m, matched_all, n_all));
