@@ -151,7 +151,7 @@ fn against_runner_up(ctx: &Ctx, m: Method, best: &str, next: &str) -> String {
         sig4(w.p_value)
     );
     if w.p_value >= 0.05 {
-        t.push_str(if w.n < 6 { ": with fewer than 6 starts no p below 0.05 is possible" } else { ": the lead may be noise" });
+        t.push_str(if w.n < 6 { "; with fewer than 6 starts no p below 0.05 is possible" } else { "; the lead may be noise" });
     }
     t
 }
