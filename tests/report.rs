@@ -714,6 +714,39 @@ fn many_starts_give_a_gap_cdf_and_a_gap_map_that_agree_with_summary_csv() {
             assert_eq!(*f, (i + 1) as f64 / 12.0);
         }
     }
+    // The gap axis is logarithmic: each ECDF step of rrt_star (a solid line)
+    // sits where log10(gap) falls between the outermost tick labels, gaps
+    // below the floor (the first tick) at the floor.
+    let doc = roxmltree::Document::parse(&cdf).unwrap();
+    let ticks: Vec<(f64, f64)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text") && !in_legend(*n))
+        .filter_map(|n| {
+            let t = n.text()?.trim();
+            let v: f64 = t.trim_start_matches('≤').strip_suffix('%')?.parse().ok()?;
+            Some((v / 100.0, num(n.attribute("x")?)))
+        })
+        .collect();
+    assert!(ticks.len() >= 2, "gap ticks: {ticks:?}");
+    let ((g0, x0), (g1, x1)) = (ticks[0], ticks[ticks.len() - 1]);
+    assert!(g1 >= 10.0 * g0 && x1 > x0, "ticks a decade or more apart, left to right: {ticks:?}");
+    let px = |g: f64| x0 + (g.max(g0).log10() - g0.log10()) / (g1.log10() - g0.log10()) * (x1 - x0);
+    let rrt = hapf_coordinator::plots::method_color(Method::RrtStar);
+    let rrt = format!("#{:02X}{:02X}{:02X}", rrt.0, rrt.1, rrt.2);
+    let line = doc.descendants().find(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(rrt.as_str())).expect("rrt_star ECDF");
+    let pts = points_of(line.attribute("points").unwrap());
+    let mut step_x: Vec<f64> = pts[1..pts.len() - 1].iter().map(|p| p.0).collect();
+    step_x.dedup();
+    let mut gaps: Vec<f64> = lines_of("rrt_star").iter().map(|s| num(&s["optimality_gap"])).collect();
+    gaps.sort_by(f64::total_cmp);
+    let want: Vec<f64> = gaps.iter().map(|g| px(*g)).collect();
+    let near = |a: &[f64], x: f64| a.iter().any(|w| (x - w).abs() <= 1.5);
+    for x in &step_x {
+        assert!(near(&want, *x), "an ECDF step at x = {x} where the log axis puts no gap: {want:?}");
+    }
+    for w in &want {
+        assert!(near(&step_x, *w), "no ECDF step where the log axis puts a gap, x = {w}: {step_x:?}");
+    }
     let map = fs::read_to_string(dir.join("plots").join(format!("gap_map_{config}.svg"))).unwrap();
     for v in plotted_values(&map) {
         let line = lines_of(&v["method"])
@@ -725,5 +758,165 @@ fn many_starts_give_a_gap_cdf_and_a_gap_map_that_agree_with_summary_csv() {
     // Per-start figures stay at 8 however many starts there are.
     let anytime = fs::read_dir(dir.join("plots")).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("anytime_")).count();
     assert!(anytime <= 8, "{anytime} anytime figures");
+    cleanup(&dir);
+}
+
+/// A sweep folder (runs.csv, workspace, sweep.toml; no side files) with `n`
+/// starts: the thesis starts moved a little each round of four, each run's
+/// cost scaled by its own pseudo-noise (so every start has its own gap), one
+/// HAPF configuration (harmonic, offline, ceiling) against RRT* and the
+/// optimum, three seeds; offline never reaches the starts (indices) `misses` picks.
+fn many_starts_dir(name: &str, n: usize, misses: fn(usize) -> bool) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hapf-report-test-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    let spread = |mut r: RunRow, s: usize| {
+        let round = ((s / 4) % 12) as f64;
+        r.start_index = s;
+        (r.start_x, r.start_y) = (r.start_x + 0.2 * round, r.start_y + 0.1 * round);
+        if r.method != Method::Optimal {
+            r.cost *= 1.0 + 0.5 * noise(s as u64, r.seed, r.method as u64);
+        }
+        if r.method == Method::Offline && misses(s) {
+            r.reached = false;
+            r.reason = "stalled".into();
+        }
+        r
+    };
+    let mut rows = Vec::new();
+    for &seed in &SEEDS {
+        for m in [Method::Harmonic, Method::Offline, Method::Ceiling, Method::RrtStar] {
+            rows.extend((0..n).map(|s| spread(row(m, 15, seed, s % 4), s)));
+        }
+    }
+    rows.extend((0..n).map(|s| spread(row(Method::Optimal, 0, 0, s % 4), s)));
+    write_atomic(&dir.join("runs.csv"), &runs_csv_bytes(&rows).unwrap()).unwrap();
+    write_atomic(&dir.join("workspace.toml"), THESIS_SQUARE_TOML.as_bytes()).unwrap();
+    write_atomic(&dir.join("sweep.toml"), format!("name = \"{name}\"\n").as_bytes()).unwrap();
+    dir
+}
+
+#[test]
+fn with_many_starts_report_md_stays_small_and_does_not_grow_with_the_starts() {
+    let size = |n: usize| {
+        // Offline misses a start in four: 30 unreached rows with 40 starts, 150 with 200.
+        let dir = many_starts_dir(&format!("size{n}"), n, |s| s % 4 == 1);
+        write_reports(&dir).unwrap();
+        let report = fs::read_to_string(dir.join("report.md")).unwrap();
+        // Every figure drawn is linked.
+        for f in fs::read_dir(dir.join("plots")).unwrap() {
+            let name = f.unwrap().file_name().to_string_lossy().to_string();
+            assert!(report.contains(&format!("(plots/{name})")), "{name} is not linked from report.md");
+        }
+        cleanup(&dir);
+        report
+    };
+    let (r40, r200) = (size(40), size(200));
+    assert!(r40.len() < 30_000, "report.md with 40 starts is {} bytes", r40.len());
+    let growth = (r200.len() as f64 - r40.len() as f64) * 100.0 / 160.0;
+    assert!(growth < 400.0, "report.md grows {growth:.0} bytes per 100 starts ({} -> {} bytes)", r40.len(), r200.len());
+    // Not one line per start in any table: no table has as many lines as there are starts.
+    let longest = r200.split("\n\n").filter(|b| b.starts_with('|')).map(|b| b.lines().count()).max().unwrap_or(0);
+    assert!(longest < 40, "a table of {longest} lines");
+}
+
+/// The first table under `heading` and then `### config`, without its header lines.
+fn body_after(report: &str, heading: &str, config: &str) -> Vec<Vec<String>> {
+    table_after(report, heading, config).into_iter().skip(2).collect()
+}
+
+#[test]
+fn many_start_tables_show_the_quantiles_and_worst_starts_of_summary_csv() {
+    let dir = many_starts_dir("many-tables", 40, |s| s == 5);
+    write_reports(&dir).unwrap();
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    let summary = read_raw(&dir.join("summary.csv"));
+    let config = hapf_config(15);
+    // A method's own lines in the configuration, or its partner lines (one set per cost configuration).
+    let lines_of = |method: &str| -> Vec<&BTreeMap<String, String>> {
+        let own: Vec<_> = summary.iter().filter(|s| s["method"] == method && s["config"] == config).collect();
+        if !own.is_empty() {
+            return own;
+        }
+        summary.iter().filter(|s| s["method"] == method && s["config"] == "b1_r1_u1").collect()
+    };
+    // A start no seed reached has an unbounded gap.
+    let gap = |s: &BTreeMap<String, String>| if num(&s["n_success"]) == 0.0 { f64::INFINITY } else { num(&s["optimality_gap"]) };
+    let gaps = body_after(&report, "## Optimality gap", &config);
+    assert_eq!(gaps.len(), 4, "one line per method but optimal: {gaps:?}");
+    for line in &gaps {
+        let mine = lines_of(&line[0]);
+        let mut g: Vec<(f64, usize)> = mine.iter().map(|s| (gap(s), num(&s["start_index"]) as usize)).collect();
+        assert_eq!(line[1].parse::<usize>().unwrap(), g.len(), "{line:?}");
+        assert_eq!(line[2].parse::<usize>().unwrap(), g.iter().filter(|x| x.0.is_infinite()).count(), "{line:?}");
+        // The median (type 7: the mean of the 20th and 21st of 40, neither unbounded here).
+        g.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let want = 0.5 * (g[19].0 + g[20].0);
+        let shown: f64 = line[5].trim_end_matches('%').parse().unwrap();
+        assert!(shown_with_4_digits(shown, 100.0 * want), "{}: median gap {shown} vs {want}", line[0]);
+        // The worst starts, largest gap first, by index from 1.
+        let worst: Vec<String> = g.iter().rev().take(3).map(|x| format!("#{} ", x.1 + 1)).collect();
+        let named: Vec<&str> = line[8].split("; ").collect();
+        assert_eq!(named.len(), 3, "{line:?}");
+        for (n, w) in named.iter().zip(&worst) {
+            assert!(n.starts_with(w.as_str()), "{}: worst starts {named:?}, want {worst:?}", line[0]);
+        }
+    }
+    let offline = gaps.iter().find(|l| l[0] == "offline").unwrap();
+    assert_eq!(offline[2], "1");
+    assert!(offline[8].starts_with("#6 ") && offline[8].contains(": ∞"), "{offline:?}");
+    // Table 5.1 over starts: the starts every seed reached, and the median run time over starts.
+    let t51 = body_after(&report, "## Results in the layout of thesis Table 5.1", &config);
+    for line in &t51 {
+        let mine = lines_of(&line[0]);
+        let all = mine.iter().filter(|s| s["n_success"] == s["n"]).count();
+        assert_eq!(line[2].parse::<usize>().unwrap(), all, "{line:?}");
+        let want = med(mine.iter().map(|s| num(&s["plan_s_median"])).collect());
+        assert!(shown_with_4_digits(line[4].parse().unwrap(), want), "{line:?} vs {want}");
+    }
+    assert_eq!(t51.iter().find(|l| l[0] == "offline").unwrap()[2], "39");
+    assert!(report.contains("summary.csv has every start"), "the report names where every start is");
+    cleanup(&dir);
+}
+
+#[test]
+fn a_best_configuration_that_misses_the_goal_is_flagged_with_the_best_that_always_reaches_it() {
+    let (dir, mut rows) = make_dir_with("reaching", false, &Layout::two_grids());
+    let (g11, g15) = (config_name(11, 0.5, 1.0), config_name(15, 0.5, 1.0));
+    // offline g15 (the lower gaps) never reaches start #1; offline g11 reaches every start in every seed.
+    for r in rows.iter_mut().filter(|r| r.method == Method::Offline && r.grid == Some(15) && r.start_index == 0) {
+        (r.reached, r.reason) = (false, "stalled".into());
+    }
+    let ok = rows.iter().find(|r| r.method == Method::Offline && r.config == g11 && r.start_index == 1 && r.seed == 1).unwrap().clone();
+    for r in rows.iter_mut().filter(|r| r.method == Method::Offline && r.config == g11 && r.status != Status::Ok) {
+        *r = RunRow { seed: r.seed, job: r.job.clone(), ..ok.clone() };
+    }
+    write_atomic(&dir.join("runs.csv"), &runs_csv_bytes(&rows).unwrap()).unwrap();
+    write_reports(&dir).unwrap();
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    let best = report.lines().find(|l| l.starts_with("- **offline**: ")).expect("offline's best line");
+    assert!(best.starts_with(&format!("- **offline**: {g15} (")), "{best}");
+    assert!(
+        best.contains(&format!("It misses the goal in 25.00% of its runs; the best configuration that reaches it in every run is {g11} (rank 2")),
+        "{best}"
+    );
+    // Against the runner-up: the starts both reached, and where the best has the lower gap (from summary.csv).
+    let summary = read_raw(&dir.join("summary.csv"));
+    let gap = |c: &str, k: usize| {
+        summary
+            .iter()
+            .find(|s| s["method"] == "offline" && s["config"] == c && s["start_index"] == k.to_string() && s["n_success"] != "0")
+            .map(|s| num(&s["optimality_gap"]))
+    };
+    let both: Vec<(f64, f64)> = (0..4).filter_map(|k| Some((gap(&g15, k)?, gap(&g11, k)?))).collect();
+    let lower = both.iter().filter(|(a, b)| a < b).count();
+    assert_eq!(both.len(), 3);
+    assert!(best.contains(&format!("runner-up {g11} (")), "{best}");
+    assert!(best.contains(&format!("the best's gap is lower at {lower} of 3 starts both reached (paired Wilcoxon p = ")), "{best}");
+    assert!(best.contains("with fewer than 6 starts no p below 0.05 is possible"), "{best}");
+    // The main effect of grid shows the reach rate beside the median gap.
+    let sec = &report[report.find("#### grid\n").expect("grid main effect")..];
+    let cells = |v: &str| sec.lines().find(|l| l.starts_with(&format!("| {v} |"))).unwrap().split('|').map(str::trim).collect::<Vec<_>>().join("|");
+    assert!(cells("11").contains("(100.0%)") && cells("15").contains("(75.00%)"), "{}\n{}", cells("11"), cells("15"));
     cleanup(&dir);
 }

@@ -11,12 +11,19 @@
 //! a cost is shown only from rows that succeeded (status ok, reached,
 //! finite cost), with `(k/n)` when some seeds did not.
 //!
+//! With many starts (more than [`crate::axes::MANY_STARTS`] in a
+//! configuration, as random starts give) the per-start tables of the
+//! detailed configurations show one line per method over starts instead
+//! (report/many.rs), so report.md does not grow with the starts; four starts
+//! keep the thesis layout.
+//!
 //! Ranking is by `cost`, the common functional J_path of DESIGN.md section 8;
 //! `cost_native` (the thesis's ∫(Q+W)dt) is shown in a thesis-style table of
 //! its own, because the thesis compared it against RRT*'s quadratic cost.
 
 mod claims;
 mod gap_sources;
+mod many;
 mod overview;
 mod paired;
 mod training;
@@ -135,8 +142,12 @@ fn time_cell(s: Option<&SummaryRow>) -> String {
 }
 
 /// The thesis Table 5.1 layout for one configuration: #, start, goal, the
-/// cost of each method, the run time (median plan_s) of each method.
+/// cost of each method, the run time (median plan_s) of each method; with
+/// many starts, the same summarised over starts ([`many`]).
 fn table_5_1(out: &mut String, ctx: &Ctx, config: &str, native: bool) {
+    if many::many_starts(ctx, config) {
+        return if native { many::native_table(out, ctx, config) } else { many::table_5_1(out, ctx, config) };
+    }
     let (methods, lines) = ctx.table(config);
     let mut head = String::from("| # | Start [m] | Goal [m] |");
     for m in &methods {
@@ -191,7 +202,8 @@ fn ranking(out: &mut String, lines: &[(usize, Vec<Option<&SummaryRow>>)]) {
     }
 }
 
-/// The optimality-gap table: median cost against the `optimal` row's cost.
+/// The optimality-gap table: median cost against the `optimal` row's cost
+/// (with many starts, its quantiles over starts and the worst starts).
 fn gap_tables(out: &mut String, ctx: &Ctx) {
     out.push_str("## Optimality gap\n\n");
     if !ctx.summary.iter().any(|s| s.method == Method::Optimal) {
@@ -204,6 +216,11 @@ fn gap_tables(out: &mut String, ctx: &Ctx) {
          path that descends T; it is feasible but keeps the grid's error, so RRT* may beat it.\n\n",
     );
     for config in ctx.table_configs() {
+        if many::many_starts(ctx, &config) {
+            let _ = writeln!(out, "### {config}\n");
+            many::gap_table(out, ctx, &config);
+            continue;
+        }
         let (methods, lines) = ctx.table(&config);
         let _ = writeln!(out, "### {config}\n\n| # | method | median cost | cost(optimal path) | J* = T(start) | gap |\n|:---:|:---|---:|---:|---:|---:|");
         for (start, cells) in &lines {
@@ -298,7 +315,7 @@ fn render(full: &Ctx, plots: &[crate::plots::PlotOutcome], detail: &[String], un
     gap_tables(&mut out, ctx);
     paired::section(&mut out, dir, ctx);
     claims::section(&mut out, dir, ctx);
-    plots_section(&mut out, plots);
+    plots_section(&mut out, plots, ctx);
     out
 }
 
@@ -317,19 +334,36 @@ fn detail_subset(ctx: &Ctx, detail: &[String]) -> (Vec<RunRow>, Vec<SummaryRow>)
     (rows, summary)
 }
 
-fn plots_section(out: &mut String, plots: &[crate::plots::PlotOutcome]) {
+/// The plot list. The per-start figures (anytime, RRT* tree) of a
+/// configuration with many starts go on one line per figure kind, linked by
+/// start number, so that the list stays short.
+fn plots_section(out: &mut String, plots: &[crate::plots::PlotOutcome], ctx: &Ctx) {
     out.push_str("## Plots\n\n");
     if plots.is_empty() {
         out.push_str("No plots were made (workspace.toml missing from DIR?).\n");
     }
+    // Each entry: a plain line, or a group ((kind, config), links) in the place of its first figure.
+    let mut entries: Vec<Result<String, ((&str, &str), Vec<String>)>> = Vec::new();
     for p in plots {
-        match &p.error {
-            None => {
-                let _ = writeln!(out, "- [{}](plots/{})", p.file, p.file);
+        let per_start = ["anytime_", "rrt_tree_"].into_iter().find_map(|kind| {
+            let (config, start) = p.file.strip_prefix(kind)?.strip_suffix(".svg")?.rsplit_once('_')?;
+            let start: usize = start.parse().ok()?;
+            many::many_starts(ctx, config).then_some((kind.trim_end_matches('_'), config, start))
+        });
+        match (&p.error, per_start) {
+            (None, Some((kind, config, start))) => {
+                let link = format!("[#{}](plots/{})", start + 1, p.file);
+                match entries.iter_mut().find_map(|e| e.as_mut().err().filter(|g| g.0 == (kind, config))) {
+                    Some(g) => g.1.push(link),
+                    None => entries.push(Err(((kind, config), vec![link]))),
+                }
             }
-            Some(e) => {
-                let _ = writeln!(out, "- {}: not drawn ({e})", p.file);
-            }
+            (None, None) => entries.push(Ok(format!("- [{}](plots/{})", p.file, p.file))),
+            (Some(e), _) => entries.push(Ok(format!("- {}: not drawn ({e})", p.file))),
         }
+    }
+    for e in entries {
+        let line = e.unwrap_or_else(|((kind, config), links)| format!("- {kind}_{config}_<start>.svg, by start: {}", links.join(", ")));
+        let _ = writeln!(out, "{line}");
     }
 }
