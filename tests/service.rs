@@ -240,12 +240,55 @@ fn summary_count(stderr: &str, what: &str) -> u64 {
     before.trim_end().rsplit([' ', ',', ';', '(']).next().unwrap().parse().unwrap()
 }
 
+/// Checks that DIR holds a tree file exactly for the RRT* rows the tree
+/// figure draws (the lowest seed of each configuration and start; every
+/// start here, there are fewer than 8), each drawn as
+/// plots/rrt_tree_<config>_<start>.svg, and an anytime curve for every
+/// RRT* row. The rows come from DIR's runs.csv, so the rule is checked by
+/// brute force, not by the code that applies it.
+fn assert_trees_only_where_drawn(dir: &Path, what: &str) {
+    let rows = rows_without_timing(dir);
+    let (job, config, method, seed, start) =
+        (column(&rows, "job"), column(&rows, "config"), column(&rows, "method"), column(&rows, "seed"), column(&rows, "start_index"));
+    let rrt: Vec<usize> = (0..job.len()).filter(|&k| method[k] == "rrt_star").collect();
+    assert!(!rrt.is_empty(), "{what}: no rrt_star rows");
+    let lowest = |k: usize| {
+        rrt.iter().filter(|&&o| config[o] == config[k] && start[o] == start[k]).map(|&o| seed[o].parse::<u64>().unwrap()).min().unwrap()
+    };
+    let want: BTreeSet<String> =
+        rrt.iter().filter(|&&k| seed[k].parse::<u64>().unwrap() == lowest(k)).map(|&k| format!("{}_{}.csv", job[k], start[k])).collect();
+    let listed = |sub: &str| -> BTreeSet<String> {
+        fs::read_dir(dir.join(sub)).map(|d| d.map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect()).unwrap_or_default()
+    };
+    assert_eq!(listed("trees"), want, "{what}: tree files");
+    assert!(want.len() < rrt.len(), "{what}: the sweep has rows whose tree is not kept");
+    let anytime = listed("anytime");
+    assert!(rrt.iter().all(|&k| anytime.contains(&format!("{}_{}.csv", job[k], start[k]))), "{what}: an anytime curve for every rrt_star row");
+    let plots = listed("plots");
+    for &k in rrt.iter().filter(|&&k| seed[k].parse::<u64>().unwrap() == lowest(k)) {
+        let svg = format!("rrt_tree_{}_{}.svg", config[k], start[k]);
+        assert!(plots.contains(&svg), "{what}: {svg} was not drawn");
+        let text = fs::read_to_string(dir.join("plots").join(&svg)).unwrap();
+        assert!(text.contains("class=\"tree\"") && !text.contains("tree (0 edges)"), "{what}: {svg} has no tree");
+    }
+}
+
+#[test]
+fn plan_keeps_the_trees_the_figure_draws_and_no_other() {
+    let (dir, sweep) = fixture("trees-plan", "");
+    let out = dir.join("plan");
+    run_ok(&mut coordinator(&["plan", p(&sweep), "--out", p(&out)]));
+    assert_trees_only_where_drawn(&out, "plan");
+    let _ = fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn run_with_two_workers_matches_plan() {
     let (dir, sweep) = fixture("matches-plan", "");
     let out = dir.join("run");
     run_ok(&mut coordinator(&["run", p(&sweep), "--out", p(&out), "--workers", "2"]));
     assert_same_as_reference(&out, "run --workers 2");
+    assert_trees_only_where_drawn(&out, "run --workers 2");
     assert!(out.join("sweep.toml").is_file() && out.join("workspace.toml").is_file());
     let _ = fs::remove_dir_all(&dir);
 }
@@ -299,6 +342,7 @@ fn killing_the_coordinator_then_resuming_gives_the_same_file() {
     let err = wait_ok(spawn_run(&sweep, &out, &["--resume"], 0));
     assert!(summary_count(&err, "resumed") >= 3, "resume ran everything again:\n{err}");
     assert_same_as_reference(&out, "run, kill -9, run --resume");
+    assert_trees_only_where_drawn(&out, "run, kill -9, run --resume");
     let stale = files_with_prefix(&prefix);
     assert!(stale.is_empty(), "the crashed sweep's iceoryx2 files were not cleaned up: {stale:?}");
     let _ = fs::remove_dir_all(&dir);
@@ -338,6 +382,8 @@ fn two_shards_merged_equal_the_unsharded_run() {
     }
     run_ok(&mut coordinator(&["merge", p(&s0), p(&s1), "--out", p(&merged)]));
     assert_same_as_reference(&merged, "merge of 0/2 and 1/2");
+    // The shards keep their parts of the trees the merged report draws, and no other.
+    assert_trees_only_where_drawn(&merged, "merge of 0/2 and 1/2");
     // The merged report's statistics are those of the unsharded run.
     let whole = dir.join("whole");
     run_ok(&mut coordinator(&["run", p(&sweep), "--out", p(&whole), "--workers", "2"]));

@@ -4,6 +4,9 @@
 //! 1. a finished job's side files are written first (each atomically), then
 //! 2. all of its rows are appended in one write, flushed and fsynced.
 //!
+//! Only the RRT* trees that a plot draws are written ([`KeptTrees`], decided
+//! from the whole sweep's jobs); every other side file is.
+//!
 //! So a crash (even kill -9 of the coordinator) loses at most the jobs in
 //! flight, and a row never points at a missing side file. The last line may
 //! be torn by a crash mid-write; `--resume` drops it (read with
@@ -16,7 +19,8 @@
 //! byte-identical to `plan`'s apart from the timing columns.
 
 use crate::expand::expected_rows;
-use crate::output::{read_runs, run_record, write_runs_sorted, write_side_files};
+use crate::output::{read_runs, run_record, write_runs_sorted, write_side_files_keeping};
+use crate::plots::KeptTrees;
 use hapf_proto::job::{Job, JobResult, RunRow};
 use hapf_proto::InputError;
 use std::collections::{BTreeSet, HashMap, HashSet};
@@ -31,6 +35,7 @@ pub struct Journal {
     file: File,
     rows: Vec<RunRow>,
     done: HashSet<String>,
+    trees: KeptTrees,
 }
 
 /// The rows as CSV records (no header).
@@ -80,8 +85,9 @@ impl From<InputError> for OpenError {
 impl Journal {
     /// Opens DIR/runs.csv for `jobs`. Without `resume` it starts a new
     /// journal (just the header); with `resume` it recovers the existing
-    /// one as described in the module doc.
-    pub fn open(dir: &Path, jobs: &[Job], resume: bool) -> Result<Journal, OpenError> {
+    /// one as described in the module doc. `trees`: the RRT* trees to keep
+    /// (of the whole sweep, when `jobs` are a shard's).
+    pub fn open(dir: &Path, jobs: &[Job], trees: KeptTrees, resume: bool) -> Result<Journal, OpenError> {
         let path = dir.join("runs.csv");
         let name = path.display().to_string();
         let io_err = |e: io::Error| OpenError::Io(format!("{name}: cannot write the journal: {e}"));
@@ -93,7 +99,7 @@ impl Journal {
         // Rewriting (sorted, atomically) both drops a torn tail and starts a fresh journal.
         write_runs_sorted(&path, &rows).map_err(io_err)?;
         let file = OpenOptions::new().append(true).open(&path).map_err(io_err)?;
-        Ok(Journal { dir: dir.to_path_buf(), path, file, rows, done })
+        Ok(Journal { dir: dir.to_path_buf(), path, file, rows, done, trees })
     }
 
     /// Whether job `id` is already in the journal.
@@ -111,9 +117,10 @@ impl Journal {
         &self.rows
     }
 
-    /// Journals one finished job: side files, then its rows, fsynced.
+    /// Journals one finished job: side files (its trees only where kept),
+    /// then its rows, fsynced.
     pub fn record(&mut self, res: &JobResult) -> io::Result<()> {
-        write_side_files(&self.dir, res)?;
+        write_side_files_keeping(&self.dir, res, |s| self.trees.keeps(&res.job, s))?;
         let bytes = records_bytes(&res.rows)?;
         self.file.write_all(&bytes)?;
         self.file.flush()?;
@@ -150,7 +157,7 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let jobs = vec![job("a"), job("b"), job("c")];
-        let mut j = Journal::open(&dir, &jobs, false).unwrap();
+        let mut j = Journal::open(&dir, &jobs, KeptTrees::of_jobs(&jobs), false).unwrap();
         j.record(&rows_for(&jobs[0])).unwrap();
         j.record(&rows_for(&jobs[1])).unwrap();
         drop(j);
@@ -161,7 +168,7 @@ mod tests {
         text.extend_from_slice(&c[..c.len() / 2 + 3]);
         std::fs::write(&path, &text).unwrap();
 
-        let j = Journal::open(&dir, &jobs, true).unwrap();
+        let j = Journal::open(&dir, &jobs, KeptTrees::of_jobs(&jobs), true).unwrap();
         assert!(j.is_done("a") && j.is_done("b") && !j.is_done("c"));
         assert_eq!(j.rows().len(), 8);
         let back = read_runs(&path, false).expect("the torn tail is gone from the file");

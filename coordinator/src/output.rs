@@ -6,7 +6,11 @@
 //! - `trajectories/<job>_<method>_<start>.csv`: `t,x,y`;
 //! - `training/<config>_seed<seed>.csv`: one line per policy-iteration step;
 //! - `anytime/<job>_<start>.csv`: RRT*'s `iteration,time_s,best_cost`;
-//! - `trees/<job>_<start>.csv`: RRT*'s tree edges `x1,y1,x2,y2` (to 1e-6 m);
+//! - `trees/<job>_<start>.csv`: RRT*'s tree edges `x1,y1,x2,y2` (to 1e-6 m),
+//!   only for the rows whose tree `plots/rrt_tree_*.svg` draws: the first
+//!   seed of each RRT* configuration and start, for its first 8 starts
+//!   ([`crate::plots::KeptTrees`]). Every other row has its anytime curve
+//!   but no tree (a tree is ~660 KB a start, nearly all of a job's bytes);
 //! - `value/<config>_seed<seed>.csv`: the trained `x,y,v,ux,uy` grid;
 //! - `sweep.toml`, `workspace.toml`: copies of the inputs, so the folder
 //!   describes itself (merge and report read them, never the user's files).
@@ -270,16 +274,26 @@ pub const TRAINING_COLUMNS: [&str; 7] =
 /// (renamed into place), and makes them durable with one file-system sync
 /// at the end rather than an fsync per file: a job's side files are
 /// durable before its rows are journalled, at a fraction of the cost.
+/// Every tree is written; the journal keeps only the trees a plot draws
+/// ([`write_side_files_keeping`]).
 pub fn write_side_files(dir: &Path, res: &JobResult) -> io::Result<()> {
-    let wrote = write_side_files_unsynced(dir, res)?;
+    write_side_files_keeping(dir, res, |_| true)
+}
+
+/// [`write_side_files`], writing the RRT* tree of start `s` only when
+/// `keep_tree(s)`: a tree is about 660 KB of text a start (20,000 edges),
+/// nearly all the bytes of a job, and only the trees that
+/// `plots/tree.rs` draws are ever read ([`crate::plots::KeptTrees`]).
+pub fn write_side_files_keeping(dir: &Path, res: &JobResult, keep_tree: impl Fn(usize) -> bool) -> io::Result<()> {
+    let wrote = write_side_files_unsynced(dir, res, keep_tree)?;
     if wrote {
         sync_file_system(dir)?;
     }
     Ok(())
 }
 
-/// The side files of [`write_side_files`], unsynced; whether any was written.
-fn write_side_files_unsynced(dir: &Path, res: &JobResult) -> io::Result<bool> {
+/// The side files of [`write_side_files_keeping`], unsynced; whether any was written.
+fn write_side_files_unsynced(dir: &Path, res: &JobResult, keep_tree: impl Fn(usize) -> bool) -> io::Result<bool> {
     let write_atomic = |path: &Path, bytes: &[u8]| write_replacing(path, bytes, false);
     let Some(first) = res.rows.first() else { return Ok(false) };
     let (config, seed) = (first.config.as_str(), first.seed);
@@ -304,11 +318,9 @@ fn write_side_files_unsynced(dir: &Path, res: &JobResult) -> io::Result<bool> {
     for a in &res.anytime {
         let recs = a.checkpoints.iter().map(|(i, t, c)| vec![i.to_string(), fmt_f64(*t), fmt_f64(*c)]);
         write_atomic(&anytime_path(dir, &res.job, a.start_index), &csv_bytes(&["iteration", "time_s", "best_cost"], recs)?)?;
-        // The tree is plot material, tens of thousands of edges a start:
-        // micrometres are plenty, and halve the bytes journalled per job.
-        let um = |x: f64| format!("{x:.6}");
-        let recs = a.tree.iter().map(|[p, q]| vec![um(p[0]), um(p[1]), um(q[0]), um(q[1])]);
-        write_atomic(&tree_path(dir, &res.job, a.start_index), &csv_bytes(&["x1", "y1", "x2", "y2"], recs)?)?;
+        if keep_tree(a.start_index) {
+            write_atomic(&tree_path(dir, &res.job, a.start_index), &tree_csv_bytes(&a.tree))?;
+        }
     }
     if let Some(v) = &res.value {
         let mut recs = Vec::with_capacity(v.nx * v.ny);
@@ -326,30 +338,105 @@ fn write_side_files_unsynced(dir: &Path, res: &JobResult) -> io::Result<bool> {
     Ok(!(res.trajectories.is_empty() && res.training.is_empty() && res.anytime.is_empty() && res.value.is_none()))
 }
 
-fn read_numeric_csv(path: &Path, cols: usize) -> Result<Vec<Vec<f64>>, InputError> {
+/// The header of a tree file.
+const TREE_HEADER: &str = "x1,y1,x2,y2\n";
+
+/// A tree file: `x1,y1,x2,y2` per edge, in micrometres (6 decimals). The
+/// tree is plot material (the figure rounds to whole pixels, millimetres
+/// on the thesis square): micrometres are plenty and halve the bytes. Each
+/// coordinate is written as round(x·10⁶) in fixed point with integer
+/// arithmetic, about ten times faster than `format!("{x:.6}")` (which
+/// rounds the exact binary value; the two can differ in the last digit, by
+/// at most 10⁻⁶ m); a coordinate that is not finite, or beyond 10⁹ m,
+/// falls back to [`fmt_f64`]. No field needs quoting: the text is the
+/// CSV writer's.
+fn tree_csv_bytes(tree: &[[[f64; 2]; 2]]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(TREE_HEADER.len() + tree.len() * 40);
+    out.extend_from_slice(TREE_HEADER.as_bytes());
+    for [p, q] in tree {
+        for (k, x) in [p[0], p[1], q[0], q[1]].into_iter().enumerate() {
+            if k > 0 {
+                out.push(b',');
+            }
+            push_micrometres(&mut out, x);
+        }
+        out.push(b'\n');
+    }
+    out
+}
+
+/// Appends `x` rounded to 6 decimals, as `-?\d+\.\d{6}`.
+fn push_micrometres(out: &mut Vec<u8>, x: f64) {
+    let um = (x * 1e6).round();
+    if !(um.abs() < 1e15) {
+        out.extend_from_slice(fmt_f64(x).as_bytes());
+        return;
+    }
+    let um = um as i64;
+    if um < 0 {
+        out.push(b'-');
+    }
+    let (whole, frac) = (um.unsigned_abs() / 1_000_000, um.unsigned_abs() % 1_000_000);
+    let mut digits = [0u8; 20];
+    let mut n = 0;
+    let mut w = whole;
+    loop {
+        digits[n] = b'0' + (w % 10) as u8;
+        n += 1;
+        w /= 10;
+        if w == 0 {
+            break;
+        }
+    }
+    out.extend(digits[..n].iter().rev());
+    out.push(b'.');
+    let mut f = [b'0'; 6];
+    let mut r = frac;
+    for d in f.iter_mut().rev() {
+        *d = b'0' + (r % 10) as u8;
+        r /= 10;
+    }
+    out.extend_from_slice(&f);
+}
+
+/// Reads a CSV file of numbers with a header and `N` columns. One record
+/// buffer is reused and each row is an array (no allocation per line), and
+/// the error's place (file and line) is formatted only on an error: the
+/// report reads tens of thousands of lines.
+fn read_numeric_csv<const N: usize>(path: &Path) -> Result<Vec<[f64; N]>, InputError> {
     let file = path.display().to_string();
     let mut rdr = csv::Reader::from_path(path).map_err(|e| InputError::new(&file, "", format!("cannot read: {e}")))?;
+    let mut rec = csv::ByteRecord::new();
     let mut out = Vec::new();
-    for (i, rec) in rdr.records().enumerate() {
-        let place = format!("{file} line {}", i + 2);
-        let rec = rec.map_err(|e| InputError::new(&place, "", e.to_string()))?;
-        if rec.len() != cols {
-            return Err(InputError::new(&place, "", format!("has {} fields, expected {cols}", rec.len())));
+    for line in 2.. {
+        let place = || format!("{file} line {line}");
+        match rdr.read_byte_record(&mut rec) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => return Err(InputError::new(place(), "", e.to_string())),
         }
-        out.push(rec.iter().map(|s| parse_f64(s).map_err(|p| InputError::new(&place, "", p))).collect::<Result<_, _>>()?);
+        if rec.len() != N {
+            return Err(InputError::new(place(), "", format!("has {} fields, expected {N}", rec.len())));
+        }
+        let mut row = [0.0; N];
+        for (x, field) in row.iter_mut().zip(rec.iter()) {
+            let text = std::str::from_utf8(field).map_err(|_| InputError::new(place(), "", "is not UTF-8 text"))?;
+            *x = parse_f64(text).map_err(|p| InputError::new(place(), "", p))?;
+        }
+        out.push(row);
     }
     Ok(out)
 }
 
 /// Reads a trajectory file back.
 pub fn read_trajectory(path: &Path, method: Method, start_index: usize) -> Result<Trajectory, InputError> {
-    let points = read_numeric_csv(path, 3)?.into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+    let points = read_numeric_csv::<3>(path)?;
     Ok(Trajectory { method, start_index, points })
 }
 
 /// Reads a training file back.
 pub fn read_training(path: &Path) -> Result<Vec<TrainingIter>, InputError> {
-    Ok(read_numeric_csv(path, TRAINING_COLUMNS.len())?
+    Ok(read_numeric_csv::<{ TRAINING_COLUMNS.len() }>(path)?
         .into_iter()
         .map(|r| TrainingIter {
             iteration: r[0] as usize,
@@ -363,24 +450,26 @@ pub fn read_training(path: &Path) -> Result<Vec<TrainingIter>, InputError> {
         .collect())
 }
 
-/// Reads an anytime curve and its tree back.
+/// Reads an anytime curve back. Its `tree` is left empty: a tree is
+/// thousands of lines, kept only for the rows a plot draws, and read only
+/// there ([`read_tree`]), so that the report, which reads every curve,
+/// parses no tree.
 pub fn read_anytime(dir: &Path, job: &str, start_index: usize) -> Result<Anytime, InputError> {
-    let checkpoints = read_numeric_csv(&anytime_path(dir, job, start_index), 3)?
+    let checkpoints = read_numeric_csv::<3>(&anytime_path(dir, job, start_index))?
         .into_iter()
         .map(|r| (r[0] as u64, r[1], r[2]))
         .collect();
-    let tp = tree_path(dir, job, start_index);
-    let tree = if tp.exists() {
-        read_numeric_csv(&tp, 4)?.into_iter().map(|r| [[r[0], r[1]], [r[2], r[3]]]).collect()
-    } else {
-        Vec::new()
-    };
-    Ok(Anytime { start_index, checkpoints, tree })
+    Ok(Anytime { start_index, checkpoints, tree: Vec::new() })
+}
+
+/// Reads an RRT* tree back: its edges (parent, child).
+pub fn read_tree(dir: &Path, job: &str, start_index: usize) -> Result<Vec<[[f64; 2]; 2]>, InputError> {
+    Ok(read_numeric_csv::<4>(&tree_path(dir, job, start_index))?.into_iter().map(|r| [[r[0], r[1]], [r[2], r[3]]]).collect())
 }
 
 /// Reads a value grid back (nx is recovered from the repeating y).
 pub fn read_value(path: &Path) -> Result<ValueField, InputError> {
-    let rows = read_numeric_csv(path, 5)?;
+    let rows = read_numeric_csv::<5>(path)?;
     let file = path.display().to_string();
     let y0 = rows.first().map(|r| r[1]).ok_or_else(|| InputError::new(&file, "", "is empty"))?;
     let nx = rows.iter().take_while(|r| r[1] == y0).count();
@@ -469,6 +558,61 @@ mod tests {
         assert_eq!(runs_csv_bytes(&back).unwrap(), bytes);
         assert_eq!(back[0].method, Method::Harmonic, "sorted by method within a config");
         assert_eq!(back[1].cost, 1.0 / 3.0);
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn tree_files_hold_micrometres_and_read_back_within_half_of_one() {
+        // Deterministic values across the workspace and beyond, plus edge cases.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 20.0 - 10.0
+        };
+        let mut xs: Vec<f64> = (0..4000).map(|_| next()).collect();
+        xs.extend([0.0, -0.0, 1e-7, -1e-7, 4.9999995, -4.9999995, 0.5e-6, 123456.789, -1e8, 5.0]);
+        let tree: Vec<[[f64; 2]; 2]> = xs.chunks_exact(4).map(|c| [[c[0], c[1]], [c[2], c[3]]]).collect();
+        let bytes = tree_csv_bytes(&tree);
+        let text = std::str::from_utf8(&bytes).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("x1,y1,x2,y2"));
+        let mut differ = Vec::new();
+        for (line, e) in lines.zip(&tree) {
+            let want = [e[0][0], e[0][1], e[1][0], e[1][1]];
+            for (field, x) in line.split(',').zip(want) {
+                let (whole, frac) = field.trim_start_matches('-').split_once('.').unwrap();
+                assert!(!whole.is_empty() && whole.bytes().all(|b| b.is_ascii_digit()) && frac.len() == 6, "{field}");
+                let y: f64 = field.parse().unwrap();
+                assert!((y - x).abs() <= 0.5e-6 * (1.0 + 1e-9) + x.abs() * 1e-15, "{x} written as {field}");
+                if field != format!("{x:.6}") {
+                    differ.push(x);
+                }
+            }
+        }
+        // All 4000 drawn values are written as `{:.6}` writes them; only a
+        // negative zero (written unsigned) and a near-tie differ.
+        assert_eq!(differ, [-0.0, -1e-7, 0.5e-6], "written otherwise than `{{:.6}}` writes them");
+        // A tree file reads back as what was written, and the anytime curve does not read it.
+        let dir = std::env::temp_dir().join(format!("hapf-tree-test-{}", std::process::id()));
+        write_atomic(&tree_path(&dir, "j", 2), &bytes).unwrap();
+        write_atomic(&anytime_path(&dir, "j", 2), b"iteration,time_s,best_cost\n1,0.5,inf\n").unwrap();
+        let back = read_tree(&dir, "j", 2).unwrap();
+        assert_eq!(back.len(), tree.len());
+        assert!(back.iter().flatten().flatten().zip(xs.iter()).all(|(y, x)| (y - x).abs() <= 0.5e-6 * (1.0 + 1e-9) + x.abs() * 1e-15));
+        let a = read_anytime(&dir, "j", 2).unwrap();
+        assert_eq!((a.checkpoints, a.tree.len()), (vec![(1, 0.5, f64::INFINITY)], 0));
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_bad_number_names_its_file_and_line() {
+        let dir = std::env::temp_dir().join(format!("hapf-numeric-test-{}", std::process::id()));
+        let p = dir.join("t.csv");
+        write_atomic(&p, b"t,x,y\n0,1,2\n0,x,2\n").unwrap();
+        let e = read_numeric_csv::<3>(&p).unwrap_err().to_string();
+        assert!(e.contains("t.csv line 3") && e.contains("`x` is not a number"), "{e}");
+        write_atomic(&p, b"t,x,y\n0,1,2\n0,1,2,3\n").unwrap();
+        assert!(read_numeric_csv::<3>(&p).unwrap_err().to_string().contains("line 3"));
         let _ = fs::remove_dir_all(&dir);
     }
 

@@ -13,6 +13,7 @@
 use crate::expand::expand;
 use crate::journal::Journal;
 use crate::output::{copy_inputs, prepare_out_dir};
+use crate::plots::KeptTrees;
 use crate::service::check_resumable;
 use hapf_proto::job::{Job, Status};
 use hapf_proto::InputError;
@@ -66,7 +67,7 @@ pub fn plan(sweep_path: &Path, out: &Path, resume: bool, detail: &[String]) -> R
     if !(resume && check_resumable(out, &sweep_text, &ws_text, None)?) {
         copy_inputs(out, &sweep_text, &ws_text).map_err(io)?;
     }
-    let journal = Journal::open(out, &jobs, resume)?;
+    let journal = Journal::open(out, &jobs, KeptTrees::of_jobs(&jobs), resume)?;
     let todo: Vec<&Job> = jobs.iter().filter(|j| !journal.is_done(&j.id)).collect();
     let t0 = Instant::now();
     let n = jobs.len();

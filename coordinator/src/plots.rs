@@ -7,7 +7,8 @@
 //!   and each method's path from each start (lowest seed; thesis Fig. 5.2);
 //! - `value_<config>.svg`: heat map of the trained V(p) - V(p0) with the
 //!   direction of u (Fig. 5.1);
-//! - `rrt_tree_<config>_<start>.svg`: the RRT* tree and its path (Fig. 5.3);
+//! - `rrt_tree_<config>_<start>.svg`: the RRT* tree and its path (Fig. 5.3),
+//!   lowest seed, first 8 starts: the only rows whose tree is kept ([`KeptTrees`]);
 //! - `anytime_<config>_<start>.svg`: RRT*'s best cost against wall time, and
 //!   each HAPF method's (plan_s, cost) as a marked point;
 //! - `sweep_<axis>.svg`: the optimality gap (median, 95% bootstrap CI over
@@ -37,6 +38,7 @@ mod tree;
 mod value;
 
 pub use svg::{method_color, FREE_SPACE};
+pub use tree::{KeptTrees, TreeKey};
 
 use crate::ctx::Ctx;
 use hapf_proto::job::{Method, RunRow};
@@ -91,21 +93,11 @@ pub fn write_plots(ctx: &Ctx, ws: Option<&Workspace>, figures: &[String]) -> Vec
         }
     }
     // One tree figure per RRT* configuration and start (lowest seed), for
-    // at most MANY_STARTS starts of each.
+    // at most MANY_STARTS starts of each: the rows whose tree was kept.
     if let Some(ws) = ws {
-        let mut keys: Vec<(String, usize)> =
-            ctx.rows.iter().filter(|r| r.method == Method::RrtStar).map(|r| (r.config.clone(), r.start_index)).collect();
-        keys.sort();
-        keys.dedup();
-        let mut per_config: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
-        keys.retain(|(c, _)| {
-            let k = per_config.entry(c.clone()).or_default();
-            *k += 1;
-            *k <= gaps::MANY_STARTS
-        });
-        for (config, s) in keys {
-            if let Some(svg) = ctx.first_row(&config, Method::RrtStar, s).and_then(|r| tree::plot(dir, ws, r)) {
-                save(format!("rrt_tree_{config}_{s}.svg"), svg);
+        for r in tree::drawn_rows(ctx.rows) {
+            if let Some(svg) = tree::plot(dir, ws, r) {
+                save(format!("rrt_tree_{}_{}.svg", r.config, r.start_index), svg);
             }
         }
     }

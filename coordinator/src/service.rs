@@ -36,6 +36,7 @@ pub mod scheduler;
 use crate::expand::expand;
 use crate::journal::Journal;
 use crate::output::prepare_out_dir;
+use crate::plots::KeptTrees;
 use crate::shard::{in_shard, read_shard_file, start_folder, write_shard_file};
 use domain::{Domain, SERVICE_NAME};
 use hapf_proto::job::{JobResult, Status};
@@ -251,7 +252,11 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
     if opts.workers == Some(0) {
         return Err(InputError::new("--workers", "", "must be at least 1").into());
     }
-    let jobs: Vec<_> = expand(&sweep).map_err(RunError::Runtime)?.into_iter().filter(|j| opts.shard.is_none_or(|(i, n)| in_shard(&j.id, i, n))).collect();
+    let sweep_jobs = expand(&sweep).map_err(RunError::Runtime)?;
+    // Trees are chosen among the whole sweep's rows, so that the shards of
+    // a merge keep exactly the trees the merged report draws.
+    let trees = KeptTrees::of_jobs(&sweep_jobs);
+    let jobs: Vec<_> = sweep_jobs.into_iter().filter(|j| opts.shard.is_none_or(|(i, n)| in_shard(&j.id, i, n))).collect();
     hapf_proto::resources::check_sweep(&sweep.file, sweep.service.max_job_memory, &jobs)?;
     prepare_out_dir(&opts.out, opts.resume)?;
     let out = opts.out.clone();
@@ -259,7 +264,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
     if !started_before {
         start_folder(&out, opts.shard, &sweep_text, &ws_text).map_err(runtime(out.display()))?;
     }
-    let mut journal = Journal::open(&out, &jobs, opts.resume)?;
+    let mut journal = Journal::open(&out, &jobs, trees, opts.resume)?;
     let todo: Vec<_> = jobs.iter().filter(|j| !journal.is_done(&j.id)).cloned().collect();
     let mut summary = RunSummary { jobs: jobs.len(), resumed: jobs.len() - todo.len(), out: out.clone(), ..Default::default() };
     if !todo.is_empty() {

@@ -7,18 +7,95 @@
 //! edges chained end to start so that a chain costs one relative `l dx dy`
 //! per edge, and a straight run of collinear steps merged into one. What a
 //! reader can see is unchanged; the best path is drawn on top as before.
+//!
+//! Which rows keep their tree is decided here, once, by the rule the
+//! figure draws by ([`drawn`]): the journal of `run` and `plan` writes a
+//! tree file only for those rows ([`KeptTrees`]), so the trees on disk are
+//! exactly the trees the figures read.
 
+use super::gaps::MANY_STARTS;
 use super::svg::*;
 use plotters::prelude::*;
-use crate::output::read_anytime;
-use hapf_proto::job::{Method, RunRow};
+use crate::output::read_tree;
+use hapf_proto::job::{Job, Method, RunRow};
 use hapf_proto::workspace::Workspace;
+use std::collections::{BTreeMap, HashSet};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The RRT* tree and its path from one start (Fig. 5.3).
+/// An RRT* row as the tree rule sees it.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub struct TreeKey {
+    pub config: String,
+    pub start: usize,
+    pub seed: u64,
+    pub job: String,
+}
+
+/// The RRT* rows whose tree is drawn, in (configuration, start) order: of
+/// each configuration and start the row with the lowest seed (then the
+/// lowest job id: runs.csv order, the row [`crate::ctx::Ctx::first_row`]
+/// picks), for the first [`MANY_STARTS`] starts of each configuration
+/// (random starts give hundreds, and a figure each would bury the report).
+/// `items` are the RRT* rows, as `key` sees them.
+pub fn drawn<T>(items: impl IntoIterator<Item = T>, key: impl Fn(&T) -> TreeKey) -> Vec<T> {
+    let mut best: BTreeMap<(String, usize), ((u64, String), T)> = BTreeMap::new();
+    for item in items {
+        let k = key(&item);
+        let rank = (k.seed, k.job);
+        match best.entry((k.config, k.start)) {
+            std::collections::btree_map::Entry::Vacant(e) => {
+                e.insert((rank, item));
+            }
+            std::collections::btree_map::Entry::Occupied(mut e) if rank < e.get().0 => {
+                e.insert((rank, item));
+            }
+            std::collections::btree_map::Entry::Occupied(_) => {}
+        }
+    }
+    let mut per_config: BTreeMap<String, usize> = BTreeMap::new();
+    best.into_iter()
+        .filter(|((config, _), _)| {
+            let k = per_config.entry(config.clone()).or_default();
+            *k += 1;
+            *k <= MANY_STARTS
+        })
+        .map(|(_, (_, item))| item)
+        .collect()
+}
+
+/// The (job, start) pairs whose RRT* tree the journal keeps: the rows
+/// [`drawn`] picks among the rows these jobs will give (one per RRT* job
+/// and start, each with its job's configuration and seed). Built from the
+/// whole sweep's jobs, not a shard's, so that every shard keeps exactly its
+/// part of the trees the merged report draws.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct KeptTrees(HashSet<(String, usize)>);
+
+impl KeptTrees {
+    pub fn of_jobs(jobs: &[Job]) -> KeptTrees {
+        let rrt = jobs.iter().filter(|j| j.method_tags().contains(&Method::RrtStar));
+        let items = rrt.flat_map(|j| (0..j.starts.len()).map(move |s| (j, s)));
+        let key = |(j, s): &(&Job, usize)| TreeKey { config: j.config.clone(), start: *s, seed: j.seed, job: j.id.clone() };
+        KeptTrees(drawn(items, key).into_iter().map(|(j, s)| (j.id.clone(), s)).collect())
+    }
+
+    /// Whether the tree of `job` from start `start` is kept.
+    pub fn keeps(&self, job: &str, start: usize) -> bool {
+        self.0.contains(&(job.to_string(), start))
+    }
+}
+
+/// [`drawn`] among the RRT* rows of runs.csv.
+pub(crate) fn drawn_rows<'a>(rows: &'a [RunRow]) -> Vec<&'a RunRow> {
+    let key = |r: &&RunRow| TreeKey { config: r.config.clone(), start: r.start_index, seed: r.seed, job: r.job.clone() };
+    drawn(rows.iter().filter(|r| r.method == Method::RrtStar), key)
+}
+
+/// The RRT* tree and its path from one start (Fig. 5.3); None when the row
+/// kept no tree.
 pub(crate) fn plot(dir: &Path, ws: &Workspace, rrt: &RunRow) -> Option<Result<String, String>> {
-    let a = read_anytime(dir, &rrt.job, rrt.start_index).ok()?;
+    let tree = read_tree(dir, &rrt.job, rrt.start_index).ok()?;
     let path = read_points(dir, rrt);
     let (layout, x, y) = equal_aspect(ws.bbox(), 170);
     let title = format!("RRT* tree, {}, start {} (seed {})", rrt.config, rrt.start_index + 1, rrt.seed);
@@ -28,7 +105,7 @@ pub(crate) fn plot(dir: &Path, ws: &Workspace, rrt: &RunRow) -> Option<Result<St
         let mut chart = workspace_chart(root, &layout, x, y, &title, METRES)?;
         draw_workspace(&mut chart, ws, Some((rrt.goal_x, rrt.goal_y)))?;
         let px: Vec<[(i32, i32); 2]> =
-            a.tree.iter().map(|[p, q]| [chart.backend_coord(&(p[0], p[1])), chart.backend_coord(&(q[0], q[1]))]).collect();
+            tree.iter().map(|[p, q]| [chart.backend_coord(&(p[0], p[1])), chart.backend_coord(&(q[0], q[1]))]).collect();
         tree_d = tree_path_data(&px);
         // A placeholder where the tree goes, so it lies under the path (replaced below).
         let at = (x0, y0);
@@ -38,7 +115,7 @@ pub(crate) fn plot(dir: &Path, ws: &Workspace, rrt: &RunRow) -> Option<Result<St
         }
         chart.draw_series(std::iter::once(Circle::new((rrt.start_x, rrt.start_y), 5, BLACK.filled()))).map_err(err)?;
         let entries = vec![
-            (Swatch::Line { color: (120, 140, 200), dash: None, width: 1 }, format!("tree ({} edges)", a.tree.len())),
+            (Swatch::Line { color: (120, 140, 200), dash: None, width: 1 }, format!("tree ({} edges)", tree.len())),
             (method_swatch(Method::RrtStar), "best path".into()),
             (Swatch::Marker { color: (0, 0, 0) }, "start".into()),
         ];
@@ -140,6 +217,61 @@ mod tests {
     fn on(c: (i32, i32), a: (i32, i32), b: (i32, i32)) -> bool {
         let cross = (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0);
         cross == 0 && c.0 >= a.0.min(b.0) && c.0 <= a.0.max(b.0) && c.1 >= a.1.min(b.1) && c.1 <= a.1.max(b.1)
+    }
+
+    /// RRT* jobs of configurations `configs`, seeds `seeds` (given in a
+    /// shuffled order) and `starts` starts each, with ids that do not sort
+    /// like their seeds.
+    fn rrt_jobs(configs: &[&str], seeds: &[u64], starts: usize) -> Vec<Job> {
+        let mut jobs = Vec::new();
+        for c in configs {
+            for &seed in seeds {
+                let id = format!("{:016x}", hapf_proto::job::fnv1a64(format!("{c}{seed}").as_bytes()));
+                let mut j = hapf_proto::fixtures::unit_square_job(&id, c, vec![Method::RrtStar, Method::Optimal]);
+                j.seed = seed;
+                j.starts = (0..starts).map(|k| [0.1 + 0.01 * k as f64, 0.1]).collect();
+                jobs.push(j);
+            }
+        }
+        jobs
+    }
+
+    /// The rows the jobs give (the order of runs.csv does not matter to the rule).
+    fn rows_of(jobs: &[Job]) -> Vec<RunRow> {
+        let mut rows: Vec<RunRow> = jobs.iter().flat_map(|j| j.methods.iter().flat_map(move |p| (0..j.starts.len()).map(move |s| RunRow::template(j, p, s)))).collect();
+        crate::output::sort_rows(&mut rows);
+        rows
+    }
+
+    #[test]
+    fn the_kept_trees_are_the_first_seeds_rows_the_figure_draws() {
+        let jobs = rrt_jobs(&["a", "b"], &[7, 3, 5], MANY_STARTS + 3);
+        let kept = KeptTrees::of_jobs(&jobs);
+        let rows = rows_of(&jobs);
+        let drawn = drawn_rows(&rows);
+        // Brute force: every RRT* row is kept iff it is the lowest seed of
+        // its configuration and start and that start is among the first
+        // MANY_STARTS; the rule from the jobs and the figure's from the rows agree.
+        for r in rows.iter().filter(|r| r.method == Method::RrtStar) {
+            let want = r.seed == 3 && r.start_index < MANY_STARTS;
+            assert_eq!(kept.keeps(&r.job, r.start_index), want, "{} seed {} start {}", r.config, r.seed, r.start_index);
+            assert_eq!(drawn.iter().any(|d| std::ptr::eq(*d, r)), want);
+        }
+        assert_eq!(drawn.len(), 2 * MANY_STARTS);
+        // And they are the rows Ctx::first_row picks (the row a figure of one seed shows).
+        let summary = crate::summary::summarize(&rows);
+        let ctx = crate::ctx::Ctx::new(Path::new("/nonexistent"), &rows, &summary);
+        for d in &drawn {
+            assert!(std::ptr::eq(ctx.first_row(&d.config, Method::RrtStar, d.start_index).unwrap(), *d));
+        }
+    }
+
+    #[test]
+    fn equal_seeds_are_broken_by_the_lowest_job_id() {
+        let k = |job: &str| TreeKey { config: "c".into(), start: 0, seed: 1, job: job.into() };
+        assert_eq!(drawn(["b", "a", "c"], |j| k(j)), vec!["a"]);
+        let k2 = |(seed, job): &(u64, &str)| TreeKey { config: "c".into(), start: 0, seed: *seed, job: (*job).into() };
+        assert_eq!(drawn([(2, "a"), (1, "z")], k2), vec![(1, "z")], "the seed comes first");
     }
 
     #[test]
