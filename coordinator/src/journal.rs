@@ -1,14 +1,24 @@
 //! The runs.csv journal and resume.
 //!
 //! While `run` works, DIR/runs.csv is an append-only journal:
-//! 1. a finished job's side files are written first (each atomically), then
+//! 1. a finished job's side files are written first (each atomically, then
+//!    one file-system sync), then
 //! 2. all of its rows are appended in one write, flushed and fsynced.
 //!
 //! Only the RRT* trees that a plot draws are written ([`KeptTrees`], decided
 //! from the whole sweep's jobs); every other side file is.
 //!
+//! Both steps run on a writer thread of the journal, in the order jobs were
+//! recorded: [`Journal::record`] only hands the result over, so the
+//! coordinator keeps dispatching while a job's files reach the disk (a sync
+//! takes milliseconds, and longer when other processes have dirty data on
+//! the same file system). A write that fails stops the writer; the error is
+//! returned by the next `record` and by [`Journal::finish`], and the job's
+//! rows are not appended.
+//!
 //! So a crash (even kill -9 of the coordinator) loses at most the jobs in
-//! flight, and a row never points at a missing side file. The last line may
+//! flight or waiting for the writer, and a row never points at a missing
+//! side file. The last line may
 //! be torn by a crash mid-write; `--resume` drops it (read with
 //! `tolerate_torn_tail`), also drops the rows of any job that is not
 //! complete (a job is done iff every one of its expected rows, one per
@@ -27,15 +37,86 @@ use std::collections::{BTreeSet, HashMap, HashSet};
 use std::fs::{File, OpenOptions};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{mpsc, Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 /// The journal of one output folder.
 pub struct Journal {
-    dir: PathBuf,
     path: PathBuf,
-    file: File,
+    /// Rows of the jobs done at open and of every job recorded since.
     rows: Vec<RunRow>,
     done: HashSet<String>,
-    trees: KeptTrees,
+    /// Jobs done when the journal was opened.
+    done_at_open: usize,
+    writer: Option<Writer>,
+}
+
+/// The writer thread and what it shares with the journal.
+struct Writer {
+    send: mpsc::Sender<JobResult>,
+    thread: JoinHandle<()>,
+    state: Arc<WriterState>,
+}
+
+#[derive(Default)]
+struct WriterState {
+    /// Jobs whose side files and rows are durable.
+    durable: AtomicUsize,
+    /// Time spent writing and syncing, in nanoseconds.
+    busy_ns: AtomicU64,
+    /// The first write that failed; the writer stops there.
+    error: Mutex<Option<io::Error>>,
+}
+
+impl Writer {
+    /// Starts the thread that journals results in the order they are sent.
+    fn start(dir: PathBuf, mut file: File, trees: KeptTrees) -> io::Result<Writer> {
+        let (send, recv) = mpsc::channel::<JobResult>();
+        let state = Arc::new(WriterState::default());
+        let st = Arc::clone(&state);
+        let thread = std::thread::Builder::new().name("hapf-journal".into()).spawn(move || {
+            for res in recv {
+                let t = Instant::now();
+                let wrote = write_side_files_keeping(&dir, &res, |s| trees.keeps(&res.job, s))
+                    .and_then(|()| records_bytes(&res.rows))
+                    .and_then(|bytes| {
+                        file.write_all(&bytes)?;
+                        file.flush()?;
+                        file.sync_data()
+                    });
+                st.busy_ns.fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+                match wrote {
+                    Ok(()) => {
+                        st.durable.fetch_add(1, Ordering::Release);
+                    }
+                    Err(e) => {
+                        *st.error.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                        return;
+                    }
+                }
+            }
+        })?;
+        Ok(Writer { send, thread, state })
+    }
+
+    /// Waits until everything sent is written (or the writer stopped on an error).
+    fn drain(self) -> io::Result<()> {
+        drop(self.send);
+        if self.thread.join().is_err() {
+            return Err(io::Error::other("the journal writer panicked"));
+        }
+        writer_error(&self.state)
+    }
+}
+
+/// The writer's error, if it stopped on one (it stays: every later call fails too).
+fn writer_error(state: &WriterState) -> io::Result<()> {
+    match &*state.error.lock().unwrap_or_else(|p| p.into_inner()) {
+        Some(e) => Err(io::Error::new(e.kind(), e.to_string())),
+        None => Ok(()),
+    }
 }
 
 /// The rows as CSV records (no header).
@@ -99,42 +180,64 @@ impl Journal {
         // Rewriting (sorted, atomically) both drops a torn tail and starts a fresh journal.
         write_runs_sorted(&path, &rows).map_err(io_err)?;
         let file = OpenOptions::new().append(true).open(&path).map_err(io_err)?;
-        Ok(Journal { dir: dir.to_path_buf(), path, file, rows, done, trees })
+        let writer = Writer::start(dir.to_path_buf(), file, trees).map_err(io_err)?;
+        Ok(Journal { path, rows, done_at_open: done.len(), done, writer: Some(writer) })
     }
 
-    /// Whether job `id` is already in the journal.
+    /// Whether job `id` is already in the journal (or handed to its writer).
     pub fn is_done(&self, id: &str) -> bool {
         self.done.contains(id)
     }
 
-    /// Jobs already done when the journal was opened, plus those recorded since.
+    /// Jobs already done when the journal was opened, plus those durable since.
     pub fn done_count(&self) -> usize {
-        self.done.len()
+        self.done_at_open + self.writer.as_ref().map_or(0, |w| w.state.durable.load(Ordering::Acquire))
     }
 
-    /// All rows so far.
+    /// All rows so far, those still being written included.
     pub fn rows(&self) -> &[RunRow] {
         &self.rows
     }
 
-    /// Journals one finished job: side files (its trees only where kept),
-    /// then its rows, fsynced.
-    pub fn record(&mut self, res: &JobResult) -> io::Result<()> {
-        write_side_files_keeping(&self.dir, res, |s| self.trees.keeps(&res.job, s))?;
-        let bytes = records_bytes(&res.rows)?;
-        self.file.write_all(&bytes)?;
-        self.file.flush()?;
-        self.file.sync_data()?;
+    /// Journals one finished job: hands it to the writer, which writes its
+    /// side files (its trees only where kept), then its rows, fsynced.
+    /// Fails if an earlier write failed (the writer has stopped).
+    pub fn record(&mut self, res: JobResult) -> io::Result<()> {
+        let Some(w) = &self.writer else { return Err(io::Error::other("the journal is closed")) };
+        writer_error(&w.state)?;
         self.rows.extend(res.rows.iter().cloned());
         self.done.insert(res.job.clone());
+        if w.send.send(res).is_err() {
+            // The writer stopped on an error since the check above.
+            return writer_error(&w.state).and(Err(io::Error::other("the journal writer stopped")));
+        }
         Ok(())
     }
 
-    /// Rewrites the journal sorted: the final runs.csv.
-    pub fn finish(self) -> io::Result<Vec<RunRow>> {
-        drop(self.file);
+    /// Waits for the writer, then rewrites the journal sorted: the final
+    /// runs.csv. Returns its rows and the time the writer spent writing and
+    /// syncing (off the caller's thread).
+    pub fn finish(mut self) -> io::Result<(Vec<RunRow>, Duration)> {
+        let written = self.write_time_after_drain()?;
         write_runs_sorted(&self.path, &self.rows)?;
-        Ok(self.rows)
+        Ok((std::mem::take(&mut self.rows), written))
+    }
+
+    fn write_time_after_drain(&mut self) -> io::Result<Duration> {
+        let Some(w) = self.writer.take() else { return Ok(Duration::ZERO) };
+        let state = Arc::clone(&w.state);
+        w.drain()?;
+        Ok(Duration::from_nanos(state.busy_ns.load(Ordering::Relaxed)))
+    }
+}
+
+/// A journal dropped without [`Journal::finish`] (the run stopped on an
+/// error or a signal) still writes every job handed to it.
+impl Drop for Journal {
+    fn drop(&mut self) {
+        if let Some(w) = self.writer.take() {
+            let _ = w.drain();
+        }
     }
 }
 
@@ -158,8 +261,8 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let jobs = vec![job("a"), job("b"), job("c")];
         let mut j = Journal::open(&dir, &jobs, KeptTrees::of_jobs(&jobs), false).unwrap();
-        j.record(&rows_for(&jobs[0])).unwrap();
-        j.record(&rows_for(&jobs[1])).unwrap();
+        j.record(rows_for(&jobs[0])).unwrap();
+        j.record(rows_for(&jobs[1])).unwrap();
         drop(j);
         // A crash mid-write of job c: half its rows, the last one torn.
         let path = dir.join("runs.csv");
@@ -173,6 +276,26 @@ mod tests {
         assert_eq!(j.rows().len(), 8);
         let back = read_runs(&path, false).expect("the torn tail is gone from the file");
         assert_eq!(back.len(), 8);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_job_whose_side_files_fail_has_no_rows_and_the_error_is_returned() {
+        let dir = std::env::temp_dir().join(format!("hapf-journal-fail-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let jobs = vec![job("a"), job("b")];
+        let mut j = Journal::open(&dir, &jobs, KeptTrees::of_jobs(&jobs), false).unwrap();
+        j.record(rows_for(&jobs[0])).unwrap();
+        // A file where the anytime folder should be: job b's side files cannot be written.
+        std::fs::write(dir.join("anytime"), b"").unwrap();
+        let mut b = rows_for(&jobs[1]);
+        b.anytime.push(Anytime { start_index: 0, checkpoints: vec![(1, 0.1, 2.0)], tree: vec![] });
+        let _ = j.record(b);
+        assert!(j.finish().is_err(), "the failed write reaches the caller");
+        let back = read_runs(&dir.join("runs.csv"), false).unwrap();
+        assert_eq!(back.len(), 4, "job a's rows only");
+        assert!(back.iter().all(|r| r.job == "a"));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -79,13 +79,13 @@ pub fn plan(sweep_path: &Path, out: &Path, resume: bool, detail: &[String]) -> R
         // A poisoned lock means another job's journal write panicked; the
         // journal itself is still consistent (each record is one write).
         let mut j = journal.lock().unwrap_or_else(|e| e.into_inner());
-        j.record(&r).map_err(io)?;
+        j.record(r).map_err(io)?;
         let k = done.fetch_add(1, Ordering::Relaxed) + 1;
         eprintln!("hapf plan: [{k}/{n}] {} ({}) done after {:.1} s", job.config, job.id, t0.elapsed().as_secs_f64());
         Ok::<(), PlanError>(())
     })?;
     let journal = journal.into_inner().unwrap_or_else(|e| e.into_inner());
-    let rows = journal.finish().map_err(io)?;
+    let (rows, _) = journal.finish().map_err(io)?;
     crate::report::write_reports_with(out, detail)?;
     let failed = rows.iter().filter(|r| r.status != Status::Ok).count();
     eprintln!(

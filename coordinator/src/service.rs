@@ -141,9 +141,12 @@ pub struct RunSummary {
     /// fsync, encode, send) and checking workers: its per-job overhead is
     /// this over the jobs run.
     pub busy: Duration,
-    /// The part of `busy` spent journalling (side files and rows, each
-    /// fsynced): work that `plan` does as well.
+    /// The part of `busy` spent journalling: handing each result to the
+    /// journal's writer thread.
     pub journal: Duration,
+    /// Time the journal's writer thread spent writing side files and rows
+    /// and syncing them (off the event loop; work that `plan` does as well).
+    pub journal_writer: Duration,
     /// CPU time of the coordinator process (not its workers), all of it
     /// overhead against `plan`: polling, IPC, bookkeeping and the journal.
     pub cpu: Duration,
@@ -155,7 +158,7 @@ impl fmt::Display for RunSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "hapf run: {} jobs ({} resumed), rows {} ok / {} failed / {} timeout; {} retries, {} worker deaths, {} timeouts, {} bad messages, {} duplicates; {} workers, coordinator busy {:.1} ms ({:.1} ms journal), cpu {:.2} s, {:.1} s -> {}",
+            "hapf run: {} jobs ({} resumed), rows {} ok / {} failed / {} timeout; {} retries, {} worker deaths, {} timeouts, {} bad messages, {} duplicates; {} workers, coordinator busy {:.1} ms ({:.1} ms journal), journal writer {:.1} ms, cpu {:.2} s, {:.1} s -> {}",
             self.jobs,
             self.resumed,
             self.rows_ok,
@@ -169,6 +172,7 @@ impl fmt::Display for RunSummary {
             self.workers,
             self.busy.as_secs_f64() * 1e3,
             self.journal.as_secs_f64() * 1e3,
+            self.journal_writer.as_secs_f64() * 1e3,
             self.cpu.as_secs_f64(),
             self.elapsed.as_secs_f64(),
             self.out.display()
@@ -296,7 +300,8 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
         summary.journal = b.journal_time;
         outcome?;
     }
-    let rows = journal.finish().map_err(runtime(out.join("runs.csv").display()))?;
+    let (rows, written) = journal.finish().map_err(runtime(out.join("runs.csv").display()))?;
+    summary.journal_writer = written;
     write_shard_file(&out, opts.shard, true).map_err(runtime(out.display()))?;
     for r in &rows {
         match r.status {
@@ -504,7 +509,7 @@ impl Book<'_> {
                 None => self.bad(format!("hello from unknown worker {worker_id}")),
             },
             Message::Ready { worker_id } => self.on_ready(worker_id),
-            Message::Result { worker_id, result } => self.on_result(worker_id, &result)?,
+            Message::Result { worker_id, result } => self.on_result(worker_id, *result)?,
             // A heartbeat changes nothing but the sender's last sign of life
             // (above), so one from a process that is not a slot (the
             // latency probe, `worker --ping`) is simply acknowledged.
@@ -538,15 +543,15 @@ impl Book<'_> {
         }
     }
 
-    fn on_result(&mut self, worker_id: u32, res: &JobResult) -> Result<Message, RunError> {
-        let i = match self.sched.check(res) {
+    fn on_result(&mut self, worker_id: u32, res: JobResult) -> Result<Message, RunError> {
+        let i = match self.sched.check(&res) {
             Ok(i) => i,
             Err(why) => {
                 let index = self.slots.iter_mut().find(|s| s.id == worker_id && !s.gone).and_then(|s| s.job.take());
                 let Some((i, _)) = index else { return Ok(self.bad(why)) };
                 self.progress.note(&format!("hapf run: worker {worker_id}: {why}"));
                 if let Some(given_up) = self.sched.fail(i, &Failure::BadResult(why)) {
-                    self.record(&given_up)?;
+                    self.record(given_up)?;
                 }
                 return Ok(Message::Ack);
             }
@@ -563,7 +568,7 @@ impl Book<'_> {
         Ok(Message::Ack)
     }
 
-    fn record(&mut self, res: &JobResult) -> Result<(), RunError> {
+    fn record(&mut self, res: JobResult) -> Result<(), RunError> {
         self.rows_not_ok += res.rows.iter().filter(|r| r.status != Status::Ok).count();
         let t = Instant::now();
         let r = self.journal.record(res).map_err(runtime("writing the journal"));
@@ -626,7 +631,7 @@ impl Book<'_> {
         if let Some((i, _)) = job {
             if let Some(given_up) = self.sched.fail(i, &cause) {
                 self.progress.note(&format!("hapf run: job {} gave up: {}", given_up.job, given_up.rows.first().map_or("", |r| r.reason.as_str())));
-                self.record(&given_up)?;
+                self.record(given_up)?;
             }
         }
         if self.early_deaths > 3 + self.want as u64 {
