@@ -28,6 +28,7 @@ elapsed() { grep -o '[0-9.]* s -> ' "$1" | tail -1 | cut -d' ' -f1; }
 busy() { grep -o 'coordinator busy [0-9.]* ms' "$1" | tail -1 | cut -d' ' -f3; }
 journal() { grep -o '([0-9.]* ms journal)' "$1" | tail -1 | tr -d '(' | cut -d' ' -f1; }
 writer() { grep -o 'journal writer [0-9.]* ms' "$1" | tail -1 | cut -d' ' -f3; }
+writer_cpu() { grep -o 'journal writer [0-9.]* ms (cpu [0-9.]* ms)' "$1" | tail -1 | cut -d' ' -f6; }
 jobs() { grep -o 'hapf run: [0-9]* jobs' "$1" | tail -1 | cut -d' ' -f3; }
 
 echo "== machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
@@ -35,14 +36,14 @@ echo "== machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d
 # otherwise use every core, see HAPF_WORKER_THREADS in service.rs).
 for w in 1 2; do
     HAPF_WORKER_THREADS=1 $BIN/coordinator run "$SWEEP" --out "$tmp/w$w" --workers $w 2> "$tmp/w$w.log"
-    echo "run --workers $w: $(elapsed "$tmp/w$w.log") s, coordinator busy $(busy "$tmp/w$w.log") ms (journal $(journal "$tmp/w$w.log") ms), journal writer $(writer "$tmp/w$w.log") ms for $(jobs "$tmp/w$w.log") jobs"
+    echo "run --workers $w: $(elapsed "$tmp/w$w.log") s, coordinator busy $(busy "$tmp/w$w.log") ms (journal $(journal "$tmp/w$w.log") ms), journal writer $(writer "$tmp/w$w.log") ms (cpu $(writer_cpu "$tmp/w$w.log") ms) for $(jobs "$tmp/w$w.log") jobs"
 done
 t1=$(elapsed "$tmp/w1.log"); t2=$(elapsed "$tmp/w2.log")
 echo "throughput 2 workers / 1 worker: $(echo "scale=3; $t1 / $t2" | bc)x"
-n=$(jobs "$tmp/w1.log"); b=$(busy "$tmp/w1.log"); j=$(journal "$tmp/w1.log"); wr=$(writer "$tmp/w1.log")
+n=$(jobs "$tmp/w1.log"); b=$(busy "$tmp/w1.log"); j=$(journal "$tmp/w1.log"); wr=$(writer "$tmp/w1.log"); wc=$(writer_cpu "$tmp/w1.log")
 echo "coordinator time per job: $(echo "scale=3; $b / $n" | bc) ms, of which handing results to the journal $(echo "scale=3; $j / $n" | bc) ms"
 echo "job time $(echo "scale=1; $t1 * 1000 / $n" | bc) ms: IPC + bookkeeping = $(echo "scale=4; 100 * ($b - $j) / ($t1 * 1000)" | bc) % of job time, with the journal hand-off $(echo "scale=4; 100 * $b / ($t1 * 1000)" | bc) %"
-echo "journal writer (side files + rows, synced; plan writes the same files): $(echo "scale=3; $wr / $n" | bc) ms a job = $(echo "scale=4; 100 * $wr / ($t1 * 1000)" | bc) % of job time, $(echo "scale=4; 300 * $wr / ($t1 * 1000)" | bc) % of a third of it"
+echo "journal writer (side files + rows, synced; plan writes the same files): $(echo "scale=3; $wr / $n" | bc) ms a job = $(echo "scale=4; 100 * $wr / ($t1 * 1000)" | bc) % of job time, $(echo "scale=4; 300 * $wr / ($t1 * 1000)" | bc) % of a third of it; its CPU $(echo "scale=3; $wc / $n" | bc) ms a job = $(echo "scale=4; 300 * $wc / ($t1 * 1000)" | bc) % of a third"
 echo "tree files: $(ls "$tmp/w1/trees" | wc -l) of $(ls "$tmp/w1/anytime" | wc -l) RRT* rows, $(du -sk "$tmp/w1/trees" | cut -f1) KB"
 t0=$(date +%s.%N)
 $BIN/coordinator plan "$SWEEP" --out "$tmp/plan" 2>/dev/null

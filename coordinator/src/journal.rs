@@ -66,6 +66,9 @@ struct WriterState {
     durable: AtomicUsize,
     /// Time spent writing and syncing, in nanoseconds.
     busy_ns: AtomicU64,
+    /// CPU time of the writer thread, in nanoseconds (the rest of its busy
+    /// time is waiting for the disk).
+    cpu_ns: AtomicU64,
     /// The first write that failed; the writer stops there.
     error: Mutex<Option<io::Error>>,
 }
@@ -87,6 +90,7 @@ impl Writer {
                         file.sync_data()
                     });
                 st.busy_ns.fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+                st.cpu_ns.store(thread_cpu_ns(), Ordering::Relaxed);
                 match wrote {
                     Ok(()) => {
                         st.durable.fetch_add(1, Ordering::Release);
@@ -109,6 +113,24 @@ impl Writer {
         }
         writer_error(&self.state)
     }
+}
+
+/// CPU time of the calling thread so far, in nanoseconds (0 if unknown).
+fn thread_cpu_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid timespec for the duration of the call.
+    if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } != 0 {
+        return 0;
+    }
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// What the journal's writer thread spent: wall time writing and syncing,
+/// and of it, CPU time (the rest is waiting for the disk).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WriteTime {
+    pub wall: Duration,
+    pub cpu: Duration,
 }
 
 /// The writer's error, if it stopped on one (it stays: every later call fails too).
@@ -217,17 +239,18 @@ impl Journal {
     /// Waits for the writer, then rewrites the journal sorted: the final
     /// runs.csv. Returns its rows and the time the writer spent writing and
     /// syncing (off the caller's thread).
-    pub fn finish(mut self) -> io::Result<(Vec<RunRow>, Duration)> {
+    pub fn finish(mut self) -> io::Result<(Vec<RunRow>, WriteTime)> {
         let written = self.write_time_after_drain()?;
         write_runs_sorted(&self.path, &self.rows)?;
         Ok((std::mem::take(&mut self.rows), written))
     }
 
-    fn write_time_after_drain(&mut self) -> io::Result<Duration> {
-        let Some(w) = self.writer.take() else { return Ok(Duration::ZERO) };
+    fn write_time_after_drain(&mut self) -> io::Result<WriteTime> {
+        let Some(w) = self.writer.take() else { return Ok(WriteTime::default()) };
         let state = Arc::clone(&w.state);
         w.drain()?;
-        Ok(Duration::from_nanos(state.busy_ns.load(Ordering::Relaxed)))
+        let ns = |a: &AtomicU64| Duration::from_nanos(a.load(Ordering::Relaxed));
+        Ok(WriteTime { wall: ns(&state.busy_ns), cpu: ns(&state.cpu_ns) })
     }
 }
 

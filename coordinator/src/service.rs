@@ -137,16 +137,17 @@ pub struct RunSummary {
     /// Results dropped because their job was already journalled.
     pub duplicates: u64,
     pub workers: usize,
-    /// Time the coordinator spent answering requests (decode, journal with
-    /// fsync, encode, send) and checking workers: its per-job overhead is
+    /// Time the coordinator spent answering requests (decode, hand-off to
+    /// the journal, encode, send) and checking workers: its per-job overhead is
     /// this over the jobs run.
     pub busy: Duration,
     /// The part of `busy` spent journalling: handing each result to the
     /// journal's writer thread.
     pub journal: Duration,
     /// Time the journal's writer thread spent writing side files and rows
-    /// and syncing them (off the event loop; work that `plan` does as well).
-    pub journal_writer: Duration,
+    /// and syncing them, and its CPU time (off the event loop; work that
+    /// `plan` does as well).
+    pub journal_writer: crate::journal::WriteTime,
     /// CPU time of the coordinator process (not its workers), all of it
     /// overhead against `plan`: polling, IPC, bookkeeping and the journal.
     pub cpu: Duration,
@@ -158,7 +159,7 @@ impl fmt::Display for RunSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "hapf run: {} jobs ({} resumed), rows {} ok / {} failed / {} timeout; {} retries, {} worker deaths, {} timeouts, {} bad messages, {} duplicates; {} workers, coordinator busy {:.1} ms ({:.1} ms journal), journal writer {:.1} ms, cpu {:.2} s, {:.1} s -> {}",
+            "hapf run: {} jobs ({} resumed), rows {} ok / {} failed / {} timeout; {} retries, {} worker deaths, {} timeouts, {} bad messages, {} duplicates; {} workers, coordinator busy {:.1} ms ({:.1} ms journal), journal writer {:.1} ms (cpu {:.1} ms), cpu {:.2} s, {:.1} s -> {}",
             self.jobs,
             self.resumed,
             self.rows_ok,
@@ -172,7 +173,8 @@ impl fmt::Display for RunSummary {
             self.workers,
             self.busy.as_secs_f64() * 1e3,
             self.journal.as_secs_f64() * 1e3,
-            self.journal_writer.as_secs_f64() * 1e3,
+            self.journal_writer.wall.as_secs_f64() * 1e3,
+            self.journal_writer.cpu.as_secs_f64() * 1e3,
             self.cpu.as_secs_f64(),
             self.elapsed.as_secs_f64(),
             self.out.display()
