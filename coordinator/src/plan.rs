@@ -13,6 +13,7 @@
 use crate::expand::expand;
 use crate::journal::Journal;
 use crate::output::{copy_inputs, prepare_out_dir};
+use crate::plots::KeptTrees;
 use crate::service::check_resumable;
 use hapf_proto::job::{Job, Status};
 use hapf_proto::InputError;
@@ -66,7 +67,7 @@ pub fn plan(sweep_path: &Path, out: &Path, resume: bool, detail: &[String]) -> R
     if !(resume && check_resumable(out, &sweep_text, &ws_text, None)?) {
         copy_inputs(out, &sweep_text, &ws_text).map_err(io)?;
     }
-    let journal = Journal::open(out, &jobs, resume)?;
+    let journal = Journal::open(out, &jobs, KeptTrees::of_jobs(&jobs), resume)?;
     let todo: Vec<&Job> = jobs.iter().filter(|j| !journal.is_done(&j.id)).collect();
     let t0 = Instant::now();
     let n = jobs.len();
@@ -78,13 +79,13 @@ pub fn plan(sweep_path: &Path, out: &Path, resume: bool, detail: &[String]) -> R
         // A poisoned lock means another job's journal write panicked; the
         // journal itself is still consistent (each record is one write).
         let mut j = journal.lock().unwrap_or_else(|e| e.into_inner());
-        j.record(&r).map_err(io)?;
+        j.record(r).map_err(io)?;
         let k = done.fetch_add(1, Ordering::Relaxed) + 1;
         eprintln!("hapf plan: [{k}/{n}] {} ({}) done after {:.1} s", job.config, job.id, t0.elapsed().as_secs_f64());
         Ok::<(), PlanError>(())
     })?;
     let journal = journal.into_inner().unwrap_or_else(|e| e.into_inner());
-    let rows = journal.finish().map_err(io)?;
+    let (rows, _) = journal.finish().map_err(io)?;
     crate::report::write_reports_with(out, detail)?;
     let failed = rows.iter().filter(|r| r.status != Status::Ok).count();
     eprintln!(
