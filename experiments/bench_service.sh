@@ -9,8 +9,8 @@
 # 2. per-job overhead of the coordinator: its busy time (decode, hand-off
 #    to the journal, encode, send, worker checks; from the summary line) per
 #    job, against the mean job time, and the time of the journal's writer
-#    thread (side files and rows, synced; off the event loop), also against
-#    a third of the job time (RRT* made 3x faster); and `run --workers 2`
+#    thread (side files and rows, synced; off the event loop), its wall
+#    and CPU time against the job time; and `run --workers 2`
 #    against `plan` (the same jobs in one process, rayon across 2 cores);
 # 3. overhead without compute: 40 jobs that only sleep 50 ms
 #    (HAPF_TEST_JOB_DELAY_MS) with 1 worker: (wall - 40 x 50 ms) / 40;
@@ -43,7 +43,7 @@ echo "throughput 2 workers / 1 worker: $(echo "scale=3; $t1 / $t2" | bc)x"
 n=$(jobs "$tmp/w1.log"); b=$(busy "$tmp/w1.log"); j=$(journal "$tmp/w1.log"); wr=$(writer "$tmp/w1.log"); wc=$(writer_cpu "$tmp/w1.log")
 echo "coordinator time per job: $(echo "scale=3; $b / $n" | bc) ms, of which handing results to the journal $(echo "scale=3; $j / $n" | bc) ms"
 echo "job time $(echo "scale=1; $t1 * 1000 / $n" | bc) ms: IPC + bookkeeping = $(echo "scale=4; 100 * ($b - $j) / ($t1 * 1000)" | bc) % of job time, with the journal hand-off $(echo "scale=4; 100 * $b / ($t1 * 1000)" | bc) %"
-echo "journal writer (side files + rows, synced; plan writes the same files): $(echo "scale=3; $wr / $n" | bc) ms a job = $(echo "scale=4; 100 * $wr / ($t1 * 1000)" | bc) % of job time, $(echo "scale=4; 300 * $wr / ($t1 * 1000)" | bc) % of a third of it; its CPU $(echo "scale=3; $wc / $n" | bc) ms a job = $(echo "scale=4; 300 * $wc / ($t1 * 1000)" | bc) % of a third"
+echo "journal writer (side files + rows, synced; plan writes the same files): $(echo "scale=3; $wr / $n" | bc) ms a job = $(echo "scale=4; 100 * $wr / ($t1 * 1000)" | bc) % of job time; its CPU $(echo "scale=3; $wc / $n" | bc) ms a job = $(echo "scale=4; 100 * $wc / ($t1 * 1000)" | bc) %"
 echo "tree files: $(ls "$tmp/w1/trees" | wc -l) of $(ls "$tmp/w1/anytime" | wc -l) RRT* rows, $(du -sk "$tmp/w1/trees" | cut -f1) KB"
 t0=$(date +%s.%N)
 $BIN/coordinator plan "$SWEEP" --out "$tmp/plan" 2>/dev/null
