@@ -13,11 +13,14 @@ use hapf_proto::job::RunRow;
 pub const MANY_STARTS: usize = 8;
 
 /// What an axis parameterises: a HAPF configuration (grid, overlap, γ,
-/// samples, learning rate) or the cost functional every method shares
+/// samples, learning rate), the gain box and barrier of the methods beyond
+/// the thesis (ε, K, b: `ceiling` and `energy`, whose rows carry their own
+/// configuration label), or the cost functional every method shares
 /// (β, ρ, ū).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AxisKind {
     Hapf,
+    Beyond,
     Cost,
 }
 
@@ -33,12 +36,15 @@ pub struct SweptAxis {
 pub type Axis = (&'static str, AxisKind, fn(&RunRow) -> f64);
 
 /// Every axis, in the order of runs.csv's columns.
-pub const AXES: [Axis; 8] = [
+pub const AXES: [Axis; 11] = [
     ("grid", AxisKind::Hapf, |r| r.grid.map_or(f64::NAN, |g| g as f64)),
     ("overlap", AxisKind::Hapf, |r| r.overlap),
     ("gamma", AxisKind::Hapf, |r| r.gamma),
     ("samples", AxisKind::Hapf, |r| r.samples.map_or(f64::NAN, |n| n as f64)),
     ("learning_rate", AxisKind::Hapf, |r| r.learning_rate),
+    ("k_floor", AxisKind::Beyond, |r| r.k_floor),
+    ("k_cap", AxisKind::Beyond, |r| r.k_cap),
+    ("barrier", AxisKind::Beyond, |r| r.barrier),
     ("beta", AxisKind::Cost, |r| r.beta),
     ("rho", AxisKind::Cost, |r| r.rho),
     ("u_max", AxisKind::Cost, |r| r.u_max),
@@ -103,6 +109,22 @@ mod tests {
         let mut h = row(Method::Harmonic);
         (h.grid, h.overlap, h.gamma, h.samples, h.learning_rate) = (None, f64::NAN, f64::NAN, None, f64::NAN);
         assert!(!is_configured(&h));
+    }
+
+    #[test]
+    fn the_gain_box_and_barrier_are_axes_of_ceiling_and_energy_rows_only() {
+        use hapf_proto::beyond::CeilingParams;
+        use hapf_proto::job::Planner;
+        let job = hapf_proto::fixtures::unit_square_job("j", "c", vec![Method::Ceiling]);
+        let at = |k_cap: f64| RunRow::template(&job, &Planner::Ceiling(CeilingParams { k_cap, ..CeilingParams::DEFAULT }), 0);
+        let (a, b) = (at(10.0), at(1000.0));
+        assert_eq!((axis_value("k_floor", &a), axis_value("k_cap", &a)), (CeilingParams::DEFAULT.k_floor, 10.0));
+        assert!(axis_value("barrier", &a).is_nan() && axis_value("k_cap", &row(Method::Offline)).is_nan());
+        // A ceiling row stays a partner of the HAPF configurations.
+        assert!(!is_configured(&a));
+        let swept = swept_axes(&[a, b, row(Method::Energy)]);
+        assert_eq!(swept.iter().map(|s| s.name).collect::<Vec<_>>(), ["k_floor", "k_cap"]);
+        assert_eq!(swept[1].values, vec![10.0, 20.0, 1000.0]);
     }
 
     #[test]

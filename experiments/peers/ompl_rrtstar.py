@@ -42,7 +42,7 @@ from ompl import geometric as og
 from ompl import util as ou
 
 COLUMNS = ["job", "config", "workspace", "method", "seed", "grid", "overlap", "beta", "gamma", "rho", "u_max",
-           "samples", "learning_rate", "start_index", "start_x", "start_y", "goal_x", "goal_y", "status", "reason",
+           "samples", "learning_rate", "k_floor", "k_cap", "barrier", "start_index", "start_x", "start_y", "goal_x", "goal_y", "status", "reason",
            "reached", "cost", "cost_flown", "cost_native", "path_length", "min_clearance", "final_distance",
            "max_speed", "sim_time", "iterations", "train_s", "plan_s"]
 

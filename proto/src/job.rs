@@ -193,6 +193,11 @@ pub struct RunRow {
     pub u_max: f64,
     pub samples: Option<usize>,
     pub learning_rate: f64,
+    /// ε and K of the gain box ε·α ≤ k_i ≤ K·α (ceiling, energy).
+    pub k_floor: f64,
+    pub k_cap: f64,
+    /// b, the weight of energy's barrier W(k).
+    pub barrier: f64,
     pub start_index: usize,
     pub start_x: f64,
     pub start_y: f64,
@@ -374,6 +379,9 @@ impl RunRow {
             u_max: job.cost.u_max,
             samples: hapf.map(|h| h.samples),
             learning_rate: planner.online().map_or(f64::NAN, |o| o.learning_rate),
+            k_floor: planner.gain_box().map_or(f64::NAN, |b| b.0),
+            k_cap: planner.gain_box().map_or(f64::NAN, |b| b.1),
+            barrier: planner.barrier().unwrap_or(f64::NAN),
             start_index,
             start_x: start[0],
             start_y: start[1],

@@ -251,6 +251,24 @@ impl Planner {
         }
     }
 
+    /// (ε, K) of the gain box ε·α ≤ k_i ≤ K·α, for the methods beyond the
+    /// thesis that hold k in one (DESIGN.md section 13).
+    pub fn gain_box(&self) -> Option<(f64, f64)> {
+        match self {
+            Planner::Ceiling(c) => Some((c.k_floor, c.k_cap)),
+            Planner::Energy(_, e) => Some((e.k_floor, e.k_cap)),
+            _ => None,
+        }
+    }
+
+    /// b, the weight of the barrier W(k) in energy's running cost.
+    pub fn barrier(&self) -> Option<f64> {
+        match self {
+            Planner::Energy(_, e) => Some(e.barrier),
+            _ => None,
+        }
+    }
+
     /// The online law's settings.
     pub fn online(&self) -> Option<&OnlineParams> {
         match self {
