@@ -35,10 +35,10 @@ const SEEDS: usize = 8;
 #[test]
 fn a_killed_plan_keeps_its_finished_jobs_and_resumes() {
     let dir = fresh_dir("kill");
-    // Eight RRT* jobs of about a second each: the kill lands after the first.
+    // Eight RRT* jobs of about half a second each: the kill lands after the first.
     let sweep = format!(
         "name = \"kill\"\nworkspace = \"ws.toml\"\ngoal = [1.0, 1.0]\nstarts = [[-4.0, 0.0]]\nmethods = [\"rrt_star\"]\n\
-         seeds = {:?}\n[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n[rrt_star]\niterations = 15000\n",
+         seeds = {:?}\n[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n[rrt_star]\niterations = 40000\n",
         (0..SEEDS).collect::<Vec<_>>()
     );
     std::fs::write(dir.join("sweep.toml"), sweep).unwrap();
@@ -112,13 +112,15 @@ fn a_worker_out_of_memory_fails_its_job_with_the_estimate_and_the_rest_completes
     assert!(out.status.success(), "{stderr}");
     let all = rows(&dir.join("out"));
     assert_eq!(all.len(), 2, "{stderr}");
-    let by_method = |m: &str| all.iter().find(|r| &r[3] == m).unwrap_or_else(|| panic!("no {m} row"));
+    let col = |name: &str| hapf_coordinator::output::RUN_COLUMNS.iter().position(|c| *c == name).unwrap();
+    let (status, reason) = (col("status"), col("reason"));
+    let by_method = |m: &str| all.iter().find(|r| &r[col("method")] == m).unwrap_or_else(|| panic!("no {m} row"));
     let optimal = by_method("optimal");
-    assert_eq!(&optimal[18], "failed");
-    let reason = &optimal[19];
+    assert_eq!(&optimal[status], "failed");
+    let reason = &optimal[reason];
     assert!(reason.starts_with("out of memory: job estimate ") && reason.contains("limit 4.00 GB"), "{reason}");
     assert!(reason.contains("not retried"), "{reason}");
-    assert_eq!(&by_method("rrt_star")[18], "ok");
+    assert_eq!(&by_method("rrt_star")[status], "ok");
     assert!(stderr.contains("0 retries"), "a job out of memory is not retried: {stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
