@@ -68,13 +68,16 @@ pub fn plan(sweep_path: &Path, out: &Path, resume: bool, detail: &[String]) -> R
         copy_inputs(out, &sweep_text, &ws_text).map_err(io)?;
     }
     let journal = Journal::open(out, &jobs, KeptTrees::of_jobs(&jobs), resume)?;
-    let todo: Vec<&Job> = jobs.iter().filter(|j| !journal.is_done(&j.id)).collect();
+    let mut todo: Vec<&Job> = jobs.iter().filter(|j| !journal.is_done(&j.id)).collect();
+    // The longest first, as `run` hands them out (rows do not depend on it).
+    let work: std::collections::HashMap<&str, f64> = todo.iter().map(|j| (j.id.as_str(), hapf_proto::resources::work_seconds(j))).collect();
+    todo.sort_by(|a, b| work[b.id.as_str()].total_cmp(&work[a.id.as_str()]).then(a.id.cmp(&b.id)));
     let t0 = Instant::now();
     let n = jobs.len();
     let done = AtomicUsize::new(n - todo.len());
     eprintln!("hapf plan: {} jobs from {} ({} already done)", n, sweep_path.display(), n - todo.len());
     let journal = Mutex::new(journal);
-    todo.par_iter().try_for_each(|job| {
+    todo.par_iter().with_max_len(1).try_for_each(|job| {
         let r = hapf_worker::run_job::run_job_guarded(job);
         // A poisoned lock means another job's journal write panicked; the
         // journal itself is still consistent (each record is one write).

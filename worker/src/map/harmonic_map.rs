@@ -133,18 +133,20 @@ impl HarmonicMap {
     /// The map of `ws` at `params`: the one built last if it matches, else
     /// built now and kept in its place (a failed build keeps nothing). The
     /// map is a pure function of its inputs, so sharing changes no result.
-    /// Jobs running at once in one process wait for one build rather than
-    /// each doing it.
+    ///
+    /// The lock is not held while building: the build runs rayon tasks, and
+    /// a thread waiting in one may be handed another job (in `plan`) that
+    /// asks for a map here; holding the lock would deadlock it. Two jobs
+    /// that miss at once both build, and the second's map is kept.
     pub fn shared(ws: &Workspace, params: &MapParams) -> Result<Arc<HarmonicMap>, MapError> {
-        let mut last = SHARED.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        if let Some((w, p, map)) = last.as_ref() {
+        let lock = || SHARED.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((w, p, map)) = lock().as_ref() {
             if w == ws && p == params {
                 return Ok(Arc::clone(map));
             }
         }
-        *last = None;
         let map = Arc::new(HarmonicMap::build(ws, params)?);
-        *last = Some((ws.clone(), *params, Arc::clone(&map)));
+        *lock() = Some((ws.clone(), *params, Arc::clone(&map)));
         Ok(map)
     }
 
