@@ -435,7 +435,7 @@ fn extend<F: Functional + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cost::PathLength;
+    use crate::cost::{PathLength, Quadratic};
     use rand::SeedableRng;
 
     fn params(iterations: usize) -> RrtParams {
@@ -470,6 +470,70 @@ mod tests {
         assert_eq!(path.last(), Some(&[3.0, 0.0]));
         // The anytime curve never gets worse.
         assert!(out.checkpoints.windows(2).all(|w| w[1].2 <= w[0].2));
+    }
+
+    /// The plain RRT* iteration that the bounds must not change: every
+    /// neighbour's edge costed exactly, all sorted by the cost through
+    /// them, the first free one the parent, then rewiring in that order.
+    fn plain_extend<F: Functional>(ws: &Workspace, f: &F, tree: &mut Tree, sample: Point, range: f64, stack: &mut Vec<u32>) {
+        let nearest = tree.grid.nearest(sample).unwrap().id;
+        let from = tree.pos[nearest as usize];
+        let d = g::dist(from, sample);
+        let new = if d > range { [from[0] + range / d * (sample[0] - from[0]), from[1] + range / d * (sample[1] - from[1])] } else { sample };
+        if g::dist(from, new) == 0.0 || !ws.segment_is_free(from, new) {
+            return;
+        }
+        let k = (k_rrt(1.1) * ((tree.len() + 1) as f64).ln()).ceil() as usize;
+        let (mut found, mut hint) = (Vec::new(), f64::NAN);
+        tree.grid.k_nearest(new, k, &mut hint, &mut found);
+        let mut near: Vec<(u32, f64, f64)> = found
+            .iter()
+            .map(|nb| {
+                let edge = f.segment(tree.pos[nb.id as usize], new);
+                (nb.id, edge, tree.cost[nb.id as usize] + edge)
+            })
+            .collect();
+        near.sort_by(|a, b| a.2.total_cmp(&b.2));
+        let free = |id: u32, tree: &Tree| id == nearest || ws.segment_is_free(tree.pos[id as usize], new);
+        let Some(&(parent, edge, cost)) = near.iter().find(|n| free(n.0, tree)) else { return };
+        let id = tree.push(new, parent, edge, cost);
+        for &(n, e, _) in &near {
+            if n != parent && cost + e < tree.cost[n as usize] && free(n, tree) {
+                tree.detach(n);
+                tree.attach(n, id);
+                (tree.inc[n as usize], tree.cost[n as usize]) = (e, cost + e);
+                tree.propagate(n, stack);
+            }
+        }
+    }
+
+    #[test]
+    fn the_bounds_change_no_choice_the_tree_equals_the_plain_algorithms() {
+        // The quadratic functional (cap radius 1, goal off the start) round
+        // a disk, and path length: the same samples give the same parents
+        // and costs, bit for bit, with and without the lower bounds.
+        let ws = one_disk();
+        let quadratic = Quadratic::new(&hapf_proto::job::CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 }, [3.0, 0.5]);
+        fn grow<F: Functional>(ws: &Workspace, f: &F, bounded: bool) -> Tree {
+            let mut rng = ChaCha8Rng::seed_from_u64(11);
+            let mut tree = Tree::new([-3.0, 0.0], [-5.0, -5.0, 5.0, 5.0], 100);
+            let (mut goal_node, mut scratch, mut stack) = (NONE, Scratch::default(), Vec::new());
+            for _ in 0..2500 {
+                let s = [-5.0 + 10.0 * rng.random::<f64>(), -5.0 + 10.0 * rng.random::<f64>()];
+                if bounded {
+                    extend(ws, f, &mut tree, s, [9.0, 9.0], 2.0, k_rrt(1.1), &mut goal_node, &mut scratch);
+                } else {
+                    plain_extend(ws, f, &mut tree, s, 2.0, &mut stack);
+                }
+            }
+            tree
+        }
+        for (bounded, plain) in [(grow(&ws, &quadratic, true), grow(&ws, &quadratic, false)), (grow(&ws, &PathLength, true), grow(&ws, &PathLength, false))] {
+            assert!(bounded.len() > 2000);
+            assert_eq!(bounded.pos, plain.pos);
+            assert_eq!(bounded.parent, plain.parent);
+            assert_eq!(bounded.cost.iter().map(|c| c.to_bits()).collect::<Vec<_>>(), plain.cost.iter().map(|c| c.to_bits()).collect::<Vec<_>>());
+        }
     }
 
     #[test]
