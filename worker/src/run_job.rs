@@ -8,7 +8,6 @@
 use crate::baselines;
 use crate::hapf::runner::run_hapf;
 use crate::hapf::{ceiling, energy};
-use crate::map::harmonic_map::HarmonicMap;
 use hapf_proto::job::{Job, JobResult, Planner, Status};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -17,11 +16,6 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// The thesis methods of a job run together, because they share the map,
 /// the controller and the offline training.
 pub fn run_job(job: &Job) -> JobResult {
-    // The baselines plan in the workspace itself; every other method uses
-    // the harmonic map, which the process keeps from job to job.
-    if job.methods.iter().all(|p| p.method().info().baseline) {
-        HarmonicMap::release_shared();
-    }
     let mut out = JobResult::new(&job.id);
     let thesis: Vec<&Planner> = job.methods.iter().filter(|p| p.method().is_hapf()).collect();
     if !thesis.is_empty() {

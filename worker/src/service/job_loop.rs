@@ -320,6 +320,14 @@ fn run_with_heartbeats(args: &WorkerArgs, conn: &Connection, job: &Job, delay: O
             if let Some(d) = delay {
                 std::thread::sleep(d);
             }
+            // The baselines plan in the workspace itself: a job of them
+            // alone should not carry the kept harmonic map under this
+            // worker's address-space cap. (`plan` keeps it throughout: its
+            // jobs run side by side, and dropping it there made HAPF jobs
+            // rebuild the map.)
+            if job.methods.iter().all(|p| p.method().info().baseline) {
+                crate::map::harmonic_map::HarmonicMap::release_shared();
+            }
             run_job_guarded(job)
         });
         let mut last = Instant::now();
