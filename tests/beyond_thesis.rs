@@ -104,13 +104,7 @@ fn ceiling_flies_the_free_space_optimum_where_no_obstacle_is_in_the_way() {
 /// obstacle: the harmonic field is radial, so every method can fly the
 /// straight optimum.
 fn disk_room() -> Workspace {
-    let poly: Vec<Point> = (0..256)
-        .map(|i| {
-            let t = i as f64 * std::f64::consts::TAU / 256.0;
-            [5.0 * t.cos(), 5.0 * t.sin()]
-        })
-        .collect();
-    Workspace::new("disk".into(), poly, vec![], "disk").unwrap()
+    hapf_proto::fixtures::disk(256)
 }
 
 #[test]

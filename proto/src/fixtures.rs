@@ -36,6 +36,20 @@ pub fn square(obstacles: &str) -> Workspace {
     Workspace::from_toml(&text, "inline.toml").unwrap_or_else(|e| panic!("a test's square workspace is invalid: {e}"))
 }
 
+/// The disk of radius 5 about the origin as an inscribed regular polygon
+/// of `sides` sides, with no obstacle: the domain of the synthetic disk map
+/// (`worker/src/hapf/controller.rs`, `synthetic::DiskMap`), where the
+/// harmonic field is radial and the straight line is the optimum.
+pub fn disk(sides: usize) -> Workspace {
+    let poly: Vec<Point> = (0..sides)
+        .map(|i| {
+            let t = i as f64 * std::f64::consts::TAU / sides as f64;
+            [5.0 * t.cos(), 5.0 * t.sin()]
+        })
+        .collect();
+    Workspace::new("disk".into(), poly, vec![], "disk").unwrap_or_else(|e| panic!("a test's disk workspace is invalid: {e}"))
+}
+
 /// A job on the thesis scenario with every setting at the sweep file's
 /// default (G = 15, λ = 0.5, γ = 1, N = 2000, a = 10, 20,000 RRT*
 /// iterations, fast marching at 0.01 m), seed 0, its id set.

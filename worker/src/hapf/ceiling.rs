@@ -227,13 +227,7 @@ mod tests {
 
     /// The disk of radius 5 as a 256-gon (the synthetic map's domain).
     fn disk_ws() -> Workspace {
-        let poly: Vec<Point> = (0..256)
-            .map(|i| {
-                let t = i as f64 * std::f64::consts::TAU / 256.0;
-                [5.0 * t.cos(), 5.0 * t.sin()]
-            })
-            .collect();
-        Workspace::new("disk".into(), poly, vec![], "disk").unwrap()
+        hapf_proto::fixtures::disk(256)
     }
 
     #[test]

@@ -315,13 +315,7 @@ mod tests {
 
     /// A 256-gon inscribed in the disk of radius 5 (the synthetic map's domain).
     fn disk_ws() -> Workspace {
-        let poly: Vec<Point> = (0..256)
-            .map(|i| {
-                let t = i as f64 * std::f64::consts::TAU / 256.0;
-                [5.0 * t.cos(), 5.0 * t.sin()]
-            })
-            .collect();
-        Workspace::new("disk".into(), poly, vec![], "disk").unwrap()
+        hapf_proto::fixtures::disk(256)
     }
 
     const COST: CostParams = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };

@@ -133,13 +133,7 @@ disk = { center = [2.5, -1.5], radius = 1.0 }
 
     /// A 96-gon inscribed in the disk of radius 5.
     fn disk_ws() -> Workspace {
-        let poly: Vec<[f64; 2]> = (0..96)
-            .map(|i| {
-                let t = i as f64 * std::f64::consts::TAU / 96.0;
-                [5.0 * t.cos(), 5.0 * t.sin()]
-            })
-            .collect();
-        Workspace::new("disk".into(), poly, vec![], "disk").unwrap()
+        hapf_proto::fixtures::disk(96)
     }
 
     #[test]
