@@ -206,8 +206,6 @@ impl Tree {
 struct Near {
     id: u32,
     lower: f64,
-    /// The neighbour's cost plus `lower`: a lower bound on the cost through it.
-    floor: f64,
     edge: f64,
     valid: i8,
 }
@@ -225,8 +223,9 @@ struct Scratch {
     stack: Vec<u32>,
 }
 
-/// A neighbour's index and its floor, ordered so that a max-heap pops the
-/// least floor first (ties by index).
+/// A neighbour's index and its floor (its cost plus the lower bound on its
+/// edge: a lower bound on the cost through it), ordered so that a max-heap
+/// pops the least floor first (ties by index).
 #[derive(Clone, Copy, PartialEq)]
 struct Cheapest(f64, u32);
 
@@ -342,16 +341,17 @@ fn extend<F: Functional + ?Sized>(
     let Scratch { found, radius, near, order, cheapest, stack } = scratch;
     tree.grid.k_nearest(new, k.max(1), radius, found);
     near.clear();
-    // The cost through the nearest node (known free) bounds the parent's.
-    let mut bound = f64::INFINITY;
+    // The nearest node (known free) is the parent to beat, and the cost
+    // through it bounds the parent's.
+    let (mut parent, mut bound) = (None, f64::INFINITY);
     for nb in found.iter() {
         let p = tree.pos[nb.id as usize];
-        let lower = f.segment_lower_bound(p, new, nb.d2.sqrt());
-        let mut n = Near { id: nb.id, lower, floor: tree.cost[nb.id as usize] + lower, edge: f64::NAN, valid: 0 };
+        let mut n = Near { id: nb.id, lower: f.segment_lower_bound(p, new, nb.d2.sqrt()), edge: f64::NAN, valid: 0 };
         if nb.id == nearest {
             n.edge = f.segment(p, new);
             n.valid = 1;
             bound = tree.cost[nb.id as usize] + n.edge;
+            parent = Some((nb.id, n.edge, bound));
         }
         near.push(n);
     }
@@ -361,13 +361,10 @@ fn extend<F: Functional + ?Sized>(
     // the least floor; if it is below the best so far, cost its edge
     // exactly and check it if it would win. Once the least floor left is at
     // least the best, so is every cost left: the best is the minimum.
-    let mut parent = None;
-    for n in near.iter() {
-        if n.id == nearest {
-            parent = Some((n.id, n.edge, bound));
-        }
-    }
-    cheapest.extend(near.iter().enumerate().filter(|(_, n)| n.valid == 0 && n.floor < bound).map(|(i, n)| Cheapest(n.floor, i as u32)));
+    cheapest.extend(near.iter().enumerate().filter_map(|(i, n)| {
+        let floor = tree.cost[n.id as usize] + n.lower;
+        (n.valid == 0 && floor < bound).then_some(Cheapest(floor, i as u32))
+    }));
     let mut heap = BinaryHeap::from(std::mem::take(cheapest)); // heapified in O(len)
     while let Some(Cheapest(floor, i)) = heap.pop() {
         if floor >= bound {
