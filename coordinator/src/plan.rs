@@ -68,10 +68,9 @@ pub fn plan(sweep_path: &Path, out: &Path, resume: bool, detail: &[String]) -> R
         copy_inputs(out, &sweep_text, &ws_text).map_err(io)?;
     }
     let journal = Journal::open(out, &jobs, KeptTrees::of_jobs(&jobs), resume)?;
-    let mut todo: Vec<&Job> = jobs.iter().filter(|j| !journal.is_done(&j.id)).collect();
+    let open: Vec<&Job> = jobs.iter().filter(|j| !journal.is_done(&j.id)).collect();
     // The longest first, as `run` hands them out (rows do not depend on it).
-    let work: std::collections::HashMap<&str, f64> = todo.iter().map(|j| (j.id.as_str(), hapf_proto::resources::work_seconds(j))).collect();
-    todo.sort_by(|a, b| work[b.id.as_str()].total_cmp(&work[a.id.as_str()]).then(a.id.cmp(&b.id)));
+    let todo: Vec<&Job> = hapf_proto::resources::longest_first(&open).into_iter().map(|i| open[i]).collect();
     let t0 = Instant::now();
     let n = jobs.len();
     let done = AtomicUsize::new(n - todo.len());

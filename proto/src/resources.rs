@@ -279,6 +279,15 @@ pub fn work_seconds(job: &Job) -> f64 {
     job.methods.iter().flat_map(|p| planner_phases(job, p)).map(|p| p.seconds).sum()
 }
 
+/// The indices of `jobs`, the longest first by [`work_seconds`], ties in
+/// the given order: the order in which `run` and `plan` hand jobs out.
+pub fn longest_first<J: std::borrow::Borrow<Job>>(jobs: &[J]) -> Vec<usize> {
+    let work: Vec<f64> = jobs.iter().map(|j| work_seconds(j.borrow())).collect();
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by(|&a, &b| work[b].total_cmp(&work[a]).then(a.cmp(&b)));
+    order
+}
+
 /// The job's estimated peak: [`PROCESS_BASE`] plus its largest phase.
 pub fn estimate(job: &Job) -> Estimate {
     let peak = job

@@ -1,8 +1,8 @@
 //! Which job goes to which worker, and what happens when an attempt fails.
 //!
 //! Pure bookkeeping, without IPC, so the rules can be tested alone:
-//! - jobs are handed out from a queue, the longest first by
-//!   [`hapf_proto::resources::work_seconds`] (ties in id order), so that a
+//! - jobs are handed out from a queue, the longest first
+//!   ([`hapf_proto::resources::longest_first`], ties in id order), so that a
 //!   sweep does not end with one worker busy on a long job that started
 //!   last while the others idle; a job is in flight on at most one worker
 //!   at a time. The order changes no row, only when each is written;
@@ -19,7 +19,7 @@
 //!   (say from a worker presumed dead) is a duplicate and is dropped.
 
 use hapf_proto::job::{Job, JobResult, Status};
-use hapf_proto::resources::{estimate, fmt_bytes, work_seconds};
+use hapf_proto::resources::{estimate, fmt_bytes, longest_first};
 use std::collections::{HashMap, VecDeque};
 
 /// Why an attempt at a job failed.
@@ -98,9 +98,7 @@ impl Scheduler {
     pub fn new(jobs: Vec<Job>, retries: u32) -> Scheduler {
         let by_id = jobs.iter().enumerate().map(|(i, j)| (j.id.clone(), i)).collect();
         let n = jobs.len();
-        let work: Vec<f64> = jobs.iter().map(work_seconds).collect();
-        let mut queue: Vec<usize> = (0..n).collect();
-        queue.sort_by(|&a, &b| work[b].total_cmp(&work[a]).then(a.cmp(&b)));
+        let queue = longest_first(&jobs);
         Scheduler { jobs, by_id, state: vec![State::Queued; n], failures: vec![0; n], queue: queue.into(), retries, max_job_memory: None, done: 0, requeues: 0 }
     }
 
