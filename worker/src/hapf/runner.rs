@@ -81,7 +81,7 @@ pub fn run_prepared<P: Policy>(
         Err(e) => return all_failed(job, &[planner], &e),
     };
     let t = Instant::now();
-    let prepared = match prepare(&map, &ctl) {
+    let prepared = match prepare(map, &ctl) {
         Ok(p) => p,
         Err(e) => return all_failed(job, &[planner], &format!("{} failed to prepare: {e}", planner.method().name())),
     };
@@ -136,7 +136,7 @@ pub fn run_hapf(job: &Job, planners: &[&Planner]) -> JobResult {
     let needs_training = wants(Method::Offline) || online_from_offline;
     let (trained, train_s) = if needs_training {
         let t = Instant::now();
-        let result = train_offline(job, &hapf, &map, &ctl);
+        let result = train_offline(job, &hapf, map, &ctl);
         (Some(result), t.elapsed().as_secs_f64())
     } else {
         (None, f64::NAN)

@@ -123,10 +123,13 @@ fn householder_qr(mut x: DMatrix<f64>, y: &DVector<f64>) -> (DMatrix<f64>, DVect
     (r, qty)
 }
 
+/// (U, the singular values, V) of R = U S Vᵀ.
+type Svd = (DMatrix<f64>, DVector<f64>, DMatrix<f64>);
+
 /// R = U S Vᵀ (R square): returns (U, the singular values, V), by faer's
 /// SVD, sequential, for the same reasons as [`householder_qr`] (nalgebra's
 /// was a quarter of a training job after the QR moved to faer).
-fn svd(r: &DMatrix<f64>) -> Result<(DMatrix<f64>, DVector<f64>, DMatrix<f64>), String> {
+fn svd(r: &DMatrix<f64>) -> Result<Svd, String> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::svd::{svd as faer_svd, svd_scratch, ComputeSvdVectors};
     use faer::diag::Diag;
