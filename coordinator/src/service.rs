@@ -33,6 +33,8 @@ mod pool;
 mod progress;
 pub mod scheduler;
 
+pub use pool::WorkerCommand;
+
 use crate::expand::expand;
 use crate::journal::Journal;
 use crate::output::prepare_out_dir;
@@ -64,11 +66,14 @@ pub struct RunOptions {
     pub progress: bool,
     /// Configurations to detail in report.md (`--detail`).
     pub detail: Vec<String>,
+    /// How to start a worker; None: $HAPF_WORKER, else `worker` next to
+    /// this executable (`pool::worker_exe`).
+    pub worker: Option<WorkerCommand>,
 }
 
 impl RunOptions {
     pub fn new(sweep_path: impl Into<PathBuf>, out: impl Into<PathBuf>) -> RunOptions {
-        RunOptions { sweep_path: sweep_path.into(), out: out.into(), workers: None, resume: false, shard: None, progress: true, detail: Vec::new() }
+        RunOptions { sweep_path: sweep_path.into(), out: out.into(), workers: None, resume: false, shard: None, progress: true, detail: Vec::new(), worker: None }
     }
 }
 
@@ -287,7 +292,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
             );
         }
         let progress = Progress::new(jobs.len(), summary.resumed, opts.progress);
-        let mut session = Session::start(todo, sweep.service, workers, threads, &mut journal, progress)?;
+        let mut session = Session::start(todo, sweep.service, workers, threads, opts.worker.as_ref(), &mut journal, progress)?;
         let outcome = session.drive();
         let Session { domain, book: mut b } = session;
         b.stop_all();
@@ -386,11 +391,15 @@ impl<'a> Session<'a> {
         service: hapf_proto::sweep::ServiceParams,
         workers: usize,
         threads: usize,
+        worker: Option<&WorkerCommand>,
         journal: &'a mut Journal,
         progress: Progress,
     ) -> Result<Session<'a>, RunError> {
         hapf_worker::service::transport::quiet_iceoryx_logs();
-        let exe = pool::worker_exe().map_err(RunError::Runtime)?;
+        let (exe, exe_args) = match worker {
+            Some(c) => (c.program.clone(), c.args.clone()),
+            None => (pool::worker_exe().map_err(RunError::Runtime)?, Vec::new()),
+        };
         let cleaned = domain::clean_stale_sweeps();
         if cleaned > 0 {
             progress.note(&format!("hapf run: removed the stale iceoryx2 files of {cleaned} dead nodes of earlier sweeps"));
@@ -398,7 +407,7 @@ impl<'a> Session<'a> {
         let domain = Domain::create(workers).map_err(RunError::Runtime)?;
         let silence = Duration::from_secs_f64(service.heartbeat_timeout_s);
         let address_space = hapf_proto::resources::worker_address_space(service.max_job_memory, threads);
-        let launcher = Launcher { exe, prefix: domain.prefix.clone(), service: SERVICE_NAME.into(), threads, heartbeat: silence / 5, address_space };
+        let launcher = Launcher { exe, exe_args, prefix: domain.prefix.clone(), service: SERVICE_NAME.into(), threads, heartbeat: silence / 5, address_space };
         let mut book = Book {
             launcher,
             slots: Vec::new(),

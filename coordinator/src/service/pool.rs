@@ -33,6 +33,16 @@ pub fn worker_exe() -> Result<PathBuf, String> {
     }
 }
 
+/// A way to start a worker other than [`worker_exe`]: a program and the
+/// arguments that go before the worker's own. The Python package passes
+/// `python -m hapf.worker`, since inside a Python install no `worker`
+/// executable sits next to the interpreter.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WorkerCommand {
+    pub program: PathBuf,
+    pub args: Vec<String>,
+}
+
 /// One worker process and what the coordinator knows about it.
 pub struct Slot {
     pub id: u32,
@@ -82,6 +92,8 @@ fn ending(status: std::process::ExitStatus) -> Failure {
 /// How to start workers of one sweep.
 pub struct Launcher {
     pub exe: PathBuf,
+    /// Arguments before the worker's own ([`WorkerCommand::args`]).
+    pub exe_args: Vec<String>,
     pub prefix: String,
     pub service: String,
     pub threads: usize,
@@ -95,6 +107,7 @@ impl Launcher {
     /// Starts worker `id`; its stderr is the coordinator's.
     pub fn spawn(&self, id: u32) -> Result<Slot, String> {
         let child = Command::new(&self.exe)
+            .args(&self.exe_args)
             .args(["--prefix", &self.prefix, "--service", &self.service])
             .args(["--worker-id", &id.to_string(), "--threads", &self.threads.to_string()])
             .args(["--coordinator-pid", &std::process::id().to_string()])

@@ -1,0 +1,456 @@
+//! The one module of the bindings that uses hapf's internal APIs; lib.rs
+//! sees plain data (points, rows as runs.csv cells, errors). When the
+//! method registry, the worker's per-method code or runs.csv change, this
+//! file is what adapts. The entry points, and why each:
+//! - [`Sweep::load`], [`MethodSettings::job_plans`] and
+//!   [`hapf_coordinator::expand::expand`]: the jobs `coordinator plan`
+//!   builds, so that [`plan_one`] runs one of them from one start;
+//! - [`run_job_guarded`]: one job, the entry point `plan` and the worker
+//!   share (a panic becomes failed rows there);
+//! - [`HarmonicMap::build`] and `eval`: what `coordinator probe` evaluates;
+//! - the policies of `hapf_worker::hapf` (the harmonic controller, offline
+//!   training, `ceiling`, `energy`) and [`rollout`], for [`PolicyState`];
+//! - [`service::run`] with a [`WorkerCommand`], and the worker's job loop;
+//! - [`RUN_COLUMNS`] and [`run_record`]: a row exactly as runs.csv has it.
+//!
+//! [`MethodSettings::job_plans`]: hapf_proto::method::MethodSettings::job_plans
+
+use hapf_coordinator::expand::{cost_config, expand};
+use hapf_coordinator::output::{read_runs, run_record, RUN_COLUMNS};
+use hapf_coordinator::service::{self, RunError, RunOptions, RunSummary, WorkerCommand};
+use hapf_proto::job::{HapfParams, Job, JobResult, Method, Planner, RunRow, Status};
+use hapf_proto::sweep::Sweep;
+use hapf_proto::workspace::Workspace;
+use hapf_proto::InputError;
+use hapf_worker::hapf::basis::RbfBasis;
+use hapf_worker::hapf::ceiling::CeilingPolicy;
+use hapf_worker::hapf::controller::{Controller, Harmonic, Policy};
+use hapf_worker::hapf::energy::{train_energy_on_map, EnergyPolicy, EnergySetup};
+use hapf_worker::hapf::rollout::{rollout, PolicyFlow, Rollout};
+use hapf_worker::hapf::{samples, training};
+use hapf_worker::map::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
+use hapf_worker::run_job::run_job_guarded;
+use nalgebra::Vector2;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// A method by name; the message is the sweep file's for an unknown method.
+pub fn method(name: &str) -> Result<Method, InputError> {
+    Method::parse(name).ok_or_else(|| InputError::new("method", "", format!("unknown method `{name}`; known: {}", Method::known_names())))
+}
+
+/// The names of every method, in registry order.
+pub fn method_names() -> Vec<&'static str> {
+    Method::ALL.iter().map(|m| m.name()).collect()
+}
+
+/// The sweep with `method` in its list (so that a method the file does not
+/// list can still be planned with its section's settings or the defaults).
+fn with_method(sweep: &Sweep, method: Method) -> Sweep {
+    let mut s = sweep.clone();
+    if !s.methods.contains(&method) {
+        s.methods.push(method);
+    }
+    s
+}
+
+/// The configurations of `method` in `sweep`, in the order of the axes
+/// (the first value of every axis first): the `config` column of its rows.
+pub fn configs(sweep: &Sweep, method: Method) -> Vec<String> {
+    let s = with_method(sweep, method);
+    let plans = s.settings.job_plans(&s.methods);
+    let mut out = Vec::new();
+    for cost in s.cost_params() {
+        for plan in plans.iter().filter(|p| p.planners.iter().any(|q| q.method() == method)) {
+            out.push(if plan.label.is_empty() { cost_config(&cost) } else { format!("{}_{}", plan.label, cost_config(&cost)) });
+        }
+    }
+    out
+}
+
+/// One job of the sweep's expansion and the planner asked for in it.
+#[derive(Debug, Clone)]
+pub struct Choice {
+    /// The job as `coordinator plan` runs it: every start of the sweep.
+    pub job: Job,
+    pub planner: Planner,
+}
+
+/// The job `coordinator plan` builds for `method` in configuration
+/// `config` (default: the first, [`configs`]) and `seed`. A method without
+/// a seed (`optimal`, `ceiling`) has one job, carrying the sweep's first
+/// seed, whatever `seed` says; a seeded method may take a seed the sweep
+/// does not list (its job is the one the expansion would build for it).
+pub fn choose(sweep: &Sweep, method: Method, seed: u64, config: Option<&str>) -> Result<Choice, InputError> {
+    let names = configs(sweep, method);
+    let config = match config {
+        None => names.first().cloned().ok_or_else(|| InputError::new(sweep.file.display().to_string(), "", format!("no configuration runs {}", method.name())))?,
+        Some(c) if names.iter().any(|n| n == c) => c.to_string(),
+        Some(c) => {
+            return Err(InputError::new(
+                "config",
+                "",
+                format!("`{c}` is not a configuration of {} in {}; there are: {}", method.name(), sweep.file.display(), names.join(", ")),
+            ))
+        }
+    };
+    let mut s = with_method(sweep, method);
+    let seed = if method.info().seeded { seed } else { s.seeds[0] };
+    if !s.seeds.contains(&seed) {
+        s.seeds.push(seed);
+    }
+    let jobs = expand(&s).map_err(|e| InputError::new(sweep.file.display().to_string(), "", e))?;
+    let job = jobs
+        .into_iter()
+        .find(|j| j.config == config && j.seed == seed && j.method_tags().contains(&method))
+        .ok_or_else(|| InputError::new(sweep.file.display().to_string(), "", format!("no job runs {} in `{config}` with seed {seed}", method.name())))?;
+    // The sweep's memory limit holds for this job as for the whole sweep.
+    hapf_proto::resources::check_sweep(&sweep.file, sweep.service.max_job_memory, std::slice::from_ref(&job))?;
+    let planner = job.methods.iter().copied().find(|p| p.method() == method);
+    let planner = planner.ok_or_else(|| InputError::new(sweep.file.display().to_string(), "", format!("job {} has no {} planner", job.id, method.name())))?;
+    Ok(Choice { job, planner })
+}
+
+/// A start given from outside: finite and in the free space (the sweep
+/// file's rule and message for `starts`).
+pub fn check_start(ws: &Workspace, p: [f64; 2]) -> Result<[f64; 2], InputError> {
+    if !(p[0].is_finite() && p[1].is_finite()) {
+        return Err(InputError::new("start", "", format!("must be finite, got {p:?}")));
+    }
+    if ws.clearance(p) <= 0.0 {
+        return Err(InputError::new(
+            "start",
+            "",
+            format!("{p:?} is not in the free space of workspace `{}` (inside an obstacle or outside the boundary)", ws.name),
+        ));
+    }
+    Ok(p)
+}
+
+/// A row and its path: what `plan` and `Policy.rollout` return.
+#[derive(Debug, Clone)]
+pub struct Planned {
+    pub row: RunRow,
+    /// (t, x, y) along the path; t is NaN for the baselines' polylines.
+    pub points: Vec<[f64; 3]>,
+}
+
+impl Planned {
+    /// The row as runs.csv writes it: (column, cell) in column order.
+    pub fn record(&self) -> Vec<(&'static str, String)> {
+        RUN_COLUMNS.iter().copied().zip(run_record(&self.row)).filter(|(c, _)| !c.starts_with('_')).collect()
+    }
+
+    pub fn status(&self) -> &'static str {
+        self.row.status.name()
+    }
+
+    /// Whether the path carries simulated times: a rollout (every method
+    /// but the baselines, whose polylines have none).
+    pub fn has_times(&self) -> bool {
+        match self.points.first() {
+            Some(p) => !p[0].is_nan(),
+            None => !self.row.method.info().baseline,
+        }
+    }
+}
+
+/// Where `start` sits in the job's list of starts, bit for bit.
+fn start_index(job: &Job, start: [f64; 2]) -> Option<usize> {
+    job.starts.iter().position(|s| s[0].to_bits() == start[0].to_bits() && s[1].to_bits() == start[1].to_bits())
+}
+
+/// Whether a method's row depends on the start's place in the job, not
+/// only on the start: RRT* draws from one ChaCha stream per start index
+/// (`hapf_worker::baselines::rrt_rng`). No other method's row depends on
+/// the job's other starts (the rollouts, the training and the fast-marching
+/// solve do not read them; python/tests/test_plan.py checks every method).
+fn rows_depend_on_start_index(m: Method) -> bool {
+    m == Method::RrtStar
+}
+
+/// The job of `c` from one start, as small as its row allows, and where
+/// the start is in it: the start alone, or for RRT* the sweep's starts up
+/// to it (so that it draws from its own stream; the earlier starts' runs are
+/// wasted work, in parallel).
+fn one_start_job(c: &Choice, start: [f64; 2]) -> (Job, usize, Option<usize>) {
+    let index = start_index(&c.job, start);
+    let mut job = c.job.clone();
+    job.methods = vec![c.planner];
+    let at = match index {
+        Some(i) if rows_depend_on_start_index(c.planner.method()) => {
+            job.starts.truncate(i + 1);
+            i
+        }
+        _ => {
+            job.starts = vec![start];
+            0
+        }
+    };
+    (job, at, index)
+}
+
+/// The row of `job`'s result for start `at`, renumbered to the sweep's
+/// index of the start (0 for a start the sweep does not list).
+fn pick(job: &Job, res: JobResult, at: usize, index: Option<usize>) -> Planned {
+    let method = job.methods[0].method();
+    let points = res.trajectories.into_iter().find(|t| t.method == method && t.start_index == at).map_or_else(Vec::new, |t| t.points);
+    let row = res.rows.into_iter().find(|r| r.method == method && r.start_index == at);
+    // run_job answers every (method, start) of its job; never reached.
+    let mut row = row.unwrap_or_else(|| RunRow::template(job, &job.methods[0], at).failed("the job returned no row for this start"));
+    row.start_index = index.unwrap_or(0);
+    Planned { row, points }
+}
+
+/// Plans `c` from `start` as `coordinator plan` does (the same job, the
+/// same code), returning the row it writes, timings aside.
+pub fn plan_one(c: &Choice, start: [f64; 2]) -> Planned {
+    let (job, at, index) = one_start_job(c, start);
+    let res = run_job_guarded(&job);
+    pick(&job, res, at, index)
+}
+
+/// The harmonic map of a workspace at `[map] boundary_panels` (probe's 800 by default).
+pub fn build_map(ws: &Workspace, boundary_panels: Option<usize>) -> Result<HarmonicMap, String> {
+    let params = hapf_proto::job::MapParams { boundary_panels: boundary_panels.unwrap_or(DEFAULT_BOUNDARY_PANELS) };
+    HarmonicMap::build(ws, &params).map_err(|e| e.to_string())
+}
+
+/// q and J_q at every point (row-major J: j11, j12, j21, j22 with
+/// j12 = ∂q_x/∂y, probe's order), NaN outside the open free space, in
+/// parallel: the values of `coordinator probe`, bit for bit.
+pub fn map_points(map: &HarmonicMap, pts: &[[f64; 2]], q: &mut [f64], j: &mut [f64]) {
+    let ws = map.workspace();
+    q.par_chunks_mut(2).zip(j.par_chunks_mut(4)).zip(pts.par_iter()).with_min_len(256).for_each(|((q, j), p)| {
+        if ws.is_free(*p) {
+            let (qv, jm) = map.eval(Vector2::new(p[0], p[1]));
+            q.copy_from_slice(&[qv.x, qv.y]);
+            j.copy_from_slice(&[jm[(0, 0)], jm[(0, 1)], jm[(1, 0)], jm[(1, 1)]]);
+        } else {
+            q.fill(f64::NAN);
+            j.fill(f64::NAN);
+        }
+    });
+}
+
+/// A trained policy k(p) of one method.
+enum Trained {
+    Harmonic,
+    Offline(training::Trained),
+    Ceiling(CeilingPolicy),
+    Energy(EnergyPolicy),
+}
+
+/// A policy trained once from a sweep's job and reused: its map, its
+/// controller's γ, and what training produced.
+pub struct PolicyState {
+    pub choice: Choice,
+    map: Arc<HarmonicMap>,
+    /// The controller's γ: the configuration's for `offline` (its policy
+    /// improvement uses it), the default for the others (as the worker).
+    gamma: f64,
+    trained: Trained,
+    /// Training's wall time (NaN for `harmonic`, which trains nothing).
+    pub train_s: f64,
+    /// The `iterations` column: policy evaluations of the training.
+    pub iterations: u64,
+}
+
+/// The methods with a fixed trained policy.
+pub const POLICY_METHODS: [Method; 4] = [Method::Harmonic, Method::Offline, Method::Ceiling, Method::Energy];
+
+/// Trains the policy of `c` as the worker does in its job (the same map,
+/// samples, basis and training). Fails with the method's reason.
+pub fn train_policy(c: &Choice) -> Result<PolicyState, String> {
+    let job = &c.job;
+    let map = HarmonicMap::shared(&job.workspace, &job.map).map_err(|e| e.to_string())?;
+    let gamma = match c.planner {
+        Planner::Offline(h) => h.gamma,
+        _ => HapfParams::DEFAULT.gamma,
+    };
+    let ctl = Controller::new(&*map, job.goal, &job.cost, gamma)?;
+    let t = Instant::now();
+    let (trained, iterations) = match &c.planner {
+        Planner::Harmonic => (Trained::Harmonic, 0),
+        Planner::Offline(h) => {
+            let pts = samples::draw(&job.workspace, h, job.seed, &|q| map.inverse(q), &|p| ctl.frame(p).is_some())?;
+            let tr = training::train(&ctl, RbfBasis::new(job.workspace.bbox(), h.grid, h.overlap, h.width_factor)?, &pts, h)?;
+            let n = tr.iterations.len() as u64;
+            (Trained::Offline(tr), n)
+        }
+        Planner::Ceiling(p) => (Trained::Ceiling(CeilingPolicy::build(&job.workspace, job.goal, &job.cost, p)?), 0),
+        Planner::Energy(h, p) => {
+            let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf: h, params: p };
+            let tr = train_energy_on_map(&*map, &ctl, &setup, job.seed)?;
+            (Trained::Energy(tr.policy), tr.iterations.len() as u64)
+        }
+        other => return Err(format!("{} has no fixed policy to train (it is not one of {})", other.method().name(), policy_names())),
+    };
+    let train_s = if matches!(trained, Trained::Harmonic) { f64::NAN } else { t.elapsed().as_secs_f64() };
+    drop(ctl);
+    Ok(PolicyState { choice: c.clone(), map, gamma, trained, train_s, iterations })
+}
+
+/// "harmonic, offline, ceiling, energy".
+pub fn policy_names() -> String {
+    POLICY_METHODS.iter().map(|m| m.name()).collect::<Vec<_>>().join(", ")
+}
+
+/// Copies a rollout's measurements into a row (the worker's
+/// `hapf::runner` does the same for its rows).
+fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
+    row.reached = r.reached;
+    row.reason = r.reason.clone();
+    if r.numerical_failure {
+        row.status = Status::Failed;
+    }
+    (row.cost, row.cost_flown, row.cost_native) = (r.cost, r.cost_flown, r.cost_native);
+    (row.path_length, row.min_clearance, row.final_distance) = (r.path_length, r.min_clearance, r.final_distance);
+    (row.max_speed, row.sim_time) = (r.max_speed, r.sim_time);
+    row
+}
+
+impl PolicyState {
+    fn controller(&self) -> Result<Controller<'_>, String> {
+        let job = &self.choice.job;
+        Controller::new(&*self.map, job.goal, &job.cost, self.gamma)
+    }
+
+    /// Calls `f` with the controller and the policy as a trait object.
+    fn with_policy<R>(&self, f: impl FnOnce(&Controller, &dyn Policy) -> R) -> Result<R, String> {
+        let ctl = self.controller()?;
+        Ok(match &self.trained {
+            Trained::Harmonic => f(&ctl, &Harmonic),
+            Trained::Offline(t) => f(&ctl, &t.policy()),
+            Trained::Ceiling(p) => f(&ctl, p),
+            Trained::Energy(p) => f(&ctl, p),
+        })
+    }
+
+    /// The number of gains M + 1 (one per obstacle, plus the goal's).
+    pub fn gains_len(&self) -> usize {
+        self.map.punctures().len() + 1
+    }
+
+    /// k(p) and u = P(p) k(p) at every point, in parallel: `gains` gets
+    /// M + 1 values a point and `velocity` 2, NaN where p is not in the
+    /// free space or the map is not valid there (as the worker's value field).
+    pub fn field(&self, pts: &[[f64; 2]], gains: &mut [f64], velocity: &mut [f64]) -> Result<(), String> {
+        let m = self.gains_len();
+        let ws = &self.choice.job.workspace;
+        self.with_policy(|ctl, policy| {
+            gains.par_chunks_mut(m).zip(velocity.par_chunks_mut(2)).zip(pts.par_iter()).with_min_len(64).for_each(|((k, u), p)| {
+                let frame = if ws.is_free(*p) { ctl.frame(Vector2::new(p[0], p[1])) } else { None };
+                match frame {
+                    Some(fr) => {
+                        let kk = policy.gains(ctl, &fr);
+                        let uu = &fr.pm * &kk;
+                        k.copy_from_slice(kk.as_slice());
+                        u.copy_from_slice(&[uu.x, uu.y]);
+                    }
+                    None => {
+                        k.fill(f64::NAN);
+                        u.fill(f64::NAN);
+                    }
+                }
+            })
+        })
+    }
+
+    /// The critic's value at every point, relative to the goal: wᵀφ(p) −
+    /// wᵀφ(p0) for `offline`, the fast-marching T for `ceiling`, the
+    /// structured V for `energy` (V(p0) = 0); NaN outside the free space,
+    /// where T is not finite, and everywhere for `harmonic` (no critic).
+    pub fn value(&self, pts: &[[f64; 2]], out: &mut [f64]) {
+        let ws = &self.choice.job.workspace;
+        let goal = Vector2::new(self.choice.job.goal[0], self.choice.job.goal[1]);
+        let v0 = match &self.trained {
+            Trained::Offline(t) => t.value(goal),
+            _ => 0.0,
+        };
+        out.par_iter_mut().zip(pts.par_iter()).with_min_len(256).for_each(|(o, p)| {
+            let v = Vector2::new(p[0], p[1]);
+            *o = if !ws.is_free(*p) {
+                f64::NAN
+            } else {
+                match &self.trained {
+                    Trained::Harmonic => f64::NAN,
+                    Trained::Offline(t) => t.value(v) - v0,
+                    Trained::Ceiling(c) => c.critic.value(v).unwrap_or(f64::NAN),
+                    Trained::Energy(e) => e.critic.value(v),
+                }
+            };
+        });
+    }
+
+    /// One closed-loop rollout from `start`, measured like the worker's
+    /// rows: the row `plan` gives for this start, timings aside.
+    pub fn rollout(&self, start: [f64; 2]) -> Planned {
+        let (job, at, index) = one_start_job(&self.choice, start);
+        let planner = self.choice.planner;
+        let template = RunRow::template(&job, &planner, at);
+        let fly = |ctl: &Controller, policy: &dyn Policy| {
+            let t = Instant::now();
+            let r = rollout(&PolicyFlow { ctl, policy: &Dyn(policy) }, &job.workspace, start, job.goal, &job.cost, &job.rollout);
+            (r, t.elapsed().as_secs_f64())
+        };
+        let mut planned = match self.with_policy(fly) {
+            Err(e) => Planned { row: template.failed(e), points: Vec::new() },
+            Ok((r, plan_s)) => {
+                let mut row = fill(template, &r);
+                (row.plan_s, row.train_s, row.iterations) = (plan_s, self.train_s, self.iterations);
+                Planned { row, points: r.points }
+            }
+        };
+        planned.row.start_index = index.unwrap_or(0);
+        planned
+    }
+}
+
+/// A `&dyn Policy` as a sized [`Policy`], for [`PolicyFlow`].
+struct Dyn<'a>(&'a dyn Policy);
+
+impl Policy for Dyn<'_> {
+    fn gains(&self, ctl: &Controller, frame: &hapf_worker::hapf::controller::Frame) -> nalgebra::DVector<f64> {
+        self.0.gains(ctl, frame)
+    }
+}
+
+/// Runs the sweep service (`coordinator run`) with workers started as
+/// `worker` (None: $HAPF_WORKER or the `worker` executable).
+pub fn run_sweep(sweep: &Path, out: &Path, workers: Option<usize>, resume: bool, worker: Option<(PathBuf, Vec<String>)>) -> Result<RunSummary, RunError> {
+    let mut opts = RunOptions::new(sweep, out);
+    opts.workers = workers;
+    opts.resume = resume;
+    opts.worker = worker.map(|(program, args)| WorkerCommand { program, args });
+    service::run(&opts)
+}
+
+/// The worker process's main (worker/main.rs without its address-space
+/// cap and out-of-memory exit status): returns its exit status.
+pub fn worker_main(args: Vec<String>) -> i32 {
+    hapf_worker::service::job_loop::main_with_args(args)
+}
+
+/// Checks that `dir` holds a readable runs.csv, as `merge` and the report
+/// read it: a bad line is an error naming the file and the line.
+pub fn check_results(dir: &Path) -> Result<usize, InputError> {
+    read_runs(&dir.join("runs.csv"), false).map(|rows| rows.len())
+}
+
+/// runs.csv's columns, without the `_end` marker.
+pub fn run_columns() -> Vec<&'static str> {
+    RUN_COLUMNS.iter().copied().filter(|c| !c.starts_with('_')).collect()
+}
+
+/// summary.csv's columns.
+pub fn summary_columns() -> Vec<&'static str> {
+    hapf_coordinator::summary::SUMMARY_COLUMNS.to_vec()
+}
+
+/// The columns that hold wall times.
+pub fn timing_columns() -> Vec<&'static str> {
+    hapf_coordinator::output::TIMING_COLUMNS.to_vec()
+}

@@ -1,0 +1,83 @@
+"""Shared fixtures: the repository, its binaries, and `coordinator plan` runs.
+
+The tests compare the bindings against the real command-line programs, so
+they need `target/release/coordinator` (and `worker`) built first
+(`cargo build --release`, the README's first set-up command), or
+$HAPF_BIN naming the folder that holds them. Without them the tests fail:
+they do not skip.
+"""
+
+import csv
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+EXPERIMENTS = ROOT / "experiments"
+SMOKE = EXPERIMENTS / "smoke.toml"
+
+
+def bin_dir() -> Path:
+    return Path(os.environ.get("HAPF_BIN", ROOT / "target" / "release"))
+
+
+@pytest.fixture(scope="session")
+def coordinator() -> Path:
+    exe = bin_dir() / "coordinator"
+    if not exe.is_file():
+        pytest.fail(f"{exe} does not exist: run `cargo build --release` first (or set HAPF_BIN)")
+    return exe
+
+
+def read_rows(path: Path):
+    """runs.csv as a list of dicts of cell text, as the program wrote them."""
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def run_plan(coordinator: Path, sweep: Path, out: Path):
+    """`coordinator plan SWEEP --out OUT`; returns runs.csv's rows."""
+    subprocess.run([str(coordinator), "plan", str(sweep), "--out", str(out)], check=True, capture_output=True, text=True)
+    return read_rows(out / "runs.csv")
+
+
+@pytest.fixture(scope="session")
+def smoke_plan(coordinator, tmp_path_factory):
+    """runs.csv of `coordinator plan experiments/smoke.toml`."""
+    return run_plan(coordinator, SMOKE, tmp_path_factory.mktemp("smoke") / "out")
+
+
+def beyond_sweep(dir: Path) -> Path:
+    """smoke.toml's problem with the beyond-the-thesis methods `ceiling` and
+    `energy` (which smoke.toml does not run), at a coarse critic grid and
+    smoke's [hapf] sizes so that the sweep stays small."""
+    ws = dir / "workspaces"
+    ws.mkdir(parents=True, exist_ok=True)
+    shutil.copy(EXPERIMENTS / "workspaces" / "thesis_square.toml", ws / "thesis_square.toml")
+    text = SMOKE.read_text()
+    text = text.replace('name = "smoke"', 'name = "beyond"')
+    text = text.replace('methods = ["harmonic", "offline", "online", "rrt_star", "optimal"]', 'methods = ["ceiling", "energy"]')
+    text = text.replace("grid = [8, 10]", "grid = [8]")
+    assert 'methods = ["ceiling", "energy"]' in text, "smoke.toml's methods line changed"
+    text += "\n[ceiling]\nresolution = 0.05\n\n[energy]\niterations = 3\n"
+    path = dir / "beyond.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="session")
+def beyond(coordinator, tmp_path_factory):
+    """(sweep path, runs.csv rows of `coordinator plan` on it)."""
+    d = tmp_path_factory.mktemp("beyond")
+    sweep = beyond_sweep(d)
+    return sweep, run_plan(coordinator, sweep, d / "out")
+
+
+def comparable(row: dict) -> dict:
+    """A row without its wall-time columns."""
+    import hapf
+
+    return {k: v for k, v in row.items() if k not in hapf.TIMING_COLUMNS and not k.startswith("_")}

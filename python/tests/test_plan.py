@@ -1,0 +1,61 @@
+"""hapf.plan against `coordinator plan`: for every method, configuration,
+seed and start of the sweep, the row equals runs.csv's line cell for cell
+(timings aside). A job's rows must not depend on its other starts: hapf.plan
+runs one start (RRT*, whose random stream is per start index, keeps the
+starts before it), so a method that read the other starts would fail here."""
+
+import math
+
+import numpy as np
+import pytest
+
+import hapf
+from conftest import SMOKE, comparable
+
+
+def check_rows(sweep, rows, methods):
+    seen = set()
+    for row in rows:
+        if row["method"] not in methods:
+            continue
+        start = (float(row["start_x"]), float(row["start_y"]))
+        got = hapf.plan(sweep, row["method"], start, seed=int(row["seed"]), config=row["config"])
+        assert comparable(got.row) == comparable(row), f"{row['method']} {row['config']} seed {row['seed']} start {row['start_index']}"
+        assert got.status == row["status"] and got.reached == (row["reached"] == "1")
+        assert got.cost == float(row["cost"]) or (math.isnan(got.cost) and row["cost"] == "")
+        seen.add(row["method"])
+    assert seen == set(methods), f"rows for every method: {sorted(seen)}"
+
+
+def test_plan_rows_equal_coordinator_plan_for_every_smoke_method(smoke_plan):
+    methods = hapf.Sweep.load(SMOKE).methods
+    assert len({r["start_index"] for r in smoke_plan}) > 1, "a start index above 0 is covered (RRT*'s streams)"
+    check_rows(SMOKE, smoke_plan, methods)
+
+
+def test_plan_rows_equal_coordinator_plan_for_ceiling_and_energy(beyond):
+    sweep, rows = beyond
+    check_rows(sweep, rows, ["ceiling", "energy"])
+
+
+def test_plan_defaults_to_the_first_configuration_and_returns_the_path(smoke_plan):
+    sweep = hapf.Sweep.load(SMOKE)
+    first = sweep.configs("offline")[0]
+    assert first.startswith("g8_"), "the first value of the grid axis comes first"
+    start = tuple(sweep.starts[1])
+    r = hapf.plan(SMOKE, "offline", start)
+    assert r.config == first and r.seed == 0 and r.start_index == 1
+    assert r.path.shape[1] == 2 and len(r.path) == len(r.times) > 2
+    np.testing.assert_allclose(r.path[0], start)
+    assert np.all(np.diff(r.times) > 0), "rollout times increase"
+    if r.reached:
+        assert np.linalg.norm(r.path[-1] - np.array(sweep.goal)) < 1e-2 + 1e-9
+    base = hapf.plan(SMOKE, "rrt_star", start, seed=1)
+    assert base.times is None and base.path.shape[1] == 2
+    assert base.row["iterations"] == "3000"
+
+
+def test_a_start_the_sweep_does_not_list_is_planned_as_start_zero():
+    r = hapf.plan(SMOKE, "harmonic", (3.0, 3.0))
+    assert r.start_index == 0 and r.row["start_x"] == "3" and r.row["start_y"] == "3"
+    assert r.status == "ok" and r.min_clearance > 0

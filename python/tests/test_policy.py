@@ -1,0 +1,60 @@
+"""hapf.Policy: trained once, its rollouts are plan's rows; its field is the
+safe class u = P(p) k with every gain positive."""
+
+import numpy as np
+import pytest
+
+import hapf
+from conftest import SMOKE, comparable
+
+
+@pytest.mark.parametrize("method", ["harmonic", "offline"])
+def test_rollout_equals_plan_for_thesis_policies(method):
+    sweep = hapf.Sweep.load(SMOKE)
+    config = sweep.configs(method)[-1]
+    policy = hapf.Policy.train(SMOKE, method, seed=1, config=config)
+    assert (policy.method, policy.config, policy.seed) == (method, config, 1)
+    for start in sweep.starts:
+        r = policy.rollout(start)
+        p = hapf.plan(SMOKE, method, start, seed=1, config=config)
+        assert comparable(r.row) == comparable(p.row)
+        np.testing.assert_array_equal(r.path, p.path)
+        np.testing.assert_array_equal(r.times, p.times)
+    if method == "offline":
+        assert policy.train_s > 0 and r.train_s == policy.train_s
+    else:
+        assert np.isnan(policy.train_s)
+
+
+@pytest.mark.parametrize("method", ["ceiling", "energy"])
+def test_rollout_equals_plan_for_beyond_policies(beyond, method):
+    sweep, _ = beyond
+    policy = hapf.Policy.train(sweep, method)
+    for start in hapf.Sweep.load(sweep).starts:
+        assert comparable(policy.rollout(start).row) == comparable(hapf.plan(sweep, method, start).row)
+
+
+def test_field_is_the_safe_class_with_positive_gains(beyond):
+    sweep, _ = beyond
+    policy = hapf.Policy.train(sweep, "ceiling")
+    ws = policy.workspace
+    xs = np.linspace(-5.2, 5.2, 41)
+    pts = np.array([(x, y) for x in xs for y in xs])
+    u, k = policy.velocity(pts), policy.gains(pts)
+    free = ws.clearance(pts) > 0
+    assert u.shape == (len(pts), 2) and k.shape == (len(pts), len(ws.obstacles) + 1)
+    assert np.isnan(u[~free]).all() and np.isnan(k[~free]).all()
+    ok = free & np.isfinite(u).all(axis=1)
+    assert ok.sum() > 0.8 * free.sum()
+    assert (k[ok] > 0).all(), "every gain is positive: the field is safe (DESIGN.md section 4)"
+    # Away from the goal the field points downhill of the critic T.
+    v = policy.value(pts)
+    assert np.isfinite(v[ok]).all() and (v[ok] >= -1e-9).all()
+    g = np.array(policy.goal)
+    assert policy.value([g])[0] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_online_and_the_baselines_have_no_policy():
+    for m in ["online", "rrt_star", "optimal"]:
+        with pytest.raises(ValueError, match="has no fixed policy"):
+            hapf.Policy.train(SMOKE, m)
