@@ -96,20 +96,25 @@ pub fn choose(sweep: &Sweep, method: Method, seed: u64, config: Option<&str>) ->
             ))
         }
     };
+    let file = sweep.file.display().to_string();
+    // A sweep with a job over [service].max_job_memory is refused whole,
+    // as `coordinator plan` refuses it (the same message).
+    let jobs = expand(sweep).map_err(|e| InputError::new(&file, "", e))?;
+    hapf_proto::resources::check_sweep(&sweep.file, sweep.service.max_job_memory, &jobs)?;
     let mut s = with_method(sweep, method);
     let seed = if method.info().seeded { seed } else { s.seeds[0] };
     if !s.seeds.contains(&seed) {
         s.seeds.push(seed);
     }
-    let jobs = expand(&s).map_err(|e| InputError::new(sweep.file.display().to_string(), "", e))?;
+    let jobs = expand(&s).map_err(|e| InputError::new(&file, "", e))?;
     let job = jobs
         .into_iter()
         .find(|j| j.config == config && j.seed == seed && j.method_tags().contains(&method))
-        .ok_or_else(|| InputError::new(sweep.file.display().to_string(), "", format!("no job runs {} in `{config}` with seed {seed}", method.name())))?;
-    // The sweep's memory limit holds for this job as for the whole sweep.
+        .ok_or_else(|| InputError::new(&file, "", format!("no job runs {} in `{config}` with seed {seed}", method.name())))?;
+    // An unlisted method or seed adds a job the file's check did not see.
     hapf_proto::resources::check_sweep(&sweep.file, sweep.service.max_job_memory, std::slice::from_ref(&job))?;
     let planner = job.methods.iter().copied().find(|p| p.method() == method);
-    let planner = planner.ok_or_else(|| InputError::new(sweep.file.display().to_string(), "", format!("job {} has no {} planner", job.id, method.name())))?;
+    let planner = planner.ok_or_else(|| InputError::new(&file, "", format!("job {} has no {} planner", job.id, method.name())))?;
     Ok(Choice { job, planner })
 }
 

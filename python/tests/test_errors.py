@@ -38,8 +38,8 @@ def sweep_cases():
 def cli_message(coordinator, case_dir, args):
     p = subprocess.run([str(coordinator), *args], cwd=case_dir, capture_output=True, text=True)
     assert p.returncode == 2, p.stderr
-    line = [l for l in p.stderr.splitlines() if l.startswith("error: ")][0]
-    return line[len("error: "):]
+    # The message may span lines (a memory refusal lists its jobs).
+    return p.stderr[p.stderr.index("error: ") + len("error: "):].rstrip("\n")
 
 
 @pytest.mark.parametrize("name", sweep_cases())
@@ -54,13 +54,10 @@ def test_bad_sweep_raises_the_cli_message(coordinator, tmp_path, name):
     os.chdir(case)
     try:
         with pytest.raises((ValueError, OSError)) as e:
-            # The memory cases refuse their one job; plan each method the sweep lists.
-            try:
-                methods = hapf.Sweep.load(args[1]).methods
-            except (ValueError, OSError):
-                methods = ["harmonic"]
-            for m in methods:
-                hapf.plan(args[1], m, (0.0, 0.0))
+            # A sweep that loads but has a job over its memory limit is refused
+            # whole, whichever method is planned (as `coordinator plan` refuses it).
+            sweep = hapf.Sweep.load(args[1])
+            hapf.plan(args[1], sweep.methods[0], tuple(sweep.starts[0]))
     finally:
         os.chdir(cwd)
     assert str(e.value) == want

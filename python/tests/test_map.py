@@ -28,7 +28,7 @@ def probe_points():
 
 def run_probe(coordinator, points, tmp_path):
     pts = tmp_path / "points.csv"
-    pts.write_text("x,y\n" + "".join(f"{x!r},{y!r}\n" for x, y in points))
+    pts.write_text("x,y\n" + "".join(f"{float(x)!r},{float(y)!r}\n" for x, y in points))
     punct = tmp_path / "punctures.csv"
     out = subprocess.run(
         [str(coordinator), "probe", str(WORKSPACE), "--points", str(pts), "--punctures", str(punct)],
@@ -65,8 +65,8 @@ def test_map_equals_probe_bit_for_bit(coordinator, tmp_path):
 
 def test_map_accepts_lists_and_other_dtypes():
     m = hapf.HarmonicMap(hapf.Workspace.from_toml(WORKSPACE))
-    a, _ = m.map(np.array([[0.5, 3.0], [4.0, 4.0]], dtype=np.float32))
-    b, _ = m.map([[0.5, 3.0], [4.0, 4.0]])
+    a, _ = m.map(np.array([[0.0, 4.0], [4.0, 4.0]], dtype=np.float32))
+    b, _ = m.map([[0.0, 4.0], [4.0, 4.0]])
     np.testing.assert_array_equal(a, b)
     assert (np.linalg.norm(b, axis=1) < 1).all(), "q maps W into the unit disk"
 
