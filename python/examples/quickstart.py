@@ -43,7 +43,7 @@ def main(out: Path) -> None:
     x0, y0, x1, y1 = ws.bbox
 
     # The critic T on a fine grid, the field on a coarse one.
-    xs, ys = np.linspace(x0, x1, 201), np.linspace(y0, y1, 201)
+    xs, ys = np.linspace(x0 + 0.01, x1 - 0.01, 201), np.linspace(y0 + 0.01, y1 - 0.01, 201)
     gx, gy = np.meshgrid(xs, ys)
     value = policy.value(np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape)
     ax_, ay_ = np.meshgrid(np.linspace(x0 + 0.25, x1 - 0.25, 25), np.linspace(y0 + 0.25, y1 - 0.25, 25))

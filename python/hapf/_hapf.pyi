@@ -7,6 +7,7 @@ Ctrl-C during a call raises KeyboardInterrupt.
 """
 
 import os
+import pathlib
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -58,7 +59,7 @@ class Sweep:
     def name(self) -> str:
         """The sweep's name."""
     @property
-    def file(self) -> str:
+    def file(self) -> pathlib.Path:
         """The sweep file's path."""
     @property
     def workspace(self) -> Workspace:

@@ -224,8 +224,11 @@ impl Sweep {
     }
 }
 
-/// The harmonic map q: W -> punctured unit disk of a workspace (panel
-/// method, DESIGN.md sections 2-3), the map `coordinator probe` evaluates.
+/// HarmonicMap(workspace, boundary_panels=None): the harmonic map
+/// q: W -> punctured unit disk of a workspace (panel method, DESIGN.md
+/// sections 2-3), the map `coordinator probe` evaluates. It is built at
+/// construction with `boundary_panels` uniform panels on the outer
+/// boundary (default 800, as probe and `[map]`), without the GIL.
 #[pyclass(module = "hapf", frozen, name = "HarmonicMap")]
 struct HarmonicMap {
     inner: Arc<RMap>,
