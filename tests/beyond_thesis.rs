@@ -6,7 +6,7 @@
 //! The gap is J_path(rollout) / T(start) - 1 with T extrapolated as the
 //! `optimal` method does, 2 T_h - T_2h at h = 0.01 m.
 
-use hapf_proto::beyond::{CeilingParams, EnergyParams};
+use hapf_proto::job::{CeilingParams, EnergyParams};
 use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, THESIS_STARTS, UNIT_COST};
 use hapf_proto::geometry::Point;
 use hapf_proto::job::{CostParams, HapfParams, MapParams, RolloutParams};

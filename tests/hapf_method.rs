@@ -169,11 +169,13 @@ fn hapf_rows_are_deterministic() {
 fn training_failure_fails_only_the_rows_that_need_it() {
     let mut j = job(thesis_ws(), [1.0, 1.0], STARTS[..1].to_vec(), vec![Method::Harmonic, Method::Offline, Method::Online]);
     for p in &mut j.methods {
-        if let Some(h) = p.hapf_mut() {
-            h.grid = 3; // no spacing: the basis cannot be built
+        // G = 3: no spacing, the basis cannot be built.
+        if let Planner::Offline(h) = p {
+            h.grid = 3;
         }
-        if let Planner::Online(_, o) = p {
-            o.init = OnlineInit::Offline;
+        if let Planner::Online(o) = p {
+            o.hapf.grid = 3;
+            o.law.init = OnlineInit::Offline;
         }
     }
     let out = run_job(&j);

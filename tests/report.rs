@@ -36,8 +36,29 @@ fn noise(a: u64, b: u64, c: u64) -> f64 {
     (h % 10_000) as f64 / 10_000.0
 }
 
+/// The thesis methods, which the synthetic folders give HAPF configurations.
+fn is_thesis(m: Method) -> bool {
+    matches!(m, Method::Harmonic | Method::Offline | Method::Online)
+}
+
+/// The setting columns of a synthetic row, as the methods' modules write them.
+fn settings_of(method: Method, hapf: bool, grid: usize) -> std::collections::BTreeMap<String, f64> {
+    let mut s = std::collections::BTreeMap::new();
+    if hapf {
+        s.extend([("grid", grid as f64), ("overlap", 0.5), ("gamma", 1.0), ("samples", 2000.0)].map(|(k, v)| (k.to_string(), v)));
+    }
+    let own: &[(&str, f64)] = match method {
+        Method::Online => &[("learning_rate", 10.0)],
+        Method::Ceiling => &[("k_floor", 0.05), ("k_cap", 1000.0)],
+        Method::Energy => &[("k_floor", 0.2), ("k_cap", 20.0), ("barrier", 1e-3)],
+        Method::Harmonic | Method::Offline | Method::RrtStar | Method::Optimal => &[],
+    };
+    s.extend(own.iter().map(|(k, v)| (k.to_string(), *v)));
+    s
+}
+
 fn row(method: Method, grid: usize, seed: u64, start: usize) -> RunRow {
-    let hapf = method.is_hapf();
+    let hapf = is_thesis(method);
     let factor = match method {
         Method::Harmonic => 1.40,
         Method::Offline => 1.18,
@@ -55,17 +76,10 @@ fn row(method: Method, grid: usize, seed: u64, start: usize) -> RunRow {
         workspace: "thesis-square".into(),
         method,
         seed,
-        grid: hapf.then_some(grid),
-        overlap: if hapf { 0.5 } else { f64::NAN },
         beta: 1.0,
-        gamma: if hapf { 1.0 } else { f64::NAN },
         rho: 1.0,
         u_max: 1.0,
-        samples: hapf.then_some(2000),
-        learning_rate: if method == Method::Online { 10.0 } else { f64::NAN },
-        k_floor: match method { Method::Ceiling => 0.05, Method::Energy => 0.2, _ => f64::NAN },
-        k_cap: match method { Method::Ceiling => 1000.0, Method::Energy => 20.0, _ => f64::NAN },
-        barrier: if method == Method::Energy { 1e-3 } else { f64::NAN },
+        settings: settings_of(method, hapf, grid),
         start_index: start,
         start_x: STARTS[start][0],
         start_y: STARTS[start][1],
@@ -201,7 +215,7 @@ fn make_dir_with(name: &str, reverse: bool, layout: &Layout) -> (PathBuf, Vec<Ru
     let mut results = Vec::new();
     let hapf: Vec<Method> = Method::ALL
         .into_iter()
-        .filter(|m| m.is_hapf() && !(layout.harmonic_per_cost && *m == Method::Harmonic))
+        .filter(|m| is_thesis(*m) && !(layout.harmonic_per_cost && *m == Method::Harmonic))
         .collect();
     for &seed in &SEEDS {
         for (k, &(grid, overlap, gamma)) in layout.configs.iter().enumerate() {
@@ -211,7 +225,9 @@ fn make_dir_with(name: &str, reverse: bool, layout: &Layout) -> (PathBuf, Vec<Ru
                 .flat_map(|&m| (0..4).map(move |s| row(m, grid, seed, s)))
                 .map(|mut r| {
                     let scale = 1.0 + 0.01 * (k % 9) as f64 * f64::from(u8::from(gamma != 1.0 || overlap != 0.5));
-                    (r.config, r.overlap, r.gamma, r.cost) = (config.clone(), overlap, gamma, r.cost * scale);
+                    (r.config, r.cost) = (config.clone(), r.cost * scale);
+                    r.settings.insert("overlap".into(), overlap);
+                    r.settings.insert("gamma".into(), gamma);
                     r.job = format!("{}k{k}", r.job);
                     r
                 })
@@ -224,7 +240,7 @@ fn make_dir_with(name: &str, reverse: bool, layout: &Layout) -> (PathBuf, Vec<Ru
                 .map(|s| {
                     let mut r = row(Method::Harmonic, 0, seed, s);
                     (r.job, r.config) = (format!("harm{seed}"), "b1_r1_u1".into());
-                    (r.grid, r.overlap, r.gamma, r.samples, r.learning_rate) = (None, f64::NAN, f64::NAN, None, f64::NAN);
+                    r.settings.clear();
                     r
                 })
                 .collect();
@@ -887,7 +903,7 @@ fn a_best_configuration_that_misses_the_goal_is_flagged_with_the_best_that_alway
     let (dir, mut rows) = make_dir_with("reaching", false, &Layout::two_grids());
     let (g11, g15) = (config_name(11, 0.5, 1.0), config_name(15, 0.5, 1.0));
     // offline g15 (the lower gaps) never reaches start #1; offline g11 reaches every start in every seed.
-    for r in rows.iter_mut().filter(|r| r.method == Method::Offline && r.grid == Some(15) && r.start_index == 0) {
+    for r in rows.iter_mut().filter(|r| r.method == Method::Offline && r.setting("grid") == 15.0 && r.start_index == 0) {
         (r.reached, r.reason) = (false, "stalled".into());
     }
     let ok = rows.iter().find(|r| r.method == Method::Offline && r.config == g11 && r.start_index == 1 && r.seed == 1).unwrap().clone();

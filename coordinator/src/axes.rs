@@ -4,6 +4,7 @@
 //! out), so that the report and the plots can both depend on it.
 
 use hapf_proto::job::RunRow;
+use hapf_proto::methods::{setting_columns, ColumnKind};
 
 /// More distinct starts than this in a configuration make a sweep one of
 /// "many starts" (random starts): the plots then draw the gap CDF and map
@@ -13,10 +14,10 @@ use hapf_proto::job::RunRow;
 pub const MANY_STARTS: usize = 8;
 
 /// What an axis parameterises: a HAPF configuration (grid, overlap, γ,
-/// samples, learning rate), the gain box and barrier of the methods beyond
-/// the thesis (ε, K, b: `ceiling` and `energy`, whose rows carry their own
-/// configuration label), or the cost functional every method shares
-/// (β, ρ, ū).
+/// samples, learning rate), a setting of a method alone in its jobs (the
+/// gain box and barrier of `ceiling` and `energy`, PRM*'s milestones: its
+/// rows carry their own configuration label), or the cost functional every
+/// method shares (β, ρ, ū).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AxisKind {
     Hapf,
@@ -31,35 +32,39 @@ pub struct SweptAxis {
     pub values: Vec<f64>,
 }
 
-/// An axis: its name, its kind, and how to read it from a row (NaN when it
-/// does not apply to the row's method).
-pub type Axis = (&'static str, AxisKind, fn(&RunRow) -> f64);
+/// An axis: its name and its kind. Its value in a row is [`axis_value`].
+pub type Axis = (&'static str, AxisKind);
 
-/// Every axis, in the order of runs.csv's columns.
-pub const AXES: [Axis; 11] = [
-    ("grid", AxisKind::Hapf, |r| r.grid.map_or(f64::NAN, |g| g as f64)),
-    ("overlap", AxisKind::Hapf, |r| r.overlap),
-    ("gamma", AxisKind::Hapf, |r| r.gamma),
-    ("samples", AxisKind::Hapf, |r| r.samples.map_or(f64::NAN, |n| n as f64)),
-    ("learning_rate", AxisKind::Hapf, |r| r.learning_rate),
-    ("k_floor", AxisKind::Beyond, |r| r.k_floor),
-    ("k_cap", AxisKind::Beyond, |r| r.k_cap),
-    ("barrier", AxisKind::Beyond, |r| r.barrier),
-    ("beta", AxisKind::Cost, |r| r.beta),
-    ("rho", AxisKind::Cost, |r| r.rho),
-    ("u_max", AxisKind::Cost, |r| r.u_max),
-];
+/// The cost axes, which every row carries.
+const COST_AXES: [&str; 3] = ["beta", "rho", "u_max"];
+
+/// Every axis: the methods' setting columns (collected from their modules,
+/// in runs.csv order), then the cost axes.
+pub fn axes() -> Vec<Axis> {
+    let mut out: Vec<Axis> = setting_columns()
+        .iter()
+        .map(|c| (c.name, if c.kind == ColumnKind::Hapf { AxisKind::Hapf } else { AxisKind::Beyond }))
+        .collect();
+    out.extend(COST_AXES.iter().map(|n| (*n, AxisKind::Cost)));
+    out
+}
 
 /// The value of axis `name` in row `r` (NaN for an unknown name).
 pub fn axis_value(name: &str, r: &RunRow) -> f64 {
-    AXES.iter().find(|a| a.0 == name).map_or(f64::NAN, |a| (a.2)(r))
+    match name {
+        "beta" => r.beta,
+        "rho" => r.rho,
+        "u_max" => r.u_max,
+        setting => r.setting(setting),
+    }
 }
 
 /// The axes with more than one value among the rows, values sorted.
 pub fn swept_axes(rows: &[RunRow]) -> Vec<SweptAxis> {
-    AXES.iter()
-        .filter_map(|(name, _, get)| {
-            let mut v: Vec<f64> = rows.iter().map(get).filter(|x| x.is_finite()).collect();
+    axes()
+        .into_iter()
+        .filter_map(|(name, _)| {
+            let mut v: Vec<f64> = rows.iter().map(|r| axis_value(name, r)).filter(|x| x.is_finite()).collect();
             v.sort_by(f64::total_cmp);
             v.dedup();
             (v.len() > 1).then_some(SweptAxis { name, values: v })
@@ -72,7 +77,7 @@ pub fn swept_axes(rows: &[RunRow]) -> Vec<SweptAxis> {
 /// when it runs once per cost configuration) are partners, shown beside
 /// every HAPF configuration with the same cost parameters.
 pub fn is_configured(r: &RunRow) -> bool {
-    AXES.iter().any(|(_, kind, get)| *kind == AxisKind::Hapf && get(r).is_finite())
+    setting_columns().iter().any(|c| c.kind == ColumnKind::Hapf && r.setting(c.name).is_finite())
 }
 
 /// The cost parameters (β, ρ, ū) as bits: equal exactly when two rows were
@@ -106,15 +111,12 @@ mod tests {
         assert!(!is_configured(&row(Method::RrtStar)));
         assert!(!is_configured(&row(Method::Optimal)));
         // A harmonic row without HAPF axes (one job per cost configuration) is a partner.
-        let mut h = row(Method::Harmonic);
-        (h.grid, h.overlap, h.gamma, h.samples, h.learning_rate) = (None, f64::NAN, f64::NAN, None, f64::NAN);
-        assert!(!is_configured(&h));
+        assert!(!is_configured(&row(Method::Harmonic)));
     }
 
     #[test]
     fn the_gain_box_and_barrier_are_axes_of_ceiling_and_energy_rows_only() {
-        use hapf_proto::beyond::CeilingParams;
-        use hapf_proto::job::Planner;
+        use hapf_proto::job::{CeilingParams, Planner};
         let job = hapf_proto::fixtures::unit_square_job("j", "c", vec![Method::Ceiling]);
         let at = |k_cap: f64| RunRow::template(&job, &Planner::Ceiling(CeilingParams { k_cap, ..CeilingParams::DEFAULT }), 0);
         let (a, b) = (at(10.0), at(1000.0));
@@ -131,7 +133,8 @@ mod tests {
     fn only_axes_with_two_values_are_swept() {
         let mut a = row(Method::Offline);
         let mut b = a.clone();
-        (a.gamma, b.gamma) = (0.1, 10.0);
+        a.settings.insert("gamma".into(), 0.1);
+        b.settings.insert("gamma".into(), 10.0);
         let s = swept_axes(&[a.clone(), b]);
         assert_eq!(s, vec![SweptAxis { name: "gamma", values: vec![0.1, 10.0] }]);
         assert_eq!(axis_value("gamma", &a), 0.1);

@@ -87,8 +87,8 @@ enum Command {
 /// The `methods = [...]` a sweep file may name, from the method registry.
 fn methods_help() -> String {
     let mut s = String::from("Methods (a sweep file's `methods = [...]`):\n");
-    for i in &hapf_proto::method::REGISTRY {
-        s.push_str(&format!("  {:<10} {}\n", i.name, i.summary));
+    for m in hapf_proto::methods::Method::ALL {
+        s.push_str(&format!("  {:<10} {}\n", m.name(), m.info().summary));
     }
     s
 }

@@ -14,7 +14,7 @@
 //! across runs, orders and shards. The list is sorted by id.
 
 use hapf_proto::job::{CostParams, Job};
-use hapf_proto::method::num;
+use hapf_proto::methods::num;
 use hapf_proto::sweep::Sweep;
 
 /// The readable name of the cost part of a configuration.
@@ -23,7 +23,7 @@ pub fn cost_config(c: &CostParams) -> String {
 }
 
 /// Expands a validated sweep into its jobs, sorted by id: for every cost
-/// configuration, the registry's job plans ([`hapf_proto::method::MethodSettings::job_plans`]),
+/// configuration, the registry's job plans ([`hapf_proto::methods::Sections::job_plans`]),
 /// once per seed or, for a method without a seed, once with the first seed.
 /// Fails only if a job cannot be encoded for its id.
 pub fn expand(sweep: &Sweep) -> Result<Vec<Job>, String> {

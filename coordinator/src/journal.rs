@@ -29,7 +29,7 @@
 //! byte-identical to `plan`'s apart from the timing columns.
 
 use crate::expand::expected_rows;
-use crate::output::{read_runs, run_record, write_runs_sorted, write_side_files_keeping};
+use crate::output::{read_runs, write_runs_sorted, write_side_files_keeping};
 use crate::plots::KeptTrees;
 use hapf_proto::job::{Job, JobResult, RunRow};
 use hapf_proto::InputError;
@@ -145,7 +145,7 @@ fn writer_error(state: &WriterState) -> io::Result<()> {
 fn records_bytes(rows: &[RunRow]) -> io::Result<Vec<u8>> {
     let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
     for r in rows {
-        w.write_record(run_record(r))?;
+        w.write_record(r.record())?;
     }
     w.into_inner().map_err(|e| io::Error::other(e.to_string()))
 }

@@ -1,7 +1,8 @@
 //! Files in the output folder, and how they are written.
 //!
 //! Layout of DIR (DESIGN.md section 10):
-//! - `runs.csv`: one row per (job, start, method, seed), columns [`RUN_COLUMNS`];
+//! - `runs.csv`: one row per (job, start, method, seed), columns by name
+//!   ([`hapf_proto::row`]: read by header, so earlier versions' files read);
 //! - `summary.csv`, `report.md`, `plots/*.svg`: derived, rewritten from the files below;
 //! - `trajectories/<job>_<method>_<start>.csv`: `t,x,y`;
 //! - `training/<config>_seed<seed>.csv`: one line per policy-iteration step;
@@ -21,138 +22,17 @@
 //! Numbers are written in Rust's shortest round-trip form, so a file read
 //! back and written again is byte-identical; NaN is an empty cell.
 
-use hapf_proto::job::{Anytime, JobResult, Method, RunRow, Status, TrainingIter, Trajectory, ValueField};
+use hapf_proto::job::{Anytime, JobResult, Method, RunRow, TrainingIter, Trajectory, ValueField};
 use hapf_proto::InputError;
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-/// The runs.csv columns, in order.
-pub const RUN_COLUMNS: [&str; 36] = [
-    "job", "config", "workspace", "method", "seed", "grid", "overlap", "beta", "gamma", "rho", "u_max", "samples",
-    "learning_rate", "k_floor", "k_cap", "barrier", "start_index", "start_x", "start_y", "goal_x", "goal_y", "status", "reason", "reached", "cost",
-    "cost_flown", "cost_native", "path_length", "min_clearance", "final_distance", "max_speed", "sim_time",
-    "iterations", "train_s", "plan_s", "_end",
-];
+pub use hapf_proto::row::{fmt_f64, header as run_header, parse_f64, Schema};
 
 /// Columns that hold wall-clock measurements; they differ between runs of
 /// the same sweep, and determinism checks skip them.
 pub const TIMING_COLUMNS: [&str; 2] = ["train_s", "plan_s"];
-
-/// Formats a float losslessly; NaN is the empty string.
-pub fn fmt_f64(x: f64) -> String {
-    if x.is_nan() {
-        String::new()
-    } else if x.is_infinite() {
-        if x > 0.0 { "inf".into() } else { "-inf".into() }
-    } else {
-        format!("{x}")
-    }
-}
-
-fn parse_f64(s: &str) -> Result<f64, String> {
-    match s {
-        "" => Ok(f64::NAN),
-        "inf" => Ok(f64::INFINITY),
-        "-inf" => Ok(f64::NEG_INFINITY),
-        _ => s.parse::<f64>().map_err(|_| format!("`{s}` is not a number")),
-    }
-}
-
-/// The record of one row, in [`RUN_COLUMNS`] order. `_end` is a fixed
-/// marker that shows a line was written whole.
-pub fn run_record(r: &RunRow) -> Vec<String> {
-    let opt = |x: Option<usize>| x.map_or(String::new(), |v| v.to_string());
-    vec![
-        r.job.clone(),
-        r.config.clone(),
-        r.workspace.clone(),
-        r.method.name().to_string(),
-        r.seed.to_string(),
-        opt(r.grid),
-        fmt_f64(r.overlap),
-        fmt_f64(r.beta),
-        fmt_f64(r.gamma),
-        fmt_f64(r.rho),
-        fmt_f64(r.u_max),
-        opt(r.samples),
-        fmt_f64(r.learning_rate),
-        fmt_f64(r.k_floor),
-        fmt_f64(r.k_cap),
-        fmt_f64(r.barrier),
-        r.start_index.to_string(),
-        fmt_f64(r.start_x),
-        fmt_f64(r.start_y),
-        fmt_f64(r.goal_x),
-        fmt_f64(r.goal_y),
-        r.status.name().to_string(),
-        r.reason.clone(),
-        if r.reached { "1" } else { "0" }.to_string(),
-        fmt_f64(r.cost),
-        fmt_f64(r.cost_flown),
-        fmt_f64(r.cost_native),
-        fmt_f64(r.path_length),
-        fmt_f64(r.min_clearance),
-        fmt_f64(r.final_distance),
-        fmt_f64(r.max_speed),
-        fmt_f64(r.sim_time),
-        r.iterations.to_string(),
-        fmt_f64(r.train_s),
-        fmt_f64(r.plan_s),
-        "end".to_string(),
-    ]
-}
-
-/// Parses one runs.csv record. `place` names the file and line for errors.
-pub fn parse_run_record(rec: &csv::StringRecord, place: &str) -> Result<RunRow, InputError> {
-    let bad = |field: &str, problem: String| InputError::new(place, field, problem);
-    if rec.len() != RUN_COLUMNS.len() || rec.get(RUN_COLUMNS.len() - 1) != Some("end") {
-        return Err(bad("", format!("has {} fields, expected {} ending in `end` (a torn or foreign line)", rec.len(), RUN_COLUMNS.len())));
-    }
-    let get = |i: usize| rec.get(i).unwrap_or("");
-    let f = |i: usize| parse_f64(get(i)).map_err(|p| bad(RUN_COLUMNS[i], p));
-    let u = |i: usize| get(i).parse::<u64>().map_err(|_| bad(RUN_COLUMNS[i], format!("`{}` is not a whole number", get(i))));
-    let ou = |i: usize| -> Result<Option<usize>, InputError> {
-        if get(i).is_empty() { Ok(None) } else { u(i).map(|v| Some(v as usize)) }
-    };
-    Ok(RunRow {
-        job: get(0).to_string(),
-        config: get(1).to_string(),
-        workspace: get(2).to_string(),
-        method: Method::parse(get(3)).ok_or_else(|| bad("method", format!("unknown method `{}`", get(3))))?,
-        seed: u(4)?,
-        grid: ou(5)?,
-        overlap: f(6)?,
-        beta: f(7)?,
-        gamma: f(8)?,
-        rho: f(9)?,
-        u_max: f(10)?,
-        samples: ou(11)?,
-        learning_rate: f(12)?,
-        k_floor: f(13)?,
-        k_cap: f(14)?,
-        barrier: f(15)?,
-        start_index: u(16)? as usize,
-        start_x: f(17)?,
-        start_y: f(18)?,
-        goal_x: f(19)?,
-        goal_y: f(20)?,
-        status: Status::parse(get(21)).ok_or_else(|| bad("status", format!("unknown status `{}`", get(21))))?,
-        reason: get(22).to_string(),
-        reached: get(23) == "1",
-        cost: f(24)?,
-        cost_flown: f(25)?,
-        cost_native: f(26)?,
-        path_length: f(27)?,
-        min_clearance: f(28)?,
-        final_distance: f(29)?,
-        max_speed: f(30)?,
-        sim_time: f(31)?,
-        iterations: u(32)?,
-        train_s: f(33)?,
-        plan_s: f(34)?,
-    })
-}
 
 /// The stable order of runs.csv: it never depends on the order jobs ran in.
 pub fn sort_key(r: &RunRow) -> (String, Method, usize, u64, String) {
@@ -220,7 +100,8 @@ fn csv_bytes(header: &[&str], records: impl IntoIterator<Item = Vec<String>>) ->
 pub fn runs_csv_bytes(rows: &[RunRow]) -> io::Result<Vec<u8>> {
     let mut rows = rows.to_vec();
     sort_rows(&mut rows);
-    csv_bytes(&RUN_COLUMNS, rows.iter().map(run_record))
+    let header = run_header();
+    csv_bytes(&header.iter().map(|s| s.as_str()).collect::<Vec<_>>(), rows.iter().map(|r| r.record()))
 }
 
 /// Writes runs.csv sorted and atomically.
@@ -236,9 +117,7 @@ pub fn read_runs(path: &Path, tolerate_torn_tail: bool) -> Result<Vec<RunRow>, I
     let text = fs::read(path).map_err(|e| InputError::new(&file, "", format!("cannot read: {e}")))?;
     let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).from_reader(text.as_slice());
     let header = rdr.headers().map_err(|e| InputError::new(&file, "", format!("bad header: {e}")))?.clone();
-    if header.iter().ne(RUN_COLUMNS.iter().copied()) {
-        return Err(InputError::new(&file, "header", "is not a hapf runs.csv header (written by another version?)"));
-    }
+    let schema = Schema::of(&header, &file)?;
     let records: Vec<_> = rdr.records().collect();
     let n = records.len();
     let mut rows = Vec::with_capacity(n);
@@ -246,7 +125,7 @@ pub fn read_runs(path: &Path, tolerate_torn_tail: bool) -> Result<Vec<RunRow>, I
         let place = format!("{file} line {}", i + 2);
         let parsed = rec
             .map_err(|e| InputError::new(&place, "", e.to_string()))
-            .and_then(|r| parse_run_record(&r, &place));
+            .and_then(|r| schema.parse(&r, &place));
         match parsed {
             Ok(r) => rows.push(r),
             Err(_) if tolerate_torn_tail && i + 1 == n && !text.ends_with(b"\n") => {}

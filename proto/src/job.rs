@@ -10,7 +10,14 @@ use crate::geometry::Point;
 use crate::workspace::Workspace;
 use serde::{Deserialize, Serialize};
 
-pub use crate::method::{HapfParams, Method, OnlineInit, OnlineParams, OptimalParams, Planner, RrtParams, Sampling};
+pub use crate::methods::ceiling::CeilingParams;
+pub use crate::methods::energy::EnergyParams;
+pub use crate::methods::hapf::{HapfParams, Sampling};
+pub use crate::methods::online::{LawParams, OnlineInit};
+pub use crate::methods::optimal::OptimalParams;
+pub use crate::methods::rrt_star::RrtParams;
+pub use crate::methods::{Method, Planner};
+pub use crate::row::{RunRow, Status};
 
 /// The common cost functional J = ∫ (β|p-p0|² + ρ|u|²) dt, |u| ≤ ū (DESIGN.md section 8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -153,78 +160,6 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
     h.0
 }
 
-/// The state of a row.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Status {
-    Ok,
-    /// A numerical failure (singular solve, NaN, no convergence): see `reason`.
-    Failed,
-    /// The job exceeded its time limit on every retry.
-    Timeout,
-}
-
-impl Status {
-    pub fn name(self) -> &'static str {
-        match self {
-            Status::Ok => "ok",
-            Status::Failed => "failed",
-            Status::Timeout => "timeout",
-        }
-    }
-    pub fn parse(s: &str) -> Option<Status> {
-        [Status::Ok, Status::Failed, Status::Timeout].into_iter().find(|x| x.name() == s)
-    }
-}
-
-/// One row of runs.csv: one (job, start, method, seed). Fields that do not
-/// apply to a method are NaN (written as empty cells).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunRow {
-    pub job: String,
-    pub config: String,
-    pub workspace: String,
-    pub method: Method,
-    pub seed: u64,
-    pub grid: Option<usize>,
-    pub overlap: f64,
-    pub beta: f64,
-    pub gamma: f64,
-    pub rho: f64,
-    pub u_max: f64,
-    pub samples: Option<usize>,
-    pub learning_rate: f64,
-    /// ε and K of the gain box ε·α ≤ k_i ≤ K·α (ceiling, energy).
-    pub k_floor: f64,
-    pub k_cap: f64,
-    /// b, the weight of energy's barrier W(k).
-    pub barrier: f64,
-    pub start_index: usize,
-    pub start_x: f64,
-    pub start_y: f64,
-    pub goal_x: f64,
-    pub goal_y: f64,
-    pub status: Status,
-    /// Why a row failed, or why a rollout did not reach the goal (and where).
-    pub reason: String,
-    pub reached: bool,
-    /// J_path of the produced path (DESIGN.md section 8): the ranking column.
-    pub cost: f64,
-    /// J with the controller's own u(t) (HAPF only).
-    pub cost_flown: f64,
-    /// ∫ (Q + W) dt, the thesis's functional (HAPF only).
-    pub cost_native: f64,
-    pub path_length: f64,
-    pub min_clearance: f64,
-    pub final_distance: f64,
-    pub max_speed: f64,
-    /// Simulated time to the goal or to the stop [s] (HAPF only).
-    pub sim_time: f64,
-    /// Training iterations (offline), RRT* iterations, or FMM grid size.
-    pub iterations: u64,
-    pub train_s: f64,
-    pub plan_s: f64,
-}
-
 /// One iteration of offline policy iteration, for training/<config>.csv.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainingIter {
@@ -358,30 +293,22 @@ impl JobResult {
 }
 
 impl RunRow {
-    /// A row for `method` from start `start_index` of `job`, with the job's
-    /// parameters filled in and every measured field empty (NaN), status ok.
-    /// Methods then fill in what they measured.
+    /// A row for `planner` from start `start_index` of `job`, with the
+    /// job's parameters and the planner's setting columns filled in and
+    /// every measured field empty (NaN), status ok. Methods then fill in
+    /// what they measured.
     pub fn template(job: &Job, planner: &Planner, start_index: usize) -> RunRow {
-        let method = planner.method();
-        let hapf = planner.hapf();
         let start = job.starts[start_index];
         RunRow {
             job: job.id.clone(),
             config: job.config.clone(),
             workspace: job.workspace.name.clone(),
-            method,
+            method: planner.method(),
             seed: job.seed,
-            grid: hapf.map(|h| h.grid),
-            overlap: hapf.map_or(f64::NAN, |h| h.overlap),
             beta: job.cost.beta,
-            gamma: planner.gamma().unwrap_or(f64::NAN),
             rho: job.cost.rho,
             u_max: job.cost.u_max,
-            samples: hapf.map(|h| h.samples),
-            learning_rate: planner.online().map_or(f64::NAN, |o| o.learning_rate),
-            k_floor: planner.gain_box().map_or(f64::NAN, |b| b.0),
-            k_cap: planner.gain_box().map_or(f64::NAN, |b| b.1),
-            barrier: planner.barrier().unwrap_or(f64::NAN),
+            settings: planner.setting_values().into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
             start_index,
             start_x: start[0],
             start_y: start[1],
@@ -402,14 +329,6 @@ impl RunRow {
             train_s: f64::NAN,
             plan_s: f64::NAN,
         }
-    }
-
-    /// Marks the row failed with a reason, clearing nothing else.
-    pub fn failed(mut self, reason: impl Into<String>) -> RunRow {
-        self.status = Status::Failed;
-        self.reason = reason.into();
-        self.reached = false;
-        self
     }
 }
 

@@ -18,14 +18,14 @@
 //! Every user-facing failure is an [`error::InputError`] that names the
 //! file, the field and the problem.
 
-pub mod beyond;
 pub mod error;
 pub mod fixtures;
 pub mod geometry;
 pub mod job;
-pub mod method;
+pub mod methods;
 pub mod starts;
 pub mod resources;
+pub mod row;
 pub mod sweep;
 pub mod wire;
 pub mod workspace;

@@ -10,7 +10,7 @@
 use crate::error::{from_toml, Checker, InputError};
 use crate::geometry::Point;
 use crate::job::{CostParams, MapParams, RolloutParams};
-use crate::method::{Method, MethodSettings, RawSections, SectionContext};
+use crate::methods::{Method, Sections, SweepContext};
 use crate::starts::{random_starts, MAX_RANDOM_STARTS};
 use crate::workspace::Workspace;
 use serde::Deserialize;
@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 /// The fixed part of a sweep file. Not `deny_unknown_fields`: the other
 /// top-level keys are the method sections, which the registry takes
-/// ([`RawSections::from_table`]); a key that is neither is an error there.
+/// ([`crate::methods::Sections::from_table`]); a key that is neither is an error there.
 #[derive(Deserialize)]
 struct RawSweep {
     name: String,
@@ -169,7 +169,7 @@ pub struct Sweep {
     pub u_max: Vec<f64>,
     /// The method sections (`[hapf]`, `[online]`, `[rrt_star]`, ...): their
     /// axes and settings, validated by the registry.
-    pub settings: MethodSettings,
+    pub settings: Sections,
     pub rollout: RolloutParams,
     pub map: MapParams,
     pub service: ServiceParams,
@@ -275,8 +275,8 @@ impl Sweep {
             atol: c.positive("[rollout].atol", r.atol)?,
         };
         let bb = workspace.bbox();
-        let context = SectionContext { check: c, methods: &methods, extent: (bb[2] - bb[0]).max(bb[3] - bb[1]) };
-        let settings = RawSections::from_table(&file, raw.sections)?.validate(&context)?;
+        let context = SweepContext { check: c, methods: &methods, extent: (bb[2] - bb[0]).max(bb[3] - bb[1]) };
+        let settings = Sections::from_table(&file, raw.sections, &context)?;
         let map = MapParams { boundary_panels: c.count("[map].boundary_panels", raw.map.boundary_panels)? };
         if map.boundary_panels < 16 {
             return Err(c.err("[map].boundary_panels", format!("must be at least 16, got {}", map.boundary_panels)));

@@ -28,7 +28,7 @@ use std::fmt;
 /// The first four bytes of every message.
 pub const MAGIC: [u8; 4] = *b"HAPF";
 /// The wire version; bump it whenever [`Message`] or anything it carries changes shape.
-pub const VERSION: u16 = 3;
+pub const VERSION: u16 = 4;
 /// Length of the header: magic and version.
 pub const HEADER_LEN: usize = 6;
 /// The largest message either side encodes or decodes (and bincode's decode limit).
@@ -193,7 +193,7 @@ mod tests {
                 } else {
                     let h = HapfParams { grid: g, overlap: lam, gamma: 1.0, samples: 2000, width_factor: 4.0,
                         sampling: Sampling::Uniform, margin: 0.1, max_iterations: 15, tolerance: 1e-3, ridge: 1e-10 };
-                    vec![Planner::Harmonic, Planner::Offline(h), Planner::Online(h, OnlineParams::DEFAULT)]
+                    vec![Planner::Harmonic(Default::default()), Planner::Offline(h), Planner::Online(crate::methods::online::Settings { hapf: h, law: LawParams::DEFAULT })]
                 },
                 seed,
                 cost: CostParams { beta: 1.0, rho: r, u_max: 1.0 },

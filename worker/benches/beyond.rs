@@ -11,7 +11,7 @@
 //!   default [energy] settings, the map already built.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use hapf_proto::beyond::{CeilingParams, EnergyParams};
+use hapf_proto::job::{CeilingParams, EnergyParams};
 use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, UNIT_COST};
 use hapf_proto::job::{HapfParams, MapParams, RolloutParams};
 use hapf_worker::hapf::box_projection::GainBox;

@@ -3,36 +3,30 @@
 //! that both `coordinator plan` (in-process) and the worker's job loop call,
 //! so the two paths cannot drift apart.
 //!
-//! The one match from a [`Planner`] to the code that runs it is here.
+//! Each planner runs through its method's module ([`crate::methods::plan`]);
+//! the methods of the thesis group (`offline`, `online`) of one job run
+//! together in the thesis runner, because they share the map, the
+//! controller and the offline training.
 
-use crate::baselines;
 use crate::hapf::runner::run_hapf;
-use crate::hapf::{ceiling, energy};
 use hapf_proto::job::{Job, JobResult, Planner, Status};
+use hapf_proto::methods::Group;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Runs a job to completion. Never panics on numerical trouble: a method
 /// that fails produces `failed` rows with a reason, and the others still run.
-/// The thesis methods of a job run together, because they share the map,
-/// the controller and the offline training.
 pub fn run_job(job: &Job) -> JobResult {
     let mut out = JobResult::new(&job.id);
-    let thesis: Vec<&Planner> = job.methods.iter().filter(|p| p.method().is_hapf()).collect();
-    if !thesis.is_empty() {
+    let in_group = |p: &&Planner| p.method().info().group == Group::Thesis;
+    let thesis: Vec<&Planner> = job.methods.iter().filter(in_group).collect();
+    if thesis.len() > 1 {
         out.absorb(run_hapf(job, &thesis));
     }
-    for planner in &job.methods {
-        match planner {
-            Planner::Harmonic | Planner::Offline(_) | Planner::Online(..) => {} // with the thesis methods above
-            Planner::Ceiling(params) => out.absorb(ceiling::run(job, params)),
-            Planner::Energy(hapf, params) => out.absorb(energy::run(job, hapf, params)),
-            Planner::RrtStar(params) => out.absorb(baselines::run_rrt_star(job, params)),
-            Planner::Optimal(params) => out.absorb(baselines::run_optimal(job, params)),
-        }
+    for planner in job.methods.iter().filter(|p| thesis.len() < 2 || !in_group(p)) {
+        out.absorb(crate::methods::plan(job, planner));
     }
     out
 }
-
 /// [`run_job`], with a panic turned into one `failed` row per (method,
 /// start) carrying its message, so one broken job does not end a sweep:
 /// `plan` and the worker process both call this.

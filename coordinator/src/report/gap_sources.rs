@@ -19,18 +19,22 @@ use crate::format::point;
 use super::many::{self, MANY_STARTS};
 use crate::stats::{median, quantile};
 use hapf_proto::job::Method;
+use hapf_proto::methods::Role;
 use std::fmt::Write as _;
 
-/// The methods of the comparison, in column order; the last is the ceiling.
-const COLUMNS: [Method; 4] = [Method::Harmonic, Method::Offline, Method::Energy, Method::Ceiling];
+/// The methods of the comparison, in column order, by their role in the
+/// registry: the untrained field, the learned critics, the class ceiling.
+fn columns() -> Vec<Method> {
+    [Role::Untrained, Role::Learned, Role::Ceiling].into_iter().flat_map(Method::with_role).collect()
+}
 
-/// The section, when harmonic and ceiling both ran (else nothing).
+/// The section, when the untrained field and the ceiling both ran (else nothing).
 pub(crate) fn section(out: &mut String, ctx: &Ctx) {
     let best: Vec<(Method, &str)> =
-        COLUMNS.iter().filter_map(|m| ranking(ctx, *m).first().map(|s| (*m, s.config))).collect();
-    let config_of = |m: Method| best.iter().find(|(b, _)| *b == m).map(|(_, c)| *c);
-    let (Some(harmonic), Some(ceiling)) = (config_of(Method::Harmonic), config_of(Method::Ceiling)) else { return };
-    let trained: Vec<(Method, &str)> = best.iter().copied().filter(|(m, _)| *m == Method::Offline || *m == Method::Energy).collect();
+        columns().into_iter().filter_map(|m| ranking(ctx, m).first().map(|s| (m, s.config))).collect();
+    let of_role = |role: Role| best.iter().find(|(b, _)| b.info().role == Some(role)).copied();
+    let (Some((untrained, harmonic)), Some((top, ceiling))) = (of_role(Role::Untrained), of_role(Role::Ceiling)) else { return };
+    let trained: Vec<(Method, &str)> = best.iter().copied().filter(|(m, _)| m.info().role == Some(Role::Learned)).collect();
     out.push_str("## Where the gap comes from\n\n");
     let _ = writeln!(
         out,
@@ -41,7 +45,7 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
         best.iter().map(|(m, c)| format!("{} `{c}`", m.name())).collect::<Vec<_>>().join(", ")
     );
     let starts: Vec<usize> = {
-        let mut v: Vec<usize> = ctx.summary.iter().filter(|s| s.config == ceiling && s.method == Method::Ceiling).map(|s| s.start_index).collect();
+        let mut v: Vec<usize> = ctx.summary.iter().filter(|s| s.config == ceiling && s.method == top).map(|s| s.start_index).collect();
         v.sort();
         v.dedup();
         v
@@ -50,10 +54,10 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
     // Per start: its point, the gap of each column and of RRT*, the share closed by each trained method.
     let mut per_start: Vec<(usize, (f64, f64), Vec<f64>, f64, Vec<f64>)> = Vec::new();
     for &s in &starts {
-        let Some(line) = ctx.line(ceiling, s, Method::Ceiling) else { continue };
+        let Some(line) = ctx.line(ceiling, s, top) else { continue };
         let gaps: Vec<f64> = best.iter().map(|(m, c)| gap(c, *m, s)).collect();
-        let (h, top) = (gap(harmonic, Method::Harmonic, s), gap(ceiling, Method::Ceiling, s));
-        let share: Vec<f64> = trained.iter().map(|(m, c)| (h - gap(c, *m, s)) / (h - top)).collect();
+        let (h, best_gap) = (gap(harmonic, untrained, s), gap(ceiling, top, s));
+        let share: Vec<f64> = trained.iter().map(|(m, c)| (h - gap(c, *m, s)) / (h - best_gap)).collect();
         per_start.push((s, (line.start_x, line.start_y), gaps, gap(ceiling, Method::RrtStar, s), share));
     }
     let shares: Vec<Vec<f64>> =
@@ -90,7 +94,7 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
         let _ = writeln!(out, "- **{}** closes a median {} of the untrained gap over {} starts.", m.name(), share_text(median(&shares[k])), shares[k].len());
     }
     // The verdict against RRT*: how long RRT* needs to match each method.
-    for (m, c) in best.iter().filter(|(m, _)| *m != Method::Harmonic) {
+    for (m, c) in best.iter().filter(|(m, _)| *m != untrained) {
         let rows = ctx.rows_in(c, *m);
         let (mut matched, mut total, mut times) = (0, 0, Vec::new());
         for r in rows.iter().filter(|r| r.reached && r.cost.is_finite()) {

@@ -132,3 +132,4 @@ fn score_path(row: &mut RunRow, ws: &Workspace, f: &dyn Functional, goal: Point,
 fn trajectory(method: Method, start_index: usize, path: &[Point]) -> Trajectory {
     Trajectory { method, start_index, points: path.iter().map(|p| [f64::NAN, p[0], p[1]]).collect() }
 }
+

@@ -57,7 +57,7 @@ use crate::baselines::eikonal::{self, Field};
 use crate::cost::Quadratic;
 use crate::hapf::box_projection::{desired_velocity, GainBox};
 use crate::hapf::controller::{Controller, Frame, Policy};
-use hapf_proto::beyond::CeilingParams;
+use hapf_proto::job::CeilingParams;
 use hapf_proto::geometry::Point;
 use hapf_proto::job::CostParams;
 use hapf_proto::workspace::Workspace;

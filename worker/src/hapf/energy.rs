@@ -69,7 +69,7 @@ use crate::hapf::rollout::{rollout, PolicyFlow};
 use crate::hapf::samples;
 use crate::map::harmonic_map::HarmonicMap;
 use crate::hapf::training::{least_squares, policy_change};
-use hapf_proto::beyond::EnergyParams;
+use hapf_proto::job::EnergyParams;
 use hapf_proto::job::{CostParams, HapfParams, RolloutParams, TrainingIter};
 use hapf_proto::workspace::Workspace;
 use nalgebra::{DMatrix, DVector, Vector2};
@@ -342,7 +342,7 @@ pub fn train_energy(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samp
 /// samples (its train_s; every iteration goes to training/), then one
 /// rollout per start with the kept policy.
 pub fn run(job: &hapf_proto::job::Job, hapf: &HapfParams, params: &EnergyParams) -> hapf_proto::job::JobResult {
-    let planner = hapf_proto::job::Planner::Energy(*hapf, *params);
+    let planner = hapf_proto::job::Planner::Energy(hapf_proto::methods::energy::Settings { hapf: *hapf, energy: *params });
     crate::hapf::runner::run_prepared(job, &planner, |map, ctl| {
         let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf, params };
         let t = train_energy_on_map(map, ctl, &setup, job.seed)?;

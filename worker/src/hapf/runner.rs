@@ -16,7 +16,7 @@ use crate::hapf::online::OnlineFlow;
 use crate::hapf::rollout::{rollout, PolicyFlow, Rollout};
 use crate::hapf::samples;
 use crate::hapf::training::{train, Trained};
-use hapf_proto::job::{HapfParams, Job, JobResult, Method, OnlineInit, OnlineParams, Planner, RunRow, TrainingIter, Trajectory, ValueField};
+use hapf_proto::job::{HapfParams, Job, JobResult, LawParams, Method, OnlineInit, Planner, RunRow, TrainingIter, Trajectory, ValueField};
 use nalgebra::{DVector, Vector2};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -117,11 +117,11 @@ pub fn run_hapf(job: &Job, planners: &[&Planner]) -> JobResult {
     }
     // `harmonic` uses no HAPF setting (W ≡ 0 at k = α·1, whatever γ), so a
     // job of `harmonic` alone runs at the defaults.
-    let hapf = planners.iter().find_map(|p| p.hapf().copied()).unwrap_or(HapfParams::DEFAULT);
-    if planners.iter().any(|p| p.hapf().is_some_and(|h| *h != hapf)) {
+    let hapf = planners.iter().find_map(|p| thesis_hapf(p)).unwrap_or(HapfParams::DEFAULT);
+    if planners.iter().any(|p| thesis_hapf(p).is_some_and(|h| h != hapf)) {
         return all_failed(job, &planners, "the thesis methods of one job must share one [hapf] configuration");
     }
-    let online = planners.iter().find_map(|p| p.online().copied());
+    let online = planners.iter().find_map(|p| if let Planner::Online(o) = p { Some(o.law) } else { None });
     let map = match HarmonicMap::shared(&job.workspace, &job.map) {
         Ok(m) => m,
         Err(e) => return all_failed(job, &planners, &e.to_string()),
@@ -155,6 +155,17 @@ pub fn run_hapf(job: &Job, planners: &[&Planner]) -> JobResult {
     out
 }
 
+/// The `[hapf]` configuration of a thesis method (`harmonic` has none).
+fn thesis_hapf(p: &Planner) -> Option<HapfParams> {
+    if let Planner::Offline(h) = p {
+        Some(*h)
+    } else if let Planner::Online(o) = p {
+        Some(o.hapf)
+    } else {
+        None
+    }
+}
+
 /// Samples, basis and policy iteration (DESIGN.md sections 5-6).
 fn train_offline(job: &Job, hapf: &HapfParams, map: &HarmonicMap, ctl: &Controller) -> Result<Trained, String> {
     let inverse = |q: Vector2<f64>| map.inverse(q);
@@ -186,11 +197,14 @@ impl Context<'_> {
         let method = planner.method();
         let row = RunRow::template(self.job, planner, start);
         let t = Instant::now();
-        let outcome = match planner {
-            Planner::Harmonic => Ok(self.fly(&PolicyFlow { ctl: self.ctl, policy: &Harmonic }, start)),
-            Planner::Offline(_) => self.trained().map(|tr| self.fly(&PolicyFlow { ctl: self.ctl, policy: &tr.policy() }, start)),
-            Planner::Online(_, o) => self.online(o, start),
-            _ => Err(format!("{} is not a thesis method", method.name())),
+        let outcome = if let Planner::Harmonic(_) = planner {
+            Ok(self.fly(&PolicyFlow { ctl: self.ctl, policy: &Harmonic }, start))
+        } else if let Planner::Offline(_) = planner {
+            self.trained().map(|tr| self.fly(&PolicyFlow { ctl: self.ctl, policy: &tr.policy() }, start))
+        } else if let Planner::Online(o) = planner {
+            self.online(&o.law, start)
+        } else {
+            Err(format!("{} is not a thesis method", method.name()))
         };
         let plan_s = t.elapsed().as_secs_f64();
         match outcome {
@@ -201,13 +215,13 @@ impl Context<'_> {
                 // train_s is each method's own preparation: the offline
                 // training for `offline`, and for `online` only when it
                 // starts from the offline weights.
-                match planner {
-                    Planner::Offline(_) => {
+                if let Planner::Offline(_) = planner {
+                    row.train_s = self.train_s;
+                    row.iterations = self.trained().map_or(0, |t| t.iterations.len() as u64);
+                } else if let Planner::Online(o) = planner {
+                    if o.law.init == OnlineInit::Offline {
                         row.train_s = self.train_s;
-                        row.iterations = self.trained().map_or(0, |t| t.iterations.len() as u64);
                     }
-                    Planner::Online(_, o) if o.init == OnlineInit::Offline => row.train_s = self.train_s,
-                    _ => {}
                 }
                 (row, Some(Trajectory { method, start_index: start, points: r.points }))
             }
@@ -220,7 +234,7 @@ impl Context<'_> {
 
     /// The online law from ŵ = 0 on the online basis (width factor c of
     /// [online]), or from the offline weights on the offline basis.
-    fn online(&self, o: &OnlineParams, start: usize) -> Result<Rollout, String> {
+    fn online(&self, o: &LawParams, start: usize) -> Result<Rollout, String> {
         let hapf = self.hapf;
         let (basis, init) = match o.init {
             OnlineInit::Zero => {
@@ -281,7 +295,7 @@ mod tests {
     fn only_hapf_methods_run_once_each() {
         let mut job = thesis_job(vec![Method::RrtStar, Method::Harmonic, Method::Optimal, Method::Harmonic]);
         job.starts.truncate(2);
-        let thesis: Vec<&Planner> = job.methods.iter().filter(|p| p.method().is_hapf()).collect();
+        let thesis: Vec<&Planner> = job.methods.iter().filter(|p| matches!(p, Planner::Harmonic(_) | Planner::Offline(_) | Planner::Online(_))).collect();
         let out = run_hapf(&job, &thesis);
         assert_eq!(out.rows.len(), 2);
         assert!(out.rows.iter().all(|r| r.method == Method::Harmonic && r.status == Status::Ok && r.reached));
@@ -292,10 +306,10 @@ mod tests {
 
     #[test]
     fn online_can_start_from_the_offline_weights() {
-        let online = OnlineParams { init: OnlineInit::Offline, ..OnlineParams::DEFAULT };
+        let law = LawParams { init: OnlineInit::Offline, ..LawParams::DEFAULT };
         let mut job = hapf_proto::fixtures::thesis_job_with(vec![
             Planner::Offline(HapfParams::DEFAULT),
-            Planner::Online(HapfParams::DEFAULT, online),
+            Planner::Online(hapf_proto::methods::online::Settings { hapf: HapfParams::DEFAULT, law }),
         ]);
         job.starts = vec![[0.0, 4.0]];
         let out = crate::run_job::run_job(&job);

@@ -1,0 +1,125 @@
+//! `ceiling`, beyond the thesis (DESIGN.md section 13): the safe class
+//! u = P(p)k, k in the box ε·α ≤ k_i ≤ K·α, projected onto the exact
+//! critic's u* = -∇T/(2ρ), T the fast-marching value: the best the class can
+//! do (its ceiling). Deterministic: one job per (ε, K), no seed.
+
+use super::{Column, ColumnKind, Group, Method, MethodInfo, MethodSpec, Role, SectionContext, Sections};
+use crate::error::InputError;
+use crate::resources::phases::{self, JobSizes, Phase};
+use serde::{Deserialize, Serialize};
+
+/// Method `ceiling`: the box-projection actor on the fast-marching critic.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CeilingParams {
+    /// ε: every gain k_i ≥ ε·α(p) (the safety floor of the box; sweep axis).
+    pub k_floor: f64,
+    /// K: every gain k_i ≤ K·α(p) (the ceiling of the box; sweep axis).
+    pub k_cap: f64,
+    /// Grid spacing of the fast-marching critic T [m].
+    pub resolution: f64,
+    /// δ of the Tikhonov term δ‖P‖_F²|k - α·1|² that makes the box
+    /// projection's minimiser unique and continuous in p.
+    pub tikhonov: f64,
+}
+
+impl CeilingParams {
+    /// ε = 0.05, K = 1000, 0.01 m, δ = 1e-4 (measured on seeded random
+    /// starts of the thesis, nonconvex and cluttered workspaces: see the
+    /// worker's `hapf::ceiling`).
+    pub const DEFAULT: CeilingParams = CeilingParams { k_floor: 0.05, k_cap: 1000.0, resolution: 0.01, tikhonov: 1e-4 };
+}
+
+/// `[ceiling]`: the k_floor (ε) and k_cap (K) axes, and the rest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    pub k_floor: Vec<f64>,
+    pub k_cap: Vec<f64>,
+    pub base: CeilingParams,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Raw {
+    k_floor: Vec<f64>,
+    k_cap: Vec<f64>,
+    resolution: f64,
+    tikhonov: f64,
+}
+
+impl Default for Raw {
+    fn default() -> Self {
+        let d = CeilingParams::DEFAULT;
+        Raw { k_floor: vec![d.k_floor], k_cap: vec![d.k_cap], resolution: d.resolution, tikhonov: d.tikhonov }
+    }
+}
+
+/// The gain-box columns ε and K, shared with `energy`.
+pub const K_FLOOR: Column = Column { name: "k_floor", kind: ColumnKind::Own };
+pub const K_CAP: Column = Column { name: "k_cap", kind: ColumnKind::Own };
+
+pub struct Spec;
+
+impl MethodSpec for Spec {
+    type Settings = CeilingParams;
+    type Section = Section;
+    type Raw = Raw;
+    const INFO: MethodInfo = MethodInfo {
+        name: "ceiling",
+        summary: "beyond the thesis: u = P(p)k with k in a box above 0 projected onto -∇T/(2ρ), T the fast-marching value (the class ceiling)",
+        color: (140, 86, 75),
+        dash: Some((2, 2)),
+        baseline: false,
+        optimum: false,
+        seeded: false,
+        group: Group::Alone,
+        role: Some(Role::Ceiling),
+    };
+    const SECTION: Option<&'static str> = Some("ceiling");
+    const COLUMNS: &'static [Column] = &[K_FLOOR, K_CAP];
+
+    fn validate(cs: &Raw, ctx: &SectionContext) -> Result<Section, InputError> {
+        let c = &ctx.check;
+        let k_floor = c.positives("[ceiling].k_floor", &cs.k_floor)?;
+        let k_cap = c.positives("[ceiling].k_cap", &cs.k_cap)?;
+        if let Some((f, k)) = k_floor.iter().flat_map(|f| k_cap.iter().map(move |k| (*f, *k))).find(|(f, k)| f >= k) {
+            return Err(c.err("[ceiling].k_cap", format!("every k_cap must exceed every k_floor (the box ε·α <= k <= K·α), got k_floor {f} and k_cap {k}")));
+        }
+        let base = CeilingParams {
+            k_floor: k_floor[0],
+            k_cap: k_cap[0],
+            resolution: c.positive("[ceiling].resolution", cs.resolution)?,
+            tikhonov: c.positive("[ceiling].tikhonov", cs.tikhonov)?,
+        };
+        super::check_grid(ctx, Method::Ceiling, "[ceiling].resolution", base.resolution)?;
+        Ok(Section { k_floor, k_cap, base })
+    }
+
+    fn values(s: &CeilingParams) -> Vec<f64> {
+        vec![s.k_floor, s.k_cap]
+    }
+
+    /// ε x K: one job each, no seed (fast marching and the projection are
+    /// deterministic).
+    fn plans(s: &Sections, _: &[Method]) -> Vec<(String, CeilingParams)> {
+        let c = &s.ceiling;
+        let mut out = Vec::new();
+        for &k_floor in &c.k_floor {
+            for &k_cap in &c.k_cap {
+                out.push((format!("ceiling_kf{}_kc{}", super::num(k_floor), super::num(k_cap)), CeilingParams { k_floor, k_cap, ..c.base }));
+            }
+        }
+        out
+    }
+
+    /// The critic is a fast-marching field kept for the rollouts, with a
+    /// gradient per node: three times the solver's grid, no 2h grid. Time:
+    /// node gradients (0.50 s in all at 0.01 m against 0.38 s) and a
+    /// rollout a start (its buffers are below the grid's).
+    fn phases(job: &JobSizes, c: &CeilingParams) -> Vec<Phase> {
+        let mut fmm = phases::fast_marching(job, c.resolution, false);
+        fmm.field = "[ceiling].resolution";
+        fmm.bytes *= 3.0;
+        let seconds = 1.3 * fmm.seconds + 6e-3 * job.starts as f64;
+        vec![phases::map_build(job), Phase { bytes: fmm.bytes + phases::map_retained(job), seconds, ..fmm }]
+    }
+}

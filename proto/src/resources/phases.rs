@@ -1,0 +1,215 @@
+//! The phases of a job that the memory estimate and the run-time order
+//! are built from (see the parent module's model): each helper states its
+//! formula and where in the worker the memory is allocated. A method's
+//! module (`crate::methods`) lists its phases from these.
+
+use crate::methods::hapf::HapfParams;
+use crate::workspace::{Obstacle, Workspace};
+
+/// What the phases need to know of a job: its workspace, its number of
+/// starts and the map's discretisation.
+#[derive(Debug, Clone, Copy)]
+pub struct JobSizes<'a> {
+    pub workspace: &'a Workspace,
+    pub starts: usize,
+    pub boundary_panels: usize,
+}
+
+/// Bytes of an f64.
+const F64: f64 = 8.0;
+
+/// Resident memory of a worker before its first job, measured: the binary,
+/// its libraries, the rayon pool and the iceoryx2 segments it has touched
+/// (VmHWM of an idle `worker`, about 9 MB, rounded up).
+pub const PROCESS_BASE: f64 = 10e6;
+
+/// Retained bytes of the built map per panel: the panel arrays (6 f64) and
+/// the treecode (about P/4 nodes, each with 32 complex expansion terms for
+/// q_x and q_y and their derivatives: about 3 KB a node).
+pub(crate) const MAP_BYTES_PER_PANEL: f64 = 1024.0;
+
+/// Bytes of one rollout's buffers: the recorded path, (t, p) = 24 bytes a
+/// point, for a typical 40,000 recorded points (the ODE's hard cap of
+/// 500,000 steps is rarely approached; a rollout that runs long is slow
+/// before it is large), and the decimated output of at most 2000 points.
+const ROLLOUT_BYTES: f64 = 1e6;
+
+/// Bytes per RRT* tree node: the tree's arrays (position 16, parent 4,
+/// edge cost 8, cost 8, three child-list links 12 = 48), the bucket grid of
+/// `worker/src/baselines/neighbours.rs` (a point copy 16; an entry of 24 in
+/// a cell vector grown by doubling, and the cell headers: about 64; its old
+/// and new cells both alive while it is rebuilt: 144 then), the edge list
+/// of the result (32) and its encoded copy on the way to the coordinator
+/// (32): the larger of 48 + 144 and 48 + 80 + 64, rounded up.
+const RRT_BYTES_PER_NODE: f64 = 200.0;
+
+/// Bytes per fast-marching grid node at the solver's high point: the state
+/// (1), the rate (8) and the arrival times T (8), plus the heap's share and
+/// rayon's collect of the rate into chunks before the final vector (3).
+const FMM_BYTES_PER_NODE: f64 = 20.0;
+
+/// Bytes per training sample besides the matrices: the sample (16), its
+/// controller frame (p, f, α and the 2 x (M+1) matrix P: 64 + 16(M+1) plus
+/// a vector header) and its gain vector k (8(M+1) plus a header), before
+/// and after improvement.
+fn sample_bytes(obstacles: usize) -> f64 {
+    let m1 = (obstacles + 1) as f64;
+    16.0 + 64.0 + 24.0 + 16.0 * m1 + 2.0 * (24.0 + 8.0 * m1)
+}
+
+/// One phase of a planner: what is alive at its high point, and roughly
+/// how long it runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Phase {
+    /// What runs, in words: "the panel system (1201 x 1201, LU)".
+    pub what: String,
+    /// The sweep field that sets its size, for the message.
+    pub field: &'static str,
+    pub bytes: f64,
+    /// Seconds of one core, from the leading term of its work with a
+    /// constant fitted to the README's Performance table: good to a factor
+    /// of about 2, used only to hand out long jobs first ([`work_seconds`]).
+    pub seconds: f64,
+}
+
+
+/// Panels the harmonic map cuts the workspace into, as
+/// `worker/src/map/harmonic_map.rs` (`cut_workspace`) and `panels.rs`
+/// (`Panels::cut`) do: target length L = S/n for the outer perimeter S and
+/// n = `boundary_panels`; an outer edge gets max(1, round(len/L)) panels, an
+/// obstacle edge max(1, ceil(len/L)); a disk of radius r is the
+/// circumscribed polygon of max(8, ceil(2πr/L)) sides of length
+/// 2r·tan(π/sides); every corner that is graded adds 6 panels on each side
+/// (GRADING_LEVELS): every outer corner turning more than 0.17 rad, and
+/// every polygon-obstacle vertex turning more than that (counted whichever
+/// way it turns, which can only overestimate).
+pub fn panel_count(ws: &Workspace, boundary_panels: usize) -> usize {
+    const GRADED: usize = 12;
+    const CORNER_ANGLE: f64 = 0.17;
+    let dist = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).hypot(b[1] - a[1]);
+    let ring = |v: &[[f64; 2]], edge_pieces: &dyn Fn(f64) -> usize| -> usize {
+        let n = v.len();
+        (0..n)
+            .map(|i| {
+                let (a, b, c) = (v[(i + n - 1) % n], v[i], v[(i + 1) % n]);
+                let (u, w) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
+                let turn = (u[0] * w[1] - u[1] * w[0]).atan2(u[0] * w[0] + u[1] * w[1]);
+                edge_pieces(dist(b, c)) + if turn.abs() > CORNER_ANGLE { GRADED } else { 0 }
+            })
+            .sum()
+    };
+    let b = &ws.boundary;
+    let perimeter: f64 = (0..b.len()).map(|i| dist(b[i], b[(i + 1) % b.len()])).sum();
+    let target = perimeter / boundary_panels.max(1) as f64;
+    if !(target.is_finite() && target > 0.0) {
+        return 0;
+    }
+    let pieces = |len: f64, ceil: bool| -> usize {
+        let r = len / target;
+        (if ceil { r.ceil() } else { r.round() }).max(1.0) as usize
+    };
+    let mut total = ring(b, &|len| pieces(len, false));
+    for o in &ws.obstacles {
+        total = total.saturating_add(match o {
+            Obstacle::Polygon { vertices } => ring(vertices, &|len| pieces(len, true)),
+            Obstacle::Disk { radius, .. } => {
+                let sides = ((2.0 * std::f64::consts::PI * radius / target).ceil() as usize).max(8);
+                let side = 2.0 * radius * (std::f64::consts::PI / sides as f64).tan();
+                sides.saturating_mul(pieces(side, true))
+            }
+        });
+    }
+    total
+}
+
+/// Building the map (`harmonic_map.rs`, `solve_system`): the (P+M)² dense
+/// collocation matrix A and the copy that faer's LU factors in place
+/// (`lu.rs`): 2·(P+M)²·8 bytes, plus the map's retained part.
+pub fn map_build(job: &JobSizes) -> Phase {
+    let p = panel_count(job.workspace, job.boundary_panels) as f64;
+    let s = p + job.workspace.obstacles.len() as f64;
+    Phase {
+        what: format!("the harmonic map's panel system ({s} x {s}, and its LU copy)"),
+        field: "[map].boundary_panels",
+        bytes: 2.0 * s * s * F64 + map_retained(job),
+        // LU is (2/3) s³ flops: 71–81 ms at s = 1204.
+        seconds: 4.5e-11 * s * s * s,
+    }
+}
+
+/// The built map that every later HAPF phase keeps: P · [`MAP_BYTES_PER_PANEL`].
+pub fn map_retained(job: &JobSizes) -> f64 {
+    panel_count(job.workspace, job.boundary_panels) as f64 * MAP_BYTES_PER_PANEL
+}
+
+/// Offline training (`worker/src/hapf/training.rs`) with N samples and
+/// L = G² Gaussians: ∂φ/∂x, ∂φ/∂y and Φ - φ(p0) (three N x L matrices,
+/// `precompute`), the regression matrix X (one more, which nalgebra's QR
+/// factors in place), R (L x L), and the SVD of R with U, Vᵀ and its work
+/// copy (four more L x L): 8·(4NL + 5L²), plus the per-sample frames and
+/// gains, plus the map.
+pub fn training(job: &JobSizes, h: &HapfParams) -> Phase {
+    let (n, l) = (h.samples as f64, (h.grid as f64).powi(2));
+    Phase {
+        what: format!("offline training's least squares ({n} samples x {l} basis functions)"),
+        field: "[hapf].samples",
+        bytes: F64 * (4.0 * n * l + 5.0 * l * l) + n * sample_bytes(job.workspace.obstacles.len()) + map_retained(job),
+        // A QR of the N x L regression per iteration: 0.86 s for 15
+        // iterations at N = 2000, L = 225.
+        seconds: 5.7e-10 * h.max_iterations as f64 * n * l * l,
+    }
+}
+
+/// Rollouts of a policy from every start (`rollout.rs`): each start's
+/// buffers, all starts at once (rayon may run them together), plus the
+/// trained weights (L) and the map. `extra` is the ODE state beyond the
+/// five path states (the online law's ŵ: L more), held in about 16 vectors
+/// by Dormand–Prince (7 stages, y, the error and the dense output).
+pub fn rollouts(job: &JobSizes, grid: usize, extra: f64, field: &'static str) -> Phase {
+    let starts = job.starts as f64;
+    let l = (grid as f64).powi(2);
+    Phase {
+        what: format!("rollouts from {starts} starts"),
+        field,
+        bytes: starts * (ROLLOUT_BYTES + 16.0 * (5.0 + extra) * F64) + l * F64 + map_retained(job),
+        // 1.3–6 ms a rollout; the online law's extra states cost about
+        // 0.1 ms each (10–30 ms at L = 225).
+        seconds: starts * (4e-3 + 1e-4 * extra),
+    }
+}
+
+/// RRT* (`worker/src/baselines/rrt_star.rs`) from every start at once: up
+/// to iterations + 1 nodes a tree, [`RRT_BYTES_PER_NODE`] each, times the
+/// growth slack of a vector past its initial capacity of 4,000,000 nodes
+/// (at most 2, about 1.5 on average). The wall-time budget may end a run
+/// earlier, but the iteration budget is the only bound known in advance.
+pub fn rrt_tree(job: &JobSizes, iterations: usize) -> Phase {
+    let nodes = iterations as f64 + 1.0;
+    let slack = if nodes > 4e6 { 1.5 } else { 1.0 };
+    Phase {
+        what: format!("RRT* trees of {nodes} nodes from {} starts", job.starts),
+        field: "[rrt_star].iterations",
+        bytes: job.starts as f64 * nodes * RRT_BYTES_PER_NODE * slack,
+        // k ∝ ln n neighbours a sample: 0.23 s for 20,000 iterations.
+        seconds: job.starts as f64 * nodes * nodes.ln() * 1.2e-6,
+    }
+}
+
+/// Fast marching (`worker/src/baselines/eikonal.rs`, `solve`) at spacing h
+/// on the bounding box: (⌈w/h⌉+1)(⌈H/h⌉+1) nodes of [`FMM_BYTES_PER_NODE`];
+/// with extrapolation the 2h grid is solved at the same time (a quarter as
+/// many nodes more).
+pub fn fast_marching(job: &JobSizes, resolution: f64, extrapolate: bool) -> Phase {
+    let [x0, y0, x1, y1] = job.workspace.bbox();
+    let nodes = |h: f64| (((x1 - x0) / h).ceil() + 1.0) * (((y1 - y0) / h).ceil() + 1.0);
+    let n = nodes(resolution) + if extrapolate { nodes(2.0 * resolution) } else { 0.0 };
+    Phase {
+        what: format!("the fast-marching grid ({n} nodes)"),
+        field: "[optimal].resolution",
+        bytes: n * FMM_BYTES_PER_NODE,
+        // A heap of n nodes: 0.38 s for 1001² nodes; then about 10 ms a
+        // start for the descent and its polish.
+        seconds: 2.8e-8 * n * n.max(2.0).ln() + 0.01 * job.starts as f64,
+    }
+}
+
