@@ -2,7 +2,7 @@
 //! show"): J_q against finite differences, det J_q > 0, boundary values,
 //! similarity invariance, and `coordinator probe` through its library entry.
 
-use hapf_coordinator::probe::{probe, HEADER};
+use hapf_coordinator::probe::HEADER;
 use hapf_proto::job::MapParams;
 use hapf_proto::workspace::{Obstacle, Workspace};
 use hapf_worker::map::harmonic_map::{HarmonicMap, Matrix2, Vector2, DEFAULT_BOUNDARY_PANELS};
@@ -176,9 +176,20 @@ fn temp_dir(test: &str) -> PathBuf {
     dir
 }
 
+/// `coordinator probe WS --points P [--punctures F]`: its exit status, stdout and stderr.
+fn probe_cmd(ws: &Path, points: &Path, punctures: Option<&Path>) -> (Option<i32>, Vec<u8>, Vec<u8>) {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_coordinator"));
+    cmd.arg("probe").arg(ws).arg("--points").arg(points);
+    if let Some(p) = punctures {
+        cmd.arg("--punctures").arg(p);
+    }
+    let o = cmd.output().expect("coordinator runs");
+    (o.status.code(), o.stdout, o.stderr)
+}
+
 fn run_probe(ws: &Path, points: &Path, punctures: Option<&Path>) -> (Vec<u8>, Vec<u8>) {
-    let (mut out, mut err) = (Vec::new(), Vec::new());
-    probe(ws, points, punctures, &mut out, &mut err).expect("probe succeeds");
+    let (code, out, err) = probe_cmd(ws, points, punctures);
+    assert_eq!(code, Some(0), "probe succeeds: {}", String::from_utf8_lossy(&err));
     (out, err)
 }
 
@@ -248,14 +259,16 @@ fn probe_rejects_a_bad_points_row_naming_the_file_and_line() {
     let dir = temp_dir("probe-bad");
     let points = dir.join("bad.csv");
     std::fs::write(&points, "x,y\n0,0\n1,two\n").unwrap();
-    let (mut out, mut err) = (Vec::new(), Vec::new());
-    let e = probe(&workspace_path("thesis_square.toml"), &points, None, &mut out, &mut err).unwrap_err();
-    assert!(e.file.ends_with("bad.csv") && e.field == "line 3", "{e}");
+    let ws = workspace_path("thesis_square.toml");
+    let (code, out, err) = probe_cmd(&ws, &points, None);
+    let err = String::from_utf8_lossy(&err).to_string();
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("bad.csv: line 3: "), "{err}");
     assert!(out.is_empty(), "nothing is written before the input is known to be good");
     std::fs::write(&points, "0,0\n1,2,3\n").unwrap();
-    let e = probe(&workspace_path("thesis_square.toml"), &points, None, &mut out, &mut err).unwrap_err();
-    assert_eq!(e.field, "line 2", "{e}");
-    let e = probe(&dir.join("missing.toml"), &points, None, &mut out, &mut err).unwrap_err();
-    assert!(e.file.ends_with("missing.toml"), "{e}");
+    let (code, _, err) = probe_cmd(&ws, &points, None);
+    assert!(code == Some(2) && String::from_utf8_lossy(&err).contains("bad.csv: line 2: "), "{}", String::from_utf8_lossy(&err));
+    let (code, _, err) = probe_cmd(&dir.join("missing.toml"), &points, None);
+    assert!(code == Some(2) && String::from_utf8_lossy(&err).contains("missing.toml"), "{}", String::from_utf8_lossy(&err));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,7 +1,7 @@
 //! hapf for more than one user on a host (issue 13, item 2): a second,
 //! unprivileged user runs a sweep after root has run one, and while root
 //! runs another. Before each user had an iceoryx2 root of their own
-//! (`hapf_worker::service::transport`), root's run left `/tmp/iceoryx2`
+//! (`hapf_ipc::transport`), root's run left `/tmp/iceoryx2`
 //! as `drwxr-x--- root` and every other user's run failed with
 //! `iceoryx2 node: InternalError`.
 //!
@@ -62,7 +62,7 @@ fn p(path: &Path) -> &str {
 
 #[test]
 fn a_second_user_runs_sweeps_after_and_beside_root() {
-    if hapf_worker::service::transport::my_uid() != 0 {
+    if hapf_ipc::transport::my_uid() != 0 {
         eprintln!("skipped: only root can create a second user and run as it");
         return;
     }
@@ -102,7 +102,7 @@ fn a_second_user_runs_sweeps_after_and_beside_root() {
     assert_eq!(common::rows_without_timing(&theirs.join("runs.csv")), want, "the user's rows are root's");
     assert_eq!(common::rows_without_timing(&root_again.join("runs.csv")), want, "root's second sweep");
     assert_eq!(fs::metadata(theirs.join("runs.csv")).unwrap().uid(), user.0, "the user's files are the user's");
-    let ipc = hapf_worker::service::transport::default_ipc_dir(user.0);
+    let ipc = hapf_ipc::transport::default_ipc_dir(user.0);
     let meta = fs::symlink_metadata(&ipc).unwrap();
     assert!(meta.is_dir() && meta.uid() == user.0 && meta.mode() & 0o777 == 0o700, "{} is not the user's private folder", ipc.display());
     let _ = fs::remove_dir_all(&dir);

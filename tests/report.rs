@@ -163,7 +163,7 @@ fn result_for(rows: Vec<RunRow>, with_training: bool, increasing_v: bool) -> Job
         }
         ValueField { bbox: [-5.0, -5.0, 5.0, 5.0], nx, ny, value, velocity }
     });
-    JobResult { job, rows, training, trajectories, anytime, value }
+    JobResult { job, rows, training, trajectories, anytime, value, map: None }
 }
 
 /// How the synthetic sweep is laid out.

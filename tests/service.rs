@@ -197,7 +197,7 @@ fn files_with_prefix(prefix: &str) -> Vec<PathBuf> {
     }
     let mut out = Vec::new();
     walk(Path::new("/dev/shm"), prefix, &mut out);
-    walk(&hapf_worker::service::transport::ipc_dir(), prefix, &mut out);
+    walk(&hapf_ipc::transport::ipc_dir(), prefix, &mut out);
     out
 }
 
@@ -345,6 +345,38 @@ fn killing_the_coordinator_then_resuming_gives_the_same_file() {
     assert_trees_only_where_drawn(&out, "run, kill -9, run --resume");
     let stale = files_with_prefix(&prefix);
     assert!(stale.is_empty(), "the crashed sweep's iceoryx2 files were not cleaned up: {stale:?}");
+    let _ = fs::remove_dir_all(&dir);
+}
+
+/// iceoryx2 files of a sweep (and the folders holding them in the IPC
+/// folder) that someone other than their owner may read or write.
+fn shared_with_others(prefix: &str) -> Vec<(PathBuf, u32)> {
+    use std::os::unix::fs::PermissionsExt;
+    let root = hapf_ipc::transport::ipc_dir();
+    let mut paths = std::collections::BTreeSet::new();
+    for f in files_with_prefix(prefix) {
+        // The file, and under the IPC folder every folder up to it (itself included).
+        let depth = f.strip_prefix(&root).map_or(0, |rel| rel.components().count());
+        paths.extend(f.ancestors().take(depth + 1).map(Path::to_path_buf));
+    }
+    let mode = |p: &Path| fs::metadata(p).map_or(0, |m| m.permissions().mode() & 0o777);
+    paths.into_iter().map(|p| (p.clone(), mode(&p))).filter(|(_, m)| m & 0o077 != 0).collect()
+}
+
+#[test]
+fn every_iceoryx2_file_of_a_sweep_is_private_to_its_user() {
+    let (dir, sweep) = fixture("private", "");
+    let out = dir.join("run");
+    let child = spawn_run(&sweep, &out, &[], 200);
+    let coord = child.id();
+    wait_for(|| !worker_children(coord).is_empty() && journalled(&out) >= STARTS, "a worker and a journalled job");
+    let prefix = worker_arg(worker_children(coord)[0], "--prefix");
+    let files = files_with_prefix(&prefix);
+    assert!(files.iter().any(|f| f.to_string_lossy().ends_with("global_mgmt")), "the global management segment is among {files:?}");
+    let shared = shared_with_others(&prefix);
+    assert!(shared.is_empty(), "group or world may use (path, mode): {shared:?}");
+    wait_ok(child);
+    assert!(files_with_prefix(&prefix).is_empty(), "the sweep's files are removed at its end");
     let _ = fs::remove_dir_all(&dir);
 }
 

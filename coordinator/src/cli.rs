@@ -104,8 +104,24 @@ fn input_error(e: &InputError) -> i32 {
     2
 }
 
+/// Prints the error and returns its exit status (2 bad input, 1 runtime).
+fn failed(e: &hapf_proto::Error) -> i32 {
+    eprintln!("error: {e}");
+    e.exit_code()
+}
+
+/// What the coordinator needs of the worker crate (the algorithms), which
+/// it does not depend on: the root binary (`coordinator/main.rs`) passes it
+/// in. `run` needs neither: its jobs run in worker processes.
+pub struct Backend {
+    /// `plan`'s in-process job runner (the one the worker process calls).
+    pub run_job: crate::plan::JobRunner,
+    /// `probe`'s harmonic map.
+    pub build_map: crate::probe::MapBuilder,
+}
+
 /// Runs the command line and returns the exit status.
-pub fn main() -> i32 {
+pub fn main(backend: &Backend) -> i32 {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -120,13 +136,9 @@ pub fn main() -> i32 {
                 Ok(o) => o,
                 Err(e) => return input_error(&e),
             };
-            match crate::plan::plan(&sweep, &out, resume, &detail) {
+            match crate::plan::plan(&sweep, &out, resume, &detail, backend.run_job) {
                 Ok(_) => 0,
-                Err(crate::plan::PlanError::Input(e)) => input_error(&e),
-                Err(crate::plan::PlanError::Io(m)) => {
-                    eprintln!("error: {m}");
-                    1
-                }
+                Err(e) => failed(&e),
             }
         }
         Command::Run { sweep, out, workers, resume, shard, detail } => {
@@ -148,25 +160,19 @@ pub fn main() -> i32 {
             opts.detail = detail;
             match crate::service::run(&opts) {
                 Ok(_) => 0,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    e.exit_code()
-                }
+                Err(e) => failed(&e),
             }
         }
         Command::Merge { dirs, out, detail } => match crate::shard::merge(&dirs, &out, &detail) {
             Ok(_) => 0,
-            Err(e) => {
-                eprintln!("error: {e}");
-                e.exit_code()
-            }
+            Err(e) => failed(&e),
         },
         Command::Probe { workspace, points, punctures } => {
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();
             let mut out = std::io::BufWriter::new(stdout.lock());
             let mut err = stderr.lock();
-            let r = crate::probe::probe(&workspace, &points, punctures.as_deref(), &mut out, &mut err);
+            let r = crate::probe::probe(&workspace, &points, punctures.as_deref(), backend.build_map, &mut out, &mut err);
             drop(out);
             match r {
                 Ok(()) => 0,

@@ -5,8 +5,9 @@
 //!    one file-system sync), then
 //! 2. all of its rows are appended in one write, flushed and fsynced.
 //!
-//! Only the RRT* trees that a plot draws are written ([`KeptTrees`], decided
-//! from the whole sweep's jobs); every other side file is.
+//! Only the RRT* trees that a plot draws, and one job's map picture, are
+//! written ([`Kept`], decided from the whole sweep's jobs); every other
+//! side file is.
 //!
 //! Both steps run on a writer thread of the journal, in the order jobs were
 //! recorded: [`Journal::record`] only hands the result over, so the
@@ -29,10 +30,10 @@
 //! byte-identical to `plan`'s apart from the timing columns.
 
 use crate::expand::expected_rows;
-use crate::output::{read_runs, run_record, write_runs_sorted, write_side_files_keeping};
-use crate::plots::KeptTrees;
+use crate::kept::Kept;
+use crate::output::{read_runs, run_record, write_map_picture, write_runs_sorted, write_side_files_keeping};
 use hapf_proto::job::{Job, JobResult, RunRow};
-use hapf_proto::InputError;
+use hapf_proto::Error;
 use std::collections::{BTreeSet, HashMap, HashSet};
 use std::fs::{File, OpenOptions};
 use std::io::{self, Write};
@@ -75,14 +76,17 @@ struct WriterState {
 
 impl Writer {
     /// Starts the thread that journals results in the order they are sent.
-    fn start(dir: PathBuf, mut file: File, trees: KeptTrees) -> io::Result<Writer> {
+    fn start(dir: PathBuf, mut file: File, kept: Kept) -> io::Result<Writer> {
         let (send, recv) = mpsc::channel::<JobResult>();
         let state = Arc::new(WriterState::default());
         let st = Arc::clone(&state);
         let thread = std::thread::Builder::new().name("hapf-journal".into()).spawn(move || {
             for res in recv {
                 let t = Instant::now();
-                let wrote = write_side_files_keeping(&dir, &res, |s| trees.keeps(&res.job, s))
+                let map = res.map.as_ref().filter(|_| kept.keeps_map(&res.job));
+                let wrote = map
+                    .map_or(Ok(()), |m| write_map_picture(&dir, m))
+                    .and_then(|()| write_side_files_keeping(&dir, &res, |s| kept.keeps_tree(&res.job, s)))
                     .and_then(|()| records_bytes(&res.rows))
                     .and_then(|bytes| {
                         file.write_all(&bytes)?;
@@ -171,29 +175,17 @@ fn complete_jobs(rows: Vec<RunRow>, jobs: &[Job]) -> (Vec<RunRow>, HashSet<Strin
     (kept, done)
 }
 
-/// Why a journal could not be opened: an earlier runs.csv that is not one
-/// (bad input, exit 2), or a failure to write (exit 1, with the path).
-#[derive(Debug)]
-pub enum OpenError {
-    Input(InputError),
-    Io(String),
-}
-
-impl From<InputError> for OpenError {
-    fn from(e: InputError) -> Self {
-        OpenError::Input(e)
-    }
-}
-
 impl Journal {
     /// Opens DIR/runs.csv for `jobs`. Without `resume` it starts a new
     /// journal (just the header); with `resume` it recovers the existing
-    /// one as described in the module doc. `trees`: the RRT* trees to keep
-    /// (of the whole sweep, when `jobs` are a shard's).
-    pub fn open(dir: &Path, jobs: &[Job], trees: KeptTrees, resume: bool) -> Result<Journal, OpenError> {
+    /// one as described in the module doc. `kept`: the RRT* trees and the
+    /// map picture to keep (of the whole sweep, when `jobs` are a shard's).
+    /// An earlier runs.csv that is not one is bad input; a failed write a
+    /// runtime error naming the path.
+    pub fn open(dir: &Path, jobs: &[Job], kept: Kept, resume: bool) -> Result<Journal, Error> {
         let path = dir.join("runs.csv");
         let name = path.display().to_string();
-        let io_err = |e: io::Error| OpenError::Io(format!("{name}: cannot write the journal: {e}"));
+        let io_err = |e: io::Error| Error::Runtime(format!("{name}: cannot write the journal: {e}"));
         let (rows, done) = if resume && path.exists() {
             complete_jobs(read_runs(&path, true)?, jobs)
         } else {
@@ -202,7 +194,7 @@ impl Journal {
         // Rewriting (sorted, atomically) both drops a torn tail and starts a fresh journal.
         write_runs_sorted(&path, &rows).map_err(io_err)?;
         let file = OpenOptions::new().append(true).open(&path).map_err(io_err)?;
-        let writer = Writer::start(dir.to_path_buf(), file, trees).map_err(io_err)?;
+        let writer = Writer::start(dir.to_path_buf(), file, kept).map_err(io_err)?;
         Ok(Journal { path, rows, done_at_open: done.len(), done, writer: Some(writer) })
     }
 
@@ -222,7 +214,8 @@ impl Journal {
     }
 
     /// Journals one finished job: hands it to the writer, which writes its
-    /// side files (its trees only where kept), then its rows, fsynced.
+    /// side files (its trees and map picture only where kept), then its
+    /// rows, fsynced.
     /// Fails if an earlier write failed (the writer has stopped).
     pub fn record(&mut self, res: JobResult) -> io::Result<()> {
         let Some(w) = &self.writer else { return Err(io::Error::other("the journal is closed")) };
@@ -283,7 +276,7 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let jobs = vec![job("a"), job("b"), job("c")];
-        let mut j = Journal::open(&dir, &jobs, KeptTrees::of_jobs(&jobs), false).unwrap();
+        let mut j = Journal::open(&dir, &jobs, Kept::of_jobs(&jobs), false).unwrap();
         j.record(rows_for(&jobs[0])).unwrap();
         j.record(rows_for(&jobs[1])).unwrap();
         drop(j);
@@ -294,7 +287,7 @@ mod tests {
         text.extend_from_slice(&c[..c.len() / 2 + 3]);
         std::fs::write(&path, &text).unwrap();
 
-        let j = Journal::open(&dir, &jobs, KeptTrees::of_jobs(&jobs), true).unwrap();
+        let j = Journal::open(&dir, &jobs, Kept::of_jobs(&jobs), true).unwrap();
         assert!(j.is_done("a") && j.is_done("b") && !j.is_done("c"));
         assert_eq!(j.rows().len(), 8);
         let back = read_runs(&path, false).expect("the torn tail is gone from the file");
@@ -303,12 +296,32 @@ mod tests {
     }
 
     #[test]
+    fn only_the_kept_jobs_map_picture_is_written_and_it_reads_back_equal() {
+        let dir = std::env::temp_dir().join(format!("hapf-journal-map-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let jobs: Vec<Job> = ["0b", "0a"].iter().map(|id| hapf_proto::fixtures::unit_square_job(id, "c", vec![Method::Harmonic])).collect();
+        let pic = |q: f64| MapPicture { lines: vec![(true, vec![[0.1, 0.2, q, -0.5], [0.1, 0.3, 0.25, 1e-9]]), (false, vec![[0.5, 0.5, 0.0, 0.0], [0.6, 0.5, -0.1, 0.0]])], punctures: vec![[0.3, -0.2]] };
+        let mut j = Journal::open(&dir, &jobs, Kept::of_jobs(&jobs), false).unwrap();
+        for (job, q) in jobs.iter().zip([0.7, 0.3]) {
+            let mut r = rows_for(job);
+            r.map = Some(pic(q));
+            j.record(r).unwrap();
+        }
+        j.finish().unwrap();
+        // "0a" is the lowest id, so its picture (q = 0.3) is the one on disk.
+        assert_eq!(crate::output::read_map_picture(&dir).unwrap(), Some(pic(0.3)));
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(crate::output::read_map_picture(&dir).unwrap(), None, "a folder without the picture has none");
+    }
+
+    #[test]
     fn a_job_whose_side_files_fail_has_no_rows_and_the_error_is_returned() {
         let dir = std::env::temp_dir().join(format!("hapf-journal-fail-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let jobs = vec![job("a"), job("b")];
-        let mut j = Journal::open(&dir, &jobs, KeptTrees::of_jobs(&jobs), false).unwrap();
+        let mut j = Journal::open(&dir, &jobs, Kept::of_jobs(&jobs), false).unwrap();
         j.record(rows_for(&jobs[0])).unwrap();
         // A file where the anytime folder should be: job b's side files cannot be written.
         std::fs::write(dir.join("anytime"), b"").unwrap();

@@ -9,9 +9,12 @@
 //! - `trees/<job>_<start>.csv`: RRT*'s tree edges `x1,y1,x2,y2` (to 1e-6 m),
 //!   only for the rows whose tree `plots/rrt_tree_*.svg` draws: the first
 //!   seed of each RRT* configuration and start, for its first 8 starts
-//!   ([`crate::plots::KeptTrees`]). Every other row has its anytime curve
+//!   ([`crate::kept::Kept`]). Every other row has its anytime curve
 //!   but no tree (a tree is ~660 KB a start, nearly all of a job's bytes);
 //! - `value/<config>_seed<seed>.csv`: the trained `x,y,v,ux,uy` grid;
+//! - `map/grid.csv`, `map/punctures.csv`: what `plots/map_<workspace>.svg`
+//!   draws of the harmonic map, from one job that built it
+//!   ([`write_map_picture`]);
 //! - `sweep.toml`, `workspace.toml`: copies of the inputs, so the folder
 //!   describes itself (merge and report read them, never the user's files).
 //!
@@ -21,7 +24,7 @@
 //! Numbers are written in Rust's shortest round-trip form, so a file read
 //! back and written again is byte-identical; NaN is an empty cell.
 
-use hapf_proto::job::{Anytime, JobResult, Method, RunRow, Status, TrainingIter, Trajectory, ValueField};
+use hapf_proto::job::{Anytime, JobResult, MapPicture, Method, RunRow, Status, TrainingIter, Trajectory, ValueField};
 use hapf_proto::InputError;
 use std::fs;
 use std::io::{self, Write};
@@ -289,7 +292,7 @@ pub fn write_side_files(dir: &Path, res: &JobResult) -> io::Result<()> {
 /// [`write_side_files`], writing the RRT* tree of start `s` only when
 /// `keep_tree(s)`: a tree is about 660 KB of text a start (20,000 edges),
 /// nearly all the bytes of a job, and only the trees that
-/// `plots/tree.rs` draws are ever read ([`crate::plots::KeptTrees`]).
+/// `plots/tree.rs` draws are ever read ([`crate::kept::Kept`]).
 pub fn write_side_files_keeping(dir: &Path, res: &JobResult, keep_tree: impl Fn(usize) -> bool) -> io::Result<()> {
     let wrote = write_side_files_unsynced(dir, res, keep_tree)?;
     if wrote {
@@ -490,6 +493,51 @@ pub fn read_value(path: &Path) -> Result<ValueField, InputError> {
         value: rows.iter().map(|r| r[2]).collect(),
         velocity: rows.iter().map(|r| [r[3], r[4]]).collect(),
     })
+}
+
+/// The files of the map picture: `map/grid.csv` (`line,vertical,x,y,qx,qy`:
+/// the samples of grid line `line` in order, vertical 1 for x = const) and
+/// `map/punctures.csv` (`k,qx,qy`, as `coordinator probe` writes them).
+pub fn map_paths(dir: &Path) -> [PathBuf; 2] {
+    [dir.join("map").join("grid.csv"), dir.join("map").join("punctures.csv")]
+}
+
+/// Writes the map picture (each file atomically and synced; one job of a
+/// sweep writes it, [`crate::kept::Kept`]).
+pub fn write_map_picture(dir: &Path, pic: &MapPicture) -> io::Result<()> {
+    let [grid, punctures] = map_paths(dir);
+    let lines = pic.lines.iter().enumerate().flat_map(|(k, (vertical, run))| {
+        run.iter().map(move |s| {
+            let mut rec = vec![k.to_string(), u8::from(*vertical).to_string()];
+            rec.extend(s.iter().map(|x| fmt_f64(*x)));
+            rec
+        })
+    });
+    write_atomic(&grid, &csv_bytes(&["line", "vertical", "x", "y", "qx", "qy"], lines)?)?;
+    let recs = pic.punctures.iter().enumerate().map(|(k, q)| vec![k.to_string(), fmt_f64(q[0]), fmt_f64(q[1])]);
+    write_atomic(&punctures, &csv_bytes(&["k", "qx", "qy"], recs)?)
+}
+
+/// Reads the map picture back; None when the folder has none (written
+/// before hapf kept it, or a sweep of baselines only, which builds no map).
+pub fn read_map_picture(dir: &Path) -> Result<Option<MapPicture>, InputError> {
+    let [grid, punctures] = map_paths(dir);
+    if !grid.exists() {
+        return Ok(None);
+    }
+    let mut lines: Vec<(bool, Vec<[f64; 4]>)> = Vec::new();
+    let mut last = None;
+    for r in read_numeric_csv::<6>(&grid)? {
+        if last != Some(r[0]) {
+            lines.push((r[1] != 0.0, Vec::new()));
+            last = Some(r[0]);
+        }
+        if let Some(l) = lines.last_mut() {
+            l.1.push([r[2], r[3], r[4], r[5]]);
+        }
+    }
+    let punctures = read_numeric_csv::<3>(&punctures)?.into_iter().map(|r| [r[1], r[2]]).collect();
+    Ok(Some(MapPicture { lines, punctures }))
 }
 
 /// Loads a sweep and the text of its files, for copying into DIR.

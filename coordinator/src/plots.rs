@@ -8,7 +8,7 @@
 //! - `value_<config>.svg`: heat map of the trained V(p) - V(p0) with the
 //!   direction of u (Fig. 5.1);
 //! - `rrt_tree_<config>_<start>.svg`: the RRT* tree and its path (Fig. 5.3),
-//!   lowest seed, first 8 starts: the only rows whose tree is kept ([`KeptTrees`]);
+//!   lowest seed, first 8 starts: the only rows whose tree is kept ([`crate::kept::Kept`]);
 //! - `anytime_<config>_<start>.svg`: RRT*'s best cost against wall time, and
 //!   each HAPF method's (plan_s, cost) as a marked point;
 //! - `sweep_<axis>.svg`: the optimality gap (median, 95% bootstrap CI over
@@ -18,8 +18,8 @@
 //!   `gap_cdf_<config>.svg` (ECDF of the gap per method) and
 //!   `gap_map_<config>.svg` (the starts coloured by gap, a panel per method);
 //! - `map_<workspace>.svg`: the workspace and its image under the harmonic
-//!   map q in the unit disk, with a grid pushed through q, built with the
-//!   sweep's `[map] boundary_panels` (from DIR/sweep.toml).
+//!   map q in the unit disk, with a grid pushed through q, from the picture
+//!   one job of the sweep wrote (DIR/map/; the report builds no map).
 //!
 //! Workspace plots have equal aspect (the data ranges are padded so that a
 //! metre is the same number of pixels on both axes) and axes in metres.
@@ -38,7 +38,6 @@ mod tree;
 mod value;
 
 pub use svg::{method_color, FREE_SPACE};
-pub use tree::{KeptTrees, TreeKey};
 
 use crate::ctx::Ctx;
 use hapf_proto::job::{Method, RunRow};
@@ -105,7 +104,7 @@ pub fn write_plots(ctx: &Ctx, ws: Option<&Workspace>, figures: &[String]) -> Vec
         save(format!("sweep_{}.svg", axis.name), sweep::plot(ctx, &axis));
     }
     if let Some(ws) = ws {
-        save(format!("map_{}.svg", ws.name), map::plot(ws, ctx.settings.boundary_panels));
+        save(format!("map_{}.svg", ws.name), map::plot(dir, ws));
     }
     out
 }

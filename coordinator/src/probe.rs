@@ -8,13 +8,28 @@
 //! to `err` or to the punctures file. Numbers are written in Rust's
 //! shortest round-trip form, so the output is exact and the same on every
 //! run.
+//!
+//! The map is built by the worker crate, which the coordinator does not
+//! depend on (it holds the algorithms; issue 18): the root binary passes a
+//! [`MapBuilder`] in (`coordinator/main.rs`).
 
+use hapf_proto::job::MapParams;
 use hapf_proto::workspace::Workspace;
 use hapf_proto::InputError;
-use hapf_worker::map::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
-use nalgebra::Vector2;
 use std::io::Write;
 use std::path::Path;
+
+/// The harmonic map q: W -> unit disk as `probe` reads it.
+pub trait ProbeMap {
+    /// q(p) and J_q(p) as rows, `[[∂q_x/∂x, ∂q_x/∂y], [∂q_y/∂x, ∂q_y/∂y]]`,
+    /// at a point p of the open free space W.
+    fn eval(&self, p: [f64; 2]) -> ([f64; 2], [[f64; 2]; 2]);
+    /// The punctures Q_k = q(obstacle k), in file order.
+    fn punctures(&self) -> Vec<[f64; 2]>;
+}
+
+/// Builds the harmonic map of a workspace; an error is the build's message.
+pub type MapBuilder = fn(&Workspace, &MapParams) -> Result<Box<dyn ProbeMap>, String>;
 
 /// The CSV header of probe's output.
 pub const HEADER: &str = "x,y,inside,qx,qy,j11,j12,j21,j22";
@@ -22,20 +37,20 @@ pub const HEADER: &str = "x,y,inside,qx,qy,j11,j12,j21,j22";
 /// Runs the probe. Bad input (the workspace, a row of the points file, an
 /// unwritable punctures file) is an [`InputError`] naming the file and the
 /// line or field.
+/// The map is built by `build` at `[map] boundary_panels`'s default.
 pub fn probe(
     workspace_path: &Path,
     points_csv: &Path,
     punctures_out: Option<&Path>,
+    build: MapBuilder,
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> Result<(), InputError> {
     let ws = Workspace::load(workspace_path)?;
     let points = read_points(points_csv)?;
-    let params = hapf_proto::job::MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS };
-    let map = HarmonicMap::build(&ws, &params)
-        .map_err(|e| InputError::new(workspace_path.display().to_string(), "", e.to_string()))?;
-    write_rows(&ws, &map, &points, out).map_err(|e| write_error("stdout", &e))?;
-    let punctures = puncture_lines(&map);
+    let map = build(&ws, &MapParams::DEFAULT).map_err(|e| InputError::new(workspace_path.display().to_string(), "", e))?;
+    write_rows(&ws, map.as_ref(), &points, out).map_err(|e| write_error("stdout", &e))?;
+    let punctures = puncture_lines(map.as_ref());
     match punctures_out {
         Some(path) => {
             let name = path.display().to_string();
@@ -90,22 +105,14 @@ pub fn parse_points(text: &str, file: &str) -> Result<Vec<[f64; 2]>, InputError>
     Ok(points)
 }
 
-fn write_rows(ws: &Workspace, map: &HarmonicMap, points: &[[f64; 2]], out: &mut dyn Write) -> std::io::Result<()> {
+fn write_rows(ws: &Workspace, map: &dyn ProbeMap, points: &[[f64; 2]], out: &mut dyn Write) -> std::io::Result<()> {
     let mut buf = String::with_capacity(64 * (points.len() + 1));
     buf.push_str(HEADER);
     buf.push('\n');
     for &[x, y] in points {
         if ws.is_free([x, y]) {
-            let (q, j) = map.eval(Vector2::new(x, y));
-            buf.push_str(&format!(
-                "{x},{y},1,{},{},{},{},{},{}\n",
-                q.x,
-                q.y,
-                j[(0, 0)],
-                j[(0, 1)],
-                j[(1, 0)],
-                j[(1, 1)]
-            ));
+            let (q, j) = map.eval([x, y]);
+            buf.push_str(&format!("{x},{y},1,{},{},{},{},{},{}\n", q[0], q[1], j[0][0], j[0][1], j[1][0], j[1][1]));
         } else {
             buf.push_str(&format!("{x},{y},0,,,,,,\n"));
         }
@@ -115,8 +122,8 @@ fn write_rows(ws: &Workspace, map: &HarmonicMap, points: &[[f64; 2]], out: &mut 
 }
 
 /// One line `k,Qx,Qy` per obstacle.
-fn puncture_lines(map: &HarmonicMap) -> String {
-    map.punctures().iter().enumerate().map(|(k, q)| format!("{k},{},{}\n", q.x, q.y)).collect()
+fn puncture_lines(map: &dyn ProbeMap) -> String {
+    map.punctures().iter().enumerate().map(|(k, q)| format!("{k},{},{}\n", q[0], q[1])).collect()
 }
 
 #[cfg(test)]

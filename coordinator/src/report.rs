@@ -36,49 +36,12 @@ use crate::summary::{summarize, summary_csv_bytes, SummaryRow};
 use crate::axes::{cost_key, is_configured};
 use hapf_proto::job::{Method, RunRow};
 use hapf_proto::workspace::Workspace;
-use hapf_proto::InputError;
+use hapf_proto::Error;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-
-/// Why the reports could not be written: the folder's runs.csv is bad input
-/// (exit 2, nothing written), or writing a file failed (exit 1).
-#[derive(Debug)]
-pub enum ReportError {
-    /// runs.csv is missing or unreadable.
-    Input(InputError),
-    /// A write failed; the path and the OS error.
-    Io { path: PathBuf, error: std::io::Error },
-}
-
-impl std::fmt::Display for ReportError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            ReportError::Input(e) => write!(f, "{e}"),
-            ReportError::Io { path, error } => write!(f, "{}: cannot write: {error}", path.display()),
-        }
-    }
-}
-
-impl std::error::Error for ReportError {}
-
-impl From<InputError> for ReportError {
-    fn from(e: InputError) -> Self {
-        ReportError::Input(e)
-    }
-}
-
-impl ReportError {
-    /// The exit status: 2 for bad input, 1 for a failed write (ARCHITECTURE.md: exit 2 changes nothing).
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            ReportError::Input(_) => 2,
-            ReportError::Io { .. } => 1,
-        }
-    }
-}
+use std::path::Path;
 
 /// [`write_reports_with`] with no `--detail` configurations.
-pub fn write_reports(dir: &Path) -> Result<(), ReportError> {
+pub fn write_reports(dir: &Path) -> Result<(), Error> {
     write_reports_with(dir, &[])
 }
 
@@ -87,7 +50,7 @@ pub fn write_reports(dir: &Path) -> Result<(), ReportError> {
 /// detail besides the best of each method (`--detail CONFIG`). A missing or
 /// unreadable runs.csv is an input error; a failed write an I/O error; a
 /// missing side file only leaves its plot or figure out (the report says so).
-pub fn write_reports_with(dir: &Path, detail: &[String]) -> Result<(), ReportError> {
+pub fn write_reports_with(dir: &Path, detail: &[String]) -> Result<(), Error> {
     let runs = dir.join("runs.csv");
     let mut rows = read_runs(&runs, true)?;
     // runs.csv is sorted when hapf writes it; sort anyway, so that nothing
@@ -96,7 +59,7 @@ pub fn write_reports_with(dir: &Path, detail: &[String]) -> Result<(), ReportErr
     let summary = summarize(&rows);
     let io = |path: &Path| {
         let path = path.to_path_buf();
-        move |error| ReportError::Io { path, error }
+        move |error: std::io::Error| Error::write(&path, error)
     };
     let sum_path = dir.join("summary.csv");
     let bytes = summary_csv_bytes(&summary).map_err(io(&sum_path))?;

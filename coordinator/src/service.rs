@@ -25,7 +25,7 @@
 //!   counted; they never stop the sweep;
 //! - a second result for a finished job is dropped: every job's rows are
 //!   journalled exactly once;
-//! - workers die with the coordinator (see `hapf_worker::service::job_loop`), and
+//! - workers die with the coordinator (see the worker's `service::job_loop`), and
 //!   stale files of crashed earlier sweeps are cleaned up at start.
 
 mod domain;
@@ -33,20 +33,17 @@ mod pool;
 mod progress;
 pub mod scheduler;
 
-use crate::expand::expand;
 use crate::journal::Journal;
-use crate::output::prepare_out_dir;
-use crate::plots::KeptTrees;
-use crate::shard::{in_shard, read_shard_file, start_folder, write_shard_file};
+use crate::sweep_dir::SweepDir;
 use domain::{Domain, SERVICE_NAME};
 use hapf_proto::job::{JobResult, Status};
 use hapf_proto::wire::{self, Message};
-use hapf_proto::InputError;
+use hapf_proto::{Error, InputError};
 use pool::{Launcher, Slot};
 use progress::Progress;
 use scheduler::{Accepted, Failure, Scheduler};
 use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 /// What `coordinator run` was asked to do.
@@ -69,50 +66,6 @@ pub struct RunOptions {
 impl RunOptions {
     pub fn new(sweep_path: impl Into<PathBuf>, out: impl Into<PathBuf>) -> RunOptions {
         RunOptions { sweep_path: sweep_path.into(), out: out.into(), workers: None, resume: false, shard: None, progress: true, detail: Vec::new() }
-    }
-}
-
-/// Why `run` stopped.
-#[derive(Debug)]
-pub enum RunError {
-    /// Bad input: exit status 2; nothing was overwritten.
-    Input(InputError),
-    /// A failure while running (I/O, IPC, workers that cannot start): exit status 1.
-    Runtime(String),
-}
-
-impl RunError {
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            RunError::Input(_) => 2,
-            RunError::Runtime(_) => 1,
-        }
-    }
-}
-
-impl fmt::Display for RunError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RunError::Input(e) => write!(f, "{e}"),
-            RunError::Runtime(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl std::error::Error for RunError {}
-
-impl From<InputError> for RunError {
-    fn from(e: InputError) -> Self {
-        RunError::Input(e)
-    }
-}
-
-impl From<crate::journal::OpenError> for RunError {
-    fn from(e: crate::journal::OpenError) -> Self {
-        match e {
-            crate::journal::OpenError::Input(e) => RunError::Input(e),
-            crate::journal::OpenError::Io(m) => RunError::Runtime(m),
-        }
     }
 }
 
@@ -182,10 +135,6 @@ impl fmt::Display for RunSummary {
     }
 }
 
-fn runtime<E: fmt::Display>(what: impl fmt::Display) -> impl FnOnce(E) -> RunError {
-    move |e| RunError::Runtime(format!("{what}: {e}"))
-}
-
 /// Slurm's CPU allocation of the task, set in the job's environment.
 pub const SLURM_CPUS_ENV: &str = "SLURM_CPUS_PER_TASK";
 
@@ -226,30 +175,9 @@ pub fn worker_threads(workers: usize) -> usize {
         .max(1)
 }
 
-/// With `--resume`, DIR must hold the same sweep (and shard) it was started with.
-pub(crate) fn check_resumable(dir: &Path, sweep_text: &str, ws_text: &str, shard: Option<(u32, u32)>) -> Result<bool, InputError> {
-    let name = dir.display().to_string();
-    let read = |f: &str| std::fs::read_to_string(dir.join(f)).ok();
-    let Some(old_sweep) = read("sweep.toml") else { return Ok(false) };
-    if old_sweep != sweep_text || read("workspace.toml").as_deref() != Some(ws_text) {
-        return Err(InputError::new(
-            &name,
-            "--resume",
-            "holds a different sweep (its sweep.toml or workspace.toml differ from the files given); resume with the same sweep file, or choose another folder",
-        ));
-    }
-    let old_shard = read_shard_file(dir)?.map(|s| s.spec);
-    if old_shard != shard {
-        let show = |s: Option<(u32, u32)>| s.map_or("no shard".to_string(), |(i, n)| format!("shard {i}/{n}"));
-        return Err(InputError::new(&name, "--shard", format!("this folder ran {}, not {}", show(old_shard), show(shard))));
-    }
-    Ok(true)
-}
-
 /// Runs a sweep with worker processes; see the module doc.
-pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
+pub fn run(opts: &RunOptions) -> Result<RunSummary, Error> {
     let t0 = Instant::now();
-    let (sweep, sweep_text, ws_text) = crate::output::load_with_texts(&opts.sweep_path)?;
     if let Some((i, n)) = opts.shard {
         if n == 0 || i >= n {
             return Err(InputError::new("--shard", "", format!("{i}/{n} is not a shard: need 0 <= I < N")).into());
@@ -258,36 +186,21 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
     if opts.workers == Some(0) {
         return Err(InputError::new("--workers", "", "must be at least 1").into());
     }
-    let sweep_jobs = expand(&sweep).map_err(RunError::Runtime)?;
-    // Trees are chosen among the whole sweep's rows, so that the shards of
-    // a merge keep exactly the trees the merged report draws.
-    let trees = KeptTrees::of_jobs(&sweep_jobs);
-    let jobs: Vec<_> = sweep_jobs.into_iter().filter(|j| opts.shard.is_none_or(|(i, n)| in_shard(&j.id, i, n))).collect();
-    hapf_proto::resources::check_sweep(&sweep.file, sweep.service.max_job_memory, &jobs)?;
-    prepare_out_dir(&opts.out, opts.resume)?;
+    let mut dir = SweepDir::open(&opts.sweep_path, &opts.out, opts.resume, opts.shard)?;
     let out = opts.out.clone();
-    let started_before = opts.resume && check_resumable(&out, &sweep_text, &ws_text, opts.shard)?;
-    if !started_before {
-        start_folder(&out, opts.shard, &sweep_text, &ws_text).map_err(runtime(out.display()))?;
-    }
-    let mut journal = Journal::open(&out, &jobs, trees, opts.resume)?;
-    let todo: Vec<_> = jobs.iter().filter(|j| !journal.is_done(&j.id)).cloned().collect();
-    let mut summary = RunSummary { jobs: jobs.len(), resumed: jobs.len() - todo.len(), out: out.clone(), ..Default::default() };
+    let todo = dir.todo();
+    let jobs = dir.jobs.len();
+    let mut summary = RunSummary { jobs, resumed: jobs - todo.len(), out: out.clone(), ..Default::default() };
     if !todo.is_empty() {
         let workers = opts.workers.unwrap_or_else(default_workers).min(todo.len()).max(1);
         summary.workers = workers;
         let threads = worker_threads(workers);
         if opts.progress {
             let shard = opts.shard.map_or(String::new(), |(i, n)| format!(", shard {i}/{n}"));
-            eprintln!(
-                "hapf run: {} jobs{shard} ({} already done), {workers} workers x {threads} threads -> {}",
-                jobs.len(),
-                summary.resumed,
-                out.display()
-            );
+            eprintln!("hapf run: {jobs} jobs{shard} ({} already done), {workers} workers x {threads} threads -> {}", summary.resumed, out.display());
         }
-        let progress = Progress::new(jobs.len(), summary.resumed, opts.progress);
-        let mut session = Session::start(todo, sweep.service, workers, threads, &mut journal, progress)?;
+        let progress = Progress::new(jobs, summary.resumed, opts.progress);
+        let mut session = Session::start(todo, dir.sweep.service, workers, threads, &mut dir.journal, progress)?;
         let outcome = session.drive();
         let Session { domain, book: mut b } = session;
         b.stop_all();
@@ -302,17 +215,15 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary, RunError> {
         summary.journal = b.journal_time;
         outcome?;
     }
-    let (rows, written) = journal.finish().map_err(runtime(out.join("runs.csv").display()))?;
-    summary.journal_writer = written;
-    write_shard_file(&out, opts.shard, true).map_err(runtime(out.display()))?;
-    for r in &rows {
+    let finished = dir.finish(&opts.detail)?;
+    summary.journal_writer = finished.written;
+    for r in &finished.rows {
         match r.status {
             Status::Ok => summary.rows_ok += 1,
             Status::Failed => summary.rows_failed += 1,
             Status::Timeout => summary.rows_timeout += 1,
         }
     }
-    crate::report::write_reports_with(&out, &opts.detail).map_err(|e| RunError::Runtime(format!("writing the reports: {e}")))?;
     summary.elapsed = t0.elapsed();
     summary.cpu = own_cpu_time().unwrap_or_default();
     if opts.progress {
@@ -388,14 +299,14 @@ impl<'a> Session<'a> {
         threads: usize,
         journal: &'a mut Journal,
         progress: Progress,
-    ) -> Result<Session<'a>, RunError> {
-        hapf_worker::service::transport::quiet_iceoryx_logs();
-        let exe = pool::worker_exe().map_err(RunError::Runtime)?;
+    ) -> Result<Session<'a>, Error> {
+        hapf_ipc::transport::quiet_iceoryx_logs();
+        let exe = pool::worker_exe().map_err(Error::Runtime)?;
         let cleaned = domain::clean_stale_sweeps();
         if cleaned > 0 {
             progress.note(&format!("hapf run: removed the stale iceoryx2 files of {cleaned} dead nodes of earlier sweeps"));
         }
-        let domain = Domain::create(workers).map_err(RunError::Runtime)?;
+        let domain = Domain::create(workers).map_err(Error::Runtime)?;
         let silence = Duration::from_secs_f64(service.heartbeat_timeout_s);
         let address_space = hapf_proto::resources::worker_address_space(service.max_job_memory, threads);
         let launcher = Launcher { exe, prefix: domain.prefix.clone(), service: SERVICE_NAME.into(), threads, heartbeat: silence / 5, address_space };
@@ -424,7 +335,7 @@ impl<'a> Session<'a> {
 
     /// The main loop: answer requests, watch workers, until every job is
     /// journalled and every worker has left (or the grace period is over).
-    fn drive(&mut self) -> Result<(), RunError> {
+    fn drive(&mut self) -> Result<(), Error> {
         let mut last_check = Instant::now();
         let mut last_list = Instant::now();
         let mut last_activity = Instant::now();
@@ -460,7 +371,7 @@ impl<'a> Session<'a> {
             if quiet < SPIN_AFTER_ACTIVITY {
                 std::thread::yield_now();
             } else if self.domain.node.wait(poll).is_err() {
-                return Err(RunError::Runtime(
+                return Err(Error::Runtime(
                     "interrupted by a signal; finished jobs are in the journal: continue with --resume".into(),
                 ));
             }
@@ -478,12 +389,12 @@ impl Book<'_> {
     }
 
     /// One request in, one response out (encoded).
-    fn handle(&mut self, bytes: &[u8]) -> Result<Vec<u8>, RunError> {
+    fn handle(&mut self, bytes: &[u8]) -> Result<Vec<u8>, Error> {
         let reply = match wire::decode(bytes) {
             Ok(msg) => self.on_message(msg)?,
             Err(e) => self.bad(format!("undecodable request of {} bytes: {e}", bytes.len())),
         };
-        wire::encode(&reply).map_err(runtime("encoding a response"))
+        wire::encode(&reply).map_err(Error::runtime("encoding a response"))
     }
 
     fn bad(&mut self, why: String) -> Message {
@@ -494,7 +405,7 @@ impl Book<'_> {
         Message::Error(why)
     }
 
-    fn on_message(&mut self, msg: Message) -> Result<Message, RunError> {
+    fn on_message(&mut self, msg: Message) -> Result<Message, Error> {
         let from = match &msg {
             Message::Hello { worker_id, .. } | Message::Ready { worker_id } | Message::Result { worker_id, .. } | Message::Heartbeat { worker_id } => Some(*worker_id),
             _ => None,
@@ -545,7 +456,7 @@ impl Book<'_> {
         }
     }
 
-    fn on_result(&mut self, worker_id: u32, res: JobResult) -> Result<Message, RunError> {
+    fn on_result(&mut self, worker_id: u32, res: JobResult) -> Result<Message, Error> {
         let i = match self.sched.check(&res) {
             Ok(i) => i,
             Err(why) => {
@@ -570,17 +481,17 @@ impl Book<'_> {
         Ok(Message::Ack)
     }
 
-    fn record(&mut self, res: JobResult) -> Result<(), RunError> {
+    fn record(&mut self, res: JobResult) -> Result<(), Error> {
         self.rows_not_ok += res.rows.iter().filter(|r| r.status != Status::Ok).count();
         let t = Instant::now();
-        let r = self.journal.record(res).map_err(runtime("writing the journal"));
+        let r = self.journal.record(res).map_err(Error::runtime("writing the journal"));
         self.journal_time += t.elapsed();
         r
     }
 
     /// Notices dead, hung and silent workers (`dead_nodes`: iceoryx2's dead
     /// node ids), re-queues their jobs, and starts replacements.
-    fn check_workers(&mut self, dead_nodes: &[String]) -> Result<(), RunError> {
+    fn check_workers(&mut self, dead_nodes: &[String]) -> Result<(), Error> {
         let (timeout, silence) = (self.timeout, self.silence);
         let mut ended = Vec::new();
         for (k, slot) in self.slots.iter_mut().enumerate().filter(|(_, s)| !s.gone) {
@@ -612,7 +523,7 @@ impl Book<'_> {
         self.top_up()
     }
 
-    fn on_worker_end(&mut self, k: usize, cause: Failure) -> Result<(), RunError> {
+    fn on_worker_end(&mut self, k: usize, cause: Failure) -> Result<(), Error> {
         let slot = &mut self.slots[k];
         let job = slot.job.take();
         let normal = slot.told_to_stop && job.is_none();
@@ -637,7 +548,7 @@ impl Book<'_> {
             }
         }
         if self.early_deaths > 3 + self.want as u64 {
-            return Err(RunError::Runtime(format!(
+            return Err(Error::Runtime(format!(
                 "{} workers died before connecting (last: {what}); is {} a hapf worker?",
                 self.early_deaths,
                 self.launcher.exe.display()
@@ -648,10 +559,10 @@ impl Book<'_> {
 
     /// Starts workers until there are as many as wanted (never more than
     /// the jobs that remain).
-    fn top_up(&mut self) -> Result<(), RunError> {
+    fn top_up(&mut self) -> Result<(), Error> {
         let need = self.want.min(self.sched.remaining());
         while self.live() < need {
-            let slot = self.launcher.spawn(self.next_id).map_err(RunError::Runtime)?;
+            let slot = self.launcher.spawn(self.next_id).map_err(Error::Runtime)?;
             self.next_id += 1;
             self.slots.push(slot);
         }

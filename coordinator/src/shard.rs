@@ -29,7 +29,7 @@
 
 use crate::output::{copy_inputs, prepare_out_dir, read_runs, write_atomic, write_runs_sorted};
 use hapf_proto::job::RunRow;
-use hapf_proto::InputError;
+use hapf_proto::{Error, InputError};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::io;
@@ -219,10 +219,10 @@ fn remove_leftover(dir: &Path) -> io::Result<()> {
 }
 
 /// Merges shard folders into `out` (see the module doc).
-pub fn merge(dirs: &[PathBuf], out: &Path, detail: &[String]) -> Result<MergeSummary, crate::report::ReportError> {
+pub fn merge(dirs: &[PathBuf], out: &Path, detail: &[String]) -> Result<MergeSummary, Error> {
     let rows = checked_shards(dirs)?;
     let replace = check_merge_target(out, &dirs[0])?;
-    let io = |p: &Path, error: io::Error| crate::report::ReportError::Io { path: p.to_path_buf(), error };
+    let io = |p: &Path, error: io::Error| Error::write(p, error);
     let (staging, old) = (beside(out, "merging"), beside(out, "replaced"));
     for d in [&staging, &old] {
         remove_leftover(d).map_err(|e| io(d, e))?;

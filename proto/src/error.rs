@@ -1,4 +1,6 @@
-//! Errors in user input: a file, a field in it, and what is wrong.
+//! Errors in user input: a file, a field in it, and what is wrong; and
+//! [`Error`], the one error a command stops with: bad input (exit 2) or a
+//! failure while running (exit 1).
 
 use std::fmt;
 
@@ -32,6 +34,61 @@ impl fmt::Display for InputError {
 }
 
 impl std::error::Error for InputError {}
+
+/// Why a command (`plan`, `run`, `merge`, `probe`, the reports, opening the
+/// journal) stopped. There are exactly two kinds, because the exit status
+/// is all a script or a scheduler sees (ARCHITECTURE.md, invariants):
+/// - [`Error::Input`]: bad input, exit status 2; nothing on disk was
+///   changed, so the user fixes the file and runs again;
+/// - [`Error::Runtime`]: a failure while running, exit status 1: a write
+///   that failed (the message names the path), IPC, workers that cannot
+///   start, a signal. What was journalled stays, so `--resume` continues.
+///
+/// It lives beside [`InputError`] so that every crate that reports an input
+/// error can also return it; its messages are the user's, shown as they are
+/// after `error: `.
+#[derive(Debug)]
+pub enum Error {
+    Input(InputError),
+    Runtime(String),
+}
+
+impl Error {
+    /// The exit status: 2 for bad input, 1 for a failure while running.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Input(_) => 2,
+            Error::Runtime(_) => 1,
+        }
+    }
+
+    /// A failed write of `path`: `PATH: cannot write: ERROR`.
+    pub fn write(path: &std::path::Path, error: impl fmt::Display) -> Error {
+        Error::Runtime(format!("{}: cannot write: {error}", path.display()))
+    }
+
+    /// A failure while running, `WHAT: ERROR`, as a `map_err` argument.
+    pub fn runtime<E: fmt::Display>(what: impl fmt::Display) -> impl FnOnce(E) -> Error {
+        move |e| Error::Runtime(format!("{what}: {e}"))
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Input(e) => write!(f, "{e}"),
+            Error::Runtime(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+impl From<InputError> for Error {
+    fn from(e: InputError) -> Self {
+        Error::Input(e)
+    }
+}
 
 /// Checks of user values; each failure is an [`InputError`] for `file`.
 #[derive(Clone, Copy)]

@@ -275,6 +275,27 @@ pub struct ValueField {
     pub velocity: Vec<[f64; 2]>,
 }
 
+/// What `plots/map.rs` draws of the harmonic map q (DESIGN.md sections 2-3),
+/// computed by the worker that built the map, so that the report draws
+/// from the output folder alone and never rebuilds a map: grid lines over
+/// W, each a run `(x_is_constant, [x, y, q_x, q_y]...)` of samples in the
+/// free space, and the punctures Q_k (one per obstacle, file order).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct MapPicture {
+    pub lines: Vec<(bool, Vec<[f64; 4]>)>,
+    pub punctures: Vec<[f64; 2]>,
+}
+
+impl MapPicture {
+    /// Whether a worker sends the picture with `job`'s result: when the job
+    /// builds the map, that is when one of its methods is not a baseline
+    /// (the baselines plan in the workspace itself). The map is the same for
+    /// every job of a sweep, so the journal keeps one job's picture.
+    pub fn comes_with(job: &Job) -> bool {
+        job.methods.iter().any(|p| !p.method().info().baseline)
+    }
+}
+
 /// What a worker sends back for a job.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct JobResult {
@@ -284,12 +305,14 @@ pub struct JobResult {
     pub trajectories: Vec<Trajectory>,
     pub anytime: Vec<Anytime>,
     pub value: Option<ValueField>,
+    /// The map's picture, from a job that built the map ([`MapPicture::comes_with`]).
+    pub map: Option<MapPicture>,
 }
 
 impl JobResult {
     /// An empty result for job `id`.
     pub fn new(id: &str) -> JobResult {
-        JobResult { job: id.into(), rows: vec![], training: vec![], trajectories: vec![], anytime: vec![], value: None }
+        JobResult { job: id.into(), rows: vec![], training: vec![], trajectories: vec![], anytime: vec![], value: None, map: None }
     }
 
     /// Whether this result answers `job`: its id, and exactly one row per
@@ -327,6 +350,9 @@ impl JobResult {
         if let Some(a) = self.anytime.iter().find(|a| !side_ok(Method::RrtStar, a.start_index)) {
             return bad(format!("an anytime curve from start {}", a.start_index));
         }
+        if self.map.is_some() && !MapPicture::comes_with(job) {
+            return bad("a map picture from a job that builds no map".into());
+        }
         Ok(())
     }
 
@@ -353,6 +379,9 @@ impl JobResult {
         self.anytime.extend(other.anytime);
         if other.value.is_some() {
             self.value = other.value;
+        }
+        if other.map.is_some() {
+            self.map = other.map;
         }
     }
 }

@@ -16,7 +16,8 @@
 //!   Decoding never panics.
 //!
 //! Every user-facing failure is an [`error::InputError`] that names the
-//! file, the field and the problem.
+//! file, the field and the problem; a command stops with an [`error::Error`]
+//! (bad input, exit 2, or a failure while running, exit 1).
 
 pub mod beyond;
 pub mod error;
@@ -30,4 +31,4 @@ pub mod sweep;
 pub mod wire;
 pub mod workspace;
 
-pub use error::InputError;
+pub use error::{Error, InputError};

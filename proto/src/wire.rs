@@ -28,7 +28,7 @@ use std::fmt;
 /// The first four bytes of every message.
 pub const MAGIC: [u8; 4] = *b"HAPF";
 /// The wire version; bump it whenever [`Message`] or anything it carries changes shape.
-pub const VERSION: u16 = 3;
+pub const VERSION: u16 = 4;
 /// Length of the header: magic and version.
 pub const HEADER_LEN: usize = 6;
 /// The largest message either side encodes or decodes (and bincode's decode limit).
@@ -224,6 +224,7 @@ mod tests {
                 trajectories: vec![Trajectory { method: Method::Offline, start_index: 0, points: pts.iter().map(|p| [p.0, p.1, p.2]).collect() }],
                 anytime: vec![Anytime { start_index: 1, checkpoints: vec![(10, 0.1, f64::INFINITY)], tree: vec![[[0.0, 1.0], [2.0, 3.0]]] }],
                 value: nan.then(|| ValueField { bbox: [-5.0, -5.0, 5.0, 5.0], nx: 2, ny: 1, value: vec![f64::NAN, 1.0], velocity: vec![[0.0, 1.0]; 2] }),
+                map: nan.then(|| MapPicture { lines: vec![(true, vec![[0.0, 1.0, 0.5, -0.25]])], punctures: vec![[0.1, 0.2]] }),
             }
         }
     }

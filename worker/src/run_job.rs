@@ -30,6 +30,8 @@ pub fn run_job(job: &Job) -> JobResult {
             Planner::Optimal(params) => out.absorb(baselines::run_optimal(job, params)),
         }
     }
+    // What the map figure draws, from the map the job used (issue 18).
+    out.map = crate::map::picture::of_job(job);
     out
 }
 

@@ -3,49 +3,21 @@
 use super::svg::*;
 use plotters::prelude::*;
 use hapf_proto::workspace::Workspace;
+use std::path::Path;
 
-/// The workspace with a grid, and the grid's image under q in the unit disk.
-/// `boundary_panels` is the sweep's `[map] boundary_panels`, so the figure
-/// shows the map the jobs used.
-pub(crate) fn plot(ws: &Workspace, boundary_panels: usize) -> Result<String, String> {
-    use hapf_worker::map::harmonic_map::HarmonicMap;
-    use nalgebra::Vector2;
-    let params = hapf_proto::job::MapParams { boundary_panels };
-    let map = HarmonicMap::build(ws, &params).map_err(|e| e.to_string())?;
+/// The workspace with a grid, and the grid's image under q in the unit disk,
+/// from the picture a job of the sweep wrote (`map/`, see
+/// `hapf_worker::map::picture`): the report draws from the folder alone and
+/// builds no map. A folder without the picture (written before hapf kept
+/// it, or a sweep of baselines only) gets no figure, and the report says why.
+pub(crate) fn plot(dir: &Path, ws: &Workspace) -> Result<String, String> {
+    let pic = crate::output::read_map_picture(dir).map_err(|e| e.to_string())?.ok_or_else(|| {
+        "skipped: no job of this folder left map/grid.csv (a folder from before hapf kept the map picture, or a sweep without a method that builds the map)".to_string()
+    })?;
     let b = ws.bbox();
-    let lines = 16;
-    let mut grid: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
-    for k in 1..lines {
-        for vertical in [true, false] {
-            let f = k as f64 / lines as f64;
-            let mut run = Vec::new();
-            // The SVG backend rounds to whole pixels, so steps of a pixel
-            // or two would show as jitter: 60 samples a line is smooth.
-            for s in 0..=60 {
-                let g = s as f64 / 60.0;
-                let p = if vertical {
-                    [b[0] + f * (b[2] - b[0]), b[1] + g * (b[3] - b[1])]
-                } else {
-                    [b[0] + g * (b[2] - b[0]), b[1] + f * (b[3] - b[1])]
-                };
-                if ws.clearance(p) > 1e-3 {
-                    run.push((p[0], p[1]));
-                } else if run.len() > 1 {
-                    grid.push((vertical, std::mem::take(&mut run)));
-                } else {
-                    run.clear();
-                }
-            }
-            if run.len() > 1 {
-                grid.push((vertical, run));
-            }
-        }
-    }
-    let images: Vec<_> = grid
-        .iter()
-        .map(|(v, run)| (*v, run.iter().map(|p| map.q(Vector2::new(p.0, p.1))).map(|q| (q[0], q[1])).collect::<Vec<_>>()))
-        .collect();
-    let punctures: Vec<(f64, f64)> = map.punctures().iter().map(|q| (q[0], q[1])).collect();
+    let grid: Vec<(bool, Vec<(f64, f64)>)> = pic.lines.iter().map(|(v, run)| (*v, run.iter().map(|s| (s[0], s[1])).collect())).collect();
+    let images: Vec<(bool, Vec<(f64, f64)>)> = pic.lines.iter().map(|(v, run)| (*v, run.iter().map(|s| (s[2], s[3])).collect())).collect();
+    let punctures: Vec<(f64, f64)> = pic.punctures.iter().map(|q| (q[0], q[1])).collect();
     let (layout, x, y) = equal_aspect(b, 0);
     let disk = [-1.0, -1.0, 1.0, 1.0];
     let (layout2, x2, y2) = equal_aspect(disk, 210);

@@ -8,83 +8,19 @@
 //! per edge, and a straight run of collinear steps merged into one. What a
 //! reader can see is unchanged; the best path is drawn on top as before.
 //!
-//! Which rows keep their tree is decided here, once, by the rule the
-//! figure draws by ([`drawn`]): the journal of `run` and `plan` writes a
-//! tree file only for those rows ([`KeptTrees`]), so the trees on disk are
-//! exactly the trees the figures read.
+//! Which rows keep their tree is decided once, by the rule the figure
+//! draws by ([`drawn`], in `crate::kept`): the journal of `run` and `plan`
+//! writes a tree file only for those rows ([`crate::kept::Kept`]), so the
+//! trees on disk are exactly the trees the figures read.
 
-use super::gaps::MANY_STARTS;
 use super::svg::*;
 use plotters::prelude::*;
 use crate::output::read_tree;
-use hapf_proto::job::{Job, Method, RunRow};
+use crate::kept::{drawn, TreeKey};
+use hapf_proto::job::{Method, RunRow};
 use hapf_proto::workspace::Workspace;
-use std::collections::{BTreeMap, HashSet};
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// An RRT* row as the tree rule sees it.
-#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
-pub struct TreeKey {
-    pub config: String,
-    pub start: usize,
-    pub seed: u64,
-    pub job: String,
-}
-
-/// The RRT* rows whose tree is drawn, in (configuration, start) order: of
-/// each configuration and start the row with the lowest seed (then the
-/// lowest job id: runs.csv order, the row [`crate::ctx::Ctx::first_row`]
-/// picks), for the first [`MANY_STARTS`] starts of each configuration
-/// (random starts give hundreds, and a figure each would bury the report).
-/// `items` are the RRT* rows, as `key` sees them.
-pub fn drawn<T>(items: impl IntoIterator<Item = T>, key: impl Fn(&T) -> TreeKey) -> Vec<T> {
-    let mut best: BTreeMap<(String, usize), ((u64, String), T)> = BTreeMap::new();
-    for item in items {
-        let k = key(&item);
-        let rank = (k.seed, k.job);
-        match best.entry((k.config, k.start)) {
-            std::collections::btree_map::Entry::Vacant(e) => {
-                e.insert((rank, item));
-            }
-            std::collections::btree_map::Entry::Occupied(mut e) if rank < e.get().0 => {
-                e.insert((rank, item));
-            }
-            std::collections::btree_map::Entry::Occupied(_) => {}
-        }
-    }
-    let mut per_config: BTreeMap<String, usize> = BTreeMap::new();
-    best.into_iter()
-        .filter(|((config, _), _)| {
-            let k = per_config.entry(config.clone()).or_default();
-            *k += 1;
-            *k <= MANY_STARTS
-        })
-        .map(|(_, (_, item))| item)
-        .collect()
-}
-
-/// The (job, start) pairs whose RRT* tree the journal keeps: the rows
-/// [`drawn`] picks among the rows these jobs will give (one per RRT* job
-/// and start, each with its job's configuration and seed). Built from the
-/// whole sweep's jobs, not a shard's, so that every shard keeps exactly its
-/// part of the trees the merged report draws.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct KeptTrees(HashSet<(String, usize)>);
-
-impl KeptTrees {
-    pub fn of_jobs(jobs: &[Job]) -> KeptTrees {
-        let rrt = jobs.iter().filter(|j| j.method_tags().contains(&Method::RrtStar));
-        let items = rrt.flat_map(|j| (0..j.starts.len()).map(move |s| (j, s)));
-        let key = |(j, s): &(&Job, usize)| TreeKey { config: j.config.clone(), start: *s, seed: j.seed, job: j.id.clone() };
-        KeptTrees(drawn(items, key).into_iter().map(|(j, s)| (j.id.clone(), s)).collect())
-    }
-
-    /// Whether the tree of `job` from start `start` is kept.
-    pub fn keeps(&self, job: &str, start: usize) -> bool {
-        self.0.contains(&(job.to_string(), start))
-    }
-}
 
 /// [`drawn`] among the RRT* rows of runs.csv.
 pub(crate) fn drawn_rows<'a>(rows: &'a [RunRow]) -> Vec<&'a RunRow> {
@@ -193,6 +129,8 @@ pub(crate) fn tree_path_data(edges: &[[(i32, i32); 2]]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::axes::MANY_STARTS;
+    use hapf_proto::job::Job;
 
     /// The segments a path's data draws, by replaying it.
     fn segments(d: &str) -> Vec<((i32, i32), (i32, i32))> {
@@ -246,7 +184,7 @@ mod tests {
     #[test]
     fn the_kept_trees_are_the_first_seeds_rows_the_figure_draws() {
         let jobs = rrt_jobs(&["a", "b"], &[7, 3, 5], MANY_STARTS + 3);
-        let kept = KeptTrees::of_jobs(&jobs);
+        let kept = crate::kept::Kept::of_jobs(&jobs);
         let rows = rows_of(&jobs);
         let drawn = drawn_rows(&rows);
         // Brute force: every RRT* row is kept iff it is the lowest seed of
@@ -254,7 +192,7 @@ mod tests {
         // MANY_STARTS; the rule from the jobs and the figure's from the rows agree.
         for r in rows.iter().filter(|r| r.method == Method::RrtStar) {
             let want = r.seed == 3 && r.start_index < MANY_STARTS;
-            assert_eq!(kept.keeps(&r.job, r.start_index), want, "{} seed {} start {}", r.config, r.seed, r.start_index);
+            assert_eq!(kept.keeps_tree(&r.job, r.start_index), want, "{} seed {} start {}", r.config, r.seed, r.start_index);
             assert_eq!(drawn.iter().any(|d| std::ptr::eq(*d, r)), want);
         }
         assert_eq!(drawn.len(), 2 * MANY_STARTS);

@@ -3,7 +3,7 @@
 //! only server (DESIGN.md section 12).
 //!
 //! Settings (iceoryx2 0.10; those the worker shares are in
-//! `hapf_worker::service::transport`):
+//! `hapf_ipc::transport`):
 //! - config: `Config::default()` (no config file lookup, so no notice on
 //!   stderr) with this user's root folder `/tmp/hapf-<uid>/` (so several
 //!   users can run on one host) and `global.prefix = hapf_<pid>_<random>_`,
@@ -17,6 +17,11 @@
 //!   `AllocationStrategy::PowerOfTwo`, so any message size fits; the
 //!   server discards a response that a client cannot take (a dead client)
 //!   rather than block the coordinator;
+//! - every file of the domain is private to this user: the node's
+//!   creation leaves iceoryx2's global management segment 0666, so group
+//!   and other access are taken away right after it, and again once the
+//!   service and its server exist, before any worker is started
+//!   ([`make_private`]);
 //! - stale files of earlier sweeps whose coordinator died (prefix
 //!   `hapf_<pid>_…` with no live process `pid`) are removed at start, by
 //!   listing that prefix's nodes and removing the dead ones' resources.
@@ -24,14 +29,14 @@
 //!   user of the host, and root could otherwise remove other users' files.
 
 use hapf_proto::wire::MAX_MESSAGE_BYTES;
-use hapf_worker::service::transport::{domain_config, ipc_dir, new_prefix, owned_by_me, prefix_pid, INITIAL_SLICE_LEN, PREFIX_HEAD};
+use hapf_ipc::transport::{domain_config, ipc_dir, make_private, new_prefix, owned_by_me, prefix_pid, INITIAL_SLICE_LEN, PREFIX_HEAD};
 use iceoryx2::node::NodeView;
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
 use std::collections::BTreeSet;
 use std::path::Path;
 
-pub use hapf_worker::service::transport::SERVICE_NAME;
+pub use hapf_ipc::transport::SERVICE_NAME;
 
 type WireServer = Server<ipc::Service, [u8], (), [u8], ()>;
 
@@ -57,6 +62,8 @@ impl Domain {
             .config(&cfg)
             .create::<ipc::Service>()
             .map_err(err("node"))?;
+        let private = || make_private(&prefix, &ipc_dir()).map_err(|e| format!("cannot make the iceoryx2 files of {prefix} private: {e}"));
+        private()?;
         let slots = 4 * workers + 16;
         let service = node
             .service_builder(&ServiceName::new(SERVICE_NAME).map_err(err("service name"))?)
@@ -75,6 +82,7 @@ impl Domain {
             .backpressure_strategy(BackpressureStrategy::DiscardData)
             .create()
             .map_err(err("server"))?;
+        private()?;
         Ok(Domain { prefix, cfg, node, server })
     }
 
@@ -242,7 +250,7 @@ mod tests {
 
     #[test]
     fn another_users_files_are_neither_listed_nor_removed() {
-        if hapf_worker::service::transport::my_uid() != 0 {
+        if hapf_ipc::transport::my_uid() != 0 {
             eprintln!("skipped: only root can give a file to another user");
             return;
         }

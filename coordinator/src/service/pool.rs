@@ -10,6 +10,7 @@
 //! row with the job's estimate and the limit.
 
 use super::scheduler::Failure;
+use hapf_ipc::args::WorkerArgs;
 use hapf_proto::resources::{OUT_OF_MEMORY_EXIT, WORKER_ADDRESS_SPACE_ENV};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -94,11 +95,18 @@ pub struct Launcher {
 impl Launcher {
     /// Starts worker `id`; its stderr is the coordinator's.
     pub fn spawn(&self, id: u32) -> Result<Slot, String> {
+        let args = WorkerArgs {
+            prefix: self.prefix.clone(),
+            service: self.service.clone(),
+            worker_id: id,
+            threads: self.threads,
+            coordinator_pid: Some(std::process::id()),
+            garbage: 0,
+            ping: 0,
+            heartbeat: self.heartbeat,
+        };
         let child = Command::new(&self.exe)
-            .args(["--prefix", &self.prefix, "--service", &self.service])
-            .args(["--worker-id", &id.to_string(), "--threads", &self.threads.to_string()])
-            .args(["--coordinator-pid", &std::process::id().to_string()])
-            .args(["--heartbeat-ms", &self.heartbeat.as_millis().max(1).to_string()])
+            .args(args.to_args())
             .env(WORKER_ADDRESS_SPACE_ENV, self.address_space.to_string())
             .stdin(Stdio::null())
             .stdout(Stdio::null())

@@ -4,3 +4,4 @@
 
 pub mod disk_plane;
 pub mod harmonic_map;
+pub mod picture;

@@ -25,12 +25,14 @@
 //!   truncated and version-mismatched bytes) and exit.
 //!
 //! The iceoryx2 settings it shares with the coordinator (root folder,
-//! prefix, port sizes) are in [`super::transport`].
+//! prefix, port sizes) and its command line are in the `hapf-ipc` crate
+//! (`hapf_ipc::transport`, `hapf_ipc::args`).
 //!
 //! Timing mode: `--ping N` sends N heartbeats to a running coordinator and
 //! prints the round-trip latency percentiles of one message (the bench).
 
-use super::transport::{domain_config, quiet_iceoryx_logs, INITIAL_SLICE_LEN};
+use hapf_ipc::args::{parse_args, Parsed, WorkerArgs, HELP};
+use hapf_ipc::transport::{domain_config, quiet_iceoryx_logs, INITIAL_SLICE_LEN};
 use crate::run_job::{guarded, run_job_guarded};
 use hapf_proto::job::{Job, JobResult};
 use hapf_proto::wire::{self, Message, WireError};
@@ -46,85 +48,6 @@ pub const TEST_CRASH_ENV: &str = "HAPF_TEST_CRASH_JOB";
 
 /// How long a worker waits for any answer before it assumes its coordinator is gone.
 pub const RESPONSE_DEADLINE: Duration = Duration::from_secs(60);
-
-/// What the worker was told on its command line.
-#[derive(Debug, Clone, PartialEq)]
-pub struct WorkerArgs {
-    /// The per-sweep iceoryx2 prefix (one domain per sweep).
-    pub prefix: String,
-    /// The coordinator's service name.
-    pub service: String,
-    /// The id the coordinator gave this worker.
-    pub worker_id: u32,
-    /// The size of this worker's rayon pool.
-    pub threads: usize,
-    /// The coordinator's pid: the worker exits when its parent is no longer it.
-    pub coordinator_pid: Option<u32>,
-    /// Test hook: send this many malformed requests and exit.
-    pub garbage: usize,
-    /// Timing mode: send this many heartbeats, print latencies, exit.
-    pub ping: usize,
-    /// How often to send a heartbeat while a job runs.
-    pub heartbeat: Duration,
-}
-
-/// The heartbeat period when the coordinator names none.
-pub const DEFAULT_HEARTBEAT: Duration = Duration::from_secs(6);
-
-pub const HELP: &str = "\
-worker: a hapf sweep worker. Started by `coordinator run`, not by users.
-
-usage: worker --prefix PREFIX --service NAME [--worker-id K] [--threads T]
-              [--coordinator-pid PID] [--heartbeat-ms MS] [--garbage N] [--ping N]
-
-  --prefix PREFIX        the sweep's iceoryx2 prefix (one domain per sweep)
-  --service NAME         the coordinator's request-response service
-  --worker-id K          the id the coordinator gave this worker (default 0)
-  --threads T            rayon threads for this worker (default 1)
-  --coordinator-pid PID  exit when the parent process is no longer PID
-  --heartbeat-ms MS      send a heartbeat every MS ms while a job runs (default 6000)
-  --garbage N            test hook: send N malformed requests, then exit
-  --ping N               timing mode: N heartbeats, print round-trip percentiles
-
-environment: HAPF_TEST_JOB_DELAY_MS=n sleeps n ms before each job (test hook);
-IOX2_LOG_LEVEL sets iceoryx2's log level (default: error);
-HAPF_IPC_DIR is the folder of the iceoryx2 files (default /tmp/hapf-<uid>).
-";
-
-/// The outcome of parsing the command line.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Parsed {
-    Run(WorkerArgs),
-    Help,
-}
-
-/// Parses the worker's arguments (without the program name).
-pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Parsed, String> {
-    let mut it = args.into_iter();
-    let (mut prefix, mut service) = (None, None);
-    let mut a = WorkerArgs { prefix: String::new(), service: String::new(), worker_id: 0, threads: 1, coordinator_pid: None, garbage: 0, ping: 0, heartbeat: DEFAULT_HEARTBEAT };
-    while let Some(flag) = it.next() {
-        if flag == "--help" || flag == "-h" {
-            return Ok(Parsed::Help);
-        }
-        let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
-        let number = |v: &str| v.parse::<u64>().map_err(|_| format!("{flag}: `{v}` is not a whole number"));
-        match flag.as_str() {
-            "--prefix" => prefix = Some(value),
-            "--service" => service = Some(value),
-            "--worker-id" => a.worker_id = u32::try_from(number(&value)?).map_err(|_| format!("{flag}: too large"))?,
-            "--threads" => a.threads = number(&value)?.max(1) as usize,
-            "--coordinator-pid" => a.coordinator_pid = Some(u32::try_from(number(&value)?).map_err(|_| format!("{flag}: too large"))?),
-            "--garbage" => a.garbage = number(&value)? as usize,
-            "--ping" => a.ping = number(&value)? as usize,
-            "--heartbeat-ms" => a.heartbeat = Duration::from_millis(number(&value)?.max(1)),
-            _ => return Err(format!("unknown option `{flag}` (see --help)")),
-        }
-    }
-    a.prefix = prefix.ok_or("--prefix is required (see --help)")?;
-    a.service = service.ok_or("--service is required (see --help)")?;
-    Ok(Parsed::Run(a))
-}
 
 /// Why the loop ended without a `Shutdown`.
 #[derive(Debug)]
@@ -476,22 +399,16 @@ pub fn main_with_args<I: IntoIterator<Item = String>>(args: I) -> i32 {
 mod tests {
     use super::*;
 
-    fn s(v: &[&str]) -> Vec<String> {
-        v.iter().map(|x| x.to_string()).collect()
-    }
-
     #[test]
-    fn arguments_parse_and_reject() {
-        let p = parse_args(s(&["--prefix", "p_", "--service", "svc", "--worker-id", "3", "--threads", "2"])).unwrap();
-        assert_eq!(
-            p,
-            Parsed::Run(WorkerArgs { prefix: "p_".into(), service: "svc".into(), worker_id: 3, threads: 2, coordinator_pid: None, garbage: 0, ping: 0, heartbeat: DEFAULT_HEARTBEAT })
-        );
-        assert_eq!(parse_args(s(&["--help"])).unwrap(), Parsed::Help);
-        assert!(parse_args(s(&["--prefix", "p"])).is_err(), "service is required");
-        assert!(parse_args(s(&["--prefix", "p", "--service", "s", "--threads", "x"])).is_err());
-        assert!(parse_args(s(&["--prefix", "p", "--service", "s", "--bogus", "1"])).is_err());
-        assert!(parse_args(s(&["--prefix"])).is_err());
+    fn a_panicking_job_becomes_failed_rows_with_the_panic_message() {
+        use hapf_proto::job::{Method, Status};
+        let job = hapf_proto::fixtures::unit_square_job("p", "c", vec![Method::RrtStar, Method::Optimal]);
+        let r = guarded(&job, || panic!("index out of bounds: {}", 7));
+        assert_eq!(r.job, "p");
+        assert_eq!(r.rows.len(), job.methods.len() * job.starts.len());
+        assert!(r.rows.iter().all(|r| r.status == Status::Failed && r.reason == "the job panicked: index out of bounds: 7"), "{:?}", r.rows);
+        let ok = guarded(&job, || JobResult::new("p"));
+        assert!(ok.rows.is_empty(), "a job that returns is passed through");
     }
 
     /// What the garbage hook guarantees, kind by kind (i % 4): random bytes

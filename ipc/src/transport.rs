@@ -1,7 +1,7 @@
 //! The iceoryx2 settings that the coordinator and its workers must agree
 //! on (DESIGN.md section 12), in one place: the per-user root folder, the
 //! per-sweep prefix, the service name and the port sizes. The coordinator's
-//! `service::domain` and the worker's [`super::job_loop`] both build their
+//! `service::domain` and the worker's `service::job_loop` both build their
 //! configuration with [`domain_config`].
 //!
 //! Why a per-user root: iceoryx2 0.10 keeps its node and service files
@@ -20,6 +20,18 @@
 //! and the coordinator's stale-file cleanup only looks at files that the
 //! user owns ([`owned_by_me`]), so one user (root included) never removes
 //! another user's segments.
+//!
+//! Every file of a sweep is private to its user (mode 0600, folders 0700):
+//! iceoryx2 0.10 creates each shared-memory segment 0600 except one, the
+//! 16-byte global management segment `/dev/shm/<prefix>node.<version>.global_mgmt`
+//! (a node counter, created by the domain's first node), which it opens
+//! with `enable_global_access(true)` and `fchmod`s to 0666, a fixed
+//! permission in `GlobalManagementSegment::open_or_create`
+//! (iceoryx2/src/node/global_management_segment.rs) that no config field
+//! or umask changes. [`make_private`] takes group and other access away
+//! from every file of the prefix right after the coordinator's node is
+//! created (before any worker exists); every later node of the domain is
+//! the same user's and opens it as it is.
 //!
 //! The configuration is `Config::default()` rather than a clone of
 //! `Config::global_config()`: the global one looks up config files and
@@ -105,6 +117,41 @@ pub fn ipc_root() -> Result<PathBuf, String> {
 /// Whether the file at `path` belongs to this user (false when it cannot be read).
 pub fn owned_by_me(path: &Path) -> bool {
     std::fs::symlink_metadata(path).is_ok_and(|m| m.uid() == my_uid())
+}
+
+/// Where iceoryx2 puts shared-memory segments: one namespace for the host.
+pub const SHM_DIR: &str = "/dev/shm";
+
+/// Takes group and other access away from this user's files named
+/// `prefix…` in /dev/shm and under `root` (and from the folders that hold
+/// them there): files become 0600 at most, folders 0700. Returns how many
+/// were changed. Only files of this user are touched.
+pub fn make_private(prefix: &str, root: &Path) -> std::io::Result<usize> {
+    use std::os::unix::fs::PermissionsExt;
+    fn visit(dir: &Path, prefix: &str, depth: usize, changed: &mut usize) -> std::io::Result<bool> {
+        let Ok(entries) = std::fs::read_dir(dir) else { return Ok(false) };
+        let mut found = false;
+        for e in entries.flatten() {
+            let path = e.path();
+            let Ok(meta) = std::fs::symlink_metadata(&path) else { continue };
+            if meta.uid() != my_uid() || meta.file_type().is_symlink() {
+                continue;
+            }
+            let mine = e.file_name().to_string_lossy().starts_with(prefix);
+            let holds = meta.is_dir() && depth > 0 && visit(&path, prefix, depth - 1, changed)?;
+            if (mine || holds) && meta.mode() & 0o077 != 0 {
+                let mode = meta.mode() & if meta.is_dir() { 0o700 } else { 0o600 };
+                std::fs::set_permissions(&path, std::fs::Permissions::from_mode(mode))?;
+                *changed += 1;
+            }
+            found |= mine || holds;
+        }
+        Ok(found)
+    }
+    let mut changed = 0;
+    visit(Path::new(SHM_DIR), prefix, 0, &mut changed)?;
+    visit(root, prefix, 3, &mut changed)?;
+    Ok(changed)
 }
 
 /// A fresh prefix `hapf_<pid>_<8 hex>_`: unique per sweep and process, so
