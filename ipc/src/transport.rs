@@ -31,7 +31,11 @@
 //! or umask changes. [`make_private`] takes group and other access away
 //! from every file of the prefix right after the coordinator's node is
 //! created (before any worker exists); every later node of the domain is
-//! the same user's and opens it as it is.
+//! the same user's and opens it as it is. iceoryx2 also gives each node's
+//! folder under the root a fixed 0750 (`DIR_PERMISSIONS` in iceoryx2-cal;
+//! no umask trims it), so each worker calls [`make_private`] too, once its
+//! node and client exist. (The root itself is 0700, so no one else could
+//! enter those folders anyway.)
 //!
 //! The configuration is `Config::default()` rather than a clone of
 //! `Config::global_config()`: the global one looks up config files and

@@ -32,7 +32,7 @@
 //! prints the round-trip latency percentiles of one message (the bench).
 
 use hapf_ipc::args::{parse_args, Parsed, WorkerArgs, HELP};
-use hapf_ipc::transport::{domain_config, quiet_iceoryx_logs, INITIAL_SLICE_LEN};
+use hapf_ipc::transport::{domain_config, ipc_dir, make_private, quiet_iceoryx_logs, INITIAL_SLICE_LEN};
 use crate::run_job::{guarded, run_job_guarded};
 use hapf_proto::job::{Job, JobResult};
 use hapf_proto::wire::{self, Message, WireError};
@@ -132,6 +132,8 @@ impl Connection {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(ipc("client"))?;
+        // iceoryx2 made this node's folder 0750: every file of the sweep is this user's alone.
+        make_private(&args.prefix, &ipc_dir()).map_err(|e| LoopError::Ipc(format!("making the node's files private: {e}")))?;
         Ok(Connection { node, client, coordinator_pid: args.coordinator_pid })
     }
 
