@@ -25,8 +25,11 @@ pub fn run_job(job: &Job) -> JobResult {
     for planner in job.methods.iter().filter(|p| thesis.len() < 2 || !in_group(p)) {
         out.absorb(crate::methods::plan(job, planner));
     }
+    // What the map figure draws, from the map the job used (issue 18).
+    out.map = crate::map::picture::of_job(job);
     out
 }
+
 /// [`run_job`], with a panic turned into one `failed` row per (method,
 /// start) carrying its message, so one broken job does not end a sweep:
 /// `plan` and the worker process both call this.
