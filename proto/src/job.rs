@@ -28,6 +28,13 @@ pub struct MapParams {
 }
 
 /// Integration and stopping of HAPF rollouts (DESIGN.md section 7).
+///
+/// Two budgets bound the work of every rollout whatever its field does
+/// (issue 20): `max_steps` integrator steps (each at most six evaluations
+/// of the closed loop, so at most 6·max_steps + 2 in all) and `wall_limit_s`
+/// seconds of wall clock. The step budget is the one meant to bind: it is
+/// deterministic, so a row it ends is the same on every machine; the wall
+/// budget is a backstop (a row it ends depends on the machine and the load).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RolloutParams {
     /// Reached when |p - p0| < this [m].
@@ -39,6 +46,12 @@ pub struct RolloutParams {
     pub stall_time: f64,
     pub rtol: f64,
     pub atol: f64,
+    /// Step budget: at most this many attempted (accepted or rejected)
+    /// integrator steps; then the rollout ends unreached, "step budget ...".
+    pub max_steps: u64,
+    /// Wall-clock budget of one rollout [s]; then it ends unreached,
+    /// "wall budget ...". A backstop: rows it ends are machine-dependent.
+    pub wall_limit_s: f64,
 }
 
 impl MapParams {
@@ -47,9 +60,35 @@ impl MapParams {
 }
 
 impl RolloutParams {
-    /// Goal tolerance 1e-2 m, 3000 s, stall below 1e-6 m/s for 10 s, rtol 1e-6, atol 1e-9.
-    pub const DEFAULT: RolloutParams =
-        RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 };
+    /// The default step budget for a time limit T: T / h_useful with
+    /// h_useful = 0.15 s. Why (measured on branch `energy`, issue 20): a
+    /// rollout that reaches the goal needs few steps (every thesis-method
+    /// rollout of experiments/thesis.toml, nonconvex_random.toml and
+    /// sweep27.toml at γ = 0.1 and 10 that reached took at most 290), and
+    /// the ones of those files that crept to the time limit took 3,781 to
+    /// 4,812; one took more than 20,000 (then hit 500,000 or the limit).
+    /// At the default T = 3000 s that is 20,000 steps, 4x the slowest
+    /// time-limit run, so thesis rows end as before, and a bound of 120,002
+    /// closed-loop evaluations.
+    pub const fn default_max_steps(time_limit: f64) -> u64 {
+        (time_limit / Self::USEFUL_STEP) as u64
+    }
+
+    /// h_useful [s] of [`RolloutParams::default_max_steps`].
+    pub const USEFUL_STEP: f64 = 0.15;
+
+    /// Goal tolerance 1e-2 m, 3000 s, stall below 1e-6 m/s for 10 s, rtol
+    /// 1e-6, atol 1e-9, 3000 / 0.15 = 20,000 steps, 60 s of wall clock.
+    pub const DEFAULT: RolloutParams = RolloutParams {
+        goal_tolerance: 1e-2,
+        time_limit: 3000.0,
+        stall_speed: 1e-6,
+        stall_time: 10.0,
+        rtol: 1e-6,
+        atol: 1e-9,
+        max_steps: Self::default_max_steps(3000.0),
+        wall_limit_s: 60.0,
+    };
 }
 
 /// Everything one worker needs to produce the rows of one job.

@@ -72,6 +72,9 @@ struct RawRollout {
     stall_time: f64,
     rtol: f64,
     atol: f64,
+    /// None: derived from the time limit ([`RolloutParams::default_max_steps`]).
+    max_steps: Option<i64>,
+    wall_limit_s: f64,
 }
 
 impl Default for RawRollout {
@@ -84,6 +87,8 @@ impl Default for RawRollout {
             stall_time: d.stall_time,
             rtol: d.rtol,
             atol: d.atol,
+            max_steps: None,
+            wall_limit_s: d.wall_limit_s,
         }
     }
 }
@@ -266,13 +271,20 @@ impl Sweep {
         let rho = c.positives("[cost].rho", &raw.cost.rho)?;
         let u_max = c.positives("[cost].u_max", &raw.cost.u_max)?;
         let r = &raw.rollout;
+        let time_limit = c.positive("[rollout].time_limit", r.time_limit)?;
+        let max_steps = match r.max_steps {
+            None => RolloutParams::default_max_steps(time_limit).max(1),
+            Some(n) => c.count("[rollout].max_steps", n)? as u64,
+        };
         let rollout = RolloutParams {
             goal_tolerance: c.positive("[rollout].goal_tolerance", r.goal_tolerance)?,
-            time_limit: c.positive("[rollout].time_limit", r.time_limit)?,
+            time_limit,
             stall_speed: c.positive("[rollout].stall_speed", r.stall_speed)?,
             stall_time: c.positive("[rollout].stall_time", r.stall_time)?,
             rtol: c.positive("[rollout].rtol", r.rtol)?,
             atol: c.positive("[rollout].atol", r.atol)?,
+            max_steps,
+            wall_limit_s: c.positive("[rollout].wall_limit_s", r.wall_limit_s)?,
         };
         let bb = workspace.bbox();
         let context = SectionContext { check: c, methods: &methods, extent: (bb[2] - bb[0]).max(bb[3] - bb[1]) };

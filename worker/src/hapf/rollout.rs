@@ -13,6 +13,12 @@
 //! - at the goal, |p - p0| < goal_tolerance: reached; the crossing time is
 //!   located on the step's dense output;
 //! - at the time limit: not reached, "time limit at (x, y)";
+//! - when the step budget (`max_steps` attempted steps) is spent: not
+//!   reached, "step budget of n steps spent at (x, y)" (a stiff, circling
+//!   or crawling field: the work is bounded whatever the policy does);
+//! - when the wall budget (`wall_limit_s`) is spent: not reached, "wall
+//!   budget ...", a backstop that makes the row machine-dependent, so the
+//!   step budget is set to bind first;
 //! - on a stall, |u| < stall_speed for stall_time seconds of simulated
 //!   time: not reached, "stalled at (x, y)";
 //! - when the map fails (the integrator cannot step without leaving the
@@ -30,6 +36,8 @@ use hapf_proto::geometry::Point;
 use hapf_proto::job::{CostParams, RolloutParams};
 use hapf_proto::workspace::Workspace;
 use nalgebra::{DVector, Vector2};
+use std::cell::Cell;
+use std::time::Instant;
 
 /// A closed-loop vector field ṗ = u(p, extra), with its running cost.
 ///
@@ -89,6 +97,13 @@ pub struct Rollout {
     pub final_distance: f64,
     pub max_speed: f64,
     pub sim_time: f64,
+    /// Attempted integrator steps (accepted and rejected).
+    pub steps: u64,
+    /// Evaluations of the closed loop u(p) by the integrator: at most
+    /// 6·steps + 2 (each attempt costs at most six stages; the first
+    /// derivative and the starting-step probe two more). The rollout's own
+    /// probes for a reason (the speed at the end) are not counted.
+    pub rhs_evals: u64,
     /// (t, x, y), decimated to at most [`MAX_OUTPUT_POINTS`].
     pub points: Vec<[f64; 3]>,
     /// The extra states at the end (the online law's final ŵ).
@@ -126,6 +141,10 @@ struct Monitor<'a> {
     min_clearance: f64,
     max_speed: f64,
     slow_since: Option<f64>,
+    /// When the rollout started, for the wall budget.
+    started: Instant,
+    /// Stop, unreached, once the flown cost C_flown passes this.
+    cost_cap: f64,
     /// Set when the callback stops: the final state (interpolated at the
     /// goal crossing) and the reason (empty when reached).
     stop: Option<(DVector<f64>, f64, String)>,
@@ -169,6 +188,14 @@ impl Monitor<'_> {
             }
             t_prev = t;
         }
+        if step.y1[FLOWN] > self.cost_cap {
+            self.stop = Some((
+                step.y1.clone(),
+                step.t1,
+                format!("abandoned at {}: its cost passed {:.4}, the cap it was given", at(pos(step.y1)), self.cost_cap),
+            ));
+            return Control::Stop;
+        }
         let speed = Vector2::new(step.f1[X], step.f1[X + 1]).norm();
         self.max_speed = self.max_speed.max(speed);
         if speed < self.rp.stall_speed {
@@ -186,6 +213,18 @@ impl Monitor<'_> {
             }
         } else {
             self.slow_since = None;
+        }
+        let wall = self.started.elapsed().as_secs_f64();
+        if wall > self.rp.wall_limit_s {
+            let reason = format!(
+                "wall budget of {} s spent at {} after {:.4} s of simulated time, {:.3} m from the goal (a slow field or a loaded machine; this row depends on the machine)",
+                self.rp.wall_limit_s,
+                at(pos(step.y1)),
+                step.t1,
+                (pos(step.y1) - self.goal).norm()
+            );
+            self.stop = Some((step.y1.clone(), step.t1, reason));
+            return Control::Stop;
         }
         Control::Continue
     }
@@ -211,6 +250,15 @@ fn decimate(path: &[(f64, Vector2<f64>)], max: usize) -> Vec<[f64; 3]> {
 /// Integrates the flow from `start` until a stopping rule fires, and
 /// measures the path.
 pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost: &CostParams, rp: &RolloutParams) -> Rollout {
+    rollout_capped(flow, ws, start, goal, cost, rp, f64::INFINITY)
+}
+
+/// [`rollout`], abandoned (unreached, "abandoned at ...") as soon as the
+/// flown cost C_flown passes `cost_cap`. Training's selection rollouts use
+/// it: a candidate policy that is already dearer than the best one seen
+/// from that start cannot be kept for it, so the rest of its path is
+/// wasted work.
+pub fn rollout_capped(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost: &CostParams, rp: &RolloutParams, cost_cap: f64) -> Rollout {
     let p0 = Vector2::new(goal[0], goal[1]);
     let extra0 = flow.extra_init();
     let m = extra0.len();
@@ -221,7 +269,9 @@ pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost:
         y0[EXTRA + i] = *v;
     }
     let (beta, rho) = (cost.beta, cost.rho);
+    let evals = Cell::new(0u64);
     let rhs = |_t: f64, y: &DVector<f64>| -> Option<DVector<f64>> {
+        evals.set(evals.get() + 1);
         let p = pos(y);
         let mut dy = DVector::zeros(y.len());
         let (u, native) = {
@@ -245,17 +295,23 @@ pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost:
         min_clearance: ws.clearance(start),
         max_speed: 0.0,
         slow_since: None,
+        started: Instant::now(),
+        cost_cap,
         stop: None,
     };
-    let opts = OdeOptions { max_steps: 500_000, ..OdeOptions::new(rp.rtol, rp.atol) };
+    let max_steps = usize::try_from(rp.max_steps).unwrap_or(usize::MAX);
+    let opts = OdeOptions { max_steps, ..OdeOptions::new(rp.rtol, rp.atol) };
     // The last field says whether the integration broke down (a numerical
     // failure) rather than stopping short of the goal for a stated reason.
-    let (y_end, t_end, reason, _accepted_steps, numerical_failure) = if (start_p - p0).norm() < rp.goal_tolerance {
+    let mut integrator_evals = 0;
+    let (y_end, t_end, reason, steps, numerical_failure) = if (start_p - p0).norm() < rp.goal_tolerance {
         (y0.clone(), 0.0, String::new(), 0, false)
     } else {
-        match integrate(&rhs, 0.0, y0.clone(), rp.time_limit, &opts, |s| mon.on_step(s)) {
+        let integrated = integrate(&rhs, 0.0, y0.clone(), rp.time_limit, &opts, |s| mon.on_step(s));
+        integrator_evals = evals.get();
+        match integrated {
             Ok(out) => match mon.stop.take() {
-                Some((y, t, reason)) => (y, t, reason, out.accepted, false),
+                Some((y, t, reason)) => (y, t, reason, out.accepted + out.rejected, false),
                 None => {
                     let speed = rhs(out.t, &out.y).map_or(f64::NAN, |f| Vector2::new(f[X], f[X + 1]).norm());
                     let reason = format!(
@@ -265,10 +321,23 @@ pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost:
                         (pos(&out.y) - p0).norm(),
                         speed
                     );
-                    (out.y, out.t, reason, out.accepted, false)
+                    (out.y, out.t, reason, out.accepted + out.rejected, false)
                 }
             },
-            Err(OdeError::StepTooSmall { t, y }) | Err(OdeError::TooManySteps { t, y }) => {
+            Err(OdeError::TooManySteps { t, y }) => {
+                // A stated stop, not a breakdown: the field was integrable
+                // but too slow, stiff or circling to arrive within the budget.
+                let speed = rhs(t, &y).map_or(f64::NAN, |f| Vector2::new(f[X], f[X + 1]).norm());
+                let reason = format!(
+                    "step budget of {} steps spent at {} after {t:.4} s of simulated time, {:.3} m from the goal, moving at {speed:.2e} m/s (a stiff, circling or crawling field)",
+                    rp.max_steps,
+                    at(pos(&y)),
+                    (pos(&y) - p0).norm()
+                );
+                // Only the recorded path is kept; the state is the last accepted one.
+                (y, t, reason, max_steps, false)
+            }
+            Err(OdeError::StepTooSmall { t, y }) => {
                 let reason = if t == 0.0 && y == y0 {
                     format!("the integrator could not leave the start {}: {}", at(pos(&y)), start_problem(&rhs, &y))
                 } else {
@@ -302,6 +371,8 @@ pub fn rollout(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point, cost:
         final_distance: (final_p - p0).norm(),
         max_speed: mon.max_speed.max(start_speed),
         sim_time: t_end,
+        steps: steps as u64,
+        rhs_evals: integrator_evals,
         points: decimate(&mon.path, MAX_OUTPUT_POINTS),
         extra_final: y_end.as_slice()[EXTRA..].to_vec(),
     }
@@ -372,6 +443,67 @@ mod tests {
         // A false equilibrium at (1, 2): the flow converges there and stalls.
         let out = rollout(&Linear { c: 0.5, goal: Vector2::new(1.0, 2.0) }, &ws, [1.0, 3.0], [1.0, 0.0], &COST, &rp());
         assert!(!out.reached && out.reason.starts_with("stalled at (1.0000, 2.0000)"), "{}", out.reason);
+    }
+
+    /// A deliberately bad field: a fast rotation about the goal with a slow
+    /// pull, u = -c(p - p0) + ω J(p - p0) (J the quarter turn). It is
+    /// smooth and safe, but would need ~ω·T/(2π) turns, millions of steps,
+    /// to reach the time limit.
+    struct Circling {
+        c: f64,
+        omega: f64,
+        goal: Vector2<f64>,
+    }
+    impl Flow for Circling {
+        fn eval(&self, p: Vector2<f64>, _: &[f64], _: &mut [f64]) -> Option<(Vector2<f64>, f64)> {
+            let d = p - self.goal;
+            Some((-d * self.c + Vector2::new(-d.y, d.x) * self.omega, d.norm_squared()))
+        }
+    }
+
+    #[test]
+    fn a_circling_field_ends_at_the_step_budget_with_bounded_evaluations() {
+        let ws = disk_ws();
+        let flow = Circling { c: 1e-4, omega: 50.0, goal: Vector2::new(0.0, 0.0) };
+        let mut p = rp();
+        p.max_steps = 2000;
+        let out = rollout(&flow, &ws, [2.0, 0.0], [0.0, 0.0], &COST, &p);
+        assert!(!out.reached && !out.numerical_failure, "{}", out.reason);
+        assert!(out.reason.starts_with("step budget of 2000 steps spent at ("), "{}", out.reason);
+        assert_eq!(out.steps, 2000);
+        assert!(out.rhs_evals <= 6 * 2000 + 2 && out.rhs_evals >= 2000, "{}", out.rhs_evals);
+        // It stopped far short of the time limit: the budget, not T, bound it.
+        assert!(out.sim_time < p.time_limit / 10.0, "{}", out.sim_time);
+        // The default budget binds too, at its own count.
+        let out = rollout(&flow, &ws, [2.0, 0.0], [0.0, 0.0], &COST, &rp());
+        assert_eq!(out.steps, RolloutParams::DEFAULT.max_steps);
+        assert!(out.rhs_evals <= 6 * RolloutParams::DEFAULT.max_steps + 2);
+    }
+
+    #[test]
+    fn the_wall_budget_ends_a_rollout_with_its_reason() {
+        let ws = disk_ws();
+        let mut p = rp();
+        p.wall_limit_s = 1e-12;
+        let out = rollout(&Linear { c: 0.05, goal: Vector2::new(1.0, 0.0) }, &ws, [1.0, 3.0], [1.0, 0.0], &COST, &p);
+        assert!(!out.reached && !out.numerical_failure);
+        assert!(out.reason.starts_with("wall budget of ") && out.reason.contains(" s spent at ("), "{}", out.reason);
+        assert_eq!(out.steps, 1, "the first accepted step already passes the budget");
+    }
+
+    #[test]
+    fn a_cost_cap_abandons_a_rollout_once_its_cost_passes_it() {
+        let ws = disk_ws();
+        let goal = Vector2::new(1.0, 0.0);
+        let full = rollout(&Linear { c: 0.05, goal }, &ws, [1.0, 3.0], [1.0, 0.0], &COST, &rp());
+        assert!(full.reached);
+        let cap = 0.5 * full.cost_flown;
+        let out = rollout_capped(&Linear { c: 0.05, goal }, &ws, [1.0, 3.0], [1.0, 0.0], &COST, &rp(), cap);
+        assert!(!out.reached && out.reason.starts_with("abandoned at ("), "{}", out.reason);
+        assert!(out.cost_flown > cap && out.cost_flown < full.cost_flown);
+        assert!(out.steps < full.steps);
+        // A cap above the full cost changes nothing.
+        assert_eq!(rollout_capped(&Linear { c: 0.05, goal }, &ws, [1.0, 3.0], [1.0, 0.0], &COST, &rp(), 2.0 * full.cost_flown), full);
     }
 
     #[test]
