@@ -22,13 +22,16 @@ pub struct CeilingParams {
     /// δ of the Tikhonov term δ‖P‖_F²|k - α·1|² that makes the box
     /// projection's minimiser unique and continuous in p.
     pub tikhonov: f64,
+    /// W ≥ 0: every vortex weight |w_j| ≤ W·α(p) (DESIGN.md section 15);
+    /// 0 is the thesis class u = P k exactly.
+    pub circulation: f64,
 }
 
 impl CeilingParams {
     /// ε = 0.05, K = 1000, 0.01 m, δ = 1e-4 (measured on seeded random
     /// starts of the thesis, nonconvex and cluttered workspaces: see
     /// `hapf::ceiling`).
-    pub const DEFAULT: CeilingParams = CeilingParams { k_floor: 0.05, k_cap: 1000.0, resolution: 0.01, tikhonov: 1e-4 };
+    pub const DEFAULT: CeilingParams = CeilingParams { k_floor: 0.05, k_cap: 1000.0, resolution: 0.01, tikhonov: 1e-4, circulation: 1000.0 };
 }
 
 /// Method `energy`: policy iteration on the common functional plus a small
@@ -59,6 +62,9 @@ pub struct EnergyParams {
     /// policy is rolled out; the cheapest policy so far is kept. 0 keeps
     /// the last one.
     pub selection_starts: usize,
+    /// W ≥ 0 of the circulation box |w_j| ≤ W·α(p) (DESIGN.md section 15);
+    /// 0, the default, is the thesis class.
+    pub circulation: f64,
 }
 
 impl EnergyParams {
@@ -76,5 +82,6 @@ impl EnergyParams {
         window: 0.5,
         pin_weight: 100.0,
         selection_starts: 6,
+        circulation: 0.0,
     };
 }

@@ -805,6 +805,7 @@ impl RawSections {
             k_cap: k_cap[0],
             resolution: c.positive("[ceiling].resolution", cs.resolution)?,
             tikhonov: c.positive("[ceiling].tikhonov", cs.tikhonov)?,
+            ..CeilingParams::DEFAULT
         };
         if ctx.methods.contains(&Method::Ceiling) && ctx.extent / ceiling.resolution > 20000.0 {
             return Err(c.err(
@@ -840,6 +841,7 @@ impl RawSections {
             window: c.positive("[energy].window", e.window)?,
             pin_weight: c.positive("[energy].pin_weight", e.pin_weight)?,
             selection_starts: c.count("[energy].selection_starts", e.selection_starts)?,
+            ..EnergyParams::DEFAULT
         };
         Ok(MethodSettings {
             grid,

@@ -28,10 +28,25 @@
 //! multiplier has the wrong sign. It terminates in finitely many steps at
 //! the exact minimiser (KKT verified in the tests against brute force);
 //! with M+1 = 4 it takes a few steps, about a microsecond each.
+//!
+//! **Circulation** (DESIGN.md section 15). With the vortex columns R beside
+//! P ([`crate::hapf::controller::vortex_matrix`]), the unknowns are (k, w),
+//! 2(M+1) of them, and the objective is
+//!
+//!   |P k + R w - u*|² + δ‖[P R]‖_F² (|k - α·1|² + |w|²)
+//!
+//! over ε·α ≤ k_i ≤ K·α, -W·α ≤ w_j ≤ W·α ([`GainBox::project_split`]).
+//! It is the same strictly convex box QP, solved by the same active-set
+//! method, with the Tikhonov centre (α·1, 0): among near-minimisers, the
+//! one nearest the harmonic gains with the least circulation, so (k, w) is
+//! unique and continuous in p. With W = 0 the w block is skipped and w = 0,
+//! so the thesis class is reproduced bit for bit (pinned by a test).
 
+use crate::hapf::controller::Frame;
 use nalgebra::{DMatrix, DVector, Matrix2xX, Vector2};
 
-/// The box ε·α ≤ k_i ≤ K·α and the Tikhonov weight δ.
+/// The box ε·α ≤ k_i ≤ K·α, the circulation box -W·α ≤ w_j ≤ W·α and the
+/// Tikhonov weight δ.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GainBox {
     /// ε > 0.
@@ -40,6 +55,9 @@ pub struct GainBox {
     pub cap: f64,
     /// δ > 0.
     pub tikhonov: f64,
+    /// W ≥ 0: the vortex weights' bound (DESIGN.md section 15). 0 is the
+    /// thesis class: the w block is skipped and w = 0.
+    pub circulation: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,42 +67,40 @@ enum Bound {
     Upper,
 }
 
-impl GainBox {
-    /// Checks 0 < ε < K and δ > 0 (all finite).
-    pub fn new(floor: f64, cap: f64, tikhonov: f64) -> Result<GainBox, String> {
-        if !(floor > 0.0 && cap > floor && cap.is_finite()) {
-            return Err(format!("the gain box needs 0 < k_floor < k_cap < inf, got k_floor = {floor}, k_cap = {cap}"));
-        }
-        if !(tikhonov > 0.0 && tikhonov.is_finite()) {
-            return Err(format!("the box projection's Tikhonov weight must be positive and finite, got {tikhonov}"));
-        }
-        Ok(GainBox { floor, cap, tikhonov })
-    }
+/// One strictly convex box QP: minimise |M x - u*|² + λ|x - c|² over
+/// lo ≤ x ≤ hi, started at `start` (inside the box), λ = δ‖M‖_F².
+struct BoxQp<'a> {
+    m: &'a Matrix2xX<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// c, the Tikhonov centre.
+    centre: Vec<f64>,
+    start: Vec<f64>,
+}
 
-    /// k = argmin over ε·α ≤ k_i ≤ K·α of |P k - u*|² + δ‖P‖_F²|k - α·1|²
-    /// (module doc). With P = 0 every k fits equally, and the minimiser of
-    /// the limit is the box point nearest α·1. Non-finite input gives that
-    /// point too, so the result is always inside the box.
-    pub fn project(&self, pm: &Matrix2xX<f64>, alpha: f64, target: Vector2<f64>) -> DVector<f64> {
-        let n = pm.ncols();
-        let (lo, hi) = (self.floor * alpha, self.cap * alpha);
-        let centre = alpha.clamp(lo, hi);
-        let mut k = DVector::from_element(n, centre);
-        let lambda = self.tikhonov * pm.norm_squared();
+impl BoxQp<'_> {
+    /// The primal active-set method (module doc). Returns `start` when the
+    /// data are degenerate (λ = 0 or not finite, u* not finite).
+    fn solve(&self, tikhonov: f64, alpha: f64, target: Vector2<f64>) -> DVector<f64> {
+        let (m, lo, hi) = (self.m, &self.lo, &self.hi);
+        let n = m.ncols();
+        let mut k = DVector::from_column_slice(&self.start);
+        let lambda = tikhonov * m.norm_squared();
         if !(lambda > 0.0 && lambda.is_finite() && target.iter().all(|v| v.is_finite()) && alpha > 0.0 && alpha.is_finite()) {
             return k;
         }
-        // f/2 = ½ kᵀ H k - bᵀ k + const, H = PᵀP + λI, b = Pᵀu* + λα·1.
-        let h = pm.tr_mul(pm) + DMatrix::identity(n, n) * lambda;
-        let b = pm.tr_mul(&target).add_scalar(lambda * alpha);
-        let mut bound = vec![Bound::Free; n];
-        if centre == lo {
-            bound.fill(Bound::Lower);
-        } else if centre == hi {
-            bound.fill(Bound::Upper);
+        // f/2 = ½ kᵀ H k - bᵀ k + const, H = MᵀM + λI, b = Mᵀu* + λc.
+        let h = m.tr_mul(m) + DMatrix::identity(n, n) * lambda;
+        let mut b = m.tr_mul(&target);
+        for (bi, ci) in b.iter_mut().zip(&self.centre) {
+            *bi += lambda * ci;
         }
+        let mut bound: Vec<Bound> = (0..n)
+            .map(|i| if k[i] == lo[i] { Bound::Lower } else if k[i] == hi[i] { Bound::Upper } else { Bound::Free })
+            .collect();
         // The multiplier tolerance: rounding of H k - b.
-        let tol = 1e-13 * (h.amax() * hi + b.amax());
+        let reach = lo.iter().chain(hi).fold(0.0f64, |a, v| a.max(v.abs()));
+        let tol = 1e-13 * (h.amax() * reach + b.amax());
         for _ in 0..(10 * n + 10) {
             let free: Vec<usize> = (0..n).filter(|&i| bound[i] == Bound::Free).collect();
             // The minimiser over the free variables with the others fixed.
@@ -101,17 +117,17 @@ impl GainBox {
                 let (mut t, mut blocking) = (1.0, None);
                 for (a, &i) in free.iter().enumerate() {
                     let d = target_f[a] - k[i];
-                    let limit = if d < 0.0 { (lo - k[i]) / d } else if d > 0.0 { (hi - k[i]) / d } else { f64::INFINITY };
+                    let limit = if d < 0.0 { (lo[i] - k[i]) / d } else if d > 0.0 { (hi[i] - k[i]) / d } else { f64::INFINITY };
                     if limit < t {
                         t = limit.max(0.0);
                         blocking = Some((i, if d < 0.0 { Bound::Lower } else { Bound::Upper }));
                     }
                 }
                 for (a, &i) in free.iter().enumerate() {
-                    k[i] = (k[i] + t * (target_f[a] - k[i])).clamp(lo, hi);
+                    k[i] = (k[i] + t * (target_f[a] - k[i])).clamp(lo[i], hi[i]);
                 }
                 if let Some((i, side)) = blocking {
-                    k[i] = if side == Bound::Lower { lo } else { hi };
+                    k[i] = if side == Bound::Lower { lo[i] } else { hi[i] };
                     bound[i] = side;
                     step_ok = false;
                 }
@@ -135,6 +151,75 @@ impl GainBox {
         }
         k
     }
+}
+
+impl GainBox {
+    /// Checks 0 < ε < K and δ > 0 (all finite); no circulation (W = 0).
+    pub fn new(floor: f64, cap: f64, tikhonov: f64) -> Result<GainBox, String> {
+        if !(floor > 0.0 && cap > floor && cap.is_finite()) {
+            return Err(format!("the gain box needs 0 < k_floor < k_cap < inf, got k_floor = {floor}, k_cap = {cap}"));
+        }
+        if !(tikhonov > 0.0 && tikhonov.is_finite()) {
+            return Err(format!("the box projection's Tikhonov weight must be positive and finite, got {tikhonov}"));
+        }
+        Ok(GainBox { floor, cap, tikhonov, circulation: 0.0 })
+    }
+
+    /// The same box with the vortex bound W (0 ≤ W < ∞).
+    pub fn with_circulation(self, circulation: f64) -> Result<GainBox, String> {
+        if !(circulation >= 0.0 && circulation.is_finite()) {
+            return Err(format!("circulation must be finite and >= 0, got {circulation}"));
+        }
+        Ok(GainBox { circulation, ..self })
+    }
+
+    /// The box point nearest the harmonic gains: k = α·1 clamped to the box,
+    /// w = 0, for a matrix of `n` columns whose first `k_len` are P.
+    pub fn centre(&self, k_len: usize, n: usize, alpha: f64) -> DVector<f64> {
+        let c = alpha.clamp(self.floor * alpha, self.cap * alpha);
+        DVector::from_fn(n, |i, _| if i < k_len { c } else { 0.0 })
+    }
+
+    /// k = argmin over ε·α ≤ k_i ≤ K·α of |P k - u*|² + δ‖P‖_F²|k - α·1|²
+    /// (module doc): the thesis class, every column of `pm` a gain. With
+    /// P = 0 every k fits equally, and the minimiser of the limit is the box
+    /// point nearest α·1. Non-finite input gives that point too, so the
+    /// result is always inside the box.
+    pub fn project(&self, pm: &Matrix2xX<f64>, alpha: f64, target: Vector2<f64>) -> DVector<f64> {
+        let n = pm.ncols();
+        let (lo, hi) = (self.floor * alpha, self.cap * alpha);
+        let start = vec![alpha.clamp(lo, hi); n];
+        BoxQp { m: pm, lo: vec![lo; n], hi: vec![hi; n], centre: vec![alpha; n], start }.solve(self.tikhonov, alpha, target)
+    }
+
+    /// The projection over (k, w) (DESIGN.md section 15) for a matrix
+    /// [P | R] whose first `k_len` columns are P:
+    ///
+    ///   argmin |P k + R w - u*|² + δ‖[P R]‖_F² (|k - α·1|² + |w|²)
+    ///   over ε·α ≤ k_i ≤ K·α, -W·α ≤ w_j ≤ W·α.
+    ///
+    /// The tie-break pulls k towards the harmonic gains and w towards no
+    /// circulation, so the minimiser is unique and continuous in p, as in
+    /// the thesis class. With W = 0 (or no R columns) the w block is skipped:
+    /// k is [`GainBox::project`] of P bit for bit, and w = 0.
+    pub fn project_split(&self, pm: &Matrix2xX<f64>, k_len: usize, alpha: f64, target: Vector2<f64>) -> DVector<f64> {
+        let n = pm.ncols();
+        if k_len >= n {
+            return self.project(pm, alpha, target);
+        }
+        if self.circulation == 0.0 {
+            return self.project(&pm.columns(0, k_len).into_owned(), alpha, target).resize_vertically(n, 0.0);
+        }
+        let (lo, hi, wb) = (self.floor * alpha, self.cap * alpha, self.circulation * alpha);
+        let side = |kv: f64, wv: f64| (0..n).map(|i| if i < k_len { kv } else { wv }).collect::<Vec<f64>>();
+        let qp = BoxQp { m: pm, lo: side(lo, -wb), hi: side(hi, wb), centre: side(alpha, 0.0), start: side(alpha.clamp(lo, hi), 0.0) };
+        qp.solve(self.tikhonov, alpha, target)
+    }
+
+    /// [`GainBox::project_split`] at a controller frame (its pm, k_len, α).
+    pub fn project_frame(&self, frame: &Frame, target: Vector2<f64>) -> DVector<f64> {
+        self.project_split(&frame.pm, frame.k_len, frame.alpha, target)
+    }
 
     /// [`GainBox::project`], then k scaled down so that |P k| ≤ ū (DESIGN.md
     /// section 13) and raised back to the floor where scaling crossed it.
@@ -142,11 +227,27 @@ impl GainBox {
     /// point to a target can be faster than the target itself (when the
     /// floor is active), so the speed bound is enforced on P k.
     pub fn project_capped(&self, pm: &Matrix2xX<f64>, alpha: f64, target: Vector2<f64>, u_max: f64) -> DVector<f64> {
-        let mut k = self.project(pm, alpha, target);
+        self.cap_speed(pm, pm.ncols(), alpha, self.project(pm, alpha, target), u_max)
+    }
+
+    /// [`GainBox::project_frame`] with the speed bound of
+    /// [`GainBox::project_capped`]: (k, w) scaled down together so that
+    /// |P k + R w| ≤ ū, then k raised back to the floor (w's box is
+    /// symmetric, so scaling keeps w in it).
+    pub fn project_frame_capped(&self, frame: &Frame, target: Vector2<f64>, u_max: f64) -> DVector<f64> {
+        self.cap_speed(&frame.pm, frame.k_len, frame.alpha, self.project_frame(frame, target), u_max)
+    }
+
+    fn cap_speed(&self, pm: &Matrix2xX<f64>, k_len: usize, alpha: f64, mut k: DVector<f64>, u_max: f64) -> DVector<f64> {
         let speed = (pm * &k).norm();
         if speed > u_max {
             let lo = self.floor * alpha;
-            k.apply(|v| *v = (*v * (u_max / speed)).max(lo));
+            for (i, v) in k.iter_mut().enumerate() {
+                *v *= u_max / speed;
+                if i < k_len {
+                    *v = v.max(lo);
+                }
+            }
         }
         k
     }
@@ -172,23 +273,41 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
+    /// The box of (k, w) for a matrix of n columns whose first k_len are P:
+    /// (lower bounds, upper bounds, Tikhonov centre).
+    fn bounds(bx: &GainBox, k_len: usize, n: usize, alpha: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let w = if n > k_len { bx.circulation * alpha } else { 0.0 };
+        let pick = |a: f64, b: f64| (0..n).map(|i| if i < k_len { a } else { b }).collect::<Vec<f64>>();
+        (pick(bx.floor * alpha, -w), pick(bx.cap * alpha, w), pick(alpha, 0.0))
+    }
+
+    /// |M x - u*|² + δ‖M‖_F²|x - c|² (the module doc's objective, and
+    /// section 15's over (k, w)).
+    fn objective_split(pm: &Matrix2xX<f64>, k_len: usize, alpha: f64, target: Vector2<f64>, delta: f64, x: &DVector<f64>) -> f64 {
+        let c = DVector::from_fn(pm.ncols(), |i, _| if i < k_len { alpha } else { 0.0 });
+        (pm * x - target).norm_squared() + delta * pm.norm_squared() * (x - c).norm_squared()
+    }
+
     fn objective(pm: &Matrix2xX<f64>, alpha: f64, target: Vector2<f64>, delta: f64, k: &DVector<f64>) -> f64 {
-        (pm * k - target).norm_squared() + delta * pm.norm_squared() * (k.add_scalar(-alpha)).norm_squared()
+        objective_split(pm, pm.ncols(), alpha, target, delta, k)
     }
 
     /// Largest violation of the KKT conditions of the box QP, relative to
     /// the gradient's scale: interior components have zero gradient, lower
     /// ones a non-negative, upper ones a non-positive gradient.
-    fn kkt_violation(pm: &Matrix2xX<f64>, alpha: f64, target: Vector2<f64>, bx: &GainBox, k: &DVector<f64>) -> f64 {
+    fn kkt_split(pm: &Matrix2xX<f64>, k_len: usize, alpha: f64, target: Vector2<f64>, bx: &GainBox, x: &DVector<f64>) -> f64 {
+        let (lo, hi, c) = bounds(bx, k_len, pm.ncols(), alpha);
         let lambda = bx.tikhonov * pm.norm_squared();
-        let grad = pm.tr_mul(&(pm * k - target)) + k.add_scalar(-alpha) * lambda;
-        let scale = pm.norm() * (pm.norm() * bx.cap * alpha + target.norm()) + 1e-300;
-        let (lo, hi) = (bx.floor * alpha, bx.cap * alpha);
+        let grad = pm.tr_mul(&(pm * x - target)) + (x - DVector::from_vec(c)) * lambda;
+        let reach = bx.cap.max(if pm.ncols() > k_len { bx.circulation } else { 0.0 }) * alpha;
+        let scale = pm.norm() * (pm.norm() * reach + target.norm()) + 1e-300;
+        let near = |v: f64, b: f64| (v - b).abs() <= 1e-14 * b.abs().max(reach);
         let mut worst: f64 = 0.0;
-        for i in 0..k.len() {
-            let v = if k[i] <= lo * (1.0 + 1e-14) {
+        for i in 0..x.len() {
+            assert!(x[i] >= lo[i] && x[i] <= hi[i], "component {i} = {} outside [{}, {}]", x[i], lo[i], hi[i]);
+            let v = if near(x[i], lo[i]) {
                 (-grad[i]).max(0.0)
-            } else if k[i] >= hi * (1.0 - 1e-14) {
+            } else if near(x[i], hi[i]) {
                 grad[i].max(0.0)
             } else {
                 grad[i].abs()
@@ -198,12 +317,49 @@ mod tests {
         worst
     }
 
+    fn kkt_violation(pm: &Matrix2xX<f64>, alpha: f64, target: Vector2<f64>, bx: &GainBox, k: &DVector<f64>) -> f64 {
+        kkt_split(pm, pm.ncols(), alpha, target, bx, k)
+    }
+
     fn random_case(rng: &mut ChaCha8Rng, n: usize) -> (Matrix2xX<f64>, f64, Vector2<f64>) {
         let scale = 10f64.powf(rng.random_range(-3.0..1.0));
         let pm = Matrix2xX::from_fn(n, |_, _| rng.random_range(-1.0..1.0) * scale);
         let alpha = rng.random_range(0.05..0.5);
         let target = Vector2::new(rng.random_range(-1.5..1.5), rng.random_range(-1.5..1.5));
         (pm, alpha, target)
+    }
+
+    /// FNV-1a over the bits of every gain of `project` and `project_capped`
+    /// on 3,000 seeded random problems (n = 1..6, boxes of three sizes).
+    fn thesis_projection_fingerprint(project: impl Fn(&GainBox, &Matrix2xX<f64>, f64, Vector2<f64>, Option<f64>) -> DVector<f64>) -> u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(41);
+        let boxes = [GainBox::new(0.05, 1000.0, 1e-4).unwrap(), GainBox::new(0.2, 20.0, 1e-2).unwrap(), GainBox::new(0.05, 5.0, 1e-8).unwrap()];
+        let mut hash: u64 = 0xcbf29ce484222325;
+        for case in 0..3000 {
+            let n = 1 + case % 6;
+            let (pm, alpha, target) = random_case(&mut rng, n);
+            let bx = &boxes[case % 3];
+            let cap = (case % 2 == 1).then_some(0.7);
+            for v in project(bx, &pm, alpha, target * 2.0, cap).iter() {
+                for byte in v.to_bits().to_le_bytes() {
+                    hash = (hash ^ byte as u64).wrapping_mul(0x100000001b3);
+                }
+            }
+        }
+        hash
+    }
+
+    /// W = 0 reproduces the thesis class: the same gains, bit for bit, as
+    /// the projection before circulation existed.
+    #[test]
+    fn thesis_class_projection_is_pinned_bit_for_bit() {
+        let got = thesis_projection_fingerprint(|bx, pm, alpha, t, cap| match cap {
+            Some(u) => bx.project_capped(pm, alpha, t, u),
+            None => bx.project(pm, alpha, t),
+        });
+        // The fingerprint of the thesis-class projection as of commit 800a0d1
+        // (before the (k, w) projection), computed by that code.
+        assert_eq!(got, 0xa4f9e251bf8b693b, "fingerprint {got:#x}");
     }
 
     #[test]
@@ -262,6 +418,97 @@ mod tests {
                 assert!(best <= f + 1e-12 * f.max(1.0));
             }
         }
+    }
+
+    #[test]
+    fn circulation_projection_satisfies_kkt_on_random_problems() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        for w in [0.5, 20.0, 1000.0] {
+            let bx = GainBox::new(0.05, 20.0, 1e-4).unwrap().with_circulation(w).unwrap();
+            for k_len in 1..=5 {
+                for _ in 0..600 {
+                    let (pm, alpha, target) = random_case(&mut rng, 2 * k_len);
+                    let x = bx.project_split(&pm, k_len, alpha, target * 3.0);
+                    let v = kkt_split(&pm, k_len, alpha, target * 3.0, &bx, &x);
+                    assert!(v < 1e-10, "W = {w}, M+1 = {k_len}: KKT violated by {v:e}: P|R = {pm}, α = {alpha}, x = {x}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn circulation_projection_is_no_worse_than_brute_force() {
+        // (k_len, n) = (1, 2), (2, 3), (1, 3): every point of a 41-point grid
+        // per axis over the (k, w) box, plus random points; then M+1 = 4
+        // (n = 8) against random points of the box.
+        let mut rng = ChaCha8Rng::seed_from_u64(22);
+        let bx = GainBox::new(0.2, 5.0, 1e-3).unwrap().with_circulation(3.0).unwrap();
+        for (k_len, n) in [(1usize, 2usize), (2, 3), (1, 3)] {
+            for _ in 0..30 {
+                let (pm, alpha, target) = random_case(&mut rng, n);
+                let x = bx.project_split(&pm, k_len, alpha, target);
+                let best = objective_split(&pm, k_len, alpha, target, bx.tikhonov, &x);
+                let (lo, hi, _) = bounds(&bx, k_len, n, alpha);
+                let m = 41usize;
+                let mut xg = DVector::zeros(n);
+                for idx in 0..m.pow(n as u32) {
+                    let mut r = idx;
+                    for i in 0..n {
+                        xg[i] = lo[i] + (hi[i] - lo[i]) * (r % m) as f64 / (m - 1) as f64;
+                        r /= m;
+                    }
+                    let f = objective_split(&pm, k_len, alpha, target, bx.tikhonov, &xg);
+                    assert!(best <= f + 1e-12 * f.max(1.0), "grid point {xg} beats {x}: {f} < {best}");
+                }
+                for _ in 0..500 {
+                    let xr = DVector::from_fn(n, |i, _| rng.random_range(lo[i]..hi[i]));
+                    assert!(best <= objective_split(&pm, k_len, alpha, target, bx.tikhonov, &xr) + 1e-12);
+                }
+            }
+        }
+        for _ in 0..200 {
+            let (pm, alpha, target) = random_case(&mut rng, 8);
+            let x = bx.project_split(&pm, 4, alpha, target);
+            let best = objective_split(&pm, 4, alpha, target, bx.tikhonov, &x);
+            let (lo, hi, _) = bounds(&bx, 4, 8, alpha);
+            for _ in 0..2000 {
+                let xr = DVector::from_fn(8, |i, _| rng.random_range(lo[i]..hi[i]));
+                let f = objective_split(&pm, 4, alpha, target, bx.tikhonov, &xr);
+                assert!(best <= f + 1e-12 * f.max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn zero_circulation_skips_the_vortex_block_bit_for_bit() {
+        // W = 0 on a [P | R] matrix: k is the thesis projection of P exactly
+        // and w = 0, capped or not.
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let bx = GainBox::new(0.05, 1000.0, 1e-4).unwrap();
+        assert_eq!(bx.with_circulation(0.0).unwrap(), bx);
+        for _ in 0..2000 {
+            let (pm, alpha, target) = random_case(&mut rng, 8);
+            let p = pm.columns(0, 4).into_owned();
+            let x = bx.project_split(&pm, 4, alpha, target * 2.0);
+            let k = bx.project(&p, alpha, target * 2.0);
+            assert_eq!(x.rows(0, 4).iter().map(|v| v.to_bits()).collect::<Vec<_>>(), k.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+            assert!(x.rows(4, 4).iter().all(|&v| v == 0.0));
+        }
+    }
+
+    #[test]
+    fn circulation_reaches_targets_outside_the_thesis_cone() {
+        // P's columns all point into the half-plane x > 0, so the thesis
+        // class cannot fly u* = (-1, 0); a vortex column (0, 1) and (1, 0)
+        // span it with w inside the box.
+        let pm = Matrix2xX::from_column_slice(&[1.0, 0.0, 1.0, 0.5, 0.0, 1.0, -1.0, 0.0]);
+        let (alpha, target) = (0.3, Vector2::new(-1.0, 0.2));
+        let thesis = GainBox::new(0.05, 1000.0, 1e-8).unwrap();
+        let circ = thesis.with_circulation(1000.0).unwrap();
+        let x0 = thesis.project_split(&pm, 2, alpha, target);
+        let x1 = circ.project_split(&pm, 2, alpha, target);
+        assert!((&pm * &x0 - target).norm() > 0.9);
+        assert!((&pm * &x1 - target).norm() < 1e-5, "{}", &pm * &x1);
     }
 
     #[test]
@@ -325,6 +572,31 @@ mod tests {
             let floor_speed = (&pm * DVector::from_element(4, bx.floor * alpha)).norm();
             assert!((&pm * &k).norm() <= 1.0 + floor_speed + 1e-12);
         }
+    }
+
+    #[test]
+    fn capped_circulation_projection_keeps_the_speed_bound_and_both_boxes() {
+        let mut rng = ChaCha8Rng::seed_from_u64(24);
+        let bx = GainBox::new(0.05, 20.0, 1e-4).unwrap().with_circulation(20.0).unwrap();
+        let m = crate::hapf::controller::synthetic::DiskMap { radius: 5.0, obstacles: vec![Vector2::new(-0.8, 0.3), Vector2::new(0.5, -0.9)] };
+        let cost = hapf_proto::job::CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
+        let ctl = crate::hapf::controller::Controller::new(&m, [1.0, 1.0], &cost, 1.0).unwrap().with_circulation(true);
+        for _ in 0..2000 {
+            let p = Vector2::new(rng.random_range(-3.5..3.5), rng.random_range(-3.5..3.5));
+            let fr = ctl.frame(p).unwrap();
+            let target = Vector2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+            let x = bx.project_frame_capped(&fr, target, 1.0);
+            let (lo, hi, _) = bounds(&bx, fr.k_len, fr.pm.ncols(), fr.alpha);
+            assert!(x.iter().enumerate().all(|(i, &v)| v >= lo[i] && v <= hi[i]));
+            // Raising k back to the floor adds at most εα Σ_i |P e_i|.
+            let floor: f64 = fr.p_block().column_iter().map(|c| c.norm() * bx.floor * fr.alpha).sum();
+            assert!((&fr.pm * &x).norm() <= 1.0 + floor + 1e-12);
+        }
+        let fr = ctl.frame(Vector2::new(2.0, -1.0)).unwrap();
+        let c = bx.centre(fr.k_len, fr.pm.ncols(), fr.alpha);
+        assert_eq!(c.rows(0, fr.k_len), DVector::from_element(fr.k_len, fr.alpha));
+        assert!(c.rows(fr.k_len, fr.k_len).iter().all(|&v| v == 0.0));
+        assert!(bx.with_circulation(-1.0).is_err() && bx.with_circulation(f64::INFINITY).is_err());
     }
 
     #[test]

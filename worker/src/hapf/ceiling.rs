@@ -145,7 +145,7 @@ impl CeilingPolicy {
     /// Builds the policy of one job: one fast-marching solve at
     /// `params.resolution` (the method's training time).
     pub fn build(ws: &Workspace, goal: Point, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPolicy, String> {
-        let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?;
+        let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
         if !(cost.rho > 0.0) {
             return Err(format!("ceiling needs ρ > 0 (u* = -∇T/(2ρ)), got {}", cost.rho));
         }
@@ -162,9 +162,9 @@ impl CeilingPolicy {
 impl Policy for CeilingPolicy {
     fn gains(&self, _ctl: &Controller, frame: &Frame) -> DVector<f64> {
         match self.desired(frame.p) {
-            Some(u) => self.gains.project_capped(&frame.pm, frame.alpha, u, self.u_max),
-            // The box point nearest α·1 (P = 0 makes project return it).
-            None => self.gains.project(&nalgebra::Matrix2xX::zeros(frame.pm.ncols()), frame.alpha, Vector2::zeros()),
+            Some(u) => self.gains.project_frame_capped(frame, u, self.u_max),
+            // The box point nearest α·1, with no circulation.
+            None => self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha),
         }
     }
 }
@@ -173,7 +173,7 @@ impl Policy for CeilingPolicy {
 /// train_s), then one rollout per start.
 pub fn run(job: &hapf_proto::job::Job, params: &CeilingParams) -> hapf_proto::job::JobResult {
     let planner = hapf_proto::job::Planner::Ceiling(*params);
-    crate::hapf::runner::run_prepared(job, &planner, |_, _| {
+    crate::hapf::runner::run_prepared_in(job, &planner, params.circulation > 0.0, |_, _| {
         let policy = CeilingPolicy::build(&job.workspace, job.goal, &job.cost, params)?;
         Ok(crate::hapf::runner::Prepared { policy, training: vec![], iterations: 0 })
     })

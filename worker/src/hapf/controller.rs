@@ -6,6 +6,16 @@
 //! g(p) = τ(p)·[c_0, c_1, ..., c_M] (eq. 3.3) and A (eq. 3.2) makes the
 //! attractive weight the sum of all k_i, so that safety reduces to k_i > 0.
 //!
+//! With circulation (DESIGN.md section 15, thesis ch. 6's "more general
+//! controller structures") the controller adds one vortex column per point
+//! V_j, j = 0..M: r_j = R₉₀(f - V_j)/|f - V_j|², R₉₀(x, y) = (-y, x), mapped
+//! like the thesis's columns, R(p) = -J_f⁻¹(p) τ(p) [r_0, ..., r_M]
+//! ([`vortex_matrix`]). The velocity is u = P k + R w, and a frame then
+//! carries the 2 x 2(M+1) matrix [P | R], so that u = pm · [k; w] wherever
+//! a velocity is formed. In the plane r_j is ∇ arg(v - V_j): it turns the
+//! flow around V_j without any radial part about it, which is why the
+//! repulsion k_i ≥ ε·α still dominates near V_i (docs/circulation_safety.md).
+//!
 //! The plane map is abstracted behind [`PlaneMap`]: the controller, the
 //! training and the rollouts see only f(p), J_f⁻¹(p) and the obstacle
 //! images, so they can be tested with a map that is known in closed form,
@@ -50,6 +60,8 @@ pub struct Controller<'m> {
     beta: f64,
     u_max: f64,
     gamma: f64,
+    /// Whether frames carry the vortex columns R beside P (section 15).
+    circulation: bool,
 }
 
 /// The controller's quantities at one point p.
@@ -58,10 +70,27 @@ pub struct Frame {
     pub p: Vector2<f64>,
     /// f(p), the point in the plane.
     pub f: Vector2<f64>,
-    /// P(p), 2 x (M+1).
+    /// P(p), 2 x (M+1) in the thesis class; [P(p) | R(p)], 2 x 2(M+1),
+    /// with circulation. The velocity is always pm · gains.
     pub pm: Matrix2xX<f64>,
-    /// α(p) = ū / (sqrt(M+1) sqrt(‖P‖_F² + 1)), thesis eq. 3.11.
+    /// α(p) = ū / (sqrt(M+1) sqrt(‖P‖_F² + 1)), thesis eq. 3.11, of P alone
+    /// (so the circulation class keeps the thesis's α and its box).
     pub alpha: f64,
+    /// M + 1: the first `k_len` columns of pm are P (gains k), the rest R
+    /// (weights w).
+    pub k_len: usize,
+}
+
+impl Frame {
+    /// P(p), the thesis columns of pm.
+    pub fn p_block(&self) -> nalgebra::MatrixView2xX<'_, f64> {
+        self.pm.columns(0, self.k_len)
+    }
+
+    /// Whether pm carries the vortex columns R.
+    pub fn has_circulation(&self) -> bool {
+        self.pm.ncols() > self.k_len
+    }
 }
 
 impl<'m> Controller<'m> {
@@ -78,7 +107,19 @@ impl<'m> Controller<'m> {
         if !(gamma > 0.0 && cost.beta > 0.0 && cost.u_max > 0.0) {
             return Err(format!("γ = {gamma}, β = {}, ū = {} must all be positive", cost.beta, cost.u_max));
         }
-        Ok(Controller { map, goal: g, images, beta: cost.beta, u_max: cost.u_max, gamma })
+        Ok(Controller { map, goal: g, images, beta: cost.beta, u_max: cost.u_max, gamma, circulation: false })
+    }
+
+    /// The same controller with (`true`) or without the vortex columns R in
+    /// its frames (DESIGN.md section 15). Without them it is the thesis
+    /// class exactly.
+    pub fn with_circulation(mut self, on: bool) -> Controller<'m> {
+        self.circulation = on;
+        self
+    }
+
+    pub fn circulation(&self) -> bool {
+        self.circulation
     }
 
     /// M + 1, the length of k.
@@ -99,7 +140,8 @@ impl<'m> Controller<'m> {
         self.gamma
     }
 
-    /// P(p) and α(p), or None where the map is not valid.
+    /// P(p) (and R(p) with circulation) and α(p), or None where the map
+    /// is not valid.
     pub fn frame(&self, p: Vector2<f64>) -> Option<Frame> {
         let (f, jf_inv) = self.map.f_and_jf_inv(p)?;
         let pm = field_matrix(f, &self.images, &jf_inv);
@@ -107,7 +149,16 @@ impl<'m> Controller<'m> {
             return None;
         }
         let alpha = alpha(self.u_max, &pm);
-        Some(Frame { p, f, pm, alpha })
+        let k_len = pm.ncols();
+        if !self.circulation {
+            return Some(Frame { p, f, pm, alpha, k_len });
+        }
+        let rm = vortex_matrix(f, &self.images, &jf_inv);
+        if rm.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let both = Matrix2xX::from_fn(2 * k_len, |r, j| if j < k_len { pm[(r, j)] } else { rm[(r, j - k_len)] });
+        Some(Frame { p, f, pm: both, alpha, k_len })
     }
 
     /// Q(p) = β|p - p0|², thesis eq. 3.6.
@@ -115,8 +166,12 @@ impl<'m> Controller<'m> {
         self.beta * (p - self.goal).norm_squared()
     }
 
-    /// W(k) at the frame's α, thesis eq. 3.8.
+    /// W(k) at the frame's α, thesis eq. 3.8, of the gains k alone (the
+    /// vortex weights w of a circulation frame carry no barrier).
     pub fn control_cost(&self, frame: &Frame, k: &DVector<f64>) -> f64 {
+        if k.len() > frame.k_len {
+            return control_cost(&k.rows(0, frame.k_len).into_owned(), frame.alpha, self.gamma);
+        }
         control_cost(k, frame.alpha, self.gamma)
     }
 
@@ -142,19 +197,48 @@ fn tanh_ratio(x: f64) -> f64 {
     }
 }
 
-/// The columns τ c_i of g(p) (thesis eq. 3.3), computed as
-/// (Π_{l≠i} tanh d_l²) (tanh d_i²/d_i²) (±(f - V_i)), which is finite even
-/// at f = V_i: at the goal, τ c_0 = 0 exactly (thesis Lemma 1).
-pub fn basis_vectors(f: Vector2<f64>, images: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
+/// τ(p)/|f - V_i|² for each i, computed as (Π_{l≠i} tanh d_l²)(tanh d_i²/d_i²),
+/// which is finite even at f = V_i (where d_i = |f - V_i| = 0).
+fn tau_over_d2(f: Vector2<f64>, images: &[Vector2<f64>]) -> Vec<f64> {
     let d2: Vec<f64> = images.iter().map(|v| (f - v).norm_squared()).collect();
     let th: Vec<f64> = d2.iter().map(|x| x.tanh()).collect();
     (0..images.len())
         .map(|i| {
             let others: f64 = th.iter().enumerate().filter(|(l, _)| *l != i).map(|(_, t)| t).product();
-            let sign = if i == 0 { 1.0 } else { -1.0 };
-            (f - images[i]) * (sign * others * tanh_ratio(d2[i]))
+            others * tanh_ratio(d2[i])
         })
         .collect()
+}
+
+/// The columns τ c_i of g(p) (thesis eq. 3.3), computed as
+/// (Π_{l≠i} tanh d_l²) (tanh d_i²/d_i²) (±(f - V_i)), which is finite even
+/// at f = V_i: at the goal, τ c_0 = 0 exactly (thesis Lemma 1).
+pub fn basis_vectors(f: Vector2<f64>, images: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
+    let s = tau_over_d2(f, images);
+    // ±1·s is exact, so this is bit for bit (f - V_i)(±others·ratio).
+    (0..images.len()).map(|i| (f - images[i]) * (if i == 0 { s[i] } else { -s[i] })).collect()
+}
+
+/// R₉₀(x, y) = (-y, x), the quarter turn.
+pub fn quarter_turn(v: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(-v.y, v.x)
+}
+
+/// The vortex columns τ r_j, r_j = R₉₀(f - V_j)/|f - V_j|² (DESIGN.md
+/// section 15), as (Π_{l≠j} tanh d_l²)(tanh d_j²/d_j²) R₉₀(f - V_j): finite
+/// everywhere, 0 at f = V_j. In the plane r_j = ∇ arg(v - V_j), the point
+/// vortex about V_j: r_j·(f - V_j) = 0, no radial part about V_j.
+pub fn vortex_vectors(f: Vector2<f64>, images: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
+    let s = tau_over_d2(f, images);
+    (0..images.len()).map(|j| quarter_turn(f - images[j]) * s[j]).collect()
+}
+
+/// R = -J_f⁻¹ τ [r_0, ..., r_M] (2 x (M+1), DESIGN.md section 15): the
+/// vortex columns mapped like the thesis's (no A: each weight w_j acts on
+/// its own vortex).
+pub fn vortex_matrix(f: Vector2<f64>, images: &[Vector2<f64>], jf_inv: &Matrix2<f64>) -> Matrix2xX<f64> {
+    let r = vortex_vectors(f, images);
+    Matrix2xX::from_fn(images.len(), |row, j| -(jf_inv * r[j])[row])
 }
 
 /// P = -J_f⁻¹ g A (thesis eq. 3.1). A's first row is all ones and the rest
@@ -216,12 +300,17 @@ pub trait Policy: Sync {
 }
 
 /// The untrained harmonic controller k = α(p)·[1, ..., 1] (method
-/// `harmonic`, DESIGN.md section 6): W ≡ 0 along it.
+/// `harmonic`, DESIGN.md section 6): W ≡ 0 along it. On a circulation
+/// frame its vortex weights are 0.
 pub struct Harmonic;
 
 impl Policy for Harmonic {
     fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64> {
-        DVector::from_element(ctl.gains_len(), frame.alpha)
+        let k = DVector::from_element(ctl.gains_len(), frame.alpha);
+        if frame.has_circulation() {
+            return k.resize_vertically(frame.pm.ncols(), 0.0);
+        }
+        k
     }
 }
 
@@ -328,6 +417,82 @@ mod tests {
             let j = jv(p / 5.0) / 5.0;
             let lhs = j.transpose() * j * (-(&fr.pm * &k) / tau);
             assert!((lhs - grad).norm() < 1e-6 * grad.norm().max(1.0), "{lhs} vs {grad}");
+        }
+    }
+
+    #[test]
+    fn vortex_columns_are_the_preimage_of_the_plane_angle_gradient() {
+        // -R w/τ = J_f⁻¹ Σ_j w_j ∇_v arg(v - V_j), so J_fᵀ J_f (-R w/τ) =
+        // ∇_p Σ_j w_j arg(f(p) - V_j), checked by central differences of the
+        // angle (taken as the angle between the two offsets, so no branch cut
+        // is crossed) on the synthetic disk map of radius 5.
+        let m = map();
+        let ctl = Controller::new(&m, [1.0, 1.0], &COST, 1.0).unwrap().with_circulation(true);
+        let w = DVector::from_vec(vec![0.9, -0.4, 1.7, -1.1]);
+        let n = ctl.gains_len();
+        for p in [Vector2::new(-3.0, 2.0), Vector2::new(2.5, -1.0), Vector2::new(0.2, 3.9), Vector2::new(-1.0, -2.2)] {
+            let fr = ctl.frame(p).unwrap();
+            assert_eq!((fr.pm.ncols(), fr.k_len), (2 * n, n));
+            let rm = fr.pm.columns(n, n).into_owned();
+            let tau: f64 = ctl.images().iter().map(|v| (fr.f - v).norm_squared().tanh()).product();
+            let h = 1e-6;
+            let f = |p: Vector2<f64>| m.f_and_jf_inv(p).unwrap().0;
+            let dtheta = |e: Vector2<f64>| -> f64 {
+                ctl.images()
+                    .iter()
+                    .zip(w.iter())
+                    .map(|(v, wj)| {
+                        let (a, b) = (f(p - e * h) - v, f(p + e * h) - v);
+                        wj * (a.x * b.y - a.y * b.x).atan2(a.dot(&b)) / (2.0 * h)
+                    })
+                    .sum()
+            };
+            let grad = Vector2::new(dtheta(Vector2::x()), dtheta(Vector2::y()));
+            let j = jv(p / 5.0) / 5.0;
+            let lhs = j.transpose() * j * (-(&rm * &w) / tau);
+            assert!((lhs - grad).norm() < 1e-6 * grad.norm().max(1.0), "{p}: {lhs} vs {grad}");
+        }
+    }
+
+    #[test]
+    fn each_vortex_column_is_tangential_about_its_own_point() {
+        // J_f R e_j = -τ r_j ⟂ f - V_j: the column has no radial part about
+        // V_j in the plane, at points near and far from V_j.
+        let m = map();
+        let ctl = Controller::new(&m, [1.0, 1.0], &COST, 1.0).unwrap().with_circulation(true);
+        let n = ctl.gains_len();
+        let mut checked = 0;
+        for p in [Vector2::new(-3.0, 2.0), Vector2::new(2.5, -1.0), Vector2::new(0.2, 3.9), Vector2::new(1.05, 0.97)] {
+            let fr = ctl.frame(p).unwrap();
+            let j = jv(p / 5.0) / 5.0;
+            for jj in 0..n {
+                let col = j * fr.pm.column(n + jj);
+                let off = fr.f - ctl.images()[jj];
+                assert!(col.dot(&off).abs() <= 1e-12 * col.norm() * off.norm(), "p = {p}, j = {jj}");
+                assert!(col.norm() > 0.0);
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 4 * n);
+    }
+
+    #[test]
+    fn circulation_frames_extend_the_thesis_frames_without_changing_them() {
+        let m = map();
+        let plain = Controller::new(&m, [1.0, 1.0], &COST, 1.0).unwrap();
+        let circ = Controller::new(&m, [1.0, 1.0], &COST, 1.0).unwrap().with_circulation(true);
+        assert!(!plain.circulation() && circ.circulation());
+        for p in [Vector2::new(-3.0, 2.0), Vector2::new(0.2, 3.9)] {
+            let (a, b) = (plain.frame(p).unwrap(), circ.frame(p).unwrap());
+            assert!(!a.has_circulation() && b.has_circulation());
+            assert_eq!(a.pm, b.p_block().into_owned());
+            assert_eq!((a.alpha.to_bits(), a.k_len), (b.alpha.to_bits(), b.k_len));
+            // The harmonic policy adds no circulation; the barrier sees only k.
+            let k = Harmonic.gains(&circ, &b);
+            assert_eq!(&b.pm * &k, &a.pm * Harmonic.gains(&plain, &a));
+            let mut kw = k.clone();
+            kw[b.k_len] = -0.3;
+            assert_eq!(circ.control_cost(&b, &kw), 0.0);
         }
     }
 

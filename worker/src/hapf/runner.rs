@@ -71,13 +71,24 @@ pub fn run_prepared<P: Policy>(
     planner: &Planner,
     prepare: impl FnOnce(&HarmonicMap, &Controller) -> Result<Prepared<P>, String>,
 ) -> JobResult {
+    run_prepared_in(job, planner, false, prepare)
+}
+
+/// [`run_prepared`] in the thesis class (`circulation` false) or with the
+/// vortex columns in every frame (DESIGN.md section 15).
+pub fn run_prepared_in<P: Policy>(
+    job: &Job,
+    planner: &Planner,
+    circulation: bool,
+    prepare: impl FnOnce(&HarmonicMap, &Controller) -> Result<Prepared<P>, String>,
+) -> JobResult {
     let map = match HarmonicMap::shared(&job.workspace, &job.map) {
         Ok(m) => m,
         Err(e) => return all_failed(job, &[planner], &e.to_string()),
     };
     let map: &HarmonicMap = &map;
     let ctl = match Controller::new(map, job.goal, &job.cost, HapfParams::DEFAULT.gamma) {
-        Ok(c) => c,
+        Ok(c) => c.with_circulation(circulation),
         Err(e) => return all_failed(job, &[planner], &e),
     };
     let t = Instant::now();
