@@ -65,7 +65,7 @@ use crate::cost::{Functional, Quadratic};
 use crate::hapf::basis::RbfBasis;
 use crate::hapf::box_projection::{desired_velocity, GainBox};
 use crate::hapf::controller::{control_cost, Controller, Frame, Policy};
-use crate::hapf::rollout::{rollout, PolicyFlow};
+use crate::hapf::rollout::{rollout_capped, PolicyFlow, Rollout};
 use crate::hapf::samples;
 use crate::map::harmonic_map::HarmonicMap;
 use crate::hapf::training::{least_squares, policy_change};
@@ -128,7 +128,7 @@ pub struct EnergyPolicy {
 impl EnergyPolicy {
     /// k at a frame for the critic's gradient there.
     fn gains_for(&self, frame: &Frame, grad_v: Vector2<f64>) -> DVector<f64> {
-        self.gains.project_capped(&frame.pm, frame.alpha, desired_velocity(grad_v, self.rho, self.u_max), self.u_max)
+        self.gains.project_frame_capped(frame, desired_velocity(grad_v, self.rho, self.u_max), self.u_max)
     }
 }
 
@@ -206,22 +206,88 @@ fn precompute(ctl: &Controller, critic: &EnergyCritic, samples: &[Vector2<f64>])
     Ok(Fixed { frames, gx, gy, sphi, free_grad, free_value, q })
 }
 
-/// Draws the samples and builds the basis from `setup.hapf` exactly as
-/// offline training does (seeded by `seed`), then [`train_energy`].
+/// How training places its samples and bounds its work: the choices of
+/// issue 20, each measured (module doc). Not sweep settings: fixed
+/// numerical choices, as the basis construction is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tuning {
+    /// Share of the N samples drawn in the band of width `band` [m] along
+    /// the free space's boundary ([`samples::near_boundary`]); the rest as
+    /// `[hapf] sampling` says.
+    pub boundary_share: f64,
+    pub band: f64,
+    /// After each iteration, up to this many points of its selection
+    /// rollouts' paths (where the current policy goes) join the samples,
+    /// replacing the previous iteration's (0: none).
+    pub on_policy: usize,
+    /// A selection rollout is abandoned once its cost passes this multiple
+    /// of the best cost reached from its start so far.
+    pub abandon_factor: f64,
+    /// Stop after this many iterations in a row without a better policy
+    /// (0: never).
+    pub patience: usize,
+    /// Stop iterating once the selection rollouts have spent this many
+    /// integrator steps in all: a deterministic cap on training's time.
+    pub selection_steps: u64,
+}
+
+impl Tuning {
+    /// The measured choice (module doc): uniform samples only, no
+    /// on-policy samples, no abandonment and no patience (each made the
+    /// kept policy worse on seeded random starts), and a cap of 48,000
+    /// selection steps (8 iterations x 6 starts x 1,000 steps, over 3x the
+    /// most a reaching rollout took), which binds only when most selection
+    /// rollouts crawl.
+    pub const DEFAULT: Tuning =
+        Tuning { boundary_share: 0.0, band: 0.5, on_policy: 0, abandon_factor: f64::INFINITY, patience: 0, selection_steps: 48_000 };
+}
+
+/// Draws the samples (`setup.hapf`'s technique, N and margin, seeded by
+/// `seed`, with the boundary share of `tuning`) and builds the basis from
+/// `setup.hapf` as offline training does, then [`train_energy`].
 pub fn train_energy_on_map(map: &HarmonicMap, ctl: &Controller, setup: &EnergySetup, seed: u64) -> Result<TrainedEnergy, String> {
+    train_energy_tuned(map, ctl, setup, seed, &Tuning::DEFAULT)
+}
+
+/// [`train_energy_on_map`] with the given [`Tuning`].
+pub fn train_energy_tuned(map: &HarmonicMap, ctl: &Controller, setup: &EnergySetup, seed: u64, tuning: &Tuning) -> Result<TrainedEnergy, String> {
     let inverse = |q: Vector2<f64>| map.inverse(q);
     let valid = |p: Vector2<f64>| ctl.frame(p).is_some();
-    let pts = samples::draw(setup.ws, setup.hapf, seed, &inverse, &valid)?;
+    let n = setup.hapf.samples;
+    let n_band = ((n as f64) * tuning.boundary_share.clamp(0.0, 1.0)).round() as usize;
+    let mut pts = samples::draw(setup.ws, &HapfParams { samples: n - n_band, ..*setup.hapf }, seed, &inverse, &valid)?;
+    if n_band > 0 {
+        pts.extend(samples::near_boundary(setup.ws, n_band, setup.hapf.margin, tuning.band, seed, &valid)?);
+    }
     let basis = RbfBasis::new(setup.ws.bbox(), setup.hapf.grid, setup.hapf.overlap, setup.hapf.width_factor)?;
-    train_energy(ctl, setup, basis, &pts)
+    train_energy_with(ctl, setup, basis, &pts, tuning)
 }
 
 /// Trains the `energy` policy on the samples (module doc). Errors name
 /// the iteration and the reason (an invalid map at a sample, non-finite
 /// regression entries, bad settings).
 pub fn train_energy(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samples: &[Vector2<f64>]) -> Result<TrainedEnergy, String> {
+    train_energy_with(ctl, setup, basis, samples, &Tuning::DEFAULT)
+}
+
+/// Points of the selection paths for the next evaluation: every path
+/// point with clearance above `margin` where the map is valid, thinned to
+/// at most `max` by an even stride (deterministic: the paths are).
+fn on_policy_points(ctl: &Controller, ws: &Workspace, paths: &[Vec<[f64; 3]>], margin: f64, max: usize) -> Vec<Vector2<f64>> {
+    let all: Vec<Vector2<f64>> = paths
+        .iter()
+        .flatten()
+        .map(|q| Vector2::new(q[1], q[2]))
+        .filter(|p| ws.clearance([p.x, p.y]) > margin && ctl.frame(*p).is_some())
+        .collect();
+    let stride = all.len().div_ceil(max.max(1)).max(1);
+    all.into_iter().step_by(stride).take(max).collect()
+}
+
+/// [`train_energy`] with the given [`Tuning`].
+pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samples: &[Vector2<f64>], tuning: &Tuning) -> Result<TrainedEnergy, String> {
     let EnergySetup { ws, cost, rollout: rp, params, .. } = *setup;
-    let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?;
+    let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
     if params.iterations == 0 {
         return Err("[energy] iterations must be at least 1".into());
     }
@@ -245,41 +311,55 @@ pub fn train_energy(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samp
         rho: cost.rho,
         u_max: cost.u_max,
     };
-    let fixed = precompute(ctl, &policy.critic, samples)?;
-    let n = samples.len();
+    let mut pts: Vec<Vector2<f64>> = samples.to_vec();
+    let mut fixed = precompute(ctl, &policy.critic, &pts)?;
+    let n0 = samples.len();
     // The pinning rows: wᵀφ(p0) = 0 and ∇(wᵀφ)(p0) = 0.
     let phi0 = policy.critic.basis.phi(goal);
     let (g0x, g0y) = policy.critic.basis.grad(goal);
     let selection: Vec<[f64; 2]> = {
-        let m = params.selection_starts.min(n);
-        (0..m).map(|i| samples[i * n / m]).map(|p| [p.x, p.y]).collect()
+        let m = params.selection_starts.min(n0);
+        (0..m).map(|i| samples[i * n0 / m]).map(|p| [p.x, p.y]).collect()
     };
-    let score = |pol: &EnergyPolicy| -> (usize, f64) {
+    // The best J_path reached from each selection start so far (its cap).
+    let mut best_from: Vec<f64> = vec![f64::INFINITY; selection.len()];
+    let mut selection_steps = 0u64;
+    // Goals reached, their total J_path, and the flown paths.
+    let score = |pol: &EnergyPolicy, best_from: &[f64]| -> (usize, f64, Vec<f64>, Vec<Vec<[f64; 3]>>, u64) {
         let flow = PolicyFlow { ctl, policy: pol };
-        let outs: Vec<(bool, f64)> = selection
+        let outs: Vec<Rollout> = selection
             .par_iter()
-            .map(|s| {
-                let r = rollout(&flow, ws, *s, [goal.x, goal.y], cost, rp);
-                (r.reached && r.cost.is_finite(), r.cost)
-            })
+            .zip(best_from)
+            .map(|(s, b)| rollout_capped(&flow, ws, *s, [goal.x, goal.y], cost, rp, tuning.abandon_factor * b))
             .collect();
-        (outs.iter().filter(|o| o.0).count(), outs.iter().filter(|o| o.0).map(|o| o.1).sum())
+        let ok = |r: &Rollout| r.reached && r.cost.is_finite();
+        (
+            outs.iter().filter(|r| ok(r)).count(),
+            outs.iter().filter(|r| ok(r)).map(|r| r.cost).sum(),
+            outs.iter().map(|r| if ok(r) { r.cost } else { f64::INFINITY }).collect(),
+            outs.iter().map(|r| r.points.clone()).collect(),
+            outs.iter().map(|r| r.steps).sum(),
+        )
     };
     // k⁽⁰⁾ = α·1 (clamped into the box), as offline training starts
     // (DESIGN.md section 6). Starting from the greedy policy of V = J_free
     // was measured too: it left 2 of 12 random thesis-square starts stalled
     // behind an obstacle, against none from α·1.
-    let mut k: Vec<DVector<f64>> =
-        fixed.frames.iter().map(|f| gains.project(&nalgebra::Matrix2xX::zeros(f.pm.ncols()), f.alpha, Vector2::zeros())).collect();
+    let initial = |f: &Frame| gains.centre(f.k_len, f.pm.ncols(), f.alpha);
+    let mut k: Vec<DVector<f64>> = fixed.frames.iter().map(initial).collect();
     let mut records = Vec::new();
     let mut best: Option<(EnergyPolicy, usize, (usize, f64))> = None;
+    let mut since_best = 0usize;
     for iteration in 0..params.iterations {
+        let n = pts.len();
         // Evaluation: X_nl = u_n·∇(sφ_l)(p_n), y_n = r_n + u_n·∇J_free(p_n).
         let u: Vec<Vector2<f64>> = fixed.frames.iter().zip(&k).map(|(f, kn)| &f.pm * kn).collect();
         let mut x = DMatrix::zeros(n + 3, l);
         let mut y = DVector::zeros(n + 3);
         for i in 0..n {
-            let r = fixed.q[i] + cost.rho * u[i].norm_squared() + control_cost(&k[i], fixed.frames[i].alpha, params.barrier);
+            // The barrier W acts on the gains k only, never on the vortex weights w.
+            let f = &fixed.frames[i];
+            let r = fixed.q[i] + cost.rho * u[i].norm_squared() + control_cost(&k[i].rows(0, f.k_len).into_owned(), f.alpha, params.barrier);
             y[i] = r + u[i].dot(&fixed.free_grad[i]);
         }
         for j in 0..l {
@@ -323,17 +403,37 @@ pub fn train_energy(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samp
         });
         k = k_new;
         if !selection.is_empty() {
-            let s = score(&policy);
+            let (reached, total, per_start, paths, steps) = score(&policy, &best_from);
+            selection_steps += steps;
+            for (b, c) in best_from.iter_mut().zip(&per_start) {
+                *b = b.min(*c);
+            }
             let better = match &best {
                 None => true,
-                Some((_, _, (reached, total))) => s.0 > *reached || (s.0 == *reached && s.1 < *total),
+                Some((_, _, (r, t))) => reached > *r || (reached == *r && total < *t),
             };
             if better {
-                best = Some((policy.clone(), iteration, s));
+                best = Some((policy.clone(), iteration, (reached, total)));
+                since_best = 0;
+            } else {
+                since_best += 1;
+            }
+            if (tuning.patience > 0 && since_best >= tuning.patience) || selection_steps >= tuning.selection_steps {
+                break;
+            }
+            if tuning.on_policy > 0 && iteration + 1 < params.iterations {
+                // The next evaluation also sees where this policy goes; the
+                // previous iteration's on-policy points are dropped.
+                pts.truncate(n0);
+                pts.extend(on_policy_points(ctl, ws, &paths, setup.hapf.margin, tuning.on_policy));
+                fixed = precompute(ctl, &policy.critic, &pts)?;
+                k.truncate(n0);
+                let tail: Vec<DVector<f64>> = fixed.frames[n0..].iter().map(|f| policy.gains_for(f, policy.critic.gradient(f.p))).collect();
+                k.extend(tail);
             }
         }
     }
-    let last = params.iterations - 1;
+    let last = records.len() - 1;
     let (policy, kept_iteration, selection) = best.unwrap_or((policy, last, (0, f64::NAN)));
     Ok(TrainedEnergy { policy, iterations: records, kept_iteration, selection })
 }
@@ -342,10 +442,141 @@ pub fn train_energy(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samp
 /// samples (its train_s; every iteration goes to training/), then one
 /// rollout per start with the kept policy.
 pub fn run(job: &hapf_proto::job::Job, hapf: &HapfParams, params: &EnergyParams) -> hapf_proto::job::JobResult {
+    run_tuned(job, hapf, params, &Tuning::DEFAULT)
+}
+
+/// [`run`] with the given [`Tuning`].
+pub fn run_tuned(job: &hapf_proto::job::Job, hapf: &HapfParams, params: &EnergyParams, tuning: &Tuning) -> hapf_proto::job::JobResult {
     let planner = hapf_proto::job::Planner::Energy(*hapf, *params);
-    crate::hapf::runner::run_prepared(job, &planner, |map, ctl| {
+    crate::hapf::runner::run_prepared_in(job, &planner, params.circulation > 0.0, |map, ctl| {
         let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf, params };
-        let t = train_energy_on_map(map, ctl, &setup, job.seed)?;
+        let t = train_energy_tuned(map, ctl, &setup, job.seed, tuning)?;
         Ok(crate::hapf::runner::Prepared { policy: t.policy, iterations: t.iterations.len() as u64, training: t.iterations })
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hapf_proto::job::{Job, Planner, Status};
+    use hapf_proto::method::OptimalParams;
+
+    fn env_or(key: &str, default: &str) -> String {
+        std::env::var(key).unwrap_or_else(|_| default.to_string())
+    }
+
+    /// A measurement, not a check (run by hand with --ignored --nocapture):
+    /// `energy` against `optimal` and `harmonic` on seeded random starts of
+    /// a workspace. MEASURE_WS (relative to the repository), MEASURE_GOAL
+    /// "x,y", MEASURE_COUNT, MEASURE_SEED, MEASURE_RES (optimal's spacing).
+    #[test]
+    #[ignore]
+    fn measure_on_random_starts() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let ws = Workspace::load(&root.join(env_or("MEASURE_WS", "experiments/workspaces/cluttered.toml"))).unwrap();
+        let goal: Vec<f64> = env_or("MEASURE_GOAL", "1.5,1.5").split(',').map(|v| v.parse().unwrap()).collect();
+        let count: usize = env_or("MEASURE_COUNT", "12").parse().unwrap();
+        let seed: u64 = env_or("MEASURE_SEED", "7").parse().unwrap();
+        let res: f64 = env_or("MEASURE_RES", "0.02").parse().unwrap();
+        let mut job: Job = hapf_proto::fixtures::thesis_job_with(vec![
+            Planner::Optimal(OptimalParams { resolution: res, extrapolate: false }),
+            Planner::Harmonic,
+        ]);
+        job.workspace = ws;
+        job.goal = [goal[0], goal[1]];
+        job.starts = match std::env::var("MEASURE_STARTS") {
+            // "x,y;x,y;...": given starts instead of random ones.
+            Ok(list) => list
+                .split(';')
+                .map(|xy| {
+                    let v: Vec<f64> = xy.split(',').map(|c| c.parse().unwrap()).collect();
+                    [v[0], v[1]]
+                })
+                .collect(),
+            Err(_) => hapf_proto::starts::random_starts(&job.workspace, count, seed, 0.2).unwrap(),
+        };
+        job.seed = env_or("MEASURE_JOBSEED", "0").parse().unwrap();
+        let base = crate::run_job::run_job(&job);
+        let mut tuning = Tuning::DEFAULT;
+        for kv in env_or("MEASURE_TUNING", "").split(',').filter(|x| !x.is_empty()) {
+            let (key, v) = kv.split_once('=').unwrap();
+            match key {
+                "boundary_share" => tuning.boundary_share = v.parse().unwrap(),
+                "band" => tuning.band = v.parse().unwrap(),
+                "on_policy" => tuning.on_policy = v.parse().unwrap(),
+                "abandon" => tuning.abandon_factor = v.parse().unwrap(),
+                "patience" => tuning.patience = v.parse().unwrap(),
+                "selection_steps" => tuning.selection_steps = v.parse().unwrap(),
+                "max_steps" => job.rollout.max_steps = v.parse().unwrap(),
+                _ => panic!("unknown tuning key {key}"),
+            }
+        }
+        let mut params = EnergyParams::DEFAULT;
+        for kv in env_or("MEASURE_PARAMS", "").split(',').filter(|x| !x.is_empty()) {
+            let (key, v) = kv.split_once('=').unwrap();
+            match key {
+                "k_cap" => params.k_cap = v.parse().unwrap(),
+                "iterations" => params.iterations = v.parse().unwrap(),
+                "selection_starts" => params.selection_starts = v.parse().unwrap(),
+                "circulation" => params.circulation = v.parse().unwrap(),
+                _ => panic!("unknown params key {key}"),
+            }
+        }
+        println!("tuning {tuning:?} params {params:?} max_steps {}", job.rollout.max_steps);
+        // CPU seconds of this process (every thread): under a loaded
+        // machine the job's CPU time, not its wall time, is the figure.
+        let cpu = || {
+            // SAFETY: getrusage only writes the struct passed.
+            let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+            unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+            let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+            tv(u.ru_utime) + tv(u.ru_stime)
+        };
+        let (t, c0) = (std::time::Instant::now(), cpu());
+        let out = run_tuned(&job, &HapfParams::DEFAULT, &params, &tuning);
+        let (wall, job_cpu) = (t.elapsed().as_secs_f64(), cpu() - c0);
+        let cost_of = |m: hapf_proto::job::Method, s: usize| {
+            base.rows.iter().find(|r| r.method == m && r.start_index == s).map(|r| (r.reached, r.cost)).unwrap()
+        };
+        let mut gaps = Vec::new();
+        let mut unreached = 0;
+        for r in &out.rows {
+            let (_, opt) = cost_of(hapf_proto::job::Method::Optimal, r.start_index);
+            let (hr, hc) = cost_of(hapf_proto::job::Method::Harmonic, r.start_index);
+            let gap = 100.0 * (r.cost / opt - 1.0);
+            println!(
+                "start {:2} ({:.2}, {:.2}): energy {} {:.3} gap {:+.1}% | harmonic {} {:+.1}% | plan {:.2}s {}",
+                r.start_index,
+                job.starts[r.start_index][0],
+                job.starts[r.start_index][1],
+                r.reached as u8,
+                r.cost,
+                gap,
+                hr as u8,
+                100.0 * (hc / opt - 1.0),
+                r.plan_s,
+                r.reason
+            );
+            if r.reached && r.status == Status::Ok {
+                gaps.push(gap);
+            } else {
+                unreached += 1;
+            }
+        }
+        for it in &out.training {
+            println!("  iteration {} residual {:.3} policy change {:.3} min V {:.2}", it.iteration, it.residual, it.policy_change, it.min_v);
+        }
+        gaps.sort_by(f64::total_cmp);
+        let median = if gaps.is_empty() { f64::NAN } else { gaps[gaps.len() / 2] };
+        println!(
+            "SUMMARY reached {}/{} median gap {:.1}% max {:.1}% train {:.2}s job {:.2}s wall, {:.2}s CPU",
+            gaps.len(),
+            gaps.len() + unreached,
+            median,
+            gaps.last().copied().unwrap_or(f64::NAN),
+            out.rows[0].train_s,
+            wall,
+            job_cpu
+        );
+    }
 }

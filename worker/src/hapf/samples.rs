@@ -28,8 +28,13 @@ fn kept(ws: &Workspace, p: Vector2<f64>, margin: f64, accept: &dyn Fn(Vector2<f6
 /// rejection from the bounding box of W. Fails only when fewer than N are
 /// found in 1000·N + 10⁴ draws (an empty or nearly empty set).
 pub fn uniform(ws: &Workspace, n: usize, margin: f64, seed: u64, accept: &dyn Fn(Vector2<f64>) -> bool) -> Result<Vec<Vector2<f64>>, String> {
+    uniform_on(ws, n, margin, seed, SAMPLE_STREAM, accept)
+}
+
+/// [`uniform`] on a given ChaCha8 stream of the seed.
+fn uniform_on(ws: &Workspace, n: usize, margin: f64, seed: u64, stream: u64, accept: &dyn Fn(Vector2<f64>) -> bool) -> Result<Vec<Vector2<f64>>, String> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(SAMPLE_STREAM);
+    rng.set_stream(stream);
     let [x0, y0, x1, y1] = ws.bbox();
     let max_draws = 1000 * n + 10_000;
     let mut out = Vec::with_capacity(n);
@@ -46,6 +51,21 @@ pub fn uniform(ws: &Workspace, n: usize, margin: f64, seed: u64, accept: &dyn Fn
         return Err(format!("found only {} of {n} samples with clearance > {margin} in {max_draws} draws", out.len()));
     }
     Ok(out)
+}
+
+/// The ChaCha8 stream of [`near_boundary`]'s samples: apart from
+/// [`SAMPLE_STREAM`] (so the two sets are independent) and from the
+/// per-start streams of RRT* (0, 1, ... the start index).
+const BAND_STREAM: u64 = 1 << 32;
+
+/// N points uniform in the band {margin < clearance(p) < band, accept(p)}
+/// of the free space's boundary, by rejection from the bounding box (as
+/// [`uniform`], on its own stream). Why: the value function bends most
+/// where paths wrap around obstacles, and a uniform set puts few samples
+/// there (`hapf::energy` measures it).
+pub fn near_boundary(ws: &Workspace, n: usize, margin: f64, band: f64, seed: u64, accept: &dyn Fn(Vector2<f64>) -> bool) -> Result<Vec<Vector2<f64>>, String> {
+    let in_band = |p: Vector2<f64>| ws.clearance([p.x, p.y]) < band && accept(p);
+    uniform_on(ws, n, margin, seed, BAND_STREAM, &in_band)
 }
 
 /// The golden angle π(3 - √5).
@@ -150,6 +170,18 @@ disk = { center = [2.5, -1.5], radius = 1.0 }
         // Uniform: the share in the left half is about the free-area share.
         let left = a.iter().filter(|p| p.x < 0.0).count() as f64 / 500.0;
         assert!((left - 0.5).abs() < 0.08, "{left}");
+    }
+
+    #[test]
+    fn boundary_band_samples_lie_in_the_band_and_differ_from_the_uniform_set() {
+        let ws = square();
+        let all = |_p: Vector2<f64>| true;
+        let a = near_boundary(&ws, 300, 0.1, 0.5, 7, &all).unwrap();
+        assert_eq!(a.len(), 300);
+        assert_eq!(a, near_boundary(&ws, 300, 0.1, 0.5, 7, &all).unwrap());
+        assert!(a.iter().all(|p| (0.1..0.5).contains(&ws.clearance([p.x, p.y]))));
+        let u = uniform(&ws, 300, 0.1, 7, &all).unwrap();
+        assert!(a.iter().all(|p| !u.contains(p)), "the band set must come from its own stream");
     }
 
     #[test]
