@@ -55,11 +55,36 @@
 //! - 15 iterations or no damping (η = 1): no better (5.8%, 5.9%).
 //! - b = 0.001 against 0.01: 5.4% against 5.7%, and a lighter tail.
 //!
-//! Known limits: the Bellman residual stays near 0.5-0.66 (the critic is
-//! poor in the least-squares sense; V goes negative on some samples); with
-//! many obstacles (the cluttered room, M = 9) the critic fails outright:
-//! many rollouts creep to the time limit and training's selection rollouts
-//! take over a minute.
+//! Bounded work (issue 20): every rollout, the selection rollouts
+//! included, runs under `[rollout] max_steps` and `wall_limit_s`
+//! ([`crate::hapf::rollout`]); training stops iterating once its
+//! selection rollouts have spent [`Tuning::selection_steps`] steps in all
+//! (48,000: a deterministic cap on training's time), keeping the best
+//! policy so far. So a poor critic ends as unreached rows with a reason
+//! (step budget, time limit, stall), never a job of minutes.
+//!
+//! Measured for issue 20 (8 seeded random starts, seed 7, job seed 0;
+//! median / worst gap to `optimal`; CPU s of the whole measuring process,
+//! `optimal` and `harmonic` included; the machine was heavily loaded, so
+//! only the CPU figures compare), and left off by default ([`Tuning`]):
+//! - abandoning a selection rollout at 1.5x the best cost from its start,
+//!   with patience 3 and a 30,000-step cap: thesis square 0.9% / 12.6% ->
+//!   4.8% / 48.6% (CPU 1.29 -> 0.84), U-room 5.7% / 24.7% -> 6.5% / 25.7%,
+//!   cluttered 6 -> 5 of 8 reached (CPU 9.6 -> 7.2). An abandoned rollout
+//!   counts as unreached, so later, better policies lose the selection.
+//! - on-policy samples (500 points of the selection paths each iteration):
+//!   thesis 1.2% / 11.5%, U-room 5.0% / 154.5% (one start much worse),
+//!   cluttered unchanged: no gain for a 30-60% longer training.
+//! - 30% of the samples in a 0.5 m band along the boundary: cluttered 5 of
+//!   8 reached, 7.3% / 94.6% against 6.4% / 40.1% without.
+//! - Not tried (time): a basis in the disk coordinates q(p) (the policy
+//!   sees P and f at a frame but not J_f, which ∇_p φ(q(p)) needs).
+//!
+//! Known limits: the Bellman residual stays near 0.38-0.7 (the critic is
+//! poor in the least-squares sense; V goes negative on some samples); in
+//! the cluttered room (M = 9) 2 of 8 random starts end unreached (one at
+//! the step budget crawling at 1e-2 m/s behind an obstacle, one at the
+//! time limit near the outer wall, where |u| vanishes).
 
 use crate::cost::{Functional, Quadratic};
 use crate::hapf::basis::RbfBasis;
@@ -460,6 +485,38 @@ mod tests {
     use super::*;
     use hapf_proto::job::{Job, Planner, Status};
     use hapf_proto::method::OptimalParams;
+
+    /// Whatever the critic does, the step budget bounds the job: with a
+    /// budget far below what any start needs, every selection rollout and
+    /// every row ends at it, as an `ok` row with the budget's reason (not
+    /// a failure, not minutes of integration).
+    #[test]
+    fn an_energy_job_under_a_tiny_step_budget_ends_every_row_at_the_budget() {
+        let hapf = HapfParams { grid: 6, samples: 300, ..HapfParams::DEFAULT };
+        let mut job = hapf_proto::fixtures::thesis_job_with(vec![Planner::Energy(hapf, EnergyParams::DEFAULT)]);
+        job.rollout.max_steps = 3;
+        let out = run(&job, &hapf, &EnergyParams::DEFAULT);
+        assert_eq!(out.rows.len(), job.starts.len());
+        for r in &out.rows {
+            assert!(r.status == Status::Ok && !r.reached, "{:?} {}", r.status, r.reason);
+            assert!(r.reason.starts_with("step budget of 3 steps spent at ("), "{}", r.reason);
+        }
+        // Training ran every iteration (each scored under the budget).
+        assert_eq!(out.training.len(), EnergyParams::DEFAULT.iterations);
+    }
+
+    /// The cap on selection steps stops training early, deterministically.
+    #[test]
+    fn the_selection_step_cap_stops_training_after_the_iteration_that_passes_it() {
+        let hapf = HapfParams { grid: 6, samples: 300, ..HapfParams::DEFAULT };
+        let job = hapf_proto::fixtures::thesis_job_with(vec![Planner::Energy(hapf, EnergyParams::DEFAULT)]);
+        let tuning = Tuning { selection_steps: 1, ..Tuning::DEFAULT };
+        let a = run_tuned(&job, &hapf, &EnergyParams::DEFAULT, &tuning);
+        assert_eq!(a.training.len(), 1, "one iteration's selection rollouts pass a cap of one step");
+        let b = run_tuned(&job, &hapf, &EnergyParams::DEFAULT, &tuning);
+        let costs = |o: &hapf_proto::job::JobResult| o.rows.iter().map(|r| r.cost.to_bits()).collect::<Vec<_>>();
+        assert_eq!(costs(&a), costs(&b));
+    }
 
     fn env_or(key: &str, default: &str) -> String {
         std::env::var(key).unwrap_or_else(|_| default.to_string())
