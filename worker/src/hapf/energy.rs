@@ -77,6 +77,11 @@
 //!   cluttered unchanged: no gain for a 30-60% longer training.
 //! - 30% of the samples in a 0.5 m band along the boundary: cluttered 5 of
 //!   8 reached, 7.3% / 94.6% against 6.4% / 40.1% without.
+//! - circulation W > 0 (the merged box projection over (k, w)): W = 1 and
+//!   W = 20 left 0 of 8 thesis-square starts reached (against 8 of 8 at
+//!   W = 0), W = 20 2 of 8 on the U-room: the vortex columns let the field
+//!   follow the poor critic's gradient into its false minima, which the
+//!   thesis class (every k_i > 0) cannot. So W = 0 stays the default.
 //! - Not tried (time): a basis in the disk coordinates q(p) (the policy
 //!   sees P and f at a frame but not J_f, which ∇_p φ(q(p)) needs).
 //!
