@@ -20,13 +20,18 @@ pub struct CeilingParams {
     /// δ of the Tikhonov term δ‖P‖_F²|k - α·1|² that makes the box
     /// projection's minimiser unique and continuous in p.
     pub tikhonov: f64,
+    /// W ≥ 0: every vortex weight |w_j| ≤ W·α(p) (DESIGN.md section 15;
+    /// sweep axis); 0 is the thesis class u = P k exactly.
+    pub circulation: f64,
 }
 
 impl CeilingParams {
-    /// ε = 0.05, K = 1000, 0.01 m, δ = 1e-4 (measured on seeded random
-    /// starts of the thesis, nonconvex and cluttered workspaces: see the
-    /// worker's `hapf::ceiling`).
-    pub const DEFAULT: CeilingParams = CeilingParams { k_floor: 0.05, k_cap: 1000.0, resolution: 0.01, tikhonov: 1e-4 };
+    /// ε = 0.05, K = 1000, 0.01 m, W = 1000, δ = 1e-6 (measured on seeded
+    /// random starts of other workspaces than the targets', see the
+    /// worker's `hapf::ceiling`: with circulation, δ = 1e-6 against 1e-4
+    /// lowered the median and worst gap on all four of thin_walls, forest,
+    /// cluttered and the U-room, 20 starts each).
+    pub const DEFAULT: CeilingParams = CeilingParams { k_floor: 0.05, k_cap: 1000.0, resolution: 0.01, tikhonov: 1e-6, circulation: 1000.0 };
 }
 
 /// `[ceiling]`: the k_floor (ε) and k_cap (K) axes, and the rest.
@@ -34,6 +39,7 @@ impl CeilingParams {
 pub struct Section {
     pub k_floor: Vec<f64>,
     pub k_cap: Vec<f64>,
+    pub circulation: Vec<f64>,
     pub base: CeilingParams,
 }
 
@@ -42,6 +48,7 @@ pub struct Section {
 pub struct Raw {
     k_floor: Vec<f64>,
     k_cap: Vec<f64>,
+    circulation: Vec<f64>,
     resolution: f64,
     tikhonov: f64,
 }
@@ -49,13 +56,21 @@ pub struct Raw {
 impl Default for Raw {
     fn default() -> Self {
         let d = CeilingParams::DEFAULT;
-        Raw { k_floor: vec![d.k_floor], k_cap: vec![d.k_cap], resolution: d.resolution, tikhonov: d.tikhonov }
+        Raw { k_floor: vec![d.k_floor], k_cap: vec![d.k_cap], circulation: vec![d.circulation], resolution: d.resolution, tikhonov: d.tikhonov }
     }
 }
 
 /// The gain-box columns ε and K, shared with `energy`.
 pub const K_FLOOR: Column = Column { name: "k_floor", kind: ColumnKind::Own };
 pub const K_CAP: Column = Column { name: "k_cap", kind: ColumnKind::Own };
+/// The circulation bound W, shared with `energy`.
+pub const CIRCULATION: Column = Column { name: "circulation", kind: ColumnKind::Own };
+
+/// W: finite and ≥ 0, each value of the list.
+pub fn circulations(ctx: &SectionContext, field: &str, v: &[f64]) -> Result<Vec<f64>, InputError> {
+    ctx.check.nonempty(field, v)?;
+    v.iter().map(|w| ctx.check.nonnegative(field, *w)).collect()
+}
 
 pub struct Spec;
 
@@ -75,7 +90,7 @@ impl MethodSpec for Spec {
         role: Some(Role::Ceiling),
     };
     const SECTION: Option<&'static str> = Some("ceiling");
-    const COLUMNS: &'static [Column] = &[K_FLOOR, K_CAP];
+    const COLUMNS: &'static [Column] = &[K_FLOOR, K_CAP, CIRCULATION];
 
     fn validate(cs: &Raw, ctx: &SectionContext) -> Result<Section, InputError> {
         let c = &ctx.check;
@@ -89,23 +104,33 @@ impl MethodSpec for Spec {
             k_cap: k_cap[0],
             resolution: c.positive("[ceiling].resolution", cs.resolution)?,
             tikhonov: c.positive("[ceiling].tikhonov", cs.tikhonov)?,
+            circulation: 0.0,
         };
+        let circulation = circulations(ctx, "[ceiling].circulation", &cs.circulation)?;
+        let base = CeilingParams { circulation: circulation[0], ..base };
         super::check_grid(ctx, Method::Ceiling, "[ceiling].resolution", base.resolution)?;
-        Ok(Section { k_floor, k_cap, base })
+        Ok(Section { k_floor, k_cap, circulation, base })
     }
 
     fn values(s: &CeilingParams) -> Vec<f64> {
-        vec![s.k_floor, s.k_cap]
+        vec![s.k_floor, s.k_cap, s.circulation]
     }
 
-    /// ε x K: one job each, no seed (fast marching and the projection are
-    /// deterministic).
+    /// ε x K x W: one job each, no seed (fast marching and the projection
+    /// are deterministic). The label names W only when it is swept, so
+    /// that a sweep of one W keeps its labels.
     fn plans(s: &Sections, _: &[Method]) -> Vec<(String, CeilingParams)> {
         let c = &s.ceiling;
         let mut out = Vec::new();
         for &k_floor in &c.k_floor {
             for &k_cap in &c.k_cap {
-                out.push((format!("ceiling_kf{}_kc{}", super::num(k_floor), super::num(k_cap)), CeilingParams { k_floor, k_cap, ..c.base }));
+                for &circulation in &c.circulation {
+                    let mut label = format!("ceiling_kf{}_kc{}", super::num(k_floor), super::num(k_cap));
+                    if c.circulation.len() > 1 {
+                        label.push_str(&format!("_w{}", super::num(circulation)));
+                    }
+                    out.push((label, CeilingParams { k_floor, k_cap, circulation, ..c.base }));
+                }
             }
         }
         out

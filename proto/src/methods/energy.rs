@@ -4,7 +4,7 @@
 //! on the `[hapf]` grid, overlap and samples (its γ is not used: the
 //! barrier weight takes its place).
 
-use super::ceiling::{K_CAP, K_FLOOR};
+use super::ceiling::{circulations, CIRCULATION, K_CAP, K_FLOOR};
 use super::hapf::HapfParams;
 use super::offline::HAPF_COLUMNS;
 use super::{Column, ColumnKind, Group, Method, MethodInfo, MethodSpec, Role, SectionContext, Sections};
@@ -39,6 +39,9 @@ pub struct EnergyParams {
     /// policy is rolled out; the cheapest policy so far is kept. 0 keeps
     /// the last one.
     pub selection_starts: usize,
+    /// W ≥ 0 of the circulation box |w_j| ≤ W·α(p) (DESIGN.md section 15;
+    /// sweep axis); 0, the default, is the thesis class.
+    pub circulation: f64,
 }
 
 impl EnergyParams {
@@ -57,6 +60,7 @@ impl EnergyParams {
         window: 0.5,
         pin_weight: 100.0,
         selection_starts: 6,
+        circulation: 0.0,
     };
 }
 
@@ -72,6 +76,7 @@ pub struct Settings {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Section {
     pub barrier: Vec<f64>,
+    pub circulation: Vec<f64>,
     pub base: EnergyParams,
 }
 
@@ -88,6 +93,7 @@ pub struct Raw {
     window: f64,
     pin_weight: f64,
     selection_starts: i64,
+    circulation: Vec<f64>,
 }
 
 impl Default for Raw {
@@ -104,12 +110,13 @@ impl Default for Raw {
             window: d.window,
             pin_weight: d.pin_weight,
             selection_starts: d.selection_starts as i64,
+            circulation: vec![d.circulation],
         }
     }
 }
 
-/// G, λ, N (not γ), then ε, K and b.
-const COLUMNS: [Column; 6] = [HAPF_COLUMNS[0], HAPF_COLUMNS[1], HAPF_COLUMNS[3], K_FLOOR, K_CAP, Column { name: "barrier", kind: ColumnKind::Own }];
+/// G, λ, N (not γ), then ε, K, W and b.
+const COLUMNS: [Column; 7] = [HAPF_COLUMNS[0], HAPF_COLUMNS[1], HAPF_COLUMNS[3], K_FLOOR, K_CAP, CIRCULATION, Column { name: "barrier", kind: ColumnKind::Own }];
 
 pub struct Spec;
 
@@ -153,13 +160,15 @@ impl MethodSpec for Spec {
             window: c.positive("[energy].window", e.window)?,
             pin_weight: c.positive("[energy].pin_weight", e.pin_weight)?,
             selection_starts: c.count("[energy].selection_starts", e.selection_starts)?,
+            circulation: 0.0,
         };
-        Ok(Section { barrier, base })
+        let circulation = circulations(ctx, "[energy].circulation", &e.circulation)?;
+        Ok(Section { barrier, base: EnergyParams { circulation: circulation[0], ..base }, circulation })
     }
 
     fn values(s: &Settings) -> Vec<f64> {
         let h = &s.hapf;
-        vec![h.grid as f64, h.overlap, h.samples as f64, s.energy.k_floor, s.energy.k_cap, s.energy.barrier]
+        vec![h.grid as f64, h.overlap, h.samples as f64, s.energy.k_floor, s.energy.k_cap, s.energy.circulation, s.energy.barrier]
     }
 
     /// G x λ x N x b, per seed (the samples are drawn); γ is no axis of it.
@@ -173,8 +182,13 @@ impl MethodSpec for Spec {
             }
             seen.push(hapf);
             for &barrier in &s.energy.barrier {
-                let label = format!("energy_g{}_l{}_n{}_bar{}", h.grid, super::num(h.overlap), h.samples, super::num(barrier));
-                out.push((label, Settings { hapf, energy: EnergyParams { barrier, ..s.energy.base } }));
+                for &circulation in &s.energy.circulation {
+                    let mut label = format!("energy_g{}_l{}_n{}_bar{}", h.grid, super::num(h.overlap), h.samples, super::num(barrier));
+                    if s.energy.circulation.len() > 1 {
+                        label.push_str(&format!("_w{}", super::num(circulation)));
+                    }
+                    out.push((label, Settings { hapf, energy: EnergyParams { barrier, circulation, ..s.energy.base } }));
+                }
             }
         }
         out
