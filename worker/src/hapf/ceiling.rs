@@ -12,7 +12,32 @@
 //! The actor is k(p) = argmin over ε·α ≤ k_i ≤ K·α of |P k - u*|² (plus the
 //! small Tikhonov term of [`GainBox`]), ε = `k_floor`, K = `k_cap`. This is
 //! the class ceiling: the best a k-field of this structure reaches given a
-//! perfect critic.
+//! perfect critic. With `circulation` W > 0 (the default) the class is the
+//! wider one of DESIGN.md section 15, u = P k + R w with |w_j| ≤ W·α, and
+//! the actor projects over (k, w) ([`GainBox::project_frame_capped`]); the
+//! controller's frames then carry [P | R] ([`crate::hapf::runner::run_prepared_in`]).
+//!
+//! Circulation default W = 1000 (= K), measured on 20 seeded random starts
+//! (seed 11, min clearance 0.2) of four workspaces that are not the
+//! targets' (worker/examples/circulation_gaps.rs; J* = 2T_0.01 - T_0.02):
+//!
+//! | setting (K, W, δ) | thin_walls | forest | cluttered | nonconvex |
+//! |---|---|---|---|---|
+//! | 1000, 0, 1e-4 (thesis class) | med 6.05%, worst 12.5% | 1.03%, 21.3% | 1.34%, 18.6% | 2.54%, 45.8% |
+//! | **1000, 1000, 1e-4** | **0.46%, 2.04%** | **0.10%, 5.89%** | **0.10%, 1.24%** | **0.04%, 1.02%** |
+//! | 1000, 1000, 1e-8 | 0.38%, 3 unreached | 0.04%, 5.89% | 0.08%, 1.06% | 0.03%, 1 unreached |
+//! | 3000, 3000, 1e-8 | unreached ≥ 1 | | 2 unreached | 1 unreached |
+//! | 10000, 10000, 1e-8 | 0.18%, 5 unreached | 0.01%, 1.09% | 0.04%, 7 unreached | 0.03%, 1 unreached |
+//!
+//! Every unreached start stopped where the panel map is invalid, within
+//! 1-5 mm of a corner that the bolder field hugs (e.g. the top of
+//! thin_walls' blade). K = W = 1000 with δ = 1e-4 is the only setting that
+//! reached every start; its remaining worst gaps (forest 5.9%) come from the
+//! box: at K = W = 10000 they fall to 1.1%, so they are the cap's, not the
+//! critic's. With circulation the field follows u* closely enough that
+//! the critic's own error shows: flying u* itself (no class) from the thesis
+//! starts gives +0.33/+0.71/0.00/+0.25% at 0.01 m and +0.16/+0.42/0.00/+0.15%
+//! at 0.005 m.
 //!
 //! The critic ([`FmmCritic`]), chosen by measurement:
 //! - T from [`eikonal::solve`] at `resolution` (default 0.01 m), once per

@@ -1,0 +1,111 @@
+//! Gaps of `ceiling` against J*, without the sweep wiring (issue 19): builds
+//! the harmonic map, the `ceiling` policy at the given settings and rolls
+//! out from each start; J* is `optimal`'s value, T(start) extrapolated from
+//! 0.01 m and 0.02 m fast marching (`2 T_h - T_2h`, as the `optimal` rows'
+//! `cost_native`), and the gap is cost / J* - 1, as in the summary.
+//!
+//! cargo run --release -p hapf-worker --example circulation_gaps -- \
+//!     WORKSPACE.toml GX,GY (STARTS "x,y;x,y" | random:COUNT:SEED:MIN_CLEARANCE) \
+//!     [res=0.01] [cap=1000] [circ=1000] [floor=0.05] [opt=0.01]
+//!
+//! Prints one line per start (gap, clearance, reason), then the median and
+//! worst gap and the preparation time (the critic's build, the rows'
+//! train_s).
+
+use hapf_proto::beyond::CeilingParams;
+use hapf_proto::fixtures::UNIT_COST;
+use hapf_proto::job::{MapParams, RolloutParams};
+use hapf_proto::workspace::Workspace;
+use hapf_worker::baselines::eikonal;
+use hapf_worker::cost::Quadratic;
+use hapf_worker::hapf::ceiling::CeilingPolicy;
+use hapf_worker::hapf::controller::Controller;
+use hapf_worker::hapf::rollout::{rollout, PolicyFlow};
+use hapf_worker::map::harmonic_map::HarmonicMap;
+use rayon::prelude::*;
+use std::time::Instant;
+
+fn pair(s: &str) -> [f64; 2] {
+    let v: Vec<f64> = s.split(',').map(|x| x.trim().parse().expect("a number")).collect();
+    [v[0], v[1]]
+}
+
+/// ṗ = u*(p) itself, outside any controller class (PURE=1): what the
+/// critic alone would fly.
+struct Pure<'a>(&'a CeilingPolicy);
+
+impl hapf_worker::hapf::rollout::Flow for Pure<'_> {
+    fn eval(&self, p: nalgebra::Vector2<f64>, _: &[f64], _: &mut [f64]) -> Option<(nalgebra::Vector2<f64>, f64)> {
+        self.0.desired(p).map(|u| (u, 0.0))
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let ws = Workspace::load(std::path::Path::new(&args[0])).expect("the workspace loads");
+    let goal = pair(&args[1]);
+    let starts: Vec<[f64; 2]> = if let Some(r) = args[2].strip_prefix("random:") {
+        let v: Vec<&str> = r.split(':').collect();
+        hapf_proto::starts::random_starts(&ws, v[0].parse().unwrap(), v[1].parse().unwrap(), v[2].parse().unwrap()).unwrap()
+    } else {
+        args[2].split(';').map(pair).collect()
+    };
+    let mut params = CeilingParams::DEFAULT;
+    let mut opt = 0.01;
+    for a in &args[3..] {
+        let (k, v) = a.split_once('=').expect("key=value");
+        let v: f64 = v.parse().expect("a number");
+        match k {
+            "res" => params.resolution = v,
+            "cap" => params.k_cap = v,
+            "circ" => params.circulation = v,
+            "floor" => params.k_floor = v,
+            "opt" => opt = v,
+            "tik" => params.tikhonov = v,
+            _ => panic!("unknown setting {k}"),
+        }
+    }
+    let cost = UNIT_COST;
+    let q = Quadratic::new(&cost, goal);
+    let (fine, coarse) = rayon::join(|| eikonal::solve(&ws, goal, &q, opt), || eikonal::solve(&ws, goal, &q, 2.0 * opt));
+    let (fine, coarse) = (fine.expect("optimal solves"), coarse.expect("optimal solves"));
+    let map = HarmonicMap::build(&ws, &MapParams::DEFAULT).expect("the map builds");
+    let ctl = Controller::new(&map, goal, &cost, 1.0).expect("the controller builds").with_circulation(params.circulation > 0.0);
+    let t = Instant::now();
+    let policy = CeilingPolicy::build(&ws, goal, &cost, &params).expect("ceiling builds");
+    let prep = t.elapsed().as_secs_f64();
+    let rp = RolloutParams::DEFAULT;
+    let pure = std::env::var("PURE").is_ok();
+    let rows: Vec<(usize, f64, f64, String, f64)> = starts
+        .par_iter()
+        .enumerate()
+        .map(|(i, &s)| {
+            let t = Instant::now();
+            let r = if pure {
+                rollout(&Pure(&policy), &ws, s, goal, &cost, &rp)
+            } else {
+                rollout(&PolicyFlow { ctl: &ctl, policy: &policy }, &ws, s, goal, &cost, &rp)
+            };
+            let plan = t.elapsed().as_secs_f64();
+            let j = 2.0 * fine.value_at(s).unwrap_or(f64::NAN) - coarse.value_at(s).unwrap_or(f64::NAN);
+            let gap = if r.reached { r.cost / j - 1.0 } else { f64::NAN };
+            (i, gap, r.min_clearance, if r.reached { String::new() } else { r.reason.clone() }, plan)
+        })
+        .collect();
+    let mut gaps = Vec::new();
+    let mut min_clear = f64::INFINITY;
+    for (i, gap, clear, reason, plan) in &rows {
+        println!("start {i:3} ({:8.4}, {:8.4}): gap {:+7.3}%  clearance {clear:.4}  plan {plan:.3} s {reason}", starts[*i][0], starts[*i][1], gap * 100.0);
+        gaps.push(if gap.is_finite() { *gap } else { f64::INFINITY });
+        min_clear = min_clear.min(*clear);
+    }
+    gaps.sort_by(f64::total_cmp);
+    let unreached = gaps.iter().filter(|g| g.is_infinite()).count();
+    println!(
+        "{}: {} starts, median {:+.3}%, worst {:+.3}%, unreached {unreached}, min clearance {min_clear:.4}, prep {prep:.3} s ({params:?})",
+        args[0],
+        gaps.len(),
+        gaps[gaps.len() / 2] * 100.0,
+        gaps[gaps.len() - 1] * 100.0
+    );
+}
