@@ -39,6 +39,15 @@
 //! starts gives +0.33/+0.71/0.00/+0.25% at 0.01 m and +0.16/+0.42/0.00/+0.15%
 //! at 0.005 m.
 //!
+//! Measured at these defaults (not tuned there; same program), gap vs J*:
+//! - thesis starts, 0.01 m critic: +1.29 / +1.31 / +0.00 / +1.26% (W = 0:
+//!   +0.59 / +1.44 / +0.00 / +0.62%), all reached, clearance ≥ 0.017 m;
+//! - nonconvex_random's 40 starts: median +0.30%, worst +1.59% at its
+//!   0.02 m critic (+0.20%, +1.67% at 0.01 m), all reached;
+//! - the 40 starts of experiments/{thin_walls,forest}_random.toml: median
+//!   +0.44% / +0.16%, worst +3.36% / +8.90%, all reached, clearance ≥ 0.002 m.
+//!   The worst ones are the gain cap's (see the K = W = 10000 row).
+//!
 //! The critic ([`FmmCritic`]), chosen by measurement:
 //! - T from [`eikonal::solve`] at `resolution` (default 0.01 m), once per
 //!   job: that solve is the method's training time.
