@@ -25,10 +25,17 @@
 //! |---|---|---|---|---|
 //! | 1000, 0, 1e-4 (thesis class) | med 6.05%, worst 12.5% | 1.03%, 21.3% | 1.34%, 18.6% | 2.54%, 45.8% |
 //! | **1000, 1000, 1e-4** | **0.46%, 2.04%** | **0.10%, 5.89%** | **0.10%, 1.24%** | **0.04%, 1.02%** |
+//! | 1000, 1000, 1e-6 | 0.30%, 0.77% | 0.04%, 5.89% | 0.08%, 1.03% | 0.04%, 0.28% |
+//! | 1000, 5000, 1e-6 | 0.20%, 0.73% | 0.01%, 4.18% | 0.04%, 2 unreached | 0.04%, 0.26% |
 //! | 1000, 1000, 1e-8 | 0.38%, 3 unreached | 0.04%, 5.89% | 0.08%, 1.06% | 0.03%, 1 unreached |
 //! | 3000, 3000, 1e-8 | unreached ≥ 1 | | 2 unreached | 1 unreached |
 //! | 10000, 10000, 1e-8 | 0.18%, 5 unreached | 0.01%, 1.09% | 0.04%, 7 unreached | 0.03%, 1 unreached |
 //!
+//! δ = 1e-6 is better than the default δ = 1e-4 everywhere and reached
+//! every start (with large gains the Tikhonov pull δ‖M‖²|x - c|² is no
+//! longer a relative O(δ): it holds the field back near obstacles), so
+//! `CeilingParams::DEFAULT.tikhonov` = 1e-6 is the measured choice with
+//! circulation; the constant lives in hapf_proto::beyond (the lead's).
 //! Every unreached start stopped where the panel map is invalid, within
 //! 1-5 mm of a corner that the bolder field hugs (e.g. the top of
 //! thin_walls' blade). K = W = 1000 with δ = 1e-4 is the only setting that
@@ -39,13 +46,17 @@
 //! starts gives +0.33/+0.71/0.00/+0.25% at 0.01 m and +0.16/+0.42/0.00/+0.15%
 //! at 0.005 m.
 //!
-//! Measured at these defaults (not tuned there; same program), gap vs J*:
-//! - thesis starts, 0.01 m critic: +1.29 / +1.31 / +0.00 / +1.26% (W = 0:
-//!   +0.59 / +1.44 / +0.00 / +0.62%), all reached, clearance ≥ 0.017 m;
+//! Measured at W = 1000 (not tuned there; same program), gap vs J*, at
+//! δ = 1e-4 (δ = 1e-6 in brackets):
+//! - thesis starts, 0.01 m critic: +1.29 / +1.31 / +0.00 / +1.26%
+//!   [+0.43 / +1.05 / +0.00 / +0.39%] (W = 0: +0.59 / +1.44 / +0.00 /
+//!   +0.62%), all reached, clearance ≥ 0.012 m;
 //! - nonconvex_random's 40 starts: median +0.30%, worst +1.59% at its
-//!   0.02 m critic (+0.20%, +1.67% at 0.01 m), all reached;
+//!   0.02 m critic (+0.20%, +1.67% at 0.01 m) [+0.12%, +0.83% at 0.02 m],
+//!   all reached;
 //! - the 40 starts of experiments/{thin_walls,forest}_random.toml: median
-//!   +0.44% / +0.16%, worst +3.36% / +8.90%, all reached, clearance ≥ 0.002 m.
+//!   +0.44% / +0.16%, worst +3.36% / +8.90% [+0.17% / +0.12%, worst
+//!   +2.70% / +8.87%], all reached, clearance ≥ 0.002 m.
 //!   The worst ones are the gain cap's (see the K = W = 10000 row).
 //!
 //! The critic ([`FmmCritic`]), chosen by measurement:
