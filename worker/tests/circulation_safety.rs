@@ -8,6 +8,14 @@
 //!   (circulation on), every one reached with clearance > 0. CI runs 40
 //!   starts; the 1,000-start runs on three workspaces are #[ignore] and run by
 //!   experiments/circulation_safety_at_scale.sh.
+//!
+//! Measured (2026-12-17, defaults K = W = 1000, δ = 1e-4, 0.01 m critic):
+//! thesis 1000 of 1000 reached, min clearance 0.0065 m; forest 1000 of 1000,
+//! min clearance 0.0013 m; nonconvex 998 of 1000: from (9.9364, 7.9432) and
+//! (2.7760, 7.9015) the field crept along a wall for 330-450 s of simulated
+//! time into a re-entrant corner of the U-room's boundary, (7, 3) and (3, 3),
+//! where the panel map is invalid (clearance < 3e-5 m when it stopped). The
+//! lemma holds for the exact map; these are the numerical map's limits.
 
 use hapf_proto::beyond::CeilingParams;
 use hapf_proto::fixtures::{thesis_workspace, UNIT_COST};
