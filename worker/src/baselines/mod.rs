@@ -20,6 +20,8 @@
 pub mod eikonal;
 pub mod neighbours;
 pub mod polish;
+pub mod prm_star;
+pub mod roadmap_graph;
 pub mod rrt_star;
 
 use crate::cost::{Functional, Quadratic};

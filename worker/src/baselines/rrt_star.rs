@@ -40,12 +40,10 @@ use hapf_proto::geometry::{self as g, Point};
 use hapf_proto::job::RrtParams;
 use hapf_proto::workspace::Workspace;
 use super::neighbours::{BucketGrid, Neighbour};
+use super::roadmap_graph::{cheapest_free_link, near_candidates, Cheapest, Near, NONE};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use std::collections::BinaryHeap;
 use std::time::Instant;
-
-const NONE: u32 = u32::MAX;
 
 /// What one RRT* run produced.
 #[derive(Debug, Clone)]
@@ -199,19 +197,8 @@ impl Tree {
     }
 }
 
-/// One neighbour of a new node: its id, a lower bound on the edge cost to
-/// the new node, the exact edge cost once needed (NaN before), and whether
-/// the edge was checked (0 unknown, 1 free, -1 blocked).
-#[derive(Clone, Copy)]
-struct Near {
-    id: u32,
-    lower: f64,
-    edge: f64,
-    valid: i8,
-}
-
-/// Reused buffers of [`extend`]: the neighbours, and (key, index into the
-/// neighbours) lists for choose-parent and rewiring.
+/// Reused buffers of [`extend`]: the neighbours, the rewiring order and
+/// choose-parent's heap.
 #[derive(Default)]
 struct Scratch {
     found: Vec<Neighbour>,
@@ -221,26 +208,6 @@ struct Scratch {
     order: Vec<(f64, u32)>,
     cheapest: Vec<Cheapest>,
     stack: Vec<u32>,
-}
-
-/// A neighbour's index and its floor (its cost plus the lower bound on its
-/// edge: a lower bound on the cost through it), ordered so that a max-heap
-/// pops the least floor first (ties by index).
-#[derive(Clone, Copy, PartialEq)]
-struct Cheapest(f64, u32);
-
-impl Eq for Cheapest {}
-
-impl Ord for Cheapest {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-    }
-}
-
-impl PartialOrd for Cheapest {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
 }
 
 /// Runs RRT* from `start` to `goal` under the functional `f`.
@@ -340,51 +307,20 @@ fn extend<F: Functional + ?Sized>(
     let k = (k_rrt * ((tree.len() + 1) as f64).ln()).ceil() as usize;
     let Scratch { found, radius, near, order, cheapest, stack } = scratch;
     tree.grid.k_nearest(new, k.max(1), radius, found);
-    near.clear();
+    near_candidates(f, new, &tree.pos, found, near);
     // The nearest node (known free) is the parent to beat, and the cost
     // through it bounds the parent's.
-    let (mut parent, mut bound) = (None, f64::INFINITY);
-    for nb in found.iter() {
-        let p = tree.pos[nb.id as usize];
-        let mut n = Near { id: nb.id, lower: f.segment_lower_bound(p, new, nb.d2.sqrt()), edge: f64::NAN, valid: 0 };
-        if nb.id == nearest {
-            n.edge = f.segment(p, new);
-            n.valid = 1;
-            bound = tree.cost[nb.id as usize] + n.edge;
-            parent = Some((nb.id, n.edge, bound));
-        }
-        near.push(n);
+    let mut parent = None;
+    if let Some(n) = near.iter_mut().find(|n| n.id == nearest) {
+        n.edge = f.segment(tree.pos[nearest as usize], new);
+        n.valid = 1;
+        parent = Some((nearest, n.edge, tree.cost[nearest as usize] + n.edge));
     }
 
     // Choose the parent: the neighbour with the least cost through it whose
-    // edge is free. Branch and bound on the floors: pop the neighbour with
-    // the least floor; if it is below the best so far, cost its edge
-    // exactly and check it if it would win. Once the least floor left is at
-    // least the best, so is every cost left: the best is the minimum.
-    cheapest.extend(near.iter().enumerate().filter_map(|(i, n)| {
-        let floor = tree.cost[n.id as usize] + n.lower;
-        (n.valid == 0 && floor < bound).then_some(Cheapest(floor, i as u32))
-    }));
-    let mut heap = BinaryHeap::from(std::mem::take(cheapest)); // heapified in O(len)
-    while let Some(Cheapest(floor, i)) = heap.pop() {
-        if floor >= bound {
-            break;
-        }
-        let n = &mut near[i as usize];
-        if n.edge.is_nan() {
-            n.edge = f.segment(tree.pos[n.id as usize], new);
-        }
-        let through = tree.cost[n.id as usize] + n.edge;
-        if through < bound {
-            n.valid = if ws.segment_is_free(tree.pos[n.id as usize], new) { 1 } else { -1 };
-            if n.valid == 1 {
-                bound = through;
-                parent = Some((n.id, n.edge, through));
-            }
-        }
-    }
-    *cheapest = heap.into_vec();
-    cheapest.clear();
+    // edge is free, by branch and bound on the floors (cost plus lower
+    // bound), the nearest node the incumbent.
+    let parent = cheapest_free_link(ws, f, new, &tree.pos, &tree.cost, near, parent, cheapest);
     let Some((parent, edge, cost)) = parent else {
         return; // every neighbour blocked and the nearest not among them
     };
