@@ -191,7 +191,12 @@ impl SampleGraph {
 
     /// The symmetric k-nearest-neighbour graph: every point joined to its
     /// k nearest others (an edge when either end chose it).
-    pub fn symmetric(points: Vec<Point>, bbox: [f64; 4], k: usize) -> SampleGraph {
+    ///
+    /// With `hub = Some(h)`, every point is also joined to point h (the
+    /// goal, for `roadmap`: a straight move to p0 is an action wherever its
+    /// segment is free, and where it is, it is the optimum: J_free is a
+    /// lower bound on the value everywhere and the segment attains it).
+    pub fn symmetric(points: Vec<Point>, bbox: [f64; 4], k: usize, hub: Option<u32>) -> SampleGraph {
         let mut grid = BucketGrid::new(bbox);
         for &p in &points {
             grid.push(p);
@@ -203,6 +208,9 @@ impl SampleGraph {
             grid.k_nearest(p, k + 1, &mut hint, &mut found);
             found.sort_unstable_by(|a, b| (a.d2.to_bits(), a.id).cmp(&(b.d2.to_bits(), b.id)));
             ends.extend(found.iter().filter(|nb| nb.id != i).take(k).map(|nb| (nb.id.min(i), nb.id.max(i))));
+        }
+        if let Some(h) = hub {
+            ends.extend((0..points.len() as u32).filter(|&i| i != h).map(|i| (i.min(h), i.max(h))));
         }
         ends.sort_unstable();
         ends.dedup();
@@ -383,7 +391,7 @@ mod tests {
         //   V(1) = V(0) + √5 (through 2 it would be √5 + 2, but 1-2 is blocked).
         let ws = hapf_proto::fixtures::square("[[obstacle]]\npolygon = [[-0.05, -1.0], [0.05, -1.0], [0.05, 2.5], [-0.05, 2.5]]\n");
         let pts = vec![[-2.0, 0.0], [-1.0, 2.0], [1.0, 2.0], [2.0, 0.0], [-1.0, -2.0], [1.0, -2.0], [0.5, 0.0]];
-        let mut graph = SampleGraph::symmetric(pts, ws.bbox(), 2);
+        let mut graph = SampleGraph::symmetric(pts, ws.bbox(), 2, None);
         assert_eq!(graph.edges(), 8);
         let v = graph.values_from(&ws, &PathLength, 3);
         let (s5, s) = (5f64.sqrt(), 4.25f64.sqrt());
@@ -446,7 +454,7 @@ mod tests {
             let mut pts = random_points(&ws, 3000, seed);
             pts.push(THESIS_GOAL);
             let source = (pts.len() - 1) as u32;
-            let build = |pts: Vec<Point>| if symmetric { SampleGraph::symmetric(pts, ws.bbox(), 12) } else { SampleGraph::incremental(pts, ws.bbox(), |n| (4.08 * (n as f64).ln()).ceil() as usize) };
+            let build = |pts: Vec<Point>| if symmetric { SampleGraph::symmetric(pts, ws.bbox(), 12, Some(3000)) } else { SampleGraph::incremental(pts, ws.bbox(), |n| (4.08 * (n as f64).ln()).ceil() as usize) };
             let (mut lazy, mut eager) = (build(pts.clone()), build(pts));
             let a = lazy.values_from(&ws, &f, source);
             let b = eager_values(&mut eager, &ws, &f, source);

@@ -13,3 +13,4 @@ pub mod runner;
 pub mod box_projection;
 pub mod ceiling;
 pub mod energy;
+pub mod roadmap;

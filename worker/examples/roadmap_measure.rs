@@ -1,0 +1,102 @@
+//! Measures method `roadmap` (and `harmonic` beside it) from a set of starts
+//! of one workspace, against the fast-marching value T at 0.02 m: the
+//! measurement behind `RoadmapParams::DEFAULT` (issue 20; the sweep wiring
+//! is the lead's).
+//!
+//! `roadmap_measure WORKSPACE.toml GOAL_X GOAL_Y STARTS SEED [MIN_CLEARANCE]`
+//! with STARTS a count of seeded random starts (`hapf_proto::starts`), or
+//! `thesis` for the four thesis starts. Settings from the environment:
+//! N, KNN, FIT, EPS, K, DELTA, EXACT (defaults: `RoadmapParams::DEFAULT`),
+//! SEEDJOB (the training seed, 0). Prints one line per start, then the
+//! median gap, how many reached, the least clearance, and timings.
+
+use hapf_proto::job::{CostParams, HapfParams, MapParams, RolloutParams};
+use hapf_proto::workspace::Workspace;
+use hapf_worker::hapf::ceiling::FmmCritic;
+use hapf_worker::hapf::controller::{Controller, Harmonic};
+use hapf_worker::hapf::roadmap::{RoadmapParams, RoadmapPolicy};
+use hapf_worker::hapf::rollout::{rollout, PolicyFlow};
+use hapf_worker::map::harmonic_map::HarmonicMap;
+use nalgebra::Vector2;
+use rayon::prelude::*;
+use std::time::Instant;
+
+fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
+fn main() {
+    let a: Vec<String> = std::env::args().skip(1).collect();
+    let ws = Workspace::load(std::path::Path::new(&a[0])).unwrap();
+    let goal = [a[1].parse().unwrap(), a[2].parse().unwrap()];
+    let starts = if a[3] == "thesis" {
+        hapf_proto::fixtures::THESIS_STARTS.to_vec()
+    } else {
+        let clearance = a.get(5).map_or(0.2, |c| c.parse().unwrap());
+        hapf_proto::starts::random_starts(&ws, a[3].parse().unwrap(), a[4].parse().unwrap(), clearance).unwrap()
+    };
+    let d = RoadmapParams::DEFAULT;
+    let params = RoadmapParams {
+        samples: env("N", d.samples),
+        neighbours: env("KNN", d.neighbours),
+        fit: env("FIT", d.fit),
+        k_floor: env("EPS", d.k_floor),
+        k_cap: env("K", d.k_cap),
+        tikhonov: env("DELTA", d.tikhonov),
+        exact_radius: env("EXACT", d.exact_radius),
+        margin: d.margin,
+    };
+    let cost = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
+    let rp = RolloutParams { time_limit: env("TLIM", 600.0), ..RolloutParams::DEFAULT };
+    let map = HarmonicMap::shared(&ws, &MapParams::DEFAULT).unwrap();
+    let ctl = Controller::new(&*map, goal, &cost, HapfParams::DEFAULT.gamma).unwrap();
+    let t = Instant::now();
+    let reference = FmmCritic::solve(&ws, goal, &cost, 0.02).unwrap();
+    let fmm_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let policy = RoadmapPolicy::train(&ws, &ctl, goal, &cost, env("SEEDJOB", 0), &params).unwrap();
+    let train_s = t.elapsed().as_secs_f64();
+    let with_harmonic = env("HARMONIC", 1) == 1;
+    let rows: Vec<_> = starts
+        .par_iter()
+        .map(|&s| {
+            let jstar = reference.value(Vector2::new(s[0], s[1])).unwrap_or(f64::NAN);
+            let t = Instant::now();
+            let r = rollout(&PolicyFlow { ctl: &ctl, policy: &policy }, &ws, s, goal, &cost, &rp);
+            let plan_s = t.elapsed().as_secs_f64();
+            let h = with_harmonic.then(|| rollout(&PolicyFlow { ctl: &ctl, policy: &Harmonic }, &ws, s, goal, &cost, &rp));
+            (s, jstar, r, plan_s, h)
+        })
+        .collect();
+    let mut gaps = Vec::new();
+    let (mut reached, mut worse, mut least) = (0, 0, f64::INFINITY);
+    for (s, jstar, r, plan_s, h) in &rows {
+        let gap = r.cost / jstar - 1.0;
+        let hgap = h.as_ref().map_or(f64::NAN, |h| if h.reached { h.cost / jstar - 1.0 } else { f64::INFINITY });
+        if r.reached {
+            reached += 1;
+            gaps.push(gap);
+        } else {
+            gaps.push(f64::INFINITY);
+        }
+        if r.reached && hgap.is_finite() && gap > hgap {
+            worse += 1;
+        }
+        least = least.min(r.min_clearance);
+        println!(
+            "({:7.3},{:7.3}) J*={:8.3} roadmap {:>9} clear {:.4} plan {:.2}s | harmonic {:>9} {}",
+            s[0], s[1], jstar,
+            if r.reached { format!("{:+.2}%", 100.0 * gap) } else { "FAIL".into() },
+            r.min_clearance, plan_s,
+            if hgap.is_finite() { format!("{:+.2}%", 100.0 * hgap) } else { "-".into() },
+            if r.reached { String::new() } else { r.reason.clone() }
+        );
+    }
+    gaps.sort_by(|a, b| a.total_cmp(b));
+    let median = gaps[gaps.len() / 2];
+    println!(
+        "SUMMARY {params:?}: median {:+.2}%, reached {reached}/{}, worse than harmonic {worse}, least clearance {least:.4}, train {train_s:.2}s, fmm {fmm_s:.2}s",
+        100.0 * median,
+        rows.len()
+    );
+}
