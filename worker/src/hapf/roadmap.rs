@@ -38,6 +38,21 @@
 //! sample sees p, the gains fall back to the box point nearest α·1 (the
 //! harmonic controller, which is safe).
 //!
+//! Defaults (`RoadmapParams::DEFAULT`), measured with
+//! `examples/roadmap_measure.rs` on 12 seeded random starts (seed 7,
+//! clearance ≥ 0.2 m) of each of the thesis square (goal (1, 1)), the
+//! U-room and the cluttered room (goal (1.5, 1.5)), never on the thesis
+//! starts or the 40 starts of experiments/nonconvex_random.toml; gaps
+//! against fast marching at 0.02 m, median per workspace:
+//! - K = `k_cap` 20: +0.66% / +2.99% / +10.1%; K = 100: +0.01% / +0.30% /
+//!   +5.7%, every start reached at both, least clearance 0.073 / 0.139 /
+//!   0.031 m at K = 100. Default 100 (the thesis square's one start
+//!   worse than `harmonic` at K = 20 was not at K = 100).
+//! - The straight move to p0 as an action: thesis square +0.83% → +0.66%
+//!   (K = 20), U-room unchanged; it makes V exact in free space.
+//! - N = 2000, k = 16, fit 16, ε = 0.05, δ = 1e-4 are the prototype's
+//!   (reference/class_ceiling.md) and `ceiling`'s; not swept for lack of time.
+//!
 //! Nothing in training is a grid solve: drawing the samples, the k-NN
 //! graph, and one Dijkstra. Training time is O(N k) edge work (lazy, see
 //! [`crate::baselines::roadmap_graph`]) plus O(N log N); a gradient is one
@@ -79,7 +94,7 @@ pub struct RoadmapParams {
 impl RoadmapParams {
     /// See the module doc of `hapf::roadmap` for the measurements behind them.
     pub const DEFAULT: RoadmapParams =
-        RoadmapParams { samples: 2000, neighbours: 16, margin: 0.1, fit: 16, exact_radius: 0.2, k_floor: 0.05, k_cap: 20.0, tikhonov: 1e-4 };
+        RoadmapParams { samples: 2000, neighbours: 16, margin: 0.1, fit: 16, exact_radius: 0.2, k_floor: 0.05, k_cap: 100.0, tikhonov: 1e-4 };
 }
 
 /// V on the samples and the local fit of ∇V (module doc).
