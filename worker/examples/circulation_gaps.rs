@@ -12,7 +12,7 @@
 //! worst gap and the preparation time (the critic's build, the rows'
 //! train_s).
 
-use hapf_proto::beyond::CeilingParams;
+use hapf_proto::job::CeilingParams;
 use hapf_proto::fixtures::UNIT_COST;
 use hapf_proto::job::{MapParams, RolloutParams};
 use hapf_proto::workspace::Workspace;

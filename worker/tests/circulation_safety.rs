@@ -17,7 +17,7 @@
 //! where the panel map is invalid (clearance < 3e-5 m when it stopped). The
 //! lemma holds for the exact map; these are the numerical map's limits.
 
-use hapf_proto::beyond::CeilingParams;
+use hapf_proto::job::CeilingParams;
 use hapf_proto::fixtures::{thesis_workspace, UNIT_COST};
 use hapf_proto::job::{MapParams, Method, Planner, Status};
 use hapf_proto::workspace::Workspace;

@@ -35,7 +35,7 @@
 //! every start (with large gains the Tikhonov pull δ‖M‖²|x - c|² is no
 //! longer a relative O(δ): it holds the field back near obstacles), so
 //! `CeilingParams::DEFAULT.tikhonov` = 1e-6 is the measured choice with
-//! circulation; the constant lives in hapf_proto::beyond (the lead's).
+//! circulation; the constant lives in hapf_proto::methods::ceiling.
 //! Every unreached start stopped where the panel map is invalid, within
 //! 1-5 mm of a corner that the bolder field hugs (e.g. the top of
 //! thin_walls' blade). K = W = 1000 with δ = 1e-4 is the only setting that
