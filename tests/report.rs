@@ -47,27 +47,27 @@ fn settings_of(method: Method, hapf: bool, grid: usize) -> std::collections::BTr
     if hapf {
         s.extend([("grid", grid as f64), ("overlap", 0.5), ("gamma", 1.0), ("samples", 2000.0)].map(|(k, v)| (k.to_string(), v)));
     }
-    let own: &[(&str, f64)] = match method {
-        Method::Online => &[("learning_rate", 10.0)],
-        Method::Ceiling => &[("k_floor", 0.05), ("k_cap", 1000.0)],
-        Method::Energy => &[("k_floor", 0.2), ("k_cap", 20.0), ("barrier", 1e-3)],
-        Method::Harmonic | Method::Offline | Method::RrtStar | Method::Optimal => &[],
-    };
-    s.extend(own.iter().map(|(k, v)| (k.to_string(), *v)));
+    // The method's own (non-HAPF) columns at their defaults, as its module writes them.
+    let own = hapf_proto::job::Planner::default_for(method).setting_values();
+    let is_hapf_column = |k: &str| method.columns().iter().any(|c| c.name == k && c.kind == hapf_proto::methods::ColumnKind::Hapf);
+    let keep: Vec<(String, f64)> = own.into_iter().filter(|(k, _)| if hapf { !s.contains_key(*k) } else { !is_hapf_column(k) }).map(|(k, v)| (k.to_string(), v)).collect();
+    s.extend(keep);
     s
 }
 
 fn row(method: Method, grid: usize, seed: u64, start: usize) -> RunRow {
     let hapf = is_thesis(method);
-    let factor = match method {
-        Method::Harmonic => 1.40,
-        Method::Offline => 1.18,
-        Method::Online => 1.30,
-        Method::Ceiling => 1.01,
-        Method::Energy => 1.08,
-        Method::RrtStar => 1.10,
-        Method::Optimal => 1.0,
-    } + if hapf && grid == 11 { 0.05 } else { 0.0 };
+    // Cost over J* by method; a method the table does not name costs 1.10.
+    const FACTORS: [(Method, f64); 7] = [
+        (Method::Harmonic, 1.40),
+        (Method::Offline, 1.18),
+        (Method::Online, 1.30),
+        (Method::Ceiling, 1.01),
+        (Method::Energy, 1.08),
+        (Method::RrtStar, 1.10),
+        (Method::Optimal, 1.0),
+    ];
+    let factor = FACTORS.iter().find(|(m, _)| *m == method).map_or(1.10, |(_, f)| *f) + if hapf && grid == 11 { 0.05 } else { 0.0 };
     let jitter = if method == Method::Optimal { 0.0 } else { 0.08 * noise(seed, start as u64, method as u64 + grid as u64) };
     let cost = BASE[start] * (factor + jitter);
     let mut r = RunRow {

@@ -1,8 +1,9 @@
 //! What each method runs: one module per method, each implementing
 //! [`Plan`] for its settings type (from `hapf_proto::methods`). The list of
 //! modules is the proto crate's one list ([`hapf_proto::with_methods`]):
-//! the dispatch below is generated from it, so a method without a module
-//! here does not compile, and no arm falls through to a default.
+//! the module declarations and the dispatch below are generated from it,
+//! so a method without a module here (or whose module does not implement
+//! [`Plan`]) does not compile, and no arm falls through to a default.
 //!
 //! The design choice: a method's module is a thin adapter from its settings
 //! to the numerics, which live by idea in `hapf/` (the controller, the
@@ -10,14 +11,6 @@
 //! methods share code through those and never through each other.
 
 use hapf_proto::job::{Job, JobResult, Planner};
-
-pub mod harmonic;
-pub mod offline;
-pub mod online;
-pub mod ceiling;
-pub mod energy;
-pub mod rrt_star;
-pub mod optimal;
 
 /// One method's planner in the worker.
 pub trait Plan {
@@ -29,14 +22,14 @@ pub trait Plan {
 
 macro_rules! dispatch {
     ($($variant:ident => $module:ident),* $(,)?) => {
+        $(pub mod $module;)*
+
         /// Runs one planner of a job, through its method's module.
         pub fn plan(job: &Job, planner: &Planner) -> JobResult {
             match planner {
                 $(Planner::$variant(s) => Plan::plan(s, job),)*
             }
         }
-        // Every module of the list exists here.
-        $(#[allow(unused_imports)] use self::$module as _;)*
     };
 }
 
