@@ -59,15 +59,24 @@ pub fn axis_value(name: &str, r: &RunRow) -> f64 {
     }
 }
 
-/// The axes with more than one value among the rows, values sorted.
+/// The axes that take more than one value among the rows of one method,
+/// with every value they take (sorted). An axis whose value differs only
+/// between methods (ceiling's default circulation W = 1000 beside energy's
+/// 0) is a difference of defaults, not a sweep, and gets no main effect.
 pub fn swept_axes(rows: &[RunRow]) -> Vec<SweptAxis> {
+    let sorted = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
     axes()
         .into_iter()
         .filter_map(|(name, _)| {
-            let mut v: Vec<f64> = rows.iter().map(|r| axis_value(name, r)).filter(|x| x.is_finite()).collect();
-            v.sort_by(f64::total_cmp);
-            v.dedup();
-            (v.len() > 1).then_some(SweptAxis { name, values: v })
+            let of = |m: Option<hapf_proto::job::Method>| {
+                sorted(rows.iter().filter(|r| m.is_none_or(|m| r.method == m)).map(|r| axis_value(name, r)).filter(|x| x.is_finite()).collect())
+            };
+            let swept = hapf_proto::job::Method::ALL.iter().any(|m| of(Some(*m)).len() > 1);
+            swept.then(|| SweptAxis { name, values: of(None) })
         })
         .collect()
 }
@@ -125,8 +134,10 @@ mod tests {
         // A ceiling row stays a partner of the HAPF configurations.
         assert!(!is_configured(&a));
         let swept = swept_axes(&[a, b, row(Method::Energy)]);
-        assert_eq!(swept.iter().map(|s| s.name).collect::<Vec<_>>(), ["k_floor", "k_cap"]);
-        assert_eq!(swept[1].values, vec![10.0, 20.0, 1000.0]);
+        // k_floor and circulation differ only between ceiling's and
+        // energy's defaults: no sweep.
+        assert_eq!(swept.iter().map(|s| s.name).collect::<Vec<_>>(), ["k_cap"]);
+        assert_eq!(swept[0].values, vec![10.0, 20.0, 1000.0]);
     }
 
     #[test]

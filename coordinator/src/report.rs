@@ -81,13 +81,26 @@ pub fn load_workspace(dir: &Path) -> Option<Workspace> {
     Workspace::from_toml(&text, &path.display().to_string()).ok()
 }
 
+/// What the thesis-style native table shows for a method, from its
+/// registry entry: its own functional ∫(Q+W)dt for a method under test,
+/// the common `cost` for a sampling baseline (which has no functional of
+/// its own; the thesis compared against RRT*'s quadratic cost), and
+/// T(start) for the optimum.
+pub(crate) fn native_of(m: Method) -> (&'static str, fn(&SummaryRow) -> f64) {
+    let i = m.info();
+    if i.optimum {
+        ("T(start)", |s| s.cost_native_median)
+    } else if i.baseline {
+        ("cost", |s| s.cost_median)
+    } else {
+        ("cost_native", |s| s.cost_native_median)
+    }
+}
+
 /// A cost cell: the median over succeeding seeds, with (k/n) when not all succeeded.
 fn cost_cell(s: Option<&SummaryRow>, native: bool) -> String {
     let Some(s) = s else { return "".into() };
-    let v = match (native, s.method) {
-        (false, _) | (true, Method::RrtStar) => s.cost_median,
-        (true, _) => s.cost_native_median,
-    };
+    let v = if native { native_of(s.method).1(s) } else { s.cost_median };
     if s.n_success == s.n {
         sig4(v)
     } else {
@@ -114,12 +127,7 @@ fn table_5_1(out: &mut String, ctx: &Ctx, config: &str, native: bool) {
     let (methods, lines) = ctx.table(config);
     let mut head = String::from("| # | Start [m] | Goal [m] |");
     for m in &methods {
-        let what = match (native, m) {
-            (true, Method::RrtStar) => "cost".to_string(),
-            (true, Method::Optimal) => "T(start)".to_string(),
-            (true, _) => "cost_native".to_string(),
-            (false, _) => "cost".to_string(),
-        };
+        let what = if native { native_of(*m).0 } else { "cost" };
         let _ = write!(head, " {what} {} |", m.name());
     }
     if !native {
@@ -169,7 +177,7 @@ fn ranking(out: &mut String, lines: &[(usize, Vec<Option<&SummaryRow>>)]) {
 /// (with many starts, its quantiles over starts and the worst starts).
 fn gap_tables(out: &mut String, ctx: &Ctx) {
     out.push_str("## Optimality gap\n\n");
-    if !ctx.summary.iter().any(|s| s.method == Method::Optimal) {
+    if !ctx.summary.iter().any(|s| s.method == Method::optimum()) {
         out.push_str("The `optimal` method did not run, so there is no optimality gap.\n\n");
         return;
     }
@@ -187,9 +195,9 @@ fn gap_tables(out: &mut String, ctx: &Ctx) {
         let (methods, lines) = ctx.table(&config);
         let _ = writeln!(out, "### {config}\n\n| # | method | median cost | cost(optimal path) | J* = T(start) | gap |\n|:---:|:---|---:|---:|---:|---:|");
         for (start, cells) in &lines {
-            let opt = methods.iter().position(|m| *m == Method::Optimal).and_then(|i| cells[i]);
+            let opt = methods.iter().position(|m| *m == Method::optimum()).and_then(|i| cells[i]);
             for (m, c) in methods.iter().zip(cells) {
-                let (Some(c), true) = (c, *m != Method::Optimal) else { continue };
+                let (Some(c), true) = (c, *m != Method::optimum()) else { continue };
                 let t = opt.map_or(f64::NAN, optimal_t);
                 let _ = writeln!(
                     out,

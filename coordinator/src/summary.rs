@@ -99,7 +99,7 @@ pub fn bootstrap_seed(config: &str, start_index: usize, method: Method) -> u64 {
 /// its path's `cost` where T is missing (the first succeeding row).
 pub fn optimal_costs(rows: &[RunRow]) -> BTreeMap<(u64, u64, u64, usize), f64> {
     let mut m = BTreeMap::new();
-    for r in rows.iter().filter(|r| r.method == Method::Optimal && succeeded(r)) {
+    for r in rows.iter().filter(|r| r.method == Method::optimum() && succeeded(r)) {
         let j_star = if r.cost_native.is_finite() { r.cost_native } else { r.cost };
         m.entry(problem_key(r)).or_insert(j_star);
     }

@@ -124,11 +124,7 @@ pub(crate) fn native_table(out: &mut String, ctx: &Ctx, config: &str) {
     where_every_start_is(out, lines.len());
     out.push_str("| method | value | starts | 10% | 25% | median | 75% | 90% |\n|:---|:---|---:|---:|---:|---:|---:|---:|\n");
     for (k, m) in methods.iter().enumerate() {
-        let (what, value): (&str, fn(&SummaryRow) -> f64) = match m {
-            Method::RrtStar => ("cost", |s| s.cost_median),
-            Method::Optimal => ("T(start)", |s| s.cost_native_median),
-            _ => ("cost_native", |s| s.cost_native_median),
-        };
+        let (what, value) = super::native_of(*m);
         let v: Vec<f64> = lines.iter().filter_map(|l| l.1[k]).filter(|s| s.n_success > 0).map(value).filter(|x| x.is_finite()).collect();
         let _ = writeln!(out, "| {} | {what} | {} |{}", m.name(), v.len(), quantile_cells(&v, &sig4));
     }
@@ -145,7 +141,7 @@ pub(crate) fn gap_table(out: &mut String, ctx: &Ctx, config: &str) {
         "| method | starts | not reached | 10% | 25% | median gap | 75% | 90% | worst starts |\n\
          |:---|---:|---:|---:|---:|---:|---:|---:|:---|\n",
     );
-    for (k, m) in methods.iter().enumerate().filter(|(_, m)| **m != Method::Optimal) {
+    for (k, m) in methods.iter().enumerate().filter(|(_, m)| **m != Method::optimum()) {
         let cells: Vec<&SummaryRow> = lines.iter().filter_map(|l| l.1[k]).filter(|s| !start_gap(s).is_nan()).collect();
         let gaps: Vec<f64> = cells.iter().map(|s| start_gap(s)).collect();
         let items: Vec<_> = cells.iter().map(|s| (s.start_index, (s.start_x, s.start_y), start_gap(s))).collect();

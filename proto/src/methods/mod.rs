@@ -364,6 +364,7 @@ methods! {
     Ceiling => ceiling,
     Energy => energy,
     RrtStar => rrt_star,
+    PrmStar => prm_star,
     Optimal => optimal,
 }
 

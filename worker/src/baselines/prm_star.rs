@@ -42,27 +42,12 @@
 use super::roadmap_graph::{cheapest_free_link, near_candidates, SampleGraph, Values};
 use crate::cost::{Functional, Quadratic};
 use hapf_proto::geometry::{self as g, Point};
-use hapf_proto::job::{Job, JobResult, Planner, RunRow};
+use hapf_proto::job::{Job, JobResult, Planner, PrmParams, RunRow};
 use hapf_proto::workspace::Workspace;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::time::Instant;
-
-/// `[prm_star]` settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PrmStarParams {
-    /// Milestones drawn in the free space: the budget. The roadmap's size,
-    /// build time and memory are linear in it (times ln of it for the
-    /// neighbours); the answer converges to J* as it grows.
-    pub milestones: usize,
-}
-
-impl PrmStarParams {
-    /// 20,000 milestones: RRT*'s default budget of samples, so the two
-    /// sampling baselines see the same number of points per job.
-    pub const DEFAULT: PrmStarParams = PrmStarParams { milestones: 20_000 };
-}
 
 /// The ChaCha8 stream of the milestones ("prm" in ASCII): RRT* uses the
 /// streams 0, 1, ... of the start indices, the HAPF samples stream 1.
@@ -201,7 +186,7 @@ impl Roadmap {
 /// `prm_star` for a job: one roadmap (its build time is every row's
 /// train_s), then every start's query in parallel (plan_s). `planner` is
 /// the registry's entry the rows are labelled with.
-pub fn run(job: &Job, planner: &Planner, params: &PrmStarParams) -> JobResult {
+pub fn run(job: &Job, planner: &Planner, params: &PrmParams) -> JobResult {
     let mut out = JobResult::new(&job.id);
     let f = Quadratic::new(&job.cost, job.goal);
     let roadmap = match Roadmap::build(&job.workspace, job.goal, &f, params.milestones, &mut roadmap_rng(job.seed)) {
@@ -323,7 +308,7 @@ mod tests {
         // Labelled with any planner: the registry's entry is the lead's.
         let mut job = hapf_proto::fixtures::thesis_job(vec![hapf_proto::job::Method::RrtStar]);
         job.starts = vec![[-4.0, 0.0], [-2.0, 0.5], [4.0, -4.0]];
-        let out = run(&job, &job.methods[0].clone(), &PrmStarParams { milestones: 2000 });
+        let out = run(&job, &job.methods[0].clone(), &PrmParams { milestones: 2000 });
         assert_eq!(out.rows.len(), 3);
         let (a, b, c) = (&out.rows[0], &out.rows[1], &out.rows[2]);
         assert!(a.reached && c.reached && a.min_clearance > 0.0 && a.final_distance == 0.0);
@@ -334,7 +319,7 @@ mod tests {
         assert_eq!(out.trajectories.len(), 2);
         let mut bad = job.clone();
         bad.goal = [-2.0, 0.5];
-        let out = run(&bad, &job.methods[0].clone(), &PrmStarParams { milestones: 100 });
+        let out = run(&bad, &job.methods[0].clone(), &PrmParams { milestones: 100 });
         assert!(out.rows.iter().all(|r| r.status == hapf_proto::job::Status::Failed && r.reason.contains("goal")));
     }
 }
