@@ -16,18 +16,19 @@
 //!   Decoding never panics.
 //!
 //! Every user-facing failure is an [`error::InputError`] that names the
-//! file, the field and the problem.
+//! file, the field and the problem; a command stops with an [`error::Error`]
+//! (bad input, exit 2, or a failure while running, exit 1).
 
-pub mod beyond;
 pub mod error;
 pub mod fixtures;
 pub mod geometry;
 pub mod job;
-pub mod method;
+pub mod methods;
 pub mod starts;
 pub mod resources;
+pub mod row;
 pub mod sweep;
 pub mod wire;
 pub mod workspace;
 
-pub use error::InputError;
+pub use error::{Error, InputError};

@@ -10,7 +10,7 @@
 use crate::error::{from_toml, Checker, InputError};
 use crate::geometry::Point;
 use crate::job::{CostParams, MapParams, RolloutParams};
-use crate::method::{Method, MethodSettings, RawSections, SectionContext};
+use crate::methods::{Method, Sections, SweepContext};
 use crate::starts::{random_starts, MAX_RANDOM_STARTS};
 use crate::workspace::Workspace;
 use serde::Deserialize;
@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 /// The fixed part of a sweep file. Not `deny_unknown_fields`: the other
 /// top-level keys are the method sections, which the registry takes
-/// ([`RawSections::from_table`]); a key that is neither is an error there.
+/// ([`crate::methods::Sections::from_table`]); a key that is neither is an error there.
 #[derive(Deserialize)]
 struct RawSweep {
     name: String,
@@ -72,6 +72,9 @@ struct RawRollout {
     stall_time: f64,
     rtol: f64,
     atol: f64,
+    /// None: derived from the time limit ([`RolloutParams::default_max_steps`]).
+    max_steps: Option<i64>,
+    wall_limit_s: f64,
 }
 
 impl Default for RawRollout {
@@ -84,6 +87,8 @@ impl Default for RawRollout {
             stall_time: d.stall_time,
             rtol: d.rtol,
             atol: d.atol,
+            max_steps: None,
+            wall_limit_s: d.wall_limit_s,
         }
     }
 }
@@ -169,7 +174,7 @@ pub struct Sweep {
     pub u_max: Vec<f64>,
     /// The method sections (`[hapf]`, `[online]`, `[rrt_star]`, ...): their
     /// axes and settings, validated by the registry.
-    pub settings: MethodSettings,
+    pub settings: Sections,
     pub rollout: RolloutParams,
     pub map: MapParams,
     pub service: ServiceParams,
@@ -266,17 +271,24 @@ impl Sweep {
         let rho = c.positives("[cost].rho", &raw.cost.rho)?;
         let u_max = c.positives("[cost].u_max", &raw.cost.u_max)?;
         let r = &raw.rollout;
+        let time_limit = c.positive("[rollout].time_limit", r.time_limit)?;
+        let max_steps = match r.max_steps {
+            None => RolloutParams::default_max_steps(time_limit).max(1),
+            Some(n) => c.count("[rollout].max_steps", n)? as u64,
+        };
         let rollout = RolloutParams {
             goal_tolerance: c.positive("[rollout].goal_tolerance", r.goal_tolerance)?,
-            time_limit: c.positive("[rollout].time_limit", r.time_limit)?,
+            time_limit,
             stall_speed: c.positive("[rollout].stall_speed", r.stall_speed)?,
             stall_time: c.positive("[rollout].stall_time", r.stall_time)?,
             rtol: c.positive("[rollout].rtol", r.rtol)?,
             atol: c.positive("[rollout].atol", r.atol)?,
+            max_steps,
+            wall_limit_s: c.positive("[rollout].wall_limit_s", r.wall_limit_s)?,
         };
         let bb = workspace.bbox();
-        let context = SectionContext { check: c, methods: &methods, extent: (bb[2] - bb[0]).max(bb[3] - bb[1]) };
-        let settings = RawSections::from_table(&file, raw.sections)?.validate(&context)?;
+        let context = SweepContext { check: c, methods: &methods, extent: (bb[2] - bb[0]).max(bb[3] - bb[1]) };
+        let settings = Sections::from_table(&file, raw.sections, &context)?;
         let map = MapParams { boundary_panels: c.count("[map].boundary_panels", raw.map.boundary_panels)? };
         if map.boundary_panels < 16 {
             return Err(c.err("[map].boundary_panels", format!("must be at least 16, got {}", map.boundary_panels)));

@@ -28,7 +28,7 @@ use std::fmt;
 /// The first four bytes of every message.
 pub const MAGIC: [u8; 4] = *b"HAPF";
 /// The wire version; bump it whenever [`Message`] or anything it carries changes shape.
-pub const VERSION: u16 = 3;
+pub const VERSION: u16 = 6;
 /// Length of the header: magic and version.
 pub const HEADER_LEN: usize = 6;
 /// The largest message either side encodes or decodes (and bincode's decode limit).
@@ -193,7 +193,7 @@ mod tests {
                 } else {
                     let h = HapfParams { grid: g, overlap: lam, gamma: 1.0, samples: 2000, width_factor: 4.0,
                         sampling: Sampling::Uniform, margin: 0.1, max_iterations: 15, tolerance: 1e-3, ridge: 1e-10 };
-                    vec![Planner::Harmonic, Planner::Offline(h), Planner::Online(h, OnlineParams::DEFAULT)]
+                    vec![Planner::Harmonic(Default::default()), Planner::Offline(h), Planner::Online(crate::methods::online::Settings { hapf: h, law: LawParams::DEFAULT })]
                 },
                 seed,
                 cost: CostParams { beta: 1.0, rho: r, u_max: 1.0 },
@@ -224,6 +224,7 @@ mod tests {
                 trajectories: vec![Trajectory { method: Method::Offline, start_index: 0, points: pts.iter().map(|p| [p.0, p.1, p.2]).collect() }],
                 anytime: vec![Anytime { start_index: 1, checkpoints: vec![(10, 0.1, f64::INFINITY)], tree: vec![[[0.0, 1.0], [2.0, 3.0]]] }],
                 value: nan.then(|| ValueField { bbox: [-5.0, -5.0, 5.0, 5.0], nx: 2, ny: 1, value: vec![f64::NAN, 1.0], velocity: vec![[0.0, 1.0]; 2] }),
+                map: nan.then(|| MapPicture { lines: vec![(true, vec![[0.0, 1.0, 0.5, -0.25]])], punctures: vec![[0.1, 0.2]] }),
             }
         }
     }
