@@ -178,7 +178,7 @@ fn thesis_hapf(p: &Planner) -> Option<HapfParams> {
 }
 
 /// Samples, basis and policy iteration (DESIGN.md sections 5-6).
-fn train_offline(job: &Job, hapf: &HapfParams, map: &HarmonicMap, ctl: &Controller) -> Result<Trained, String> {
+pub fn train_offline(job: &Job, hapf: &HapfParams, map: &HarmonicMap, ctl: &Controller) -> Result<Trained, String> {
     let inverse = |q: Vector2<f64>| map.inverse(q);
     let valid = |p: Vector2<f64>| ctl.frame(p).is_some();
     let pts = samples::draw(&job.workspace, hapf, job.seed, &inverse, &valid)?;
