@@ -152,15 +152,20 @@ class PlanResult:
         """The whole row as runs.csv writes it: column -> cell text."""
 
 class Policy:
-    """A trained policy k(p) of the safe controller u = P(p) k: harmonic, offline, ceiling or energy."""
+    """A trained policy k(p) of the safe controller u = P(p) k (+ R(p) w with circulation): one of ``POLICY_METHODS``."""
 
     @staticmethod
     def train(sweep: _Path, method: str, seed: int = 0, config: Optional[str] = None) -> "Policy":
         """Trains ``method``'s policy for the sweep's job of ``config`` (default the first) and ``seed``."""
     def velocity(self, points: _Points) -> _Array:
-        """u = P(p) k(p) at points (N, 2), shape (N, 2); NaN outside the free space."""
+        """u = P(p) k(p) (+ R(p) w(p) with circulation) at points (N, 2), shape (N, 2); NaN outside the free space."""
     def gains(self, points: _Points) -> _Array:
         """k(p) at points (N, 2), shape (N, M + 1): the goal's gain, then one per obstacle."""
+    def weights(self, points: _Points) -> Optional[_Array]:
+        """The vortex weights w(p), shape (N, M + 1); None without circulation."""
+    @property
+    def circulation(self) -> bool:
+        """Whether the class has the vortex columns R (``[ceiling]``/``[energy] circulation`` > 0)."""
     def value(self, points: _Points) -> _Array:
         """The critic's value relative to the goal, shape (N,); NaN for harmonic."""
     def rollout(self, start: Sequence[float]) -> PlanResult:

@@ -2,7 +2,7 @@
 //! sees plain data (points, rows as runs.csv cells, errors). When the
 //! method registry, the worker's per-method code or runs.csv change, this
 //! file is what adapts. The entry points, and why each:
-//! - [`Sweep::load`], [`MethodSettings::job_plans`] and
+//! - [`Sweep::load`], [`Sections::job_plans`] and
 //!   [`hapf_coordinator::expand::expand`]: the jobs `coordinator plan`
 //!   builds, so that [`plan_one`] runs one of them from one start;
 //! - [`run_job_guarded`]: one job, the entry point `plan` and the worker
@@ -11,23 +11,29 @@
 //! - the policies of `hapf_worker::hapf` (the harmonic controller, offline
 //!   training, `ceiling`, `energy`) and [`rollout`], for [`PolicyState`];
 //! - [`service::run`] with a [`WorkerCommand`], and the worker's job loop;
-//! - [`RUN_COLUMNS`] and [`run_record`]: a row exactly as runs.csv has it.
+//! - [`header`] and [`RunRow::record`]: a row exactly as runs.csv has it.
 //!
-//! [`MethodSettings::job_plans`]: hapf_proto::method::MethodSettings::job_plans
+//! Which methods there are, which have a policy and which have a seed comes
+//! from the registry ([`Method::ALL`], [`MethodInfo`]), never from a list
+//! written here.
+//!
+//! [`Sections::job_plans`]: hapf_proto::methods::Sections::job_plans
+//! [`MethodInfo`]: hapf_proto::methods::MethodInfo
 
 use hapf_coordinator::expand::{cost_config, expand};
-use hapf_coordinator::output::{read_runs, run_record, RUN_COLUMNS};
-use hapf_coordinator::service::{self, RunError, RunOptions, RunSummary, WorkerCommand};
+use hapf_coordinator::output::read_runs;
+use hapf_coordinator::service::{self, RunOptions, RunSummary, WorkerCommand};
 use hapf_proto::job::{HapfParams, Job, JobResult, Method, Planner, RunRow, Status};
+use hapf_proto::row::header;
 use hapf_proto::sweep::Sweep;
 use hapf_proto::workspace::Workspace;
-use hapf_proto::InputError;
-use hapf_worker::hapf::basis::RbfBasis;
+use hapf_proto::{Error, InputError};
 use hapf_worker::hapf::ceiling::CeilingPolicy;
 use hapf_worker::hapf::controller::{Controller, Harmonic, Policy};
 use hapf_worker::hapf::energy::{train_energy_on_map, EnergyPolicy, EnergySetup};
 use hapf_worker::hapf::rollout::{rollout, PolicyFlow, Rollout};
-use hapf_worker::hapf::{samples, training};
+use hapf_worker::hapf::runner::train_offline;
+use hapf_worker::hapf::training;
 use hapf_worker::map::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
 use hapf_worker::run_job::run_job_guarded;
 use nalgebra::Vector2;
@@ -144,8 +150,8 @@ pub struct Planned {
 
 impl Planned {
     /// The row as runs.csv writes it: (column, cell) in column order.
-    pub fn record(&self) -> Vec<(&'static str, String)> {
-        RUN_COLUMNS.iter().copied().zip(run_record(&self.row)).filter(|(c, _)| !c.starts_with('_')).collect()
+    pub fn record(&self) -> Vec<(String, String)> {
+        header().into_iter().zip(self.row.record()).filter(|(c, _)| !c.starts_with('_')).collect()
     }
 
     pub fn status(&self) -> &'static str {
@@ -170,8 +176,10 @@ fn start_index(job: &Job, start: [f64; 2]) -> Option<usize> {
 /// Whether a method's row depends on the start's place in the job, not
 /// only on the start: RRT* draws from one ChaCha stream per start index
 /// (`hapf_worker::baselines::rrt_rng`). No other method's row depends on
-/// the job's other starts (the rollouts, the training and the fast-marching
-/// solve do not read them; python/tests/test_plan.py checks every method).
+/// the job's other starts (the rollouts, the training, the PRM* roadmap and
+/// the fast-marching solve do not read them; python/tests/test_plan.py
+/// checks every method). The registry does not record this (nothing but
+/// the bindings runs a job from one start), hence the one variant here.
 fn rows_depend_on_start_index(m: Method) -> bool {
     m == Method::RrtStar
 }
@@ -248,6 +256,13 @@ enum Trained {
     Energy(EnergyPolicy),
 }
 
+/// The methods with a fixed policy: those the registry gives a role in the
+/// report's decomposition of the gap (the untrained field, a learned critic,
+/// the ceiling), in registry order. [`train_policy`] trains each of them.
+pub fn policy_methods() -> Vec<Method> {
+    Method::ALL.into_iter().filter(|m| m.info().role.is_some()).collect()
+}
+
 /// A policy trained once from a sweep's job and reused: its map, its
 /// controller's γ, and what training produced.
 pub struct PolicyState {
@@ -256,6 +271,9 @@ pub struct PolicyState {
     /// The controller's γ: the configuration's for `offline` (its policy
     /// improvement uses it), the default for the others (as the worker).
     gamma: f64,
+    /// Whether the controller's frames carry the vortex columns (the
+    /// `circulation` setting of `ceiling` and `energy`, as the worker).
+    circulation: bool,
     trained: Trained,
     /// Training's wall time (NaN for `harmonic`, which trains nothing).
     pub train_s: f64,
@@ -263,44 +281,45 @@ pub struct PolicyState {
     pub iterations: u64,
 }
 
-/// The methods with a fixed trained policy.
-pub const POLICY_METHODS: [Method; 4] = [Method::Harmonic, Method::Offline, Method::Ceiling, Method::Energy];
-
 /// Trains the policy of `c` as the worker does in its job (the same map,
-/// samples, basis and training). Fails with the method's reason.
+/// controller, samples, basis and training: the worker's own functions).
+/// Fails with the method's reason.
 pub fn train_policy(c: &Choice) -> Result<PolicyState, String> {
     let job = &c.job;
     let map = HarmonicMap::shared(&job.workspace, &job.map).map_err(|e| e.to_string())?;
-    let gamma = match c.planner {
-        Planner::Offline(h) => h.gamma,
-        _ => HapfParams::DEFAULT.gamma,
+    // γ and circulation as `hapf::runner` (offline) and `run_prepared_in`
+    // (ceiling, energy) set them.
+    let (gamma, circulation) = match &c.planner {
+        Planner::Offline(h) => (h.gamma, false),
+        Planner::Ceiling(p) => (HapfParams::DEFAULT.gamma, p.circulation > 0.0),
+        Planner::Energy(s) => (HapfParams::DEFAULT.gamma, s.energy.circulation > 0.0),
+        _ => (HapfParams::DEFAULT.gamma, false),
     };
-    let ctl = Controller::new(&*map, job.goal, &job.cost, gamma)?;
+    let ctl = Controller::new(&*map, job.goal, &job.cost, gamma)?.with_circulation(circulation);
     let t = Instant::now();
     let (trained, iterations) = match &c.planner {
-        Planner::Harmonic => (Trained::Harmonic, 0),
+        Planner::Harmonic(_) => (Trained::Harmonic, 0),
         Planner::Offline(h) => {
-            let pts = samples::draw(&job.workspace, h, job.seed, &|q| map.inverse(q), &|p| ctl.frame(p).is_some())?;
-            let tr = training::train(&ctl, RbfBasis::new(job.workspace.bbox(), h.grid, h.overlap, h.width_factor)?, &pts, h)?;
+            let tr = train_offline(job, h, &map, &ctl)?;
             let n = tr.iterations.len() as u64;
             (Trained::Offline(tr), n)
         }
         Planner::Ceiling(p) => (Trained::Ceiling(CeilingPolicy::build(&job.workspace, job.goal, &job.cost, p)?), 0),
-        Planner::Energy(h, p) => {
-            let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf: h, params: p };
-            let tr = train_energy_on_map(&*map, &ctl, &setup, job.seed)?;
+        Planner::Energy(s) => {
+            let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf: &s.hapf, params: &s.energy };
+            let tr = train_energy_on_map(&map, &ctl, &setup, job.seed)?;
             (Trained::Energy(tr.policy), tr.iterations.len() as u64)
         }
         other => return Err(format!("{} has no fixed policy to train (it is not one of {})", other.method().name(), policy_names())),
     };
     let train_s = if matches!(trained, Trained::Harmonic) { f64::NAN } else { t.elapsed().as_secs_f64() };
     drop(ctl);
-    Ok(PolicyState { choice: c.clone(), map, gamma, trained, train_s, iterations })
+    Ok(PolicyState { choice: c.clone(), map, gamma, circulation, trained, train_s, iterations })
 }
 
-/// "harmonic, offline, ceiling, energy".
+/// "harmonic, offline, ceiling, energy": [`policy_methods`] for messages.
 pub fn policy_names() -> String {
-    POLICY_METHODS.iter().map(|m| m.name()).collect::<Vec<_>>().join(", ")
+    policy_methods().iter().map(|m| m.name()).collect::<Vec<_>>().join(", ")
 }
 
 /// Copies a rollout's measurements into a row (the worker's
@@ -320,7 +339,7 @@ fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
 impl PolicyState {
     fn controller(&self) -> Result<Controller<'_>, String> {
         let job = &self.choice.job;
-        Controller::new(&*self.map, job.goal, &job.cost, self.gamma)
+        Ok(Controller::new(&*self.map, job.goal, &job.cost, self.gamma)?.with_circulation(self.circulation))
     }
 
     /// Calls `f` with the controller and the policy as a trait object.
@@ -339,11 +358,18 @@ impl PolicyState {
         self.map.punctures().len() + 1
     }
 
-    /// k(p) and u = P(p) k(p) at every point, in parallel: `gains` gets
-    /// M + 1 values a point and `velocity` 2, NaN where p is not in the
+    /// Whether the policy's class has the vortex columns R beside P (its
+    /// velocity is then u = P k + R w, with M + 1 weights w).
+    pub fn circulation(&self) -> bool {
+        self.circulation
+    }
+
+    /// The gains and u = P(p) k(p) (+ R(p) w(p) with circulation) at every
+    /// point, in parallel: `gains` gets M + 1 values a point (k) and, with
+    /// circulation, M + 1 more (w), `velocity` 2; NaN where p is not in the
     /// free space or the map is not valid there (as the worker's value field).
     pub fn field(&self, pts: &[[f64; 2]], gains: &mut [f64], velocity: &mut [f64]) -> Result<(), String> {
-        let m = self.gains_len();
+        let m = self.gains_len() * if self.circulation { 2 } else { 1 };
         let ws = &self.choice.job.workspace;
         self.with_policy(|ctl, policy| {
             gains.par_chunks_mut(m).zip(velocity.par_chunks_mut(2)).zip(pts.par_iter()).with_min_len(64).for_each(|((k, u), p)| {
@@ -425,7 +451,7 @@ impl Policy for Dyn<'_> {
 
 /// Runs the sweep service (`coordinator run`) with workers started as
 /// `worker` (None: $HAPF_WORKER or the `worker` executable).
-pub fn run_sweep(sweep: &Path, out: &Path, workers: Option<usize>, resume: bool, worker: Option<(PathBuf, Vec<String>)>) -> Result<RunSummary, RunError> {
+pub fn run_sweep(sweep: &Path, out: &Path, workers: Option<usize>, resume: bool, worker: Option<(PathBuf, Vec<String>)>) -> Result<RunSummary, Error> {
     let mut opts = RunOptions::new(sweep, out);
     opts.workers = workers;
     opts.resume = resume;
@@ -446,8 +472,8 @@ pub fn check_results(dir: &Path) -> Result<usize, InputError> {
 }
 
 /// runs.csv's columns, without the `_end` marker.
-pub fn run_columns() -> Vec<&'static str> {
-    RUN_COLUMNS.iter().copied().filter(|c| !c.starts_with('_')).collect()
+pub fn run_columns() -> Vec<String> {
+    header().into_iter().filter(|c| !c.starts_with('_')).collect()
 }
 
 /// summary.csv's columns.

@@ -444,16 +444,23 @@ struct Policy {
 }
 
 impl Policy {
+    /// (gains a point: k then, with circulation, w; u; N; M + 1).
     fn field(&self, py: Python<'_>, points: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<(Vec<f64>, Vec<f64>, usize, usize)> {
         let pts = points_arg(points, "points")?;
         let (n, m) = (pts.len(), self.inner.gains_len());
+        let width = if self.inner.circulation() { 2 * m } else { m };
         let st = Arc::clone(&self.inner);
         let (k, u) = signals::blocking(py, move || {
-            let (mut k, mut u) = (vec![0.0; m * n], vec![0.0; 2 * n]);
+            let (mut k, mut u) = (vec![0.0; width * n], vec![0.0; 2 * n]);
             st.field(&pts, &mut k, &mut u).map(|()| (k, u))
         })?
         .map_err(PyRuntimeError::new_err)?;
         Ok((k, u, n, m))
+    }
+
+    /// Columns `from..from + m` of every point's gain vector of `width` entries.
+    fn columns(all: &[f64], width: usize, from: usize, m: usize) -> Vec<f64> {
+        all.chunks(width).flat_map(|c| c[from..from + m].iter().copied()).collect()
     }
 }
 
@@ -468,7 +475,7 @@ impl Policy {
     #[pyo3(signature = (sweep, method, seed = 0, config = None))]
     fn train(py: Python<'_>, sweep: PathBuf, method: &str, seed: u64, config: Option<String>) -> PyResult<Policy> {
         let m = engine::method(method).map_err(value_error)?;
-        if !engine::POLICY_METHODS.contains(&m) {
+        if !engine::policy_methods().contains(&m) {
             return Err(PyValueError::new_err(format!("method: {method} has no fixed policy to train; the policies are {}", engine::policy_names())));
         }
         let (choice, _) = choose(py, sweep, method, seed, config)?;
@@ -476,8 +483,9 @@ impl Policy {
         Ok(Policy { inner: Arc::new(st) })
     }
 
-    /// The velocity u = P(p) k(p) at points of shape (N, 2); returns (N, 2),
-    /// NaN outside the free space or where the map is not valid.
+    /// The velocity u = P(p) k(p) (+ R(p) w(p) with circulation) at points
+    /// of shape (N, 2); returns (N, 2), NaN outside the free space or where
+    /// the map is not valid.
     fn velocity<'py>(&self, py: Python<'py>, points: PyArrayLike2<'py, f64, AllowTypeChange>) -> PyResult<Bound<'py, PyAny>> {
         let (_, u, n, _) = self.field(py, points)?;
         array(py, u, &[n, 2])
@@ -486,8 +494,27 @@ impl Policy {
     /// The gains k(p) at points of shape (N, 2); returns (N, M + 1): k_0 of
     /// the goal, then one per obstacle. NaN where the velocity is.
     fn gains<'py>(&self, py: Python<'py>, points: PyArrayLike2<'py, f64, AllowTypeChange>) -> PyResult<Bound<'py, PyAny>> {
-        let (k, _, n, m) = self.field(py, points)?;
-        array(py, k, &[n, m])
+        let (all, _, n, m) = self.field(py, points)?;
+        let width = if self.inner.circulation() { 2 * m } else { m };
+        array(py, Policy::columns(&all, width, 0, m), &[n, m])
+    }
+
+    /// The vortex weights w(p) of the circulation class (DESIGN.md section
+    /// 15) at points of shape (N, 2); returns (N, M + 1), one per point
+    /// V_0..V_M, or None when the policy has no circulation (`circulation`
+    /// 0, and `harmonic`, `offline`). NaN where the velocity is.
+    fn weights<'py>(&self, py: Python<'py>, points: PyArrayLike2<'py, f64, AllowTypeChange>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        if !self.inner.circulation() {
+            return Ok(None);
+        }
+        let (all, _, n, m) = self.field(py, points)?;
+        Ok(Some(array(py, Policy::columns(&all, 2 * m, m, m), &[n, m])?))
+    }
+
+    /// Whether the policy's class has circulation: u = P k + R w.
+    #[getter]
+    fn circulation(&self) -> bool {
+        self.inner.circulation()
     }
 
     /// The critic's value relative to the goal at points of shape (N, 2),
@@ -577,8 +604,8 @@ fn _run<'py>(py: Python<'py>, sweep: PathBuf, out: PathBuf, workers: Option<usiz
     let result = result.map_err(|m| PyRuntimeError::new_err(format!("hapf panicked (a bug, please report it): {m}")))?;
     let summary = match result {
         Ok(s) => s,
-        Err(hapf_coordinator::service::RunError::Input(e)) => return Err(value_error(e)),
-        Err(hapf_coordinator::service::RunError::Runtime(m)) => {
+        Err(hapf_proto::Error::Input(e)) => return Err(value_error(e)),
+        Err(hapf_proto::Error::Runtime(m)) => {
             if let Some(s) = sig {
                 if s == libc::SIGTERM {
                     // The handlers are Python's again: let SIGTERM do what it would have.
@@ -652,7 +679,7 @@ fn _hapf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_check_results, m)?)?;
     m.add_function(wrap_pyfunction!(_bench_map_rust, m)?)?;
     m.add("METHODS", engine::method_names())?;
-    m.add("POLICY_METHODS", engine::POLICY_METHODS.iter().map(|m| m.name()).collect::<Vec<_>>())?;
+    m.add("POLICY_METHODS", engine::policy_methods().iter().map(|m| m.name()).collect::<Vec<_>>())?;
     m.add("RUN_COLUMNS", engine::run_columns())?;
     m.add("SUMMARY_COLUMNS", engine::summary_columns())?;
     m.add("TIMING_COLUMNS", engine::timing_columns())?;

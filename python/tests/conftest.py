@@ -9,6 +9,7 @@ they do not skip.
 
 import csv
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -59,9 +60,9 @@ def beyond_sweep(dir: Path) -> Path:
     shutil.copy(EXPERIMENTS / "workspaces" / "thesis_square.toml", ws / "thesis_square.toml")
     text = SMOKE.read_text()
     text = text.replace('name = "smoke"', 'name = "beyond"')
-    text = text.replace('methods = ["harmonic", "offline", "online", "rrt_star", "optimal"]', 'methods = ["ceiling", "energy"]')
+    text, n = re.subn(r"(?m)^methods = \[.*\]$", 'methods = ["ceiling", "energy"]', text)
+    assert n == 1, "smoke.toml has one methods line"
     text = text.replace("grid = [8, 10]", "grid = [8]")
-    assert 'methods = ["ceiling", "energy"]' in text, "smoke.toml's methods line changed"
     text += "\n[ceiling]\nresolution = 0.05\n\n[energy]\niterations = 3\n"
     path = dir / "beyond.toml"
     path.write_text(text)

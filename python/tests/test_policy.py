@@ -54,7 +54,26 @@ def test_field_is_the_safe_class_with_positive_gains(beyond):
     assert policy.value([g])[0] == pytest.approx(0.0, abs=1e-6)
 
 
-def test_online_and_the_baselines_have_no_policy():
-    for m in ["online", "rrt_star", "optimal"]:
-        with pytest.raises(ValueError, match="has no fixed policy"):
+def test_the_policies_are_the_methods_with_a_role_and_the_others_are_refused():
+    # The registry's methods with a role in the gap decomposition.
+    assert hapf.POLICY_METHODS == ["harmonic", "offline", "ceiling", "energy"]
+    others = [m for m in hapf.METHODS if m not in hapf.POLICY_METHODS]
+    assert {"online", "rrt_star", "prm_star", "optimal"} <= set(others)
+    for m in others:
+        with pytest.raises(ValueError, match=f"method: {m} has no fixed policy to train; the policies are harmonic, offline, ceiling, energy"):
             hapf.Policy.train(SMOKE, m)
+
+
+def test_circulation_weights_come_with_the_circulation_class(beyond):
+    # ceiling's default circulation W = 1000 puts the vortex columns in its
+    # class; energy's default 0 and offline leave them out.
+    sweep, _ = beyond
+    pts = np.array([[-4.0, 0.0], [4.0, -4.0], [0.0, 4.5], [-2.0, 0.5]])  # the last one is inside an obstacle
+    ceiling = hapf.Policy.train(sweep, "ceiling")
+    assert ceiling.circulation
+    w, k = ceiling.weights(pts), ceiling.gains(pts)
+    assert w.shape == k.shape == (len(pts), len(ceiling.workspace.obstacles) + 1)
+    assert np.isnan(w[3]).all() and np.isfinite(w[:3]).all() and (k[:3] > 0).all()
+    assert np.abs(w[:3]).max() > 0, "a circulation policy turns the flow somewhere"
+    energy = hapf.Policy.train(sweep, "energy")
+    assert not energy.circulation and energy.weights(pts) is None

@@ -38,7 +38,8 @@ def test_read_results_types_every_column(smoke_run):
         assert runs[c].dtype == "float64", c
     for c in ["seed", "start_index", "iterations"]:
         assert runs[c].dtype == "int64", c
-    assert str(runs["grid"].dtype) == "Int64"
+    assert str(runs["grid"].dtype) == "Int64" and str(runs["milestones"].dtype) == "Int64"
+    assert runs.loc[runs["method"] == "prm_star", "milestones"].notna().all()
     assert runs.loc[runs["method"] == "rrt_star", "grid"].isna().all()
     assert runs.loc[runs["method"] == "offline", "grid"].notna().all()
     assert runs.loc[runs["method"] == "rrt_star", "overlap"].isna().all(), "empty cells are NaN"
