@@ -1,4 +1,4 @@
-//! The command line: `coordinator run | plan | merge | probe`.
+//! The command line: `coordinator run | plan | merge | export | probe`.
 //!
 //! Exit status: 0 on success, 2 for bad input (a message naming the file,
 //! the field and the problem; clap's usage errors are 2 as well), 1 for a
@@ -70,6 +70,17 @@ enum Command {
         /// Also detail this configuration in report.md (repeatable); the best of each method always is.
         #[arg(long, value_name = "CONFIG")]
         detail: Vec<String>,
+    },
+    /// Write a finished or merged output folder in OMPL's benchmark format, for Planner Arena.
+    Export {
+        /// The output folder (of run, plan or merge).
+        dir: PathBuf,
+        /// Folder for OMPL's benchmark logs, one per experiment (cost configuration and start).
+        #[arg(long, value_name = "FOLDER")]
+        ompl_log: Option<PathBuf>,
+        /// The SQLite database OMPL's ompl_benchmark_statistics.py makes from those logs, written directly.
+        #[arg(long, value_name = "FILE")]
+        ompl_db: Option<PathBuf>,
     },
     /// Evaluate the harmonic map at points: reads x,y rows, writes x,y,inside,qx,qy,j11,j12,j21,j22.
     Probe {
@@ -155,6 +166,13 @@ pub fn main() -> i32 {
             }
         }
         Command::Merge { dirs, out, detail } => match crate::shard::merge(&dirs, &out, &detail) {
+            Ok(_) => 0,
+            Err(e) => {
+                eprintln!("error: {e}");
+                e.exit_code()
+            }
+        },
+        Command::Export { dir, ompl_log, ompl_db } => match crate::export::export(&dir, ompl_log.as_deref(), ompl_db.as_deref()) {
             Ok(_) => 0,
             Err(e) => {
                 eprintln!("error: {e}");

@@ -4,6 +4,7 @@
 
 pub mod cli;
 pub mod expand;
+pub mod export;
 pub mod output;
 pub mod plan;
 pub mod probe;
