@@ -146,9 +146,13 @@ fn database_runs_equal_runs_csv_row_for_row_with_failed_rows() {
     let names: Vec<String> = conn.prepare("SELECT name FROM experiments GROUP BY name ORDER BY MIN(id)").unwrap().query_map([], |r| r.get(0)).unwrap().map(Result::unwrap).collect();
     assert_eq!(names, ["tiny_export_start0_(-4,0)", "tiny_export_start1_(4,-4)"]);
     assert_eq!(count(&conn, "SELECT COUNT(*) FROM experiments WHERE j_star > 0 AND workspace = 'thesis-square'"), 4, "J* and the workspace are experiment properties");
-    // One planner per method and configuration (harmonic, offline at G = 3 and 6, rrt_star, optimal), shared by the experiments.
+    // One planner per method and configuration (harmonic, offline at G = 3 and 6, rrt_star, optimal),
+    // named alike in every experiment; its settings name the whole configuration, cost part included,
+    // so each cost configuration has its own plannerConfigs row, shared by its starts.
     let planners: Vec<String> = conn.prepare("SELECT name FROM plannerConfigs ORDER BY id").unwrap().query_map([], |r| r.get(0)).unwrap().map(Result::unwrap).collect();
-    assert_eq!(planners, ["hapf_harmonic", "hapf_offline_g3_l0.5_gam1_n100", "hapf_offline_g6_l0.5_gam1_n100", "hapf_rrt_star", "hapf_optimal"]);
+    let one_cost = ["hapf_harmonic", "hapf_offline_g3_l0.5_gam1_n100", "hapf_offline_g6_l0.5_gam1_n100", "hapf_rrt_star", "hapf_optimal"];
+    assert_eq!(planners, [one_cost, one_cost].concat());
+    assert_eq!(count(&conn, "SELECT COUNT(DISTINCT plannerid) FROM runs GROUP BY experimentid LIMIT 1"), 5);
     // RRT*'s anytime curves are the progress rows, of RRT*'s runs only, every RRT* run with some.
     let rrt_runs = rows.iter().filter(|r| r.method == Method::RrtStar).count() as i64;
     assert_eq!(count(&conn, "SELECT COUNT(DISTINCT runid) FROM progress"), rrt_runs);
