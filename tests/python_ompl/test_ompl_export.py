@@ -171,9 +171,10 @@ def test_runs_equal_runs_csv_row_for_row(exported):
             assert len(got[key]) == len(want[key]), (db, key)
 
 
-def test_a_log_of_ompls_own_benchmark_loads_beside_ours(exported, tmp_path):
+def test_a_log_of_ompls_own_benchmark_loads_beside_ours(exported, tmp_path, monkeypatch):
     """OMPL's RRT* benchmarked by OMPL itself, and hapf's export, in one
     database: both declare OMPL's `status` enum, so it stays one."""
+    monkeypatch.chdir(tmp_path)  # OMPL's Benchmark writes its console log into the working folder
     ob = pytest.importorskip("ompl.base")
     og = pytest.importorskip("ompl.geometric")
     ot = pytest.importorskip("ompl.tools")
