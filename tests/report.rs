@@ -36,17 +36,38 @@ fn noise(a: u64, b: u64, c: u64) -> f64 {
     (h % 10_000) as f64 / 10_000.0
 }
 
+/// The thesis methods, which the synthetic folders give HAPF configurations.
+fn is_thesis(m: Method) -> bool {
+    matches!(m, Method::Harmonic | Method::Offline | Method::Online)
+}
+
+/// The setting columns of a synthetic row, as the methods' modules write them.
+fn settings_of(method: Method, hapf: bool, grid: usize) -> std::collections::BTreeMap<String, f64> {
+    let mut s = std::collections::BTreeMap::new();
+    if hapf {
+        s.extend([("grid", grid as f64), ("overlap", 0.5), ("gamma", 1.0), ("samples", 2000.0)].map(|(k, v)| (k.to_string(), v)));
+    }
+    // The method's own (non-HAPF) columns at their defaults, as its module writes them.
+    let own = hapf_proto::job::Planner::default_for(method).setting_values();
+    let is_hapf_column = |k: &str| method.columns().iter().any(|c| c.name == k && c.kind == hapf_proto::methods::ColumnKind::Hapf);
+    let keep: Vec<(String, f64)> = own.into_iter().filter(|(k, _)| if hapf { !s.contains_key(*k) } else { !is_hapf_column(k) }).map(|(k, v)| (k.to_string(), v)).collect();
+    s.extend(keep);
+    s
+}
+
 fn row(method: Method, grid: usize, seed: u64, start: usize) -> RunRow {
-    let hapf = method.is_hapf();
-    let factor = match method {
-        Method::Harmonic => 1.40,
-        Method::Offline => 1.18,
-        Method::Online => 1.30,
-        Method::Ceiling => 1.01,
-        Method::Energy => 1.08,
-        Method::RrtStar => 1.10,
-        Method::Optimal => 1.0,
-    } + if hapf && grid == 11 { 0.05 } else { 0.0 };
+    let hapf = is_thesis(method);
+    // Cost over J* by method; a method the table does not name costs 1.10.
+    const FACTORS: [(Method, f64); 7] = [
+        (Method::Harmonic, 1.40),
+        (Method::Offline, 1.18),
+        (Method::Online, 1.30),
+        (Method::Ceiling, 1.01),
+        (Method::Energy, 1.08),
+        (Method::RrtStar, 1.10),
+        (Method::Optimal, 1.0),
+    ];
+    let factor = FACTORS.iter().find(|(m, _)| *m == method).map_or(1.10, |(_, f)| *f) + if hapf && grid == 11 { 0.05 } else { 0.0 };
     let jitter = if method == Method::Optimal { 0.0 } else { 0.08 * noise(seed, start as u64, method as u64 + grid as u64) };
     let cost = BASE[start] * (factor + jitter);
     let mut r = RunRow {
@@ -55,17 +76,10 @@ fn row(method: Method, grid: usize, seed: u64, start: usize) -> RunRow {
         workspace: "thesis-square".into(),
         method,
         seed,
-        grid: hapf.then_some(grid),
-        overlap: if hapf { 0.5 } else { f64::NAN },
         beta: 1.0,
-        gamma: if hapf { 1.0 } else { f64::NAN },
         rho: 1.0,
         u_max: 1.0,
-        samples: hapf.then_some(2000),
-        learning_rate: if method == Method::Online { 10.0 } else { f64::NAN },
-        k_floor: match method { Method::Ceiling => 0.05, Method::Energy => 0.2, _ => f64::NAN },
-        k_cap: match method { Method::Ceiling => 1000.0, Method::Energy => 20.0, _ => f64::NAN },
-        barrier: if method == Method::Energy { 1e-3 } else { f64::NAN },
+        settings: settings_of(method, hapf, grid),
         start_index: start,
         start_x: STARTS[start][0],
         start_y: STARTS[start][1],
@@ -163,7 +177,7 @@ fn result_for(rows: Vec<RunRow>, with_training: bool, increasing_v: bool) -> Job
         }
         ValueField { bbox: [-5.0, -5.0, 5.0, 5.0], nx, ny, value, velocity }
     });
-    JobResult { job, rows, training, trajectories, anytime, value }
+    JobResult { job, rows, training, trajectories, anytime, value, map: None }
 }
 
 /// How the synthetic sweep is laid out.
@@ -201,7 +215,7 @@ fn make_dir_with(name: &str, reverse: bool, layout: &Layout) -> (PathBuf, Vec<Ru
     let mut results = Vec::new();
     let hapf: Vec<Method> = Method::ALL
         .into_iter()
-        .filter(|m| m.is_hapf() && !(layout.harmonic_per_cost && *m == Method::Harmonic))
+        .filter(|m| is_thesis(*m) && !(layout.harmonic_per_cost && *m == Method::Harmonic))
         .collect();
     for &seed in &SEEDS {
         for (k, &(grid, overlap, gamma)) in layout.configs.iter().enumerate() {
@@ -211,7 +225,9 @@ fn make_dir_with(name: &str, reverse: bool, layout: &Layout) -> (PathBuf, Vec<Ru
                 .flat_map(|&m| (0..4).map(move |s| row(m, grid, seed, s)))
                 .map(|mut r| {
                     let scale = 1.0 + 0.01 * (k % 9) as f64 * f64::from(u8::from(gamma != 1.0 || overlap != 0.5));
-                    (r.config, r.overlap, r.gamma, r.cost) = (config.clone(), overlap, gamma, r.cost * scale);
+                    (r.config, r.cost) = (config.clone(), r.cost * scale);
+                    r.settings.insert("overlap".into(), overlap);
+                    r.settings.insert("gamma".into(), gamma);
                     r.job = format!("{}k{k}", r.job);
                     r
                 })
@@ -224,7 +240,7 @@ fn make_dir_with(name: &str, reverse: bool, layout: &Layout) -> (PathBuf, Vec<Ru
                 .map(|s| {
                     let mut r = row(Method::Harmonic, 0, seed, s);
                     (r.job, r.config) = (format!("harm{seed}"), "b1_r1_u1".into());
-                    (r.grid, r.overlap, r.gamma, r.samples, r.learning_rate) = (None, f64::NAN, f64::NAN, None, f64::NAN);
+                    r.settings.clear();
                     r
                 })
                 .collect();
@@ -887,7 +903,7 @@ fn a_best_configuration_that_misses_the_goal_is_flagged_with_the_best_that_alway
     let (dir, mut rows) = make_dir_with("reaching", false, &Layout::two_grids());
     let (g11, g15) = (config_name(11, 0.5, 1.0), config_name(15, 0.5, 1.0));
     // offline g15 (the lower gaps) never reaches start #1; offline g11 reaches every start in every seed.
-    for r in rows.iter_mut().filter(|r| r.method == Method::Offline && r.grid == Some(15) && r.start_index == 0) {
+    for r in rows.iter_mut().filter(|r| r.method == Method::Offline && r.setting("grid") == 15.0 && r.start_index == 0) {
         (r.reached, r.reason) = (false, "stalled".into());
     }
     let ok = rows.iter().find(|r| r.method == Method::Offline && r.config == g11 && r.start_index == 1 && r.seed == 1).unwrap().clone();

@@ -26,8 +26,9 @@
 pub mod arena_db;
 pub mod ompl_log;
 
-use crate::axes::{problem_key, AxisKind, AXES};
-use crate::output::{anytime_path, fmt_f64, read_anytime, read_runs};
+use crate::axes::problem_key;
+use crate::output::{anytime_path, read_anytime, read_runs};
+use hapf_proto::row::fmt_f64;
 use crate::summary::{optimal_costs, succeeded};
 use hapf_proto::job::{CostParams, Method, RunRow, Status};
 use hapf_proto::InputError;
@@ -214,8 +215,9 @@ pub fn status_value(r: &RunRow) -> u8 {
 /// without a repeat of the method's name: `hapf_offline_g15_l0.5_gam1_n2000_a10`,
 /// `hapf_ceiling_kf0.05_kc1000`, `hapf_rrt_star`. The same planner then
 /// has the same name in every experiment, as Planner Arena groups them.
-/// Common properties: `config`, `method`, and every non-cost axis the row
-/// carries ([`AXES`]), sorted by key as OMPL writes them.
+/// Common properties: `config`, `method`, and every setting column the row
+/// carries (its method's columns, `RunRow::settings`), sorted by key as
+/// OMPL writes them.
 pub fn planner_of(r: &RunRow) -> (String, Vec<(String, String)>) {
     let method = r.method.name();
     let cost = crate::expand::cost_config(&CostParams { beta: r.beta, rho: r.rho, u_max: r.u_max });
@@ -223,10 +225,9 @@ pub fn planner_of(r: &RunRow) -> (String, Vec<(String, String)>) {
     let label = label.strip_prefix(method).map_or(label, |s| s.trim_start_matches('_'));
     let name = if label.is_empty() { format!("{LIBRARY}_{method}") } else { format!("{LIBRARY}_{method}_{label}") };
     let mut common = vec![("config".to_string(), r.config.clone()), ("method".to_string(), method.to_string())];
-    for (axis, kind, get) in AXES {
-        let v = get(r);
-        if kind != AxisKind::Cost && v.is_finite() {
-            common.push((axis.to_string(), fmt_f64(v)));
+    for (column, v) in &r.settings {
+        if v.is_finite() {
+            common.push((column.clone(), fmt_f64(*v)));
         }
     }
     common.sort();

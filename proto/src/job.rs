@@ -10,7 +10,15 @@ use crate::geometry::Point;
 use crate::workspace::Workspace;
 use serde::{Deserialize, Serialize};
 
-pub use crate::method::{HapfParams, Method, OnlineInit, OnlineParams, OptimalParams, Planner, RrtParams, Sampling};
+pub use crate::methods::ceiling::CeilingParams;
+pub use crate::methods::energy::EnergyParams;
+pub use crate::methods::hapf::{HapfParams, Sampling};
+pub use crate::methods::online::{LawParams, OnlineInit};
+pub use crate::methods::optimal::OptimalParams;
+pub use crate::methods::prm_star::PrmParams;
+pub use crate::methods::rrt_star::RrtParams;
+pub use crate::methods::{Method, Planner};
+pub use crate::row::{RunRow, Status};
 
 /// The common cost functional J = ∫ (β|p-p0|² + ρ|u|²) dt, |u| ≤ ū (DESIGN.md section 8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -28,6 +36,13 @@ pub struct MapParams {
 }
 
 /// Integration and stopping of HAPF rollouts (DESIGN.md section 7).
+///
+/// Two budgets bound the work of every rollout whatever its field does
+/// (issue 20): `max_steps` integrator steps (each at most six evaluations
+/// of the closed loop, so at most 6·max_steps + 2 in all) and `wall_limit_s`
+/// seconds of wall clock. The step budget is the one meant to bind: it is
+/// deterministic, so a row it ends is the same on every machine; the wall
+/// budget is a backstop (a row it ends depends on the machine and the load).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RolloutParams {
     /// Reached when |p - p0| < this [m].
@@ -39,6 +54,12 @@ pub struct RolloutParams {
     pub stall_time: f64,
     pub rtol: f64,
     pub atol: f64,
+    /// Step budget: at most this many attempted (accepted or rejected)
+    /// integrator steps; then the rollout ends unreached, "step budget ...".
+    pub max_steps: u64,
+    /// Wall-clock budget of one rollout [s]; then it ends unreached,
+    /// "wall budget ...". A backstop: rows it ends are machine-dependent.
+    pub wall_limit_s: f64,
 }
 
 impl MapParams {
@@ -47,9 +68,35 @@ impl MapParams {
 }
 
 impl RolloutParams {
-    /// Goal tolerance 1e-2 m, 3000 s, stall below 1e-6 m/s for 10 s, rtol 1e-6, atol 1e-9.
-    pub const DEFAULT: RolloutParams =
-        RolloutParams { goal_tolerance: 1e-2, time_limit: 3000.0, stall_speed: 1e-6, stall_time: 10.0, rtol: 1e-6, atol: 1e-9 };
+    /// The default step budget for a time limit T: T / h_useful with
+    /// h_useful = 0.15 s. Why (measured on branch `energy`, issue 20): a
+    /// rollout that reaches the goal needs few steps (every thesis-method
+    /// rollout of experiments/thesis.toml, nonconvex_random.toml and
+    /// sweep27.toml at γ = 0.1 and 10 that reached took at most 290), and
+    /// the ones of those files that crept to the time limit took 3,781 to
+    /// 4,812; one took more than 20,000 (then hit 500,000 or the limit).
+    /// At the default T = 3000 s that is 20,000 steps, 4x the slowest
+    /// time-limit run, so thesis rows end as before, and a bound of 120,002
+    /// closed-loop evaluations.
+    pub const fn default_max_steps(time_limit: f64) -> u64 {
+        (time_limit / Self::USEFUL_STEP) as u64
+    }
+
+    /// h_useful [s] of [`RolloutParams::default_max_steps`].
+    pub const USEFUL_STEP: f64 = 0.15;
+
+    /// Goal tolerance 1e-2 m, 3000 s, stall below 1e-6 m/s for 10 s, rtol
+    /// 1e-6, atol 1e-9, 3000 / 0.15 = 20,000 steps, 60 s of wall clock.
+    pub const DEFAULT: RolloutParams = RolloutParams {
+        goal_tolerance: 1e-2,
+        time_limit: 3000.0,
+        stall_speed: 1e-6,
+        stall_time: 10.0,
+        rtol: 1e-6,
+        atol: 1e-9,
+        max_steps: Self::default_max_steps(3000.0),
+        wall_limit_s: 60.0,
+    };
 }
 
 /// Everything one worker needs to produce the rows of one job.
@@ -153,78 +200,6 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
     h.0
 }
 
-/// The state of a row.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Status {
-    Ok,
-    /// A numerical failure (singular solve, NaN, no convergence): see `reason`.
-    Failed,
-    /// The job exceeded its time limit on every retry.
-    Timeout,
-}
-
-impl Status {
-    pub fn name(self) -> &'static str {
-        match self {
-            Status::Ok => "ok",
-            Status::Failed => "failed",
-            Status::Timeout => "timeout",
-        }
-    }
-    pub fn parse(s: &str) -> Option<Status> {
-        [Status::Ok, Status::Failed, Status::Timeout].into_iter().find(|x| x.name() == s)
-    }
-}
-
-/// One row of runs.csv: one (job, start, method, seed). Fields that do not
-/// apply to a method are NaN (written as empty cells).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunRow {
-    pub job: String,
-    pub config: String,
-    pub workspace: String,
-    pub method: Method,
-    pub seed: u64,
-    pub grid: Option<usize>,
-    pub overlap: f64,
-    pub beta: f64,
-    pub gamma: f64,
-    pub rho: f64,
-    pub u_max: f64,
-    pub samples: Option<usize>,
-    pub learning_rate: f64,
-    /// ε and K of the gain box ε·α ≤ k_i ≤ K·α (ceiling, energy).
-    pub k_floor: f64,
-    pub k_cap: f64,
-    /// b, the weight of energy's barrier W(k).
-    pub barrier: f64,
-    pub start_index: usize,
-    pub start_x: f64,
-    pub start_y: f64,
-    pub goal_x: f64,
-    pub goal_y: f64,
-    pub status: Status,
-    /// Why a row failed, or why a rollout did not reach the goal (and where).
-    pub reason: String,
-    pub reached: bool,
-    /// J_path of the produced path (DESIGN.md section 8): the ranking column.
-    pub cost: f64,
-    /// J with the controller's own u(t) (HAPF only).
-    pub cost_flown: f64,
-    /// ∫ (Q + W) dt, the thesis's functional (HAPF only).
-    pub cost_native: f64,
-    pub path_length: f64,
-    pub min_clearance: f64,
-    pub final_distance: f64,
-    pub max_speed: f64,
-    /// Simulated time to the goal or to the stop [s] (HAPF only).
-    pub sim_time: f64,
-    /// Training iterations (offline), RRT* iterations, or FMM grid size.
-    pub iterations: u64,
-    pub train_s: f64,
-    pub plan_s: f64,
-}
-
 /// One iteration of offline policy iteration, for training/<config>.csv.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainingIter {
@@ -275,6 +250,27 @@ pub struct ValueField {
     pub velocity: Vec<[f64; 2]>,
 }
 
+/// What `plots/map.rs` draws of the harmonic map q (DESIGN.md sections 2-3),
+/// computed by the worker that built the map, so that the report draws
+/// from the output folder alone and never rebuilds a map: grid lines over
+/// W, each a run `(x_is_constant, [x, y, q_x, q_y]...)` of samples in the
+/// free space, and the punctures Q_k (one per obstacle, file order).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct MapPicture {
+    pub lines: Vec<(bool, Vec<[f64; 4]>)>,
+    pub punctures: Vec<[f64; 2]>,
+}
+
+impl MapPicture {
+    /// Whether a worker sends the picture with `job`'s result: when the job
+    /// builds the map, that is when one of its methods is not a baseline
+    /// (the baselines plan in the workspace itself). The map is the same for
+    /// every job of a sweep, so the journal keeps one job's picture.
+    pub fn comes_with(job: &Job) -> bool {
+        job.methods.iter().any(|p| !p.method().info().baseline)
+    }
+}
+
 /// What a worker sends back for a job.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct JobResult {
@@ -284,12 +280,14 @@ pub struct JobResult {
     pub trajectories: Vec<Trajectory>,
     pub anytime: Vec<Anytime>,
     pub value: Option<ValueField>,
+    /// The map's picture, from a job that built the map ([`MapPicture::comes_with`]).
+    pub map: Option<MapPicture>,
 }
 
 impl JobResult {
     /// An empty result for job `id`.
     pub fn new(id: &str) -> JobResult {
-        JobResult { job: id.into(), rows: vec![], training: vec![], trajectories: vec![], anytime: vec![], value: None }
+        JobResult { job: id.into(), rows: vec![], training: vec![], trajectories: vec![], anytime: vec![], value: None, map: None }
     }
 
     /// Whether this result answers `job`: its id, and exactly one row per
@@ -327,6 +325,9 @@ impl JobResult {
         if let Some(a) = self.anytime.iter().find(|a| !side_ok(Method::RrtStar, a.start_index)) {
             return bad(format!("an anytime curve from start {}", a.start_index));
         }
+        if self.map.is_some() && !MapPicture::comes_with(job) {
+            return bad("a map picture from a job that builds no map".into());
+        }
         Ok(())
     }
 
@@ -354,34 +355,29 @@ impl JobResult {
         if other.value.is_some() {
             self.value = other.value;
         }
+        if other.map.is_some() {
+            self.map = other.map;
+        }
     }
 }
 
 impl RunRow {
-    /// A row for `method` from start `start_index` of `job`, with the job's
-    /// parameters filled in and every measured field empty (NaN), status ok.
-    /// Methods then fill in what they measured.
+    /// A row for `planner` from start `start_index` of `job`, with the
+    /// job's parameters and the planner's setting columns filled in and
+    /// every measured field empty (NaN), status ok. Methods then fill in
+    /// what they measured.
     pub fn template(job: &Job, planner: &Planner, start_index: usize) -> RunRow {
-        let method = planner.method();
-        let hapf = planner.hapf();
         let start = job.starts[start_index];
         RunRow {
             job: job.id.clone(),
             config: job.config.clone(),
             workspace: job.workspace.name.clone(),
-            method,
+            method: planner.method(),
             seed: job.seed,
-            grid: hapf.map(|h| h.grid),
-            overlap: hapf.map_or(f64::NAN, |h| h.overlap),
             beta: job.cost.beta,
-            gamma: planner.gamma().unwrap_or(f64::NAN),
             rho: job.cost.rho,
             u_max: job.cost.u_max,
-            samples: hapf.map(|h| h.samples),
-            learning_rate: planner.online().map_or(f64::NAN, |o| o.learning_rate),
-            k_floor: planner.gain_box().map_or(f64::NAN, |b| b.0),
-            k_cap: planner.gain_box().map_or(f64::NAN, |b| b.1),
-            barrier: planner.barrier().unwrap_or(f64::NAN),
+            settings: planner.setting_values().into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
             start_index,
             start_x: start[0],
             start_y: start[1],
@@ -402,14 +398,6 @@ impl RunRow {
             train_s: f64::NAN,
             plan_s: f64::NAN,
         }
-    }
-
-    /// Marks the row failed with a reason, clearing nothing else.
-    pub fn failed(mut self, reason: impl Into<String>) -> RunRow {
-        self.status = Status::Failed;
-        self.reason = reason.into();
-        self.reached = false;
-        self
     }
 }
 

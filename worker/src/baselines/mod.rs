@@ -20,6 +20,8 @@
 pub mod eikonal;
 pub mod neighbours;
 pub mod polish;
+pub mod prm_star;
+pub mod roadmap_graph;
 pub mod rrt_star;
 
 use crate::cost::{Functional, Quadratic};
@@ -132,3 +134,4 @@ fn score_path(row: &mut RunRow, ws: &Workspace, f: &dyn Functional, goal: Point,
 fn trajectory(method: Method, start_index: usize, path: &[Point]) -> Trajectory {
     Trajectory { method, start_index, points: path.iter().map(|p| [f64::NAN, p[0], p[1]]).collect() }
 }
+

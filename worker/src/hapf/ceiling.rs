@@ -12,7 +12,52 @@
 //! The actor is k(p) = argmin over ε·α ≤ k_i ≤ K·α of |P k - u*|² (plus the
 //! small Tikhonov term of [`GainBox`]), ε = `k_floor`, K = `k_cap`. This is
 //! the class ceiling: the best a k-field of this structure reaches given a
-//! perfect critic.
+//! perfect critic. With `circulation` W > 0 (the default) the class is the
+//! wider one of DESIGN.md section 15, u = P k + R w with |w_j| ≤ W·α, and
+//! the actor projects over (k, w) ([`GainBox::project_frame_capped`]); the
+//! controller's frames then carry [P | R] ([`crate::hapf::runner::run_prepared_in`]).
+//!
+//! Circulation default W = 1000 (= K), measured on 20 seeded random starts
+//! (seed 11, min clearance 0.2) of four workspaces that are not the
+//! targets' (worker/examples/circulation_gaps.rs; J* = 2T_0.01 - T_0.02):
+//!
+//! | setting (K, W, δ) | thin_walls | forest | cluttered | nonconvex |
+//! |---|---|---|---|---|
+//! | 1000, 0, 1e-4 (thesis class) | med 6.05%, worst 12.5% | 1.03%, 21.3% | 1.34%, 18.6% | 2.54%, 45.8% |
+//! | **1000, 1000, 1e-4** | **0.46%, 2.04%** | **0.10%, 5.89%** | **0.10%, 1.24%** | **0.04%, 1.02%** |
+//! | 1000, 1000, 1e-6 | 0.30%, 0.77% | 0.04%, 5.89% | 0.08%, 1.03% | 0.04%, 0.28% |
+//! | 1000, 5000, 1e-6 | 0.20%, 0.73% | 0.01%, 4.18% | 0.04%, 2 unreached | 0.04%, 0.26% |
+//! | 1000, 1000, 1e-8 | 0.38%, 3 unreached | 0.04%, 5.89% | 0.08%, 1.06% | 0.03%, 1 unreached |
+//! | 3000, 3000, 1e-8 | unreached ≥ 1 | | 2 unreached | 1 unreached |
+//! | 10000, 10000, 1e-8 | 0.18%, 5 unreached | 0.01%, 1.09% | 0.04%, 7 unreached | 0.03%, 1 unreached |
+//!
+//! δ = 1e-6 is better than the default δ = 1e-4 everywhere and reached
+//! every start (with large gains the Tikhonov pull δ‖M‖²|x - c|² is no
+//! longer a relative O(δ): it holds the field back near obstacles), so
+//! `CeilingParams::DEFAULT.tikhonov` = 1e-6 is the measured choice with
+//! circulation; the constant lives in hapf_proto::methods::ceiling.
+//! Every unreached start stopped where the panel map is invalid, within
+//! 1-5 mm of a corner that the bolder field hugs (e.g. the top of
+//! thin_walls' blade). K = W = 1000 with δ = 1e-4 is the only setting that
+//! reached every start; its remaining worst gaps (forest 5.9%) come from the
+//! box: at K = W = 10000 they fall to 1.1%, so they are the cap's, not the
+//! critic's. With circulation the field follows u* closely enough that
+//! the critic's own error shows: flying u* itself (no class) from the thesis
+//! starts gives +0.33/+0.71/0.00/+0.25% at 0.01 m and +0.16/+0.42/0.00/+0.15%
+//! at 0.005 m.
+//!
+//! Measured at W = 1000 (not tuned there; same program), gap vs J*, at
+//! δ = 1e-4 (δ = 1e-6 in brackets):
+//! - thesis starts, 0.01 m critic: +1.29 / +1.31 / +0.00 / +1.26%
+//!   [+0.43 / +1.05 / +0.00 / +0.39%] (W = 0: +0.59 / +1.44 / +0.00 /
+//!   +0.62%), all reached, clearance ≥ 0.012 m;
+//! - nonconvex_random's 40 starts: median +0.30%, worst +1.59% at its
+//!   0.02 m critic (+0.20%, +1.67% at 0.01 m) [+0.12%, +0.83% at 0.02 m],
+//!   all reached;
+//! - the 40 starts of experiments/{thin_walls,forest}_random.toml: median
+//!   +0.44% / +0.16%, worst +3.36% / +8.90% [+0.17% / +0.12%, worst
+//!   +2.70% / +8.87%], all reached, clearance ≥ 0.002 m.
+//!   The worst ones are the gain cap's (see the K = W = 10000 row).
 //!
 //! The critic ([`FmmCritic`]), chosen by measurement:
 //! - T from [`eikonal::solve`] at `resolution` (default 0.01 m), once per
@@ -57,7 +102,7 @@ use crate::baselines::eikonal::{self, Field};
 use crate::cost::Quadratic;
 use crate::hapf::box_projection::{desired_velocity, GainBox};
 use crate::hapf::controller::{Controller, Frame, Policy};
-use hapf_proto::beyond::CeilingParams;
+use hapf_proto::job::CeilingParams;
 use hapf_proto::geometry::Point;
 use hapf_proto::job::CostParams;
 use hapf_proto::workspace::Workspace;
@@ -145,7 +190,7 @@ impl CeilingPolicy {
     /// Builds the policy of one job: one fast-marching solve at
     /// `params.resolution` (the method's training time).
     pub fn build(ws: &Workspace, goal: Point, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPolicy, String> {
-        let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?;
+        let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
         if !(cost.rho > 0.0) {
             return Err(format!("ceiling needs ρ > 0 (u* = -∇T/(2ρ)), got {}", cost.rho));
         }
@@ -162,9 +207,9 @@ impl CeilingPolicy {
 impl Policy for CeilingPolicy {
     fn gains(&self, _ctl: &Controller, frame: &Frame) -> DVector<f64> {
         match self.desired(frame.p) {
-            Some(u) => self.gains.project_capped(&frame.pm, frame.alpha, u, self.u_max),
-            // The box point nearest α·1 (P = 0 makes project return it).
-            None => self.gains.project(&nalgebra::Matrix2xX::zeros(frame.pm.ncols()), frame.alpha, Vector2::zeros()),
+            Some(u) => self.gains.project_frame_capped(frame, u, self.u_max),
+            // The box point nearest α·1, with no circulation.
+            None => self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha),
         }
     }
 }
@@ -173,7 +218,7 @@ impl Policy for CeilingPolicy {
 /// train_s), then one rollout per start.
 pub fn run(job: &hapf_proto::job::Job, params: &CeilingParams) -> hapf_proto::job::JobResult {
     let planner = hapf_proto::job::Planner::Ceiling(*params);
-    crate::hapf::runner::run_prepared(job, &planner, |_, _| {
+    crate::hapf::runner::run_prepared_in(job, &planner, params.circulation > 0.0, |_, _| {
         let policy = CeilingPolicy::build(&job.workspace, job.goal, &job.cost, params)?;
         Ok(crate::hapf::runner::Prepared { policy, training: vec![], iterations: 0 })
     })
