@@ -234,9 +234,10 @@ pub fn planner_of(r: &RunRow) -> (String, Vec<(String, String)>) {
     (one_line(&name), common.into_iter().map(|(k, v)| (one_line(&k), one_line(&v))).collect())
 }
 
-/// Whether a method's rows carry an anytime curve (the progress block).
+/// Whether a method's rows carry an anytime curve (the progress block):
+/// the reference planner's do (`MethodInfo::reference`).
 fn has_progress(m: Method) -> bool {
-    m == Method::RrtStar
+    m.info().reference
 }
 
 /// What the folder's input copies say: the sweep's name, its setup text,

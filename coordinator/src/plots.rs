@@ -82,10 +82,10 @@ pub fn write_plots(ctx: &Ctx, ws: Option<&Workspace>, figures: &[String]) -> Vec
         for &s in starts.iter().take(gaps::MANY_STARTS) {
             let anchor = methods.iter().find_map(|m| ctx.first_row(config, *m, s));
             let Some(anchor) = anchor else { continue };
-            let Some(rrt) = ctx.partner_or_first(anchor, Method::RrtStar) else { continue };
+            let Some(rrt) = ctx.partner_or_first(anchor, Method::reference()) else { continue };
             let tested: Vec<&RunRow> =
                 methods.iter().filter(|m| !m.info().baseline).filter_map(|m| ctx.first_row(config, *m, s)).collect();
-            let optimal = ctx.partner_or_first(anchor, Method::Optimal);
+            let optimal = ctx.partner_or_first(anchor, Method::optimum());
             if let Some(svg) = anytime::plot(dir, rrt, &tested, optimal, config) {
                 save(format!("anytime_{config}_{s}.svg"), svg);
             }

@@ -42,7 +42,7 @@ pub(crate) fn plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(err)?;
-        let red = rgb(method_color(Method::RrtStar));
+        let red = rgb(method_color(Method::reference()));
         // The best cost is a step function of time.
         let mut steps = Vec::new();
         for (k, c) in curve.iter().enumerate() {
@@ -56,7 +56,7 @@ pub(crate) fn plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&
         }
         chart.draw_series(LineSeries::new(steps, red.stroke_width(2))).map_err(err)?;
         if let Some(c) = opt {
-            let s = rgb(method_color(Method::Optimal)).stroke_width(1);
+            let s = rgb(method_color(Method::optimum())).stroke_width(1);
             chart.draw_series(DashedLineSeries::new(vec![(t0, c), (t1, c)], 6, 4, s)).map_err(err)?;
         }
         for (m, t, c) in &marks {
@@ -64,12 +64,12 @@ pub(crate) fn plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&
             chart.draw_series(DashedLineSeries::new(vec![(t0, *c), (t1, *c)], 2, 4, col.stroke_width(1))).map_err(err)?;
             chart.draw_series(std::iter::once(Circle::new((*t, *c), 6, col.filled()))).map_err(err)?;
         }
-        let mut entries = vec![(method_swatch(Method::RrtStar), "RRT* best cost".to_string())];
+        let mut entries = vec![(method_swatch(Method::reference()), "RRT* best cost".to_string())];
         for (m, _, _) in &marks {
             entries.push((Swatch::Marker { color: method_color(*m) }, format!("{} (plan_s, cost)", m.name())));
         }
         if opt.is_some() {
-            entries.push((Swatch::Line { color: method_color(Method::Optimal), dash: Some((6, 4)), width: 1 }, "optimal cost".into()));
+            entries.push((Swatch::Line { color: method_color(Method::optimum()), dash: Some((6, 4)), width: 1 }, "optimal cost".into()));
         }
         Ok(legend_svg((w - 182, 46), "", &entries))
     }))

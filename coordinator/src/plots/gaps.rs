@@ -113,7 +113,7 @@ pub(crate) fn start_gaps(ctx: &Ctx, config: &str) -> Vec<(Method, Vec<(f64, f64,
     methods
         .iter()
         .enumerate()
-        .filter(|(_, m)| **m != Method::Optimal)
+        .filter(|(_, m)| **m != Method::optimum())
         .map(|(k, m)| {
             let pts = lines
                 .iter()

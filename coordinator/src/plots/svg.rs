@@ -248,7 +248,8 @@ pub(crate) fn draw_path(chart: &mut Chart, m: Method, pts: &[(f64, f64)]) -> Res
             chart.draw_series(LineSeries::new(pts.iter().copied(), style)).map_err(err)?;
         }
     }
-    if m == Method::RrtStar {
+    // A sampling planner's path is a polyline through its samples: mark them.
+    if m.info().baseline && m.info().seeded {
         chart.draw_series(pts.iter().map(|p| Circle::new(*p, 2, rgb(method_color(m)).filled()))).map_err(err)?;
     }
     Ok(())

@@ -25,7 +25,7 @@ use std::path::Path;
 /// [`drawn`] among the RRT* rows of runs.csv.
 pub(crate) fn drawn_rows<'a>(rows: &'a [RunRow]) -> Vec<&'a RunRow> {
     let key = |r: &&RunRow| TreeKey { config: r.config.clone(), start: r.start_index, seed: r.seed, job: r.job.clone() };
-    drawn(rows.iter().filter(|r| r.method == Method::RrtStar), key)
+    drawn(rows.iter().filter(|r| r.method == Method::reference()), key)
 }
 
 /// The RRT* tree and its path from one start (Fig. 5.3); None when the row
@@ -47,12 +47,12 @@ pub(crate) fn plot(dir: &Path, ws: &Workspace, rrt: &RunRow) -> Option<Result<St
         let at = (x0, y0);
         chart.draw_series(std::iter::once(Text::new(MARK, at, ("sans-serif", 1)))).map_err(err)?;
         if let Some(p) = &path {
-            draw_path(&mut chart, Method::RrtStar, p)?;
+            draw_path(&mut chart, Method::reference(), p)?;
         }
         chart.draw_series(std::iter::once(Circle::new((rrt.start_x, rrt.start_y), 5, BLACK.filled()))).map_err(err)?;
         let entries = vec![
             (Swatch::Line { color: (120, 140, 200), dash: None, width: 1 }, format!("tree ({} edges)", tree.len())),
-            (method_swatch(Method::RrtStar), "best path".into()),
+            (method_swatch(Method::reference()), "best path".into()),
             (Swatch::Marker { color: (0, 0, 0) }, "start".into()),
         ];
         Ok(legend_svg(layout.legend_origin(), "RRT*", &entries))

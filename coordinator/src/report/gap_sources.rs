@@ -58,7 +58,7 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
         let gaps: Vec<f64> = best.iter().map(|(m, c)| gap(c, *m, s)).collect();
         let (h, best_gap) = (gap(harmonic, untrained, s), gap(ceiling, top, s));
         let share: Vec<f64> = trained.iter().map(|(m, c)| (h - gap(c, *m, s)) / (h - best_gap)).collect();
-        per_start.push((s, (line.start_x, line.start_y), gaps, gap(ceiling, Method::RrtStar, s), share));
+        per_start.push((s, (line.start_x, line.start_y), gaps, gap(ceiling, Method::reference(), s), share));
     }
     let shares: Vec<Vec<f64>> =
         (0..trained.len()).map(|k| per_start.iter().map(|p| p.4[k]).filter(|x| x.is_finite()).collect()).collect();
@@ -98,7 +98,7 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
         let rows = ctx.rows_in(c, *m);
         let (mut matched, mut total, mut times) = (0, 0, Vec::new());
         for r in rows.iter().filter(|r| r.reached && r.cost.is_finite()) {
-            let Some(rrt) = ctx.partner(r, Method::RrtStar) else { continue };
+            let Some(rrt) = ctx.partner(r, Method::reference()) else { continue };
             total += 1;
             if let Some(Match::At(_, t)) = time_to_match(ctx.dir, rrt, r.cost) {
                 matched += 1;

@@ -339,7 +339,7 @@ fn main_effects(out: &mut String, ctx: &Ctx) {
 /// correction over all of them. A partner method (one set of rows per cost
 /// configuration) is tested once, in its own configuration.
 fn paired_tests(out: &mut String, ctx: &Ctx) {
-    if !ctx.rows.iter().any(|r| r.method == Method::RrtStar) {
+    if !ctx.rows.iter().any(|r| r.method == Method::reference()) {
         return;
     }
     let mut tests = Vec::new();

@@ -31,7 +31,7 @@ pub(crate) struct Paired {
 
 /// Every (HAPF row, RRT* row) pair of `method` in `config`.
 pub(crate) fn pairs<'a>(ctx: &Ctx<'a>, config: &str, method: Method) -> Vec<(&'a RunRow, &'a RunRow)> {
-    ctx.rows_in(config, method).into_iter().filter_map(|h| ctx.partner(h, Method::RrtStar).map(|r| (h, r))).collect()
+    ctx.rows_in(config, method).into_iter().filter_map(|h| ctx.partner(h, Method::reference()).map(|r| (h, r))).collect()
 }
 
 pub(crate) fn paired(ctx: &Ctx, config: &str, method: Method) -> Paired {
@@ -216,7 +216,7 @@ fn verdict(s: &Paired, matched: Option<(usize, usize)>) -> String {
         s.n,
         pct(s.win_rate)
     );
-    let claim = s.method != Method::Harmonic;
+    let claim = s.method.info().role != Some(hapf_proto::methods::Role::Untrained);
     let significant = w.p_value < 0.05;
     v.push_str(match (claim, significant, diff < 0.0) {
         (true, true, true) => ": the thesis's claim that it beats RRT* on cost reproduces here",
@@ -251,7 +251,7 @@ fn verdict(s: &Paired, matched: Option<(usize, usize)>) -> String {
 /// The "paired statistics against RRT*" section.
 pub(crate) fn section(out: &mut String, dir: &Path, ctx: &Ctx) {
     out.push_str("## Paired statistics against RRT*\n\n");
-    if !ctx.rows.iter().any(|r| r.method == Method::RrtStar) || ctx.hapf_configs.is_empty() {
+    if !ctx.rows.iter().any(|r| r.method == Method::reference()) || ctx.hapf_configs.is_empty() {
         out.push_str("Needs both a HAPF method and rrt_star in the sweep; not available here.\n\n");
         return;
     }

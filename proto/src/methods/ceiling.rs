@@ -85,6 +85,7 @@ impl MethodSpec for Spec {
         dash: Some((2, 2)),
         baseline: false,
         optimum: false,
+        reference: false,
         seeded: false,
         group: Group::Alone,
         role: Some(Role::Ceiling),

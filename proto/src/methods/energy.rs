@@ -131,6 +131,7 @@ impl MethodSpec for Spec {
         dash: Some((6, 2)),
         baseline: false,
         optimum: false,
+        reference: false,
         seeded: true,
         group: Group::Alone,
         role: Some(Role::Learned),

@@ -26,6 +26,7 @@ impl MethodSpec for Spec {
         dash: Some((3, 3)),
         baseline: false,
         optimum: false,
+        reference: false,
         seeded: true,
         group: Group::Alone,
         role: Some(Role::Untrained),

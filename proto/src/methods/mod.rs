@@ -55,6 +55,11 @@ pub struct MethodInfo {
     pub baseline: bool,
     /// The yardstick of every gap (the optimum): exactly one method.
     pub optimum: bool,
+    /// The planner every method under test is paired with (the signed-rank
+    /// tests, time-to-match, the anytime figure): exactly one method, RRT*,
+    /// the thesis's baseline. Its rows carry an anytime curve
+    /// (`anytime/<job>_<start>.csv`) and its tree is drawn.
+    pub reference: bool,
     /// Whether its rows depend on the seed (random samples or draws). A
     /// method without a seed runs once, and its rows carry the first seed.
     pub seeded: bool,
@@ -325,6 +330,11 @@ impl Method {
         Method::ALL.iter().copied().filter(|m| m.info().baseline)
     }
 
+    /// The planner methods under test are paired with.
+    pub fn reference() -> Method {
+        Method::ALL.iter().copied().find(|m| m.info().reference).expect("one method is the reference")
+    }
+
     /// The yardstick of every gap.
     pub fn optimum() -> Method {
         Method::ALL.iter().copied().find(|m| m.info().optimum).expect("one method is the optimum")
@@ -383,6 +393,7 @@ mod tests {
         assert_eq!(names.len(), Method::ALL.len());
         assert_eq!(Method::parse("astar"), None);
         assert_eq!(Method::ALL.iter().filter(|m| m.info().optimum).count(), 1);
+        assert_eq!(Method::ALL.iter().filter(|m| m.info().reference).count(), 1);
     }
 
     #[test]

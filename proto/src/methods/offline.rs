@@ -55,6 +55,7 @@ impl MethodSpec for Spec {
         dash: Some((9, 5)),
         baseline: false,
         optimum: false,
+        reference: false,
         seeded: true,
         group: Group::Thesis,
         role: Some(Role::Learned),

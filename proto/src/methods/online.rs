@@ -77,6 +77,7 @@ impl MethodSpec for Spec {
         dash: None,
         baseline: false,
         optimum: false,
+        reference: false,
         seeded: true,
         group: Group::Thesis,
         role: None,

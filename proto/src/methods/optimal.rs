@@ -47,6 +47,7 @@ impl MethodSpec for Spec {
         dash: None,
         baseline: true,
         optimum: true,
+        reference: false,
         seeded: false,
         group: Group::Alone,
         role: None,

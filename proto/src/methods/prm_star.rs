@@ -62,6 +62,7 @@ impl MethodSpec for Spec {
         dash: Some((4, 2)),
         baseline: true,
         optimum: false,
+        reference: false,
         seeded: true,
         group: Group::Alone,
         role: None,

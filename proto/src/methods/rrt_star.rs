@@ -57,6 +57,7 @@ impl MethodSpec for Spec {
         dash: None,
         baseline: true,
         optimum: false,
+        reference: true,
         seeded: true,
         group: Group::Alone,
         role: None,
