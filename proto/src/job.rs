@@ -16,6 +16,7 @@ pub use crate::methods::hapf::{HapfParams, Sampling};
 pub use crate::methods::online::{LawParams, OnlineInit};
 pub use crate::methods::optimal::OptimalParams;
 pub use crate::methods::prm_star::PrmParams;
+pub use crate::methods::roadmap::RoadmapParams;
 pub use crate::methods::rrt_star::RrtParams;
 pub use crate::methods::{Method, Planner};
 pub use crate::row::{RunRow, Status};

@@ -6,7 +6,7 @@
 //! `roadmap_measure WORKSPACE.toml GOAL_X GOAL_Y STARTS SEED [MIN_CLEARANCE]`
 //! with STARTS a count of seeded random starts (`hapf_proto::starts`), or
 //! `thesis` for the four thesis starts. Settings from the environment:
-//! N, KNN, FIT, EPS, K, DELTA, EXACT (defaults: `RoadmapParams::DEFAULT`),
+//! N, KNN, FIT, EPS, K, DELTA, EXACT, W (defaults: `RoadmapParams::DEFAULT`),
 //! SEEDJOB (the training seed, 0). Prints one line per start, then the
 //! median gap, how many reached, the least clearance, and timings.
 
@@ -45,11 +45,12 @@ fn main() {
         tikhonov: env("DELTA", d.tikhonov),
         exact_radius: env("EXACT", d.exact_radius),
         margin: d.margin,
+        circulation: env("W", d.circulation),
     };
     let cost = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
     let rp = RolloutParams { time_limit: env("TLIM", 600.0), ..RolloutParams::DEFAULT };
     let map = HarmonicMap::shared(&ws, &MapParams::DEFAULT).unwrap();
-    let ctl = Controller::new(&*map, goal, &cost, HapfParams::DEFAULT.gamma).unwrap();
+    let ctl = Controller::new(&*map, goal, &cost, HapfParams::DEFAULT.gamma).unwrap().with_circulation(params.circulation > 0.0);
     let t = Instant::now();
     let reference = FmmCritic::solve(&ws, goal, &cost, 0.02).unwrap();
     let fmm_s = t.elapsed().as_secs_f64();

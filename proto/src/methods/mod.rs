@@ -373,6 +373,7 @@ methods! {
     Online => online,
     Ceiling => ceiling,
     Energy => energy,
+    Roadmap => roadmap,
     RrtStar => rrt_star,
     PrmStar => prm_star,
     Optimal => optimal,

@@ -50,6 +50,14 @@
 //!   worse than `harmonic` at K = 20 was not at K = 100).
 //! - The straight move to p0 as an action: thesis square +0.83% → +0.66%
 //!   (K = 20), U-room unchanged; it makes V exact in free space.
+//! - Circulation W (`ceiling`'s vortex columns, the projection over (k, w)):
+//!   medians W = 0 / 20 / 100 on the U-room +0.30 / +0.01 / +0.01%, the
+//!   cluttered room +5.7 / +6.6 / +10.0%, the forest +2.9 / +2.5 / +1.4%
+//!   (12 starts each, seed 7); starts worse than `harmonic` 0 / 2 / 1;
+//!   least clearance 0.031 / 0.011 / 0.009 m. W = 100 mends the U-room's
+//!   worst start (+66.6% at W = 0 to +0.34%) but doubles the cluttered
+//!   room's median: the vortex columns follow the fitted ∇V's errors near
+//!   obstacles as faithfully as its truths. Default W = 0, an axis.
 //! - N = 2000, k = 16, fit 16, ε = 0.05, δ = 1e-4 are the prototype's
 //!   (reference/class_ceiling.md) and `ceiling`'s; not swept for lack of time.
 //!
@@ -63,39 +71,13 @@ use crate::baselines::roadmap_graph::SampleGraph;
 use crate::cost::{Functional, Quadratic};
 use crate::hapf::box_projection::{desired_velocity, GainBox};
 use crate::hapf::controller::{Controller, Frame, Policy};
-use crate::hapf::runner::{run_prepared, Prepared};
+use crate::hapf::runner::{run_prepared_in, Prepared};
 use crate::hapf::samples;
 use hapf_proto::geometry::Point;
+pub use hapf_proto::job::RoadmapParams;
 use hapf_proto::job::{CostParams, Job, JobResult, Planner};
 use hapf_proto::workspace::Workspace;
-use nalgebra::{DVector, Matrix2xX, Matrix3, Vector2, Vector3};
-
-/// `[roadmap]` settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RoadmapParams {
-    /// N: training samples (the graph's states besides p0).
-    pub samples: usize,
-    /// k: each sample is joined to its k nearest (the graph's actions).
-    pub neighbours: usize,
-    /// Samples keep this clearance from every boundary [m] (as `[hapf] margin`).
-    pub margin: f64,
-    /// Samples in the local fit of ∇V.
-    pub fit: usize,
-    /// Radius about p0 inside which ∇V = ∇J_free exactly [m].
-    pub exact_radius: f64,
-    /// ε: every gain k_i ≥ ε·α(p).
-    pub k_floor: f64,
-    /// K: every gain k_i ≤ K·α(p).
-    pub k_cap: f64,
-    /// δ of the box projection's Tikhonov term.
-    pub tikhonov: f64,
-}
-
-impl RoadmapParams {
-    /// See the module doc of `hapf::roadmap` for the measurements behind them.
-    pub const DEFAULT: RoadmapParams =
-        RoadmapParams { samples: 2000, neighbours: 16, margin: 0.1, fit: 16, exact_radius: 0.2, k_floor: 0.05, k_cap: 100.0, tikhonov: 1e-4 };
-}
+use nalgebra::{DVector, Matrix3, Vector2, Vector3};
 
 /// V on the samples and the local fit of ∇V (module doc).
 pub struct RoadmapCritic {
@@ -195,7 +177,7 @@ impl<'w> RoadmapPolicy<'w> {
     /// frame, as `offline`'s are), graph, Dijkstra. Its wall time is the
     /// method's training time.
     pub fn train(ws: &'w Workspace, ctl: &Controller, goal: Point, cost: &CostParams, seed: u64, params: &RoadmapParams) -> Result<RoadmapPolicy<'w>, String> {
-        let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?;
+        let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
         if !(cost.rho > 0.0) {
             return Err(format!("roadmap needs ρ > 0 (u* = -∇V/(2ρ)), got {}", cost.rho));
         }
@@ -218,8 +200,9 @@ impl<'w> RoadmapPolicy<'w> {
 impl Policy for RoadmapPolicy<'_> {
     fn gains(&self, _ctl: &Controller, frame: &Frame) -> DVector<f64> {
         match self.desired(frame.p) {
-            Some(u) => self.gains.project_capped(&frame.pm, frame.alpha, u, self.u_max),
-            None => self.gains.project(&Matrix2xX::zeros(frame.pm.ncols()), frame.alpha, Vector2::zeros()),
+            Some(u) => self.gains.project_frame_capped(frame, u, self.u_max),
+            // The box point nearest α·1, with no circulation: the harmonic controller.
+            None => self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha),
         }
     }
 }
@@ -227,8 +210,9 @@ impl Policy for RoadmapPolicy<'_> {
 /// Method `roadmap` for a job: training (samples, graph, Dijkstra: the
 /// rows' train_s), then one rollout per start. `planner` is the registry's
 /// entry the rows are labelled with.
-pub fn run(job: &Job, planner: &Planner, params: &RoadmapParams) -> JobResult {
-    run_prepared(job, planner, |_, ctl| {
+pub fn run(job: &Job, params: &RoadmapParams) -> JobResult {
+    let planner = Planner::Roadmap(*params);
+    run_prepared_in(job, &planner, params.circulation > 0.0, |_, ctl| {
         let policy = RoadmapPolicy::train(&job.workspace, ctl, job.goal, &job.cost, job.seed, params)?;
         Ok(Prepared { policy, training: vec![], iterations: params.samples as u64 })
     })
