@@ -10,6 +10,7 @@
 
 pub mod cli;
 pub mod expand;
+pub mod export;
 pub mod kept;
 pub mod output;
 pub mod plan;
