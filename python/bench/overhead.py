@@ -14,6 +14,7 @@
 """
 
 import argparse
+import re
 import shutil
 import statistics
 import subprocess
@@ -52,8 +53,8 @@ def bench_plan() -> None:
         (d / "workspaces").mkdir()
         shutil.copy(ROOT / "experiments" / "workspaces" / "thesis_square.toml", d / "workspaces")
         text = SWEEP.read_text()
-        text = text.replace('methods = ["harmonic", "offline", "online", "ceiling", "energy", "rrt_star", "optimal"]', 'methods = ["ceiling"]')
-        assert 'methods = ["ceiling"]' in text
+        text, n = re.subn(r"(?m)^methods = \[.*\]$", 'methods = ["ceiling"]', text)
+        assert n == 1, "thesis.toml has one methods line"
         sweep = d / "ceiling.toml"
         sweep.write_text(text)
         subprocess.run([str(coordinator), "plan", str(sweep), "--out", str(d / "out")], check=True, capture_output=True)

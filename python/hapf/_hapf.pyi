@@ -167,7 +167,7 @@ class Policy:
     def circulation(self) -> bool:
         """Whether the class has the vortex columns R (``[ceiling]``/``[energy] circulation`` > 0)."""
     def value(self, points: _Points) -> _Array:
-        """The critic's value relative to the goal, shape (N,); NaN for harmonic."""
+        """The critic's value relative to the goal, shape (N,); NaN for harmonic and roadmap."""
     def rollout(self, start: Sequence[float]) -> PlanResult:
         """A closed-loop rollout from ``start``: what ``plan`` returns, timings aside."""
     @property

@@ -32,6 +32,7 @@ use hapf_worker::hapf::ceiling::CeilingPolicy;
 use hapf_worker::hapf::controller::{Controller, Harmonic, Policy};
 use hapf_worker::hapf::energy::{train_energy_on_map, EnergyPolicy, EnergySetup};
 use hapf_worker::hapf::rollout::{rollout, PolicyFlow, Rollout};
+use hapf_worker::hapf::roadmap::RoadmapPolicy;
 use hapf_worker::hapf::runner::train_offline;
 use hapf_worker::hapf::training;
 use hapf_worker::map::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
@@ -39,7 +40,7 @@ use hapf_worker::run_job::run_job_guarded;
 use nalgebra::Vector2;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// A method by name; the message is the sweep file's for an unknown method.
@@ -254,11 +255,31 @@ enum Trained {
     Offline(training::Trained),
     Ceiling(CeilingPolicy),
     Energy(EnergyPolicy),
+    /// It borrows its workspace: [`interned`]'s copy, which lives as long
+    /// as the process.
+    Roadmap(RoadmapPolicy<'static>),
+}
+
+/// A copy of `ws` that lives as long as the process, one per distinct
+/// workspace (so that a policy that borrows its workspace, `roadmap`'s, can
+/// be kept; training many policies on one workspace keeps one copy).
+fn interned(ws: &Workspace) -> &'static Workspace {
+    static KEPT: Mutex<Vec<&'static Workspace>> = Mutex::new(Vec::new());
+    let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
+    match kept.iter().find(|w| **w == ws) {
+        Some(w) => w,
+        None => {
+            let w: &'static Workspace = Box::leak(Box::new(ws.clone()));
+            kept.push(w);
+            w
+        }
+    }
 }
 
 /// The methods with a fixed policy: those the registry gives a role in the
 /// report's decomposition of the gap (the untrained field, a learned critic,
-/// the ceiling), in registry order. [`train_policy`] trains each of them.
+/// the ceiling), in registry order. [`train_policy`] trains each of them
+/// (its match names every planner, so a new method must be placed there).
 pub fn policy_methods() -> Vec<Method> {
     Method::ALL.into_iter().filter(|m| m.info().role.is_some()).collect()
 }
@@ -272,7 +293,7 @@ pub struct PolicyState {
     /// improvement uses it), the default for the others (as the worker).
     gamma: f64,
     /// Whether the controller's frames carry the vortex columns (the
-    /// `circulation` setting of `ceiling` and `energy`, as the worker).
+    /// `circulation` setting of `ceiling`, `energy` and `roadmap`, as the worker).
     circulation: bool,
     trained: Trained,
     /// Training's wall time (NaN for `harmonic`, which trains nothing).
@@ -288,11 +309,12 @@ pub fn train_policy(c: &Choice) -> Result<PolicyState, String> {
     let job = &c.job;
     let map = HarmonicMap::shared(&job.workspace, &job.map).map_err(|e| e.to_string())?;
     // γ and circulation as `hapf::runner` (offline) and `run_prepared_in`
-    // (ceiling, energy) set them.
+    // (ceiling, energy, roadmap) set them.
     let (gamma, circulation) = match &c.planner {
         Planner::Offline(h) => (h.gamma, false),
         Planner::Ceiling(p) => (HapfParams::DEFAULT.gamma, p.circulation > 0.0),
         Planner::Energy(s) => (HapfParams::DEFAULT.gamma, s.energy.circulation > 0.0),
+        Planner::Roadmap(p) => (HapfParams::DEFAULT.gamma, p.circulation > 0.0),
         _ => (HapfParams::DEFAULT.gamma, false),
     };
     let ctl = Controller::new(&*map, job.goal, &job.cost, gamma)?.with_circulation(circulation);
@@ -310,7 +332,11 @@ pub fn train_policy(c: &Choice) -> Result<PolicyState, String> {
             let tr = train_energy_on_map(&map, &ctl, &setup, job.seed)?;
             (Trained::Energy(tr.policy), tr.iterations.len() as u64)
         }
-        other => return Err(format!("{} has no fixed policy to train (it is not one of {})", other.method().name(), policy_names())),
+        // `iterations` as hapf::roadmap::run writes it: the samples.
+        Planner::Roadmap(p) => (Trained::Roadmap(RoadmapPolicy::train(interned(&job.workspace), &ctl, job.goal, &job.cost, job.seed, p)?), p.samples as u64),
+        other @ (Planner::Online(_) | Planner::RrtStar(_) | Planner::PrmStar(_) | Planner::Optimal(_)) => {
+            return Err(format!("{} has no fixed policy to train (it is not one of {})", other.method().name(), policy_names()))
+        }
     };
     let train_s = if matches!(trained, Trained::Harmonic) { f64::NAN } else { t.elapsed().as_secs_f64() };
     drop(ctl);
@@ -350,6 +376,7 @@ impl PolicyState {
             Trained::Offline(t) => f(&ctl, &t.policy()),
             Trained::Ceiling(p) => f(&ctl, p),
             Trained::Energy(p) => f(&ctl, p),
+            Trained::Roadmap(p) => f(&ctl, p),
         })
     }
 
@@ -393,7 +420,8 @@ impl PolicyState {
     /// The critic's value at every point, relative to the goal: wᵀφ(p) −
     /// wᵀφ(p0) for `offline`, the fast-marching T for `ceiling`, the
     /// structured V for `energy` (V(p0) = 0); NaN outside the free space,
-    /// where T is not finite, and everywhere for `harmonic` (no critic).
+    /// where T is not finite, and everywhere for `harmonic` (no critic) and
+    /// `roadmap` (whose V is known at its samples only).
     pub fn value(&self, pts: &[[f64; 2]], out: &mut [f64]) {
         let ws = &self.choice.job.workspace;
         let goal = Vector2::new(self.choice.job.goal[0], self.choice.job.goal[1]);
@@ -411,6 +439,8 @@ impl PolicyState {
                     Trained::Offline(t) => t.value(v) - v0,
                     Trained::Ceiling(c) => c.critic.value(v).unwrap_or(f64::NAN),
                     Trained::Energy(e) => e.critic.value(v),
+                    // Its V is known at its samples only (the policy fits ∇V).
+                    Trained::Roadmap(_) => f64::NAN,
                 }
             };
         });

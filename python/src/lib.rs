@@ -435,9 +435,11 @@ fn plan(py: Python<'_>, sweep: PathBuf, method: &str, start: Vec<f64>, seed: u64
 }
 
 /// A trained policy k(p) of the safe controller u = P(p) k (DESIGN.md
-/// section 4): `harmonic` (k = α·1), `offline` (thesis Algorithm 2),
-/// `ceiling` (the fast-marching critic) or `energy`. Trained once from a
-/// sweep, then evaluated and rolled out without retraining.
+/// section 4; + R(p) w with circulation, section 15): one of
+/// `POLICY_METHODS`, the registry's methods with a role (`harmonic`,
+/// k = α·1; `offline`, thesis Algorithm 2; `ceiling`, the fast-marching
+/// critic; `energy`; `roadmap`, Bellman backups on samples). Trained once
+/// from a sweep, then evaluated and rolled out without retraining.
 #[pyclass(module = "hapf", frozen, name = "Policy")]
 struct Policy {
     inner: Arc<PolicyState>,
@@ -519,7 +521,8 @@ impl Policy {
 
     /// The critic's value relative to the goal at points of shape (N, 2),
     /// shape (N,): wᵀφ(p) − wᵀφ(p0) (`offline`), T(p) (`ceiling`), V(p)
-    /// (`energy`); NaN outside the free space, and for `harmonic`.
+    /// (`energy`); NaN outside the free space, and for `harmonic` and
+    /// `roadmap` (whose V is known at its samples only).
     fn value<'py>(&self, py: Python<'py>, points: PyArrayLike2<'py, f64, AllowTypeChange>) -> PyResult<Bound<'py, PyAny>> {
         let pts = points_arg(points, "points")?;
         let n = pts.len();

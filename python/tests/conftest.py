@@ -52,18 +52,19 @@ def smoke_plan(coordinator, tmp_path_factory):
 
 
 def beyond_sweep(dir: Path) -> Path:
-    """smoke.toml's problem with the beyond-the-thesis methods `ceiling` and
-    `energy` (which smoke.toml does not run), at a coarse critic grid and
-    smoke's [hapf] sizes so that the sweep stays small."""
+    """smoke.toml's problem with the beyond-the-thesis policies `ceiling`,
+    `energy` and `roadmap` (which smoke.toml does not run), at a coarse
+    critic grid, smoke's [hapf] sizes and 1000 roadmap samples so that the
+    sweep stays small."""
     ws = dir / "workspaces"
     ws.mkdir(parents=True, exist_ok=True)
     shutil.copy(EXPERIMENTS / "workspaces" / "thesis_square.toml", ws / "thesis_square.toml")
     text = SMOKE.read_text()
     text = text.replace('name = "smoke"', 'name = "beyond"')
-    text, n = re.subn(r"(?m)^methods = \[.*\]$", 'methods = ["ceiling", "energy"]', text)
+    text, n = re.subn(r"(?m)^methods = \[.*\]$", 'methods = ["ceiling", "energy", "roadmap"]', text)
     assert n == 1, "smoke.toml has one methods line"
     text = text.replace("grid = [8, 10]", "grid = [8]")
-    text += "\n[ceiling]\nresolution = 0.05\n\n[energy]\niterations = 3\n"
+    text += "\n[ceiling]\nresolution = 0.05\n\n[energy]\niterations = 3\n\n[roadmap]\nsamples = [1000]\n"
     path = dir / "beyond.toml"
     path.write_text(text)
     return path

@@ -33,9 +33,9 @@ def test_plan_rows_equal_coordinator_plan_for_every_smoke_method(smoke_plan):
     check_rows(SMOKE, smoke_plan, methods)
 
 
-def test_plan_rows_equal_coordinator_plan_for_ceiling_and_energy(beyond):
+def test_plan_rows_equal_coordinator_plan_for_ceiling_energy_and_roadmap(beyond):
     sweep, rows = beyond
-    check_rows(sweep, rows, ["ceiling", "energy"])
+    check_rows(sweep, rows, ["ceiling", "energy", "roadmap"])
 
 
 def test_plan_defaults_to_the_first_configuration_and_returns_the_path(smoke_plan):

@@ -26,7 +26,9 @@ def test_rollout_equals_plan_for_thesis_policies(method):
         assert np.isnan(policy.train_s)
 
 
-@pytest.mark.parametrize("method", ["ceiling", "energy"])
+# Every policy beyond the thesis's two, from the registry: a method given a
+# role there and not trained by hapf.Policy fails here.
+@pytest.mark.parametrize("method", [m for m in hapf.POLICY_METHODS if m not in ("harmonic", "offline")])
 def test_rollout_equals_plan_for_beyond_policies(beyond, method):
     sweep, _ = beyond
     policy = hapf.Policy.train(sweep, method)
@@ -56,11 +58,11 @@ def test_field_is_the_safe_class_with_positive_gains(beyond):
 
 def test_the_policies_are_the_methods_with_a_role_and_the_others_are_refused():
     # The registry's methods with a role in the gap decomposition.
-    assert hapf.POLICY_METHODS == ["harmonic", "offline", "ceiling", "energy"]
+    assert hapf.POLICY_METHODS == ["harmonic", "offline", "ceiling", "energy", "roadmap"]
     others = [m for m in hapf.METHODS if m not in hapf.POLICY_METHODS]
     assert {"online", "rrt_star", "prm_star", "optimal"} <= set(others)
     for m in others:
-        with pytest.raises(ValueError, match=f"method: {m} has no fixed policy to train; the policies are harmonic, offline, ceiling, energy"):
+        with pytest.raises(ValueError, match=f"method: {m} has no fixed policy to train; the policies are harmonic, offline, ceiling, energy, roadmap"):
             hapf.Policy.train(SMOKE, m)
 
 
