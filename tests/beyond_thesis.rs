@@ -16,6 +16,7 @@ use hapf_worker::cost::Quadratic;
 use hapf_worker::hapf::ceiling::CeilingPolicy;
 use hapf_worker::hapf::controller::{Controller, Harmonic, Policy};
 use hapf_worker::hapf::energy::{train_energy_on_map, EnergySetup, TrainedEnergy};
+use hapf_worker::hapf::roadmap::{RoadmapParams, RoadmapPolicy};
 use hapf_worker::hapf::rollout::{rollout, PolicyFlow, Rollout};
 use hapf_worker::map::harmonic_map::HarmonicMap;
 use hapf_worker::map::harmonic_map::Vector2;
@@ -155,6 +156,18 @@ fn ceiling_is_safe_from_1000_starts_on_the_thesis_and_cluttered_workspaces() {
         let ctl = Controller::new(&m, goal, &UNIT_COST, 1.0).unwrap();
         let pol = CeilingPolicy::build(&ws, goal, &UNIT_COST, &CeilingParams::DEFAULT).unwrap();
         thousand_starts(&format!("ceiling on {name}"), &ctl, &pol, &ws, goal, 990);
+    }
+}
+
+#[test]
+fn roadmap_is_safe_from_1000_starts_on_the_thesis_and_nonconvex_workspaces() {
+    // Issue 20's safety bar for the learned sample-graph critic: every
+    // gain stays in the box above zero, so no path touches an obstacle.
+    for (name, ws, goal) in [("thesis", thesis_workspace(), THESIS_GOAL), ("nonconvex", common::nonconvex_ws(), ROOM_GOAL)] {
+        let m = map(&ws);
+        let ctl = Controller::new(&m, goal, &UNIT_COST, 1.0).unwrap();
+        let pol = RoadmapPolicy::train(&ws, &ctl, goal, &UNIT_COST, 0, &RoadmapParams::DEFAULT).unwrap();
+        thousand_starts(&format!("roadmap on {name}"), &ctl, &pol, &ws, goal, 990);
     }
 }
 

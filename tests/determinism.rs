@@ -15,7 +15,7 @@ name = "determinism"
 workspace = "ws.toml"
 goal = [1.0, 1.0]
 starts = [[-4.0, 0.0], [0.0, 4.0]]
-methods = ["harmonic", "offline", "online", "ceiling", "energy", "rrt_star", "optimal"]
+methods = ["harmonic", "offline", "online", "ceiling", "energy", "roadmap", "rrt_star", "prm_star", "optimal"]
 seeds = [3, 4]
 [cost]
 beta = [1.0]
@@ -32,6 +32,10 @@ resolution = 0.1
 resolution = 0.05
 [energy]
 iterations = 3
+[roadmap]
+samples = [300]
+[prm_star]
+milestones = [500]
 "#;
 
 fn coordinator(dir: &Path, args: &[&str]) {
@@ -60,9 +64,9 @@ fn every_method_gives_the_same_rows_in_plan_and_in_two_workers() {
     coordinator(&dir, &["plan", "sweep.toml", "--out", "plan2"]);
     coordinator(&dir, &["run", "sweep.toml", "--out", "run", "--workers", "2"]);
     let plan = rows(&dir.join("plan/runs.csv"));
-    // 2 seeds x (3 HAPF methods + energy + rrt_star) x 2 starts, plus the
-    // 2 rows each of optimal and ceiling (no seed).
-    assert_eq!(plan.len(), 2 * 5 * 2 + 2 + 2);
+    // 2 seeds x (3 HAPF methods + energy + roadmap + rrt_star + prm_star)
+    // x 2 starts, plus the 2 rows each of optimal and ceiling (no seed).
+    assert_eq!(plan.len(), 2 * 7 * 2 + 2 + 2);
     let status = csv::Reader::from_path(dir.join("plan/runs.csv")).unwrap().headers().unwrap().iter().position(|c| c == "status").unwrap();
     assert!(plan.iter().all(|r| r[status] == "ok"), "every row ok");
     assert_eq!(rows(&dir.join("plan2/runs.csv")), plan, "plan twice");

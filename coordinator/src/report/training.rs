@@ -34,17 +34,18 @@ pub(crate) fn met(change: f64, tolerance: f64) -> bool {
 }
 
 pub(crate) fn note(out: &mut String, ctx: &Ctx, config: &str) {
+    // Every method shown beside the configuration with a preparation of its
+    // own: training, fast marching for `ceiling`, PRM*'s roadmap.
     let notes: Vec<String> = ctx
-        .own_methods(config)
+        .methods(config)
         .into_iter()
-        .filter(|m| !m.info().baseline)
         .filter_map(|m| {
             let t: Vec<f64> = ctx.rows_in(config, m).iter().map(|r| r.train_s).filter(|x| x.is_finite()).collect();
             (!t.is_empty()).then(|| format!("{} {} s", m.name(), sig4(median(&t))))
         })
         .collect();
     if !notes.is_empty() {
-        let _ = writeln!(out, "Training time (median train_s over seeds, not included in run time): {}.\n", notes.join(", "));
+        let _ = writeln!(out, "Training or preparation time (median train_s over seeds, not included in run time): {}.\n", notes.join(", "));
     }
     let runs = convergence(ctx, config);
     if runs.is_empty() {
