@@ -45,7 +45,7 @@ pub(crate) fn note(out: &mut String, ctx: &Ctx, config: &str) {
         })
         .collect();
     if !notes.is_empty() {
-        let _ = writeln!(out, "Training or preparation time (median train_s over seeds, not included in run time): {}.\n", notes.join(", "));
+        let _ = writeln!(out, "Training time (median train_s over seeds, not included in run time): {}.\n", notes.join(", "));
     }
     let runs = convergence(ctx, config);
     if runs.is_empty() {
