@@ -72,6 +72,18 @@ pub fn circulations(ctx: &SectionContext, field: &str, v: &[f64]) -> Result<Vec<
     v.iter().map(|w| ctx.check.nonnegative(field, *w)).collect()
 }
 
+/// The ε and K axes of section `[name]`: positive, and every K above every
+/// ε (the box ε·α <= k <= K·α must not be empty). Shared with `roadmap`.
+pub fn gain_box_axes(ctx: &SectionContext, name: &str, k_floor: &[f64], k_cap: &[f64]) -> Result<(Vec<f64>, Vec<f64>), InputError> {
+    let c = &ctx.check;
+    let k_floor = c.positives(&format!("[{name}].k_floor"), k_floor)?;
+    let k_cap = c.positives(&format!("[{name}].k_cap"), k_cap)?;
+    if let Some((f, k)) = k_floor.iter().flat_map(|f| k_cap.iter().map(move |k| (*f, *k))).find(|(f, k)| f >= k) {
+        return Err(c.err(&format!("[{name}].k_cap"), format!("every k_cap must exceed every k_floor (the box ε·α <= k <= K·α), got k_floor {f} and k_cap {k}")));
+    }
+    Ok((k_floor, k_cap))
+}
+
 pub struct Spec;
 
 impl MethodSpec for Spec {
@@ -95,11 +107,7 @@ impl MethodSpec for Spec {
 
     fn validate(cs: &Raw, ctx: &SectionContext) -> Result<Section, InputError> {
         let c = &ctx.check;
-        let k_floor = c.positives("[ceiling].k_floor", &cs.k_floor)?;
-        let k_cap = c.positives("[ceiling].k_cap", &cs.k_cap)?;
-        if let Some((f, k)) = k_floor.iter().flat_map(|f| k_cap.iter().map(move |k| (*f, *k))).find(|(f, k)| f >= k) {
-            return Err(c.err("[ceiling].k_cap", format!("every k_cap must exceed every k_floor (the box ε·α <= k <= K·α), got k_floor {f} and k_cap {k}")));
-        }
+        let (k_floor, k_cap) = gain_box_axes(ctx, "ceiling", &cs.k_floor, &cs.k_cap)?;
         let base = CeilingParams {
             k_floor: k_floor[0],
             k_cap: k_cap[0],

@@ -8,7 +8,7 @@
 //! `energy`'s. The worker's `hapf::roadmap` holds the algorithm and the
 //! measurements behind the defaults.
 
-use super::ceiling::{circulations, CIRCULATION, K_CAP, K_FLOOR};
+use super::ceiling::{circulations, gain_box_axes, CIRCULATION, K_CAP, K_FLOOR};
 use super::{Column, ColumnKind, Group, Method, MethodInfo, MethodSpec, Role, SectionContext, Sections};
 use crate::error::InputError;
 use crate::resources::phases::{self, JobSizes, Phase};
@@ -142,11 +142,7 @@ impl MethodSpec for Spec {
                 return Err(c.err(field, format!("must be between 1 and {MAX_SAMPLES}, got {n}")));
             }
         }
-        let k_floor = c.positives("[roadmap].k_floor", &r.k_floor)?;
-        let k_cap = c.positives("[roadmap].k_cap", &r.k_cap)?;
-        if let Some((f, k)) = k_floor.iter().flat_map(|f| k_cap.iter().map(move |k| (*f, *k))).find(|(f, k)| f >= k) {
-            return Err(c.err("[roadmap].k_cap", format!("every k_cap must exceed every k_floor (the box ε·α <= k <= K·α), got k_floor {f} and k_cap {k}")));
-        }
+        let (k_floor, k_cap) = gain_box_axes(ctx, "roadmap", &r.k_floor, &r.k_cap)?;
         let fit = c.count("[roadmap].fit", r.fit)?;
         if fit < 3 {
             return Err(c.err("[roadmap].fit", format!("the local linear fit of ∇V needs at least 3 samples, got {fit}")));
