@@ -5,8 +5,7 @@
 //! barrier weight takes its place).
 
 use super::ceiling::{circulations, CIRCULATION, K_CAP, K_FLOOR};
-use super::hapf::HapfParams;
-use super::offline::HAPF_COLUMNS;
+use super::hapf::{HapfParams, HAPF_COLUMNS};
 use super::{Column, ColumnKind, Group, Method, MethodInfo, MethodSpec, Role, SectionContext, Sections};
 use crate::error::InputError;
 use crate::resources::phases::{self, JobSizes, Phase};

@@ -3,7 +3,7 @@
 //! methods that train on it (`offline`, `online`, `energy`). It is no
 //! method of its own; its axes multiply the jobs of those that use it.
 
-use super::{num, Method, SweepContext};
+use super::{num, Column, ColumnKind, Method, SweepContext};
 use crate::error::InputError;
 use serde::{Deserialize, Serialize};
 
@@ -175,4 +175,17 @@ pub fn validate(h: &Raw, ctx: &SweepContext) -> Result<Section, InputError> {
         ridge: c.nonnegative("[hapf].ridge", h.ridge)?,
     };
     Ok(Section { grid, overlap: h.overlap.clone(), gamma, samples, base })
+}
+
+/// The HAPF columns of a configuration: G, λ, γ, N.
+pub const HAPF_COLUMNS: [Column; 4] = [
+    Column { name: "grid", kind: ColumnKind::Hapf },
+    Column { name: "overlap", kind: ColumnKind::Hapf },
+    Column { name: "gamma", kind: ColumnKind::Hapf },
+    Column { name: "samples", kind: ColumnKind::Hapf },
+];
+
+/// The values of [`HAPF_COLUMNS`].
+pub fn hapf_values(h: &HapfParams) -> Vec<f64> {
+    vec![h.grid as f64, h.overlap, h.gamma, h.samples as f64]
 }

@@ -2,8 +2,7 @@
 //! 4, DESIGN.md section 7), on the `[hapf]` basis, with its own `[online]`
 //! section. It shares its jobs with `offline` (the thesis group).
 
-use super::hapf::HapfParams;
-use super::offline::{hapf_values, thesis_configurations, HAPF_COLUMNS};
+use super::hapf::{hapf_values, HapfParams, HAPF_COLUMNS};
 use super::{Column, ColumnKind, Group, Method, MethodInfo, MethodSpec, SectionContext, Sections};
 use crate::error::InputError;
 use crate::resources::phases::{self, JobSizes, Phase};
@@ -63,6 +62,27 @@ impl Default for Raw {
 }
 
 const COLUMNS: [Column; 5] = [HAPF_COLUMNS[0], HAPF_COLUMNS[1], HAPF_COLUMNS[2], HAPF_COLUMNS[3], Column { name: "learning_rate", kind: ColumnKind::Hapf }];
+
+/// The thesis group's configurations: every `[hapf]` combination, times
+/// the learning rates when `online` is requested (it runs in the same
+/// job), with their labels. `offline` and `online` both expand from this,
+/// so their plans carry equal labels and share jobs.
+pub fn thesis_configurations(s: &Sections, requested: &[Method]) -> Vec<(String, HapfParams, LawParams)> {
+    let rates: Vec<Option<f64>> =
+        if requested.contains(&Method::Online) { s.online.learning_rate.iter().map(|a| Some(*a)).collect() } else { vec![None] };
+    let mut out = Vec::new();
+    for h in s.hapf.configurations() {
+        for rate in &rates {
+            let law = LawParams { learning_rate: rate.unwrap_or(s.online.base.learning_rate), ..s.online.base };
+            let mut label = h.label();
+            if let Some(a) = rate {
+                label.push_str(&format!("_a{}", super::num(*a)));
+            }
+            out.push((label, h, law));
+        }
+    }
+    out
+}
 
 pub struct Spec;
 
