@@ -16,11 +16,9 @@ use hapf_proto::job::{HapfParams, MapParams, Method, RunRow};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-/// The settings of the sweep that the report needs, from DIR/sweep.toml
-/// (read key by key with `toml`: the copy's workspace path is relative to
-/// the user's folder, so the full `Sweep::parse` would not find it). A key
-/// that is absent or unreadable takes the same default the sweep parser
-/// gives it (`*Params::DEFAULT`).
+/// The settings of the sweep that the report needs, from the folder's
+/// sweep.toml copy through the sweep parser (`output::read_sweep_copy`);
+/// the parser's defaults (`*Params::DEFAULT`) when the copy is unreadable.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     pub name: Option<String>,
@@ -34,19 +32,16 @@ pub struct Settings {
 
 impl Settings {
     pub fn read(dir: &Path) -> Settings {
-        let t: Option<toml::Table> = std::fs::read_to_string(dir.join("sweep.toml")).ok().and_then(|s| toml::from_str(&s).ok());
-        Settings::from_table(t.as_ref())
+        Settings::of(crate::output::read_sweep_copy(dir).ok().map(|c| c.0).as_ref())
     }
 
-    fn from_table(t: Option<&toml::Table>) -> Settings {
-        let get = |section: &str, key: &str| t.and_then(|t| t.get(section)).and_then(|s| s.get(key)).cloned();
-        let count = |v: Option<toml::Value>| v.and_then(|v| v.as_integer()).filter(|n| *n > 0).map(|n| n as usize);
-        let real = |v: Option<toml::Value>| v.and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64))).filter(|x| x.is_finite());
+    fn of(sweep: Option<&hapf_proto::sweep::Sweep>) -> Settings {
+        let hapf = sweep.map_or(HapfParams::DEFAULT, |s| s.settings.hapf.base);
         Settings {
-            name: t.and_then(|t| t.get("name")).and_then(|v| v.as_str()).map(str::to_string),
-            boundary_panels: count(get("map", "boundary_panels")).unwrap_or(MapParams::DEFAULT.boundary_panels),
-            tolerance: real(get("hapf", "tolerance")).unwrap_or(HapfParams::DEFAULT.tolerance),
-            max_iterations: count(get("hapf", "max_iterations")).unwrap_or(HapfParams::DEFAULT.max_iterations),
+            name: sweep.map(|s| s.name.clone()),
+            boundary_panels: sweep.map_or(MapParams::DEFAULT.boundary_panels, |s| s.map.boundary_panels),
+            tolerance: hapf.tolerance,
+            max_iterations: hapf.max_iterations,
         }
     }
 }
@@ -209,11 +204,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn settings_default_to_the_parsers_defaults_and_read_the_keys() {
-        let d = Settings::from_table(None);
-        assert_eq!((d.boundary_panels, d.tolerance, d.max_iterations), (MapParams::DEFAULT.boundary_panels, HapfParams::DEFAULT.tolerance, HapfParams::DEFAULT.max_iterations));
-        let t: toml::Table = toml::from_str("name = \"s\"\n[map]\nboundary_panels = 120\n[hapf]\ntolerance = 0.5\nmax_iterations = 3\n").unwrap();
-        let s = Settings::from_table(Some(&t));
+    fn settings_default_to_the_parsers_defaults_and_read_the_folders_copy() {
+        let d = Settings::read(Path::new("/nonexistent"));
+        assert_eq!((d.name, d.boundary_panels, d.tolerance, d.max_iterations), (None, MapParams::DEFAULT.boundary_panels, HapfParams::DEFAULT.tolerance, HapfParams::DEFAULT.max_iterations));
+        let dir = std::env::temp_dir().join(format!("hapf-ctx-settings-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("workspace.toml"), "name = \"square\"\n[boundary]\npolygon = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]\n").unwrap();
+        // The copy's workspace key points into the user's folder, which the report never reads.
+        let sweep = "name = \"s\"\nworkspace = \"elsewhere/ws.toml\"\ngoal = [1.0, 1.0]\nstarts = [[-4.0, 0.0]]\nmethods = [\"harmonic\"]\nseeds = [0]\n\
+                     [cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n[map]\nboundary_panels = 120\n[hapf]\ntolerance = 0.5\nmax_iterations = 3\n";
+        std::fs::write(dir.join("sweep.toml"), sweep).unwrap();
+        let s = Settings::read(&dir);
+        let _ = std::fs::remove_dir_all(&dir);
         assert_eq!(s, Settings { name: Some("s".into()), boundary_panels: 120, tolerance: 0.5, max_iterations: 3 });
     }
 }

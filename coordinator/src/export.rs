@@ -257,24 +257,14 @@ struct SweepCopy {
 }
 
 fn sweep_copy(dir: &Path) -> Result<SweepCopy, InputError> {
-    let sweep_path = dir.join("sweep.toml");
-    let ws_path = dir.join("workspace.toml");
-    let read = |p: &Path| {
-        std::fs::read_to_string(p).map_err(|e| InputError::new(p.display().to_string(), "", format!("cannot read: {e} (is DIR a hapf output folder?)")))
-    };
-    let (sweep_text, ws_text) = (read(&sweep_path)?, read(&ws_path)?);
-    let file = sweep_path.display().to_string();
-    let mut table: toml::Table = toml::from_str(&sweep_text).map_err(|e| InputError::new(&file, "", e.message().to_string()))?;
-    table.insert("workspace".into(), toml::Value::String("workspace.toml".into()));
-    let redirected = toml::to_string(&table).map_err(|e| InputError::new(&file, "", e.to_string()))?;
-    let sweep = hapf_proto::sweep::Sweep::parse(&redirected, &sweep_path)?;
+    let (sweep, sweep_text, ws_text) = crate::output::read_sweep_copy(dir)?;
     let setup = setup_block(&format!("# sweep.toml\n{}\n# workspace.toml\n{}", sweep_text.trim_end(), ws_text.trim_end()));
     Ok(SweepCopy {
         name: sweep.name,
         setup,
         time_limit_s: sweep.service.job_timeout_s,
         memory_limit_mb: sweep.service.max_job_memory as f64 / (1024.0 * 1024.0),
-        started: std::fs::metadata(&sweep_path).and_then(|m| m.modified()).ok(),
+        started: std::fs::metadata(dir.join("sweep.toml")).and_then(|m| m.modified()).ok(),
     })
 }
 

@@ -467,6 +467,25 @@ pub fn copy_inputs(dir: &Path, sweep_text: &str, workspace_text: &str) -> io::Re
     write_atomic(&dir.join("sweep.toml"), sweep_text.as_bytes())
 }
 
+/// The sweep of an output folder, parsed by the sweep parser from the
+/// folder's copies DIR/sweep.toml and DIR/workspace.toml (the copy's
+/// `workspace` key is relative to the user's folder, so the text is parsed
+/// with it pointed at DIR/workspace.toml), with both texts. The one reader
+/// of a folder's settings: the report's and the export's.
+pub fn read_sweep_copy(dir: &Path) -> Result<(hapf_proto::sweep::Sweep, String, String), InputError> {
+    let sweep_path = dir.join("sweep.toml");
+    let read = |p: &Path| {
+        std::fs::read_to_string(p).map_err(|e| InputError::new(p.display().to_string(), "", format!("cannot read: {e} (is DIR a hapf output folder?)")))
+    };
+    let (sweep_text, ws_text) = (read(&sweep_path)?, read(&dir.join("workspace.toml"))?);
+    let file = sweep_path.display().to_string();
+    let mut table: toml::Table = toml::from_str(&sweep_text).map_err(|e| InputError::new(&file, "", e.message().to_string()))?;
+    table.insert("workspace".into(), toml::Value::String("workspace.toml".into()));
+    let redirected = toml::to_string(&table).map_err(|e| InputError::new(&file, "", e.to_string()))?;
+    let sweep = hapf_proto::sweep::Sweep::parse(&redirected, &sweep_path)?;
+    Ok((sweep, sweep_text, ws_text))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
