@@ -202,6 +202,16 @@ fn config_name(grid: usize, overlap: f64, gamma: f64) -> String {
 }
 
 /// Writes a synthetic sweep folder; `reverse` writes runs.csv in reverse
+
+/// A whole sweep.toml as a folder's copy holds one (the report reads it
+/// with the sweep parser), named `name`, with `extra` sections after it.
+fn sweep_copy(name: &str, extra: &str) -> String {
+    format!(
+        "name = \"{name}\"\nworkspace = \"workspace.toml\"\ngoal = [1.0, 1.0]\nstarts = [[-4.0, 0.0]]\nmethods = [\"harmonic\"]\nseeds = [0]\n\
+         [cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n{extra}"
+    )
+}
+
 /// row order (as an unsorted merge might) to check order independence.
 fn make_dir(name: &str, reverse: bool) -> (PathBuf, Vec<RunRow>) {
     make_dir_with(name, reverse, &Layout::two_grids())
@@ -262,7 +272,7 @@ fn make_dir_with(name: &str, reverse: bool, layout: &Layout) -> (PathBuf, Vec<Ru
     }
     write_atomic(&dir.join("runs.csv"), (lines.join("\n") + "\n").as_bytes()).unwrap();
     write_atomic(&dir.join("workspace.toml"), THESIS_SQUARE_TOML.as_bytes()).unwrap();
-    write_atomic(&dir.join("sweep.toml"), b"name = \"synthetic\"\n").unwrap();
+    write_atomic(&dir.join("sweep.toml"), sweep_copy("synthetic", "").as_bytes()).unwrap();
     (dir, all)
 }
 
@@ -509,7 +519,7 @@ fn training_note_says_whether_training_met_its_tolerance_or_ended_at_the_cap() {
     let report = fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("below the tolerance 0.001 in 0 of 3 seeds"), "{report}");
     assert!(report.contains("ended at the iteration cap (15 iterations) without meeting it for seeds 0, 1, 2"), "{report}");
-    write_atomic(&dir.join("sweep.toml"), b"name = \"synthetic\"\n[hapf]\ntolerance = 0.02\n").unwrap();
+    write_atomic(&dir.join("sweep.toml"), sweep_copy("synthetic", "[hapf]\ntolerance = 0.02\n").as_bytes()).unwrap();
     write_reports(&dir).unwrap();
     let report = fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("below the tolerance 0.02 in 3 of 3 seeds (met: seeds 0, 1, 2)"), "{report}");
@@ -712,7 +722,7 @@ fn many_starts_give_a_gap_cdf_and_a_gap_map_that_agree_with_summary_csv() {
     rows.extend((0..12).map(|s| spread(row(Method::Optimal, 0, 0, s % 4), s)));
     write_atomic(&dir.join("runs.csv"), &runs_csv_bytes(&rows).unwrap()).unwrap();
     write_atomic(&dir.join("workspace.toml"), THESIS_SQUARE_TOML.as_bytes()).unwrap();
-    write_atomic(&dir.join("sweep.toml"), b"name = \"many\"\n").unwrap();
+    write_atomic(&dir.join("sweep.toml"), sweep_copy("many", "").as_bytes()).unwrap();
     write_reports(&dir).unwrap();
     let summary = read_raw(&dir.join("summary.csv"));
     let config = hapf_config(15);
@@ -811,7 +821,7 @@ fn many_starts_dir(name: &str, n: usize, misses: fn(usize) -> bool) -> PathBuf {
     rows.extend((0..n).map(|s| spread(row(Method::Optimal, 0, 0, s % 4), s)));
     write_atomic(&dir.join("runs.csv"), &runs_csv_bytes(&rows).unwrap()).unwrap();
     write_atomic(&dir.join("workspace.toml"), THESIS_SQUARE_TOML.as_bytes()).unwrap();
-    write_atomic(&dir.join("sweep.toml"), format!("name = \"{name}\"\n").as_bytes()).unwrap();
+    write_atomic(&dir.join("sweep.toml"), sweep_copy(name, "").as_bytes()).unwrap();
     dir
 }
 
