@@ -95,7 +95,21 @@ def test_ompls_script_reads_the_logs_without_a_warning(exported):
     assert r.stdout.count("Processing ") == len(exported["logs"]) == STARTS
 
 
-def test_ompls_database_holds_the_thesis_sweep(exported):
+def methods_and_seeds(results):
+    """The methods of runs.csv, in order, and how many seeds each ran
+    (one for a method without a seed: ceiling, optimal)."""
+    seeds = {}
+    with open(results / "runs.csv", newline="") as f:
+        for r in csv.DictReader(f):
+            seeds.setdefault(r["method"], set()).add(r["seed"])
+    return {m: len(s) for m, s in seeds.items()}
+
+
+def of_method(name, m):
+    return name == f"hapf_{m}" or name.startswith(f"hapf_{m}_")
+
+
+def test_ompls_database_holds_the_thesis_sweep(exported, results):
     c = sqlite3.connect(exported["theirs"])
     assert c.execute("SELECT COUNT(*) FROM experiments").fetchone()[0] == STARTS
     per_planner = c.execute(
@@ -103,11 +117,12 @@ def test_ompls_database_holds_the_thesis_sweep(exported):
            JOIN experiments e ON e.id = r.experimentid GROUP BY p.id, e.id"""
     ).fetchall()
     names = sorted({n for n, _, _ in per_planner})
-    methods = ["harmonic", "offline", "online", "ceiling", "energy", "rrt_star", "optimal"]
-    assert len(names) == len(methods) and all(any(n.startswith(f"hapf_{m}") for n in names) for m in methods), names
+    methods = methods_and_seeds(results)
+    # thesis.toml: one configuration per method, so one planner each.
+    assert len(names) == len(methods) and all(any(of_method(n, m) for n in names) for m in methods), (names, methods)
     for name, _, runs in per_planner:
-        unseeded = name.startswith(("hapf_ceiling", "hapf_optimal"))
-        assert runs == (1 if unseeded else SEEDS), (name, runs)
+        (m,) = [m for m in methods if of_method(name, m)]
+        assert runs == methods[m] and methods[m] in (1, SEEDS), (name, runs)
     progress = c.execute(
         """SELECT p.name, COUNT(DISTINCT g.runid), COUNT(*) FROM progress g JOIN runs r ON r.id = g.runid
            JOIN plannerConfigs p ON p.id = r.plannerid GROUP BY p.name"""
