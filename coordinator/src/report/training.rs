@@ -47,8 +47,13 @@ pub(crate) fn note(out: &mut String, ctx: &Ctx, config: &str) {
     if !notes.is_empty() {
         let _ = writeln!(out, "Training time (median train_s over seeds, not included in run time): {}.\n", notes.join(", "));
     }
+    // The tolerance and the cap are `[hapf]`'s, the stopping rule of the
+    // thesis group's policy iteration; `energy` runs a fixed number of
+    // iterations and keeps the best by rollouts, so the sentence would
+    // misstate its training.
+    let thesis = ctx.own_methods(config).iter().any(|m| m.info().group == hapf_proto::methods::Group::Thesis);
     let runs = convergence(ctx, config);
-    if runs.is_empty() {
+    if runs.is_empty() || !thesis {
         return;
     }
     let tol = ctx.settings.tolerance;
