@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 use std::os::unix::process::CommandExt;
 use std::process::Command;
 
+mod common;
+
 /// RLIMIT_AS of every case [bytes].
 const ADDRESS_SPACE: u64 = 8_000_000_000;
 /// RLIMIT_CPU of every case [s]: far above any refusal (which takes milliseconds).
@@ -46,19 +48,6 @@ struct Case {
     message: String,
     #[serde(default)]
     preserve: Vec<String>,
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    fs::create_dir_all(to).unwrap();
-    for e in fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let target = to.join(e.file_name());
-        if e.file_type().unwrap().is_dir() {
-            copy_dir(&e.path(), &target);
-        } else if e.file_name() != "case.toml" {
-            fs::copy(e.path(), target).unwrap();
-        }
-    }
 }
 
 /// Every file and folder under `dir`, with file contents.
@@ -93,7 +82,7 @@ fn every_bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
         let case: Case = toml::from_str(&fs::read_to_string(case_dir.join("case.toml")).unwrap())
             .unwrap_or_else(|e| panic!("{name}/case.toml: {e}"));
         let work = tmp.join(&name);
-        copy_dir(case_dir, &work);
+        common::copy_dir(case_dir, &work, &["case.toml"]);
         let before = snapshot(&work);
         let out = capped(&mut Command::new(env!("CARGO_BIN_EXE_coordinator")))
             .args(&case.args)

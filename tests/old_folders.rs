@@ -11,21 +11,10 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
 fn fixture(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/old_main").join(rel)
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    fs::create_dir_all(to).unwrap();
-    for e in fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let target = to.join(e.file_name());
-        if e.file_type().unwrap().is_dir() {
-            copy_dir(&e.path(), &target);
-        } else {
-            fs::copy(e.path(), &target).unwrap();
-        }
-    }
 }
 
 /// Rows keyed by (config, method, start_index, seed), each a map from
@@ -52,7 +41,7 @@ fn shards_written_before_the_redesign_merge_report_and_export_with_every_old_val
     let dir = std::env::temp_dir().join(format!("hapf-old-folders-{}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     for s in ["shard0", "shard1"] {
-        copy_dir(&fixture(s), &dir.join(s));
+        common::copy_dir(&fixture(s), &dir.join(s), &[]);
     }
     let coordinator = |args: &[&str]| {
         let out = Command::new(env!("CARGO_BIN_EXE_coordinator")).args(args).current_dir(&dir).output().unwrap();

@@ -62,3 +62,18 @@ iterations = 400
     std::fs::write(&sweep, text).unwrap();
     sweep
 }
+
+/// Copies the tree `from` into `to` (created), leaving out every file
+/// named in `skip`, at any depth.
+pub fn copy_dir(from: &Path, to: &Path, skip: &[&str]) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let target = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &target, skip);
+        } else if !skip.iter().any(|s| e.file_name() == *s) {
+            std::fs::copy(e.path(), target).unwrap();
+        }
+    }
+}
