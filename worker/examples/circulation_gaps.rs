@@ -6,7 +6,7 @@
 //!
 //! cargo run --release -p hapf-worker --example circulation_gaps -- \
 //!     WORKSPACE.toml GX,GY (STARTS "x,y;x,y" | random:COUNT:SEED:MIN_CLEARANCE) \
-//!     [res=0.01] [cap=1000] [circ=1000] [floor=0.05] [opt=0.01]
+//!     [res=0.01] [cap=1000] [circ=1000] [floor=0.05] [tik=1e-6] [corner=0.01] [opt=0.01]
 //!
 //! Prints one line per start (gap, clearance, reason), then the median and
 //! worst gap and the preparation time (the critic's build, the rows'
@@ -62,6 +62,7 @@ fn main() {
             "floor" => params.k_floor = v,
             "opt" => opt = v,
             "tik" => params.tikhonov = v,
+            "corner" => params.corner_margin = v,
             _ => panic!("unknown setting {k}"),
         }
     }

@@ -9,13 +9,20 @@
 //!   starts; the 1,000-start runs on three workspaces are #[ignore] and run by
 //!   experiments/circulation_safety_at_scale.sh.
 //!
-//! Measured (2026-12-17, defaults K = W = 1000, δ = 1e-4, 0.01 m critic):
-//! thesis 1000 of 1000 reached, min clearance 0.0065 m; forest 1000 of 1000,
-//! min clearance 0.0013 m; nonconvex 998 of 1000: from (9.9364, 7.9432) and
-//! (2.7760, 7.9015) the field crept along a wall for 330-450 s of simulated
-//! time into a re-entrant corner of the U-room's boundary, (7, 3) and (3, 3),
-//! where the panel map is invalid (clearance < 3e-5 m when it stopped). The
-//! lemma holds for the exact map; these are the numerical map's limits.
+//! Measured (2026-12-17, defaults K = W = 30000, δ = 1e-6, 0.01 m critic,
+//! corner margin 0.01 m, the wall correction): thesis 1000 of 1000
+//! reached, min clearance 0.011 m; forest 1000 of 1000, min clearance
+//! 0.0058 m; nonconvex 999 of 1000: from (9.9364, 7.9432) the field crept
+//! along a wall for 15 s of simulated time into the re-entrant corner (7, 3)
+//! of the U-room's boundary, where the panel map is invalid (clearance
+//! < 1e-5 m when it stopped), so that test fails on purpose: it is the
+//! issue's bar, missed by one start. The lemma holds for the exact map;
+//! this is the numerical map's limit. Before the wall correction (u*'s
+//! component into a wall removed within 2h of it), the forest lost 4
+//! starts at the sides of two disks where the staircased critic's u*
+//! points into the disk; with K = W = 1000 and no corner margin the forest
+//! had 1000 and the U-room 998 (the same start and one more, both at its
+//! re-entrant corners).
 
 use hapf_proto::job::CeilingParams;
 use hapf_proto::fixtures::{thesis_workspace, UNIT_COST};
@@ -42,8 +49,8 @@ fn random_starts(ws: &Workspace, count: usize, seed: u64) -> Vec<[f64; 2]> {
 }
 
 const EPS: f64 = 0.05;
-const K: f64 = 1000.0;
-const W: f64 = 1000.0;
+const K: f64 = CeilingParams::DEFAULT.k_cap;
+const W: f64 = CeilingParams::DEFAULT.circulation;
 
 fn cluttered_ws() -> Workspace {
     Workspace::load(&experiments("workspaces/cluttered.toml")).unwrap()

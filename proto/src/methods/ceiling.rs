@@ -23,15 +23,21 @@ pub struct CeilingParams {
     /// W ≥ 0: every vortex weight |w_j| ≤ W·α(p) (DESIGN.md section 15;
     /// sweep axis); 0 is the thesis class u = P k exactly.
     pub circulation: f64,
+    /// m ≥ 0 [m]: the critic's fast marching treats a disk of radius m
+    /// around every polygon vertex as blocked, so that u* rounds corners
+    /// at m or more (the worker's `hapf::ceiling`); 0 is the plain solve.
+    pub corner_margin: f64,
 }
 
 impl CeilingParams {
-    /// ε = 0.05, K = 1000, 0.01 m, W = 1000, δ = 1e-6 (measured on seeded
-    /// random starts of other workspaces than the targets', see the
-    /// worker's `hapf::ceiling`: with circulation, δ = 1e-6 against 1e-4
-    /// lowered the median and worst gap on all four of thin_walls, forest,
-    /// cluttered and the U-room, 20 starts each).
-    pub const DEFAULT: CeilingParams = CeilingParams { k_floor: 0.05, k_cap: 1000.0, resolution: 0.01, tikhonov: 1e-6, circulation: 1000.0 };
+    /// ε = 0.05, K = 30000, 0.01 m, W = 30000, δ = 1e-6, corner margin
+    /// 0.01 m (measured on seeded random starts of other workspaces than
+    /// the targets', see the worker's `hapf::ceiling`: with the corner
+    /// margin, K = W = 30000 was at least as good as 1000 and 10000 on all
+    /// four of thin_walls, forest, cluttered and the U-room, 20 starts each
+    /// of two draws, every start reached).
+    pub const DEFAULT: CeilingParams =
+        CeilingParams { k_floor: 0.05, k_cap: 30000.0, resolution: 0.01, tikhonov: 1e-6, circulation: 30000.0, corner_margin: 0.01 };
 }
 
 /// `[ceiling]`: the k_floor (ε) and k_cap (K) axes, and the rest.
@@ -51,12 +57,13 @@ pub struct Raw {
     circulation: Vec<f64>,
     resolution: f64,
     tikhonov: f64,
+    corner_margin: f64,
 }
 
 impl Default for Raw {
     fn default() -> Self {
         let d = CeilingParams::DEFAULT;
-        Raw { k_floor: vec![d.k_floor], k_cap: vec![d.k_cap], circulation: vec![d.circulation], resolution: d.resolution, tikhonov: d.tikhonov }
+        Raw { k_floor: vec![d.k_floor], k_cap: vec![d.k_cap], circulation: vec![d.circulation], resolution: d.resolution, tikhonov: d.tikhonov, corner_margin: d.corner_margin }
     }
 }
 
@@ -114,6 +121,7 @@ impl MethodSpec for Spec {
             resolution: c.positive("[ceiling].resolution", cs.resolution)?,
             tikhonov: c.positive("[ceiling].tikhonov", cs.tikhonov)?,
             circulation: 0.0,
+            corner_margin: c.nonnegative("[ceiling].corner_margin", cs.corner_margin)?,
         };
         let circulation = circulations(ctx, "[ceiling].circulation", &cs.circulation)?;
         let base = CeilingParams { circulation: circulation[0], ..base };

@@ -104,6 +104,22 @@ impl Entry {
 /// Returns an error string when the spacing is not positive, the grid would
 /// be too large, or the source is not in the free space.
 pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Result<Field, String> {
+    solve_clear_of_corners(ws, source, f, h, 0.0)
+}
+
+/// [`solve`] with every node within `corner_margin` of a polygon vertex (of
+/// an obstacle or of the outer boundary) blocked, except near the source:
+/// a disk of that radius around each vertex is one more obstacle. Its
+/// geodesics round every corner at a radius of at least `corner_margin`
+/// (`ceiling`'s critic, DESIGN.md section 15: the panel map is not valid
+/// within a few millimetres of a polygon's corner, so a field that follows
+/// a geodesic through the vertex stalls there). With `corner_margin` = 0
+/// this is [`solve`], node for node.
+///
+/// The cost of the detour is second order in the margin's share of the
+/// path: a path turning by θ at a vertex is longer by
+/// m·(2 tan(θ/2) - θ) ≤ 0.43 m at θ = 90°, for a margin m.
+pub fn solve_clear_of_corners(ws: &Workspace, source: Point, f: &dyn Functional, h: f64, corner_margin: f64) -> Result<Field, String> {
     let [x0, y0, x1, y1] = ws.bbox();
     if !(h.is_finite() && h > 0.0) {
         return Err(format!("grid spacing must be positive, got {h}"));
@@ -118,7 +134,10 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
     }
     let node = |i: usize, j: usize| [x0 + i as f64 * h, y0 + j as f64 * h];
     let grid = Grid::new(nx, ny, h);
-    let free = free_nodes(ws, [x0, y0], h, nx, ny);
+    let mut free = free_nodes(ws, [x0, y0], h, nx, ny);
+    if corner_margin > 0.0 {
+        block_corners(ws, source, [x0, y0], h, nx, ny, corner_margin, &mut free);
+    }
     let mut state = vec![State::Blocked; grid.len()];
     let mut rate = vec![0.0; grid.len()];
     state.par_chunks_mut(grid.w).zip(rate.par_chunks_mut(grid.w)).enumerate().skip(PAD).take(ny).for_each(|(pj, (st, rt))| {
@@ -203,6 +222,31 @@ fn free_nodes(ws: &Workspace, origin: Point, h: f64, nx: usize, ny: usize) -> Ve
         }
     });
     free
+}
+
+/// Blocks the nodes closer than `margin` to any polygon vertex, of the
+/// obstacles and of the outer boundary, unless they are within `margin` of
+/// the source (so that a goal beside a corner keeps its seed).
+#[allow(clippy::too_many_arguments)]
+fn block_corners(ws: &Workspace, source: Point, origin: Point, h: f64, nx: usize, ny: usize, margin: f64, free: &mut [bool]) {
+    use hapf_proto::workspace::Obstacle;
+    let polygons = ws.obstacles.iter().filter_map(|o| match o {
+        Obstacle::Polygon { vertices } => Some(vertices.as_slice()),
+        Obstacle::Disk { .. } => None,
+    });
+    let index = |x: f64, o: f64, n: usize| (((x - o) / h).max(0.0) as usize).min(n - 1);
+    for &v in std::iter::once(ws.boundary.as_slice()).chain(polygons).flatten() {
+        let (i0, i1) = (index(v[0] - margin, origin[0], nx), index(v[0] + margin, origin[0], nx) + 1);
+        let (j0, j1) = (index(v[1] - margin, origin[1], ny), index(v[1] + margin, origin[1], ny) + 1);
+        for j in j0..=j1.min(ny - 1) {
+            for i in i0..=i1.min(nx - 1) {
+                let p = [origin[0] + i as f64 * h, origin[1] + j as f64 * h];
+                if g::dist(p, v) < margin && g::dist(p, source) >= margin {
+                    free[j * nx + i] = false;
+                }
+            }
+        }
+    }
 }
 
 /// Width of the Blocked border around the marching grid: the second-order
@@ -523,6 +567,48 @@ mod tests {
         assert!(len >= want - 1e-9, "a free path cannot beat the optimum: {len} < {want}");
         assert!(len < want * 1.003, "descended length {len} vs {want}");
         assert!(path.windows(2).all(|w| ws.segment_is_free(w[0], w[1])));
+    }
+
+    #[test]
+    fn corner_margin_rounds_a_vertex_as_the_closed_form_and_zero_margin_is_solve() {
+        // Length functional, the square [-1, 1]² as a polygon, from (-2, 1)
+        // to the source (1, -2): the optimum turns at the vertex c = (-1, -1),
+        // at distance d = √5 from both. With a disk of radius m around c,
+        // it is two tangents √(d² - m²) and the arc m·(θ - 2 acos(m/d)), θ
+        // the angle between c→start and c→source on the side away from the
+        // square (2π - acos(-0.8)).
+        let ws = square("[[obstacle]]\npolygon = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]\n");
+        let (start, source) = ([-2.0, 1.0], [1.0, -2.0]);
+        let d = 5f64.sqrt();
+        let theta = std::f64::consts::TAU - (-0.8f64).acos();
+        for m in [0.0, 0.2] {
+            let want = 2.0 * (d * d - m * m).sqrt() + m * (theta - 2.0 * (m / d).acos());
+            let field = solve_clear_of_corners(&ws, source, &PathLength, 0.01, m).unwrap();
+            let got = field.value_at(start).unwrap();
+            // The staircased disk of radius m adds its first-order error
+            // (+0.3% at m = 0.2, 0.01 m); the detour itself is 0.147, six
+            // times the tolerance, so a missing margin fails.
+            assert!((got - want).abs() < 5e-3 * want, "margin {m}: T = {got} vs {want}");
+        }
+        let plain = solve(&ws, source, &PathLength, 0.02).unwrap();
+        let none = solve_clear_of_corners(&ws, source, &PathLength, 0.02, 0.0).unwrap();
+        assert!(plain.t.iter().zip(&none.t).all(|(a, b)| a.to_bits() == b.to_bits()));
+        // Every node within the margin of a vertex is blocked, and only those
+        // became blocked.
+        let m = 0.2;
+        let f = solve_clear_of_corners(&ws, source, &PathLength, 0.02, m).unwrap();
+        for j in 0..f.ny {
+            for i in 0..f.nx {
+                let p = [f.origin[0] + i as f64 * f.h, f.origin[1] + j as f64 * f.h];
+                let near = ws.boundary.iter().chain([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]].iter()).any(|v| g::dist(p, *v) < m);
+                let k = f.index(i, j);
+                if near {
+                    assert!(f.t[k].is_infinite(), "{p:?} is within {m} of a vertex");
+                } else if plain.t[k].is_finite() {
+                    assert!(f.t[k].is_finite(), "{p:?} was free and is not near a vertex");
+                }
+            }
+        }
     }
 
     #[test]

@@ -17,9 +17,10 @@
 //! the actor projects over (k, w) ([`GainBox::project_frame_capped`]); the
 //! controller's frames then carry [P | R] ([`crate::hapf::runner::run_prepared_in`]).
 //!
-//! Circulation default W = 1000 (= K), measured on 20 seeded random starts
-//! (seed 11, min clearance 0.2) of four workspaces that are not the
-//! targets' (worker/examples/circulation_gaps.rs; J* = 2T_0.01 - T_0.02):
+//! Circulation W, first round (no corner margin; the default was then
+//! K = W = 1000), measured on 20 seeded random starts (seed 11, min
+//! clearance 0.2) of four workspaces that are not the targets'
+//! (worker/examples/circulation_gaps.rs; J* = 2T_0.01 - T_0.02):
 //!
 //! | setting (K, W, δ) | thin_walls | forest | cluttered | nonconvex |
 //! |---|---|---|---|---|
@@ -31,33 +32,78 @@
 //! | 3000, 3000, 1e-8 | unreached ≥ 1 | | 2 unreached | 1 unreached |
 //! | 10000, 10000, 1e-8 | 0.18%, 5 unreached | 0.01%, 1.09% | 0.04%, 7 unreached | 0.03%, 1 unreached |
 //!
-//! δ = 1e-6 is better than the default δ = 1e-4 everywhere and reached
-//! every start (with large gains the Tikhonov pull δ‖M‖²|x - c|² is no
-//! longer a relative O(δ): it holds the field back near obstacles), so
+//! δ = 1e-6 is better than δ = 1e-4 everywhere and reached every start
+//! (with large gains the Tikhonov pull δ‖M‖²|x - c|² is no longer a
+//! relative O(δ): it holds the field back near obstacles), so
 //! `CeilingParams::DEFAULT.tikhonov` = 1e-6 is the measured choice with
-//! circulation; the constant lives in hapf_proto::methods::ceiling.
-//! Every unreached start stopped where the panel map is invalid, within
-//! 1-5 mm of a corner that the bolder field hugs (e.g. the top of
-//! thin_walls' blade). K = W = 1000 with δ = 1e-4 is the only setting that
-//! reached every start; its remaining worst gaps (forest 5.9%) come from the
-//! box: at K = W = 10000 they fall to 1.1%, so they are the cap's, not the
-//! critic's. With circulation the field follows u* closely enough that
-//! the critic's own error shows: flying u* itself (no class) from the thesis
-//! starts gives +0.33/+0.71/0.00/+0.25% at 0.01 m and +0.16/+0.42/0.00/+0.15%
-//! at 0.005 m.
+//! circulation; the constants live in hapf_proto::methods::ceiling.
 //!
-//! Measured at W = 1000 (not tuned there; same program), gap vs J*, at
-//! δ = 1e-4 (δ = 1e-6 in brackets):
-//! - thesis starts, 0.01 m critic: +1.29 / +1.31 / +0.00 / +1.26%
-//!   [+0.43 / +1.05 / +0.00 / +0.39%] (W = 0: +0.59 / +1.44 / +0.00 /
-//!   +0.62%), all reached, clearance ≥ 0.012 m;
-//! - nonconvex_random's 40 starts: median +0.30%, worst +1.59% at its
-//!   0.02 m critic (+0.20%, +1.67% at 0.01 m) [+0.12%, +0.83% at 0.02 m],
-//!   all reached;
-//! - the 40 starts of experiments/{thin_walls,forest}_random.toml: median
-//!   +0.44% / +0.16%, worst +3.36% / +8.90% [+0.17% / +0.12%, worst
-//!   +2.70% / +8.87%], all reached, clearance ≥ 0.002 m.
-//!   The worst ones are the gain cap's (see the K = W = 10000 row).
+//! **Corner margin** (`corner_margin` m, default 0.01 m). Every unreached
+//! start above stopped where the panel map is invalid, within 1-5 mm of a
+//! polygon corner that the bolder field hugs, because the critic's
+//! geodesics run through the vertices. The critic's fast marching now
+//! blocks a disk of radius m around every polygon vertex
+//! ([`eikonal::solve_clear_of_corners`]), so u* rounds corners at m or
+//! more; the detour costs at most 0.43·m a right-angle corner. That lifted
+//! the gain box's limit. Same program, same starts (seed 11; seed 12 as a
+//! second draw), δ = 1e-6, median / worst gap:
+//!
+//! | K = W, m | thin_walls | forest | cluttered | nonconvex |
+//! |---|---|---|---|---|
+//! | 1000, 0 (before) | 0.30%, 0.77% | 0.04%, 5.89% | 0.08%, 1.03% | 0.04%, 0.28% |
+//! | 3000, 0 | 0.17%, 0.72% | 0.01%, 3.43% | 2 unreached | 0.04%, 0.23% |
+//! | 3000, 0.01 | 0.26%, 0.79% | 0.01%, 3.44% | 0.06%, 0.79% | 0.04%, 0.47% |
+//! | 3000, 0.02 | 0.48%, 1.69% | 0.01%, 3.44% | 0.08%, 1.22% | 0.04%, 0.51% |
+//! | 10000, 0.005 | 0.13%, 0.78% | 0.01%, 1.09% | 2 unreached | 0.04%, 0.25% |
+//! | 10000, 0.01 | 0.23%, 0.79% | 0.01%, 1.17% | 0.04%, 0.68% | 0.04%, 0.51% |
+//! | **30000, 0.01** | **0.23%, 0.79%** | **0.01%, 0.43%** | **0.04%, 0.67%** | **0.04%, 0.51%** |
+//! | seed 12: 1000, 0.01 | 0.34%, 0.93% | 0.01%, 7.66% | 0.32%, 1.50% | 0.02%, 0.36% |
+//! | seed 12: 10000, 0.01 | 0.27%, 0.61% | 0.01%, 0.68% | 0.16%, 0.89% | 0.02%, 0.36% |
+//! | seed 12: **30000, 0.01** | **0.27%, 0.61%** | **0.01%, 0.45%** | **0.15%, 0.89%** | **0.02%, 0.36%** |
+//!
+//! Every start was reached in the rows without "unreached". The margin
+//! must be at least the 1-5 mm where the map fails (0.005 m left two
+//! cluttered starts there); beyond that it only adds detour (0.02 m).
+//! K = W = 30000 was at least as good as 10000 on every workspace of both
+//! draws, and a rollout took as long (2.42 s against 2.36 s for the 20
+//! forest starts). At W = 0 (K = 1000) the margin changed no median by more
+//! than 0.12 points. With the corner margin 0 and W = 0 the critic is the
+//! plain fast-marching solve, node for node (tested). Coarser critics
+//! failed: at 0.02 m (margin 0.02 m) two thin_walls and two cluttered
+//! starts stopped unreached, at 0.015 m six thin_walls starts.
+//!
+//! Measured at the defaults (K = W = 30000, m = 0.01 m, δ = 1e-6; not
+//! tuned there), gap against `optimal`'s polished path, seed 0:
+//! - thesis starts: +0.42 / +0.80 / +0.00 / +0.39%, all reached, clearance
+//!   ≥ 0.010 m (before: +0.43 / +1.05 / +0.00 / +0.39%); at W = 0 with the
+//!   same box +0.38 / +0.79 / +0.00 / +0.45%: on the thesis square the class
+//!   is not the limit, the critic is (flying u* itself, outside any class,
+//!   gives +0.33 / +0.71 / 0.00 / +0.25% at 0.01 m and +0.16 / +0.42 /
+//!   0.00 / +0.15% at 0.005 m);
+//! - `experiments/nonconvex_random.toml` (its 0.02 m critic): median +0.09%,
+//!   worst +0.67%, 40 of 40 reached, clearance ≥ 0.011 m;
+//! - `experiments/thin_walls_random.toml`: median +0.19%, worst +1.26%;
+//!   `experiments/forest_random.toml`: median +0.04%, worst +1.25%; 40 of
+//!   40 reached on each, clearance ≥ 0.0014 m and ≥ 0.0099 m.
+//!
+//! **Wall correction** ([`CeilingPolicy::off_walls`]): within clearance
+//! b = 2h of a wall, u*'s component into the wall is removed in part (fully
+//! at the wall). The staircased grid's gradient points into an obstacle
+//! within a cell or two of it, where the exact one never does; flying u*
+//! alone then leaves the free space by about 1 mm at the sides of two
+//! forest disks, and the class, pushed into a stiff balance of attraction
+//! and repulsion there, stopped 4 of 1,000 seeded forest starts ("the
+//! integrator could not step"). With the correction all 1,000 were reached,
+//! and the tuning table above moved by at most 0.1 points (seed 11:
+//! thin_walls 0.25%, 0.88%; forest 0.01%, 0.43%; cluttered 0.04%, 0.77%;
+//! nonconvex 0.04%, 0.52%; least clearance 0.0015 → 0.0045 m).
+//!
+//! Tried and not kept: Richardson extrapolation of the gradient
+//! (2∇T_h - ∇T_2h): +0.39 / +0.98% on the two thesis starts that go round
+//! an obstacle at 0.01 m, worse at 0.02 m (+0.75 / +1.70%); the staircase
+//! error is not smooth in h. Shrinking the obstacles by h/2-1.5h in the
+//! critic (to undo the staircase's inflation): six of 20 thin_walls starts
+//! unreached, at the corners again.
 //!
 //! The critic ([`FmmCritic`]), chosen by measurement:
 //! - T from [`eikonal::solve`] at `resolution` (default 0.01 m), once per
@@ -78,7 +124,9 @@
 //! - K = `k_cap`: 100 → medians 0.23% (thesis square), 3.8% (nonconvex), 5.1% (cluttered);
 //!   1000 → 0.14%, 2.0%, 2.0%, every start reached; 10000 → 5 of 30
 //!   cluttered starts fail: paths graze an obstacle corner within 1 mm,
-//!   where the harmonic map is no longer valid. Default 1000.
+//!   where the harmonic map is no longer valid. Default 1000 then (the
+//!   thesis class, W = 0, no corner margin); 30000 with circulation and
+//!   the corner margin (above).
 //! - ε = `k_floor` ∈ {0.02, 0.05, 0.1, 0.2} at K = 1000 changed medians by
 //!   < 0.1 point; 0.05 kept (the reference saw ε = 1e-3 fail once).
 //! - δ = `tikhonov` 1e-4 and 1e-8 gave the same gaps; 1e-4 kept, as the
@@ -122,8 +170,14 @@ pub struct FmmCritic {
 impl FmmCritic {
     /// Solves T at spacing h and builds the node gradients.
     pub fn solve(ws: &Workspace, goal: Point, cost: &CostParams, h: f64) -> Result<FmmCritic, String> {
+        FmmCritic::solve_clear_of_corners(ws, goal, cost, h, 0.0)
+    }
+
+    /// [`FmmCritic::solve`] with every polygon vertex's disk of radius
+    /// `corner_margin` blocked ([`eikonal::solve_clear_of_corners`]).
+    pub fn solve_clear_of_corners(ws: &Workspace, goal: Point, cost: &CostParams, h: f64, corner_margin: f64) -> Result<FmmCritic, String> {
         let q = Quadratic::new(cost, goal);
-        let field = eikonal::solve(ws, goal, &q, h)?;
+        let field = eikonal::solve_clear_of_corners(ws, goal, &q, h, corner_margin)?;
         Ok(FmmCritic::from_field(field, cost))
     }
 
@@ -184,6 +238,11 @@ pub struct CeilingPolicy {
     pub gains: GainBox,
     rho: f64,
     u_max: f64,
+    /// The workspace, for the wall correction of [`CeilingPolicy::desired`].
+    ws: Workspace,
+    /// b: within clearance b of a wall, u*'s component into it is removed
+    /// (in part, fully at the wall); 2h.
+    wall_band: f64,
 }
 
 impl CeilingPolicy {
@@ -194,13 +253,42 @@ impl CeilingPolicy {
         if !(cost.rho > 0.0) {
             return Err(format!("ceiling needs ρ > 0 (u* = -∇T/(2ρ)), got {}", cost.rho));
         }
-        let critic = FmmCritic::solve(ws, goal, cost, params.resolution)?;
-        Ok(CeilingPolicy { critic, gains, rho: cost.rho, u_max: cost.u_max })
+        let critic = FmmCritic::solve_clear_of_corners(ws, goal, cost, params.resolution, params.corner_margin)?;
+        let wall_band = 2.0 * params.resolution;
+        Ok(CeilingPolicy { critic, gains, rho: cost.rho, u_max: cost.u_max, ws: ws.clone(), wall_band })
     }
 
     /// The desired velocity u*(p), or None where the critic has no gradient.
     pub fn desired(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
-        self.critic.gradient(p).map(|g| desired_velocity(g, self.rho, self.u_max))
+        self.critic.gradient(p).map(|g| self.off_walls(p, desired_velocity(g, self.rho, self.u_max)))
+    }
+
+    /// u*'s wall correction: with c the clearance of p and n = ∇c its
+    /// outward wall normal, within c < b
+    ///
+    ///   u ← u - s·min(0, u·n)·n,   s = 1 - c/b,
+    ///
+    /// so u points into no wall at the wall itself, and is unchanged from
+    /// c = b on (continuous in p). The exact value's optimal velocity never
+    /// points into an obstacle (a geodesic meets a wall tangentially); the
+    /// staircased grid's interpolated gradient does, within a cell or two
+    /// of a wall. Where the normal is ill-defined (|∇c| < 1/2, on the
+    /// clearance's ridge at a corner) u is left alone.
+    fn off_walls(&self, p: Vector2<f64>, u: Vector2<f64>) -> Vector2<f64> {
+        let b = self.wall_band;
+        let c = self.ws.clearance([p.x, p.y]);
+        if !(c < b) {
+            return u;
+        }
+        const E: f64 = 1e-6;
+        let at = |dx: f64, dy: f64| self.ws.clearance([p.x + dx, p.y + dy]);
+        let n = Vector2::new(at(E, 0.0) - at(-E, 0.0), at(0.0, E) - at(0.0, -E)) / (2.0 * E);
+        let (len, inward) = (n.norm(), u.dot(&n));
+        if len < 0.5 || inward >= 0.0 {
+            return u;
+        }
+        let n = n / len;
+        u - n * ((1.0 - (c / b).max(0.0)) * u.dot(&n))
     }
 }
 
@@ -298,6 +386,29 @@ mod tests {
             assert!(out.max_speed <= u_max * (1.0 + 1e-9));
         }
     }
+
+    #[test]
+    fn wall_correction_removes_the_inward_component_within_the_band_only() {
+        // A disk of radius 1 at (-2, 0.5); b = 2h = 0.04. Along the ray to
+        // the left of the disk, the outward normal is (-1, 0).
+        let ws = square("[[obstacle]]\ndisk = { center = [-2.0, 0.5], radius = 1.0 }\n");
+        let params = CeilingParams { resolution: 0.02, ..CeilingParams::DEFAULT };
+        let pol = CeilingPolicy::build(&ws, [1.0, 1.0], &UNIT_COST_FOR_TESTS, &params).unwrap();
+        let b = pol.wall_band;
+        assert_eq!(b, 0.04);
+        let into = Vector2::new(0.6, 0.8); // 0.6 of it into the wall (+x)
+        for c in [1e-4, 0.01, 0.02, 0.039, 0.041, 0.2] {
+            let p = Vector2::new(-3.0 - c, 0.5);
+            let u = pol.off_walls(p, into);
+            let s = (1.0 - c / b).max(0.0);
+            let want = Vector2::new(0.6 * (1.0 - s), 0.8);
+            assert!((u - want).norm() < 1e-6, "clearance {c}: {u} vs {want}");
+            // A velocity away from the wall is never changed.
+            assert_eq!(pol.off_walls(p, -into), -into);
+        }
+    }
+
+    const UNIT_COST_FOR_TESTS: CostParams = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
 
     #[test]
     fn gradient_is_never_taken_across_an_obstacle() {
