@@ -313,6 +313,29 @@ impl SampleGraph {
     /// doc). O(E + V log V) heap work; each edge is checked and costed at
     /// most once over the graph's life.
     pub fn values_from<F: Functional + ?Sized>(&mut self, ws: &Workspace, f: &F, source: u32) -> Values {
+        self.search(ws, f, source, false)
+    }
+
+    /// The any-angle values (Theta*'s relaxation, for `roadmap` only): the
+    /// same Dijkstra, but relaxing u → v also tries the straight segment
+    /// from u's next node n = next(u) to v,
+    ///
+    ///   V(v) ← min(V(v), V(u) + J(u, v), V(n) + J(n, v)),
+    ///
+    /// the second only when the segment n v is free. So a node's next node
+    /// need not be a graph neighbour, and a path bends only where an
+    /// obstacle makes it (the graph's zig-zag along the k directions is
+    /// gone). Every value is still the cost of a free polyline from v to the
+    /// source (a test), so never below the optimum; the n v segments are
+    /// not cached (each (u, v) relaxation tries one at most), and count in
+    /// [`SampleGraph::work`]. Bounds first, as for the edges: the segment
+    /// is costed only when V(n) + its lower bound could improve V(v), and
+    /// checked only when its exact cost does.
+    pub fn values_any_angle_from<F: Functional + ?Sized>(&mut self, ws: &Workspace, f: &F, source: u32) -> Values {
+        self.search(ws, f, source, true)
+    }
+
+    fn search<F: Functional + ?Sized>(&mut self, ws: &Workspace, f: &F, source: u32, any_angle: bool) -> Values {
         let n = self.pos.len();
         let mut value = vec![f64::INFINITY; n];
         let mut next = vec![NONE; n];
@@ -327,6 +350,7 @@ impl SampleGraph {
             }
             done[u] = true;
             let pu = self.pos[u];
+            let parent = if any_angle { next[u] } else { NONE };
             for h in self.offsets[u] as usize..self.offsets[u + 1] as usize {
                 let (v, e) = self.adj[h];
                 let (v, e) = (v as usize, e as usize);
@@ -334,6 +358,21 @@ impl SampleGraph {
                     continue;
                 }
                 let pv = self.pos[v];
+                if parent != NONE {
+                    let (np, nv) = (self.pos[parent as usize], value[parent as usize]);
+                    if nv + f.segment_lower_bound(np, pv, g::dist(np, pv)) < value[v] {
+                        let through = nv + f.segment(np, pv);
+                        self.work.costed += 1;
+                        if through < value[v] {
+                            self.work.checked += 1;
+                            if ws.segment_is_free(np, pv) {
+                                value[v] = through;
+                                next[v] = parent;
+                                queue.push(Cheapest(through, v as u32));
+                            }
+                        }
+                    }
+                }
                 if self.cost[e].is_nan() && d + f.segment_lower_bound(pu, pv, g::dist(pu, pv)) >= value[v] {
                     continue;
                 }
@@ -405,6 +444,65 @@ mod tests {
         // Only the edges the search needed were checked: 1-2 was, and found blocked.
         graph.resolve_all(&ws, &PathLength);
         assert_eq!(graph.free_segments().len(), 7);
+    }
+
+    #[test]
+    fn any_angle_values_match_a_hand_worked_graph() {
+        // Path length. Points 0 (0, 0) the source, 1 (1, 1), 2 (2, 0),
+        // 3 (3, 1); each joined to its nearest (ties by id): 0-1, 1-0,
+        // 2-1, 3-2, so the edges are 0-1, 1-2, 2-3, a zig-zag.
+        // The graph: V(1) = √2, V(2) = 2√2, V(3) = 3√2.
+        // Any-angle: popping 1 (next 0) tries 0 → 2 straight: V(2) = 2,
+        // next 0; popping 2 (next 0) tries 0 → 3: V(3) = √10, next 0.
+        // With a wall about (1, 0.1) the segment 0-2 is blocked: V(2) = 2√2
+        // by the graph, next 1, and popping 2 (next 1) tries 1 → 3:
+        // V(3) = √2 + 2, next 1 (0-3 passes above the wall, but only the
+        // next node is tried, as in Theta*).
+        let pts = vec![[0.0, 0.0], [1.0, 1.0], [2.0, 0.0], [3.0, 1.0]];
+        let (r2, r10) = (2f64.sqrt(), 10f64.sqrt());
+        let open = hapf_proto::fixtures::square("");
+        let mut graph = SampleGraph::symmetric(pts.clone(), open.bbox(), 1, None);
+        assert_eq!(graph.edges(), 3);
+        let plain = graph.values_from(&open, &PathLength, 0);
+        let want = [0.0, r2, 2.0 * r2, 3.0 * r2];
+        assert!(plain.value.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-12), "{:?}", plain.value);
+        let aa = graph.values_any_angle_from(&open, &PathLength, 0);
+        let want = [0.0, r2, 2.0, r10];
+        assert!(aa.value.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-12), "{:?}", aa.value);
+        assert_eq!(aa.next, vec![NONE, 0, 0, 0]);
+        let walled = hapf_proto::fixtures::square("[[obstacle]]\npolygon = [[0.95, -0.1], [1.05, -0.1], [1.05, 0.3], [0.95, 0.3]]\n");
+        let mut graph = SampleGraph::symmetric(pts, walled.bbox(), 1, None);
+        let aa = graph.values_any_angle_from(&walled, &PathLength, 0);
+        let want = [0.0, r2, 2.0 * r2, r2 + 2.0];
+        assert!(aa.value.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-12), "{:?}", aa.value);
+        assert_eq!(aa.next, vec![NONE, 0, 1, 1]);
+    }
+
+    #[test]
+    fn any_angle_paths_are_free_cost_their_value_and_beat_the_graph() {
+        // Every any-angle value is the cost of the free polyline along
+        // `next` (so never below the optimum), bounded below by the
+        // free-space value, and on the thesis square the values are
+        // lower than the graph's at most points and higher at few.
+        let ws = thesis_workspace();
+        let f = Quadratic::new(&UNIT_COST, THESIS_GOAL);
+        let mut pts = random_points(&ws, 2000, 4);
+        pts.push(THESIS_GOAL);
+        let mut graph = SampleGraph::symmetric(pts.clone(), ws.bbox(), 16, Some(2000));
+        let plain = graph.values_from(&ws, &f, 2000);
+        let mut graph = SampleGraph::symmetric(pts, ws.bbox(), 16, Some(2000));
+        let aa = graph.values_any_angle_from(&ws, &f, 2000);
+        assert!(aa.value.iter().all(|v| v.is_finite()));
+        for v in 0..graph.len() as u32 {
+            let path = graph.path_to_source(&aa, v).unwrap();
+            assert!(path.windows(2).all(|s| ws.segment_is_free(s[0], s[1])), "point {v}");
+            let value = aa.value[v as usize];
+            assert!((f.path(&path) - value).abs() <= 1e-9 * value.max(1.0), "point {v}: path {} vs V {value}", f.path(&path));
+            assert!(value >= f.segment(THESIS_GOAL, graph.points()[v as usize]) * (1.0 - 1e-12), "point {v} below the free-space value");
+        }
+        let (better, worse) = plain.value.iter().zip(&aa.value).fold((0, 0), |(b, w), (p, a)| (b + (a < &(p * (1.0 - 1e-9))) as usize, w + (a > &(p * (1.0 + 1e-9))) as usize));
+        println!("any-angle vs graph: {better} lower, {worse} higher of 2001");
+        assert!(better > 200 && worse * 20 < better, "{better} lower, {worse} higher");
     }
 
     fn random_points(ws: &Workspace, n: usize, seed: u64) -> Vec<Point> {
