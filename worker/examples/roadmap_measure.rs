@@ -25,6 +25,13 @@ fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
+/// This thread's CPU time [s] (the plan and training times, unaffected by other load).
+fn thread_cpu() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
+}
+
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
     let ws = Workspace::load(std::path::Path::new(&a[0])).unwrap();
@@ -54,17 +61,23 @@ fn main() {
     let t = Instant::now();
     let reference = FmmCritic::solve(&ws, goal, &cost, 0.02).unwrap();
     let fmm_s = t.elapsed().as_secs_f64();
-    let t = Instant::now();
+    let (t, c) = (Instant::now(), thread_cpu());
     let policy = RoadmapPolicy::train(&ws, &ctl, goal, &cost, env("SEEDJOB", 0), &params).unwrap();
-    let train_s = t.elapsed().as_secs_f64();
+    let (train_s, train_cpu) = (t.elapsed().as_secs_f64(), thread_cpu() - c);
+    // V on the samples against the fast-marching T (where T is defined).
+    let (xs, vs) = policy.critic.samples();
+    let mut verr: Vec<f64> = xs.iter().zip(vs).filter_map(|(x, v)| reference.value(Vector2::new(x[0], x[1])).filter(|t| *t > 1.0).map(|t| v / t - 1.0)).collect();
+    verr.sort_by(|a, b| a.total_cmp(b));
+    let q = |f: f64| 100.0 * verr[((verr.len() - 1) as f64 * f) as usize];
+    println!("V on {} samples vs T - 1: 10% {:+.2}%, median {:+.2}%, 90% {:+.2}%, 99% {:+.2}%, worst {:+.2}%", verr.len(), q(0.1), q(0.5), q(0.9), q(0.99), q(1.0));
     let with_harmonic = env("HARMONIC", 1) == 1;
     let rows: Vec<_> = starts
         .par_iter()
         .map(|&s| {
             let jstar = reference.value(Vector2::new(s[0], s[1])).unwrap_or(f64::NAN);
-            let t = Instant::now();
+            let c = thread_cpu();
             let r = rollout(&PolicyFlow { ctl: &ctl, policy: &policy }, &ws, s, goal, &cost, &rp);
-            let plan_s = t.elapsed().as_secs_f64();
+            let plan_s = thread_cpu() - c;
             let h = with_harmonic.then(|| rollout(&PolicyFlow { ctl: &ctl, policy: &Harmonic }, &ws, s, goal, &cost, &rp));
             (s, jstar, r, plan_s, h)
         })
@@ -85,19 +98,28 @@ fn main() {
         }
         least = least.min(r.min_clearance);
         println!(
-            "({:7.3},{:7.3}) J*={:8.3} roadmap {:>9} clear {:.4} plan {:.2}s | harmonic {:>9} {}",
+            "({:7.3},{:7.3}) J*={:8.3} roadmap {:>9} clear {:.4} plan {:.4}s cpu, {} evals | harmonic {:>9} {} evals {}",
             s[0], s[1], jstar,
             if r.reached { format!("{:+.2}%", 100.0 * gap) } else { "FAIL".into() },
-            r.min_clearance, plan_s,
+            r.min_clearance, plan_s, r.rhs_evals,
             if hgap.is_finite() { format!("{:+.2}%", 100.0 * hgap) } else { "-".into() },
+            h.as_ref().map_or(0, |h| h.rhs_evals),
             if r.reached { String::new() } else { r.reason.clone() }
         );
     }
+    let mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
     gaps.sort_by(|a, b| a.total_cmp(b));
     let median = gaps[gaps.len() / 2];
+    let plan: f64 = rows.iter().map(|r| r.3).sum();
+    let evals: u64 = rows.iter().map(|r| r.2.rhs_evals).sum();
     println!(
-        "SUMMARY {params:?}: median {:+.2}%, reached {reached}/{}, worse than harmonic {worse}, least clearance {least:.4}, train {train_s:.2}s, fmm {fmm_s:.2}s",
+        "SUMMARY {params:?}: median {:+.2}%, mean {:+.2}%, worst {:+.2}%, reached {reached}/{}, worse than harmonic {worse}, least clearance {least:.4}, train {train_s:.3}s ({train_cpu:.3}s cpu), plan {:.4}s cpu a start ({:.0} evals, {:.1} µs an eval), fmm {fmm_s:.2}s",
         100.0 * median,
-        rows.len()
+        100.0 * mean,
+        100.0 * gaps[gaps.len() - 1],
+        rows.len(),
+        plan / rows.len() as f64,
+        evals as f64 / rows.len() as f64,
+        1e6 * plan / evals as f64
     );
 }
