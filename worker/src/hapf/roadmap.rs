@@ -91,6 +91,13 @@
 //!   sight of the goal); the compact weights halve that. The visibility
 //!   checks test only the obstacles near p ([`Nearby`], exact), a further
 //!   1.3-1.8x per evaluation on the thesis square and the forest.
+//!   Read afterwards on the targets (not tuned there), before → after:
+//!   thesis starts (seeds 0-2, median) +3.62 / +6.30 / 0.00 / +1.76% →
+//!   +3.23 / +9.95 / 0.00 / +2.46% (the start (0, 4) worse at every seed);
+//!   rollout CPU on the thesis starts 3-11 ms; the random-start sweeps
+//!   (seed 0, 40 starts, all reached both times), median / worst:
+//!   nonconvex 2.90 / 44.6% → 2.89 / 44.6%, forest 3.66 / 37.2% → 3.85 /
+//!   37.0%, thin walls 6.82 / 29.2% → 6.97 / 29.3%.
 //!
 //! Nothing in training is a grid solve: drawing the samples, the k-NN
 //! graph, and one Dijkstra. Training time is O(N k) edge work (lazy, see
