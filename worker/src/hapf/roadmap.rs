@@ -89,7 +89,7 @@
 //!   The rough field of the Gaussian fit cost the integrator its steps
 //!   behind obstacles (1,100-1,900 evaluations there against 250 in
 //!   sight of the goal); the compact weights halve that. The visibility
-//!   checks test only the obstacles near p ([`Nearby`], exact), a further
+//!   checks test only the obstacles near p (`Nearby`, exact), a further
 //!   1.3-1.8x per evaluation on the thesis square and the forest.
 //!   Read afterwards on the targets (not tuned there), before → after:
 //!   thesis starts (seeds 0-2, median) +3.62 / +6.30 / 0.00 / +1.76% →
