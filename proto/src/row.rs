@@ -320,7 +320,7 @@ mod tests {
         let back = s.parse(&csv::StringRecord::from(r.record()), "f line 2").unwrap();
         assert_eq!(back.settings, r.settings);
         assert_eq!(back.record(), r.record());
-        assert_eq!(back.setting("k_cap"), 1000.0);
+        assert_eq!(back.setting("k_cap"), crate::job::CeilingParams::DEFAULT.k_cap);
         assert!(back.setting("grid").is_nan());
     }
 
