@@ -81,10 +81,12 @@
 //!   gives +0.33 / +0.71 / 0.00 / +0.25% at 0.01 m and +0.16 / +0.42 /
 //!   0.00 / +0.15% at 0.005 m);
 //! - `experiments/nonconvex_random.toml` (its 0.02 m critic): median +0.09%,
-//!   worst +0.67%, 40 of 40 reached, clearance ≥ 0.011 m;
-//! - `experiments/thin_walls_random.toml`: median +0.19%, worst +1.26%;
-//!   `experiments/forest_random.toml`: median +0.04%, worst +1.25%; 40 of
-//!   40 reached on each, clearance ≥ 0.0014 m and ≥ 0.0099 m.
+//!   worst +0.70% (W = 0: +2.19%, +48.0%), 40 of 40 reached, clearance
+//!   ≥ 0.015 m;
+//! - `experiments/thin_walls_random.toml`: median +0.21%, worst +1.26%
+//!   (W = 0: +2.64%, +17.7%); `experiments/forest_random.toml`: median
+//!   +0.04%, worst +1.25% (W = 0: +0.31%, +35.7%); 40 of 40 reached on
+//!   each, clearance ≥ 0.0044 m and ≥ 0.012 m (with the wall correction).
 //!
 //! **Wall correction** ([`CeilingPolicy::off_walls`]): within clearance
 //! b = 2h of a wall, u*'s component into the wall is removed in part (fully
