@@ -27,7 +27,12 @@
 //! bound or, when the step is feasible, free the bound variable whose KKT
 //! multiplier has the wrong sign. It terminates in finitely many steps at
 //! the exact minimiser (KKT verified in the tests against brute force);
-//! with M+1 = 4 it takes a few steps, about a microsecond each.
+//! with M+1 = 4 it takes a few steps, about a microsecond each. Each step
+//! solves a reduced system either by dense Cholesky ([`Solver::Dense`],
+//! O(n³) per step, the pinned default) or, since H = MᵀM + λI is the
+//! identity plus rank 2, by Woodbury in O(n) ([`Solver::LowRank`], used by
+//! `energy`: with M = 16 obstacles the dense steps were over half of its
+//! rollouts' time).
 //!
 //! **Circulation** (DESIGN.md section 15). With the vortex columns R beside
 //! P ([`crate::hapf::controller::vortex_matrix`]), the unknowns are (k, w),
@@ -58,6 +63,8 @@ pub struct GainBox {
     /// W ≥ 0: the vortex weights' bound (DESIGN.md section 15). 0 is the
     /// thesis class: the w block is skipped and w = 0.
     pub circulation: f64,
+    /// How the reduced systems are solved ([`GainBox::new`]: `Dense`).
+    pub solver: Solver,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,6 +72,25 @@ enum Bound {
     Free,
     Lower,
     Upper,
+}
+
+/// How the active-set method solves its reduced systems (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Solver {
+    /// Cholesky of the reduced (M+1 - |fixed|)-square block of H: O(n³)
+    /// per active-set step. The thesis-class projection is pinned bit for
+    /// bit on it (`ceiling`, `roadmap`).
+    Dense,
+    /// H = MᵀM + λI is the identity plus rank 2, so the reduced system
+    /// (M_FᵀM_F + λI) x = r is solved in O(|F|) by Woodbury:
+    ///
+    ///   x = (r - M_Fᵀ S⁻¹ M_F r)/λ,   S = λI₂ + M_F M_Fᵀ (2 x 2, SPD),
+    ///
+    /// and the gradient H k - b = Mᵀ(M k) + λk - b in O(n). The same
+    /// iterates as `Dense` in exact arithmetic; the bits differ by
+    /// rounding. Used by `energy`, whose rollouts with M = 16 obstacles
+    /// spent most of their time in the dense Cholesky steps.
+    LowRank,
 }
 
 /// One strictly convex box QP: minimise |M x - u*|² + λ|x - c|² over
@@ -78,10 +104,77 @@ struct BoxQp<'a> {
     start: Vec<f64>,
 }
 
+/// The linear algebra of one [`BoxQp`] under a [`Solver`]: the gradient
+/// H k - b and the minimiser over the free variables with the others fixed.
+enum Hessian<'a> {
+    Dense { h: DMatrix<f64> },
+    LowRank { m: &'a Matrix2xX<f64>, lambda: f64 },
+}
+
+impl Hessian<'_> {
+    /// max |H_ij| (for the multiplier tolerance).
+    fn amax(&self) -> f64 {
+        match self {
+            Hessian::Dense { h } => h.amax(),
+            Hessian::LowRank { m, lambda } => {
+                // |H_ij| = |m_i·m_j + λδ_ij| ≤ max(|m_i|² + λ, max_{i≠j} |m_i·m_j|) ≤ max |m_i|² + λ;
+                // the diagonal attains the first bound, so that is max |H_ij| exactly.
+                m.column_iter().map(|c| c.norm_squared()).fold(0.0, f64::max) + lambda
+            }
+        }
+    }
+
+    /// H k - b.
+    fn gradient(&self, k: &DVector<f64>, b: &DVector<f64>) -> DVector<f64> {
+        match self {
+            Hessian::Dense { h } => h * k - b,
+            Hessian::LowRank { m, lambda } => {
+                let u = *m * k;
+                DVector::from_fn(k.len(), |i, _| m.column(i).dot(&u) + lambda * k[i] - b[i])
+            }
+        }
+    }
+
+    /// The minimiser over the free variables `free` of ½xᵀHx - bᵀx with the
+    /// others fixed at k: H_FF x = b_F - H_{F,fixed} k_fixed. None when the
+    /// reduced system is not positive definite (numerically).
+    fn solve_free(&self, free: &[usize], bound: &[Bound], k: &DVector<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
+        let n = k.len();
+        match self {
+            Hessian::Dense { h } => {
+                let hf = DMatrix::from_fn(free.len(), free.len(), |a, c| h[(free[a], free[c])]);
+                let rhs = DVector::from_fn(free.len(), |a, _| {
+                    let i = free[a];
+                    b[i] - (0..n).filter(|j| bound[*j] != Bound::Free).map(|j| h[(i, j)] * k[j]).sum::<f64>()
+                });
+                Some(hf.cholesky()?.solve(&rhs))
+            }
+            Hessian::LowRank { m, lambda } => {
+                // u_fixed = Σ_{j fixed} m_j k_j; r_i = b_i - m_i·u_fixed (H_ij = m_i·m_j off the diagonal).
+                let mut u_fixed = Vector2::zeros();
+                for j in (0..n).filter(|j| bound[*j] != Bound::Free) {
+                    u_fixed += m.column(j) * k[j];
+                }
+                let r = DVector::from_fn(free.len(), |a, _| b[free[a]] - m.column(free[a]).dot(&u_fixed));
+                // S = λI₂ + M_F M_Fᵀ and M_F r.
+                let (mut s, mut mr) = (nalgebra::Matrix2::identity() * *lambda, Vector2::zeros());
+                for (a, &i) in free.iter().enumerate() {
+                    let c = m.column(i);
+                    s += c * c.transpose();
+                    mr += c * r[a];
+                }
+                let z = s.cholesky()?.solve(&mr);
+                let x = DVector::from_fn(free.len(), |a, _| (r[a] - m.column(free[a]).dot(&z)) / lambda);
+                x.iter().all(|v| v.is_finite()).then_some(x)
+            }
+        }
+    }
+}
+
 impl BoxQp<'_> {
     /// The primal active-set method (module doc). Returns `start` when the
     /// data are degenerate (λ = 0 or not finite, u* not finite).
-    fn solve(&self, tikhonov: f64, alpha: f64, target: Vector2<f64>) -> DVector<f64> {
+    fn solve(&self, solver: Solver, tikhonov: f64, alpha: f64, target: Vector2<f64>) -> DVector<f64> {
         let (m, lo, hi) = (self.m, &self.lo, &self.hi);
         let n = m.ncols();
         let mut k = DVector::from_column_slice(&self.start);
@@ -90,7 +183,10 @@ impl BoxQp<'_> {
             return k;
         }
         // f/2 = ½ kᵀ H k - bᵀ k + const, H = MᵀM + λI, b = Mᵀu* + λc.
-        let h = m.tr_mul(m) + DMatrix::identity(n, n) * lambda;
+        let h = match solver {
+            Solver::Dense => Hessian::Dense { h: m.tr_mul(m) + DMatrix::identity(n, n) * lambda },
+            Solver::LowRank => Hessian::LowRank { m, lambda },
+        };
         let mut b = m.tr_mul(&target);
         for (bi, ci) in b.iter_mut().zip(&self.centre) {
             *bi += lambda * ci;
@@ -106,13 +202,7 @@ impl BoxQp<'_> {
             // The minimiser over the free variables with the others fixed.
             let mut step_ok = true;
             if !free.is_empty() {
-                let hf = DMatrix::from_fn(free.len(), free.len(), |a, c| h[(free[a], free[c])]);
-                let rhs = DVector::from_fn(free.len(), |a, _| {
-                    let i = free[a];
-                    b[i] - (0..n).filter(|j| bound[*j] != Bound::Free).map(|j| h[(i, j)] * k[j]).sum::<f64>()
-                });
-                let Some(chol) = hf.cholesky() else { return k };
-                let target_f = chol.solve(&rhs);
+                let Some(target_f) = h.solve_free(&free, &bound, &k, &b) else { return k };
                 // The largest t ≤ 1 keeping k + t (k* - k) in the box.
                 let (mut t, mut blocking) = (1.0, None);
                 for (a, &i) in free.iter().enumerate() {
@@ -136,7 +226,7 @@ impl BoxQp<'_> {
                 continue;
             }
             // KKT: the gradient H k - b is ≥ 0 at a lower bound, ≤ 0 at an upper one.
-            let grad = &h * &k - &b;
+            let grad = h.gradient(&k, &b);
             let worst = (0..n)
                 .filter_map(|i| match bound[i] {
                     Bound::Lower if grad[i] < -tol => Some((i, -grad[i])),
@@ -162,7 +252,7 @@ impl GainBox {
         if !(tikhonov > 0.0 && tikhonov.is_finite()) {
             return Err(format!("the box projection's Tikhonov weight must be positive and finite, got {tikhonov}"));
         }
-        Ok(GainBox { floor, cap, tikhonov, circulation: 0.0 })
+        Ok(GainBox { floor, cap, tikhonov, circulation: 0.0, solver: Solver::Dense })
     }
 
     /// The same box with the vortex bound W (0 ≤ W < ∞).
@@ -171,6 +261,12 @@ impl GainBox {
             return Err(format!("circulation must be finite and >= 0, got {circulation}"));
         }
         Ok(GainBox { circulation, ..self })
+    }
+
+    /// The same box solved by `solver` (the minimiser is the same up to
+    /// rounding; [`Solver`]).
+    pub fn with_solver(self, solver: Solver) -> GainBox {
+        GainBox { solver, ..self }
     }
 
     /// The box point nearest the harmonic gains: k = α·1 clamped to the box,
@@ -189,7 +285,7 @@ impl GainBox {
         let n = pm.ncols();
         let (lo, hi) = (self.floor * alpha, self.cap * alpha);
         let start = vec![alpha.clamp(lo, hi); n];
-        BoxQp { m: pm, lo: vec![lo; n], hi: vec![hi; n], centre: vec![alpha; n], start }.solve(self.tikhonov, alpha, target)
+        BoxQp { m: pm, lo: vec![lo; n], hi: vec![hi; n], centre: vec![alpha; n], start }.solve(self.solver, self.tikhonov, alpha, target)
     }
 
     /// The projection over (k, w) (DESIGN.md section 15) for a matrix
@@ -213,7 +309,7 @@ impl GainBox {
         let (lo, hi, wb) = (self.floor * alpha, self.cap * alpha, self.circulation * alpha);
         let side = |kv: f64, wv: f64| (0..n).map(|i| if i < k_len { kv } else { wv }).collect::<Vec<f64>>();
         let qp = BoxQp { m: pm, lo: side(lo, -wb), hi: side(hi, wb), centre: side(alpha, 0.0), start: side(alpha.clamp(lo, hi), 0.0) };
-        qp.solve(self.tikhonov, alpha, target)
+        qp.solve(self.solver, self.tikhonov, alpha, target)
     }
 
     /// [`GainBox::project_split`] at a controller frame (its pm, k_len, α).
@@ -418,6 +514,39 @@ mod tests {
                 assert!(best <= f + 1e-12 * f.max(1.0));
             }
         }
+    }
+
+    /// The Woodbury solver reaches the same minimiser as the dense one (to
+    /// rounding) and satisfies KKT, in the thesis class and with
+    /// circulation, up to M+1 = 17 (the forest).
+    #[test]
+    fn low_rank_solver_matches_the_dense_one_and_satisfies_kkt() {
+        let mut rng = ChaCha8Rng::seed_from_u64(31);
+        let mut differs = 0;
+        for (i, dense) in [GainBox::new(0.2, 20.0, 1e-2).unwrap(), GainBox::new(0.05, 1000.0, 1e-4).unwrap()].into_iter().enumerate() {
+            for w in [0.0, 20.0] {
+                let dense = dense.with_circulation(w).unwrap();
+                let fast = dense.with_solver(Solver::LowRank);
+                assert_ne!(dense, fast);
+                for k_len in [1usize, 2, 4, 9, 17] {
+                    for _ in 0..300 {
+                        let n = if w > 0.0 { 2 * k_len } else { k_len };
+                        let (pm, alpha, target) = random_case(&mut rng, n);
+                        let target = target * 3.0;
+                        let (xd, xf) = (dense.project_split(&pm, k_len, alpha, target), fast.project_split(&pm, k_len, alpha, target));
+                        let v = kkt_split(&pm, k_len, alpha, target, &fast, &xf);
+                        assert!(v < 1e-10, "box {i} W = {w} M+1 = {k_len}: KKT violated by {v:e}");
+                        let (fd, ff) = (objective_split(&pm, k_len, alpha, target, dense.tikhonov, &xd), objective_split(&pm, k_len, alpha, target, dense.tikhonov, &xf));
+                        assert!((ff - fd).abs() <= 1e-10 * fd.max(1e-300), "objective {ff} against dense {fd}");
+                        assert!((&xf - &xd).amax() <= 1e-8 * alpha * dense.cap, "{xf} against dense {xd}");
+                        differs += (xf != xd) as usize;
+                    }
+                }
+            }
+        }
+        // A different computation: the bits differ somewhere (else this test
+        // would not be exercising the Woodbury path).
+        assert!(differs > 0);
     }
 
     #[test]

@@ -93,7 +93,7 @@
 
 use crate::cost::{Functional, Quadratic};
 use crate::hapf::basis::RbfBasis;
-use crate::hapf::box_projection::{desired_velocity, GainBox};
+use crate::hapf::box_projection::{desired_velocity, GainBox, Solver};
 use crate::hapf::controller::{control_cost, Controller, Frame, Policy};
 use crate::hapf::rollout::{rollout_capped, PolicyFlow, Rollout};
 use crate::hapf::samples;
@@ -259,6 +259,11 @@ pub struct Tuning {
     /// Stop iterating once the selection rollouts have spent this many
     /// integrator steps in all: a deterministic cap on training's time.
     pub selection_steps: u64,
+    /// Each selection rollout runs under min(`[rollout] max_steps`, this)
+    /// steps: a start that the policy cannot reach within it counts as
+    /// unreached for the selection (the job's own rows keep the job's
+    /// budget).
+    pub selection_rollout_steps: u64,
 }
 
 impl Tuning {
@@ -269,7 +274,7 @@ impl Tuning {
     /// most a reaching rollout took), which binds only when most selection
     /// rollouts crawl.
     pub const DEFAULT: Tuning =
-        Tuning { boundary_share: 0.0, band: 0.5, on_policy: 0, abandon_factor: f64::INFINITY, patience: 0, selection_steps: 48_000 };
+        Tuning { boundary_share: 0.0, band: 0.5, on_policy: 0, abandon_factor: f64::INFINITY, patience: 0, selection_steps: 48_000, selection_rollout_steps: u64::MAX };
 }
 
 /// Draws the samples (`setup.hapf`'s technique, N and margin, seeded by
@@ -317,7 +322,8 @@ fn on_policy_points(ctl: &Controller, ws: &Workspace, paths: &[Vec<[f64; 3]>], m
 /// [`train_energy`] with the given [`Tuning`].
 pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samples: &[Vector2<f64>], tuning: &Tuning) -> Result<TrainedEnergy, String> {
     let EnergySetup { ws, cost, rollout: rp, params, .. } = *setup;
-    let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
+    // The Woodbury solver (O(M) per active-set step, not O(M³)).
+    let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?.with_solver(Solver::LowRank);
     if params.iterations == 0 {
         return Err("[energy] iterations must be at least 1".into());
     }
@@ -351,6 +357,7 @@ pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis,
         let m = params.selection_starts.min(n0);
         (0..m).map(|i| samples[i * n0 / m]).map(|p| [p.x, p.y]).collect()
     };
+    let selection_rp = RolloutParams { max_steps: rp.max_steps.min(tuning.selection_rollout_steps), ..*rp };
     // The best J_path reached from each selection start so far (its cap).
     let mut best_from: Vec<f64> = vec![f64::INFINITY; selection.len()];
     let mut selection_steps = 0u64;
@@ -360,7 +367,7 @@ pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis,
         let outs: Vec<Rollout> = selection
             .par_iter()
             .zip(best_from)
-            .map(|(s, b)| rollout_capped(&flow, ws, *s, [goal.x, goal.y], cost, rp, tuning.abandon_factor * b))
+            .map(|(s, b)| rollout_capped(&flow, ws, *s, [goal.x, goal.y], cost, &selection_rp, tuning.abandon_factor * b))
             .collect();
         let ok = |r: &Rollout| r.reached && r.cost.is_finite();
         (
@@ -569,6 +576,7 @@ mod tests {
                 "abandon" => tuning.abandon_factor = v.parse().unwrap(),
                 "patience" => tuning.patience = v.parse().unwrap(),
                 "selection_steps" => tuning.selection_steps = v.parse().unwrap(),
+                "selection_rollout_steps" => tuning.selection_rollout_steps = v.parse().unwrap(),
                 "max_steps" => job.rollout.max_steps = v.parse().unwrap(),
                 _ => panic!("unknown tuning key {key}"),
             }
