@@ -269,12 +269,15 @@ pub struct Tuning {
 impl Tuning {
     /// The measured choice (module doc): uniform samples only, no
     /// on-policy samples, no abandonment and no patience (each made the
-    /// kept policy worse on seeded random starts), and a cap of 48,000
+    /// kept policy worse on seeded random starts), a cap of 48,000
     /// selection steps (8 iterations x 6 starts x 1,000 steps, over 3x the
     /// most a reaching rollout took), which binds only when most selection
-    /// rollouts crawl.
+    /// rollouts crawl, and 1,000 steps per selection rollout (reaching
+    /// selection rollouts took at most 664 on 12 seed-7 starts of four
+    /// workspaces; a thin-walls one crept along a wall for 4,200 steps to
+    /// the time limit, 80% of that training's selection work).
     pub const DEFAULT: Tuning =
-        Tuning { boundary_share: 0.0, band: 0.5, on_policy: 0, abandon_factor: f64::INFINITY, patience: 0, selection_steps: 48_000, selection_rollout_steps: u64::MAX };
+        Tuning { boundary_share: 0.0, band: 0.5, on_policy: 0, abandon_factor: f64::INFINITY, patience: 0, selection_steps: 48_000, selection_rollout_steps: 1_000 };
 }
 
 /// Draws the samples (`setup.hapf`'s technique, N and margin, seeded by
@@ -528,6 +531,26 @@ mod tests {
         let b = run_tuned(&job, &hapf, &EnergyParams::DEFAULT, &tuning);
         let costs = |o: &hapf_proto::job::JobResult| o.rows.iter().map(|r| r.cost.to_bits()).collect::<Vec<_>>();
         assert_eq!(costs(&a), costs(&b));
+    }
+
+    /// The per-rollout selection cap binds on the selection rollouts only:
+    /// at 3 steps no selection start is reached (the kept policy is then
+    /// the first), at the default most are, and the job's own rows keep
+    /// the job's step budget either way.
+    #[test]
+    fn the_selection_rollout_cap_binds_on_selection_rollouts_not_on_the_rows() {
+        let hapf = HapfParams { grid: 6, samples: 300, ..HapfParams::DEFAULT };
+        let job = hapf_proto::fixtures::thesis_job_with(vec![Planner::Energy(hapf_proto::methods::energy::Settings { hapf, energy: EnergyParams::DEFAULT })]);
+        let map = HarmonicMap::shared(&job.workspace, &job.map).unwrap();
+        let map: &HarmonicMap = &map;
+        let ctl = Controller::new(map, job.goal, &job.cost, HapfParams::DEFAULT.gamma).unwrap();
+        let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf: &hapf, params: &EnergyParams::DEFAULT };
+        let tiny = train_energy_tuned(map, &ctl, &setup, 0, &Tuning { selection_rollout_steps: 3, ..Tuning::DEFAULT }).unwrap();
+        assert_eq!((tiny.selection.0, tiny.kept_iteration), (0, 0), "{:?}", tiny.selection);
+        let full = train_energy_tuned(map, &ctl, &setup, 0, &Tuning::DEFAULT).unwrap();
+        assert!(full.selection.0 >= EnergyParams::DEFAULT.selection_starts / 2, "{:?}", full.selection);
+        let rows = run_tuned(&job, &hapf, &EnergyParams::DEFAULT, &Tuning { selection_rollout_steps: 3, ..Tuning::DEFAULT }).rows;
+        assert!(rows.iter().any(|r| r.reached), "the rows must not inherit the selection cap");
     }
 
     fn env_or(key: &str, default: &str) -> String {
