@@ -146,19 +146,43 @@ impl EnergyCritic {
     }
 }
 
-/// The `energy` policy: the box projection of the critic's u* = -∇V/(2ρ).
+/// The `energy` policy: the box projection of the critic's u* = -∇V/(2ρ),
+/// with the stall guard of [`Tuning::stall_guard`].
 #[derive(Debug, Clone)]
 pub struct EnergyPolicy {
     pub critic: EnergyCritic,
     pub gains: GainBox,
     rho: f64,
     u_max: f64,
+    /// c of the stall guard (0: off).
+    guard: f64,
 }
 
 impl EnergyPolicy {
-    /// k at a frame for the critic's gradient there.
+    /// k at a frame for the critic's gradient there: the capped box
+    /// projection k_e, then, with the guard c > 0, the blend
+    ///
+    ///   k = (1 - σ) k_e + σ k_h,   σ = max(0, 1 - |P k_e| / (c |P k_h|)),
+    ///
+    /// k_h = α·1 (clamped into the box; w = 0 with circulation), the
+    /// harmonic gains. Where the projected field is at least c times as
+    /// fast as the harmonic one, σ = 0 and k = k_e exactly; where it
+    /// vanishes (a false equilibrium of the learned field, behind an
+    /// obstacle), k = k_h, whose field has no false equilibria. σ is
+    /// continuous in p, k stays in the box (a convex combination of box
+    /// points) and |P k| ≤ ū (both ends are).
     fn gains_for(&self, frame: &Frame, grad_v: Vector2<f64>) -> DVector<f64> {
-        self.gains.project_frame_capped(frame, desired_velocity(grad_v, self.rho, self.u_max), self.u_max)
+        let k = self.gains.project_frame_capped(frame, desired_velocity(grad_v, self.rho, self.u_max), self.u_max);
+        if self.guard <= 0.0 {
+            return k;
+        }
+        let kh = self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha);
+        let (ue, uh) = ((&frame.pm * &k).norm(), (&frame.pm * &kh).norm());
+        let sigma = if uh > 0.0 { (1.0 - ue / (self.guard * uh)).max(0.0) } else { 0.0 };
+        if sigma == 0.0 {
+            return k;
+        }
+        k * (1.0 - sigma) + kh * sigma
     }
 }
 
@@ -264,6 +288,10 @@ pub struct Tuning {
     /// unreached for the selection (the job's own rows keep the job's
     /// budget).
     pub selection_rollout_steps: u64,
+    /// c of the policy's stall guard ([`EnergyPolicy`]'s gains: blend
+    /// towards the harmonic gains where the field is slower than c times
+    /// the harmonic one); 0: off.
+    pub stall_guard: f64,
 }
 
 impl Tuning {
@@ -275,9 +303,12 @@ impl Tuning {
     /// rollouts crawl, and 1,000 steps per selection rollout (reaching
     /// selection rollouts took at most 664 on 12 seed-7 starts of four
     /// workspaces; a thin-walls one crept along a wall for 4,200 steps to
-    /// the time limit, 80% of that training's selection work).
+    /// the time limit, 80% of that training's selection work), and the
+    /// stall guard c = 0.6 (on seed-7 starts: U-room G = 10 worst gap
+    /// 103% -> 54%, G = 15 123% -> 115%, medians 6.4% -> 5.7% / 6.2%; the
+    /// thesis square unchanged; thin walls median 19.5% -> 21.2%).
     pub const DEFAULT: Tuning =
-        Tuning { boundary_share: 0.0, band: 0.5, on_policy: 0, abandon_factor: f64::INFINITY, patience: 0, selection_steps: 48_000, selection_rollout_steps: 1_000 };
+        Tuning { boundary_share: 0.0, band: 0.5, on_policy: 0, abandon_factor: f64::INFINITY, patience: 0, selection_steps: 48_000, selection_rollout_steps: 1_000, stall_guard: 0.6 };
 }
 
 /// Draws the samples (`setup.hapf`'s technique, N and margin, seeded by
@@ -349,6 +380,7 @@ pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis,
         gains,
         rho: cost.rho,
         u_max: cost.u_max,
+        guard: tuning.stall_guard,
     };
     let mut pts: Vec<Vector2<f64>> = samples.to_vec();
     let mut fixed = precompute(ctl, &policy.critic, &pts)?;
@@ -553,6 +585,52 @@ mod tests {
         assert!(rows.iter().any(|r| r.reached), "the rows must not inherit the selection cap");
     }
 
+    /// The stall guard leaves k = k_e bit for bit where the learned field
+    /// is at least c times as fast as the harmonic one, else blends
+    /// towards α·1 by σ = 1 - |P k_e|/(c |P k_h|); k stays in the box and
+    /// under ū, and where the learned field vanishes (u* = 0) the guarded
+    /// one moves at most of the harmonic speed.
+    #[test]
+    fn the_stall_guard_blends_towards_the_harmonic_gains_only_where_the_field_is_slow() {
+        use rand::{Rng, SeedableRng};
+        let m = crate::hapf::controller::synthetic::DiskMap { radius: 5.0, obstacles: vec![Vector2::new(-0.8, 0.3), Vector2::new(0.5, -0.9)] };
+        let cost = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
+        let ctl = Controller::new(&m, [1.0, 1.0], &cost, 1.0).unwrap();
+        let basis = RbfBasis::new([-5.0, -5.0, 5.0, 5.0], 6, 0.5, 4.0).unwrap();
+        let critic = EnergyCritic { weights: DVector::zeros(basis.len()), basis, free: Quadratic::new(&cost, [1.0, 1.0]), goal: Vector2::new(1.0, 1.0), window: 0.5 };
+        let gains = GainBox::new(0.2, 20.0, 1e-2).unwrap().with_solver(Solver::LowRank);
+        let off = EnergyPolicy { critic, gains, rho: 1.0, u_max: 1.0, guard: 0.0 };
+        let on = EnergyPolicy { guard: 0.6, ..off.clone() };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut blended, mut kept) = (0, 0);
+        for _ in 0..3000 {
+            let p = Vector2::new(rng.random_range(-3.5..3.5), rng.random_range(-3.5..3.5));
+            let Some(fr) = ctl.frame(p) else { continue };
+            let g = Vector2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)) * 10f64.powf(rng.random_range(-4.0..1.0));
+            let (ke, kg) = (off.gains_for(&fr, g), on.gains_for(&fr, g));
+            assert_eq!(ke, gains.project_frame_capped(&fr, desired_velocity(g, 1.0, 1.0), 1.0));
+            let kh = DVector::from_element(fr.k_len, fr.alpha);
+            let (ue, uh, ug) = ((&fr.pm * &ke).norm(), (&fr.pm * &kh).norm(), (&fr.pm * &kg).norm());
+            assert!(kg.iter().all(|&v| v >= 0.2 * fr.alpha * (1.0 - 1e-12) && v <= 20.0 * fr.alpha * (1.0 + 1e-12)), "{kg} outside the box");
+            assert!(ug <= 1.0 + 1e-12);
+            if ue >= 0.6 * uh {
+                assert_eq!(kg, ke);
+                kept += 1;
+            } else {
+                let sigma = 1.0 - ue / (0.6 * uh);
+                assert!((&kg - (&ke * (1.0 - sigma) + &kh * sigma)).amax() <= 1e-12 * fr.alpha);
+                blended += 1;
+            }
+            // u* = 0: the learned field nearly vanishes; the guarded one keeps most of the harmonic speed.
+            let k0 = on.gains_for(&fr, Vector2::zeros());
+            let (u0e, u0) = ((&fr.pm * off.gains_for(&fr, Vector2::zeros())).norm(), (&fr.pm * &k0).norm());
+            if u0e < 0.1 * uh {
+                assert!(u0 >= 0.8 * uh, "guarded speed {u0} against harmonic {uh}");
+            }
+        }
+        assert!(blended > 100 && kept > 100, "blended {blended}, kept {kept}");
+    }
+
     fn env_or(key: &str, default: &str) -> String {
         std::env::var(key).unwrap_or_else(|_| default.to_string())
     }
@@ -560,7 +638,8 @@ mod tests {
     /// A measurement, not a check (run by hand with --ignored --nocapture):
     /// `energy` against `optimal` and `harmonic` on seeded random starts of
     /// a workspace. MEASURE_WS (relative to the repository), MEASURE_GOAL
-    /// "x,y", MEASURE_COUNT, MEASURE_SEED, MEASURE_RES (optimal's spacing).
+    /// "x,y", MEASURE_COUNT, MEASURE_SEED, MEASURE_RES (optimal's spacing),
+    /// MEASURE_GRID (G).
     #[test]
     #[ignore]
     fn measure_on_random_starts() {
@@ -600,6 +679,7 @@ mod tests {
                 "patience" => tuning.patience = v.parse().unwrap(),
                 "selection_steps" => tuning.selection_steps = v.parse().unwrap(),
                 "selection_rollout_steps" => tuning.selection_rollout_steps = v.parse().unwrap(),
+                "stall_guard" => tuning.stall_guard = v.parse().unwrap(),
                 "max_steps" => job.rollout.max_steps = v.parse().unwrap(),
                 _ => panic!("unknown tuning key {key}"),
             }
@@ -626,7 +706,9 @@ mod tests {
             tv(u.ru_utime) + tv(u.ru_stime)
         };
         let (t, c0) = (std::time::Instant::now(), cpu());
-        let out = run_tuned(&job, &HapfParams::DEFAULT, &params, &tuning);
+        // MEASURE_GRID: the basis grid G (default 15).
+        let hapf = HapfParams { grid: env_or("MEASURE_GRID", "15").parse().unwrap(), ..HapfParams::DEFAULT };
+        let out = run_tuned(&job, &hapf, &params, &tuning);
         let (wall, job_cpu) = (t.elapsed().as_secs_f64(), cpu() - c0);
         let cost_of = |m: hapf_proto::job::Method, s: usize| {
             base.rows.iter().find(|r| r.method == m && r.start_index == s).map(|r| (r.reached, r.cost)).unwrap()
