@@ -85,6 +85,34 @@
 //! - Not tried (time): a basis in the disk coordinates q(p) (the policy
 //!   sees P and f at a frame but not J_f, which ∇_p φ(q(p)) needs).
 //!
+//! Profile and speed (issue 20, second round; `perf record -g` of
+//! `coordinator plan`, 4 seed-7 starts, G = 15, N = 2000). Training was
+//! 70-83% selection rollouts (the least squares 1-3%, the improvement at
+//! the samples 1-5%). Inside them, on the forest (M = 16) the box
+//! projection's dense active-set steps (Cholesky of up to 17 x 17 per
+//! step) were 58% of all samples and the harmonic map's evaluation 12%;
+//! on thin walls the map evaluation was 67% and one selection rollout
+//! crept along a wall at 5e-6 m/s to the 3000 s time limit (4,200 of the
+//! iteration's 5,000 steps). Kept:
+//! - the Woodbury box-QP solver ([`Solver::LowRank`], O(M) per step):
+//!   forest training 2.90 -> 1.80 CPU s, the same kept policy;
+//! - 1,000 steps per selection rollout ([`Tuning`]): thin walls training
+//!   2.33 -> 1.18 CPU s, the same kept policy; on 12 seed-7 starts of the
+//!   thesis square, U-room and forest no selection rollout came near it
+//!   (the most a reaching one took: 267, 272, 664);
+//! - the stall guard c = 0.6 ([`EnergyPolicy`]; 40 seed-7 starts, median /
+//!   worst gap): U-room G = 10 6.4% / 103% -> 5.7% / 54%, G = 15 6.4% /
+//!   123% -> 6.2% / 115%, thesis square 2.4% / 23.3% unchanged (the guard
+//!   never acts there), thin walls (12 starts) 19.5% / 74.6% -> 21.2% /
+//!   75.2%; c = 0.3: U-room G = 10 6.2% / 76%. It does not help the
+//!   forest, where the harmonic field itself stalls (2 of 12 seed-7 starts
+//!   unreached by `harmonic` too).
+//! Tried, not kept: 12 selection starts (thesis square 20 starts: no
+//! change, training +80%); 12 iterations (with the guard, 40 starts:
+//! thesis square 2.3% / 15.8%, U-room G = 10 5.0% / 57.5%, G = 15 6.6% /
+//! 87.3%, but training +40-80% CPU, against the 2 s bar); K = 40 (thesis
+//! 1.9% / 19.2%, U-room 8.7% / 90.7% on 20 starts: no better).
+//!
 //! Known limits: the Bellman residual stays near 0.38-0.7 (the critic is
 //! poor in the least-squares sense; V goes negative on some samples); in
 //! the cluttered room (M = 9) 2 of 8 random starts end unreached (one at
