@@ -85,6 +85,34 @@
 //! - Not tried (time): a basis in the disk coordinates q(p) (the policy
 //!   sees P and f at a frame but not J_f, which ∇_p φ(q(p)) needs).
 //!
+//! Profile and speed (issue 20, second round; `perf record -g` of
+//! `coordinator plan`, 4 seed-7 starts, G = 15, N = 2000). Training was
+//! 70-83% selection rollouts (the least squares 1-3%, the improvement at
+//! the samples 1-5%). Inside them, on the forest (M = 16) the box
+//! projection's dense active-set steps (Cholesky of up to 17 x 17 per
+//! step) were 58% of all samples and the harmonic map's evaluation 12%;
+//! on thin walls the map evaluation was 67% and one selection rollout
+//! crept along a wall at 5e-6 m/s to the 3000 s time limit (4,200 of the
+//! iteration's 5,000 steps). Kept:
+//! - the Woodbury box-QP solver ([`Solver::LowRank`], O(M) per step):
+//!   forest training 2.90 -> 1.80 CPU s, the same kept policy;
+//! - 1,000 steps per selection rollout ([`Tuning`]): thin walls training
+//!   2.33 -> 1.18 CPU s, the same kept policy; on 12 seed-7 starts of the
+//!   thesis square, U-room and forest no selection rollout came near it
+//!   (the most a reaching one took: 267, 272, 664);
+//! - the stall guard c = 0.6 ([`EnergyPolicy`]; 40 seed-7 starts, median /
+//!   worst gap): U-room G = 10 6.4% / 103% -> 5.7% / 54%, G = 15 6.4% /
+//!   123% -> 6.2% / 115%, thesis square 2.4% / 23.3% unchanged (the guard
+//!   never acts there), thin walls (12 starts) 19.5% / 74.6% -> 21.2% /
+//!   75.2%; c = 0.3: U-room G = 10 6.2% / 76%. It does not help the
+//!   forest, where the harmonic field itself stalls (2 of 12 seed-7 starts
+//!   unreached by `harmonic` too).
+//! Tried, not kept: 12 selection starts (thesis square 20 starts: no
+//! change, training +80%); 12 iterations (with the guard, 40 starts:
+//! thesis square 2.3% / 15.8%, U-room G = 10 5.0% / 57.5%, G = 15 6.6% /
+//! 87.3%, but training +40-80% CPU, against the 2 s bar); K = 40 (thesis
+//! 1.9% / 19.2%, U-room 8.7% / 90.7% on 20 starts: no better).
+//!
 //! Known limits: the Bellman residual stays near 0.38-0.7 (the critic is
 //! poor in the least-squares sense; V goes negative on some samples); in
 //! the cluttered room (M = 9) 2 of 8 random starts end unreached (one at
@@ -93,7 +121,7 @@
 
 use crate::cost::{Functional, Quadratic};
 use crate::hapf::basis::RbfBasis;
-use crate::hapf::box_projection::{desired_velocity, GainBox};
+use crate::hapf::box_projection::{desired_velocity, GainBox, Solver};
 use crate::hapf::controller::{control_cost, Controller, Frame, Policy};
 use crate::hapf::rollout::{rollout_capped, PolicyFlow, Rollout};
 use crate::hapf::samples;
@@ -146,19 +174,43 @@ impl EnergyCritic {
     }
 }
 
-/// The `energy` policy: the box projection of the critic's u* = -∇V/(2ρ).
+/// The `energy` policy: the box projection of the critic's u* = -∇V/(2ρ),
+/// with the stall guard of [`Tuning::stall_guard`].
 #[derive(Debug, Clone)]
 pub struct EnergyPolicy {
     pub critic: EnergyCritic,
     pub gains: GainBox,
     rho: f64,
     u_max: f64,
+    /// c of the stall guard (0: off).
+    guard: f64,
 }
 
 impl EnergyPolicy {
-    /// k at a frame for the critic's gradient there.
+    /// k at a frame for the critic's gradient there: the capped box
+    /// projection k_e, then, with the guard c > 0, the blend
+    ///
+    ///   k = (1 - σ) k_e + σ k_h,   σ = max(0, 1 - |P k_e| / (c |P k_h|)),
+    ///
+    /// k_h = α·1 (clamped into the box; w = 0 with circulation), the
+    /// harmonic gains. Where the projected field is at least c times as
+    /// fast as the harmonic one, σ = 0 and k = k_e exactly; where it
+    /// vanishes (a false equilibrium of the learned field, behind an
+    /// obstacle), k = k_h, whose field has no false equilibria. σ is
+    /// continuous in p, k stays in the box (a convex combination of box
+    /// points) and |P k| ≤ ū (both ends are).
     fn gains_for(&self, frame: &Frame, grad_v: Vector2<f64>) -> DVector<f64> {
-        self.gains.project_frame_capped(frame, desired_velocity(grad_v, self.rho, self.u_max), self.u_max)
+        let k = self.gains.project_frame_capped(frame, desired_velocity(grad_v, self.rho, self.u_max), self.u_max);
+        if self.guard <= 0.0 {
+            return k;
+        }
+        let kh = self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha);
+        let (ue, uh) = ((&frame.pm * &k).norm(), (&frame.pm * &kh).norm());
+        let sigma = if uh > 0.0 { (1.0 - ue / (self.guard * uh)).max(0.0) } else { 0.0 };
+        if sigma == 0.0 {
+            return k;
+        }
+        k * (1.0 - sigma) + kh * sigma
     }
 }
 
@@ -259,17 +311,32 @@ pub struct Tuning {
     /// Stop iterating once the selection rollouts have spent this many
     /// integrator steps in all: a deterministic cap on training's time.
     pub selection_steps: u64,
+    /// Each selection rollout runs under min(`[rollout] max_steps`, this)
+    /// steps: a start that the policy cannot reach within it counts as
+    /// unreached for the selection (the job's own rows keep the job's
+    /// budget).
+    pub selection_rollout_steps: u64,
+    /// c of the policy's stall guard ([`EnergyPolicy`]'s gains: blend
+    /// towards the harmonic gains where the field is slower than c times
+    /// the harmonic one); 0: off.
+    pub stall_guard: f64,
 }
 
 impl Tuning {
     /// The measured choice (module doc): uniform samples only, no
     /// on-policy samples, no abandonment and no patience (each made the
-    /// kept policy worse on seeded random starts), and a cap of 48,000
+    /// kept policy worse on seeded random starts), a cap of 48,000
     /// selection steps (8 iterations x 6 starts x 1,000 steps, over 3x the
     /// most a reaching rollout took), which binds only when most selection
-    /// rollouts crawl.
+    /// rollouts crawl, and 1,000 steps per selection rollout (reaching
+    /// selection rollouts took at most 664 on 12 seed-7 starts of four
+    /// workspaces; a thin-walls one crept along a wall for 4,200 steps to
+    /// the time limit, 80% of that training's selection work), and the
+    /// stall guard c = 0.6 (on seed-7 starts: U-room G = 10 worst gap
+    /// 103% -> 54%, G = 15 123% -> 115%, medians 6.4% -> 5.7% / 6.2%; the
+    /// thesis square unchanged; thin walls median 19.5% -> 21.2%).
     pub const DEFAULT: Tuning =
-        Tuning { boundary_share: 0.0, band: 0.5, on_policy: 0, abandon_factor: f64::INFINITY, patience: 0, selection_steps: 48_000 };
+        Tuning { boundary_share: 0.0, band: 0.5, on_policy: 0, abandon_factor: f64::INFINITY, patience: 0, selection_steps: 48_000, selection_rollout_steps: 1_000, stall_guard: 0.6 };
 }
 
 /// Draws the samples (`setup.hapf`'s technique, N and margin, seeded by
@@ -317,7 +384,8 @@ fn on_policy_points(ctl: &Controller, ws: &Workspace, paths: &[Vec<[f64; 3]>], m
 /// [`train_energy`] with the given [`Tuning`].
 pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samples: &[Vector2<f64>], tuning: &Tuning) -> Result<TrainedEnergy, String> {
     let EnergySetup { ws, cost, rollout: rp, params, .. } = *setup;
-    let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
+    // The Woodbury solver (O(M) per active-set step, not O(M³)).
+    let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?.with_solver(Solver::LowRank);
     if params.iterations == 0 {
         return Err("[energy] iterations must be at least 1".into());
     }
@@ -340,6 +408,7 @@ pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis,
         gains,
         rho: cost.rho,
         u_max: cost.u_max,
+        guard: tuning.stall_guard,
     };
     let mut pts: Vec<Vector2<f64>> = samples.to_vec();
     let mut fixed = precompute(ctl, &policy.critic, &pts)?;
@@ -351,6 +420,7 @@ pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis,
         let m = params.selection_starts.min(n0);
         (0..m).map(|i| samples[i * n0 / m]).map(|p| [p.x, p.y]).collect()
     };
+    let selection_rp = RolloutParams { max_steps: rp.max_steps.min(tuning.selection_rollout_steps), ..*rp };
     // The best J_path reached from each selection start so far (its cap).
     let mut best_from: Vec<f64> = vec![f64::INFINITY; selection.len()];
     let mut selection_steps = 0u64;
@@ -360,7 +430,7 @@ pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis,
         let outs: Vec<Rollout> = selection
             .par_iter()
             .zip(best_from)
-            .map(|(s, b)| rollout_capped(&flow, ws, *s, [goal.x, goal.y], cost, rp, tuning.abandon_factor * b))
+            .map(|(s, b)| rollout_capped(&flow, ws, *s, [goal.x, goal.y], cost, &selection_rp, tuning.abandon_factor * b))
             .collect();
         let ok = |r: &Rollout| r.reached && r.cost.is_finite();
         (
@@ -523,6 +593,72 @@ mod tests {
         assert_eq!(costs(&a), costs(&b));
     }
 
+    /// The per-rollout selection cap binds on the selection rollouts only:
+    /// at 3 steps no selection start is reached (the kept policy is then
+    /// the first), at the default most are, and the job's own rows keep
+    /// the job's step budget either way.
+    #[test]
+    fn the_selection_rollout_cap_binds_on_selection_rollouts_not_on_the_rows() {
+        let hapf = HapfParams { grid: 6, samples: 300, ..HapfParams::DEFAULT };
+        let job = hapf_proto::fixtures::thesis_job_with(vec![Planner::Energy(hapf_proto::methods::energy::Settings { hapf, energy: EnergyParams::DEFAULT })]);
+        let map = HarmonicMap::shared(&job.workspace, &job.map).unwrap();
+        let map: &HarmonicMap = &map;
+        let ctl = Controller::new(map, job.goal, &job.cost, HapfParams::DEFAULT.gamma).unwrap();
+        let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf: &hapf, params: &EnergyParams::DEFAULT };
+        let tiny = train_energy_tuned(map, &ctl, &setup, 0, &Tuning { selection_rollout_steps: 3, ..Tuning::DEFAULT }).unwrap();
+        assert_eq!((tiny.selection.0, tiny.kept_iteration), (0, 0), "{:?}", tiny.selection);
+        let full = train_energy_tuned(map, &ctl, &setup, 0, &Tuning::DEFAULT).unwrap();
+        assert!(full.selection.0 >= EnergyParams::DEFAULT.selection_starts / 2, "{:?}", full.selection);
+        let rows = run_tuned(&job, &hapf, &EnergyParams::DEFAULT, &Tuning { selection_rollout_steps: 3, ..Tuning::DEFAULT }).rows;
+        assert!(rows.iter().any(|r| r.reached), "the rows must not inherit the selection cap");
+    }
+
+    /// The stall guard leaves k = k_e bit for bit where the learned field
+    /// is at least c times as fast as the harmonic one, else blends
+    /// towards α·1 by σ = 1 - |P k_e|/(c |P k_h|); k stays in the box and
+    /// under ū, and where the learned field vanishes (u* = 0) the guarded
+    /// one moves at most of the harmonic speed.
+    #[test]
+    fn the_stall_guard_blends_towards_the_harmonic_gains_only_where_the_field_is_slow() {
+        use rand::{Rng, SeedableRng};
+        let m = crate::hapf::controller::synthetic::DiskMap { radius: 5.0, obstacles: vec![Vector2::new(-0.8, 0.3), Vector2::new(0.5, -0.9)] };
+        let cost = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
+        let ctl = Controller::new(&m, [1.0, 1.0], &cost, 1.0).unwrap();
+        let basis = RbfBasis::new([-5.0, -5.0, 5.0, 5.0], 6, 0.5, 4.0).unwrap();
+        let critic = EnergyCritic { weights: DVector::zeros(basis.len()), basis, free: Quadratic::new(&cost, [1.0, 1.0]), goal: Vector2::new(1.0, 1.0), window: 0.5 };
+        let gains = GainBox::new(0.2, 20.0, 1e-2).unwrap().with_solver(Solver::LowRank);
+        let off = EnergyPolicy { critic, gains, rho: 1.0, u_max: 1.0, guard: 0.0 };
+        let on = EnergyPolicy { guard: 0.6, ..off.clone() };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut blended, mut kept) = (0, 0);
+        for _ in 0..3000 {
+            let p = Vector2::new(rng.random_range(-3.5..3.5), rng.random_range(-3.5..3.5));
+            let Some(fr) = ctl.frame(p) else { continue };
+            let g = Vector2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)) * 10f64.powf(rng.random_range(-4.0..1.0));
+            let (ke, kg) = (off.gains_for(&fr, g), on.gains_for(&fr, g));
+            assert_eq!(ke, gains.project_frame_capped(&fr, desired_velocity(g, 1.0, 1.0), 1.0));
+            let kh = DVector::from_element(fr.k_len, fr.alpha);
+            let (ue, uh, ug) = ((&fr.pm * &ke).norm(), (&fr.pm * &kh).norm(), (&fr.pm * &kg).norm());
+            assert!(kg.iter().all(|&v| v >= 0.2 * fr.alpha * (1.0 - 1e-12) && v <= 20.0 * fr.alpha * (1.0 + 1e-12)), "{kg} outside the box");
+            assert!(ug <= 1.0 + 1e-12);
+            if ue >= 0.6 * uh {
+                assert_eq!(kg, ke);
+                kept += 1;
+            } else {
+                let sigma = 1.0 - ue / (0.6 * uh);
+                assert!((&kg - (&ke * (1.0 - sigma) + &kh * sigma)).amax() <= 1e-12 * fr.alpha);
+                blended += 1;
+            }
+            // u* = 0: the learned field nearly vanishes; the guarded one keeps most of the harmonic speed.
+            let k0 = on.gains_for(&fr, Vector2::zeros());
+            let (u0e, u0) = ((&fr.pm * off.gains_for(&fr, Vector2::zeros())).norm(), (&fr.pm * &k0).norm());
+            if u0e < 0.1 * uh {
+                assert!(u0 >= 0.8 * uh, "guarded speed {u0} against harmonic {uh}");
+            }
+        }
+        assert!(blended > 100 && kept > 100, "blended {blended}, kept {kept}");
+    }
+
     fn env_or(key: &str, default: &str) -> String {
         std::env::var(key).unwrap_or_else(|_| default.to_string())
     }
@@ -530,7 +666,8 @@ mod tests {
     /// A measurement, not a check (run by hand with --ignored --nocapture):
     /// `energy` against `optimal` and `harmonic` on seeded random starts of
     /// a workspace. MEASURE_WS (relative to the repository), MEASURE_GOAL
-    /// "x,y", MEASURE_COUNT, MEASURE_SEED, MEASURE_RES (optimal's spacing).
+    /// "x,y", MEASURE_COUNT, MEASURE_SEED, MEASURE_RES (optimal's spacing),
+    /// MEASURE_GRID (G).
     #[test]
     #[ignore]
     fn measure_on_random_starts() {
@@ -569,6 +706,8 @@ mod tests {
                 "abandon" => tuning.abandon_factor = v.parse().unwrap(),
                 "patience" => tuning.patience = v.parse().unwrap(),
                 "selection_steps" => tuning.selection_steps = v.parse().unwrap(),
+                "selection_rollout_steps" => tuning.selection_rollout_steps = v.parse().unwrap(),
+                "stall_guard" => tuning.stall_guard = v.parse().unwrap(),
                 "max_steps" => job.rollout.max_steps = v.parse().unwrap(),
                 _ => panic!("unknown tuning key {key}"),
             }
@@ -595,7 +734,9 @@ mod tests {
             tv(u.ru_utime) + tv(u.ru_stime)
         };
         let (t, c0) = (std::time::Instant::now(), cpu());
-        let out = run_tuned(&job, &HapfParams::DEFAULT, &params, &tuning);
+        // MEASURE_GRID: the basis grid G (default 15).
+        let hapf = HapfParams { grid: env_or("MEASURE_GRID", "15").parse().unwrap(), ..HapfParams::DEFAULT };
+        let out = run_tuned(&job, &hapf, &params, &tuning);
         let (wall, job_cpu) = (t.elapsed().as_secs_f64(), cpu() - c0);
         let cost_of = |m: hapf_proto::job::Method, s: usize| {
             base.rows.iter().find(|r| r.method == m && r.start_index == s).map(|r| (r.reached, r.cost)).unwrap()
