@@ -74,7 +74,9 @@
 //!
 //! Measured at the defaults (K = W = 30000, m = 0.01 m, δ = 1e-6; not
 //! tuned there), gap against `optimal`'s polished path, seed 0:
-//! - thesis starts: +0.42 / +0.80 / +0.00 / +0.39%, all reached, clearance
+//! - thesis starts: +0.42 / +0.80 / +0.00 / +0.39% against 2T_h - T_2h
+//!   (+0.43 / +0.81 / 0.00 / +0.39% against `optimal`'s rows in the
+//!   thesis sweep's report), all reached, clearance
 //!   ≥ 0.010 m (before: +0.43 / +1.05 / +0.00 / +0.39%); at W = 0 with the
 //!   same box +0.38 / +0.79 / +0.00 / +0.45%: on the thesis square the class
 //!   is not the limit, the critic is (flying u* itself, outside any class,
