@@ -118,8 +118,11 @@ def test_ompls_database_holds_the_thesis_sweep(exported, results):
     ).fetchall()
     names = sorted({n for n, _, _ in per_planner})
     methods = methods_and_seeds(results)
-    # thesis.toml: one configuration per method, so one planner each.
-    assert len(names) == len(methods) and all(any(of_method(n, m) for n in names) for m in methods), (names, methods)
+    # One planner per (method, configuration) of runs.csv (thesis.toml runs
+    # two ceiling configurations, W = 0 and W > 0), each method at least one.
+    with open(results / "runs.csv", newline="") as f:
+        configs = {(r["method"], r["config"]) for r in csv.DictReader(f)}
+    assert len(names) == len(configs) and all(any(of_method(n, m) for n in names) for m in methods), (names, configs)
     for name, _, runs in per_planner:
         (m,) = [m for m in methods if of_method(name, m)]
         assert runs == methods[m] and methods[m] in (1, SEEDS), (name, runs)
