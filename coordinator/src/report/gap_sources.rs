@@ -93,7 +93,7 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
     for (k, (m, _)) in trained.iter().enumerate() {
         let _ = writeln!(out, "- **{}** closes a median {} of the untrained gap over {} starts.", m.name(), share_text(median(&shares[k])), shares[k].len());
     }
-    class_against_critic(out, ctx, top, ceiling, &starts, &|s| gap(harmonic, untrained, s));
+    class_against_critic(out, ctx, top, ceiling, starts.len(), untrained);
     // The verdict against RRT*: how long RRT* needs to match each method.
     for (m, c) in best.iter().filter(|(m, _)| *m != untrained) {
         let rows = ctx.rows_in(c, *m);
@@ -134,39 +134,35 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
 /// circulation class is the class's share of the gap, and what the
 /// circulation class leaves is the critic's (fast marching at its
 /// resolution) and the gain box's. Nothing when either is missing.
-fn class_against_critic(out: &mut String, ctx: &Ctx, top: Method, best: &str, starts: &[usize], untrained: &dyn Fn(usize) -> f64) {
+fn class_against_critic(out: &mut String, ctx: &Ctx, top: Method, best: &str, starts: usize, untrained: Method) {
     let w = |config: &str| ctx.rows_in(config, top).first().map_or(f64::NAN, |r| r.setting("circulation"));
     let best_w = w(best);
-    let Some(thesis) = ranking(ctx, top).into_iter().map(|s| s.config).find(|c| w(c) == 0.0) else { return };
+    let ranked = ranking(ctx, top);
+    let (Some(thesis), Some(with)) = (ranked.iter().find(|s| w(s.config) == 0.0), ranked.iter().find(|s| s.config == best)) else { return };
+    let Some(harmonic) = ranking(ctx, untrained).into_iter().next() else { return };
     if !(best_w > 0.0) {
         return;
     }
-    // Per configuration, the gaps of the starts where it reached the goal (∞ where not).
-    let gaps = |config: &str| -> Vec<f64> {
-        starts.iter().map(|&s| ctx.line(config, s, top).map_or(f64::NAN, |l| if l.n_success == 0 { f64::INFINITY } else { l.optimality_gap })).collect()
+    // The ranking's median and worst start gaps (∞ where a start went unreached).
+    let stat = |s: &super::overview::Scored| -> (String, String) {
+        let worst = if s.worst_gap.is_infinite() { "unreached".into() } else { pct(s.worst_gap) };
+        (pct(s.median_gap), worst)
     };
-    let (g0, gw, gh) = (gaps(thesis), gaps(best), starts.iter().map(|&s| untrained(s)).collect::<Vec<f64>>());
-    let stat = |v: &[f64]| -> (String, String) {
-        let finite: Vec<f64> = v.iter().copied().filter(|x| !x.is_nan()).collect();
-        if finite.is_empty() {
-            return ("—".into(), "—".into());
-        }
-        let worst = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        (pct(crate::stats::quantile_unbounded(&finite, 0.5)), if worst.is_infinite() { "unreached".into() } else { pct(worst) })
-    };
-    let ((mh, wh), (m0, w0), (mw, ww)) = (stat(&gh), stat(&g0), stat(&gw));
+    let thesis_config = thesis.config;
+    let ((mh, wh), (m0, w0), (mw, ww)) = (stat(&harmonic), stat(thesis), stat(with));
     let _ = writeln!(
         out,
-        "\n**The class against the critic.** The same exact critic without circulation (`{thesis}`, W = 0: the thesis class) and with it \
+        "\n**The class against the critic.** The same exact critic without circulation (`{thesis_config}`, W = 0: the thesis class) and with it \
          (`{best}`, W = {}, DESIGN.md section 15), over the {} starts:\n\n\
          | controller | median gap | worst gap |\n|:---|---:|---:|\n\
-         | untrained field (harmonic) | {mh} | {wh} |\n\
+         | untrained field ({}) | {mh} | {wh} |\n\
          | exact critic, thesis class (W = 0) | {m0} | {w0} |\n\
          | exact critic, with circulation (W = {}) | {mw} | {ww} |\n\n\
          What W = 0 leaves above the circulation class is the thesis class's own limit; what the circulation class leaves is the \
          critic's (fast marching at its resolution) and the gain box's.\n",
         super::sig4(best_w),
-        starts.len(),
+        starts,
+        untrained.name(),
         super::sig4(best_w)
     );
 }
