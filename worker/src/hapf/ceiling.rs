@@ -164,15 +164,13 @@ use nalgebra::{DVector, Vector2};
 #[derive(Debug, Clone)]
 pub struct FmmCritic {
     pub field: Field,
-    /// ∇T at every node, [NaN, NaN] where T is not finite.
-    node_grad: Vec<[f64; 2]>,
     goal: Vector2<f64>,
     /// 2√(βρ), the slope of the analytic gradient in the seed disk.
     two_sqrt_br: f64,
 }
 
 impl FmmCritic {
-    /// Solves T at spacing h and builds the node gradients.
+    /// Solves T at spacing h.
     pub fn solve(ws: &Workspace, goal: Point, cost: &CostParams, h: f64) -> Result<FmmCritic, String> {
         FmmCritic::solve_clear_of_corners(ws, goal, cost, h, 0.0)
     }
@@ -185,12 +183,27 @@ impl FmmCritic {
         Ok(FmmCritic::from_field(field, cost))
     }
 
-    /// The node gradients of a solved field (central where both
-    /// neighbours are finite, one-sided otherwise; module doc).
+    /// The critic of a solved field. Its node gradients are taken on
+    /// demand ([`FmmCritic::node_gradient`]): a rollout reads a few hundred
+    /// cells, and a table over every node (a million at 0.01 m on the
+    /// thesis square) was a tenth of the preparation.
     pub fn from_field(field: Field, cost: &CostParams) -> FmmCritic {
-        let (nx, ny, h) = (field.nx, field.ny, field.h);
-        let t = &field.t;
-        let axis = |k: usize, lo: Option<usize>, hi: Option<usize>| -> f64 {
+        let goal = Vector2::new(field.source[0], field.source[1]);
+        FmmCritic { field, goal, two_sqrt_br: 2.0 * (cost.beta * cost.rho).sqrt() }
+    }
+
+    /// ∇T at node (i, j): central differences where both neighbours along
+    /// an axis are finite, one-sided towards the finite one where only one
+    /// is, 0 along an axis with none (module doc); None where T is not
+    /// finite.
+    fn node_gradient(&self, i: usize, j: usize) -> Option<[f64; 2]> {
+        let (nx, ny, h) = (self.field.nx, self.field.ny, self.field.h);
+        let t = &self.field.t;
+        let k = self.field.index(i, j);
+        if !t[k].is_finite() {
+            return None;
+        }
+        let axis = |lo: Option<usize>, hi: Option<usize>| -> f64 {
             let lo = lo.map(|i| t[i]).filter(|v| v.is_finite());
             let hi = hi.map(|i| t[i]).filter(|v| v.is_finite());
             match (lo, hi) {
@@ -200,19 +213,9 @@ impl FmmCritic {
                 (None, None) => 0.0,
             }
         };
-        let node_grad = (0..nx * ny)
-            .map(|k| {
-                if !t[k].is_finite() {
-                    return [f64::NAN; 2];
-                }
-                let (i, j) = (k % nx, k / nx);
-                let gx = axis(k, (i > 0).then(|| k - 1), (i + 1 < nx).then(|| k + 1));
-                let gy = axis(k, (j > 0).then(|| k - nx), (j + 1 < ny).then(|| k + nx));
-                [gx, gy]
-            })
-            .collect();
-        let goal = Vector2::new(field.source[0], field.source[1]);
-        FmmCritic { field, node_grad, goal, two_sqrt_br: 2.0 * (cost.beta * cost.rho).sqrt() }
+        let gx = axis((i > 0).then(|| k - 1), (i + 1 < nx).then(|| k + 1));
+        let gy = axis((j > 0).then(|| k - nx), (j + 1 < ny).then(|| k + nx));
+        Some([gx, gy])
     }
 
     /// T(p) (bilinear, as the `optimal` method reads it).
@@ -227,10 +230,7 @@ impl FmmCritic {
         if d.norm() <= self.field.seed_radius {
             return Some(d * self.two_sqrt_br);
         }
-        let g = self.field.interpolate([p.x, p.y], |i, j| {
-            let v = self.node_grad[self.field.index(i, j)];
-            v[0].is_finite().then_some(v)
-        })?;
+        let g = self.field.interpolate([p.x, p.y], |i, j| self.node_gradient(i, j))?;
         Some(Vector2::new(g[0], g[1]))
     }
 }
