@@ -21,6 +21,17 @@
 //!   step budget is set to bind first;
 //! - on a stall, |u| < stall_speed for stall_time seconds of simulated
 //!   time: not reached, "stalled at (x, y)";
+//! - on a stall in motion, for a field without extra states (autonomous):
+//!   over the last stall_time seconds of simulated time the net
+//!   displacement |p(t) - p(t - τ)| was below [`CIRCLING_RATIO`] of the arc
+//!   length flown, ∫|u| dt over the same window: not reached, "circling
+//!   at (x, y)". A field that chatters or circles on the spot moves at
+//!   |u| > stall_speed and goes nowhere (five `energy` rows of
+//!   experiments/forest_random.toml spent their whole step budget, 3 s
+//!   each, within 0.2 mm); a path that crawls straight has net ≈ arc and
+//!   is never stopped by it. Returning to within 1% of the arc to where it
+//!   was is the mark of a closed orbit or a stiff fixed spot, from which
+//!   an autonomous field does not leave;
 //! - when the map fails (the integrator cannot step without leaving the
 //!   map's domain) or the path leaves the free space: not reached, with
 //!   the place.
@@ -131,6 +142,10 @@ fn pos(y: &DVector<f64>) -> Vector2<f64> {
     Vector2::new(y[X], y[X + 1])
 }
 
+/// The stall in motion (module doc): net displacement over the last
+/// stall_time seconds below this share of the arc length flown.
+pub const CIRCLING_RATIO: f64 = 0.01;
+
 /// The bookkeeping of the step callback.
 struct Monitor<'a> {
     ws: &'a Workspace,
@@ -141,6 +156,9 @@ struct Monitor<'a> {
     min_clearance: f64,
     max_speed: f64,
     slow_since: Option<f64>,
+    /// (t, p, arc length) at the accepted steps of the last stall_time
+    /// seconds and one before; None for a field with extra states.
+    recent: Option<std::collections::VecDeque<(f64, Vector2<f64>, f64)>>,
     /// When the rollout started, for the wall budget.
     started: Instant,
     /// Stop, unreached, once the flown cost C_flown passes this.
@@ -214,6 +232,10 @@ impl Monitor<'_> {
         } else {
             self.slow_since = None;
         }
+        if let Some(reason) = self.circling(step) {
+            self.stop = Some((step.y1.clone(), step.t1, reason));
+            return Control::Stop;
+        }
         let wall = self.started.elapsed().as_secs_f64();
         if wall > self.rp.wall_limit_s {
             let reason = format!(
@@ -227,6 +249,27 @@ impl Monitor<'_> {
             return Control::Stop;
         }
         Control::Continue
+    }
+
+    /// The stall in motion (module doc), checked at each accepted step.
+    fn circling(&mut self, step: &Step) -> Option<String> {
+        let tau = self.rp.stall_time;
+        let recent = self.recent.as_mut()?;
+        let (t1, p1, s1) = (step.t1, pos(step.y1), step.y1[LENGTH]);
+        recent.push_back((t1, p1, s1));
+        while recent.len() > 2 && t1 - recent[1].0 >= tau {
+            recent.pop_front();
+        }
+        let &(t0, p0, s0) = recent.front()?;
+        let (net, arc) = ((p1 - p0).norm(), s1 - s0);
+        (t1 - t0 >= tau && arc > 0.0 && net < CIRCLING_RATIO * arc).then(|| {
+            format!(
+                "circling at {}, {:.3} m from the goal: it moved {net:.2e} m net while flying {arc:.2e} m in the last {:.4} s, a closed orbit or stiff fixed spot of the field",
+                at(p1),
+                (p1 - self.goal).norm(),
+                t1 - t0
+            )
+        })
     }
 
     fn record(&mut self, t: f64, p: Vector2<f64>) {
@@ -295,6 +338,7 @@ pub fn rollout_capped(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point
         min_clearance: ws.clearance(start),
         max_speed: 0.0,
         slow_since: None,
+        recent: extra0.is_empty().then(std::collections::VecDeque::new),
         started: Instant::now(),
         cost_cap,
         stop: None,
@@ -467,6 +511,9 @@ mod tests {
         let flow = Circling { c: 1e-4, omega: 50.0, goal: Vector2::new(0.0, 0.0) };
         let mut p = rp();
         p.max_steps = 2000;
+        // With no stall window, only the budget can end it (the stall in
+        // motion has its own test).
+        p.stall_time = f64::INFINITY;
         let out = rollout(&flow, &ws, [2.0, 0.0], [0.0, 0.0], &COST, &p);
         assert!(!out.reached && !out.numerical_failure, "{}", out.reason);
         assert!(out.reason.starts_with("step budget of 2000 steps spent at ("), "{}", out.reason);
@@ -475,9 +522,49 @@ mod tests {
         // It stopped far short of the time limit: the budget, not T, bound it.
         assert!(out.sim_time < p.time_limit / 10.0, "{}", out.sim_time);
         // The default budget binds too, at its own count.
-        let out = rollout(&flow, &ws, [2.0, 0.0], [0.0, 0.0], &COST, &rp());
+        let out = rollout(&flow, &ws, [2.0, 0.0], [0.0, 0.0], &COST, &RolloutParams { stall_time: f64::INFINITY, ..rp() });
         assert_eq!(out.steps, RolloutParams::DEFAULT.max_steps);
         assert!(out.rhs_evals <= 6 * RolloutParams::DEFAULT.max_steps + 2);
+    }
+
+    /// [`Circling`] with one inert extra state: not autonomous, as the
+    /// online law's flow is not.
+    struct CirclingWithExtra(Circling);
+    impl Flow for CirclingWithExtra {
+        fn extra_init(&self) -> Vec<f64> {
+            vec![0.0]
+        }
+        fn eval(&self, p: Vector2<f64>, e: &[f64], d: &mut [f64]) -> Option<(Vector2<f64>, f64)> {
+            d[0] = 0.0;
+            self.0.eval(p, e, d)
+        }
+    }
+
+    #[test]
+    fn a_field_circling_on_the_spot_stops_after_one_stall_window_and_a_crawl_does_not() {
+        let ws = disk_ws();
+        let goal = Vector2::new(0.0, 0.0);
+        // Orbiting at radius 2 with |u| = 100 m/s, spiralling in at 1e-4/s:
+        // the net displacement over any 10 s is under 1% of the 1,000 m flown.
+        let flow = Circling { c: 1e-4, omega: 50.0, goal };
+        let out = rollout(&flow, &ws, [2.0, 0.0], [0.0, 0.0], &COST, &rp());
+        assert!(!out.reached && !out.numerical_failure, "{}", out.reason);
+        assert!(out.reason.starts_with("circling at ("), "{}", out.reason);
+        let tau = rp().stall_time;
+        assert!(out.sim_time >= tau && out.sim_time < tau + 1.0, "stopped at t = {}", out.sim_time);
+        assert!(out.steps < rp().max_steps / 4, "{} steps", out.steps);
+        // A wide slow spiral (net displacement over 10 s far above 1% of the
+        // arc: a period of 63 s) is not a stall: it reaches the goal.
+        let spiral = Circling { c: 0.05, omega: 0.1, goal };
+        let out = rollout(&spiral, &ws, [2.0, 0.0], [0.0, 0.0], &COST, &rp());
+        assert!(out.reached, "{}", out.reason);
+        // A straight crawl at 1e-5 m/s (above the stall speed) runs to the time limit.
+        let crawl = Linear { c: 5e-6, goal: Vector2::new(1.0, 0.0) };
+        let out = rollout(&crawl, &ws, [1.0, 3.0], [1.0, 0.0], &COST, &rp());
+        assert!(out.reason.starts_with("time limit at ("), "{}", out.reason);
+        // With extra states (the online law) the rule is off: the budget ends it.
+        let out = rollout(&CirclingWithExtra(flow), &ws, [2.0, 0.0], [0.0, 0.0], &COST, &rp());
+        assert!(out.reason.starts_with("step budget of "), "{}", out.reason);
     }
 
     #[test]
