@@ -10,14 +10,17 @@
 //! 1 when it reaches the ceiling, 0 when it adds nothing, negative when it
 //! is worse than the untrained field. Each method is taken at its best
 //! configuration (lowest median gap, as in the sweep summary). RRT*'s gap
-//! and the time it needs to match each method's cost give the verdict.
+//! and the time it needs to match each method's cost give the verdict:
+//! per start, whether RRT*'s median time to match the method's cost (∞
+//! when it never did) exceeds the method's median plan_s + train_s / n,
+//! its preparation amortised over the n starts (issue 20's time-to-match).
 
 use super::overview::ranking;
 use super::paired::{time_to_match, Match};
 use super::{pct, sig4, Ctx};
 use crate::format::point;
 use super::many::{self, MANY_STARTS};
-use crate::stats::{median, quantile};
+use crate::stats::{median, quantile, quantile_unbounded};
 use hapf_proto::job::Method;
 use hapf_proto::methods::Role;
 use std::fmt::Write as _;
@@ -97,31 +100,46 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
     // The verdict against RRT*: how long RRT* needs to match each method.
     for (m, c) in best.iter().filter(|(m, _)| *m != untrained) {
         let rows = ctx.rows_in(c, *m);
+        let n_starts = starts.len().max(1) as f64;
         let (mut matched, mut total, mut times) = (0, 0, Vec::new());
+        // Per start: RRT*'s time to match each seed's run (+∞ when it never
+        // did) and the run's own time, its plan plus its amortised preparation.
+        let mut race: std::collections::BTreeMap<usize, (Vec<f64>, Vec<f64>)> = Default::default();
         for r in rows.iter().filter(|r| r.reached && r.cost.is_finite()) {
             let Some(rrt) = ctx.partner(r, Method::reference()) else { continue };
             total += 1;
-            if let Some(Match::At(_, t)) = time_to_match(ctx.dir, rrt, r.cost) {
-                matched += 1;
-                times.push(t);
-            }
+            let rrt_time = match time_to_match(ctx.dir, rrt, r.cost) {
+                Some(Match::At(_, t)) => {
+                    matched += 1;
+                    times.push(t);
+                    t
+                }
+                Some(Match::NotReached(_)) => f64::INFINITY,
+                None => continue,
+            };
+            let own = r.plan_s + if r.train_s.is_finite() { r.train_s / n_starts } else { 0.0 };
+            let entry = race.entry(r.start_index).or_default();
+            entry.0.push(rrt_time);
+            entry.1.push(own);
         }
         if total == 0 {
             continue;
         }
         let plan: Vec<f64> = rows.iter().map(|r| r.plan_s).filter(|x| x.is_finite()).collect();
         let train: Vec<f64> = rows.iter().map(|r| r.train_s).filter(|x| x.is_finite()).collect();
-        let n_starts = starts.len().max(1) as f64;
+        let slower = race.values().filter(|(rrt, own)| quantile_unbounded(rrt, 0.5) > median(own)).count();
         let _ = writeln!(
             out,
-            "- **{}** against RRT*: RRT* matched its cost in {matched} of {total} paired runs (median {} s when it did); {} plans in {} s a start, after {} s of preparation ({} s a start, amortised over {} starts).",
+            "- **{}** against RRT*: RRT* matched its cost in {matched} of {total} paired runs (median {} s when it did); {} plans in {} s a start, after {} s of preparation ({} s a start, amortised over {} starts). \
+             Per start (medians over seeds), RRT* took longer to match it than its plan plus amortised preparation on {slower} of {} starts.",
             m.name(),
             sig4(median(&times)),
             m.name(),
             sig4(median(&plan)),
             sig4(median(&train)),
             sig4(median(&train) / n_starts),
-            starts.len()
+            starts.len(),
+            race.len()
         );
     }
     out.push('\n');

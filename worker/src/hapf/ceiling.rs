@@ -185,8 +185,8 @@ impl FmmCritic {
 
     /// The critic of a solved field. Its node gradients are taken on
     /// demand ([`FmmCritic::node_gradient`]): a rollout reads a few hundred
-    /// cells, and a table over every node (a million at 0.01 m on the
-    /// thesis square) was a tenth of the preparation.
+    /// cells, so a table over every node (a million at 0.01 m on the thesis
+    /// square, 16 MB) was preparation time spent on nodes never read.
     pub fn from_field(field: Field, cost: &CostParams) -> FmmCritic {
         let goal = Vector2::new(field.source[0], field.source[1]);
         FmmCritic { field, goal, two_sqrt_br: 2.0 * (cost.beta * cost.rho).sqrt() }
