@@ -23,7 +23,7 @@
 use hapf_coordinator::expand::{cost_config, expand};
 use hapf_coordinator::output::read_runs;
 use hapf_coordinator::service::{self, RunOptions, RunSummary, WorkerCommand};
-use hapf_proto::job::{HapfParams, Job, JobResult, Method, Planner, RunRow, Status};
+use hapf_proto::job::{HapfParams, Job, JobResult, Method, Planner, RunRow};
 use hapf_proto::row::header;
 use hapf_proto::sweep::Sweep;
 use hapf_proto::workspace::Workspace;
@@ -31,7 +31,7 @@ use hapf_proto::{Error, InputError};
 use hapf_worker::hapf::ceiling::CeilingPolicy;
 use hapf_worker::hapf::controller::{Controller, Harmonic, Policy};
 use hapf_worker::hapf::energy::{train_energy_on_map, EnergyPolicy, EnergySetup};
-use hapf_worker::hapf::rollout::{rollout, PolicyFlow, Rollout};
+use hapf_worker::hapf::rollout::{rollout, PolicyFlow};
 use hapf_worker::hapf::roadmap::RoadmapPolicy;
 use hapf_worker::hapf::runner::train_offline;
 use hapf_worker::hapf::training;
@@ -348,20 +348,6 @@ pub fn policy_names() -> String {
     policy_methods().iter().map(|m| m.name()).collect::<Vec<_>>().join(", ")
 }
 
-/// Copies a rollout's measurements into a row (the worker's
-/// `hapf::runner` does the same for its rows).
-fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
-    row.reached = r.reached;
-    row.reason = r.reason.clone();
-    if r.numerical_failure {
-        row.status = Status::Failed;
-    }
-    (row.cost, row.cost_flown, row.cost_native) = (r.cost, r.cost_flown, r.cost_native);
-    (row.path_length, row.min_clearance, row.final_distance) = (r.path_length, r.min_clearance, r.final_distance);
-    (row.max_speed, row.sim_time) = (r.max_speed, r.sim_time);
-    row
-}
-
 impl PolicyState {
     fn controller(&self) -> Result<Controller<'_>, String> {
         let job = &self.choice.job;
@@ -460,7 +446,7 @@ impl PolicyState {
         let mut planned = match self.with_policy(fly) {
             Err(e) => Planned { row: template.failed(e), points: Vec::new() },
             Ok((r, plan_s)) => {
-                let mut row = fill(template, &r);
+                let mut row = hapf_worker::hapf::runner::fill(template, &r);
                 (row.plan_s, row.train_s, row.iterations) = (plan_s, self.train_s, self.iterations);
                 Planned { row, points: r.points }
             }

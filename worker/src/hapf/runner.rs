@@ -33,8 +33,10 @@ fn all_failed(job: &Job, planners: &[&Planner], reason: &str) -> JobResult {
     out
 }
 
-/// Copies a rollout's measurements into a row.
-fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
+/// Copies a rollout's measurements into a row (every method's rollouts,
+/// here and in the Python bindings' `plan`): a numerical failure makes it
+/// a `failed` row.
+pub fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
     row.reached = r.reached;
     row.reason = r.reason.clone();
     if r.numerical_failure {
