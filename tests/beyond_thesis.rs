@@ -151,9 +151,11 @@ fn thousand_starts<P: Policy>(name: &str, ctl: &Controller, policy: &P, ws: &Wor
 
 #[test]
 fn ceiling_is_safe_from_1000_starts_on_the_thesis_and_cluttered_workspaces() {
+    // The method's default class: with circulation W > 0 its frames carry
+    // the vortex columns, as `ceiling::run` builds them.
     for (name, ws, goal) in [("thesis", thesis_workspace(), THESIS_GOAL), ("cluttered", cluttered_ws(), ROOM_GOAL)] {
         let m = map(&ws);
-        let ctl = Controller::new(&m, goal, &UNIT_COST, 1.0).unwrap();
+        let ctl = Controller::new(&m, goal, &UNIT_COST, 1.0).unwrap().with_circulation(CeilingParams::DEFAULT.circulation > 0.0);
         let pol = CeilingPolicy::build(&ws, goal, &UNIT_COST, &CeilingParams::DEFAULT).unwrap();
         thousand_starts(&format!("ceiling on {name}"), &ctl, &pol, &ws, goal, 990);
     }

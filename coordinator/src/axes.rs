@@ -61,7 +61,7 @@ pub fn axis_value(name: &str, r: &RunRow) -> f64 {
 
 /// The axes that take more than one value among the rows of one method,
 /// with every value they take (sorted). An axis whose value differs only
-/// between methods (ceiling's default circulation W = 30000 beside energy's
+/// between methods (ceiling's default circulation W = 3·10⁷ beside energy's
 /// 0) is a difference of defaults, not a sweep, and gets no main effect.
 pub fn swept_axes(rows: &[RunRow]) -> Vec<SweptAxis> {
     let sorted = |mut v: Vec<f64>| {

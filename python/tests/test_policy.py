@@ -67,7 +67,7 @@ def test_the_policies_are_the_methods_with_a_role_and_the_others_are_refused():
 
 
 def test_circulation_weights_come_with_the_circulation_class(beyond):
-    # ceiling's default circulation W = 30000 puts the vortex columns in its
+    # ceiling's default circulation W = 3e7 puts the vortex columns in its
     # class; energy's default 0 and offline leave them out.
     sweep, _ = beyond
     pts = np.array([[-4.0, 0.0], [4.0, -4.0], [0.0, 4.5], [-2.0, 0.5]])  # the last one is inside an obstacle

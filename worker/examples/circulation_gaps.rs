@@ -5,7 +5,7 @@
 //! `cost_native`), and the gap is cost / J* - 1, as in the summary.
 //!
 //! cargo run --release -p hapf-worker --example circulation_gaps -- \
-//!     WORKSPACE.toml GX,GY (STARTS "x,y;x,y" | random:COUNT:SEED:MIN_CLEARANCE) \
+//!     WORKSPACE.toml GX,GY (STARTS "x,y;x,y" | random:COUNT:SEED:MIN_CLEARANCE | corners:PER:SEED) \
 //!     [res=0.01] [cap=1000] [circ=1000] [floor=0.05] [tik=1e-6] [corner=0.01] [opt=0.01]
 //!
 //! Prints one line per start (gap, clearance, reason), then the median and
@@ -40,6 +40,33 @@ impl hapf_worker::hapf::rollout::Flow for Pure<'_> {
     }
 }
 
+/// `per` seeded starts near every convex corner of the outer boundary:
+/// at distances s and t, uniform in [0.03, 0.15] m, along its two edges
+/// from the vertex (so within 0.15 m of both walls), where the class's
+/// speed vanishes (the outer boundary maps to infinity in the plane).
+fn corner_starts(ws: &Workspace, per: usize, seed: u64) -> Vec<[f64; 2]> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let b = &ws.boundary;
+    let ccw = hapf_proto::geometry::signed_area(b) > 0.0;
+    let n = b.len();
+    let mut out = Vec::new();
+    for i in 0..n {
+        let (a, v, c) = (b[(i + n - 1) % n], b[i], b[(i + 1) % n]);
+        let (e1, e2) = ([a[0] - v[0], a[1] - v[1]], [c[0] - v[0], c[1] - v[1]]);
+        let turn = (v[0] - a[0]) * (c[1] - v[1]) - (v[1] - a[1]) * (c[0] - v[0]);
+        if (turn > 0.0) != ccw {
+            continue; // a re-entrant corner
+        }
+        let (l1, l2) = (e1[0].hypot(e1[1]), e2[0].hypot(e2[1]));
+        for _ in 0..per {
+            let (s, t) = (rng.random_range(0.03..0.15), rng.random_range(0.03..0.15));
+            out.push([v[0] + s * e1[0] / l1 + t * e2[0] / l2, v[1] + s * e1[1] / l1 + t * e2[1] / l2]);
+        }
+    }
+    out
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let ws = Workspace::load(std::path::Path::new(&args[0])).expect("the workspace loads");
@@ -47,6 +74,9 @@ fn main() {
     let starts: Vec<[f64; 2]> = if let Some(r) = args[2].strip_prefix("random:") {
         let v: Vec<&str> = r.split(':').collect();
         hapf_proto::starts::random_starts(&ws, v[0].parse().unwrap(), v[1].parse().unwrap(), v[2].parse().unwrap()).unwrap()
+    } else if let Some(r) = args[2].strip_prefix("corners:") {
+        let v: Vec<&str> = r.split(':').collect();
+        corner_starts(&ws, v[0].parse().unwrap(), v[1].parse().unwrap())
     } else {
         args[2].split(';').map(pair).collect()
     };

@@ -9,15 +9,14 @@
 //!   starts; the 1,000-start runs on three workspaces are #[ignore] and run by
 //!   experiments/circulation_safety_at_scale.sh.
 //!
-//! Measured (2026-12-17, defaults K = W = 30000, δ = 1e-6, 0.01 m critic,
+//! Measured (2026-12-17, defaults K = W = 3·10⁷, δ = 1e-6, 0.01 m critic,
 //! corner margin 0.01 m, the wall correction): thesis 1000 of 1000
 //! reached, min clearance 0.011 m; forest 1000 of 1000, min clearance
-//! 0.0058 m; nonconvex 999 of 1000: from (9.9364, 7.9432) the field crept
-//! along a wall for 15 s of simulated time into the re-entrant corner (7, 3)
-//! of the U-room's boundary, where the panel map is invalid (clearance
-//! < 1e-5 m when it stopped), so that test fails on purpose: it is the
-//! issue's bar, missed by one start. The lemma holds for the exact map;
-//! this is the numerical map's limit. Before the wall correction (u*'s
+//! 0.0058 m; nonconvex 1000 of 1000, min clearance 0.012 m. At K = W =
+//! 30000 the U-room had 999: from (9.9364, 7.9432), 0.06 m from the
+//! boundary corner (10, 8), where the class's speed vanishes, the capped
+//! field slid along the walls for 15 s into the re-entrant corner (7, 3),
+//! where the panel map is invalid. Before the wall correction (u*'s
 //! component into a wall removed within 2h of it), the forest lost 4
 //! starts at the sides of two disks where the staircased critic's u*
 //! points into the disk; with K = W = 1000 and no corner margin the forest

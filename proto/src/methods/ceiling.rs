@@ -30,14 +30,17 @@ pub struct CeilingParams {
 }
 
 impl CeilingParams {
-    /// ε = 0.05, K = 30000, 0.01 m, W = 30000, δ = 1e-6, corner margin
+    /// ε = 0.05, K = 3·10⁷, 0.01 m, W = 3·10⁷, δ = 1e-6, corner margin
     /// 0.01 m (measured on seeded random starts of other workspaces than
     /// the targets', see the worker's `hapf::ceiling`: with the corner
     /// margin, K = W = 30000 was at least as good as 1000 and 10000 on all
     /// four of thin_walls, forest, cluttered and the U-room, 20 starts each
-    /// of two draws, every start reached).
+    /// of two draws, every start reached; near the outer boundary's corners,
+    /// where the class's speed vanishes, 3·10⁷ took median gaps of 3.3-32%
+    /// (7 of 57 starts unreached) down to 0.003-0.04%, and was no worse
+    /// anywhere else).
     pub const DEFAULT: CeilingParams =
-        CeilingParams { k_floor: 0.05, k_cap: 30000.0, resolution: 0.01, tikhonov: 1e-6, circulation: 30000.0, corner_margin: 0.01 };
+        CeilingParams { k_floor: 0.05, k_cap: 3.0e7, resolution: 0.01, tikhonov: 1e-6, circulation: 3.0e7, corner_margin: 0.01 };
 }
 
 /// `[ceiling]`: the k_floor (ε) and k_cap (K) axes, and the rest.

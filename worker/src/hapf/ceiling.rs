@@ -72,7 +72,7 @@
 //! failed: at 0.02 m (margin 0.02 m) two thin_walls and two cluttered
 //! starts stopped unreached, at 0.015 m six thin_walls starts.
 //!
-//! Measured at the defaults (K = W = 30000, m = 0.01 m, δ = 1e-6; not
+//! Measured at the second round's defaults (K = W = 30000, m = 0.01 m, δ = 1e-6; not
 //! tuned there), gap against `optimal`'s polished path, seed 0:
 //! - thesis starts: +0.42 / +0.80 / +0.00 / +0.39% against 2T_h - T_2h
 //!   (+0.43 / +0.81 / 0.00 / +0.39% against `optimal`'s rows in the
@@ -102,6 +102,32 @@
 //! thin_walls 0.25%, 0.88%; forest 0.01%, 0.43%; cluttered 0.04%, 0.77%;
 //! nonconvex 0.04%, 0.52%; least clearance 0.0015 → 0.0045 m).
 //!
+//! **The gain box near the outer boundary** (third round). The outer
+//! boundary maps to infinity in the plane, so the class's speed vanishes
+//! there, and with K = W = 30000 a start near a corner of the outer
+//! boundary could not be pulled off the walls: it slid along them (one of
+//! 1,000 U-room starts, 0.06 m from (10, 8), into the re-entrant corner
+//! (7, 3)). Probe: 57 seeded starts within 0.15 m of both walls of every
+//! convex corner of the outer boundary, 3 per corner
+//! (`circulation_gaps ... corners:3:21`), median / worst gap; and the
+//! tuning draws of the table above (seeds 11 and 12; a third, seed 13, at
+//! clearance ≥ 0.03 m):
+//!
+//! | K = W | thin_walls | forest | cluttered | nonconvex | tuning draws |
+//! |---|---|---|---|---|---|
+//! | 3·10⁴ | 3.34%, 73.0% | 9.97%, 73.0% | 5.94%, 1 unreached | 31.7%, 6 unreached | as above; seed 13 worst 1.09 / 1.39 / 0.73 / 0.81% |
+//! | 3·10⁵ | 0.41%, 63.7% | 1.46%, 71.9% | 1.93%, 70.8% | 0.81%, 1 unreached | no worse; seed 13 forest worst 0.64% |
+//! | 3·10⁶ | 0.03%, 7.68% | 0.06%, 30.1% | 0.11%, 16.0% | 0.17%, 5.77% | the same |
+//! | **3·10⁷** | **0.03%, 0.35%** | **0.003%, 0.18%** | **0.04%, 0.15%** | **0.007%, 0.48%** | **the same** |
+//! | 3·10⁸ | 0.03%, 0.35% | 0.003%, 0.18% | 0.04%, 0.15% | 0.006%, 0.48% | the same |
+//!
+//! Every probe start was reached from 3·10⁶ on, least clearance 0.003 m; a
+//! rollout took no longer. Default K = W = 3·10⁷, the smallest that
+//! saturates. Read afterwards on the targets (seed 0): the thesis starts,
+//! nonconvex_random and thin_walls_random as before, forest_random worst
+//! 1.25 → 0.34%, and 1,000 of 1,000 reached on each of the thesis square,
+//! the forest and the U-room.
+//!
 //! Tried and not kept: Richardson extrapolation of the gradient
 //! (2∇T_h - ∇T_2h): +0.39 / +0.98% on the two thesis starts that go round
 //! an obstacle at 0.01 m, worse at 0.02 m (+0.75 / +1.70%); the staircase
@@ -130,7 +156,8 @@
 //!   cluttered starts fail: paths graze an obstacle corner within 1 mm,
 //!   where the harmonic map is no longer valid. Default 1000 then (the
 //!   thesis class, W = 0, no corner margin); 30000 with circulation and
-//!   the corner margin (above).
+//!   the corner margin, then 3·10⁷ for starts near the outer boundary
+//!   (above).
 //! - ε = `k_floor` ∈ {0.02, 0.05, 0.1, 0.2} at K = 1000 changed medians by
 //!   < 0.1 point; 0.05 kept (the reference saw ε = 1e-3 fail once).
 //! - δ = `tikhonov` 1e-4 and 1e-8 gave the same gaps; 1e-4 kept, as the
