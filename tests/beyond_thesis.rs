@@ -168,7 +168,7 @@ fn roadmap_is_safe_from_1000_starts_on_the_thesis_and_nonconvex_workspaces() {
     for (name, ws, goal) in [("thesis", thesis_workspace(), THESIS_GOAL), ("nonconvex", common::nonconvex_ws(), ROOM_GOAL)] {
         let m = map(&ws);
         let ctl = Controller::new(&m, goal, &UNIT_COST, 1.0).unwrap();
-        let pol = RoadmapPolicy::train(&ws, &ctl, goal, &UNIT_COST, 0, &RoadmapParams::DEFAULT).unwrap();
+        let pol = RoadmapPolicy::train(&ws, goal, &UNIT_COST, 0, &RoadmapParams::DEFAULT).unwrap();
         thousand_starts(&format!("roadmap on {name}"), &ctl, &pol, &ws, goal, 990);
     }
 }

@@ -333,7 +333,7 @@ pub fn train_policy(c: &Choice) -> Result<PolicyState, String> {
             (Trained::Energy(tr.policy), tr.iterations.len() as u64)
         }
         // `iterations` as hapf::roadmap::run writes it: the samples.
-        Planner::Roadmap(p) => (Trained::Roadmap(RoadmapPolicy::train(interned(&job.workspace), &ctl, job.goal, &job.cost, job.seed, p)?), p.samples as u64),
+        Planner::Roadmap(p) => (Trained::Roadmap(RoadmapPolicy::train(interned(&job.workspace), job.goal, &job.cost, job.seed, p)?), p.samples as u64),
         other @ (Planner::Online(_) | Planner::RrtStar(_) | Planner::PrmStar(_) | Planner::Optimal(_)) => {
             return Err(format!("{} has no fixed policy to train (it is not one of {})", other.method().name(), policy_names()))
         }

@@ -62,7 +62,7 @@ fn main() {
     let reference = FmmCritic::solve(&ws, goal, &cost, 0.02).unwrap();
     let fmm_s = t.elapsed().as_secs_f64();
     let (t, c) = (Instant::now(), thread_cpu());
-    let policy = RoadmapPolicy::train(&ws, &ctl, goal, &cost, env("SEEDJOB", 0), &params).unwrap();
+    let policy = RoadmapPolicy::train(&ws, goal, &cost, env("SEEDJOB", 0), &params).unwrap();
     let (train_s, train_cpu) = (t.elapsed().as_secs_f64(), thread_cpu() - c);
     // V on the samples against the fast-marching T (where T is defined).
     let (xs, vs) = policy.critic.samples();

@@ -254,10 +254,14 @@ pub struct RoadmapPolicy<'w> {
 }
 
 impl<'w> RoadmapPolicy<'w> {
-    /// The policy of one job: samples (drawn where the controller has a
-    /// frame, as `offline`'s are), graph, Dijkstra. Its wall time is the
-    /// method's training time.
-    pub fn train(ws: &'w Workspace, ctl: &Controller, goal: Point, cost: &CostParams, seed: u64, params: &RoadmapParams) -> Result<RoadmapPolicy<'w>, String> {
+    /// The policy of one job: samples, graph, Dijkstra. Its wall time is
+    /// the method's training time. The samples are uniform in the free
+    /// space with clearance above `margin`, and unlike `offline`'s they are
+    /// not required to have a controller frame: the critic reads no frame
+    /// at a sample, and evaluating the map at every draw was 60% of the
+    /// training (thesis square 0.017 → 0.007 s CPU; the same samples and
+    /// rows, since at 0.1 m from every wall the map is valid).
+    pub fn train(ws: &'w Workspace, goal: Point, cost: &CostParams, seed: u64, params: &RoadmapParams) -> Result<RoadmapPolicy<'w>, String> {
         let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
         if !(cost.rho > 0.0) {
             return Err(format!("roadmap needs ρ > 0 (u* = -∇V/(2ρ)), got {}", cost.rho));
@@ -265,8 +269,7 @@ impl<'w> RoadmapPolicy<'w> {
         if params.neighbours == 0 || params.samples == 0 {
             return Err(format!("roadmap needs samples > 0 and neighbours > 0, got {} and {}", params.samples, params.neighbours));
         }
-        let valid = |p: Vector2<f64>| ctl.frame(p).is_some();
-        let pts = samples::uniform(ws, params.samples, params.margin, seed, &valid)?;
+        let pts = samples::uniform(ws, params.samples, params.margin, seed, &|_| true)?;
         let pts: Vec<Point> = pts.iter().map(|p| [p.x, p.y]).collect();
         let critic = RoadmapCritic::build(ws, goal, cost, pts, params.neighbours, params.fit, params.exact_radius)?;
         Ok(RoadmapPolicy { critic, gains, ws, rho: cost.rho, u_max: cost.u_max })
@@ -293,8 +296,8 @@ impl Policy for RoadmapPolicy<'_> {
 /// entry the rows are labelled with.
 pub fn run(job: &Job, params: &RoadmapParams) -> JobResult {
     let planner = Planner::Roadmap(*params);
-    run_prepared_in(job, &planner, params.circulation > 0.0, |_, ctl| {
-        let policy = RoadmapPolicy::train(&job.workspace, ctl, job.goal, &job.cost, job.seed, params)?;
+    run_prepared_in(job, &planner, params.circulation > 0.0, |_, _| {
+        let policy = RoadmapPolicy::train(&job.workspace, job.goal, &job.cost, job.seed, params)?;
         Ok(Prepared { policy, training: vec![], iterations: params.samples as u64 })
     })
 }
