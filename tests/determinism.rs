@@ -55,10 +55,7 @@ fn rows(path: &Path) -> Vec<Vec<String>> {
 
 #[test]
 fn every_method_gives_the_same_rows_in_plan_and_in_two_workers() {
-    let dir = std::env::temp_dir().join(format!("hapf-determinism-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(common::experiments("workspaces/thesis_square.toml"), dir.join("ws.toml")).unwrap();
+    let dir = common::fresh_dir("determinism", "thesis_square.toml");
     std::fs::write(dir.join("sweep.toml"), SWEEP).unwrap();
     coordinator(&dir, &["plan", "sweep.toml", "--out", "plan"]);
     coordinator(&dir, &["plan", "sweep.toml", "--out", "plan2"]);
@@ -80,10 +77,7 @@ fn every_method_gives_the_same_rows_in_plan_and_in_two_workers() {
 /// method and configuration.
 #[test]
 fn random_starts_give_the_same_rows_in_plan_and_run_on_the_nonconvex_room() {
-    let dir = std::env::temp_dir().join(format!("hapf-random-starts-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(common::experiments("workspaces/nonconvex.toml"), dir.join("ws.toml")).unwrap();
+    let dir = common::fresh_dir("random-starts", "nonconvex.toml");
     let sweep = "name = \"random\"\nworkspace = \"ws.toml\"\ngoal = [1.5, 1.5]\nmethods = [\"harmonic\", \"offline\", \"ceiling\"]\nseeds = [0]\n\
                  [random_starts]\ncount = 40\nseed = 11\n[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n\
                  [hapf]\ngrid = [6, 8]\nsamples = [200]\n[map]\nboundary_panels = 400\n[ceiling]\nresolution = 0.05\n";

@@ -40,10 +40,7 @@ samples = [200]
 
 #[test]
 fn broken_configurations_fail_with_a_reason_and_the_rest_completes() {
-    let dir = std::env::temp_dir().join(format!("hapf-faults-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(common::experiments("workspaces/thesis_square.toml"), dir.join("ws.toml")).unwrap();
+    let dir = common::fresh_dir("faults", "thesis_square.toml");
     std::fs::write(dir.join("sweep.toml"), SWEEP).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_coordinator"))
         .args(["run", "sweep.toml", "--out", "out", "--workers", "2"])

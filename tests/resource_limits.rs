@@ -17,11 +17,7 @@ use std::time::{Duration, Instant};
 mod common;
 
 fn fresh_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hapf-limits-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(common::experiments("workspaces/thesis_square.toml"), dir.join("ws.toml")).unwrap();
-    dir
+    common::fresh_dir(&format!("limits-{name}"), "thesis_square.toml")
 }
 
 /// Data rows of DIR/runs.csv (complete lines only).

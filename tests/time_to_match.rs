@@ -40,10 +40,7 @@ fn match_time(out: &Path, job: &str, start: usize, target: f64) -> f64 {
 
 #[test]
 fn the_per_start_race_against_rrt_star_is_recomputed_from_runs_and_anytime_curves() {
-    let dir = std::env::temp_dir().join(format!("hapf_time_to_match_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(common::experiments("workspaces/thesis_square.toml"), dir.join("ws.toml")).unwrap();
+    let dir = common::fresh_dir("time-to-match", "thesis_square.toml");
     let text = "name = \"race\"\nworkspace = \"ws.toml\"\ngoal = [1.0, 1.0]\nstarts = [[-4.0, 0.0], [1.0, -4.0], [4.0, -4.0]]\n\
          methods = [\"harmonic\", \"ceiling\", \"roadmap\", \"rrt_star\", \"optimal\"]\nseeds = [0, 1]\n[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n\
          [ceiling]\nresolution = 0.02\n[rrt_star]\niterations = 3000\n[optimal]\nresolution = 0.02\n";

@@ -9,6 +9,17 @@ pub fn experiments(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments").join(rel)
 }
 
+/// An empty scratch folder `hapf-<name>-<pid>` under the temporary
+/// directory holding a copy of experiments/workspaces/`workspace` as
+/// ws.toml, for a sweep file that names `workspace = "ws.toml"`.
+pub fn fresh_dir(name: &str, workspace: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hapf-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(experiments(&format!("workspaces/{workspace}")), dir.join("ws.toml")).unwrap();
+    dir
+}
+
 /// The shipped non-convex workspace (a U-shaped room).
 pub fn nonconvex_ws() -> Workspace {
     Workspace::load(&experiments("workspaces/nonconvex.toml")).unwrap()
