@@ -155,12 +155,12 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
 fn class_against_critic(out: &mut String, ctx: &Ctx, top: Method, best: &str, starts: usize, untrained: Method) {
     let w = |config: &str| ctx.rows_in(config, top).first().map_or(f64::NAN, |r| r.setting("circulation"));
     let best_w = w(best);
-    let ranked = ranking(ctx, top);
-    let (Some(thesis), Some(with)) = (ranked.iter().find(|s| w(s.config) == 0.0), ranked.iter().find(|s| s.config == best)) else { return };
-    let Some(harmonic) = ranking(ctx, untrained).into_iter().next() else { return };
     if !(best_w > 0.0) {
         return;
     }
+    let ranked = ranking(ctx, top);
+    let (Some(thesis), Some(with)) = (ranked.iter().find(|s| w(s.config) == 0.0), ranked.iter().find(|s| s.config == best)) else { return };
+    let Some(harmonic) = ranking(ctx, untrained).into_iter().next() else { return };
     // The ranking's median and worst start gaps (∞ where a start went unreached).
     let stat = |s: &super::overview::Scored| -> (String, String) {
         let worst = if s.worst_gap.is_infinite() { "unreached".into() } else { pct(s.worst_gap) };

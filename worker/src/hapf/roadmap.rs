@@ -3,7 +3,8 @@
 //! safe box projection actor of `ceiling`.
 //!
 //! **Critic.** The MDP on S ∪ {p0}, S the N training samples
-//! ([`samples::uniform`], as `offline` draws them): the states are the
+//! ([`samples::uniform`], as `offline` draws them but with no controller
+//! frame required, [`RoadmapPolicy::train`]): the states are the
 //! points, an action is a move to one of the k nearest along a free
 //! segment, and it costs the common functional J along that segment
 //! (DESIGN.md section 8), as RRT* scores edges. The model is deterministic,
