@@ -120,24 +120,133 @@ pub fn solve(ws: &Workspace, source: Point, f: &dyn Functional, h: f64) -> Resul
 /// path: a path turning by θ at a vertex is longer by
 /// m·(2 tan(θ/2) - θ) ≤ 0.43 m at θ = 90°, for a margin m.
 pub fn solve_clear_of_corners(ws: &Workspace, source: Point, f: &dyn Functional, h: f64, corner_margin: f64) -> Result<Field, String> {
-    let [x0, y0, x1, y1] = ws.bbox();
-    if !(h.is_finite() && h > 0.0) {
-        return Err(format!("grid spacing must be positive, got {h}"));
+    solve_in_band(ws, source, f, h, corner_margin, None)
+}
+
+/// A rectangle of `nx × ny` nodes of the grid of spacing h over the
+/// workspace's bounding box, from node (i0, j0): the whole grid, or a
+/// band's sub-grid. Node positions are the whole grid's, computed the same
+/// way for either, so that a node on a wall is blocked in both.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lattice {
+    /// The whole grid's lower-left node (the bounding box's corner).
+    pub origin: Point,
+    pub h: f64,
+    pub i0: usize,
+    pub j0: usize,
+    pub nx: usize,
+    pub ny: usize,
+}
+
+impl Lattice {
+    /// The whole grid of spacing h, or an error when h is not positive or
+    /// the grid would be too large.
+    pub fn whole(ws: &Workspace, h: f64) -> Result<Lattice, String> {
+        let [x0, y0, x1, y1] = ws.bbox();
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!("grid spacing must be positive, got {h}"));
+        }
+        let nx = ((x1 - x0) / h).ceil() as usize + 1;
+        let ny = ((y1 - y0) / h).ceil() as usize + 1;
+        if nx.saturating_mul(ny) > 50_000_000 {
+            return Err(format!("grid of {nx} x {ny} nodes is too large"));
+        }
+        Ok(Lattice { origin: [x0, y0], h, i0: 0, j0: 0, nx, ny })
     }
-    let nx = ((x1 - x0) / h).ceil() as usize + 1;
-    let ny = ((y1 - y0) / h).ceil() as usize + 1;
-    if nx.saturating_mul(ny) > 50_000_000 {
-        return Err(format!("grid of {nx} x {ny} nodes is too large"));
+
+    /// Node (i, j) of the rectangle.
+    pub fn node(&self, i: usize, j: usize) -> Point {
+        [self.origin[0] + (self.i0 + i) as f64 * self.h, self.origin[1] + (self.j0 + j) as f64 * self.h]
     }
+
+    /// The rectangle's node at or below and left of p, clamped to it.
+    fn index_below(&self, p: Point) -> [usize; 2] {
+        let at = |x: f64, o: f64, first: usize, n: usize| (((x - o) / self.h).floor() - first as f64).clamp(0.0, (n - 1) as f64) as usize;
+        [at(p[0], self.origin[0], self.i0, self.nx), at(p[1], self.origin[1], self.j0, self.ny)]
+    }
+}
+
+/// A narrow band of the grid of spacing h: the nodes within a radius of a
+/// polyline ([`band_around`]), on the rectangle ([`Lattice`]) that holds
+/// them with a rim of two nodes outside the band.
+#[derive(Debug, Clone)]
+pub struct Band {
+    pub lattice: Lattice,
+    /// Row-major (y outer) over the rectangle: whether a node is in the band.
+    pub mask: Vec<bool>,
+}
+
+impl Band {
+    /// Whether the node nearest p is in the band.
+    pub fn contains(&self, p: Point) -> bool {
+        let l = &self.lattice;
+        let at = |x: f64, o: f64, first: usize, n: usize| {
+            let i = ((x - o) / l.h).round() - first as f64;
+            (i >= 0.0 && i < n as f64).then_some(i as usize)
+        };
+        match (at(p[0], l.origin[0], l.i0, l.nx), at(p[1], l.origin[1], l.j0, l.ny)) {
+            (Some(i), Some(j)) => self.mask[j * l.nx + i],
+            _ => false,
+        }
+    }
+}
+
+/// The band of the nodes within `radius` of the polyline `path` (one point
+/// is a disk).
+pub fn band_around(ws: &Workspace, h: f64, path: &[Point], radius: f64) -> Result<Band, String> {
+    let whole = Lattice::whole(ws, h)?;
+    if path.is_empty() || !(radius >= 0.0) {
+        return Err(format!("a band needs a path and a radius ≥ 0, got {} points and {radius}", path.len()));
+    }
+    let fold = |f: fn(f64, f64) -> f64, c: usize| path.iter().map(|p| p[c]).fold(path[0][c], f);
+    let [i0, j0] = whole.index_below([fold(f64::min, 0) - radius, fold(f64::min, 1) - radius]);
+    let [i1, j1] = whole.index_below([fold(f64::max, 0) + radius, fold(f64::max, 1) + radius]);
+    let (i0, j0) = (i0.saturating_sub(2), j0.saturating_sub(2));
+    let (i1, j1) = ((i1 + 3).min(whole.nx - 1), (j1 + 3).min(whole.ny - 1));
+    let lat = Lattice { i0, j0, nx: i1 + 1 - i0, ny: j1 + 1 - j0, ..whole };
+    let mut mask = vec![false; lat.nx * lat.ny];
+    let segments = path.windows(2).map(|w| (w[0], w[1])).chain(std::iter::once((path[0], path[0])));
+    for (a, b) in segments {
+        let [ia, ja] = lat.index_below([a[0].min(b[0]) - radius, a[1].min(b[1]) - radius]);
+        let [ib, jb] = lat.index_below([a[0].max(b[0]) + radius, a[1].max(b[1]) + radius]);
+        for j in ja..=(jb + 1).min(lat.ny - 1) {
+            for i in ia..=(ib + 1).min(lat.nx - 1) {
+                let k = j * lat.nx + i;
+                if !mask[k] && g::point_segment_distance(lat.node(i, j), a, b) <= radius {
+                    mask[k] = true;
+                }
+            }
+        }
+    }
+    Ok(Band { lattice: lat, mask })
+}
+
+/// [`solve_clear_of_corners`] on the nodes of `band` alone, when given
+/// (its rectangle, every node outside the band blocked): a narrow band
+/// ([`band_around`]) holding the optimal paths of interest. Near the path
+/// T is the whole grid's to within 1e-3 relative (tested; the second-order
+/// stencil's choice of upwind nodes is all that differs); towards the
+/// band's edge it is the value of paths confined to the band.
+pub fn solve_in_band(ws: &Workspace, source: Point, f: &dyn Functional, h: f64, corner_margin: f64, band: Option<&Band>) -> Result<Field, String> {
+    let lat = match band {
+        Some(b) if b.lattice.h == h && b.mask.len() == b.lattice.nx * b.lattice.ny => b.lattice,
+        Some(_) => return Err(format!("the band is not a band of the grid of spacing {h}")),
+        None => Lattice::whole(ws, h)?,
+    };
     if !ws.is_free(source) {
         return Err(format!("source {source:?} is not in the free space"));
     }
-    let node = |i: usize, j: usize| [x0 + i as f64 * h, y0 + j as f64 * h];
-    let grid = Grid::new(nx, ny, h);
-    let mut free = free_nodes(ws, [x0, y0], h, nx, ny);
-    if corner_margin > 0.0 {
-        block_corners(ws, source, [x0, y0], h, nx, ny, corner_margin, &mut free);
+    let mut free = free_nodes(ws, &lat);
+    if let Some(band) = band {
+        free.iter_mut().zip(&band.mask).for_each(|(f, &b)| *f &= b);
     }
+    if corner_margin > 0.0 {
+        block_corners(ws, source, &lat, corner_margin, &mut free);
+    }
+    let (nx, ny) = (lat.nx, lat.ny);
+    let [x0, y0] = lat.node(0, 0);
+    let node = |i: usize, j: usize| lat.node(i, j);
+    let grid = Grid::new(nx, ny, h);
     let mut state = vec![State::Blocked; grid.len()];
     let mut rate = vec![0.0; grid.len()];
     state.par_chunks_mut(grid.w).zip(rate.par_chunks_mut(grid.w)).enumerate().skip(PAD).take(ny).for_each(|(pj, (st, rt))| {
@@ -200,23 +309,24 @@ pub fn solve_clear_of_corners(ws: &Workspace, source: Point, f: &dyn Functional,
 /// the centre's side. Only blocks straddling a wall (about 6% of the thesis
 /// square at 0.01 m) are tested node by node; away from walls a node's
 /// clearance is far from 0, so its sign is what `is_free` computes.
-fn free_nodes(ws: &Workspace, origin: Point, h: f64, nx: usize, ny: usize) -> Vec<bool> {
+fn free_nodes(ws: &Workspace, lat: &Lattice) -> Vec<bool> {
     const B: usize = 8;
+    let (h, nx) = (lat.h, lat.nx);
     let [x0, y0, x1, y1] = ws.bbox();
     let slack = 1e-9 * (1.0 + x0.abs().max(y0.abs()).max(x1.abs()).max(y1.abs()));
-    let node = |i: usize, j: usize| [origin[0] + i as f64 * h, origin[1] + j as f64 * h];
-    let mut free = vec![false; nx * ny];
+    let mut free = vec![false; nx * lat.ny];
     free.par_chunks_mut(nx * B).enumerate().for_each(|(bj, rows)| {
         let (j0, nj) = (bj * B, rows.len() / nx);
         for i0 in (0..nx).step_by(B) {
             let ni = (nx - i0).min(B);
             let (di, dj) = ((ni - 1) as f64 * h / 2.0, (nj - 1) as f64 * h / 2.0);
-            let centre = [origin[0] + i0 as f64 * h + di, origin[1] + j0 as f64 * h + dj];
+            let corner = lat.node(i0, j0);
+            let centre = [corner[0] + di, corner[1] + dj];
             let c = ws.clearance(centre);
             let whole = (c.abs() > di.hypot(dj) + slack).then_some(c > 0.0);
             for j in 0..nj {
                 for i in i0..i0 + ni {
-                    rows[j * nx + i] = whole.unwrap_or_else(|| ws.is_free(node(i, j0 + j)));
+                    rows[j * nx + i] = whole.unwrap_or_else(|| ws.is_free(lat.node(i, j0 + j)));
                 }
             }
         }
@@ -227,22 +337,19 @@ fn free_nodes(ws: &Workspace, origin: Point, h: f64, nx: usize, ny: usize) -> Ve
 /// Blocks the nodes closer than `margin` to any polygon vertex, of the
 /// obstacles and of the outer boundary, unless they are within `margin` of
 /// the source (so that a goal beside a corner keeps its seed).
-#[allow(clippy::too_many_arguments)]
-fn block_corners(ws: &Workspace, source: Point, origin: Point, h: f64, nx: usize, ny: usize, margin: f64, free: &mut [bool]) {
+fn block_corners(ws: &Workspace, source: Point, lat: &Lattice, margin: f64, free: &mut [bool]) {
     use hapf_proto::workspace::Obstacle;
     let polygons = ws.obstacles.iter().filter_map(|o| match o {
         Obstacle::Polygon { vertices } => Some(vertices.as_slice()),
         Obstacle::Disk { .. } => None,
     });
-    let index = |x: f64, o: f64, n: usize| (((x - o) / h).max(0.0) as usize).min(n - 1);
     for &v in std::iter::once(ws.boundary.as_slice()).chain(polygons).flatten() {
-        let (i0, i1) = (index(v[0] - margin, origin[0], nx), index(v[0] + margin, origin[0], nx) + 1);
-        let (j0, j1) = (index(v[1] - margin, origin[1], ny), index(v[1] + margin, origin[1], ny) + 1);
-        for j in j0..=j1.min(ny - 1) {
-            for i in i0..=i1.min(nx - 1) {
-                let p = [origin[0] + i as f64 * h, origin[1] + j as f64 * h];
+        let ([i0, j0], [i1, j1]) = (lat.index_below([v[0] - margin, v[1] - margin]), lat.index_below([v[0] + margin, v[1] + margin]));
+        for j in j0..=(j1 + 1).min(lat.ny - 1) {
+            for i in i0..=(i1 + 1).min(lat.nx - 1) {
+                let p = lat.node(i, j);
                 if g::dist(p, v) < margin && g::dist(p, source) >= margin {
-                    free[j * nx + i] = false;
+                    free[j * lat.nx + i] = false;
                 }
             }
         }
@@ -668,9 +775,9 @@ mod tests {
         )
         .unwrap();
         for h in [0.05, 0.0371, 0.1] {
-            let [x0, y0, x1, y1] = ws.bbox();
-            let (nx, ny) = (((x1 - x0) / h).ceil() as usize + 1, ((y1 - y0) / h).ceil() as usize + 1);
-            let free = free_nodes(&ws, [x0, y0], h, nx, ny);
+            let lat = Lattice::whole(&ws, h).unwrap();
+            let ([x0, y0], nx, ny) = (lat.origin, lat.nx, lat.ny);
+            let free = free_nodes(&ws, &lat);
             let mut on_walls = 0;
             for j in 0..ny {
                 for i in 0..nx {
@@ -681,6 +788,49 @@ mod tests {
             }
             assert!(h != 0.05 || on_walls > 0, "the 5 cm grid should put nodes on walls");
         }
+    }
+
+    #[test]
+    fn a_band_solve_is_the_whole_solve_along_its_path() {
+        // A disk and a wall with corners between start and goal: the band
+        // of 0.2 m around the descent of a coarse solve holds the fine
+        // geodesic, so T at every band node within 0.1 m of the path is the
+        // whole grid's to 1e-3 (measured: 2.4e-4 at most, round the wall's
+        // corner; the second-order stencil's choice of upwind nodes changes
+        // where the band cuts the corner's fan of characteristics). A
+        // misplaced node (a band off the grid by rounding) is 1e-2 off.
+        let ws = square("[[obstacle]]\ndisk = { center = [-1.0, 0.5], radius = 1.0 }\n[[obstacle]]\npolygon = [[1.5, -2.0], [1.8, -2.0], [1.8, 2.0], [1.5, 2.0]]\n");
+        let q = Quadratic::new(&CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 }, [3.0, 0.5]);
+        let (h, goal, start) = (0.02, [3.0, 0.5], [-4.0, 1.0]);
+        let whole = solve_clear_of_corners(&ws, goal, &q, h, 0.02).unwrap();
+        let path = solve_clear_of_corners(&ws, goal, &q, 0.08, 0.02).unwrap().descend(&ws, start).unwrap();
+        let band = band_around(&ws, h, &path, 0.2).unwrap();
+        let field = solve_in_band(&ws, goal, &q, h, 0.02, Some(&band)).unwrap();
+        let lat = band.lattice;
+        assert!(lat.nx < whole.nx && lat.ny < whole.ny, "the band's rectangle is a part of the grid");
+        let (mut near, mut inside) = (0, 0);
+        for j in 0..lat.ny {
+            for i in 0..lat.nx {
+                let (t, p) = (field.t[j * lat.nx + i], lat.node(i, j));
+                let w = whole.t[whole.index(i + lat.i0, j + lat.j0)];
+                assert_eq!(field.origin, lat.node(0, 0));
+                assert_eq!(t.is_finite(), band.mask[j * lat.nx + i] && w.is_finite(), "node {p:?}");
+                assert!(band.contains(p) == band.mask[j * lat.nx + i]);
+                if !t.is_finite() {
+                    continue;
+                }
+                inside += 1;
+                let off = path.windows(2).map(|s| g::point_segment_distance(p, s[0], s[1])).fold(f64::INFINITY, f64::min);
+                if off < 0.1 {
+                    near += 1;
+                    assert!((t - w).abs() <= 1e-3 * w, "node {p:?}, {off:.3} m off the path: {t} against {w}");
+                }
+            }
+        }
+        assert!(near > 1000 && inside > near, "{near} nodes near the path, {inside} in the band");
+        assert!(!band.contains([-4.0, -4.0]) && !band.contains([100.0, 0.0]));
+        // A band of another grid is an error, not a panic.
+        assert!(solve_in_band(&ws, goal, &q, 0.03, 0.02, Some(&band)).is_err());
     }
 
     #[test]
