@@ -13,7 +13,8 @@ use hapf_proto::job::{CostParams, HapfParams, MapParams, RolloutParams};
 use hapf_proto::workspace::Workspace;
 use hapf_worker::baselines::eikonal;
 use hapf_worker::cost::Quadratic;
-use hapf_worker::hapf::ceiling::CeilingPolicy;
+use hapf_worker::hapf::ceiling::{CeilingPlan, CeilingPolicy};
+use hapf_worker::hapf::runner::ForStart;
 use hapf_worker::hapf::controller::{Controller, Harmonic, Policy};
 use hapf_worker::hapf::energy::{train_energy_on_map, EnergySetup, TrainedEnergy};
 use hapf_worker::hapf::roadmap::{RoadmapParams, RoadmapPolicy};
@@ -51,17 +52,19 @@ fn energy(ctl: &Controller, map: &HarmonicMap, ws: &Workspace, cost: &CostParams
     train_energy_on_map(map, ctl, &setup, 0).unwrap()
 }
 
-fn fly<P: Policy>(ctl: &Controller, policy: &P, ws: &Workspace, goal: Point, cost: &CostParams, starts: &[Point]) -> Vec<Rollout> {
+/// Rollouts from `starts`, each with the policy as that start flies it
+/// ([`ForStart`]: `ceiling`'s band critic is solved per start).
+fn fly<P: ForStart>(ctl: &Controller, policy: &P, ws: &Workspace, goal: Point, cost: &CostParams, starts: &[Point]) -> Vec<Rollout> {
     // One chunk of starts per core (the root package has no rayon).
-    let flow = PolicyFlow { ctl, policy };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let chunk = starts.len().div_ceil(threads).max(1);
+    let one = move |s: Point| rollout(&PolicyFlow { ctl, policy: &policy.for_start(s).unwrap() }, ws, s, goal, cost, &ROLLOUT);
     std::thread::scope(|scope| {
         let handles: Vec<_> = starts
             .chunks(chunk)
             .map(|part| {
-                let flow = &flow;
-                scope.spawn(move || part.iter().map(|s| rollout(flow, ws, *s, goal, cost, &ROLLOUT)).collect::<Vec<_>>())
+                let one = &one;
+                scope.spawn(move || part.iter().map(|s| one(*s)).collect::<Vec<_>>())
             })
             .collect();
         handles.into_iter().flat_map(|h| h.join().unwrap()).collect()
@@ -134,7 +137,7 @@ fn energy_in_free_space_converges_towards_the_free_space_value() {
 
 /// Rolls a policy out from 1,000 seeded starts; asserts clearance > 0 on
 /// every path and prints the unreached starts with their causes.
-fn thousand_starts<P: Policy>(name: &str, ctl: &Controller, policy: &P, ws: &Workspace, goal: Point, min_reached: usize) {
+fn thousand_starts<P: ForStart>(name: &str, ctl: &Controller, policy: &P, ws: &Workspace, goal: Point, min_reached: usize) {
     let starts = random_starts(ws, 1000, 2026);
     let t = Instant::now();
     let outs = fly(ctl, policy, ws, goal, &UNIT_COST, &starts);
@@ -156,7 +159,7 @@ fn ceiling_is_safe_from_1000_starts_on_the_thesis_and_cluttered_workspaces() {
     for (name, ws, goal) in [("thesis", thesis_workspace(), THESIS_GOAL), ("cluttered", cluttered_ws(), ROOM_GOAL)] {
         let m = map(&ws);
         let ctl = Controller::new(&m, goal, &UNIT_COST, 1.0).unwrap().with_circulation(CeilingParams::DEFAULT.circulation > 0.0);
-        let pol = CeilingPolicy::build(&ws, goal, &UNIT_COST, &CeilingParams::DEFAULT).unwrap();
+        let pol = CeilingPlan::prepare(&ws, goal, &UNIT_COST, &CeilingParams::DEFAULT).unwrap();
         thousand_starts(&format!("ceiling on {name}"), &ctl, &pol, &ws, goal, 990);
     }
 }

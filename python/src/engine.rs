@@ -28,7 +28,7 @@ use hapf_proto::row::header;
 use hapf_proto::sweep::Sweep;
 use hapf_proto::workspace::Workspace;
 use hapf_proto::{Error, InputError};
-use hapf_worker::hapf::ceiling::CeilingPolicy;
+use hapf_worker::hapf::ceiling::{CeilingPlan, CeilingPolicy};
 use hapf_worker::hapf::controller::{Controller, Harmonic, Policy};
 use hapf_worker::hapf::energy::{train_energy_on_map, EnergyPolicy, EnergySetup};
 use hapf_worker::hapf::rollout::{rollout, PolicyFlow};
@@ -253,7 +253,10 @@ pub fn map_points(map: &HarmonicMap, pts: &[[f64; 2]], q: &mut [f64], j: &mut [f
 enum Trained {
     Harmonic,
     Offline(training::Trained),
-    Ceiling(CeilingPolicy),
+    /// The whole-grid policy (for fields and values over the workspace),
+    /// and the method's preparation, whose per-start policy flies a
+    /// rollout as the worker's rows do.
+    Ceiling(Box<CeilingPolicy>, CeilingPlan),
     Energy(EnergyPolicy),
     /// It borrows its workspace: [`interned`]'s copy, which lives as long
     /// as the process.
@@ -326,7 +329,10 @@ pub fn train_policy(c: &Choice) -> Result<PolicyState, String> {
             let n = tr.iterations.len() as u64;
             (Trained::Offline(tr), n)
         }
-        Planner::Ceiling(p) => (Trained::Ceiling(CeilingPolicy::build(&job.workspace, job.goal, &job.cost, p)?), 0),
+        Planner::Ceiling(p) => {
+            let whole = CeilingPolicy::build(&job.workspace, job.goal, &job.cost, p)?;
+            (Trained::Ceiling(Box::new(whole), CeilingPlan::prepare(&job.workspace, job.goal, &job.cost, p)?), 0)
+        }
         Planner::Energy(s) => {
             let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf: &s.hapf, params: &s.energy };
             let tr = train_energy_on_map(&map, &ctl, &setup, job.seed)?;
@@ -360,7 +366,7 @@ impl PolicyState {
         Ok(match &self.trained {
             Trained::Harmonic => f(&ctl, &Harmonic),
             Trained::Offline(t) => f(&ctl, &t.policy()),
-            Trained::Ceiling(p) => f(&ctl, p),
+            Trained::Ceiling(p, _) => f(&ctl, &**p),
             Trained::Energy(p) => f(&ctl, p),
             Trained::Roadmap(p) => f(&ctl, p),
         })
@@ -423,7 +429,7 @@ impl PolicyState {
                 match &self.trained {
                     Trained::Harmonic => f64::NAN,
                     Trained::Offline(t) => t.value(v) - v0,
-                    Trained::Ceiling(c) => c.critic.value(v).unwrap_or(f64::NAN),
+                    Trained::Ceiling(c, _) => c.critic.value(v).unwrap_or(f64::NAN),
                     Trained::Energy(e) => e.critic.value(v),
                     // Its V is known at its samples only (the policy fits ∇V).
                     Trained::Roadmap(_) => f64::NAN,
@@ -443,7 +449,11 @@ impl PolicyState {
             let r = rollout(&PolicyFlow { ctl, policy: &Dyn(policy) }, &job.workspace, start, job.goal, &job.cost, &job.rollout);
             (r, t.elapsed().as_secs_f64())
         };
-        let mut planned = match self.with_policy(fly) {
+        let flown = match &self.trained {
+            Trained::Ceiling(_, plan) => self.controller().and_then(|ctl| plan.policy_at(start).map(|p| fly(&ctl, &p))),
+            _ => self.with_policy(fly),
+        };
+        let mut planned = match flown {
             Err(e) => Planned { row: template.failed(e), points: Vec::new() },
             Ok((r, plan_s)) => {
                 let mut row = hapf_worker::hapf::runner::fill(template, &r);

@@ -6,11 +6,12 @@
 //!
 //! cargo run --release -p hapf-worker --example circulation_gaps -- \
 //!     WORKSPACE.toml GX,GY (STARTS "x,y;x,y" | random:COUNT:SEED:MIN_CLEARANCE | corners:PER:SEED) \
-//!     [res=0.01] [cap=1000] [circ=1000] [floor=0.05] [tik=1e-6] [corner=0.01] [opt=0.01]
+//!     [res=0.01] [cap=1000] [circ=1000] [floor=0.05] [tik=1e-6] [corner=0.01] [band=0.2] [coarse=0.04] [opt=0.01]
 //!
-//! Prints one line per start (gap, clearance, reason), then the median and
-//! worst gap and the preparation time (the critic's build, the rows'
-//! train_s).
+//! Prints one line per start (gap, clearance, its plan time: the start's
+//! band critic and rollout, the rows' plan_s), then the median and worst
+//! gap and the preparation time (the coarse solve, or the whole-grid
+//! critic with band=0: the rows' train_s).
 
 use hapf_proto::job::CeilingParams;
 use hapf_proto::fixtures::UNIT_COST;
@@ -18,7 +19,7 @@ use hapf_proto::job::{MapParams, RolloutParams};
 use hapf_proto::workspace::Workspace;
 use hapf_worker::baselines::eikonal;
 use hapf_worker::cost::Quadratic;
-use hapf_worker::hapf::ceiling::CeilingPolicy;
+use hapf_worker::hapf::ceiling::{CeilingPlan, CeilingPolicy};
 use hapf_worker::hapf::controller::Controller;
 use hapf_worker::hapf::rollout::{rollout, PolicyFlow};
 use hapf_worker::map::harmonic_map::HarmonicMap;
@@ -93,6 +94,8 @@ fn main() {
             "opt" => opt = v,
             "tik" => params.tikhonov = v,
             "corner" => params.corner_margin = v,
+            "band" => params.band = v,
+            "coarse" => params.coarse = v,
             _ => panic!("unknown setting {k}"),
         }
     }
@@ -103,7 +106,7 @@ fn main() {
     let map = HarmonicMap::build(&ws, &MapParams::DEFAULT).expect("the map builds");
     let ctl = Controller::new(&map, goal, &cost, 1.0).expect("the controller builds").with_circulation(params.circulation > 0.0);
     let t = Instant::now();
-    let policy = CeilingPolicy::build(&ws, goal, &cost, &params).expect("ceiling builds");
+    let plan = CeilingPlan::prepare(&ws, goal, &cost, &params).expect("ceiling prepares");
     let prep = t.elapsed().as_secs_f64();
     let rp = RolloutParams::DEFAULT;
     let pure = std::env::var("PURE").is_ok();
@@ -112,10 +115,12 @@ fn main() {
         .enumerate()
         .map(|(i, &s)| {
             let t = Instant::now();
+            let own = plan.policy_at(s).expect("the start's critic solves");
+            let policy = own.policy();
             let r = if pure {
-                rollout(&Pure(&policy), &ws, s, goal, &cost, &rp)
+                rollout(&Pure(policy), &ws, s, goal, &cost, &rp)
             } else {
-                rollout(&PolicyFlow { ctl: &ctl, policy: &policy }, &ws, s, goal, &cost, &rp)
+                rollout(&PolicyFlow { ctl: &ctl, policy }, &ws, s, goal, &cost, &rp)
             };
             let plan = t.elapsed().as_secs_f64();
             let j = 2.0 * fine.value_at(s).unwrap_or(f64::NAN) - coarse.value_at(s).unwrap_or(f64::NAN);

@@ -27,6 +27,13 @@ pub struct CeilingParams {
     /// around every polygon vertex as blocked, so that u* rounds corners
     /// at m or more (the worker's `hapf::ceiling`); 0 is the plain solve.
     pub corner_margin: f64,
+    /// r ≥ 0 [m]: the critic is solved, for each start, on the nodes within
+    /// r of the start's path down a coarse solve at `coarse` (a narrow
+    /// band, the worker's `hapf::ceiling`); 0 solves the whole grid once
+    /// per job.
+    pub band: f64,
+    /// Grid spacing of the coarse solve that finds each start's band [m].
+    pub coarse: f64,
 }
 
 impl CeilingParams {
@@ -39,8 +46,12 @@ impl CeilingParams {
     /// where the class's speed vanishes, 3·10⁷ took median gaps of 3.3-32%
     /// (7 of 57 starts unreached) down to 0.003-0.04%, and was no worse
     /// anywhere else).
+    ///
+    /// Band r = 0.2 m around a 0.04 m coarse path: on the same tuning
+    /// draws, every gap but one equal to the whole grid's within 0.03
+    /// points, at a tenth of the preparation.
     pub const DEFAULT: CeilingParams =
-        CeilingParams { k_floor: 0.05, k_cap: 3.0e7, resolution: 0.01, tikhonov: 1e-6, circulation: 3.0e7, corner_margin: 0.01 };
+        CeilingParams { k_floor: 0.05, k_cap: 3.0e7, resolution: 0.01, tikhonov: 1e-6, circulation: 3.0e7, corner_margin: 0.01, band: 0.2, coarse: 0.04 };
 }
 
 /// `[ceiling]`: the k_floor (ε) and k_cap (K) axes, and the rest.
@@ -61,12 +72,23 @@ pub struct Raw {
     resolution: f64,
     tikhonov: f64,
     corner_margin: f64,
+    band: f64,
+    coarse: f64,
 }
 
 impl Default for Raw {
     fn default() -> Self {
         let d = CeilingParams::DEFAULT;
-        Raw { k_floor: vec![d.k_floor], k_cap: vec![d.k_cap], circulation: vec![d.circulation], resolution: d.resolution, tikhonov: d.tikhonov, corner_margin: d.corner_margin }
+        Raw {
+            k_floor: vec![d.k_floor],
+            k_cap: vec![d.k_cap],
+            circulation: vec![d.circulation],
+            resolution: d.resolution,
+            tikhonov: d.tikhonov,
+            corner_margin: d.corner_margin,
+            band: d.band,
+            coarse: d.coarse,
+        }
     }
 }
 
@@ -125,10 +147,13 @@ impl MethodSpec for Spec {
             tikhonov: c.positive("[ceiling].tikhonov", cs.tikhonov)?,
             circulation: 0.0,
             corner_margin: c.nonnegative("[ceiling].corner_margin", cs.corner_margin)?,
+            band: c.nonnegative("[ceiling].band", cs.band)?,
+            coarse: c.positive("[ceiling].coarse", cs.coarse)?,
         };
         let circulation = circulations(ctx, "[ceiling].circulation", &cs.circulation)?;
         let base = CeilingParams { circulation: circulation[0], ..base };
         super::check_grid(ctx, Method::Ceiling, "[ceiling].resolution", base.resolution)?;
+        super::check_grid(ctx, Method::Ceiling, "[ceiling].coarse", base.coarse)?;
         Ok(Section { k_floor, k_cap, circulation, base })
     }
 

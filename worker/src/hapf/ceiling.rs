@@ -135,9 +135,38 @@
 //! critic (to undo the staircase's inflation): six of 20 thin_walls starts
 //! unreached, at the corners again.
 //!
+//! **Narrow band** (fourth round; [`CeilingPlan`]). The whole-grid solve
+//! at 0.01 m was 0.25-0.41 s of preparation. The job now solves the whole
+//! grid at `coarse` (0.04 m) once, its train_s; each start then solves
+//! `resolution` only on the nodes within `band` r = 0.2 m of its descent
+//! down the coarse T ([`eikonal::band_around`], [`eikonal::solve_in_band`],
+//! 10-20 ms in the start's plan_s), and the coarse gradient serves where a
+//! rollout leaves the band. A start whose coarse descent fails gets the
+//! whole fine grid. On the tuning protocol above (seeds 11, 12, 13 and the
+//! corner probe on the four rooms; seed 7 on the thesis square), median /
+//! worst gap, whole grid → band:
+//!
+//! | draw | thin_walls | forest | cluttered | nonconvex |
+//! |---|---|---|---|---|
+//! | seed 11 | 0.25, 0.88 → same | 0.01, 0.32 → same | 0.04, 0.77 → same | 0.04, 0.52 → same |
+//! | seed 12 | 0.28, 0.61 → same | 0.01, 0.44 → same | 0.15, 0.89 → same | 0.02, 0.36 → 0.02, 0.33 |
+//! | seed 13 | 0.27, 0.76 → same | 0.05, 0.64 → 0.05, **1.00** | 0.08, 0.73 → 0.08, 0.74 | 0.01, 0.56 → same |
+//! | corners | 0.03, 0.35 → same | 0.00, 0.18 → same | 0.04, 0.15 → same | 0.01, 0.48 → 0.01, 0.49 |
+//!
+//! (thesis square, seed 7: 0.005, 0.54 → same.) The one change is a
+//! forest start behind a disk where two routes nearly tie and the coarse
+//! grid picks the other. r = 0.15 m moved the corner probe (forest worst
+//! 0.20), r = 0.3 m changed nothing, a 0.03 m coarse grid moved the
+//! U-room's seed-12 worst to 0.46. Coarser fine grids lost starts instead:
+//! 0.02 m (corner margin 0.01) lost a thin-walls start, and with a 0.02 m
+//! margin had worst gaps of 1.5-1.75% on thin walls and the cluttered
+//! room; shrinking the critic's obstacles by h at 0.02 m helped the
+//! disks of the thesis square (worst 0.85 → 0.54%) and lost 6-14 of 20
+//! thin-walls starts per draw (the shrunk corners cut the real ones).
+//!
 //! The critic ([`FmmCritic`]), chosen by measurement:
-//! - T from [`eikonal::solve`] at `resolution` (default 0.01 m), once per
-//!   job: that solve is the method's training time.
+//! - T from [`eikonal::solve`] at `resolution` (default 0.01 m): once per
+//!   job with `band` = 0, else in each start's band (above).
 //! - A node gradient field: central differences (T(i+1) - T(i-1))/(2h) along
 //!   each axis where both neighbours are finite, the one-sided difference
 //!   towards the finite neighbour where only one is, and 0 along an axis
@@ -194,6 +223,9 @@ pub struct FmmCritic {
     goal: Vector2<f64>,
     /// 2√(βρ), the slope of the analytic gradient in the seed disk.
     two_sqrt_br: f64,
+    /// When `field` is solved in a band: the band, and the coarse critic
+    /// that serves the points outside it.
+    outside: Option<Box<(eikonal::Band, FmmCritic)>>,
 }
 
 impl FmmCritic {
@@ -216,7 +248,12 @@ impl FmmCritic {
     /// square, 16 MB) was preparation time spent on nodes never read.
     pub fn from_field(field: Field, cost: &CostParams) -> FmmCritic {
         let goal = Vector2::new(field.source[0], field.source[1]);
-        FmmCritic { field, goal, two_sqrt_br: 2.0 * (cost.beta * cost.rho).sqrt() }
+        FmmCritic { field, goal, two_sqrt_br: 2.0 * (cost.beta * cost.rho).sqrt(), outside: None }
+    }
+
+    /// The critic of a field solved in `band`, with `coarse` outside it.
+    pub fn in_band(field: Field, band: eikonal::Band, coarse: FmmCritic, cost: &CostParams) -> FmmCritic {
+        FmmCritic { outside: Some(Box::new((band, coarse))), ..FmmCritic::from_field(field, cost) }
     }
 
     /// ∇T at node (i, j): central differences where both neighbours along
@@ -257,8 +294,11 @@ impl FmmCritic {
         if d.norm() <= self.field.seed_radius {
             return Some(d * self.two_sqrt_br);
         }
-        let g = self.field.interpolate([p.x, p.y], |i, j| self.node_gradient(i, j))?;
-        Some(Vector2::new(g[0], g[1]))
+        match (self.field.interpolate([p.x, p.y], |i, j| self.node_gradient(i, j)), &self.outside) {
+            (Some(g), _) => Some(Vector2::new(g[0], g[1])),
+            (None, Some(o)) if !o.0.contains([p.x, p.y]) => o.1.gradient(p),
+            (None, _) => None,
+        }
     }
 }
 
@@ -280,12 +320,17 @@ impl CeilingPolicy {
     /// Builds the policy of one job: one fast-marching solve at
     /// `params.resolution` (the method's training time).
     pub fn build(ws: &Workspace, goal: Point, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPolicy, String> {
+        let critic = FmmCritic::solve_clear_of_corners(ws, goal, cost, params.resolution, params.corner_margin)?;
+        CeilingPolicy::with_critic(ws, critic, cost, params)
+    }
+
+    /// The policy of a solved critic.
+    pub fn with_critic(ws: &Workspace, critic: FmmCritic, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPolicy, String> {
         let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
         if !(cost.rho > 0.0) {
             return Err(format!("ceiling needs ρ > 0 (u* = -∇T/(2ρ)), got {}", cost.rho));
         }
-        let critic = FmmCritic::solve_clear_of_corners(ws, goal, cost, params.resolution, params.corner_margin)?;
-        let wall_band = 2.0 * params.resolution;
+        let wall_band = 2.0 * critic.field.h;
         Ok(CeilingPolicy { critic, gains, rho: cost.rho, u_max: cost.u_max, ws: ws.clone(), wall_band })
     }
 
@@ -333,12 +378,87 @@ impl Policy for CeilingPolicy {
     }
 }
 
-/// Method `ceiling` for a job: the policy (one fast-marching solve, its
-/// train_s), then one rollout per start.
+/// `ceiling`'s preparation for one job (the rows' train_s) and its policy
+/// for each start (module doc, "Narrow band"): with `band` r > 0, a coarse
+/// solve at `coarse` once per job, and per start the fine critic on the
+/// nodes within r of the start's descent down the coarse T
+/// ([`eikonal::band_around`], [`eikonal::solve_in_band`]); with r = 0, one
+/// fine solve over the whole grid.
+#[derive(Debug, Clone)]
+pub enum CeilingPlan {
+    Whole(CeilingPolicy),
+    Banded { coarse: FmmCritic, ws: Workspace, cost: CostParams, params: CeilingParams },
+}
+
+/// A start's `ceiling` policy: the job's whole-grid one, or its own.
+pub enum StartPolicy<'a> {
+    Shared(&'a CeilingPolicy),
+    Own(Box<CeilingPolicy>),
+}
+
+impl StartPolicy<'_> {
+    pub fn policy(&self) -> &CeilingPolicy {
+        match self {
+            StartPolicy::Shared(p) => p,
+            StartPolicy::Own(p) => p,
+        }
+    }
+}
+
+impl Policy for StartPolicy<'_> {
+    fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64> {
+        self.policy().gains(ctl, frame)
+    }
+}
+
+impl CeilingPlan {
+    /// The job's preparation: the coarse solve, or the whole fine one.
+    pub fn prepare(ws: &Workspace, goal: Point, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPlan, String> {
+        if params.band > 0.0 {
+            GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
+            let coarse = FmmCritic::solve_clear_of_corners(ws, goal, cost, params.coarse, params.corner_margin)?;
+            Ok(CeilingPlan::Banded { coarse, ws: ws.clone(), cost: *cost, params: *params })
+        } else {
+            CeilingPolicy::build(ws, goal, cost, params).map(CeilingPlan::Whole)
+        }
+    }
+
+    /// The policy from `start`: the fine critic in the band around the
+    /// coarse descent from it, or on the whole grid where that descent
+    /// fails (a start the coarse grid cannot join to the goal).
+    pub fn policy_at(&self, start: Point) -> Result<StartPolicy<'_>, String> {
+        let (coarse, ws, cost, params) = match self {
+            CeilingPlan::Whole(p) => return Ok(StartPolicy::Shared(p)),
+            CeilingPlan::Banded { coarse, ws, cost, params } => (coarse, ws, cost, params),
+        };
+        let (h, goal) = (params.resolution, coarse.field.source);
+        let q = Quadratic::new(cost, goal);
+        let critic = match coarse.field.descend(ws, start) {
+            Ok(path) => {
+                let band = eikonal::band_around(ws, h, &path, params.band)?;
+                let field = eikonal::solve_in_band(ws, goal, &q, h, params.corner_margin, Some(&band))?;
+                FmmCritic::in_band(field, band, coarse.clone(), cost)
+            }
+            Err(_) => FmmCritic::from_field(eikonal::solve_in_band(ws, goal, &q, h, params.corner_margin, None)?, cost),
+        };
+        CeilingPolicy::with_critic(ws, critic, cost, params).map(|p| StartPolicy::Own(Box::new(p)))
+    }
+}
+
+impl crate::hapf::runner::ForStart for CeilingPlan {
+    type Policy<'a> = StartPolicy<'a>;
+    fn for_start(&self, start: Point) -> Result<StartPolicy<'_>, String> {
+        self.policy_at(start)
+    }
+}
+
+/// Method `ceiling` for a job: its preparation ([`CeilingPlan::prepare`],
+/// the rows' train_s), then one rollout per start, each with its policy
+/// ([`CeilingPlan::policy_at`], in the start's plan_s).
 pub fn run(job: &hapf_proto::job::Job, params: &CeilingParams) -> hapf_proto::job::JobResult {
     let planner = hapf_proto::job::Planner::Ceiling(*params);
     crate::hapf::runner::run_prepared_in(job, &planner, params.circulation > 0.0, |_, _| {
-        let policy = CeilingPolicy::build(&job.workspace, job.goal, &job.cost, params)?;
+        let policy = CeilingPlan::prepare(&job.workspace, job.goal, &job.cost, params)?;
         Ok(crate::hapf::runner::Prepared { policy, training: vec![], iterations: 0 })
     })
 }

@@ -299,6 +299,13 @@ pub trait Policy: Sync {
     fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64>;
 }
 
+/// A borrowed policy is the policy.
+impl<P: Policy + ?Sized> Policy for &P {
+    fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64> {
+        (**self).gains(ctl, frame)
+    }
+}
+
 /// The untrained harmonic controller k = α(p)·[1, ..., 1] (method
 /// `harmonic`, DESIGN.md section 6): W ≡ 0 along it. On a circulation
 /// frame its vortex weights are 0.

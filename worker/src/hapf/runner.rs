@@ -53,6 +53,27 @@ pub fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
     row
 }
 
+/// A prepared policy as one start flies it: the policy itself for every
+/// method but `ceiling`, whose fine critic is solved per start in a band
+/// around a coarse path ([`crate::hapf::ceiling::CeilingPlan`]). Its
+/// work is in the start's plan_s.
+pub trait ForStart: Sync {
+    type Policy<'a>: Policy
+    where
+        Self: 'a;
+    fn for_start(&self, start: hapf_proto::geometry::Point) -> Result<Self::Policy<'_>, String>;
+}
+
+impl<P: Policy> ForStart for P {
+    type Policy<'a>
+        = &'a P
+    where
+        P: 'a;
+    fn for_start(&self, _: hapf_proto::geometry::Point) -> Result<&P, String> {
+        Ok(self)
+    }
+}
+
 /// What a method prepares once per job before its rollouts (`ceiling`: a
 /// fast-marching critic; `energy`: its training): the policy, the training
 /// record for training/, and the `iterations` column.
@@ -68,7 +89,7 @@ pub struct Prepared<P> {
 /// The controller's γ is the default's: it enters only `cost_native`
 /// (∫ Q + γW, the thesis's functional), never the policy. A failure of the
 /// map or of `prepare` fails every row of the method with its reason.
-pub fn run_prepared<P: Policy>(
+pub fn run_prepared<P: ForStart>(
     job: &Job,
     planner: &Planner,
     prepare: impl FnOnce(&HarmonicMap, &Controller) -> Result<Prepared<P>, String>,
@@ -78,7 +99,7 @@ pub fn run_prepared<P: Policy>(
 
 /// [`run_prepared`] in the thesis class (`circulation` false) or with the
 /// vortex columns in every frame (DESIGN.md section 15).
-pub fn run_prepared_in<P: Policy>(
+pub fn run_prepared_in<P: ForStart>(
     job: &Job,
     planner: &Planner,
     circulation: bool,
@@ -99,15 +120,20 @@ pub fn run_prepared_in<P: Policy>(
         Err(e) => return all_failed(job, &[planner], &format!("{} failed to prepare: {e}", planner.method().name())),
     };
     let train_s = t.elapsed().as_secs_f64();
-    let flow = PolicyFlow { ctl: &ctl, policy: &prepared.policy };
     let per_start: Vec<(RunRow, Trajectory)> = (0..job.starts.len())
         .into_par_iter()
         .map(|s| {
             let t = Instant::now();
-            let r = rollout(&flow, &job.workspace, job.starts[s], job.goal, &job.cost, &job.rollout);
-            let mut row = fill(RunRow::template(job, planner, s), &r);
+            let template = RunRow::template(job, planner, s);
+            let (mut row, points) = match prepared.policy.for_start(job.starts[s]) {
+                Ok(policy) => {
+                    let r = rollout(&PolicyFlow { ctl: &ctl, policy: &policy }, &job.workspace, job.starts[s], job.goal, &job.cost, &job.rollout);
+                    (fill(template, &r), r.points)
+                }
+                Err(e) => (template.failed(e), Vec::new()),
+            };
             (row.plan_s, row.train_s, row.iterations) = (t.elapsed().as_secs_f64(), train_s, prepared.iterations);
-            (row, Trajectory { method: planner.method(), start_index: s, points: r.points })
+            (row, Trajectory { method: planner.method(), start_index: s, points })
         })
         .collect();
     let mut out = JobResult::new(&job.id);
