@@ -562,6 +562,52 @@ mod tests {
     const UNIT_COST_FOR_TESTS: CostParams = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
 
     #[test]
+    fn a_banded_plan_steers_as_the_whole_grid_near_the_path_and_by_the_coarse_critic_outside() {
+        let ws = square("[[obstacle]]\ndisk = { center = [-2.0, 0.5], radius = 1.0 }\n");
+        let (goal, start) = ([1.0, 1.0], [-4.0, 0.0]);
+        let banded = CeilingParams { resolution: 0.02, coarse: 0.08, band: 0.2, ..CeilingParams::DEFAULT };
+        let plan = CeilingPlan::prepare(&ws, goal, &UNIT_COST_FOR_TESTS, &banded).unwrap();
+        let whole = CeilingPlan::prepare(&ws, goal, &UNIT_COST_FOR_TESTS, &CeilingParams { band: 0.0, ..banded }).unwrap();
+        let (own, all) = (plan.policy_at(start).unwrap(), whole.policy_at(start).unwrap());
+        let (own, all) = (own.policy(), all.policy());
+        assert!(own.critic.field.nx * own.critic.field.ny < all.critic.field.nx * all.critic.field.ny / 2, "the band's grid is a part of the whole");
+        // Along the whole critic's own descent, 0.05 m and more from the
+        // disk and the goal, u* is the same to 2% (1.1% at most, beside the
+        // disk, where the band's T differs by 1e-4: eikonal's band test).
+        let path = all.critic.field.descend(&ws, start).unwrap();
+        let mut checked = 0;
+        for p in path.iter().filter(|p| ws.clearance(**p) > 0.05 && g::dist(**p, goal) > 0.05) {
+            let p = Vector2::new(p[0], p[1]);
+            let (a, b) = (own.desired(p).unwrap(), all.desired(p).unwrap());
+            assert!((a - b).norm() <= 2e-2 * b.norm(), "{p}: {a} against {b}");
+            checked += 1;
+        }
+        assert!(checked > 100, "{checked} points checked");
+        // Far outside the band the coarse critic serves: u* still points
+        // roughly downhill to the goal.
+        let far = Vector2::new(4.0, 4.0);
+        let u = own.desired(far).expect("the coarse critic serves outside the band");
+        assert!(u.dot(&(Vector2::new(goal[0], goal[1]) - far)) > 0.9 * u.norm() * (Vector2::new(goal[0], goal[1]) - far).norm());
+    }
+
+    #[test]
+    fn a_start_the_coarse_grid_cannot_join_to_the_goal_gets_the_whole_fine_grid() {
+        // Two floating walls across the square, 0.06 m apart and 0.03 m
+        // from the sides: the gaps are open at 0.02 m and shut at 0.08 m
+        // (no coarse node lies in them), so the coarse descent from above
+        // the walls fails and the start's critic is the whole grid's.
+        let ws = square("[[obstacle]]\npolygon = [[-4.97, 2.0], [-0.03, 2.0], [-0.03, 2.2], [-4.97, 2.2]]\n[[obstacle]]\npolygon = [[0.03, 2.0], [4.97, 2.0], [4.97, 2.2], [0.03, 2.2]]\n");
+        let params = CeilingParams { resolution: 0.02, coarse: 0.08, band: 0.2, ..CeilingParams::DEFAULT };
+        let plan = CeilingPlan::prepare(&ws, [1.0, 1.0], &UNIT_COST_FOR_TESTS, &params).unwrap();
+        let CeilingPlan::Banded { coarse, .. } = &plan else { panic!("a banded plan") };
+        assert!(coarse.value(Vector2::new(0.0, 4.0)).is_none(), "the coarse grid shuts the gap");
+        let own = plan.policy_at([0.0, 4.0]).unwrap();
+        let field = &own.policy().critic.field;
+        assert_eq!((field.nx, field.ny), (501, 501), "the whole fine grid");
+        assert!(own.policy().critic.value(Vector2::new(0.0, 4.0)).is_some_and(f64::is_finite));
+    }
+
+    #[test]
     fn gradient_is_never_taken_across_an_obstacle() {
         // Beside a disk, every node gradient is finite, and none is built
         // from a blocked (+∞) neighbour: it stays near |∇T| = c.
