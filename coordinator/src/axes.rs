@@ -137,7 +137,7 @@ mod tests {
         // k_floor and circulation differ only between ceiling's and
         // energy's defaults: no sweep.
         assert_eq!(swept.iter().map(|s| s.name).collect::<Vec<_>>(), ["k_cap"]);
-        assert_eq!(swept[0].values, vec![10.0, 20.0, 1000.0]);
+        assert_eq!(swept[0].values, vec![10.0, hapf_proto::job::EnergyParams::DEFAULT.k_cap, 1000.0]);
     }
 
     #[test]

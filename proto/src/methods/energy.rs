@@ -45,19 +45,19 @@ pub struct EnergyParams {
 
 impl EnergyParams {
     /// Measured defaults on seeded random starts of the thesis square (see
-    /// the worker's `hapf::energy`): b = 0.001, ε = 0.2, K = 20, δ = 0.01,
-    /// 8 iterations, ridge 1e-8, η = 0.5, a = 0.5 m, pin weight 100, 6
+    /// the worker's `hapf::energy`): b = 0.001, ε = 0.2, K = 30, δ = 0.01,
+    /// 8 iterations, ridge 1e-8, η = 0.7, a = 0.5 m, pin weight 30, 6
     /// selection starts.
     pub const DEFAULT: EnergyParams = EnergyParams {
         barrier: 1e-3,
         k_floor: 0.2,
-        k_cap: 20.0,
+        k_cap: 30.0,
         tikhonov: 1e-2,
         iterations: 8,
         ridge: 1e-8,
-        blend: 0.5,
+        blend: 0.7,
         window: 0.5,
-        pin_weight: 100.0,
+        pin_weight: 30.0,
         selection_starts: 6,
         circulation: 0.0,
     };

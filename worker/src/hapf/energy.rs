@@ -113,6 +113,46 @@
 //! 87.3%, but training +40-80% CPU, against the 2 s bar); K = 40 (thesis
 //! 1.9% / 19.2%, U-room 8.7% / 90.7% on 20 starts: no better).
 //!
+//! Defaults, third round (issue 20), measured on 40 seeded random starts
+//! (min clearance 0.2 m) x job seeds 0, 1, 2 at G = 15, N = 2000, never on
+//! the thesis starts nor on nonconvex_random's: thesis square draws seed
+//! 2031 / 2032, U-room (goal (1.5, 1.5)) 2033 / 2034; median gap to
+//! `optimal` (0.02 m) over the reached rows, then over the starts farther
+//! than 3.5 m from the goal, worst gap, unreached rows of 120:
+//! - the old defaults (η = 0.5, K = 20, pin weight 100): thesis 1.80 /
+//!   2.41 / 41.1% / 0 and 2.23 / 4.00 / 35.9% / 0; U-room 7.19 / 16.8 /
+//!   135% / 5 and 7.24 / 12.0 / 119% / 3.
+//! - η = 0.7, K = 30, pin weight 30 (kept): thesis 1.42 / 1.30 / 24.9% / 0
+//!   and 1.45 / 2.06 / 27.1% / 0; U-room 8.53 / 16.7 / 98.9% / 6 and 7.08
+//!   / 11.9 / 106% / 3. On fresh draws (seed 2036 / 2037) against the old:
+//!   thesis 1.96 / 2.19 / 24.2% against 2.74 / 3.56 / 29.8%, U-room 5.75 /
+//!   9.81 / 73.5% / 4 against 5.20 / 9.47 / 134% / 3. Training and jobs as
+//!   before (forest, thin walls, cluttered room, 40 seed-2035 starts, one
+//!   worker: training 1.60 / 0.82 / 1.42 s against 1.50 / 0.86 / 1.94 s).
+//! - alone, on the four draws (thesis far medians; U-room unreached): η =
+//!   0.7: 2.11 / 2.42%, 12 / 6; η = 0.6 and 0.8 alike; η = 0.3: 2.82 /
+//!   5.84%; K = 30: 1.68 / 4.05%, 7 / 3; K = 10: 2.71 / 4.62%; pin weight
+//!   30: 1.90 / 4.28%, 2 / 0 (U-room medians 9.3 / 8.3%); pin weight 10:
+//!   U-room 10.6 / 8.1%; pin weight 1000: 15 / 7 unreached; window 0.25,
+//!   1 and 2 m, b = 3e-4 and 3e-3, ε = 0.4, 3, 12 or 20 selection starts:
+//!   within 0.3 points of the old on the thesis square; 6 iterations:
+//!   worse (2.39 / 4.90%); 12: 2.13 / 2.40% but U-room 11 / 6 unreached.
+//! - 16 selection starts with η = 0.7, K = 30 reached every U-room row
+//!   (0 / 0; the unreached rows are one or two seeds' policies creeping
+//!   along the right arm's inner wall x = 7 at 1e-6 to 1e-5 m/s to the
+//!   time limit, and more starts let the selection see that arm), but
+//!   tripled the forest's training (6.5 against 2.3 s under load) and
+//!   doubled the cluttered room's (5.6 against 2.8 s): past the 2 s bar.
+//!   Selection starts in farthest-point order (a trial code change, not
+//!   kept: 6 starts, the goal the first point chosen) did not help: with
+//!   η = 0.7, K = 30 U-room 9 / 4 unreached, with the old settings 6 / 3.
+//! - circulation W = 5, 20, 100: 112-120 of 120 thesis-square rows
+//!   unreached, as in the first round.
+//! Read once after the choice: the thesis sweep's starts 24.9 / 7.68 /
+//! 0.35 / 11.9% (median 9.80%; 10.17% before), nonconvex_random 80 of 80
+//! reached, median 5.69% at G = 10 and 8.92% at G = 15 (4.63%, 8.75%
+//! before).
+//!
 //! Known limits: the Bellman residual stays near 0.38-0.7 (the critic is
 //! poor in the least-squares sense; V goes negative on some samples); in
 //! the cluttered room (M = 9) 2 of 8 random starts end unreached (one at
