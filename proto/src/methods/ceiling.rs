@@ -181,10 +181,13 @@ impl MethodSpec for Spec {
         out
     }
 
-    /// The critic is a fast-marching field kept for the rollouts, with a
-    /// gradient per node: three times the solver's grid, no 2h grid. Time:
-    /// node gradients (0.50 s in all at 0.01 m against 0.38 s) and a
-    /// rollout a start (its buffers are below the grid's).
+    /// The critic is a fast-marching field kept for the rollouts: the
+    /// whole fine grid (band = 0), or the coarse grid and one band per
+    /// start in flight, each no larger than the whole fine grid; estimated
+    /// as three fine grids' solver memory (conservative with a band), no
+    /// 2h grid. Time: the whole fine solve (conservative: with the
+    /// default band the coarse solve and the bands took a tenth of it on
+    /// the thesis square) and a rollout a start.
     fn phases(job: &JobSizes, c: &CeilingParams) -> Vec<Phase> {
         let mut fmm = phases::fast_marching(job, c.resolution, false);
         fmm.field = "[ceiling].resolution";
