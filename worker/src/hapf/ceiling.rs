@@ -215,6 +215,7 @@ use hapf_proto::geometry::Point;
 use hapf_proto::job::CostParams;
 use hapf_proto::workspace::Workspace;
 use nalgebra::{DVector, Vector2};
+use std::sync::Arc;
 
 /// The fast-marching critic T and its smooth gradient (module doc).
 #[derive(Debug, Clone)]
@@ -225,7 +226,7 @@ pub struct FmmCritic {
     two_sqrt_br: f64,
     /// When `field` is solved in a band: the band, and the coarse critic
     /// that serves the points outside it.
-    outside: Option<Box<(eikonal::Band, FmmCritic)>>,
+    outside: Option<Box<(eikonal::Band, Arc<FmmCritic>)>>,
 }
 
 impl FmmCritic {
@@ -252,7 +253,7 @@ impl FmmCritic {
     }
 
     /// The critic of a field solved in `band`, with `coarse` outside it.
-    pub fn in_band(field: Field, band: eikonal::Band, coarse: FmmCritic, cost: &CostParams) -> FmmCritic {
+    pub fn in_band(field: Field, band: eikonal::Band, coarse: Arc<FmmCritic>, cost: &CostParams) -> FmmCritic {
         FmmCritic { outside: Some(Box::new((band, coarse))), ..FmmCritic::from_field(field, cost) }
     }
 
@@ -387,7 +388,8 @@ impl Policy for CeilingPolicy {
 #[derive(Debug, Clone)]
 pub enum CeilingPlan {
     Whole(CeilingPolicy),
-    Banded { coarse: FmmCritic, ws: Workspace, cost: CostParams, params: CeilingParams },
+    /// The coarse critic is shared by every start's policy.
+    Banded { coarse: Arc<FmmCritic>, ws: Workspace, cost: CostParams, params: CeilingParams },
 }
 
 /// A start's `ceiling` policy: the job's whole-grid one, or its own.
@@ -417,7 +419,7 @@ impl CeilingPlan {
         if params.band > 0.0 {
             GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
             let coarse = FmmCritic::solve_clear_of_corners(ws, goal, cost, params.coarse, params.corner_margin)?;
-            Ok(CeilingPlan::Banded { coarse, ws: ws.clone(), cost: *cost, params: *params })
+            Ok(CeilingPlan::Banded { coarse: Arc::new(coarse), ws: ws.clone(), cost: *cost, params: *params })
         } else {
             CeilingPolicy::build(ws, goal, cost, params).map(CeilingPlan::Whole)
         }
@@ -437,7 +439,7 @@ impl CeilingPlan {
             Ok(path) => {
                 let band = eikonal::band_around(ws, h, &path, params.band)?;
                 let field = eikonal::solve_in_band(ws, goal, &q, h, params.corner_margin, Some(&band))?;
-                FmmCritic::in_band(field, band, coarse.clone(), cost)
+                FmmCritic::in_band(field, band, Arc::clone(coarse), cost)
             }
             Err(_) => FmmCritic::from_field(eikonal::solve_in_band(ws, goal, &q, h, params.corner_margin, None)?, cost),
         };
