@@ -28,7 +28,7 @@ use hapf_proto::row::header;
 use hapf_proto::sweep::Sweep;
 use hapf_proto::workspace::Workspace;
 use hapf_proto::{Error, InputError};
-use hapf_worker::hapf::ceiling::{CeilingPlan, CeilingPolicy};
+use hapf_worker::hapf::ceiling::CeilingPlan;
 use hapf_worker::hapf::controller::{Controller, Harmonic, Policy};
 use hapf_worker::hapf::energy::{train_energy_on_map, EnergyPolicy, EnergySetup};
 use hapf_worker::hapf::rollout::{rollout, PolicyFlow};
@@ -253,10 +253,10 @@ pub fn map_points(map: &HarmonicMap, pts: &[[f64; 2]], q: &mut [f64], j: &mut [f
 enum Trained {
     Harmonic,
     Offline(training::Trained),
-    /// The whole-grid policy (for fields and values over the workspace),
-    /// and the method's preparation, whose per-start policy flies a
-    /// rollout as the worker's rows do.
-    Ceiling(Box<CeilingPolicy>, CeilingPlan),
+    /// The method's preparation: its per-start policy flies a rollout as
+    /// the worker's rows do, its whole-grid policy serves fields and values
+    /// over the workspace.
+    Ceiling(Box<CeilingPlan>),
     Energy(EnergyPolicy),
     /// It borrows its workspace: [`interned`]'s copy, which lives as long
     /// as the process.
@@ -330,8 +330,9 @@ pub fn train_policy(c: &Choice) -> Result<PolicyState, String> {
             (Trained::Offline(tr), n)
         }
         Planner::Ceiling(p) => {
-            let whole = CeilingPolicy::build(&job.workspace, job.goal, &job.cost, p)?;
-            (Trained::Ceiling(Box::new(whole), CeilingPlan::prepare(&job.workspace, job.goal, &job.cost, p)?), 0)
+            let plan = CeilingPlan::prepare(&job.workspace, job.goal, &job.cost, p)?;
+            plan.whole()?;
+            (Trained::Ceiling(Box::new(plan)), 0)
         }
         Planner::Energy(s) => {
             let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf: &s.hapf, params: &s.energy };
@@ -366,7 +367,7 @@ impl PolicyState {
         Ok(match &self.trained {
             Trained::Harmonic => f(&ctl, &Harmonic),
             Trained::Offline(t) => f(&ctl, &t.policy()),
-            Trained::Ceiling(p, _) => f(&ctl, &**p),
+            Trained::Ceiling(p) => f(&ctl, p.whole()?),
             Trained::Energy(p) => f(&ctl, p),
             Trained::Roadmap(p) => f(&ctl, p),
         })
@@ -421,6 +422,11 @@ impl PolicyState {
             Trained::Offline(t) => t.value(goal),
             _ => 0.0,
         };
+        // Built and kept at training, so this is the kept policy.
+        let ceiling = match &self.trained {
+            Trained::Ceiling(p) => p.whole().ok(),
+            _ => None,
+        };
         out.par_iter_mut().zip(pts.par_iter()).with_min_len(256).for_each(|(o, p)| {
             let v = Vector2::new(p[0], p[1]);
             *o = if !ws.is_free(*p) {
@@ -429,7 +435,7 @@ impl PolicyState {
                 match &self.trained {
                     Trained::Harmonic => f64::NAN,
                     Trained::Offline(t) => t.value(v) - v0,
-                    Trained::Ceiling(c, _) => c.critic.value(v).unwrap_or(f64::NAN),
+                    Trained::Ceiling(_) => ceiling.and_then(|c| c.critic.value(v)).unwrap_or(f64::NAN),
                     Trained::Energy(e) => e.critic.value(v),
                     // Its V is known at its samples only (the policy fits ∇V).
                     Trained::Roadmap(_) => f64::NAN,
@@ -450,7 +456,7 @@ impl PolicyState {
             (r, t.elapsed().as_secs_f64())
         };
         let flown = match &self.trained {
-            Trained::Ceiling(_, plan) => self.controller().and_then(|ctl| plan.policy_at(start).map(|p| fly(&ctl, &p))),
+            Trained::Ceiling(plan) => self.controller().and_then(|ctl| plan.policy_at(start).map(|p| fly(&ctl, &p))),
             _ => self.with_policy(fly),
         };
         let mut planned = match flown {

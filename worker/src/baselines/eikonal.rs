@@ -159,6 +159,15 @@ impl Lattice {
         [self.origin[0] + (self.i0 + i) as f64 * self.h, self.origin[1] + (self.j0 + j) as f64 * self.h]
     }
 
+    /// The rectangle's node nearest p, if p is within half a spacing of it.
+    pub fn nearest(&self, p: Point) -> Option<[usize; 2]> {
+        let at = |x: f64, o: f64, first: usize, n: usize| {
+            let i = ((x - o) / self.h).round() - first as f64;
+            (i >= 0.0 && i < n as f64).then_some(i as usize)
+        };
+        Some([at(p[0], self.origin[0], self.i0, self.nx)?, at(p[1], self.origin[1], self.j0, self.ny)?])
+    }
+
     /// The rectangle's node at or below and left of p, clamped to it.
     fn index_below(&self, p: Point) -> [usize; 2] {
         let at = |x: f64, o: f64, first: usize, n: usize| (((x - o) / self.h).floor() - first as f64).clamp(0.0, (n - 1) as f64) as usize;
@@ -179,15 +188,7 @@ pub struct Band {
 impl Band {
     /// Whether the node nearest p is in the band.
     pub fn contains(&self, p: Point) -> bool {
-        let l = &self.lattice;
-        let at = |x: f64, o: f64, first: usize, n: usize| {
-            let i = ((x - o) / l.h).round() - first as f64;
-            (i >= 0.0 && i < n as f64).then_some(i as usize)
-        };
-        match (at(p[0], l.origin[0], l.i0, l.nx), at(p[1], l.origin[1], l.j0, l.ny)) {
-            (Some(i), Some(j)) => self.mask[j * l.nx + i],
-            _ => false,
-        }
+        self.lattice.nearest(p).is_some_and(|[i, j]| self.mask[j * self.lattice.nx + i])
     }
 }
 

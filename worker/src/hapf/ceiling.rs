@@ -215,7 +215,7 @@ use hapf_proto::geometry::Point;
 use hapf_proto::job::CostParams;
 use hapf_proto::workspace::Workspace;
 use nalgebra::{DVector, Vector2};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// The fast-marching critic T and its smooth gradient (module doc).
 #[derive(Debug, Clone)]
@@ -327,12 +327,19 @@ impl CeilingPolicy {
 
     /// The policy of a solved critic.
     pub fn with_critic(ws: &Workspace, critic: FmmCritic, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPolicy, String> {
+        let gains = CeilingPolicy::gain_box(cost, params)?;
+        let wall_band = 2.0 * critic.field.h;
+        Ok(CeilingPolicy { critic, gains, rho: cost.rho, u_max: cost.u_max, ws: ws.clone(), wall_band })
+    }
+
+    /// The actor's gain box, or why the settings allow none (ρ must be
+    /// positive: u* = -∇T/(2ρ)).
+    fn gain_box(cost: &CostParams, params: &CeilingParams) -> Result<GainBox, String> {
         let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
         if !(cost.rho > 0.0) {
             return Err(format!("ceiling needs ρ > 0 (u* = -∇T/(2ρ)), got {}", cost.rho));
         }
-        let wall_band = 2.0 * critic.field.h;
-        Ok(CeilingPolicy { critic, gains, rho: cost.rho, u_max: cost.u_max, ws: ws.clone(), wall_band })
+        Ok(gains)
     }
 
     /// The desired velocity u*(p), or None where the critic has no gradient.
@@ -388,8 +395,9 @@ impl Policy for CeilingPolicy {
 #[derive(Debug, Clone)]
 pub enum CeilingPlan {
     Whole(CeilingPolicy),
-    /// The coarse critic is shared by every start's policy.
-    Banded { coarse: Arc<FmmCritic>, ws: Workspace, cost: CostParams, params: CeilingParams },
+    /// The coarse critic is shared by every start's policy; the whole
+    /// fine grid's policy is built once, on first use ([`CeilingPlan::whole`]).
+    Banded { coarse: Arc<FmmCritic>, whole: OnceLock<Result<CeilingPolicy, String>>, ws: Workspace, goal: Point, cost: CostParams, params: CeilingParams },
 }
 
 /// A start's `ceiling` policy: the job's whole-grid one, or its own.
@@ -417,32 +425,39 @@ impl CeilingPlan {
     /// The job's preparation: the coarse solve, or the whole fine one.
     pub fn prepare(ws: &Workspace, goal: Point, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPlan, String> {
         if params.band > 0.0 {
-            GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
+            CeilingPolicy::gain_box(cost, params)?;
             let coarse = FmmCritic::solve_clear_of_corners(ws, goal, cost, params.coarse, params.corner_margin)?;
-            Ok(CeilingPlan::Banded { coarse: Arc::new(coarse), ws: ws.clone(), cost: *cost, params: *params })
+            Ok(CeilingPlan::Banded { coarse: Arc::new(coarse), whole: OnceLock::new(), ws: ws.clone(), goal, cost: *cost, params: *params })
         } else {
             CeilingPolicy::build(ws, goal, cost, params).map(CeilingPlan::Whole)
         }
     }
 
+    /// The policy on the whole fine grid: the job's own with `band` = 0,
+    /// else solved on first use and kept (for every start the coarse grid
+    /// cannot join to the goal, and for fields over the workspace).
+    pub fn whole(&self) -> Result<&CeilingPolicy, String> {
+        match self {
+            CeilingPlan::Whole(p) => Ok(p),
+            CeilingPlan::Banded { whole, ws, goal, cost, params, .. } => whole.get_or_init(|| CeilingPolicy::build(ws, *goal, cost, params)).as_ref().map_err(Clone::clone),
+        }
+    }
+
     /// The policy from `start`: the fine critic in the band around the
-    /// coarse descent from it, or on the whole grid where that descent
-    /// fails (a start the coarse grid cannot join to the goal).
+    /// coarse descent from it, or the whole grid's ([`CeilingPlan::whole`])
+    /// where that descent fails (a start the coarse grid cannot join to
+    /// the goal).
     pub fn policy_at(&self, start: Point) -> Result<StartPolicy<'_>, String> {
-        let (coarse, ws, cost, params) = match self {
-            CeilingPlan::Whole(p) => return Ok(StartPolicy::Shared(p)),
-            CeilingPlan::Banded { coarse, ws, cost, params } => (coarse, ws, cost, params),
+        let CeilingPlan::Banded { coarse, ws, goal, cost, params, .. } = self else {
+            return self.whole().map(StartPolicy::Shared);
         };
-        let (h, goal) = (params.resolution, coarse.field.source);
-        let q = Quadratic::new(cost, goal);
-        let critic = match coarse.field.descend(ws, start) {
-            Ok(path) => {
-                let band = eikonal::band_around(ws, h, &path, params.band)?;
-                let field = eikonal::solve_in_band(ws, goal, &q, h, params.corner_margin, Some(&band))?;
-                FmmCritic::in_band(field, band, Arc::clone(coarse), cost)
-            }
-            Err(_) => FmmCritic::from_field(eikonal::solve_in_band(ws, goal, &q, h, params.corner_margin, None)?, cost),
+        let Ok(path) = coarse.field.descend(ws, start) else {
+            return self.whole().map(StartPolicy::Shared);
         };
+        let h = params.resolution;
+        let band = eikonal::band_around(ws, h, &path, params.band)?;
+        let field = eikonal::solve_in_band(ws, *goal, &Quadratic::new(cost, *goal), h, params.corner_margin, Some(&band))?;
+        let critic = FmmCritic::in_band(field, band, Arc::clone(coarse), cost);
         CeilingPolicy::with_critic(ws, critic, cost, params).map(|p| StartPolicy::Own(Box::new(p)))
     }
 }
