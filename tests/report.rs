@@ -572,7 +572,8 @@ fn a_multi_config_report_opens_with_the_ranking_by_gap_and_stays_small() {
     let (dir, _) = make_dir_with("sweep27", false, &layout27(false));
     write_reports(&dir).unwrap();
     let report = fs::read_to_string(dir.join("report.md")).unwrap();
-    assert!(report.len() < 40_000, "report.md is {} bytes", report.len());
+    // 39,985 bytes before the τ line of issue 28.
+    assert!(report.len() < 40_500, "report.md is {} bytes", report.len());
     let first = report.lines().find(|l| l.starts_with("## ")).unwrap();
     assert_eq!(first, "## Sweep summary", "the sweep summary comes first");
     // The ranking is by the median over starts of summary.csv's gap, ascending.

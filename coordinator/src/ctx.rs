@@ -12,7 +12,7 @@
 
 use crate::axes::{cost_key, is_configured, problem_key, CostKey};
 use crate::summary::SummaryRow;
-use hapf_proto::job::{HapfParams, MapParams, Method, RunRow};
+use hapf_proto::job::{HapfParams, MapParams, Method, RunRow, Tau};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
@@ -28,22 +28,33 @@ pub struct Settings {
     pub tolerance: f64,
     /// `[hapf] max_iterations`: the iteration cap.
     pub max_iterations: usize,
+    /// `[map] tau`, and whether the sweep file set it (false: the default).
+    pub tau: (Tau, bool),
 }
 
 impl Settings {
     pub fn read(dir: &Path) -> Settings {
-        Settings::of(crate::output::read_sweep_copy(dir).ok().map(|c| c.0).as_ref())
+        let copy = crate::output::read_sweep_copy(dir).ok();
+        let tau_set = copy.as_ref().is_some_and(|c| sets_tau(&c.1));
+        Settings::of(copy.map(|c| c.0).as_ref(), tau_set)
     }
 
-    fn of(sweep: Option<&hapf_proto::sweep::Sweep>) -> Settings {
+    fn of(sweep: Option<&hapf_proto::sweep::Sweep>, tau_set: bool) -> Settings {
         let hapf = sweep.map_or(HapfParams::DEFAULT, |s| s.settings.hapf.base);
         Settings {
             name: sweep.map(|s| s.name.clone()),
             boundary_panels: sweep.map_or(MapParams::DEFAULT.boundary_panels, |s| s.map.boundary_panels),
             tolerance: hapf.tolerance,
             max_iterations: hapf.max_iterations,
+            tau: (sweep.map_or(MapParams::DEFAULT.tau, |s| s.map.tau), tau_set),
         }
     }
+}
+
+/// Whether sweep text sets `[map] tau` itself.
+fn sets_tau(sweep_text: &str) -> bool {
+    let table: Option<toml::Table> = toml::from_str(sweep_text).ok();
+    table.as_ref().and_then(|t| t.get("map")).and_then(|m| m.get("tau")).is_some()
 }
 
 /// (method, problem, seed): the partner index key.
@@ -216,6 +227,7 @@ mod tests {
         std::fs::write(dir.join("sweep.toml"), sweep).unwrap();
         let s = Settings::read(&dir);
         let _ = std::fs::remove_dir_all(&dir);
-        assert_eq!(s, Settings { name: Some("s".into()), boundary_panels: 120, tolerance: 0.5, max_iterations: 3 });
+        assert_eq!(s, Settings { name: Some("s".into()), boundary_panels: 120, tolerance: 0.5, max_iterations: 3, tau: (MapParams::DEFAULT.tau, false) });
+        assert!(sets_tau("[map]\ntau = \"thesis\"\n") && !sets_tau("[map]\nboundary_panels = 3\n") && !sets_tau("tau = 1\n"));
     }
 }

@@ -34,7 +34,7 @@ use crate::format::point;
 use crate::output::{read_runs, write_atomic};
 use crate::summary::{summarize, summary_csv_bytes, SummaryRow};
 use crate::axes::{cost_key, is_configured};
-use hapf_proto::job::{Method, RunRow};
+use hapf_proto::job::{Method, RunRow, Tau};
 use hapf_proto::workspace::Workspace;
 use hapf_proto::Error;
 use std::fmt::Write as _;
@@ -237,6 +237,7 @@ fn header(out: &mut String, ctx: &Ctx) {
         methods.iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
         seeds
     );
+    let _ = writeln!(out, "{}\n", tau_line(ctx.settings.tau));
     out.push_str(
         "**How to read this report.** Methods are ranked by `cost`, the common functional \
          J = ∫ (β|p-p0|² + ρ|u|²) dt with |u| ≤ ū, evaluated on each method's path with its optimal speed profile \
@@ -246,6 +247,16 @@ fn header(out: &mut String, ctx: &Ctx) {
          when only k of n seeds did; run time is the median wall time `plan_s` of planning one start. \
          summary.csv holds the same statistics at full precision.\n\n",
     );
+}
+
+/// Which τ the harmonic field ran with (issue 28: every report says so).
+fn tau_line((tau, set): (Tau, bool)) -> String {
+    let formula = match tau {
+        Tau::Thesis => "Π tanh |f − V_i|², thesis eq. 3.3",
+        Tau::Scaled => "Π tanh(|f − V_i|²/s_i²), s_i = min(1, δ_i/2), DESIGN.md §16",
+    };
+    let how = if set { "set by the sweep file" } else { "the default" };
+    format!("Field speed factor τ: `[map] tau = \"{}\"` ({formula}; {how}).", tau.name())
 }
 
 /// The whole report text: the header, the sweep summary (more than one

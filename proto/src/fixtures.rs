@@ -68,7 +68,8 @@ pub fn thesis_job_with(methods: Vec<Planner>) -> Job {
         methods,
         seed: 0,
         cost: UNIT_COST,
-        map: MapParams::DEFAULT,
+        // The thesis's τ, as experiments/thesis.toml pins it.
+        map: MapParams { tau: crate::job::Tau::Thesis, ..MapParams::DEFAULT },
         rollout: RolloutParams::DEFAULT,
     };
     j.id = j.content_id().unwrap_or_else(|e| panic!("the thesis fixture job encodes: {e}"));
@@ -91,7 +92,7 @@ pub fn unit_square_job(id: &str, config: &str, methods: Vec<Method>) -> Job {
         methods: methods.into_iter().map(Planner::default_for).collect(),
         seed: 0,
         cost: UNIT_COST,
-        map: MapParams { boundary_panels: 100 },
+        map: MapParams { boundary_panels: 100, ..MapParams::DEFAULT },
         rollout: RolloutParams { time_limit: 10.0, stall_time: 1.0, ..RolloutParams::DEFAULT },
     }
 }

@@ -29,11 +29,46 @@ pub struct CostParams {
     pub u_max: f64,
 }
 
-/// The harmonic map's discretisation.
+/// The harmonic map's discretisation, and the speed factor τ of the field
+/// on it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MapParams {
     /// Panels on the outer boundary; obstacles get panels of the same length.
     pub boundary_panels: usize,
+    /// Which τ multiplies the field's columns (DESIGN.md section 16).
+    pub tau: Tau,
+}
+
+/// The scalar τ(p) ≥ 0 that multiplies every column of the field g(p)
+/// (thesis eq. 3.3; DESIGN.md sections 4 and 16). τ is a common positive
+/// factor, so it changes the field's speed and not its direction; safety
+/// (docs/tau_scaled.md) holds for either choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Tau {
+    /// τ = Π_{i=0..M} tanh |f − V_i|², the thesis's (eq. 3.3): an absolute
+    /// scale of 1 in the plane, so it underflows when many images lie
+    /// closer than 1 to each other.
+    Thesis,
+    /// τ = Π_i tanh(|f − V_i|² / s_i²) with s_i = min(1, δ_i / 2), δ_i the
+    /// distance from V_i to the nearest other image: each factor is about 1
+    /// away from its own image, and the thesis's τ wherever the images are
+    /// at least 2 apart.
+    Scaled,
+}
+
+impl Tau {
+    /// The sweep file's word for it (`[map] tau`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Tau::Thesis => "thesis",
+            Tau::Scaled => "scaled",
+        }
+    }
+
+    /// The rule a `[map] tau` word names.
+    pub fn parse(word: &str) -> Option<Tau> {
+        [Tau::Thesis, Tau::Scaled].into_iter().find(|t| t.name() == word)
+    }
 }
 
 /// Integration and stopping of HAPF rollouts (DESIGN.md section 7).
@@ -64,8 +99,10 @@ pub struct RolloutParams {
 }
 
 impl MapParams {
-    /// 800 panels on the outer boundary (0.05 m on the thesis square).
-    pub const DEFAULT: MapParams = MapParams { boundary_panels: 800 };
+    /// 800 panels on the outer boundary (0.05 m on the thesis square), and
+    /// the scaled τ (issue 28: the thesis's τ stalls the field on crowded
+    /// maps; experiments/thesis.toml pins `tau = "thesis"`).
+    pub const DEFAULT: MapParams = MapParams { boundary_panels: 800, tau: Tau::Scaled };
 }
 
 impl RolloutParams {

@@ -9,7 +9,7 @@
 
 use crate::error::{from_toml, Checker, InputError};
 use crate::geometry::Point;
-use crate::job::{CostParams, MapParams, RolloutParams};
+use crate::job::{CostParams, MapParams, RolloutParams, Tau};
 use crate::methods::{Method, Sections, SweepContext};
 use crate::starts::{random_starts, MAX_RANDOM_STARTS};
 use crate::workspace::Workspace;
@@ -97,11 +97,12 @@ impl Default for RawRollout {
 #[serde(deny_unknown_fields, default)]
 struct RawMap {
     boundary_panels: i64,
+    tau: String,
 }
 
 impl Default for RawMap {
     fn default() -> Self {
-        RawMap { boundary_panels: MapParams::DEFAULT.boundary_panels as i64 }
+        RawMap { boundary_panels: MapParams::DEFAULT.boundary_panels as i64, tau: MapParams::DEFAULT.tau.name().into() }
     }
 }
 
@@ -289,7 +290,9 @@ impl Sweep {
         let bb = workspace.bbox();
         let context = SweepContext { check: c, methods: &methods, extent: (bb[2] - bb[0]).max(bb[3] - bb[1]) };
         let settings = Sections::from_table(&file, raw.sections, &context)?;
-        let map = MapParams { boundary_panels: c.count("[map].boundary_panels", raw.map.boundary_panels)? };
+        let tau = Tau::parse(&raw.map.tau)
+            .ok_or_else(|| c.err("[map].tau", format!("must be \"scaled\" or \"thesis\", got \"{}\"", raw.map.tau)))?;
+        let map = MapParams { boundary_panels: c.count("[map].boundary_panels", raw.map.boundary_panels)?, tau };
         if map.boundary_panels < 16 {
             return Err(c.err("[map].boundary_panels", format!("must be at least 16, got {}", map.boundary_panels)));
         }

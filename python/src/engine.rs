@@ -228,7 +228,7 @@ pub fn plan_one(c: &Choice, start: [f64; 2]) -> Planned {
 
 /// The harmonic map of a workspace at `[map] boundary_panels` (probe's 800 by default).
 pub fn build_map(ws: &Workspace, boundary_panels: Option<usize>) -> Result<HarmonicMap, String> {
-    let params = hapf_proto::job::MapParams { boundary_panels: boundary_panels.unwrap_or(DEFAULT_BOUNDARY_PANELS) };
+    let params = hapf_proto::job::MapParams { boundary_panels: boundary_panels.unwrap_or(DEFAULT_BOUNDARY_PANELS), ..hapf_proto::job::MapParams::DEFAULT };
     HarmonicMap::build(ws, &params).map_err(|e| e.to_string())
 }
 
@@ -320,7 +320,7 @@ pub fn train_policy(c: &Choice) -> Result<PolicyState, String> {
         Planner::Roadmap(p) => (HapfParams::DEFAULT.gamma, p.circulation > 0.0),
         _ => (HapfParams::DEFAULT.gamma, false),
     };
-    let ctl = Controller::new(&*map, job.goal, &job.cost, gamma)?.with_circulation(circulation);
+    let ctl = Controller::new(&*map, job.goal, &job.cost, gamma)?.with_circulation(circulation).with_tau(job.map.tau);
     let t = Instant::now();
     let (trained, iterations) = match &c.planner {
         Planner::Harmonic(_) => (Trained::Harmonic, 0),
@@ -358,7 +358,7 @@ pub fn policy_names() -> String {
 impl PolicyState {
     fn controller(&self) -> Result<Controller<'_>, String> {
         let job = &self.choice.job;
-        Ok(Controller::new(&*self.map, job.goal, &job.cost, self.gamma)?.with_circulation(self.circulation))
+        Ok(Controller::new(&*self.map, job.goal, &job.cost, self.gamma)?.with_circulation(self.circulation).with_tau(job.map.tau))
     }
 
     /// Calls `f` with the controller and the policy as a trait object.

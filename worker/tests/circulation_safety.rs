@@ -27,7 +27,7 @@ use hapf_proto::job::CeilingParams;
 use hapf_proto::fixtures::{thesis_workspace, UNIT_COST};
 use hapf_proto::job::{MapParams, Method, Planner, Status};
 use hapf_proto::workspace::Workspace;
-use hapf_worker::hapf::controller::{basis_vectors, vortex_vectors, Controller, PlaneMap};
+use hapf_worker::hapf::controller::{basis_vectors, vortex_vectors, Controller, PlaneMap, Tau};
 use hapf_worker::map::harmonic_map::HarmonicMap;
 use hapf_worker::run_job::run_job;
 use nalgebra::{Matrix2xX, Vector2};
@@ -60,8 +60,9 @@ fn cluttered_ws() -> Workspace {
 /// (a, b) with e·J_f u/τ = a·k + b·w.
 fn radial_coefficients(f: Vector2<f64>, images: &[Vector2<f64>], e: Vector2<f64>) -> (Vec<f64>, Vec<f64>) {
     let tau: f64 = images.iter().map(|v| (f - v).norm_squared().tanh()).product();
-    let g = basis_vectors(f, images);
-    let r = vortex_vectors(f, images);
+    let thesis = Tau::thesis(images.len());
+    let g = basis_vectors(f, images, &thesis);
+    let r = vortex_vectors(f, images, &thesis);
     let a = (0..images.len()).map(|l| -e.dot(&(if l == 0 { g[0] } else { g[0] + g[l] })) / tau).collect();
     let b = r.iter().map(|rj| -e.dot(rj) / tau).collect();
     (a, b)

@@ -23,6 +23,8 @@
 
 use crate::map::harmonic_map::HarmonicMap;
 use crate::hapf::basis::RbfBasis;
+pub use crate::hapf::tau::Tau;
+pub use hapf_proto::job::Tau as TauRule;
 use hapf_proto::geometry::Point;
 use hapf_proto::job::CostParams;
 use nalgebra::{DVector, Matrix2, Matrix2xX, Vector2};
@@ -62,6 +64,8 @@ pub struct Controller<'m> {
     gamma: f64,
     /// Whether frames carry the vortex columns R beside P (section 15).
     circulation: bool,
+    /// τ over the images (DESIGN.md section 16; the thesis's by default).
+    tau: Tau,
 }
 
 /// The controller's quantities at one point p.
@@ -107,7 +111,8 @@ impl<'m> Controller<'m> {
         if !(gamma > 0.0 && cost.beta > 0.0 && cost.u_max > 0.0) {
             return Err(format!("γ = {gamma}, β = {}, ū = {} must all be positive", cost.beta, cost.u_max));
         }
-        Ok(Controller { map, goal: g, images, beta: cost.beta, u_max: cost.u_max, gamma, circulation: false })
+        let tau = Tau::thesis(images.len());
+        Ok(Controller { map, goal: g, images, beta: cost.beta, u_max: cost.u_max, gamma, circulation: false, tau })
     }
 
     /// The same controller with (`true`) or without the vortex columns R in
@@ -120,6 +125,18 @@ impl<'m> Controller<'m> {
 
     pub fn circulation(&self) -> bool {
         self.circulation
+    }
+
+    /// The same controller with τ of `rule` over its images (DESIGN.md
+    /// section 16). [`Controller::new`] gives the thesis's τ.
+    pub fn with_tau(mut self, rule: TauRule) -> Controller<'m> {
+        self.tau = Tau::new(rule, &self.images);
+        self
+    }
+
+    /// τ of this controller.
+    pub fn tau(&self) -> &Tau {
+        &self.tau
     }
 
     /// M + 1, the length of k.
@@ -144,7 +161,7 @@ impl<'m> Controller<'m> {
     /// is not valid.
     pub fn frame(&self, p: Vector2<f64>) -> Option<Frame> {
         let (f, jf_inv) = self.map.f_and_jf_inv(p)?;
-        let pm = field_matrix(f, &self.images, &jf_inv);
+        let pm = field_matrix(f, &self.images, &self.tau, &jf_inv);
         if pm.iter().any(|v| !v.is_finite()) {
             return None;
         }
@@ -153,7 +170,7 @@ impl<'m> Controller<'m> {
         if !self.circulation {
             return Some(Frame { p, f, pm, alpha, k_len });
         }
-        let rm = vortex_matrix(f, &self.images, &jf_inv);
+        let rm = vortex_matrix(f, &self.images, &self.tau, &jf_inv);
         if rm.iter().any(|v| !v.is_finite()) {
             return None;
         }
@@ -188,33 +205,11 @@ impl<'m> Controller<'m> {
     }
 }
 
-/// tanh(x)/x, with its limit 1 at x = 0 (no 0/0 at the goal).
-fn tanh_ratio(x: f64) -> f64 {
-    if x < 1e-4 {
-        1.0 - x * x / 3.0
-    } else {
-        x.tanh() / x
-    }
-}
-
-/// τ(p)/|f - V_i|² for each i, computed as (Π_{l≠i} tanh d_l²)(tanh d_i²/d_i²),
-/// which is finite even at f = V_i (where d_i = |f - V_i| = 0).
-fn tau_over_d2(f: Vector2<f64>, images: &[Vector2<f64>]) -> Vec<f64> {
-    let d2: Vec<f64> = images.iter().map(|v| (f - v).norm_squared()).collect();
-    let th: Vec<f64> = d2.iter().map(|x| x.tanh()).collect();
-    (0..images.len())
-        .map(|i| {
-            let others: f64 = th.iter().enumerate().filter(|(l, _)| *l != i).map(|(_, t)| t).product();
-            others * tanh_ratio(d2[i])
-        })
-        .collect()
-}
-
 /// The columns τ c_i of g(p) (thesis eq. 3.3), computed as
-/// (Π_{l≠i} tanh d_l²) (tanh d_i²/d_i²) (±(f - V_i)), which is finite even
-/// at f = V_i: at the goal, τ c_0 = 0 exactly (thesis Lemma 1).
-pub fn basis_vectors(f: Vector2<f64>, images: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
-    let s = tau_over_d2(f, images);
+/// (τ/d_i²) (±(f - V_i)) with τ/d_i² from [`Tau::over_d2`], which is finite
+/// even at f = V_i: at the goal, τ c_0 = 0 exactly (thesis Lemma 1).
+pub fn basis_vectors(f: Vector2<f64>, images: &[Vector2<f64>], tau: &Tau) -> Vec<Vector2<f64>> {
+    let s = tau.over_d2(f, images);
     // ±1·s is exact, so this is bit for bit (f - V_i)(±others·ratio).
     (0..images.len()).map(|i| (f - images[i]) * (if i == 0 { s[i] } else { -s[i] })).collect()
 }
@@ -225,26 +220,26 @@ pub fn quarter_turn(v: Vector2<f64>) -> Vector2<f64> {
 }
 
 /// The vortex columns τ r_j, r_j = R₉₀(f - V_j)/|f - V_j|² (DESIGN.md
-/// section 15), as (Π_{l≠j} tanh d_l²)(tanh d_j²/d_j²) R₉₀(f - V_j): finite
-/// everywhere, 0 at f = V_j. In the plane r_j = ∇ arg(v - V_j), the point
-/// vortex about V_j: r_j·(f - V_j) = 0, no radial part about V_j.
-pub fn vortex_vectors(f: Vector2<f64>, images: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
-    let s = tau_over_d2(f, images);
+/// section 15), as (τ/d_j²) R₉₀(f - V_j): finite everywhere, 0 at
+/// f = V_j. In the plane r_j = ∇ arg(v - V_j), the point vortex about V_j:
+/// r_j·(f - V_j) = 0, no radial part about V_j.
+pub fn vortex_vectors(f: Vector2<f64>, images: &[Vector2<f64>], tau: &Tau) -> Vec<Vector2<f64>> {
+    let s = tau.over_d2(f, images);
     (0..images.len()).map(|j| quarter_turn(f - images[j]) * s[j]).collect()
 }
 
 /// R = -J_f⁻¹ τ [r_0, ..., r_M] (2 x (M+1), DESIGN.md section 15): the
 /// vortex columns mapped like the thesis's (no A: each weight w_j acts on
 /// its own vortex).
-pub fn vortex_matrix(f: Vector2<f64>, images: &[Vector2<f64>], jf_inv: &Matrix2<f64>) -> Matrix2xX<f64> {
-    let r = vortex_vectors(f, images);
+pub fn vortex_matrix(f: Vector2<f64>, images: &[Vector2<f64>], tau: &Tau, jf_inv: &Matrix2<f64>) -> Matrix2xX<f64> {
+    let r = vortex_vectors(f, images, tau);
     Matrix2xX::from_fn(images.len(), |row, j| -(jf_inv * r[j])[row])
 }
 
 /// P = -J_f⁻¹ g A (thesis eq. 3.1). A's first row is all ones and the rest
 /// the identity, so column 0 of gA is τc_0 and column j ≥ 1 is τ(c_0 + c_j).
-pub fn field_matrix(f: Vector2<f64>, images: &[Vector2<f64>], jf_inv: &Matrix2<f64>) -> Matrix2xX<f64> {
-    let g = basis_vectors(f, images);
+pub fn field_matrix(f: Vector2<f64>, images: &[Vector2<f64>], tau: &Tau, jf_inv: &Matrix2<f64>) -> Matrix2xX<f64> {
+    let g = basis_vectors(f, images, tau);
     Matrix2xX::from_fn(images.len(), |r, j| {
         let col = if j == 0 { g[0] } else { g[0] + g[j] };
         -(jf_inv * col)[r]

@@ -643,7 +643,7 @@ mod tests {
         let job = hapf_proto::fixtures::thesis_job_with(vec![Planner::Energy(hapf_proto::methods::energy::Settings { hapf, energy: EnergyParams::DEFAULT })]);
         let map = HarmonicMap::shared(&job.workspace, &job.map).unwrap();
         let map: &HarmonicMap = &map;
-        let ctl = Controller::new(map, job.goal, &job.cost, HapfParams::DEFAULT.gamma).unwrap();
+        let ctl = Controller::new(map, job.goal, &job.cost, HapfParams::DEFAULT.gamma).unwrap().with_tau(job.map.tau);
         let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf: &hapf, params: &EnergyParams::DEFAULT };
         let tiny = train_energy_tuned(map, &ctl, &setup, 0, &Tuning { selection_rollout_steps: 3, ..Tuning::DEFAULT }).unwrap();
         assert_eq!((tiny.selection.0, tiny.kept_iteration), (0, 0), "{:?}", tiny.selection);

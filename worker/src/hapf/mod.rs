@@ -4,6 +4,7 @@
 //! law, and closed-loop rollouts; [`runner`] runs these methods for a job.
 
 pub mod controller;
+pub mod tau;
 pub mod basis;
 pub mod samples;
 pub mod training;

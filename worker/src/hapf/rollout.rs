@@ -89,6 +89,36 @@ fn start_problem(rhs: &impl Fn(f64, &DVector<f64>) -> Option<DVector<f64>>, y: &
     }
 }
 
+/// Why the integrator could not step on from y, an accepted state: it
+/// looks along the velocity there for the nearest point where the closed
+/// loop cannot be evaluated, from 1 nm out to 1 cm ahead. Found, that is the
+/// map's validity ending (within about a panel length of a wall the panel
+/// map may fold, DESIGN.md section 2), and the reason says how close to
+/// the wall; not found, the field changes too abruptly there for the step
+/// control (issue 28: a reason that says which).
+fn stuck_cause(rhs: &impl Fn(f64, &DVector<f64>) -> Option<DVector<f64>>, ws: &Workspace, y: &DVector<f64>) -> String {
+    let p = pos(y);
+    let clearance = ws.clearance([p.x, p.y]);
+    let ahead = rhs(0.0, y).map(|f| Vector2::new(f[X], f[X + 1])).filter(|u| u.norm() > 0.0 && u.iter().all(|v| v.is_finite()));
+    let invalid_at = ahead.and_then(|u| {
+        let dir = u / u.norm();
+        (2..=9).rev().map(|e| 10f64.powi(-e)).find(|&s| {
+            let mut z = y.clone();
+            z[X] += s * dir.x;
+            z[X + 1] += s * dir.y;
+            rhs(0.0, &z).is_none()
+        })
+    });
+    match invalid_at {
+        Some(s) => format!(
+            "the harmonic map is not valid {s:.0e} m ahead, {:.1} mm from the nearest wall (the panel map folds within about a panel length of a wall: finer panels there, [map], would let the field on)",
+            1e3 * clearance
+        ),
+        None if ahead.is_none() => "the closed-loop dynamics are not finite there".into(),
+        None => format!("the field changes too abruptly there for the step control ({:.1} mm from the nearest wall)", 1e3 * clearance),
+    }
+}
+
 /// What a rollout measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rollout {
@@ -385,10 +415,7 @@ pub fn rollout_capped(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point
                 let reason = if t == 0.0 && y == y0 {
                     format!("the integrator could not leave the start {}: {}", at(pos(&y)), start_problem(&rhs, &y))
                 } else {
-                    format!(
-                        "the integrator could not step on near {} at t = {t:.4} s (the map is invalid there or the dynamics are not finite)",
-                        at(pos(&y))
-                    )
+                    format!("the integrator could not step on near {} at t = {t:.4} s: {}", at(pos(&y)), stuck_cause(&rhs, ws, &y))
                 };
                 (y, t, reason, 0, true)
             }
@@ -607,7 +634,7 @@ mod tests {
         let ws = disk_ws();
         let out = rollout(&Out(DiskMap { radius: 5.0, obstacles: vec![] }), &ws, [0.0, 0.0], [0.0, -3.0], &COST, &rp());
         assert!(!out.reached && out.numerical_failure);
-        assert!(out.reason.contains("free space") || out.reason.contains("map is invalid there"), "{}", out.reason);
+        assert!(out.reason.contains("free space") || (out.reason.contains("map is not valid") && out.reason.contains("m ahead")), "{}", out.reason);
     }
 
     #[test]

@@ -111,7 +111,7 @@ pub fn run_prepared_in<P: ForStart>(
     };
     let map: &HarmonicMap = &map;
     let ctl = match Controller::new(map, job.goal, &job.cost, HapfParams::DEFAULT.gamma) {
-        Ok(c) => c.with_circulation(circulation),
+        Ok(c) => c.with_circulation(circulation).with_tau(job.map.tau),
         Err(e) => return all_failed(job, &[planner], &e),
     };
     let t = Instant::now();
@@ -167,7 +167,7 @@ pub fn run_hapf(job: &Job, planners: &[&Planner]) -> JobResult {
     };
     let map: &HarmonicMap = &map;
     let ctl = match Controller::new(map, job.goal, &job.cost, hapf.gamma) {
-        Ok(c) => c,
+        Ok(c) => c.with_tau(job.map.tau),
         Err(e) => return all_failed(job, &planners, &e),
     };
     let wants = |m: Method| planners.iter().any(|p| p.method() == m);

@@ -30,7 +30,7 @@ fn l_room() -> Workspace {
 }
 
 fn params(n: usize) -> MapParams {
-    MapParams { boundary_panels: n }
+    MapParams { boundary_panels: n, ..MapParams::DEFAULT }
 }
 
 /// Grid points of the bounding box with clearance at least `min_clear`.
