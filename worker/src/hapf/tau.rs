@@ -66,7 +66,19 @@ impl Tau {
 
     /// τ(p) at the plane point f.
     pub fn at(&self, f: Vector2<f64>, images: &[Vector2<f64>]) -> f64 {
-        images.iter().zip(&self.inv_s2).map(|(v, w)| ((f - v).norm_squared() * w).tanh()).product()
+        let product: f64 = images.iter().zip(&self.inv_s2).map(|(v, w)| ((f - v).norm_squared() * w).tanh()).product();
+        product * self.far(f)
+    }
+
+    /// The far-field factor: 1 for the thesis's rule, (1 + |f|²)^{3/2} for
+    /// the scaled one, which undoes the |f|⁻³ at which J_f⁻¹ (through
+    /// J_v⁻¹) and the plane field's 1/|f| crush the speed near the outer
+    /// boundary, where f runs to infinity.
+    fn far(&self, f: Vector2<f64>) -> f64 {
+        match self.rule {
+            Rule::Thesis => 1.0,
+            Rule::Scaled => (1.0 + f.norm_squared()).powf(1.5),
+        }
     }
 
     /// τ(p)/|f − V_i|² for each i, as (Π_{l≠i} tanh(d_l²/s_l²)) ·
@@ -101,7 +113,8 @@ impl Tau {
                 })
                 .collect()
         };
-        (0..n).map(|i| others[i] * tanh_ratio(x[i]) * self.inv_s2[i]).collect()
+        let far = self.far(f);
+        (0..n).map(|i| others[i] * tanh_ratio(x[i]) * self.inv_s2[i] * far).collect()
     }
 }
 
