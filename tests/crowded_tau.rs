@@ -45,10 +45,11 @@ fn the_scaled_tau_keeps_the_harmonic_field_moving_on_the_same_flow_lines() {
     let scaled = fly(&map, &ws, Tau::Scaled);
     let reached = |r: &[Rollout]| r.iter().filter(|r| r.reached).count();
     // Measured: the thesis's τ 2 of 8 (three stalls below 1e-6 m/s, three
-    // time limits), the scaled τ 6 of 8 (the other two crawl along the
-    // outer boundary, where f runs to infinity, under both rules).
+    // time limits), the scaled τ 8 of 8 (6 of 8 without its far-field
+    // factor: two crawled along the outer boundary, where f runs to
+    // infinity, at 6e-3 and 1e-4 m/s).
     assert!(reached(&thesis) <= 3, "thesis τ reached {} of 8", reached(&thesis));
-    assert!(reached(&scaled) >= 6, "scaled τ reached {} of 8: {:?}", reached(&scaled), scaled.iter().map(|r| &r.reason).collect::<Vec<_>>());
+    assert!(reached(&scaled) >= 7, "scaled τ reached {} of 8: {:?}", reached(&scaled), scaled.iter().map(|r| &r.reason).collect::<Vec<_>>());
     let mut both = 0;
     for (i, (a, b)) in thesis.iter().zip(&scaled).enumerate() {
         assert!(a.min_clearance > 0.0 && b.min_clearance > 0.0, "start {i} touched a wall");

@@ -49,10 +49,11 @@ pub enum Tau {
     /// scale of 1 in the plane, so it underflows when many images lie
     /// closer than 1 to each other.
     Thesis,
-    /// τ = Π_i tanh(|f − V_i|² / s_i²) with s_i = min(1, δ_i / 2), δ_i the
-    /// distance from V_i to the nearest other image: each factor is about 1
-    /// away from its own image, and the thesis's τ wherever the images are
-    /// at least 2 apart.
+    /// τ = (1 + |f|²)^{3/2} Π_i tanh(|f − V_i|² / s_i²) with
+    /// s_i = min(1, δ_i / 2), δ_i the distance from V_i to the nearest
+    /// other image: each factor is about 1 away from its own image, and the
+    /// far-field factor undoes the |f|⁻³ decay of the speed near the outer
+    /// boundary.
     Scaled,
 }
 

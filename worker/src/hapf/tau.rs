@@ -2,26 +2,31 @@
 //! 16): the positive scalar that multiplies every column of g(p), and so
 //! every velocity the controller class can make.
 //!
-//! Both rules are products over the plane images V_0 (the goal) and
-//! V_1..V_M (the obstacles) of one factor each,
+//! Both rules are a product over the plane images V_0 (the goal) and
+//! V_1..V_M (the obstacles) of one factor each, times a far-field factor:
 //!
-//! `τ(p) = Π_{i=0..M} tanh(|f(p) − V_i|² / s_i²)`,
+//! `τ(p) = φ(f) · Π_{i=0..M} tanh(|f(p) − V_i|² / s_i²)`,
 //!
-//! - the thesis's rule ([`Tau::Thesis`]): s_i = 1 for every image;
+//! - the thesis's rule ([`Tau::Thesis`]): s_i = 1 for every image, φ = 1;
 //! - the scaled rule ([`Tau::Scaled`], the default): s_i = min(1, δ_i/2),
 //!   δ_i = min_{j≠i} |V_i − V_j|, the distance from V_i to its nearest
-//!   other image.
+//!   other image, and φ(f) = (1 + |f|²)^{3/2}.
 //!
-//! Why scaled (issue 28): with the absolute scale 1, OMPL's 70-circle
+//! Why the scales (issue 28): with the absolute scale 1, OMPL's 70-circle
 //! problem, whose closest images are 0.04 apart and whose median |V| is
 //! 0.6, gives obstacle factors whose product is 6e-25 at a start, and the
 //! field never moves. With s_j ≤ δ_j/2, the factor of image j is at least
 //! tanh(1) ≈ 0.76 wherever |f − V_j| ≥ s_j, so at every other image, and at
 //! least tanh(4) ≈ 0.9993 two of its own scales away from V_j: each factor
 //! is about 1 except near its own image, where it still vanishes like
-//! |f − V_j|²/s_j², as the thesis's does. Where the images are at least 2
-//! apart (s_i = 1 for every i) the two rules are the same number, bit for
-//! bit.
+//! |f − V_j|²/s_j², as the thesis's does.
+//!
+//! Why φ: the outer boundary maps to infinity in the plane, and there the
+//! workspace speed falls like |f|⁻³ (J_v⁻¹ shrinks radial motion by about
+//! 1/(2|f|²) and tangential by 1/|f|, and the plane field is O(1/|f|)), so
+//! a field that starts near the outer wall crawls along it to the time
+//! limit. φ undoes that decay; α(p) then still bounds the harmonic
+//! controller's speed by ū (thesis eq. 3.13 holds for any τ).
 //!
 //! τ is a common positive factor of every column, so it reparametrises
 //! time along the flow of any fixed gains and leaves the direction of the
@@ -169,13 +174,29 @@ mod tests {
     }
 
     #[test]
-    fn scaled_is_the_thesis_tau_bit_for_bit_when_images_are_two_apart() {
+    fn scaled_is_the_thesis_tau_times_the_far_factor_when_images_are_two_apart() {
         let far = [Vector2::new(0.0, 0.0), Vector2::new(3.0, 0.0), Vector2::new(0.0, -2.5)];
         let (a, b) = (Tau::new(Rule::Scaled, &far), Tau::thesis(3));
+        assert_eq!(a.scales(), vec![1.0, 1.0, 1.0]);
         for f in [Vector2::new(0.1, 0.2), Vector2::new(2.9, 0.01), Vector2::new(-4.0, 7.0), far[1]] {
-            assert_eq!(a.at(f, &far).to_bits(), b.at(f, &far).to_bits());
-            let (x, y) = (a.over_d2(f, &far), b.over_d2(f, &far));
-            assert!(x.iter().zip(&y).all(|(x, y)| x.to_bits() == y.to_bits()));
+            let phi = (1.0 + f.norm_squared()).powf(1.5);
+            assert!((a.at(f, &far) - phi * b.at(f, &far)).abs() <= 1e-14 * phi);
+            for (x, y) in a.over_d2(f, &far).iter().zip(b.over_d2(f, &far)) {
+                assert!((x - phi * y).abs() <= 1e-14 * (phi * y).abs());
+            }
+        }
+    }
+
+    #[test]
+    fn the_far_factor_undoes_the_cubic_decay_of_the_plane_speed() {
+        // On the bare disk map, |u| of the harmonic field near |q| → 1 falls
+        // like (1 − |q|)³ under the thesis's τ and stays of order one under
+        // the scaled one: checked through φ(f)·(1 − |q|²)³ ≈ const.
+        for r in [0.9f64, 0.99, 0.999] {
+            let f = Vector2::new(r / (1.0 - r * r), 0.0);
+            let phi = (1.0 + f.norm_squared()).powf(1.5);
+            let decay = (1.0 - r * r).powi(3);
+            assert!((phi * decay - 1.0).abs() < 0.35, "r = {r}: φ·(1 − r²)³ = {}", phi * decay);
         }
     }
 
@@ -223,7 +244,7 @@ mod tests {
             let x: Vec<f64> = im.iter().zip(t.scales()).map(|(v, s)| (f - v).norm_squared() / (s * s)).collect();
             for (i, got) in t.over_d2(f, &im).iter().enumerate() {
                 let others: f64 = (0..im.len()).filter(|l| *l != i).map(|l| x[l].tanh()).product();
-                let want = others * tanh_ratio(x[i]) / (t.scales()[i] * t.scales()[i]);
+                let want = others * tanh_ratio(x[i]) / (t.scales()[i] * t.scales()[i]) * (1.0 + f.norm_squared()).powf(1.5);
                 assert!((got - want).abs() <= 1e-12 * want.abs(), "i = {i}: {got} vs {want}");
             }
         }
