@@ -29,10 +29,11 @@
 //! the exact minimiser (KKT verified in the tests against brute force);
 //! with M+1 = 4 it takes a few steps, about a microsecond each. Each step
 //! solves a reduced system either by dense Cholesky ([`Solver::Dense`],
-//! O(n³) per step, the pinned default) or, since H = MᵀM + λI is the
-//! identity plus rank 2, by Woodbury in O(n) ([`Solver::LowRank`], used by
-//! `energy`: with M = 16 obstacles the dense steps were over half of its
-//! rollouts' time).
+//! O(n³) per step) or, since H = MᵀM + λI is the identity plus rank 2, by
+//! Woodbury in O(n) ([`Solver::LowRank`], used by `energy`: with M = 16
+//! obstacles the dense steps were over half of its rollouts' time);
+//! [`Solver::Auto`], the default, is dense up to 8 unknowns (the thesis
+//! square, whose rows are pinned) and Woodbury above.
 //!
 //! **Circulation** (DESIGN.md section 15). With the vortex columns R beside
 //! P ([`crate::hapf::controller::vortex_matrix`]), the unknowns are (k, w),
@@ -63,7 +64,7 @@ pub struct GainBox {
     /// W ≥ 0: the vortex weights' bound (DESIGN.md section 15). 0 is the
     /// thesis class: the w block is skipped and w = 0.
     pub circulation: f64,
-    /// How the reduced systems are solved ([`GainBox::new`]: `Dense`).
+    /// How the reduced systems are solved ([`GainBox::new`]: `Auto`).
     pub solver: Solver,
 }
 
@@ -91,6 +92,26 @@ pub enum Solver {
     /// rounding. Used by `energy`, whose rollouts with M = 16 obstacles
     /// spent most of their time in the dense Cholesky steps.
     LowRank,
+    /// `Dense` up to [`DENSE_UNKNOWNS`] unknowns, `LowRank` above (the
+    /// default of `ceiling` and `roadmap`). On the thesis square (M + 1 = 4,
+    /// 8 with circulation) that is `Dense`, so its pinned rows stay bit for
+    /// bit; on a room of 40 disks (82 unknowns with circulation) the dense
+    /// steps were 60% of a `ceiling` rollout (issue 28).
+    Auto,
+}
+
+/// The most unknowns [`Solver::Auto`] solves densely.
+pub const DENSE_UNKNOWNS: usize = 8;
+
+impl Solver {
+    /// The solver that runs for `n` unknowns.
+    fn for_unknowns(self, n: usize) -> Solver {
+        match self {
+            Solver::Auto if n <= DENSE_UNKNOWNS => Solver::Dense,
+            Solver::Auto => Solver::LowRank,
+            s => s,
+        }
+    }
 }
 
 /// One strictly convex box QP: minimise |M x - u*|² + λ|x - c|² over
@@ -183,9 +204,9 @@ impl BoxQp<'_> {
             return k;
         }
         // f/2 = ½ kᵀ H k - bᵀ k + const, H = MᵀM + λI, b = Mᵀu* + λc.
-        let h = match solver {
+        let h = match solver.for_unknowns(n) {
             Solver::Dense => Hessian::Dense { h: m.tr_mul(m) + DMatrix::identity(n, n) * lambda },
-            Solver::LowRank => Hessian::LowRank { m, lambda },
+            Solver::LowRank | Solver::Auto => Hessian::LowRank { m, lambda },
         };
         let mut b = m.tr_mul(&target);
         for (bi, ci) in b.iter_mut().zip(&self.centre) {
@@ -252,7 +273,7 @@ impl GainBox {
         if !(tikhonov > 0.0 && tikhonov.is_finite()) {
             return Err(format!("the box projection's Tikhonov weight must be positive and finite, got {tikhonov}"));
         }
-        Ok(GainBox { floor, cap, tikhonov, circulation: 0.0, solver: Solver::Dense })
+        Ok(GainBox { floor, cap, tikhonov, circulation: 0.0, solver: Solver::Auto })
     }
 
     /// The same box with the vortex bound W (0 ≤ W < ∞).
