@@ -64,8 +64,11 @@ pub struct GainBox {
     /// W ≥ 0: the vortex weights' bound (DESIGN.md section 15). 0 is the
     /// thesis class: the w block is skipped and w = 0.
     pub circulation: f64,
-    /// How the reduced systems are solved ([`GainBox::new`]: `Auto`).
+    /// How problems of up to [`SMALL_UNKNOWNS`] unknowns are solved
+    /// ([`GainBox::new`]: `Dense`).
     pub solver: Solver,
+    /// How larger ones are ([`GainBox::new`]: `Dual`).
+    pub large: Solver,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,27 +95,23 @@ pub enum Solver {
     /// rounding. Used by `energy`, whose rollouts with M = 16 obstacles
     /// spent most of their time in the dense Cholesky steps.
     LowRank,
-    /// `Dense` up to [`DENSE_UNKNOWNS`] unknowns, `LowRank` above (the
-    /// default of `ceiling` and `roadmap`). On the thesis square (M + 1 = 4,
-    /// 8 with circulation) that is `Dense`, so its pinned rows stay bit for
-    /// bit; on a room of 40 disks (82 unknowns with circulation) the dense
-    /// steps were 60% of a `ceiling` rollout (issue 28).
-    Auto,
+    /// The dual Newton method (module doc): the dual of the box QP is a
+    /// concave, piecewise-quadratic function of two variables, so a
+    /// safeguarded Newton iteration on it costs O(n) a step and ends in a
+    /// handful of steps, where the active set frees or fixes one bound a
+    /// step (O(n²) a projection at least). The same minimiser; the bits
+    /// differ by rounding.
+    Dual,
 }
 
-/// The most unknowns [`Solver::Auto`] solves densely.
-pub const DENSE_UNKNOWNS: usize = 8;
-
-impl Solver {
-    /// The solver that runs for `n` unknowns.
-    fn for_unknowns(self, n: usize) -> Solver {
-        match self {
-            Solver::Auto if n <= DENSE_UNKNOWNS => Solver::Dense,
-            Solver::Auto => Solver::LowRank,
-            s => s,
-        }
-    }
-}
+/// Up to this many unknowns a [`GainBox`] uses its `solver`; above, its
+/// `large` one ([`GainBox::new`]: dense up to 8, dual above). On the thesis
+/// square (M + 1 = 4, 8 with circulation) that is the small solver, so its
+/// pinned rows stay bit for bit; on a room of 40 disks (82 unknowns with
+/// circulation) the dense active-set steps were 60% of a `ceiling`
+/// rollout, and on OMPL's 70 circles the Woodbury active set was a third
+/// of `energy`'s training (issue 28).
+pub const SMALL_UNKNOWNS: usize = 8;
 
 /// One strictly convex box QP: minimise |M x - u*|² + λ|x - c|² over
 /// lo ≤ x ≤ hi, started at `start` (inside the box), λ = δ‖M‖_F².
@@ -204,9 +203,10 @@ impl BoxQp<'_> {
             return k;
         }
         // f/2 = ½ kᵀ H k - bᵀ k + const, H = MᵀM + λI, b = Mᵀu* + λc.
-        let h = match solver.for_unknowns(n) {
+        let h = match solver {
             Solver::Dense => Hessian::Dense { h: m.tr_mul(m) + DMatrix::identity(n, n) * lambda },
-            Solver::LowRank | Solver::Auto => Hessian::LowRank { m, lambda },
+            Solver::LowRank => Hessian::LowRank { m, lambda },
+            Solver::Dual => return self.solve_dual(lambda, target),
         };
         let mut b = m.tr_mul(&target);
         for (bi, ci) in b.iter_mut().zip(&self.centre) {
@@ -264,6 +264,66 @@ impl BoxQp<'_> {
     }
 }
 
+impl BoxQp<'_> {
+    /// The box QP by its dual ([`Solver::Dual`]). With v = M x and a
+    /// multiplier y ∈ R² for v = M x, the Lagrangian separates:
+    ///
+    ///   x(y) = clamp(c - Mᵀy/(2λ), lo, hi),
+    ///   g(y) = -|y|²/4 - yᵀu* + λ|x(y) - c|² + yᵀM x(y),
+    ///
+    /// g is concave and C¹ with ∇g(y) = M x(y) - u* - y/2, and piecewise
+    /// quadratic, with generalised Hessian -(I/2 + M_F M_Fᵀ/(2λ)) over the
+    /// variables F strictly inside their bounds. Newton steps on ∇g = 0 with
+    /// a backtracking line search on g (so every step ascends) end when the
+    /// step no longer moves y; the strictly convex QP has no duality gap, so
+    /// x(y*) is its unique minimiser. O(n) a step.
+    fn solve_dual(&self, lambda: f64, target: Vector2<f64>) -> DVector<f64> {
+        let m = self.m;
+        let n = m.ncols();
+        let x_of = |y: &Vector2<f64>| -> DVector<f64> {
+            DVector::from_fn(n, |i, _| (self.centre[i] - m.column(i).dot(y) / (2.0 * lambda)).clamp(self.lo[i], self.hi[i]))
+        };
+        let dual = |y: &Vector2<f64>, x: &DVector<f64>| -> f64 {
+            let dx: f64 = x.iter().zip(&self.centre).map(|(xi, ci)| (xi - ci) * (xi - ci)).sum();
+            -0.25 * y.norm_squared() - y.dot(&target) + lambda * dx + y.dot(&(m * x))
+        };
+        let mut y = Vector2::zeros();
+        let mut x = x_of(&y);
+        let mut g = dual(&y, &x);
+        for _ in 0..200 {
+            let grad = m * &x - target - 0.5 * y;
+            // -H = I/2 + M_F M_Fᵀ/(2λ), over the strictly free variables.
+            let mut neg_h = nalgebra::Matrix2::identity() * 0.5;
+            for i in 0..n {
+                if x[i] > self.lo[i] && x[i] < self.hi[i] {
+                    let c = m.column(i);
+                    neg_h += c * c.transpose() / (2.0 * lambda);
+                }
+            }
+            let Some(chol) = neg_h.cholesky() else { break };
+            let d = chol.solve(&grad);
+            let mut t = 1.0;
+            let mut moved = false;
+            for _ in 0..60 {
+                let y_try = y + d * t;
+                let x_try = x_of(&y_try);
+                let g_try = dual(&y_try, &x_try);
+                if g_try >= g {
+                    // A step below rounding of y ends it: ∇g = 0 to working precision.
+                    moved = (y_try - y).norm() > 1e-15 * (y.norm() + target.norm());
+                    (y, x, g) = (y_try, x_try, g_try);
+                    break;
+                }
+                t *= 0.5;
+            }
+            if !moved {
+                break;
+            }
+        }
+        x
+    }
+}
+
 impl GainBox {
     /// Checks 0 < ε < K and δ > 0 (all finite); no circulation (W = 0).
     pub fn new(floor: f64, cap: f64, tikhonov: f64) -> Result<GainBox, String> {
@@ -273,7 +333,7 @@ impl GainBox {
         if !(tikhonov > 0.0 && tikhonov.is_finite()) {
             return Err(format!("the box projection's Tikhonov weight must be positive and finite, got {tikhonov}"));
         }
-        Ok(GainBox { floor, cap, tikhonov, circulation: 0.0, solver: Solver::Auto })
+        Ok(GainBox { floor, cap, tikhonov, circulation: 0.0, solver: Solver::Dense, large: Solver::Dual })
     }
 
     /// The same box with the vortex bound W (0 ≤ W < ∞).
@@ -284,10 +344,25 @@ impl GainBox {
         Ok(GainBox { circulation, ..self })
     }
 
-    /// The same box solved by `solver` (the minimiser is the same up to
-    /// rounding; [`Solver`]).
+    /// The same box solved by `solver` at every size (the minimiser is the
+    /// same up to rounding; [`Solver`]).
     pub fn with_solver(self, solver: Solver) -> GainBox {
+        GainBox { solver, large: solver, ..self }
+    }
+
+    /// The same box with `solver` for problems of up to [`SMALL_UNKNOWNS`]
+    /// unknowns, the large ones unchanged.
+    pub fn with_small_solver(self, solver: Solver) -> GainBox {
         GainBox { solver, ..self }
+    }
+
+    /// The solver that runs for `n` unknowns.
+    fn solver_for(&self, n: usize) -> Solver {
+        if n <= SMALL_UNKNOWNS {
+            self.solver
+        } else {
+            self.large
+        }
     }
 
     /// The box point nearest the harmonic gains: k = α·1 clamped to the box,
@@ -306,7 +381,7 @@ impl GainBox {
         let n = pm.ncols();
         let (lo, hi) = (self.floor * alpha, self.cap * alpha);
         let start = vec![alpha.clamp(lo, hi); n];
-        BoxQp { m: pm, lo: vec![lo; n], hi: vec![hi; n], centre: vec![alpha; n], start }.solve(self.solver, self.tikhonov, alpha, target)
+        BoxQp { m: pm, lo: vec![lo; n], hi: vec![hi; n], centre: vec![alpha; n], start }.solve(self.solver_for(n), self.tikhonov, alpha, target)
     }
 
     /// The projection over (k, w) (DESIGN.md section 15) for a matrix
@@ -330,7 +405,7 @@ impl GainBox {
         let (lo, hi, wb) = (self.floor * alpha, self.cap * alpha, self.circulation * alpha);
         let side = |kv: f64, wv: f64| (0..n).map(|i| if i < k_len { kv } else { wv }).collect::<Vec<f64>>();
         let qp = BoxQp { m: pm, lo: side(lo, -wb), hi: side(hi, wb), centre: side(alpha, 0.0), start: side(alpha.clamp(lo, hi), 0.0) };
-        qp.solve(self.solver, self.tikhonov, alpha, target)
+        qp.solve(self.solver_for(n), self.tikhonov, alpha, target)
     }
 
     /// [`GainBox::project_split`] at a controller frame (its pm, k_len, α).
@@ -546,7 +621,7 @@ mod tests {
         let mut differs = 0;
         for (i, dense) in [GainBox::new(0.2, 20.0, 1e-2).unwrap(), GainBox::new(0.05, 1000.0, 1e-4).unwrap()].into_iter().enumerate() {
             for w in [0.0, 20.0] {
-                let dense = dense.with_circulation(w).unwrap();
+                let dense = dense.with_circulation(w).unwrap().with_solver(Solver::Dense);
                 let fast = dense.with_solver(Solver::LowRank);
                 assert_ne!(dense, fast);
                 for k_len in [1usize, 2, 4, 9, 17] {
@@ -568,6 +643,45 @@ mod tests {
         // A different computation: the bits differ somewhere (else this test
         // would not be exercising the Woodbury path).
         assert!(differs > 0);
+    }
+
+    /// The dual Newton solver reaches the dense active set's minimiser (to
+    /// rounding) and satisfies KKT from 1 unknown up to OMPL's 70 circles
+    /// with circulation (142), with boxes as wide as ceiling's K = W = 3·10⁷.
+    #[test]
+    fn dual_solver_matches_the_dense_one_and_satisfies_kkt() {
+        let mut rng = ChaCha8Rng::seed_from_u64(32);
+        let boxes = [GainBox::new(0.2, 30.0, 1e-2).unwrap(), GainBox::new(0.05, 100.0, 1e-4).unwrap(), GainBox::new(0.05, 3e7, 1e-6).unwrap()];
+        for (i, b) in boxes.into_iter().enumerate() {
+            for w in [0.0, if i == 2 { 3e7 } else { 20.0 }] {
+                let dense = b.with_circulation(w).unwrap().with_solver(Solver::Dense);
+                let dual = dense.with_solver(Solver::Dual);
+                for k_len in [1usize, 3, 4, 17, 41, 71] {
+                    for _ in 0..(if k_len > 17 { 20 } else { 200 }) {
+                        let n = if w > 0.0 { 2 * k_len } else { k_len };
+                        let (pm, alpha, target) = random_case(&mut rng, n);
+                        let target = target * 3.0;
+                        let (xd, xq) = (dense.project_split(&pm, k_len, alpha, target), dual.project_split(&pm, k_len, alpha, target));
+                        let v = kkt_split(&pm, k_len, alpha, target, &dual, &xq);
+                        assert!(v < 1e-10, "box {i} W = {w} M+1 = {k_len}: KKT violated by {v:e}");
+                        let (fd, fq) = (objective_split(&pm, k_len, alpha, target, dense.tikhonov, &xd), objective_split(&pm, k_len, alpha, target, dense.tikhonov, &xq));
+                        assert!(fq <= fd * (1.0 + 1e-10) + 1e-300, "box {i} M+1 = {k_len}: objective {fq} against dense {fd}");
+                        let reach = alpha * dense.cap.max(w);
+                        assert!((&xq - &xd).amax() <= 1e-7 * reach, "box {i} M+1 = {k_len}: differs by {:e}", (&xq - &xd).amax());
+                    }
+                }
+            }
+        }
+    }
+
+    /// A new box is dense up to SMALL_UNKNOWNS (the thesis square) and dual
+    /// above; `with_small_solver` changes only the small side.
+    #[test]
+    fn the_default_box_is_dense_when_small_and_dual_when_large() {
+        let b = GainBox::new(0.05, 100.0, 1e-4).unwrap();
+        assert_eq!((b.solver_for(SMALL_UNKNOWNS), b.solver_for(SMALL_UNKNOWNS + 1)), (Solver::Dense, Solver::Dual));
+        let e = b.with_small_solver(Solver::LowRank);
+        assert_eq!((e.solver_for(4), e.solver_for(142)), (Solver::LowRank, Solver::Dual));
     }
 
     #[test]

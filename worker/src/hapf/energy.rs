@@ -425,7 +425,7 @@ fn on_policy_points(ctl: &Controller, ws: &Workspace, paths: &[Vec<[f64; 3]>], m
 pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samples: &[Vector2<f64>], tuning: &Tuning) -> Result<TrainedEnergy, String> {
     let EnergySetup { ws, cost, rollout: rp, params, .. } = *setup;
     // The Woodbury solver (O(M) per active-set step, not O(M³)).
-    let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?.with_solver(Solver::LowRank);
+    let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?.with_small_solver(Solver::LowRank);
     if params.iterations == 0 {
         return Err("[energy] iterations must be at least 1".into());
     }
