@@ -498,6 +498,27 @@ mod tests {
         }
     }
 
+    /// τ is one positive factor of every column (docs/tau_scaled.md): the
+    /// scaled rule's P and R are the thesis rule's times τ_scaled/τ_thesis,
+    /// column for column, so the plane field F = ḟ/τ on which the safety
+    /// lemma is stated is the same under either rule.
+    #[test]
+    fn both_taus_give_the_same_field_up_to_one_positive_factor() {
+        let m = DiskMap { radius: 5.0, obstacles: vec![Vector2::new(-0.3, 0.2), Vector2::new(-0.25, 0.3), Vector2::new(0.4, -0.1)] };
+        let thesis = Controller::new(&m, [1.0, 1.0], &COST, 1.0).unwrap().with_circulation(true);
+        let scaled = Controller::new(&m, [1.0, 1.0], &COST, 1.0).unwrap().with_circulation(true).with_tau(TauRule::Scaled);
+        assert!(scaled.tau().scales().iter().any(|s| *s < 1.0), "the images are crowded enough to scale");
+        for p in [Vector2::new(-3.0, 2.0), Vector2::new(2.5, -1.0), Vector2::new(0.2, 3.9), Vector2::new(-1.4, 1.2), Vector2::new(4.6, 0.3)] {
+            let (a, b) = (thesis.frame(p).unwrap(), scaled.frame(p).unwrap());
+            let ratio = scaled.tau().at(b.f, scaled.images()) / thesis.tau().at(a.f, thesis.images());
+            assert!(ratio > 0.0 && ratio.is_finite());
+            for j in 0..a.pm.ncols() {
+                let (ca, cb) = (a.pm.column(j) * ratio, b.pm.column(j));
+                assert!((ca - cb).norm() <= 1e-12 * cb.norm().max(1e-300), "p = {p}, column {j}: {ca} vs {cb}");
+            }
+        }
+    }
+
     #[test]
     fn field_vanishes_at_the_goal_and_alpha_peaks_there() {
         let m = map();
