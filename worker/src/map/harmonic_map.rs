@@ -156,6 +156,24 @@ impl HarmonicMap {
         *SHARED.lock().unwrap_or_else(|poisoned| poisoned.into_inner()) = None;
     }
 
+    /// About how much memory the kept map holds [bytes], 0 when none is
+    /// kept: [`HarmonicMap::approx_bytes`] of it.
+    pub fn kept_bytes() -> u64 {
+        SHARED.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).as_ref().map_or(0, |(_, _, m)| m.approx_bytes())
+    }
+
+    /// An upper estimate of the memory this map holds [bytes]: a built map
+    /// keeps its panels (6 arrays of f64), the two densities and the
+    /// treecode (at most 2N/8 nodes of 4·32 complex coefficients and about
+    /// 100 bytes each: about 525 bytes a panel), so 1,200 bytes a panel,
+    /// plus the inverse's lookup table once made. The dense system is not
+    /// kept.
+    pub fn approx_bytes(&self) -> u64 {
+        const BYTES_PER_PANEL: u64 = 1_200;
+        let lookup = self.lookup.get().map_or(0, |l| l.len() * std::mem::size_of::<(Vector2<f64>, Vector2<f64>)>());
+        self.panel_count() as u64 * BYTES_PER_PANEL + lookup as u64
+    }
+
     /// Builds the map: panels, the (N+M)x(N+M) system, one factorisation,
     /// then the treecode over the solved densities.
     pub fn build(ws: &Workspace, params: &MapParams) -> Result<HarmonicMap, MapError> {

@@ -234,6 +234,21 @@ pub fn serve(args: &WorkerArgs, conn: &Connection) -> Result<(), LoopError> {
     }
 }
 
+/// Whether the kept harmonic map, the job's memory estimate and what the
+/// worker reserves anyway fit under this process's RLIMIT_AS (the cap the
+/// coordinator set from `[service] max_job_memory`; no cap: they fit).
+fn kept_map_fits(job: &Job, threads: usize) -> bool {
+    let mut lim = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+    // SAFETY: getrlimit writes one rlimit through a valid pointer.
+    if unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut lim) } != 0 || lim.rlim_cur == libc::RLIM_INFINITY {
+        return true;
+    }
+    let need = crate::map::harmonic_map::HarmonicMap::kept_bytes()
+        .saturating_add(hapf_proto::resources::estimate(job).bytes)
+        .saturating_add(hapf_proto::resources::worker_reserved_address_space(threads));
+    need <= lim.rlim_cur as u64
+}
+
 /// Runs the job on a thread of its own while this thread, which owns the
 /// iceoryx2 ports, sends a heartbeat every `args.heartbeat`: the
 /// coordinator tells a busy worker from a stopped or hung one by them
@@ -247,10 +262,13 @@ fn run_with_heartbeats(args: &WorkerArgs, conn: &Connection, job: &Job, delay: O
             }
             // The baselines plan in the workspace itself: a job of them
             // alone should not carry the kept harmonic map under this
-            // worker's address-space cap. (`plan` keeps it throughout: its
-            // jobs run side by side, and dropping it there made HAPF jobs
-            // rebuild the map.)
-            if job.methods.iter().all(|p| p.method().info().baseline) {
+            // worker's address-space cap, unless it fits beside the job's
+            // estimate (a sweep of many goals alternates HAPF and baseline
+            // jobs, and dropping the map made every HAPF job after a
+            // baseline one rebuild it: 8 s on OMPL's 70 circles). `plan`
+            // keeps it throughout: its jobs run side by side, and dropping
+            // it there made HAPF jobs rebuild the map.
+            if job.methods.iter().all(|p| p.method().info().baseline) && !kept_map_fits(job, args.threads) {
                 crate::map::harmonic_map::HarmonicMap::release_shared();
             }
             run_job_guarded(job)
