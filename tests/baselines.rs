@@ -33,7 +33,7 @@ fn job(methods: Vec<Method>, seed: u64, iterations: usize) -> Job {
             .collect(),
         seed,
         cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
-        map: MapParams { boundary_panels: 400 },
+        map: MapParams::uniform(400),
         rollout: RolloutParams::DEFAULT,
     };
     j.id = j.content_id().unwrap();

@@ -23,7 +23,7 @@ fn maps() -> &'static [(Workspace, HarmonicMap)] {
             .iter()
             .map(|name| {
                 let ws = Workspace::load(&workspace_path(name)).expect("shipped workspace is valid");
-                let map = HarmonicMap::build(&ws, &MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS })
+                let map = HarmonicMap::build(&ws, &MapParams::uniform(DEFAULT_BOUNDARY_PANELS))
                     .expect("map builds");
                 (ws, map)
             })
@@ -156,7 +156,7 @@ fn map_is_invariant_under_translation_and_scaling() {
     let (ws, map) = &maps()[1];
     let (lambda, t) = (0.37, [12.0, -3.5]);
     let moved = ws.similar(lambda, t).unwrap();
-    let other = HarmonicMap::build(&moved, &MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS }).unwrap();
+    let other = HarmonicMap::build(&moved, &MapParams::uniform(DEFAULT_BOUNDARY_PANELS)).unwrap();
     for (a, b) in map.punctures().iter().zip(other.punctures()) {
         assert!((a - b).norm() < 1e-9, "punctures {a:?} vs {b:?}");
     }

@@ -127,7 +127,7 @@ fn the_estimated_panel_count_is_the_one_the_map_builds() {
     use hapf_proto::job::MapParams;
     use hapf_worker::map::harmonic_map::HarmonicMap;
     for (ws, n) in [(hapf_proto::fixtures::thesis_workspace(), 800), (common::nonconvex_ws(), 400), (common::nonconvex_ws(), 64)] {
-        let map = HarmonicMap::build(&ws, &MapParams { boundary_panels: n }).unwrap();
+        let map = HarmonicMap::build(&ws, &MapParams::uniform(n)).unwrap();
         let est = hapf_proto::resources::panel_count(&ws, n);
         // Equal, except that a concave polygon vertex may be counted as graded.
         assert!(est >= map.panel_count() && est <= map.panel_count() + 12 * 8, "{}: estimated {est}, built {}", ws.name, map.panel_count());

@@ -91,7 +91,7 @@ pub fn unit_square_job(id: &str, config: &str, methods: Vec<Method>) -> Job {
         methods: methods.into_iter().map(Planner::default_for).collect(),
         seed: 0,
         cost: UNIT_COST,
-        map: MapParams { boundary_panels: 100 },
+        map: MapParams::uniform(100),
         rollout: RolloutParams { time_limit: 10.0, stall_time: 1.0, ..RolloutParams::DEFAULT },
     }
 }

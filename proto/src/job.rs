@@ -34,6 +34,32 @@ pub struct CostParams {
 pub struct MapParams {
     /// Panels on the outer boundary; obstacles get panels of the same length.
     pub boundary_panels: usize,
+    /// How panels are sized: by the local feature size, or uniformly.
+    pub panels: PanelRule,
+    /// Under [`PanelRule::Feature`], a panel is at most this fraction of its
+    /// distance to the nearest other boundary, in (0, 1].
+    pub feature_fraction: f64,
+    /// Dense LU, GMRES with a treecode product, or by size.
+    pub solver: MapSolver,
+}
+
+/// `[map].panels` (DESIGN.md section 16, "The map at scale").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PanelRule {
+    /// Length ≤ min(S / boundary_panels, feature_fraction × distance to the
+    /// nearest other boundary), corners graded.
+    Feature,
+    /// Length S / boundary_panels on every boundary, corners graded.
+    Uniform,
+}
+
+/// `[map].solver`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MapSolver {
+    /// Dense below the size the worker's map module states, else iterative.
+    Auto,
+    Dense,
+    Iterative,
 }
 
 /// Integration and stopping of HAPF rollouts (DESIGN.md section 7).
@@ -64,8 +90,20 @@ pub struct RolloutParams {
 }
 
 impl MapParams {
-    /// 800 panels on the outer boundary (0.05 m on the thesis square).
-    pub const DEFAULT: MapParams = MapParams { boundary_panels: 800 };
+    /// 800 panels on the outer boundary (0.05 m on the thesis square) at
+    /// most, shorter where boundaries are close.
+    pub const DEFAULT: MapParams = MapParams {
+        boundary_panels: 800,
+        panels: PanelRule::Feature,
+        feature_fraction: 0.25,
+        solver: MapSolver::Auto,
+    };
+
+    /// Uniform panels, `boundary_panels` on the outer boundary, solver by
+    /// size: the rule before feature-sized panels.
+    pub const fn uniform(boundary_panels: usize) -> MapParams {
+        MapParams { boundary_panels, panels: PanelRule::Uniform, ..MapParams::DEFAULT }
+    }
 }
 
 impl RolloutParams {

@@ -9,7 +9,7 @@
 
 use crate::error::{from_toml, Checker, InputError};
 use crate::geometry::Point;
-use crate::job::{CostParams, MapParams, RolloutParams};
+use crate::job::{CostParams, MapParams, MapSolver, PanelRule, RolloutParams};
 use crate::methods::{Method, Sections, SweepContext};
 use crate::starts::{random_starts, MAX_RANDOM_STARTS};
 use crate::workspace::Workspace;
@@ -97,11 +97,65 @@ impl Default for RawRollout {
 #[serde(deny_unknown_fields, default)]
 struct RawMap {
     boundary_panels: i64,
+    panels: String,
+    feature_fraction: f64,
+    solver: String,
 }
 
 impl Default for RawMap {
     fn default() -> Self {
-        RawMap { boundary_panels: MapParams::DEFAULT.boundary_panels as i64 }
+        let d = MapParams::DEFAULT;
+        RawMap {
+            boundary_panels: d.boundary_panels as i64,
+            panels: panel_rule_name(d.panels).into(),
+            feature_fraction: d.feature_fraction,
+            solver: map_solver_name(d.solver).into(),
+        }
+    }
+}
+
+/// The TOML spelling of a panel rule.
+pub fn panel_rule_name(rule: PanelRule) -> &'static str {
+    match rule {
+        PanelRule::Feature => "feature",
+        PanelRule::Uniform => "uniform",
+    }
+}
+
+/// The TOML spelling of a map solver.
+pub fn map_solver_name(solver: MapSolver) -> &'static str {
+    match solver {
+        MapSolver::Auto => "auto",
+        MapSolver::Dense => "dense",
+        MapSolver::Iterative => "iterative",
+    }
+}
+
+impl RawMap {
+    /// `[map]`, every field checked, errors naming it.
+    fn params(&self, c: &Checker) -> Result<MapParams, InputError> {
+        let boundary_panels = c.count("[map].boundary_panels", self.boundary_panels)?;
+        if boundary_panels < 16 {
+            return Err(c.err("[map].boundary_panels", format!("must be at least 16, got {boundary_panels}")));
+        }
+        let panels = match self.panels.as_str() {
+            "feature" => PanelRule::Feature,
+            "uniform" => PanelRule::Uniform,
+            other => return Err(c.err("[map].panels", format!("\"{other}\": must be \"feature\" or \"uniform\""))),
+        };
+        let feature_fraction = self.feature_fraction;
+        if !(feature_fraction > 0.0 && feature_fraction <= 1.0) {
+            return Err(c.err("[map].feature_fraction", format!("must be in (0, 1], got {feature_fraction}")));
+        }
+        let solver = match self.solver.as_str() {
+            "auto" => MapSolver::Auto,
+            "dense" => MapSolver::Dense,
+            "iterative" => MapSolver::Iterative,
+            other => {
+                return Err(c.err("[map].solver", format!("\"{other}\": must be \"auto\", \"dense\" or \"iterative\"")))
+            }
+        };
+        Ok(MapParams { boundary_panels, panels, feature_fraction, solver })
     }
 }
 
@@ -289,10 +343,7 @@ impl Sweep {
         let bb = workspace.bbox();
         let context = SweepContext { check: c, methods: &methods, extent: (bb[2] - bb[0]).max(bb[3] - bb[1]) };
         let settings = Sections::from_table(&file, raw.sections, &context)?;
-        let map = MapParams { boundary_panels: c.count("[map].boundary_panels", raw.map.boundary_panels)? };
-        if map.boundary_panels < 16 {
-            return Err(c.err("[map].boundary_panels", format!("must be at least 16, got {}", map.boundary_panels)));
-        }
+        let map = raw.map.params(&c)?;
         let service = ServiceParams {
             job_timeout_s: c.positive("[service].job_timeout_s", raw.service.job_timeout_s)?,
             retries: u32::try_from(raw.service.retries)

@@ -23,7 +23,7 @@ fn thesis_square() -> Workspace {
 
 fn bench_map(c: &mut Criterion) {
     let ws = thesis_square();
-    let params = MapParams { boundary_panels: DEFAULT_BOUNDARY_PANELS };
+    let params = MapParams::uniform(DEFAULT_BOUNDARY_PANELS);
     let mut g = c.benchmark_group("harmonic_map");
     g.sample_size(20);
     g.bench_function("build_thesis_square", |b| {

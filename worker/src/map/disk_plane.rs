@@ -91,7 +91,7 @@ mod tests {
             "test",
         )
         .unwrap();
-        HarmonicMap::build(&ws, &hapf_proto::job::MapParams { boundary_panels: 200 }).unwrap()
+        HarmonicMap::build(&ws, &hapf_proto::job::MapParams::uniform(200)).unwrap()
     }
 
     #[test]

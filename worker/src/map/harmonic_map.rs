@@ -52,12 +52,15 @@
 // Panel data is a struct of arrays, indexed together by panel number.
 #![allow(clippy::needless_range_loop)]
 
+mod collocation;
+mod gmres;
 mod inverse;
 mod lu;
 mod panels;
+mod precondition;
 mod treecode;
 
-use hapf_proto::job::MapParams;
+use hapf_proto::job::{MapParams, MapSolver};
 use hapf_proto::workspace::{Obstacle, Workspace};
 use nalgebra::DMatrix;
 /// The point and matrix types of this module's interface, re-exported so
@@ -75,8 +78,20 @@ pub const DEFAULT_BOUNDARY_PANELS: usize = hapf_proto::job::MapParams::DEFAULT.b
 /// Half-diagonal of the bounding box in the normalised frame.
 pub const NORMALISED_HALF_DIAGONAL: f64 = 0.5;
 
-/// Largest accepted relative residual of the solved system.
+/// Largest accepted relative residual of the solved system,
+/// ‖A x - b‖∞ / (max|A_lj| ‖x‖∞ + ‖b‖∞), either solver.
 const MAX_RELATIVE_RESIDUAL: f64 = 1e-9;
+
+/// `solver = "auto"` solves by dense LU up to this many unknowns N + M,
+/// by GMRES beyond.
+pub const DENSE_LIMIT: usize = 3000;
+
+/// GMRES stops at ‖b - A x‖₂ ≤ this · ‖b‖₂.
+const GMRES_TOLERANCE: f64 = 1e-12;
+/// Krylov vectors kept before a restart.
+const GMRES_RESTART: usize = 100;
+/// Products with A before giving up.
+const GMRES_MAX_ITERATIONS: usize = 2000;
 
 /// Why a map could not be built.
 #[derive(Debug, Clone, PartialEq)]
@@ -120,6 +135,7 @@ pub struct HarmonicMap {
     punctures: Vec<Vector2<f64>>,
     tree: Tree,
     condition: f64,
+    iterations: Option<[usize; 2]>,
     /// The coarse (p, q(p)) table for the inverse, made on first use.
     lookup: OnceLock<Vec<(Vector2<f64>, Vector2<f64>)>>,
 }
@@ -166,8 +182,8 @@ impl HarmonicMap {
         if !(frame.scale.is_finite() && frame.scale > 0.0) {
             return Err(MapError("the outer boundary has no extent".into()));
         }
-        let panels = cut_workspace(ws, &frame, params.boundary_panels);
-        let solved = solve_system(&panels)?;
+        let panels = cut_workspace(ws, &frame, params);
+        let solved = solve_system(&panels, params.solver)?;
         let sigma = solved.sigma;
         let tree = Tree::build(&panels, &sigma);
         Ok(HarmonicMap {
@@ -178,6 +194,7 @@ impl HarmonicMap {
             punctures: solved.punctures,
             tree,
             condition: solved.condition,
+            iterations: solved.iterations,
             lookup: OnceLock::new(),
         })
     }
@@ -236,9 +253,15 @@ impl HarmonicMap {
     }
 
     /// Hager's estimate of the 1-norm condition number of the (N+M)x(N+M)
-    /// system (columns scaled to charges μ_j = L_j σ_j).
+    /// system (columns scaled to charges μ_j = L_j σ_j). It needs the LU
+    /// factors, so it is NaN when the system was solved iteratively.
     pub fn condition_estimate(&self) -> f64 {
         self.condition
+    }
+
+    /// GMRES iterations for q_x and q_y, or None when solved by dense LU.
+    pub fn solver_iterations(&self) -> Option<[usize; 2]> {
+        self.iterations
     }
 
     /// The workspace the map was built for.
@@ -260,7 +283,8 @@ impl HarmonicMap {
 }
 
 /// The workspace's boundaries in the normalised frame, cut into panels.
-fn cut_workspace(ws: &Workspace, frame: &Frame, boundary_panels: usize) -> Panels {
+fn cut_workspace(ws: &Workspace, frame: &Frame, params: &MapParams) -> Panels {
+    let boundary_panels = params.boundary_panels;
     let outer: Vec<[f64; 2]> = ws.boundary.iter().map(|&p| frame.to_normalised(p)).collect();
     let perimeter: f64 = hapf_proto::geometry::edges(&outer).map(|(a, b)| hapf_proto::geometry::dist(a, b)).sum();
     let target = perimeter / boundary_panels as f64;
@@ -325,25 +349,81 @@ struct Solved {
     sigma: [Vec<f64>; 2],
     punctures: Vec<Vector2<f64>>,
     condition: f64,
+    iterations: Option<[usize; 2]>,
 }
 
-/// Assembles and solves the collocation system of the module doc.
-fn solve_system(panels: &Panels) -> Result<Solved, MapError> {
-    let n = panels.count();
+/// Assembles and solves the collocation system of the module doc, by dense
+/// LU or by GMRES as `solver` says.
+fn solve_system(panels: &Panels, solver: MapSolver) -> Result<Solved, MapError> {
+    let size = panels.count() + panels.loops.len() - 1;
+    let dense = match solver {
+        MapSolver::Dense => true,
+        MapSolver::Iterative => false,
+        MapSolver::Auto => size <= DENSE_LIMIT,
+    };
+    if dense {
+        solve_dense(panels)
+    } else {
+        solve_iterative(panels)
+    }
+}
+
+fn solve_dense(panels: &Panels) -> Result<Solved, MapError> {
     let m = panels.loops.len() - 1;
     let a = assemble(panels);
     let rhs = right_hand_sides(panels, m);
     let lu = lu::Lu::factor(a.clone()).ok_or_else(|| MapError("the collocation matrix is singular".into()))?;
     let mut x = rhs.clone();
     lu.solve_in_place(&mut x);
+    check_residual(&x, &rhs, a.amax(), &(&a * &x))?;
+    let condition = condition_1norm(&a, &lu);
+    unpack(panels, &x, condition, None)
+}
+
+/// GMRES on both right-hand sides at once (one per core), with the treecode
+/// product of module `collocation` and the block-Jacobi preconditioner of
+/// module `precondition`; the residual is checked with that product.
+fn solve_iterative(panels: &Panels) -> Result<Solved, MapError> {
+    let m = panels.loops.len() - 1;
+    let op = collocation::Collocation::build(panels);
+    let pre = precondition::BlockJacobi::build(panels)
+        .ok_or_else(|| MapError("a preconditioner block is singular".into()))?;
+    let rhs = right_hand_sides(panels, m);
+    let size = op.size();
+    let solve_one = |c: usize| {
+        let b: Vec<f64> = rhs.column(c).iter().copied().collect();
+        gmres::solve(|v, o| op.apply(v, o), |v| pre.apply(v), &b, GMRES_TOLERANCE, GMRES_RESTART, GMRES_MAX_ITERATIONS)
+    };
+    let ((x0, o0), (x1, o1)) = rayon::join(|| solve_one(0), || solve_one(1));
+    let x = DMatrix::from_fn(size, 2, |i, c| if c == 0 { x0[i] } else { x1[i] });
+    let mut ax = DMatrix::<f64>::zeros(size, 2);
+    for c in 0..2 {
+        let xc: Vec<f64> = x.column(c).iter().copied().collect();
+        let mut out = vec![0.0; size];
+        op.apply(&xc, &mut out);
+        ax.set_column(c, &nalgebra::DVector::from_vec(out));
+    }
+    check_residual(&x, &rhs, op.max_abs_entry(), &ax)?;
+    unpack(panels, &x, f64::NAN, Some([o0.iterations, o1.iterations]))
+}
+
+/// Refuses non-finite solutions and relative residuals
+/// ‖A x - b‖∞ / (max|A| ‖x‖∞ + ‖b‖∞) above [`MAX_RELATIVE_RESIDUAL`].
+fn check_residual(x: &DMatrix<f64>, rhs: &DMatrix<f64>, a_max: f64, ax: &DMatrix<f64>) -> Result<(), MapError> {
     if !x.iter().all(|v| v.is_finite()) {
         return Err(MapError("the solve produced non-finite densities".into()));
     }
-    let residual = (&a * &x - &rhs).amax() / (a.amax() * x.amax() + rhs.amax());
+    let residual = (ax - rhs).amax() / (a_max * x.amax() + rhs.amax());
     if !(residual <= MAX_RELATIVE_RESIDUAL) {
         return Err(MapError(format!("the solve is inaccurate (relative residual {residual:.2e})")));
     }
-    let condition = condition_1norm(&a, &lu);
+    Ok(())
+}
+
+/// Densities σ_j = μ_j / L_j and punctures from the solution columns.
+fn unpack(panels: &Panels, x: &DMatrix<f64>, condition: f64, iterations: Option<[usize; 2]>) -> Result<Solved, MapError> {
+    let n = panels.count();
+    let m = panels.loops.len() - 1;
     let sigma = [0, 1].map(|c| (0..n).map(|j| x[(j, c)] / panels.len[j]).collect::<Vec<_>>());
     let punctures: Vec<Vector2<f64>> = (0..m).map(|k| Vector2::new(x[(n + k, 0)], x[(n + k, 1)])).collect();
     if let Some(k) = punctures.iter().position(|q| !(q.norm() < 1.0)) {
@@ -352,7 +432,7 @@ fn solve_system(panels: &Panels) -> Result<Solved, MapError> {
             punctures[k].norm()
         )));
     }
-    Ok(Solved { sigma, punctures, condition })
+    Ok(Solved { sigma, punctures, condition, iterations })
 }
 
 /// The (N+M)x(N+M) matrix with unknowns [μ_1..μ_N, Q_1..Q_M]:
@@ -371,10 +451,8 @@ fn assemble(panels: &Panels) -> DMatrix<f64> {
     // Column-major: column j is one contiguous chunk.
     a.as_mut_slice().par_chunks_mut(size).enumerate().for_each(|(j, col)| {
         if j < n {
-            let inv_len = 1.0 / panels.len[j];
             for (l, c) in mids.iter().enumerate() {
-                col[l] =
-                    if l == j { panels::self_term(panels.len[j]) } else { panels.kernel_at(j, c[0], c[1]).w } * inv_len;
+                col[l] = collocation::entry(panels, l, j, *c);
             }
             if owner[j] != usize::MAX {
                 col[n + owner[j]] = 1.0;

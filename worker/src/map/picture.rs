@@ -74,7 +74,7 @@ mod tests {
     #[test]
     fn every_sample_is_free_and_its_image_lies_in_the_unit_disk() {
         let ws = hapf_proto::fixtures::thesis_workspace();
-        let map = HarmonicMap::build(&ws, &hapf_proto::job::MapParams { boundary_panels: 200 }).unwrap();
+        let map = HarmonicMap::build(&ws, &hapf_proto::job::MapParams::uniform(200)).unwrap();
         let pic = picture(&ws, &map);
         assert_eq!(pic.punctures.len(), ws.obstacles.len());
         assert!(pic.lines.iter().any(|l| l.0) && pic.lines.iter().any(|l| !l.0), "both directions");

@@ -30,7 +30,7 @@ fn l_room() -> Workspace {
 }
 
 fn params(n: usize) -> MapParams {
-    MapParams { boundary_panels: n }
+    MapParams::uniform(n)
 }
 
 /// Grid points of the bounding box with clearance at least `min_clear`.
@@ -230,4 +230,78 @@ fn clockwise_input_boundary_still_gives_positive_jacobian() {
 #[test]
 fn too_few_panels_is_an_error_not_a_panic() {
     assert!(HarmonicMap::build(&thesis_square(), &params(2)).is_err());
+}
+
+fn with_solver(mut p: MapParams, solver: MapSolver) -> MapParams {
+    p.solver = solver;
+    p
+}
+
+#[test]
+fn treecode_product_agrees_with_the_dense_matrix() {
+    // The product of the iterative path against the dense matrix, at
+    // arbitrary charges and punctures: within 1e-13 ‖μ‖₁ (the truncation
+    // bound of module collocation) plus rounding.
+    let ws = l_room();
+    let frame = Frame::of(&ws);
+    let panels = cut_workspace(&ws, &frame, &params(DEFAULT_BOUNDARY_PANELS));
+    let a = assemble(&panels);
+    let op = collocation::Collocation::build(&panels);
+    let size = a.nrows();
+    assert_eq!(op.size(), size);
+    assert!(op.far_entries() > 0, "the product must use expansions at all");
+    let x: Vec<f64> = (0..size).map(|i| ((i as f64) * 0.731).sin() + 0.1).collect();
+    let mut y = vec![0.0; size];
+    op.apply(&x, &mut y);
+    let dense = &a * nalgebra::DVector::from_vec(x.clone());
+    let l1: f64 = x.iter().map(|v| v.abs()).sum();
+    let worst = y.iter().zip(dense.iter()).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+    assert!(worst <= 1e-12 * l1, "max |Δy| = {worst:e}, ‖x‖₁ = {l1:e}");
+}
+
+#[test]
+fn the_kernel_at_a_panel_midpoint_is_the_self_term() {
+    // The treecode's near field evaluates panel l at its own midpoint by
+    // the general closed form; it must equal 2L(ln(L/2) - 1).
+    let ws = l_room();
+    let frame = Frame::of(&ws);
+    let panels = cut_workspace(&ws, &frame, &params(400));
+    for j in 0..panels.count() {
+        let c = panels.midpoint(j);
+        let w = panels.kernel_at(j, c[0], c[1]).w;
+        let s = panels::self_term(panels.len[j]);
+        assert!((w - s).abs() <= 1e-13 * s.abs(), "panel {j}: {w} vs {s}");
+    }
+}
+
+#[test]
+fn iterative_solve_gives_the_dense_map_on_the_thesis_square() {
+    let ws = thesis_square();
+    let p = params(DEFAULT_BOUNDARY_PANELS);
+    let dense = HarmonicMap::build(&ws, &with_solver(p, MapSolver::Dense)).unwrap();
+    let iter = HarmonicMap::build(&ws, &with_solver(p, MapSolver::Iterative)).unwrap();
+    assert!(dense.solver_iterations().is_none() && dense.condition_estimate().is_finite());
+    let its = iter.solver_iterations().expect("solved by GMRES");
+    assert!(iter.condition_estimate().is_nan());
+    eprintln!("thesis square, {} panels: GMRES iterations {its:?}", iter.panel_count());
+    for (a, b) in dense.punctures().iter().zip(iter.punctures()) {
+        assert!((a - b).norm() < 1e-8, "punctures {a:?} vs {b:?}");
+    }
+    let mut pts = interior_grid(&ws, 41, 0.0);
+    pts.extend(interior_grid(&ws, 201, 1e-3).into_iter().filter(|p| ws.clearance([p.x, p.y]) < 0.1));
+    assert!(pts.len() > 1000);
+    let mut worst = (0.0f64, 0.0f64);
+    for p in pts {
+        let (q, j) = dense.eval(p);
+        let (q2, j2) = iter.eval(p);
+        worst = (worst.0.max((q - q2).amax()), worst.1.max((j - j2).amax() / j.amax().max(1.0)));
+    }
+    eprintln!("dense vs iterative: max |Δq| {:.2e}, max |ΔJ|/max(1,|J|) {:.2e}", worst.0, worst.1);
+    assert!(worst.0 < 1e-8 && worst.1 < 1e-8, "{worst:?}");
+}
+
+#[test]
+fn auto_solver_is_dense_below_the_limit() {
+    let map = HarmonicMap::build(&thesis_square(), &params(200)).unwrap();
+    assert!(map.solver_iterations().is_none());
 }
