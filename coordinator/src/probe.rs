@@ -37,7 +37,7 @@ pub const HEADER: &str = "x,y,inside,qx,qy,j11,j12,j21,j22";
 /// Runs the probe. Bad input (the workspace, a row of the points file, an
 /// unwritable punctures file) is an [`InputError`] naming the file and the
 /// line or field.
-/// The map is built by `build` at `[map] boundary_panels`'s default.
+/// The map is built by `build` at `[map]`'s defaults ([`MapParams::DEFAULT`]).
 pub fn probe(
     workspace_path: &Path,
     points_csv: &Path,

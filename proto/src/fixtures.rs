@@ -68,7 +68,8 @@ pub fn thesis_job_with(methods: Vec<Planner>) -> Job {
         methods,
         seed: 0,
         cost: UNIT_COST,
-        map: MapParams::DEFAULT,
+        // experiments/thesis.toml's pinned map: uniform panels, dense LU.
+        map: MapParams { solver: crate::job::MapSolver::Dense, ..MapParams::uniform(800) },
         rollout: RolloutParams::DEFAULT,
     };
     j.id = j.content_id().unwrap_or_else(|e| panic!("the thesis fixture job encodes: {e}"));

@@ -99,6 +99,12 @@ impl MapParams {
         solver: MapSolver::Auto,
     };
 
+    /// `solver = "auto"` solves by dense LU up to this many unknowns N + M
+    /// (panels and obstacles), by GMRES beyond. At 3000 the dense build is
+    /// about 1.5 s and 144 MB (2 copies of the matrix), and GMRES is slower
+    /// below that on this 2-core machine (DESIGN.md section 16).
+    pub const DENSE_LIMIT: usize = 3000;
+
     /// Uniform panels, `boundary_panels` on the outer boundary, solver by
     /// size: the rule before feature-sized panels.
     pub const fn uniform(boundary_panels: usize) -> MapParams {

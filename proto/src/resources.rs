@@ -42,7 +42,7 @@ pub struct Estimate {
 
 /// What the phases need to know of `job`.
 pub fn sizes(job: &Job) -> JobSizes<'_> {
-    JobSizes { workspace: &job.workspace, starts: job.starts.len(), boundary_panels: job.map.boundary_panels }
+    JobSizes { workspace: &job.workspace, starts: job.starts.len(), map: job.map }
 }
 
 /// The phases of one planner of `job`, from its method's module.
@@ -240,7 +240,7 @@ pub fn check_sweep(file: &std::path::Path, max_job_memory: u64, jobs: &[Job]) ->
 mod tests {
     use super::*;
     use super::phases::{map_build, PROCESS_BASE, MAP_BYTES_PER_PANEL};
-    use crate::job::{HapfParams, Planner};
+    use crate::job::{HapfParams, MapParams, MapSolver, Planner};
     use crate::fixtures::{thesis_job, thesis_job_with};
     use crate::job::{Method, OptimalParams, RrtParams};
 
@@ -250,10 +250,38 @@ mod tests {
         // L = 0.05 give ceil(2πr/L) = 126, 101, 126 sides of one panel each
         // (2r tan(π/n) < L).
         let ws = crate::fixtures::thesis_workspace();
-        assert_eq!(panel_count(&ws, 800), 800 + 48 + 126 + 101 + 126);
+        assert_eq!(panel_count(&ws, &MapParams::uniform(800)), 800 + 48 + 126 + 101 + 126);
         // Coarse panels: the disks' minimum of 8 sides applies at n = 16
         // (L = 2.5 m): each side 2 tan(π/8) = 0.83 m is one panel.
-        assert_eq!(panel_count(&ws, 16), 16 + 48 + 3 * 8);
+        assert_eq!(panel_count(&ws, &MapParams::uniform(16)), 16 + 48 + 3 * 8);
+    }
+
+    #[test]
+    fn the_feature_rule_is_bounded_by_its_lipschitz_pieces() {
+        // Under "feature" the count is at least the uniform one, and at most
+        // 64x it (h ≥ L/64) plus the grading and the disks' rounding.
+        let ws = crate::fixtures::thesis_workspace();
+        let uniform = panel_count(&ws, &MapParams::uniform(800));
+        let feature = panel_count(&ws, &MapParams::DEFAULT);
+        assert!(feature >= uniform && feature < 3 * uniform, "{feature} vs {uniform}");
+        // A finer fraction never gives fewer panels.
+        let finer = panel_count(&ws, &MapParams { feature_fraction: 0.05, ..MapParams::DEFAULT });
+        assert!(finer >= feature, "{finer} vs {feature}");
+    }
+
+    #[test]
+    fn map_build_follows_the_solver() {
+        let mut job = thesis_job(vec![Method::Harmonic]);
+        job.map.solver = MapSolver::Iterative;
+        let s = (1201 + 3) as f64;
+        let p = map_build(&sizes(&job));
+        assert_eq!(p.bytes, s * super::phases::ITERATIVE_BYTES_PER_UNKNOWN + 1201.0 * MAP_BYTES_PER_PANEL);
+        // Auto: dense up to the limit, then linear in the unknowns.
+        job.map.solver = MapSolver::Auto;
+        assert!(map_build(&sizes(&job)).what.contains("LU"));
+        job.map.boundary_panels = 8000;
+        let big = map_build(&sizes(&job));
+        assert!(big.what.contains("GMRES") && big.bytes < 1e9, "{big:?}");
     }
 
     #[test]

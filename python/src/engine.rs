@@ -226,7 +226,7 @@ pub fn plan_one(c: &Choice, start: [f64; 2]) -> Planned {
     pick(&job, res, at, index)
 }
 
-/// The harmonic map of a workspace at `[map] boundary_panels` (probe's 800 by default).
+/// The harmonic map of a workspace at `[map]`'s defaults, with `boundary_panels` (probe's 800 by default).
 pub fn build_map(ws: &Workspace, boundary_panels: Option<usize>) -> Result<HarmonicMap, String> {
     let params = hapf_proto::job::MapParams { boundary_panels: boundary_panels.unwrap_or(DEFAULT_BOUNDARY_PANELS), ..hapf_proto::job::MapParams::DEFAULT };
     HarmonicMap::build(ws, &params).map_err(|e| e.to_string())

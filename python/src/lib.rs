@@ -227,8 +227,9 @@ impl Sweep {
 /// HarmonicMap(workspace, boundary_panels=None): the harmonic map
 /// q: W -> punctured unit disk of a workspace (panel method, DESIGN.md
 /// sections 2-3), the map `coordinator probe` evaluates. It is built at
-/// construction with `boundary_panels` uniform panels on the outer
-/// boundary (default 800, as probe and `[map]`), without the GIL.
+/// construction at `[map]`'s defaults (panels sized by the local feature
+/// size, at most perimeter / `boundary_panels`, default 800, as probe),
+/// without the GIL.
 #[pyclass(module = "hapf", frozen, name = "HarmonicMap")]
 struct HarmonicMap {
     inner: Arc<RMap>,
@@ -236,8 +237,9 @@ struct HarmonicMap {
 
 #[pymethods]
 impl HarmonicMap {
-    /// Builds the map of `workspace` with `boundary_panels` uniform panels on
-    /// the outer boundary (default 800, as `coordinator probe` and `[map]`).
+    /// Builds the map of `workspace` at `[map]`'s defaults, with panels at
+    /// most perimeter / `boundary_panels` long (default 800, as
+    /// `coordinator probe`).
     #[new]
     #[pyo3(signature = (workspace, boundary_panels = None))]
     fn new(py: Python<'_>, workspace: &Workspace, boundary_panels: Option<usize>) -> PyResult<HarmonicMap> {

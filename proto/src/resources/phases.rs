@@ -3,6 +3,7 @@
 //! formula and where in the worker the memory is allocated. A method's
 //! module (`crate::methods`) lists its phases from these.
 
+use crate::job::{MapParams, MapSolver, PanelRule};
 use crate::methods::hapf::HapfParams;
 use crate::workspace::{Obstacle, Workspace};
 
@@ -12,7 +13,7 @@ use crate::workspace::{Obstacle, Workspace};
 pub struct JobSizes<'a> {
     pub workspace: &'a Workspace,
     pub starts: usize,
-    pub boundary_panels: usize,
+    pub map: MapParams,
 }
 
 /// Bytes of an f64.
@@ -83,7 +84,107 @@ pub struct Phase {
 /// (GRADING_LEVELS): every outer corner turning more than 0.17 rad, and
 /// every polygon-obstacle vertex turning more than that (counted whichever
 /// way it turns, which can only overestimate).
-pub fn panel_count(ws: &Workspace, boundary_panels: usize) -> usize {
+///
+/// Under `panels = "feature"` it is an upper bound instead: each uniform
+/// piece of length L (as above) is cut into ⌈L / h⌉ panels with
+/// h = max(L/64, min(L, f · (lfs(mid) - L/2))), lfs(mid) the distance from
+/// the piece's midpoint to the nearest other boundary (module
+/// `worker/src/map/harmonic_map/feature_size.rs`): lfs is 1-Lipschitz, so
+/// lfs(mid) - L/2 bounds it from below on the whole piece.
+pub fn panel_count(ws: &Workspace, map: &MapParams) -> usize {
+    let uniform = uniform_panel_count(ws, map.boundary_panels);
+    match map.panels {
+        PanelRule::Uniform => uniform,
+        PanelRule::Feature => feature_panel_bound(ws, map).max(uniform),
+    }
+}
+
+/// Items of the boundary for the feature-size bound: (loop, edge or None
+/// for a disk, the distance from a point).
+fn feature_panel_bound(ws: &Workspace, map: &MapParams) -> usize {
+    const GRADED: usize = 12;
+    let dist = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).hypot(b[1] - a[1]);
+    let b = &ws.boundary;
+    let perimeter: f64 = (0..b.len()).map(|i| dist(b[i], b[(i + 1) % b.len()])).sum();
+    let target = perimeter / map.boundary_panels.max(1) as f64;
+    if !(target.is_finite() && target > 0.0) {
+        return 0;
+    }
+    let f = map.feature_fraction;
+    // Every polygon (outer first) and every disk.
+    let mut polygons: Vec<(usize, &[[f64; 2]])> = vec![(0, b)];
+    let mut disks: Vec<(usize, [f64; 2], f64)> = Vec::new();
+    for (k, o) in ws.obstacles.iter().enumerate() {
+        match o {
+            Obstacle::Polygon { vertices } => polygons.push((k + 1, vertices)),
+            Obstacle::Disk { center, radius } => disks.push((k + 1, *center, *radius)),
+        }
+    }
+    let seg = |p: [f64; 2], a: [f64; 2], c: [f64; 2]| {
+        let d = [c[0] - a[0], c[1] - a[1]];
+        let l2 = d[0] * d[0] + d[1] * d[1];
+        let t = if l2 > 0.0 { (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        dist(p, [a[0] + t * d[0], a[1] + t * d[1]])
+    };
+    // lfs at p on loop `own` (edge `edge` of a polygon, None on a disk).
+    let lfs = |p: [f64; 2], own: usize, edge: Option<usize>| -> f64 {
+        let mut best = target / f;
+        for &(k, v) in &polygons {
+            let n = v.len();
+            for i in 0..n {
+                if let (true, Some(e)) = (k == own, edge) {
+                    let gap = (i + n - e) % n;
+                    if gap == 0 || gap == 1 || gap == n - 1 {
+                        continue;
+                    }
+                }
+                best = best.min(seg(p, v[i], v[(i + 1) % n]));
+            }
+        }
+        for &(k, c, r) in &disks {
+            if k != own {
+                best = best.min(dist(p, c) - r);
+            }
+        }
+        best
+    };
+    let pieces_of = |mid: [f64; 2], own: usize, edge: Option<usize>, len: f64| -> usize {
+        let h = (f * (lfs(mid, own, edge) - 0.5 * target)).min(target).max(target / 64.0);
+        (len / h).ceil().max(1.0) as usize
+    };
+    let mut total = 0usize;
+    for &(k, v) in &polygons {
+        let n = v.len();
+        for i in 0..n {
+            let (a, c) = (v[i], v[(i + 1) % n]);
+            let len = dist(a, c);
+            let chunks = (len / target).ceil().max(1.0) as usize;
+            for q in 0..chunks {
+                let t = (q as f64 + 0.5) / chunks as f64;
+                let mid = [a[0] + t * (c[0] - a[0]), a[1] + t * (c[1] - a[1])];
+                total = total.saturating_add(pieces_of(mid, k, Some(i), len / chunks as f64));
+            }
+            total += GRADED; // every vertex counted as graded: an upper bound
+        }
+    }
+    for &(k, c, r) in &disks {
+        let circumference = 2.0 * std::f64::consts::PI * r;
+        let chunks = (circumference / target).ceil().max(8.0) as usize;
+        let mut sides = 0usize;
+        for q in 0..chunks {
+            let phi = 2.0 * std::f64::consts::PI * (q as f64 + 0.5) / chunks as f64;
+            let mid = [c[0] + r * phi.cos(), c[1] + r * phi.sin()];
+            // One more per piece: the walk's rounding at piece ends.
+            sides = sides.saturating_add(pieces_of(mid, k, None, circumference / chunks as f64) + 1);
+        }
+        total = total.saturating_add(sides.max(8));
+    }
+    total
+}
+
+/// [`panel_count`] under `panels = "uniform"` (exact, up to concave
+/// vertices counted as graded).
+fn uniform_panel_count(ws: &Workspace, boundary_panels: usize) -> usize {
     const GRADED: usize = 12;
     const CORNER_ANGLE: f64 = 0.17;
     let dist = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]).hypot(b[1] - a[1]);
@@ -122,24 +223,50 @@ pub fn panel_count(ws: &Workspace, boundary_panels: usize) -> usize {
     total
 }
 
-/// Building the map (`harmonic_map.rs`, `solve_system`): the (P+M)² dense
-/// collocation matrix A and the copy that faer's LU factors in place
-/// (`lu.rs`): 2·(P+M)²·8 bytes, plus the map's retained part.
+/// Bytes per unknown of the iterative solve (`harmonic_map.rs`,
+/// `solve_iterative`) at its high point, besides the retained map: the
+/// near field (about 30 entries of 12 bytes, built as 16-byte pairs and
+/// copied: 1.4 kB), the far lists (about 55 of 5 bytes, built as 8: 0.7
+/// kB), two Krylov bases of 100 vectors (1.6 kB), the block-Jacobi LU
+/// factors (128 values: 1 kB), the moments of two products (0.2 kB) and
+/// vectors: measured 4.4 kB per unknown at 17,700, rounded up.
+pub(crate) const ITERATIVE_BYTES_PER_UNKNOWN: f64 = 6000.0;
+
+/// Building the map (`harmonic_map.rs`, `solve_system`). Dense LU (the
+/// solver `auto` picks up to [`MapParams::DENSE_LIMIT`] unknowns): the
+/// (P+M)² collocation matrix A and the copy that faer's LU factors in
+/// place (`lu.rs`), 2·(P+M)²·8 bytes; GMRES: (P+M) ·
+/// [`ITERATIVE_BYTES_PER_UNKNOWN`]; plus the map's retained part.
 pub fn map_build(job: &JobSizes) -> Phase {
-    let p = panel_count(job.workspace, job.boundary_panels) as f64;
+    let p = panel_count(job.workspace, &job.map) as f64;
     let s = p + job.workspace.obstacles.len() as f64;
-    Phase {
-        what: format!("the harmonic map's panel system ({s} x {s}, and its LU copy)"),
-        field: "[map].boundary_panels",
-        bytes: 2.0 * s * s * F64 + map_retained(job),
-        // LU is (2/3) s³ flops: 71–81 ms at s = 1204.
-        seconds: 4.5e-11 * s * s * s,
+    let dense = match job.map.solver {
+        MapSolver::Dense => true,
+        MapSolver::Iterative => false,
+        MapSolver::Auto => s <= MapParams::DENSE_LIMIT as f64,
+    };
+    if dense {
+        Phase {
+            what: format!("the harmonic map's panel system ({s} x {s}, and its LU copy)"),
+            field: "[map].boundary_panels",
+            bytes: 2.0 * s * s * F64 + map_retained(job),
+            // LU is (2/3) s³ flops: 71–81 ms at s = 1204.
+            seconds: 4.5e-11 * s * s * s,
+        }
+    } else {
+        Phase {
+            what: format!("the harmonic map's panel system ({s} unknowns, GMRES)"),
+            field: "[map].boundary_panels",
+            bytes: s * ITERATIVE_BYTES_PER_UNKNOWN + map_retained(job),
+            // About 50 products of 10 µs per unknown (measured at 5,000).
+            seconds: 5e-4 * s,
+        }
     }
 }
 
 /// The built map that every later HAPF phase keeps: P · [`MAP_BYTES_PER_PANEL`].
 pub fn map_retained(job: &JobSizes) -> f64 {
-    panel_count(job.workspace, job.boundary_panels) as f64 * MAP_BYTES_PER_PANEL
+    panel_count(job.workspace, &job.map) as f64 * MAP_BYTES_PER_PANEL
 }
 
 /// Offline training (`worker/src/hapf/training.rs`) with N samples and

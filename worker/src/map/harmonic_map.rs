@@ -53,6 +53,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod collocation;
+mod feature_size;
 mod gmres;
 mod inverse;
 mod lu;
@@ -60,7 +61,7 @@ mod panels;
 mod precondition;
 mod treecode;
 
-use hapf_proto::job::{MapParams, MapSolver};
+use hapf_proto::job::{MapParams, MapSolver, PanelRule};
 use hapf_proto::workspace::{Obstacle, Workspace};
 use nalgebra::DMatrix;
 /// The point and matrix types of this module's interface, re-exported so
@@ -82,9 +83,12 @@ pub const NORMALISED_HALF_DIAGONAL: f64 = 0.5;
 /// ‖A x - b‖∞ / (max|A_lj| ‖x‖∞ + ‖b‖∞), either solver.
 const MAX_RELATIVE_RESIDUAL: f64 = 1e-9;
 
+/// Most panels a map may have (the iterative solve needs about 3 kB each).
+pub const MAX_PANELS: usize = 1_000_000;
+
 /// `solver = "auto"` solves by dense LU up to this many unknowns N + M,
-/// by GMRES beyond.
-pub const DENSE_LIMIT: usize = 3000;
+/// by GMRES beyond (the resource estimate follows the same rule).
+pub const DENSE_LIMIT: usize = MapParams::DENSE_LIMIT;
 
 /// GMRES stops at ‖b - A x‖₂ ≤ this · ‖b‖₂.
 const GMRES_TOLERANCE: f64 = 1e-12;
@@ -178,11 +182,20 @@ impl HarmonicMap {
         if params.boundary_panels < 3 {
             return Err(MapError(format!("boundary_panels must be at least 3, got {}", params.boundary_panels)));
         }
+        if !(params.feature_fraction > 0.0 && params.feature_fraction <= 1.0) {
+            return Err(MapError(format!("feature_fraction must be in (0, 1], got {}", params.feature_fraction)));
+        }
         let frame = Frame::of(ws);
         if !(frame.scale.is_finite() && frame.scale > 0.0) {
             return Err(MapError("the outer boundary has no extent".into()));
         }
         let panels = cut_workspace(ws, &frame, params);
+        if panels.count() > MAX_PANELS {
+            return Err(MapError(format!(
+                "{} panels exceed the limit of {MAX_PANELS}; lower boundary_panels or raise feature_fraction",
+                panels.count()
+            )));
+        }
         let solved = solve_system(&panels, params.solver)?;
         let sigma = solved.sigma;
         let tree = Tree::build(&panels, &sigma);
@@ -230,6 +243,11 @@ impl HarmonicMap {
     /// The computed punctures Q_k, one per obstacle, in obstacle order.
     pub fn punctures(&self) -> &[Vector2<f64>] {
         &self.punctures
+    }
+
+    /// The shortest panel length, in workspace units.
+    pub fn shortest_panel_length(&self) -> f64 {
+        self.panels.len.iter().fold(f64::INFINITY, |m, &l| m.min(l)) / self.frame.scale
     }
 
     /// The longest panel length, in workspace units.
@@ -282,37 +300,71 @@ impl HarmonicMap {
     }
 }
 
-/// The workspace's boundaries in the normalised frame, cut into panels.
+/// The workspace's boundaries in the normalised frame, cut into panels by
+/// `params.panels`: uniform ones of length L = S / boundary_panels, or
+/// ones sized by the local feature size (module `feature_size`), at most L.
 fn cut_workspace(ws: &Workspace, frame: &Frame, params: &MapParams) -> Panels {
-    let boundary_panels = params.boundary_panels;
     let outer: Vec<[f64; 2]> = ws.boundary.iter().map(|&p| frame.to_normalised(p)).collect();
     let perimeter: f64 = hapf_proto::geometry::edges(&outer).map(|(a, b)| hapf_proto::geometry::dist(a, b)).sum();
-    let target = perimeter / boundary_panels as f64;
+    let target = perimeter / params.boundary_panels as f64;
+    let obstacles: Vec<Shape> = ws
+        .obstacles
+        .iter()
+        .map(|o| match o {
+            Obstacle::Polygon { vertices } => Shape::Polygon(vertices.iter().map(|&p| frame.to_normalised(p)).collect()),
+            Obstacle::Disk { center, radius } => Shape::Disk(frame.to_normalised(*center), radius * frame.scale),
+        })
+        .collect();
+    let feature = (params.panels == PanelRule::Feature).then(|| {
+        let mut shapes = vec![feature_size::Shape::Polygon(&outer)];
+        shapes.extend(obstacles.iter().map(|s| match s {
+            Shape::Polygon(v) => feature_size::Shape::Polygon(v),
+            Shape::Disk(c, r) => feature_size::Shape::Disk(*c, *r),
+        }));
+        feature_size::FeatureSize::new(&shapes, target, params.feature_fraction)
+    });
+    let breaks_of = |v: &[[f64; 2]], loop_id: usize| {
+        feature.as_ref().map(|fs| {
+            (0..v.len()).map(|i| fs.edge_breaks(v[i], v[(i + 1) % v.len()], loop_id, i)).collect::<Vec<_>>()
+        })
+    };
     // The single layer on the outer boundary is harmonic on both sides of
     // it, so every corner is singular from one side: grade them all.
     let graded = sharp_corners(&outer, |turn| turn.abs() > CORNER_ANGLE);
-    let mut loops = vec![Loop { vertices: outer, ceil: false, graded }];
-    for o in &ws.obstacles {
-        let (vertices, graded) = match o {
-            Obstacle::Polygon { vertices } => {
-                let v: Vec<[f64; 2]> = vertices.iter().map(|&p| frame.to_normalised(p)).collect();
+    let breaks = breaks_of(&outer, 0);
+    let mut loops = vec![Loop { vertices: outer, ceil: false, graded, breaks }];
+    for (k, o) in obstacles.into_iter().enumerate() {
+        let lp = match o {
+            Shape::Polygon(v) => {
                 // Inside an obstacle the potential is the constant Q_k, so
                 // only W's side matters. Obstacles are counter-clockwise,
                 // W on the right: a left turn (a convex vertex of the
                 // obstacle) is a re-entrant corner of W.
-                let g = sharp_corners(&v, |turn| turn > CORNER_ANGLE);
-                (v, g)
+                let graded = sharp_corners(&v, |turn| turn > CORNER_ANGLE);
+                let breaks = breaks_of(&v, k + 1);
+                Loop { vertices: v, ceil: true, graded, breaks }
             }
-            Obstacle::Disk { center, radius } => {
-                let v = circumscribed_polygon(frame.to_normalised(*center), radius * frame.scale, target);
-                // Its corners only approximate a smooth circle.
-                let g = vec![false; v.len()];
-                (v, g)
+            Shape::Disk(c, r) => {
+                let vertices = match &feature {
+                    Some(fs) => circumscribed_polygon_at(c, r, &fs.disk_angles(c, r, k + 1)),
+                    None => circumscribed_polygon(c, r, target),
+                };
+                // Its corners only approximate a smooth circle; under the
+                // feature rule each edge is one panel.
+                let n = vertices.len();
+                let breaks = feature.as_ref().map(|_| vec![vec![0.0, 1.0]; n]);
+                Loop { vertices, ceil: true, graded: vec![false; n], breaks }
             }
         };
-        loops.push(Loop { vertices, ceil: true, graded });
+        loops.push(lp);
     }
     Panels::cut(&loops, target)
+}
+
+/// An obstacle in the normalised frame, before it is cut.
+enum Shape {
+    Polygon(Vec<[f64; 2]>),
+    Disk([f64; 2], f64),
 }
 
 /// Turns (radians) below this are treated as straight: not graded.
@@ -341,6 +393,21 @@ fn circumscribed_polygon(c: [f64; 2], r: f64, target: f64) -> Vec<[f64; 2]> {
         .map(|i| {
             let phi = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
             [c[0] + big_r * phi.cos(), c[1] + big_r * phi.sin()]
+        })
+        .collect()
+}
+
+/// The polygon circumscribing the disk (c, r) whose edges touch it at the
+/// angles θ_0 = 0 < θ_1 < ... < θ_n = 2π: vertex i, where the tangents at
+/// θ_i and θ_{i+1} meet, is at angle (θ_i + θ_{i+1})/2 and radius
+/// r / cos((θ_{i+1} - θ_i)/2). Every θ step must be below π.
+fn circumscribed_polygon_at(c: [f64; 2], r: f64, theta: &[f64]) -> Vec<[f64; 2]> {
+    theta
+        .windows(2)
+        .map(|w| {
+            let (mid, half) = (0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0]));
+            let big_r = r / half.cos();
+            [c[0] + big_r * mid.cos(), c[1] + big_r * mid.sin()]
         })
         .collect()
 }

@@ -8,8 +8,10 @@
 //! the dense matrix). The geometry is fixed, so everything that depends on
 //! it alone is computed once:
 //!
-//! - the same binary tree of contiguous arcs as the evaluation treecode
-//!   (module `treecode`): centres z_c and radii r;
+//! - a k-d tree over all panels (split at the median midpoint along the
+//!   longer side, leaves of at most [`LEAF`] panels), whatever loop they
+//!   are on, so that a far group of obstacles is one expansion: centres z_c
+//!   and radii r;
 //! - for every collocation point, its far list (nodes with ρ = r/R ≤
 //!   [`FAR_RHO`], with the number of terms n that keeps
 //!   2ρ^{n+1}/(1-ρ) ≤ [`RELATIVE_TOLERANCE`]) and its near field, the exact
@@ -35,11 +37,11 @@ type C = Complex<f64>;
 /// Most panels in a leaf (as the evaluation treecode).
 const LEAF: usize = 8;
 /// Most expansion terms.
-const TERMS: usize = 24;
+const TERMS: usize = 34;
 /// A node is expanded only when r/R is at most this.
-const FAR_RHO: f64 = 0.3;
+const FAR_RHO: f64 = 0.4;
 /// Truncation bound per node relative to the node's Σ|μ_j|.
-const RELATIVE_TOLERANCE: f64 = 1e-14;
+const RELATIVE_TOLERANCE: f64 = 1e-13;
 
 #[derive(Debug, Clone)]
 struct Node {
@@ -54,6 +56,8 @@ struct Node {
 pub(super) struct Collocation {
     n: usize,
     nodes: Vec<Node>,
+    /// Panels in tree order: node i covers order[lo..hi].
+    order: Vec<u32>,
     /// Obstacle of panel l (u32::MAX on the outer boundary).
     owner: Vec<u32>,
     /// Panel ranges of the obstacles.
@@ -88,12 +92,8 @@ impl Collocation {
             })
             .collect();
         let mut nodes = Vec::new();
-        let mut roots = Vec::new();
-        for r in &panels.loops {
-            if !r.is_empty() {
-                roots.push(add_node(&ends, r.start, r.end, &mut nodes));
-            }
-        }
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        let roots = if n > 0 { vec![add_node(&ends, &mut order, 0, n, &mut nodes)] } else { Vec::new() };
         let mut owner = vec![u32::MAX; n];
         let obstacles: Vec<_> = panels.loops.iter().skip(1).cloned().collect();
         for (k, r) in obstacles.iter().enumerate() {
@@ -123,7 +123,7 @@ impl Collocation {
                             stack.push(b);
                             stack.push(a);
                         }
-                        None => out.near.extend((node.lo..node.hi).map(|j| (j as u32, entry(panels, l, j, c)))),
+                        None => out.near.extend(order[node.lo..node.hi].iter().map(|&j| (j, entry(panels, l, j as usize, c)))),
                     }
                 }
                 out
@@ -152,7 +152,7 @@ impl Collocation {
                     binomial[(k - 1) * (TERMS + 1) + i - 1] + if i < k { binomial[(k - 1) * (TERMS + 1) + i] } else { 0.0 };
             }
         }
-        Collocation { n, nodes, owner, obstacles, near_start, near_col, near_val, far_start, far_node, far_terms, binomial, ends }
+        Collocation { n, nodes, order, owner, obstacles, near_start, near_col, near_val, far_start, far_node, far_terms, binomial, ends }
     }
 
     /// Number of unknowns N + M.
@@ -187,20 +187,34 @@ impl Collocation {
                 for e in self.near_start[l]..self.near_start[l + 1] {
                     s += self.near_val[e] * x[self.near_col[e] as usize];
                 }
-                let (a, b) = (self.ends[l].0, self.ends[l].1);
-                let z = (a + b) * 0.5;
-                for e in self.far_start[l]..self.far_start[l + 1] {
-                    let id = self.far_node[e] as usize;
-                    let terms = self.far_terms[e] as usize;
-                    let dz = z - self.nodes[id].centre;
-                    let r2 = dz.norm_sqr();
-                    let t = C::new(dz.re / r2, -dz.im / r2);
-                    let coeff = &beta[id * (TERMS + 1)..(id + 1) * (TERMS + 1)];
-                    let mut h = C::new(0.0, 0.0);
-                    for k in (1..=terms).rev() {
-                        h = (h + coeff[k]) * t;
+                let z = (self.ends[l].0 + self.ends[l].1) * 0.5;
+                // Two far nodes at a time: two independent Horner chains.
+                let (lo, hi) = (self.far_start[l], self.far_start[l + 1]);
+                let mut e = lo;
+                while e + 1 < hi {
+                    let (p, q) = (self.far_setup(z, e), self.far_setup(z, e + 1));
+                    let (cp, cq) = (&beta[p.0 * (TERMS + 1)..], &beta[q.0 * (TERMS + 1)..]);
+                    let (mut hp, mut hq) = (C::new(0.0, 0.0), C::new(0.0, 0.0));
+                    let (np, nq) = (p.1, q.1);
+                    for k in (1..=np.max(nq)).rev() {
+                        if k <= np {
+                            hp = (hp + cp[k]) * p.2;
+                        }
+                        if k <= nq {
+                            hq = (hq + cq[k]) * q.2;
+                        }
                     }
-                    s += coeff[0].re * 0.5 * r2.ln() - h.re;
+                    s += cp[0].re * p.3 - hp.re + cq[0].re * q.3 - hq.re;
+                    e += 2;
+                }
+                if e < hi {
+                    let p = self.far_setup(z, e);
+                    let cp = &beta[p.0 * (TERMS + 1)..];
+                    let mut hp = C::new(0.0, 0.0);
+                    for k in (1..=p.1).rev() {
+                        hp = (hp + cp[k]) * p.2;
+                    }
+                    s += cp[0].re * p.3 - hp.re;
                 }
                 if self.owner[l] != u32::MAX {
                     s -= x[n + self.owner[l] as usize];
@@ -211,6 +225,15 @@ impl Collocation {
         for (k, r) in self.obstacles.iter().enumerate() {
             out[n + k] = x[r.clone()].iter().sum();
         }
+    }
+
+    /// Far entry e of the point z: (node, terms, t = 1/(z - z_c), ln|z - z_c|).
+    #[inline(always)]
+    fn far_setup(&self, z: C, e: usize) -> (usize, usize, C, f64) {
+        let id = self.far_node[e] as usize;
+        let dz = z - self.nodes[id].centre;
+        let r2 = dz.norm_sqr();
+        (id, self.far_terms[e] as usize, C::new(dz.re / r2, -dz.im / r2), 0.5 * r2.ln())
     }
 
     /// β_0 = 2 M_0 and β_k = (2/k) M_k of every node, (TERMS + 1) per node.
@@ -224,7 +247,8 @@ impl Collocation {
             let m = &mut done[id * w..];
             match node.children {
                 None => {
-                    for j in node.lo..node.hi {
+                    for &j in &self.order[node.lo..node.hi] {
+                        let j = j as usize;
                         let (a, b) = (self.ends[j].0 - node.centre, self.ends[j].1 - node.centre);
                         // avg (s - z_c)^k = H_k / (k+1), H_k = a H_{k-1} + b^k.
                         let (mut h, mut b_pow) = (C::new(1.0, 0.0), C::new(1.0, 0.0));
@@ -280,10 +304,12 @@ fn terms_for(rho: f64) -> Option<usize> {
     (n <= TERMS).then_some(n)
 }
 
-/// Adds the node over panels [lo, hi) and its subtree; returns its index.
-fn add_node(ends: &[(C, C)], lo: usize, hi: usize, nodes: &mut Vec<Node>) -> usize {
+/// Adds the node over panels order[lo..hi) and its subtree (reordering
+/// that slice: the median split); returns its index.
+fn add_node(ends: &[(C, C)], order: &mut [u32], lo: usize, hi: usize, nodes: &mut Vec<Node>) -> usize {
     let (mut xmin, mut ymin, mut xmax, mut ymax) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
-    for &(a, b) in &ends[lo..hi] {
+    for &j in &order[lo..hi] {
+        let (a, b) = ends[j as usize];
         for p in [a, b] {
             xmin = xmin.min(p.re);
             ymin = ymin.min(p.im);
@@ -292,13 +318,22 @@ fn add_node(ends: &[(C, C)], lo: usize, hi: usize, nodes: &mut Vec<Node>) -> usi
         }
     }
     let centre = C::new(0.5 * (xmin + xmax), 0.5 * (ymin + ymax));
-    let radius = ends[lo..hi].iter().fold(0.0f64, |r, &(a, b)| r.max((a - centre).norm()).max((b - centre).norm()));
+    let radius = order[lo..hi].iter().fold(0.0f64, |r, &j| {
+        let (a, b) = ends[j as usize];
+        r.max((a - centre).norm()).max((b - centre).norm())
+    });
     let id = nodes.len();
     nodes.push(Node { centre, radius, lo, hi, children: None });
     if hi - lo > LEAF {
         let mid = lo + (hi - lo) / 2;
-        let left = add_node(ends, lo, mid, nodes);
-        let right = add_node(ends, mid, hi, nodes);
+        let along_x = xmax - xmin >= ymax - ymin;
+        let key = |j: &u32| {
+            let (a, b) = ends[*j as usize];
+            if along_x { a.re + b.re } else { a.im + b.im }
+        };
+        order[lo..hi].select_nth_unstable_by(mid - lo, |p, q| key(p).total_cmp(&key(q)));
+        let left = add_node(ends, order, lo, mid, nodes);
+        let right = add_node(ends, order, mid, hi, nodes);
         nodes[id].children = Some([left, right]);
     }
     id

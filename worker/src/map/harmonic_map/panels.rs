@@ -18,6 +18,9 @@ pub(super) struct Loop {
     /// Whether the panels next to vertex i are graded towards it (see
     /// [`GRADING_LEVELS`]).
     pub graded: Vec<bool>,
+    /// Under the feature rule, the panel ends of edge i as parameters
+    /// 0 = t_0 < ... < t_n = 1 (before grading); None for the uniform rule.
+    pub breaks: Option<Vec<Vec<f64>>>,
 }
 
 /// At a graded vertex, the panel next to it is split geometrically into
@@ -31,14 +34,21 @@ pub(super) const GRADING_LEVELS: i32 = 6;
 /// with the first and last ones split geometrically towards graded ends.
 fn edge_breaks(pieces: usize, grade_start: bool, grade_end: bool) -> Vec<f64> {
     let first = 1.0 / pieces as f64;
-    let mut t: Vec<f64> = (0..=pieces).map(|i| i as f64 * first).collect();
+    let t: Vec<f64> = (0..=pieces).map(|i| i as f64 * first).collect();
+    graded_breaks(t, grade_start.then_some(first), grade_end.then_some(first))
+}
+
+/// Adds the geometric grading to breaks `t`: the first panel (of length
+/// `start`, if graded) split at start/2, start/4, ..., the last one (of
+/// length `end`) likewise towards 1.
+fn graded_breaks(mut t: Vec<f64>, start: Option<f64>, end: Option<f64>) -> Vec<f64> {
     for level in 1..=GRADING_LEVELS {
-        let f = first * 0.5f64.powi(level);
-        if grade_start {
-            t.push(f);
+        let h = 0.5f64.powi(level);
+        if let Some(first) = start {
+            t.push(first * h);
         }
-        if grade_end {
-            t.push(1.0 - f);
+        if let Some(last) = end {
+            t.push(1.0 - last * h);
         }
     }
     t.sort_by(f64::total_cmp);
@@ -74,9 +84,19 @@ impl Panels {
                 let a = lp.vertices[i];
                 let b = lp.vertices[(i + 1) % n];
                 let edge = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
-                let ratio = edge / target;
-                let pieces = if lp.ceil { ratio.ceil() } else { ratio.round() }.max(1.0) as usize;
-                let breaks = edge_breaks(pieces, lp.graded[i], lp.graded[(i + 1) % n]);
+                let (gs, ge) = (lp.graded[i], lp.graded[(i + 1) % n]);
+                let breaks = match &lp.breaks {
+                    Some(b) => {
+                        let t = &b[i];
+                        let (first, last) = (t[1], 1.0 - t[t.len() - 2]);
+                        graded_breaks(t.clone(), gs.then_some(first), ge.then_some(last))
+                    }
+                    None => {
+                        let ratio = edge / target;
+                        let pieces = if lp.ceil { ratio.ceil() } else { ratio.round() }.max(1.0) as usize;
+                        edge_breaks(pieces, gs, ge)
+                    }
+                };
                 let at = |t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
                 for w in breaks.windows(2) {
                     p.push(at(w[0]), at(w[1]));

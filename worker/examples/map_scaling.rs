@@ -1,0 +1,160 @@
+//! The harmonic map at scale (issue 28, DESIGN.md section 16): build time,
+//! peak memory, GMRES iterations, and the map's validity (|q| < 1 and
+//! det J_q > 0 by `HarmonicMap::eval`) at points a distance d from every
+//! disk, on seeded random disk fields or OMPL's circles.
+//!
+//! One map per process, so that the peak RSS (VmHWM, printed at the end) is
+//! that map's:
+//!
+//! ```text
+//! cargo run --release -p hapf-worker --example map_scaling -- \
+//!     random SEED SIDE DISKS GAP  D_MM  [uniform N | feature N FRACTION] [auto|dense|iterative]
+//! cargo run --release -p hapf-worker --example map_scaling -- \
+//!     ompl FILE D_MM [uniform N | feature N FRACTION] [auto|dense|iterative]
+//! ```
+//!
+//! `random` draws DISKS disks of radius in [0.25, 0.6] m in a square of side
+//! SIDE, pairwise gaps and wall clearances at least GAP (rejection sampling,
+//! seeded). `ompl` reads lines `id x y r` after two header lines, bounds the
+//! disks' bounding box grown by 1 m. Output: one line of `key=value`.
+
+use hapf_proto::job::{MapParams, MapSolver, PanelRule};
+use hapf_proto::workspace::{Obstacle, Workspace};
+use hapf_worker::map::harmonic_map::{HarmonicMap, Vector2};
+use rand::{Rng, SeedableRng};
+use std::time::Instant;
+
+fn random_field(seed: u64, side: f64, count: usize, gap: f64) -> Vec<([f64; 2], f64)> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut disks: Vec<([f64; 2], f64)> = Vec::new();
+    let mut tries = 0;
+    while disks.len() < count {
+        tries += 1;
+        assert!(tries < 10_000_000, "cannot place {count} disks");
+        let r = rng.random_range(0.25..0.6);
+        let lo = r + gap;
+        let c = [rng.random_range(lo..side - lo), rng.random_range(lo..side - lo)];
+        if disks.iter().all(|(d, s)| (c[0] - d[0]).hypot(c[1] - d[1]) - r - s >= gap) {
+            disks.push((c, r));
+        }
+    }
+    disks
+}
+
+fn ompl(path: &str) -> (Vec<([f64; 2], f64)>, [f64; 4]) {
+    let text = std::fs::read_to_string(path).expect("the OMPL file");
+    let disks: Vec<([f64; 2], f64)> = text
+        .lines()
+        .skip(2)
+        .filter_map(|l| {
+            let v: Vec<f64> = l.split_whitespace().filter_map(|t| t.parse().ok()).collect();
+            (v.len() >= 4).then(|| ([v[1], v[2]], v[3]))
+        })
+        .collect();
+    let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    for (c, r) in &disks {
+        b = [b[0].min(c[0] - r), b[1].min(c[1] - r), b[2].max(c[0] + r), b[3].max(c[1] + r)];
+    }
+    (disks, [b[0] - 1.0, b[1] - 1.0, b[2] + 1.0, b[3] + 1.0])
+}
+
+fn peak_rss_mb() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse::<f64>().ok())
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let num = |i: usize| -> f64 { args[i].parse().unwrap_or_else(|_| panic!("argument {i}: a number, got {}", args[i])) };
+    let (disks, bounds, d, rest) = match args[0].as_str() {
+        "random" => {
+            let side = num(2);
+            let disks = random_field(num(1) as u64, side, num(3) as usize, num(4));
+            (disks, [0.0, 0.0, side, side], num(5) * 1e-3, 6)
+        }
+        "ompl" => {
+            let (disks, b) = ompl(&args[1]);
+            (disks, b, num(2) * 1e-3, 3)
+        }
+        other => panic!("unknown field {other}"),
+    };
+    let mut params = MapParams::DEFAULT;
+    let mut i = rest;
+    while i < args.len() {
+        match args[i].as_str() {
+            "uniform" => {
+                params.panels = PanelRule::Uniform;
+                params.boundary_panels = num(i + 1) as usize;
+                i += 2;
+            }
+            "feature" => {
+                params.panels = PanelRule::Feature;
+                params.boundary_panels = num(i + 1) as usize;
+                params.feature_fraction = num(i + 2);
+                i += 3;
+            }
+            "auto" | "dense" | "iterative" => {
+                params.solver = match args[i].as_str() {
+                    "auto" => MapSolver::Auto,
+                    "dense" => MapSolver::Dense,
+                    _ => MapSolver::Iterative,
+                };
+                i += 1;
+            }
+            other => panic!("unknown option {other}"),
+        }
+    }
+    let [x0, y0, x1, y1] = bounds;
+    let obstacles = disks.iter().map(|&(center, radius)| Obstacle::Disk { center, radius }).collect();
+    let ws = Workspace::new("field".into(), vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]], obstacles, "map_scaling")
+        .expect("a valid field");
+    let t = Instant::now();
+    let built = HarmonicMap::build(&ws, &params);
+    let seconds = t.elapsed().as_secs_f64();
+    let map = match built {
+        Ok(m) => m,
+        Err(e) => {
+            println!("error=\"{e}\" seconds={seconds:.3} peak_rss_mb={:.0}", peak_rss_mb());
+            return;
+        }
+    };
+    let min_gap = disks
+        .iter()
+        .enumerate()
+        .flat_map(|(i, a)| disks[i + 1..].iter().map(move |b| (a.0[0] - b.0[0]).hypot(a.0[1] - b.0[1]) - a.1 - b.1))
+        .fold(f64::INFINITY, f64::min);
+    // 256 points at distance d around every disk.
+    let (mut valid, mut total) = (0usize, 0usize);
+    for &(c, r) in &disks {
+        for k in 0..256 {
+            let phi = 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / 256.0;
+            let p = Vector2::new(c[0] + (r + d) * phi.cos(), c[1] + (r + d) * phi.sin());
+            if ws.clearance([p.x, p.y]) <= 0.0 {
+                continue;
+            }
+            total += 1;
+            let (q, j) = map.eval(p);
+            if q.norm() < 1.0 && j.determinant() > 0.0 {
+                valid += 1;
+            }
+        }
+    }
+    let its = map.solver_iterations().map_or("dense".to_string(), |[a, b]| format!("{a},{b}"));
+    println!(
+        "disks={} min_gap={min_gap:.4} panels={} unknowns={} seconds={seconds:.3} iterations={its} peak_rss_mb={:.0} \
+         valid_at_{:.0}mm={:.4} shortest_panel_mm={:.3} longest_panel_mm={:.1}",
+        disks.len(),
+        map.panel_count(),
+        map.panel_count() + disks.len(),
+        peak_rss_mb(),
+        d * 1e3,
+        valid as f64 / total.max(1) as f64,
+        map.shortest_panel_length() * 1e3,
+        map.panel_length() * 1e3,
+    );
+}
