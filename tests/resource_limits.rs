@@ -128,8 +128,13 @@ fn the_estimated_panel_count_is_the_one_the_map_builds() {
     use hapf_worker::map::harmonic_map::HarmonicMap;
     for (ws, n) in [(hapf_proto::fixtures::thesis_workspace(), 800), (common::nonconvex_ws(), 400), (common::nonconvex_ws(), 64)] {
         let map = HarmonicMap::build(&ws, &MapParams::uniform(n)).unwrap();
-        let est = hapf_proto::resources::panel_count(&ws, n);
+        let est = hapf_proto::resources::panel_count(&ws, &MapParams::uniform(n));
         // Equal, except that a concave polygon vertex may be counted as graded.
         assert!(est >= map.panel_count() && est <= map.panel_count() + 12 * 8, "{}: estimated {est}, built {}", ws.name, map.panel_count());
+        // The feature rule's estimate is an upper bound, and not a loose one.
+        let params = MapParams { boundary_panels: n, ..MapParams::DEFAULT };
+        let map = HarmonicMap::build(&ws, &params).unwrap();
+        let est = hapf_proto::resources::panel_count(&ws, &params);
+        assert!(est >= map.panel_count() && est <= 3 * map.panel_count(), "{} feature: estimated {est}, built {}", ws.name, map.panel_count());
     }
 }

@@ -96,3 +96,30 @@ pub fn unit_square_job(id: &str, config: &str, methods: Vec<Method>) -> Job {
         rollout: RolloutParams { time_limit: 10.0, stall_time: 1.0, ..RolloutParams::DEFAULT },
     }
 }
+
+/// A seeded random disk field for the map's tests and measurements
+/// (issue 28): `count` disks of radius in [0.25, 0.6] m in the square
+/// [0, side]², drawn by rejection so that every pairwise gap and every
+/// wall clearance is at least `gap`. None when 10⁷ draws do not place them.
+pub fn random_disk_field(seed: u64, side: f64, count: usize, gap: f64) -> Option<Workspace> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut disks: Vec<([f64; 2], f64)> = Vec::new();
+    for _ in 0..10_000_000 {
+        if disks.len() == count {
+            break;
+        }
+        let r = rng.random_range(0.25..0.6);
+        let lo = r + gap;
+        let c = [rng.random_range(lo..side - lo), rng.random_range(lo..side - lo)];
+        if disks.iter().all(|(d, s)| (c[0] - d[0]).hypot(c[1] - d[1]) - r - s >= gap) {
+            disks.push((c, r));
+        }
+    }
+    if disks.len() < count {
+        return None;
+    }
+    let obstacles = disks.into_iter().map(|(center, radius)| crate::workspace::Obstacle::Disk { center, radius }).collect();
+    let boundary = vec![[0.0, 0.0], [side, 0.0], [side, side], [0.0, side]];
+    Workspace::new(format!("random-disks-{seed}"), boundary, obstacles, "random_disk_field").ok()
+}

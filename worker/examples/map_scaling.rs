@@ -13,33 +13,15 @@
 //!     ompl FILE D_MM [uniform N | feature N FRACTION] [auto|dense|iterative]
 //! ```
 //!
-//! `random` draws DISKS disks of radius in [0.25, 0.6] m in a square of side
-//! SIDE, pairwise gaps and wall clearances at least GAP (rejection sampling,
-//! seeded). `ompl` reads lines `id x y r` after two header lines, bounds the
+//! `random` is `hapf_proto::fixtures::random_disk_field(SEED, SIDE, DISKS,
+//! GAP)`: disks of radius in [0.25, 0.6] m, pairwise gaps and wall
+//! clearances at least GAP (rejection sampling, seeded). `ompl` reads lines `id x y r` after two header lines, bounds the
 //! disks' bounding box grown by 1 m. Output: one line of `key=value`.
 
 use hapf_proto::job::{MapParams, MapSolver, PanelRule};
 use hapf_proto::workspace::{Obstacle, Workspace};
 use hapf_worker::map::harmonic_map::{HarmonicMap, Vector2};
-use rand::{Rng, SeedableRng};
 use std::time::Instant;
-
-fn random_field(seed: u64, side: f64, count: usize, gap: f64) -> Vec<([f64; 2], f64)> {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut disks: Vec<([f64; 2], f64)> = Vec::new();
-    let mut tries = 0;
-    while disks.len() < count {
-        tries += 1;
-        assert!(tries < 10_000_000, "cannot place {count} disks");
-        let r = rng.random_range(0.25..0.6);
-        let lo = r + gap;
-        let c = [rng.random_range(lo..side - lo), rng.random_range(lo..side - lo)];
-        if disks.iter().all(|(d, s)| (c[0] - d[0]).hypot(c[1] - d[1]) - r - s >= gap) {
-            disks.push((c, r));
-        }
-    }
-    disks
-}
 
 fn ompl(path: &str) -> (Vec<([f64; 2], f64)>, [f64; 4]) {
     let text = std::fs::read_to_string(path).expect("the OMPL file");
@@ -71,18 +53,28 @@ fn peak_rss_mb() -> f64 {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let num = |i: usize| -> f64 { args[i].parse().unwrap_or_else(|_| panic!("argument {i}: a number, got {}", args[i])) };
-    let (disks, bounds, d, rest) = match args[0].as_str() {
+    let (ws, d, rest) = match args[0].as_str() {
         "random" => {
-            let side = num(2);
-            let disks = random_field(num(1) as u64, side, num(3) as usize, num(4));
-            (disks, [0.0, 0.0, side, side], num(5) * 1e-3, 6)
+            let ws = hapf_proto::fixtures::random_disk_field(num(1) as u64, num(2), num(3) as usize, num(4))
+                .expect("the disks fit");
+            (ws, num(5) * 1e-3, 6)
         }
         "ompl" => {
-            let (disks, b) = ompl(&args[1]);
-            (disks, b, num(2) * 1e-3, 3)
+            let (disks, [x0, y0, x1, y1]) = ompl(&args[1]);
+            let obstacles = disks.iter().map(|&(center, radius)| Obstacle::Disk { center, radius }).collect();
+            let boundary = vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
+            (Workspace::new("ompl".into(), boundary, obstacles, "map_scaling").expect("a valid field"), num(2) * 1e-3, 3)
         }
         other => panic!("unknown field {other}"),
     };
+    let disks: Vec<([f64; 2], f64)> = ws
+        .obstacles
+        .iter()
+        .filter_map(|o| match o {
+            Obstacle::Disk { center, radius } => Some((*center, *radius)),
+            Obstacle::Polygon { .. } => None,
+        })
+        .collect();
     let mut params = MapParams::DEFAULT;
     let mut i = rest;
     while i < args.len() {
@@ -109,10 +101,6 @@ fn main() {
             other => panic!("unknown option {other}"),
         }
     }
-    let [x0, y0, x1, y1] = bounds;
-    let obstacles = disks.iter().map(|&(center, radius)| Obstacle::Disk { center, radius }).collect();
-    let ws = Workspace::new("field".into(), vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]], obstacles, "map_scaling")
-        .expect("a valid field");
     let t = Instant::now();
     let built = HarmonicMap::build(&ws, &params);
     let seconds = t.elapsed().as_secs_f64();

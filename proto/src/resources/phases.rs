@@ -90,7 +90,8 @@ pub struct Phase {
 /// h = max(L/64, min(L, f · (lfs(mid) - L/2))), lfs(mid) the distance from
 /// the piece's midpoint to the nearest other boundary (module
 /// `worker/src/map/harmonic_map/feature_size.rs`): lfs is 1-Lipschitz, so
-/// lfs(mid) - L/2 bounds it from below on the whole piece.
+/// lfs(mid) - L/2 bounds it from below on the whole piece (on a disk of
+/// radius r, lfs is also at most r, and there are at least 64 sides).
 pub fn panel_count(ws: &Workspace, map: &MapParams) -> usize {
     let uniform = uniform_panel_count(ws, map.boundary_panels);
     match map.panels {
@@ -148,8 +149,8 @@ fn feature_panel_bound(ws: &Workspace, map: &MapParams) -> usize {
         }
         best
     };
-    let pieces_of = |mid: [f64; 2], own: usize, edge: Option<usize>, len: f64| -> usize {
-        let h = (f * (lfs(mid, own, edge) - 0.5 * target)).min(target).max(target / 64.0);
+    let pieces_of = |mid: [f64; 2], own: usize, edge: Option<usize>, len: f64, cap: f64| -> usize {
+        let h = (f * (lfs(mid, own, edge) - 0.5 * target).min(cap)).min(target).max(target / 64.0);
         (len / h).ceil().max(1.0) as usize
     };
     let mut total = 0usize;
@@ -162,7 +163,7 @@ fn feature_panel_bound(ws: &Workspace, map: &MapParams) -> usize {
             for q in 0..chunks {
                 let t = (q as f64 + 0.5) / chunks as f64;
                 let mid = [a[0] + t * (c[0] - a[0]), a[1] + t * (c[1] - a[1])];
-                total = total.saturating_add(pieces_of(mid, k, Some(i), len / chunks as f64));
+                total = total.saturating_add(pieces_of(mid, k, Some(i), len / chunks as f64, f64::INFINITY));
             }
             total += GRADED; // every vertex counted as graded: an upper bound
         }
@@ -175,9 +176,9 @@ fn feature_panel_bound(ws: &Workspace, map: &MapParams) -> usize {
             let phi = 2.0 * std::f64::consts::PI * (q as f64 + 0.5) / chunks as f64;
             let mid = [c[0] + r * phi.cos(), c[1] + r * phi.sin()];
             // One more per piece: the walk's rounding at piece ends.
-            sides = sides.saturating_add(pieces_of(mid, k, None, circumference / chunks as f64) + 1);
+            sides = sides.saturating_add(pieces_of(mid, k, None, circumference / chunks as f64, r) + 1);
         }
-        total = total.saturating_add(sides.max(8));
+        total = total.saturating_add(sides.max(64)); // MIN_DISK_SIDES
     }
     total
 }

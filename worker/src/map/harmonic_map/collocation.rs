@@ -160,12 +160,8 @@ impl Collocation {
         self.n + self.obstacles.len()
     }
 
-    /// Stored near-field entries (for the memory estimate and the report).
-    pub fn near_entries(&self) -> usize {
-        self.near_val.len()
-    }
-
     /// Stored far-field (point, node) pairs.
+    #[cfg(test)]
     pub fn far_entries(&self) -> usize {
         self.far_node.len()
     }

@@ -3,8 +3,13 @@
 //!
 //! For a boundary point p, lfs(p) is its distance to the nearest OTHER
 //! boundary: another obstacle, the outer boundary, or a part of its own
-//! polygon that is neither its edge nor an adjacent one (a disk has no other
-//! part of itself). A panel through p may be at most
+//! polygon that is neither its edge nor an adjacent one. On a disk of
+//! radius r it is also at most r (the disk's own medial axis, its centre,
+//! as in the classical local feature size): validity next to a disk is set
+//! by the panel length there, not by the gaps (on a 140-disk field, points
+//! 3 mm from the disks were 92% valid with 50 mm disk panels, 100% with
+//! 25 mm, whatever the fraction in the gaps). A panel through p may be at
+//! most
 //!
 //! `h(p) = max(h_min, min(L, fraction · lfs(p)))`,
 //!
@@ -19,6 +24,13 @@ use std::collections::HashMap;
 
 /// Panels are never shorter than L / this.
 pub(super) const MIN_PANEL_DIVISOR: f64 = 64.0;
+
+/// A disk's circumscribing polygon has at least this many sides, so that it
+/// sticks out by at most r (1/cos(π/64) - 1) = 1.2e-3 r (0.7 mm at
+/// r = 0.6 m). Measured on the 140-disk field at L = 0.1 m: with today's
+/// max(8, 2πr/L) sides (about 5 mm out at r = 0.25) points 3 mm from the
+/// disks lay inside the polygon, and 28% of them were invalid.
+pub(super) const MIN_DISK_SIDES: f64 = 64.0;
 
 #[derive(Debug, Clone, Copy)]
 enum Item {
@@ -129,15 +141,20 @@ impl FeatureSize {
 
     /// Tangent angles θ_0 = 0 < ... < θ_n = 2π on a disk (c, r) of loop
     /// `loop_id`, spaced so that the circumscribing polygon's edges (length
-    /// about r Δθ) stay within h, with at least 8 of them.
+    /// about r Δθ) stay within h and within max(h_min, fraction · r), with at
+    /// least [`MIN_DISK_SIDES`] of them.
     pub fn disk_angles(&self, c: [f64; 2], r: f64, loop_id: usize) -> Vec<f64> {
-        let circumference = 2.0 * std::f64::consts::PI * r;
         let on = On::Disk { loop_id };
-        let t = walk(circumference, |s| {
-            let phi = s / r;
-            self.panel_length([c[0] + r * phi.cos(), c[1] + r * phi.sin()], on).min(circumference / 8.0)
+        let tau = 2.0 * std::f64::consts::PI;
+        // The edge tangent at θ spans r tan(Δ/2) on either side: steps of
+        // Δ = 2 atan(h / 2r) keep it within h.
+        let t = walk(tau, |phi| {
+            let p = [c[0] + r * phi.cos(), c[1] + r * phi.sin()];
+            let curvature = (self.fraction * r).max(self.uniform / MIN_PANEL_DIVISOR);
+            let h = self.panel_length(p, on).min(curvature);
+            (2.0 * (0.5 * h / r).atan()).min(tau / MIN_DISK_SIDES)
         });
-        t.into_iter().map(|u| 2.0 * std::f64::consts::PI * u).collect()
+        t.into_iter().map(|u| tau * u).collect()
     }
 }
 

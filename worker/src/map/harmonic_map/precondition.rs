@@ -87,9 +87,4 @@ impl BlockJacobi {
             }
         }
     }
-
-    /// Doubles held by the factors (for the memory estimate).
-    pub fn stored_values(&self) -> usize {
-        self.blocks.iter().map(|b| b.unknowns.len().pow(2)).sum()
-    }
 }

@@ -305,3 +305,72 @@ fn auto_solver_is_dense_below_the_limit() {
     let map = HarmonicMap::build(&thesis_square(), &params(200)).unwrap();
     assert!(map.solver_iterations().is_none());
 }
+
+/// Fraction of points at distance `d` around every disk of `ws` where the
+/// map is valid: |q| < 1 and det J_q > 0 (by `eval`).
+fn valid_fraction_near_disks(map: &HarmonicMap, ws: &Workspace, d: f64) -> f64 {
+    let (mut valid, mut total) = (0, 0);
+    for o in &ws.obstacles {
+        let Obstacle::Disk { center, radius } = o else { continue };
+        for k in 0..128 {
+            let phi = 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / 128.0;
+            let p = Vector2::new(center[0] + (radius + d) * phi.cos(), center[1] + (radius + d) * phi.sin());
+            if ws.clearance([p.x, p.y]) <= 0.0 {
+                continue;
+            }
+            total += 1;
+            let (q, j) = map.eval(p);
+            valid += (q.norm() < 1.0 && j.determinant() > 0.0) as usize;
+        }
+    }
+    valid as f64 / total as f64
+}
+
+#[test]
+fn feature_panels_make_the_map_valid_closer_to_crowded_disks() {
+    // A seeded field: 30 disks in a 10 m square, gaps ≥ 0.05 m; L = 0.1 m
+    // (400 outer panels) either way.
+    let ws = hapf_proto::fixtures::random_disk_field(11, 10.0, 30, 0.05).unwrap();
+    let uniform = HarmonicMap::build(&ws, &params(400)).unwrap();
+    let feature = HarmonicMap::build(&ws, &MapParams { boundary_panels: 400, ..MapParams::DEFAULT }).unwrap();
+    let (u, f) = (valid_fraction_near_disks(&uniform, &ws, 5e-3), valid_fraction_near_disks(&feature, &ws, 5e-3));
+    eprintln!("valid at 5 mm: uniform {u:.4} ({} panels), feature {f:.4} ({} panels)", uniform.panel_count(), feature.panel_count());
+    assert!(f > u + 0.1 && f >= 0.95, "uniform {u}, feature {f}");
+    assert!(feature.panel_length() <= uniform.panel_length() * (1.0 + 1e-9));
+}
+
+#[test]
+fn feature_panels_follow_the_gap_between_two_close_disks() {
+    // Gap 0.02 m between two disks of radius 1 in a 10 m square; L = 0.05.
+    let ws = Workspace::new(
+        "gap".into(),
+        vec![[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]],
+        vec![disk(-1.01, 0.0, 1.0), disk(1.01, 0.0, 1.0)],
+        "test",
+    )
+    .unwrap();
+    let p = MapParams { boundary_panels: 800, feature_fraction: 0.25, ..MapParams::DEFAULT };
+    let map = HarmonicMap::build(&ws, &p).unwrap();
+    let pn = &map.panels;
+    let s = map.frame.scale;
+    // Panels whose midpoint is within 0.05 m of the gap's centre line x = 0
+    // and |y| < 0.03 are at most 0.25 · 0.0215 (there lfs ≤ 0.0209).
+    let mut near = 0;
+    for j in pn.loops[1].start..pn.loops[2].end {
+        let c = pn.midpoint(j);
+        let world = [c[0] / s + map.frame.centre[0], c[1] / s + map.frame.centre[1]];
+        if world[0].abs() < 0.05 && world[1].abs() < 0.03 {
+            near += 1;
+            assert!(pn.len[j] / s <= 0.25 * 0.0215, "panel {j} at {world:?}: {} m", pn.len[j] / s);
+        }
+        assert!(pn.len[j] / s <= 0.05 * (1.0 + 1e-9));
+    }
+    assert!(near >= 4, "{near} panels in the gap");
+    // Still circumscribed: every vertex at or outside the true circle.
+    for (k, r) in [(1, -1.01), (2, 1.01)] {
+        for j in pn.loops[k].clone() {
+            let a = [pn.ax[j] / s + map.frame.centre[0], pn.ay[j] / s + map.frame.centre[1]];
+            assert!((a[0] - r).hypot(a[1]) >= 1.0 - 1e-12);
+        }
+    }
+}
