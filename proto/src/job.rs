@@ -35,8 +35,34 @@ pub struct CostParams {
 pub struct MapParams {
     /// Panels on the outer boundary; obstacles get panels of the same length.
     pub boundary_panels: usize,
+    /// How panels are sized: by the local feature size, or uniformly.
+    pub panels: PanelRule,
+    /// Under [`PanelRule::Feature`], a panel is at most this fraction of its
+    /// distance to the nearest other boundary, in (0, 1].
+    pub feature_fraction: f64,
+    /// Dense LU, GMRES with a treecode product, or by size.
+    pub solver: MapSolver,
     /// Which τ multiplies the field's columns (DESIGN.md section 16).
     pub tau: Tau,
+}
+
+/// `[map].panels` (DESIGN.md section 16, "The map at scale").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PanelRule {
+    /// Length ≤ min(S / boundary_panels, feature_fraction × distance to the
+    /// nearest other boundary), corners graded.
+    Feature,
+    /// Length S / boundary_panels on every boundary, corners graded.
+    Uniform,
+}
+
+/// `[map].solver`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MapSolver {
+    /// Dense below the size the worker's map module states, else iterative.
+    Auto,
+    Dense,
+    Iterative,
 }
 
 /// The scalar τ(p) ≥ 0 that multiplies every column of the field g(p)
@@ -100,10 +126,29 @@ pub struct RolloutParams {
 }
 
 impl MapParams {
-    /// 800 panels on the outer boundary (0.05 m on the thesis square), and
-    /// the scaled τ (issue 28: the thesis's τ stalls the field on crowded
-    /// maps; experiments/thesis.toml pins `tau = "thesis"`).
-    pub const DEFAULT: MapParams = MapParams { boundary_panels: 800, tau: Tau::Scaled };
+    /// 800 panels on the outer boundary (0.05 m on the thesis square) at
+    /// most, shorter where boundaries are close; the scaled τ (issue 28:
+    /// the thesis's τ stalls the field on crowded maps; experiments/thesis.toml
+    /// pins `tau = "thesis"`).
+    pub const DEFAULT: MapParams = MapParams {
+        boundary_panels: 800,
+        panels: PanelRule::Feature,
+        feature_fraction: 0.25,
+        solver: MapSolver::Auto,
+        tau: Tau::Scaled,
+    };
+
+    /// `solver = "auto"` solves by dense LU up to this many unknowns N + M
+    /// (panels and obstacles), by GMRES beyond. At 3000 the dense build is
+    /// about 1.5 s and 144 MB (2 copies of the matrix), and GMRES is slower
+    /// below that on this 2-core machine (DESIGN.md section 16).
+    pub const DENSE_LIMIT: usize = 3000;
+
+    /// Uniform panels, `boundary_panels` on the outer boundary, solver by
+    /// size: the rule before feature-sized panels.
+    pub const fn uniform(boundary_panels: usize) -> MapParams {
+        MapParams { boundary_panels, panels: PanelRule::Uniform, ..MapParams::DEFAULT }
+    }
 }
 
 impl RolloutParams {

@@ -197,7 +197,7 @@ mod tests {
                 },
                 seed,
                 cost: CostParams { beta: 1.0, rho: r, u_max: 1.0 },
-                map: MapParams { boundary_panels: 800, tau: crate::job::Tau::Thesis },
+                map: MapParams { tau: crate::job::Tau::Thesis, ..MapParams::uniform(800) },
                 rollout: RolloutParams::DEFAULT,
             };
             j.id = j.content_id().unwrap();
