@@ -23,6 +23,7 @@ fn job(methods: Vec<Method>, seed: u64, iterations: usize) -> Job {
         workspace: thesis_workspace(),
         goal: [1.0, 1.0],
         starts: STARTS.to_vec(),
+        start_indices: (0..STARTS.len()).collect(),
         methods: methods
             .into_iter()
             .map(|m| match m {

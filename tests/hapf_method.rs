@@ -21,7 +21,8 @@ fn thesis_ws() -> Workspace {
 fn job(ws: Workspace, goal: [f64; 2], starts: Vec<[f64; 2]>, methods: Vec<Method>) -> Job {
     let mut j = thesis_job(methods);
     j.config = "test".into();
-    (j.workspace, j.goal, j.starts) = (ws, goal, starts);
+    (j.workspace, j.goal) = (ws, goal);
+    j.set_starts(starts);
     j.id = j.content_id().unwrap();
     j
 }

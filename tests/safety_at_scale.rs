@@ -18,7 +18,8 @@ use common::{nonconvex_ws, random_starts};
 fn check(name: &str, ws: Workspace, goal: [f64; 2], seed: u64) {
     let starts = random_starts(&ws, 500, seed);
     let mut job = thesis_job(vec![Method::Offline]);
-    (job.workspace, job.goal, job.starts) = (ws, goal, starts);
+    (job.workspace, job.goal) = (ws, goal);
+    job.set_starts(starts);
     job.id = job.content_id().unwrap();
     let out = run_job(&job);
     assert_eq!(out.rows.len(), 500);

@@ -71,7 +71,7 @@ pub struct Kept {
 impl Kept {
     pub fn of_jobs(jobs: &[Job]) -> Kept {
         let rrt = jobs.iter().filter(|j| j.method_tags().contains(&Method::reference()));
-        let items = rrt.flat_map(|j| (0..j.starts.len()).map(move |s| (j, s)));
+        let items = rrt.flat_map(|j| j.start_indices.iter().map(move |&s| (j, s)));
         let key = |(j, s): &(&Job, usize)| TreeKey { config: j.config.clone(), start: *s, seed: j.seed, job: j.id.clone() };
         let trees = drawn(items, key).into_iter().map(|(j, s)| (j.id.clone(), s)).collect();
         let map_job = jobs.iter().filter(|j| MapPicture::comes_with(j)).map(|j| j.id.clone()).min();

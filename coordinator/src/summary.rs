@@ -205,7 +205,8 @@ mod tests {
 
     fn row(method: Method, start: usize, seed: u64, cost: f64) -> RunRow {
         let mut job = hapf_proto::fixtures::unit_square_job(&format!("j{seed}"), "c", vec![method]);
-        (job.seed, job.goal, job.starts) = (seed, [1.0, 1.0], vec![[0.0, 0.0]; start + 1]);
+        (job.seed, job.goal) = (seed, [1.0, 1.0]);
+        job.set_starts(vec![[0.0, 0.0]; start + 1]);
         let mut r = RunRow::template(&job, &job.methods[0].clone(), start);
         (r.workspace, r.reached, r.cost, r.plan_s) = ("w".into(), true, cost, 0.5);
         r

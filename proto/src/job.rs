@@ -110,6 +110,12 @@ pub struct Job {
     pub workspace: Workspace,
     pub goal: Point,
     pub starts: Vec<Point>,
+    /// Each start's index in the sweep's queries, one per start, distinct:
+    /// a row's `start_index`, the key of its side files and of RRT*'s
+    /// random stream, so that no row depends on how the queries were
+    /// grouped into jobs (one set of jobs per goal). 0..n for a sweep of
+    /// one goal.
+    pub start_indices: Vec<usize>,
     /// The methods to run, each with its settings (see [`Planner`]).
     pub methods: Vec<Planner>,
     pub seed: u64,
@@ -119,13 +125,15 @@ pub struct Job {
 }
 
 /// What to solve, apart from how (OMPL's ProblemDefinition): the workspace
-/// (which is also the validity checker), the goal, the starts, and the
-/// objective, the common functional of DESIGN.md section 8.
+/// (which is also the validity checker), the goal, the starts (with their
+/// indices in the sweep), and the objective, the common functional of
+/// DESIGN.md section 8.
 #[derive(Debug, Clone, Copy)]
 pub struct Problem<'a> {
     pub workspace: &'a Workspace,
     pub goal: Point,
     pub starts: &'a [Point],
+    pub start_indices: &'a [usize],
     pub cost: CostParams,
 }
 
@@ -162,6 +170,13 @@ impl Job {
                 return Err(format!("job {}: {what} {p:?} is not a finite point of the free space", self.id));
             }
         }
+        if self.start_indices.len() != self.starts.len() {
+            return Err(format!("job {}: {} start indices for {} starts", self.id, self.start_indices.len(), self.starts.len()));
+        }
+        let distinct: std::collections::HashSet<_> = self.start_indices.iter().collect();
+        if distinct.len() != self.start_indices.len() {
+            return Err(format!("job {}: a start index is listed twice", self.id));
+        }
         if self.methods.is_empty() {
             return Err(format!("job {}: no method", self.id));
         }
@@ -170,7 +185,26 @@ impl Job {
 
     /// The problem this job solves.
     pub fn problem(&self) -> Problem<'_> {
-        Problem { workspace: &self.workspace, goal: self.goal, starts: &self.starts, cost: self.cost }
+        Problem { workspace: &self.workspace, goal: self.goal, starts: &self.starts, start_indices: &self.start_indices, cost: self.cost }
+    }
+
+    /// The sweep's index of the job's start at place `at` (a row's
+    /// `start_index`). A validated job has one per start; for one that is
+    /// not, `at` itself rather than a panic.
+    pub fn start_index(&self, at: usize) -> usize {
+        self.start_indices.get(at).copied().unwrap_or(at)
+    }
+
+    /// Replaces the starts by `starts`, indexed 0..n (a one-goal problem
+    /// built by hand: tests, benches, examples).
+    pub fn set_starts(&mut self, starts: Vec<Point>) {
+        self.start_indices = (0..starts.len()).collect();
+        self.starts = starts;
+    }
+
+    /// The place in the job of the start with sweep index `index`.
+    pub fn place_of(&self, index: usize) -> Option<usize> {
+        self.start_indices.iter().position(|&i| i == index)
     }
 
     /// The methods of the job, in job order.
@@ -308,7 +342,7 @@ impl JobResult {
         }
         let mut seen = std::collections::HashSet::new();
         for r in &self.rows {
-            let start = job.starts.get(r.start_index);
+            let start = job.place_of(r.start_index).and_then(|at| job.starts.get(at));
             if r.job != job.id || r.config != job.config || r.seed != job.seed || r.workspace != job.workspace.name {
                 return bad(format!("a row of job `{}`, configuration `{}`, seed {}", r.job, r.config, r.seed));
             }
@@ -319,7 +353,7 @@ impl JobResult {
                 return bad(format!("two rows for {} from start {}", r.method.name(), r.start_index));
             }
         }
-        let side_ok = |m: Method, s: usize| methods.contains(&m) && s < job.starts.len();
+        let side_ok = |m: Method, s: usize| methods.contains(&m) && job.place_of(s).is_some();
         if let Some(t) = self.trajectories.iter().find(|t| !side_ok(t.method, t.start_index)) {
             return bad(format!("a trajectory of {} from start {}", t.method.name(), t.start_index));
         }
@@ -363,12 +397,12 @@ impl JobResult {
 }
 
 impl RunRow {
-    /// A row for `planner` from start `start_index` of `job`, with the
-    /// job's parameters and the planner's setting columns filled in and
-    /// every measured field empty (NaN), status ok. Methods then fill in
-    /// what they measured.
-    pub fn template(job: &Job, planner: &Planner, start_index: usize) -> RunRow {
-        let start = job.starts[start_index];
+    /// A row for `planner` from the job's start at place `at`, with the
+    /// job's parameters, the start's sweep index ([`Job::start_index`]) and
+    /// the planner's setting columns filled in and every measured field
+    /// empty (NaN), status ok. Methods then fill in what they measured.
+    pub fn template(job: &Job, planner: &Planner, at: usize) -> RunRow {
+        let start = job.starts[at];
         RunRow {
             job: job.id.clone(),
             config: job.config.clone(),
@@ -379,7 +413,7 @@ impl RunRow {
             rho: job.cost.rho,
             u_max: job.cost.u_max,
             settings: planner.setting_values().into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
-            start_index,
+            start_index: job.start_index(at),
             start_x: start[0],
             start_y: start[1],
             goal_x: job.goal[0],
@@ -432,6 +466,25 @@ mod tests {
         stray_path.trajectories.push(Trajectory { method: Method::RrtStar, start_index: 7, points: vec![] });
         let mut short = answer(&job);
         short.rows.pop();
+        // A job of queries 4 and 9 of a sweep: rows and side files carry those.
+        let mut queries = job.clone();
+        queries.start_indices = vec![4, 9];
+        let good = answer(&queries);
+        assert_eq!(good.rows.iter().map(|r| r.start_index).collect::<Vec<_>>(), vec![4, 9, 4, 9]);
+        assert_eq!(good.answers(&queries), Ok(()));
+        let mut by_place = good.clone();
+        by_place.rows[0].start_index = 0;
+        let mut swapped = good.clone();
+        swapped.rows[0].start_index = 9;
+        let mut placed_path = good.clone();
+        placed_path.trajectories.push(Trajectory { method: Method::RrtStar, start_index: 1, points: vec![] });
+        let mut indexed_path = good.clone();
+        indexed_path.trajectories.push(Trajectory { method: Method::RrtStar, start_index: 9, points: vec![] });
+        assert_eq!(indexed_path.answers(&queries), Ok(()));
+        for (bad, what) in [(by_place, "did not ask for"), (swapped, "did not ask for"), (placed_path, "trajectory")] {
+            let e = bad.answers(&queries).unwrap_err();
+            assert!(e.contains(what), "{e}");
+        }
         for (bad, what) in [
             (wrong_config, "configuration"),
             (wrong_start, "did not ask for"),

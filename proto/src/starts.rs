@@ -10,6 +10,44 @@ use crate::workspace::Workspace;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// One planning query: a start and its goal (DESIGN.md section 16). A
+/// sweep's queries are numbered by their place in its list (the listed
+/// `starts` and `[random_starts]` are queries sharing the sweep's `goal`);
+/// a row's `start_index` is that number.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Query {
+    pub start: Point,
+    pub goal: Point,
+}
+
+/// The queries of one goal: its starts and their indices in the sweep's
+/// list, in list order. The unit expansion makes jobs of, since every
+/// planner here plans towards one goal (the field, the critic, the
+/// fast-marching solve and the PRM* roadmap are the goal's).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GoalGroup {
+    pub goal: Point,
+    pub starts: Vec<Point>,
+    pub indices: Vec<usize>,
+}
+
+/// The queries grouped by goal (equal bit for bit), the goals in order of
+/// first appearance.
+pub fn by_goal(queries: &[Query]) -> Vec<GoalGroup> {
+    let mut groups: Vec<GoalGroup> = Vec::new();
+    for (i, q) in queries.iter().enumerate() {
+        let same = |g: &&mut GoalGroup| g.goal.map(f64::to_bits) == q.goal.map(f64::to_bits);
+        match groups.iter_mut().find(same) {
+            Some(g) => {
+                g.starts.push(q.start);
+                g.indices.push(i);
+            }
+            None => groups.push(GoalGroup { goal: q.goal, starts: vec![q.start], indices: vec![i] }),
+        }
+    }
+    groups
+}
+
 /// The most random starts a sweep may ask for (each start is a row per
 /// method, configuration and seed).
 pub const MAX_RANDOM_STARTS: usize = 100_000;
@@ -48,6 +86,15 @@ pub fn random_starts(ws: &Workspace, count: usize, seed: u64, min_clearance: f64
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn queries_group_by_goal_in_first_appearance_order_keeping_their_indices() {
+        let q = |s: f64, g: f64| Query { start: [s, 0.0], goal: [g, 1.0] };
+        let groups = by_goal(&[q(0.0, 5.0), q(1.0, 3.0), q(2.0, 5.0), q(3.0, 4.0), q(4.0, 3.0)]);
+        let got: Vec<_> = groups.iter().map(|g| (g.goal[0], g.indices.clone(), g.starts.iter().map(|s| s[0]).collect::<Vec<_>>())).collect();
+        assert_eq!(got, vec![(5.0, vec![0, 2], vec![0.0, 2.0]), (3.0, vec![1, 4], vec![1.0, 4.0]), (4.0, vec![3], vec![3.0])]);
+        assert!(by_goal(&[]).is_empty());
+    }
 
     #[test]
     fn random_starts_are_seeded_free_and_clear() {

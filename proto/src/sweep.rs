@@ -1,6 +1,7 @@
-//! The sweep file (DESIGN.md section 10): a workspace, a goal, starts,
-//! methods, seeds, and lists of values for each axis. Every combination of
-//! the axes is one configuration.
+//! The sweep file (DESIGN.md section 10): a workspace, a goal and starts
+//! (or `queries`, each a start with its own goal: section 16), methods,
+//! seeds, and lists of values for each axis. Every combination of the axes
+//! is one configuration.
 //!
 //! [`Sweep::load`] parses with `deny_unknown_fields`, reads the workspace
 //! (relative to the sweep file), and validates every value, so the
@@ -11,7 +12,7 @@ use crate::error::{from_toml, Checker, InputError};
 use crate::geometry::Point;
 use crate::job::{CostParams, MapParams, RolloutParams};
 use crate::methods::{Method, Sections, SweepContext};
-use crate::starts::{random_starts, MAX_RANDOM_STARTS};
+use crate::starts::{random_starts, Query, MAX_RANDOM_STARTS};
 use crate::workspace::Workspace;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -23,10 +24,11 @@ use std::path::{Path, PathBuf};
 struct RawSweep {
     name: String,
     workspace: String,
-    goal: Point,
-    #[serde(default)]
-    starts: Vec<Point>,
+    goal: Option<Point>,
+    starts: Option<Vec<Point>>,
     random_starts: Option<RawRandomStarts>,
+    /// `[sx, sy, gx, gy]` each: instead of `goal`, `starts` and `[random_starts]`.
+    queries: Option<Vec<[f64; 4]>>,
     methods: Vec<String>,
     seeds: Vec<u64>,
     cost: RawCost,
@@ -165,8 +167,10 @@ pub struct Sweep {
     /// The workspace file, resolved against the sweep file's folder.
     pub workspace_file: PathBuf,
     pub workspace: Workspace,
-    pub goal: Point,
-    pub starts: Vec<Point>,
+    /// Every start with its goal, in order: the listed `starts`, then the
+    /// `[random_starts]` draws, all towards `goal`; or the `queries`. A
+    /// row's `start_index` is its query's place here.
+    pub queries: Vec<Query>,
     pub methods: Vec<Method>,
     pub seeds: Vec<u64>,
     pub beta: Vec<f64>,
@@ -196,6 +200,57 @@ impl PointCheck for Checker<'_> {
         }
         Ok(p)
     }
+}
+
+/// The queries of a sweep that gives `goal` with `starts` and/or
+/// `[random_starts]`: the listed starts, then the drawn ones, all to `goal`.
+fn goal_and_starts(c: &Checker, raw: &RawSweep, ws: &Workspace) -> Result<Vec<Query>, InputError> {
+    let goal = raw.goal.ok_or_else(|| c.err("goal", "is missing: give `goal` with `starts` (or [random_starts]), or give `queries`"))?;
+    let goal = c.point("goal", goal, ws)?;
+    let mut starts = raw
+        .starts
+        .iter()
+        .flatten()
+        .enumerate()
+        .map(|(i, p)| c.point(&format!("starts[{i}]"), *p, ws))
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(r) = &raw.random_starts {
+        let count = c.count("[random_starts].count", r.count)?;
+        if count > MAX_RANDOM_STARTS {
+            return Err(c.err("[random_starts].count", format!("{count} is more than the {MAX_RANDOM_STARTS} starts a sweep may draw")));
+        }
+        if !r.min_clearance.is_finite() || r.min_clearance < 0.0 {
+            return Err(c.err("[random_starts].min_clearance", format!("must be a finite number >= 0, got {}", r.min_clearance)));
+        }
+        let drawn = random_starts(ws, count, r.seed, r.min_clearance).map_err(|e| c.err("[random_starts].min_clearance", e))?;
+        starts.extend(drawn);
+    }
+    if starts.is_empty() {
+        return Err(c.err("starts", "must list at least one value (or give [random_starts])"));
+    }
+    Ok(starts.into_iter().map(|start| Query { start, goal }).collect())
+}
+
+/// The queries of a sweep that lists `queries = [[sx, sy, gx, gy], ...]`:
+/// each start and goal a finite point of the free space. `goal`, `starts`
+/// and `[random_starts]` may not stand beside it (which goal would they
+/// share, and which indices would they take?).
+fn given_queries(c: &Checker, list: &[[f64; 4]], raw: &RawSweep, ws: &Workspace) -> Result<Vec<Query>, InputError> {
+    let beside = [("goal", raw.goal.is_some()), ("starts", raw.starts.is_some()), ("[random_starts]", raw.random_starts.is_some())];
+    if let Some((field, _)) = beside.iter().find(|(_, given)| *given) {
+        return Err(c.err(field, "cannot stand beside `queries` (each query carries its own start and goal): give either `queries` or `goal` with `starts`/[random_starts]"));
+    }
+    c.nonempty("queries", list)?;
+    let mut out = Vec::with_capacity(list.len());
+    for (i, &[sx, sy, gx, gy]) in list.iter().enumerate() {
+        for (what, p) in [("start", [sx, sy]), ("goal", [gx, gy])] {
+            if let Some(why) = ws.why_not_free(p) {
+                return Err(c.err(&format!("queries[{i}]"), format!("{what} ({}, {}) {why}", p[0], p[1])));
+            }
+        }
+        out.push(Query { start: [sx, sy], goal: [gx, gy] });
+    }
+    Ok(out)
 }
 
 /// Reads a sweep file's text. Exposed for tests and for the corpus.
@@ -231,27 +286,10 @@ impl Sweep {
                 e
             }
         })?;
-        let goal = c.point("goal", raw.goal, &workspace)?;
-        let mut starts = raw
-            .starts
-            .iter()
-            .enumerate()
-            .map(|(i, p)| c.point(&format!("starts[{i}]"), *p, &workspace))
-            .collect::<Result<Vec<_>, _>>()?;
-        if let Some(r) = &raw.random_starts {
-            let count = c.count("[random_starts].count", r.count)?;
-            if count > MAX_RANDOM_STARTS {
-                return Err(c.err("[random_starts].count", format!("{count} is more than the {MAX_RANDOM_STARTS} starts a sweep may draw")));
-            }
-            if !r.min_clearance.is_finite() || r.min_clearance < 0.0 {
-                return Err(c.err("[random_starts].min_clearance", format!("must be a finite number >= 0, got {}", r.min_clearance)));
-            }
-            let drawn = random_starts(&workspace, count, r.seed, r.min_clearance).map_err(|e| c.err("[random_starts].min_clearance", e))?;
-            starts.extend(drawn);
-        }
-        if starts.is_empty() {
-            return Err(c.err("starts", "must list at least one value (or give [random_starts])"));
-        }
+        let queries = match &raw.queries {
+            Some(list) => given_queries(&c, list, &raw, &workspace)?,
+            None => goal_and_starts(&c, &raw, &workspace)?,
+        };
         c.nonempty("methods", &raw.methods)?;
         let mut methods = Vec::new();
         for (i, m) in raw.methods.iter().enumerate() {
@@ -305,8 +343,7 @@ impl Sweep {
             file: path.to_path_buf(),
             workspace_file: ws_path,
             workspace,
-            goal,
-            starts,
+            queries,
             methods,
             seeds: raw.seeds,
             beta,
@@ -317,6 +354,12 @@ impl Sweep {
             map,
             service,
         })
+    }
+
+    /// The queries grouped by goal, in order of first appearance: the unit
+    /// of expansion (one set of jobs per goal).
+    pub fn goals(&self) -> Vec<crate::starts::GoalGroup> {
+        crate::starts::by_goal(&self.queries)
     }
 
     /// The cost-parameter combinations, in axis order.

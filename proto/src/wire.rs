@@ -28,7 +28,7 @@ use std::fmt;
 /// The first four bytes of every message.
 pub const MAGIC: [u8; 4] = *b"HAPF";
 /// The wire version; bump it whenever [`Message`] or anything it carries changes shape.
-pub const VERSION: u16 = 8;
+pub const VERSION: u16 = 9;
 /// Length of the header: magic and version.
 pub const HEADER_LEN: usize = 6;
 /// The largest message either side encodes or decodes (and bincode's decode limit).
@@ -181,12 +181,13 @@ mod tests {
                      rrt in any::<bool>(), budget in prop::option::of(0.1f64..10.0),
                      name in "[a-z0-9_]{0,24}") -> Job {
             let ws = workspace(r);
-            let starts = starts.into_iter().map(|(x, y)| [x, y]).filter(|p| ws.clearance(*p) > 0.0).collect();
+            let starts: Vec<_> = starts.into_iter().map(|(x, y)| [x, y]).filter(|p| ws.clearance(*p) > 0.0).collect();
             let mut j = Job {
                 id: String::new(),
                 config: name,
                 workspace: ws,
                 goal: [1.0, 1.0],
+                start_indices: (0..starts.len()).map(|i| 3 * i + 1).collect(),
                 starts,
                 methods: if rrt {
                     vec![Planner::RrtStar(RrtParams { iterations: 20000, time_budget_s: budget, range_factor: 0.2, goal_bias: 0.05, rewire_factor: 1.1 })]
@@ -210,7 +211,7 @@ mod tests {
                         reason in "\\PC{0,40}", pts in prop::collection::vec((0f64..1.0, -5f64..5.0, -5f64..5.0), 0..50),
                         nan in any::<bool>()) -> JobResult {
             let rows = costs.iter().enumerate().map(|(i, c)| {
-                let mut r = RunRow::template(&Job { starts: vec![[0.0, 0.0]], ..job.clone() }, &Planner::default_for(Method::ALL[i % Method::ALL.len()]), 0);
+                let mut r = RunRow::template(&Job { starts: vec![[0.0, 0.0]], start_indices: vec![0], ..job.clone() }, &Planner::default_for(Method::ALL[i % Method::ALL.len()]), 0);
                 r.cost = if nan { f64::NAN } else { *c };
                 r.final_distance = f64::INFINITY;
                 r.reason = reason.clone();
@@ -305,9 +306,20 @@ mod tests {
         start_inside.starts[0] = [-2.0, 0.5];
         let mut nan_goal = good.clone();
         nan_goal.goal = [f64::NAN, 0.0];
+        let mut short_indices = good.clone();
+        short_indices.start_indices.pop();
+        let mut twice = good.clone();
+        twice.start_indices[1] = twice.start_indices[0];
         let mut no_method = good;
         no_method.methods.clear();
-        for (job, what) in [(crossing, "invalid workspace"), (start_inside, "starts[0]"), (nan_goal, "goal"), (no_method, "no method")] {
+        for (job, what) in [
+            (crossing, "invalid workspace"),
+            (start_inside, "starts[0]"),
+            (nan_goal, "goal"),
+            (short_indices, "start indices for"),
+            (twice, "listed twice"),
+            (no_method, "no method"),
+        ] {
             match decode(&encode(&Message::Job(Box::new(job))).unwrap()) {
                 Err(WireError::Invalid(e)) => assert!(e.contains(what), "{e}"),
                 other => panic!("expected an invalid job ({what}), got {other:?}"),

@@ -205,6 +205,22 @@ impl Workspace {
         c
     }
 
+    /// Why p is not a finite point of the open free space, in words for
+    /// an error message ("is off the bounds", "is inside obstacle[2]"),
+    /// or None when it is one.
+    pub fn why_not_free(&self, p: Point) -> Option<String> {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Some("is not finite".into());
+        }
+        if !g::point_in_polygon(p, &self.boundary) {
+            return Some(format!("is off the bounds (outside the boundary of workspace `{}`)", self.name));
+        }
+        if let Some(i) = self.obstacles.iter().position(|o| o.signed_distance(p) < 0.0) {
+            return Some(format!("is inside an obstacle (obstacle[{i}] of workspace `{}`)", self.name));
+        }
+        (self.clearance(p) <= 0.0).then(|| format!("lies on the boundary of an obstacle or of workspace `{}`", self.name))
+    }
+
     /// Whether p is in the open free space.
     pub fn is_free(&self, p: Point) -> bool {
         self.clearance(p) > 0.0

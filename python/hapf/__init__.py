@@ -8,10 +8,12 @@ by maturin); it never runs the command-line binaries to plan.
 
 - ``Workspace.from_toml(path)``; ``Workspace.clearance(points)``.
 - ``HarmonicMap(workspace)``: ``.map(points) -> (q, J)``, ``.punctures``.
-- ``Sweep.load(path)``: a sweep file, its starts and ``configs(method)``.
-- ``plan(sweep, method, start, seed=0, config=None)``: one start, the row
-  ``coordinator plan`` writes (timings aside).
-- ``Policy.train(sweep, method, seed=0, config=None)``: a trained policy,
+- ``Sweep.load(path)``: a sweep file, its starts, ``goals``, ``queries``
+  and ``configs(method)``.
+- ``plan(sweep, method, start, seed=0, config=None, goal=None)``: one start,
+  the row ``coordinator plan`` writes (timings aside); ``goal`` picks one of
+  a ``queries`` sweep's goals (default: the start's query's).
+- ``Policy.train(sweep, method, seed=0, config=None, goal=None)``: a trained policy,
   ``.velocity(points)``, ``.gains(points)``, ``.value(points)``,
   ``.rollout(start)``.
 - ``run(sweep, out, workers=None, resume=False)``: the sweep service.

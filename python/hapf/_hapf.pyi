@@ -66,10 +66,16 @@ class Sweep:
         """Its workspace."""
     @property
     def goal(self) -> Tuple[float, float]:
-        """The goal p0."""
+        """The goal p0 (with ``queries``: the first query's)."""
+    @property
+    def goals(self) -> _Array:
+        """The distinct goals in order of first appearance, shape (G, 2)."""
     @property
     def starts(self) -> _Array:
-        """The starts, listed then drawn, shape (N, 2)."""
+        """The starts, listed then drawn (or the queries'), shape (N, 2): row i is ``start_index`` i."""
+    @property
+    def queries(self) -> _Array:
+        """(start x, start y, goal x, goal y) of each ``start_index``, shape (N, 4)."""
     @property
     def methods(self) -> List[str]:
         """The methods the sweep runs."""
@@ -155,8 +161,10 @@ class Policy:
     """A trained policy k(p) of the safe controller u = P(p) k (+ R(p) w with circulation): one of ``POLICY_METHODS``."""
 
     @staticmethod
-    def train(sweep: _Path, method: str, seed: int = 0, config: Optional[str] = None) -> "Policy":
-        """Trains ``method``'s policy for the sweep's job of ``config`` (default the first) and ``seed``."""
+    def train(
+        sweep: _Path, method: str, seed: int = 0, config: Optional[str] = None, goal: Optional[Sequence[float]] = None
+    ) -> "Policy":
+        """Trains ``method``'s policy for the sweep's job of ``config`` (default the first), ``seed`` and ``goal`` (default the first)."""
     def velocity(self, points: _Points) -> _Array:
         """u = P(p) k(p) (+ R(p) w(p) with circulation) at points (N, 2), shape (N, 2); NaN outside the free space."""
     def gains(self, points: _Points) -> _Array:
@@ -189,8 +197,15 @@ class Policy:
     def workspace(self) -> Workspace:
         """The workspace."""
 
-def plan(sweep: _Path, method: str, start: Sequence[float], seed: int = 0, config: Optional[str] = None) -> PlanResult:
-    """Plans one start as ``coordinator plan`` does for that configuration and seed."""
+def plan(
+    sweep: _Path,
+    method: str,
+    start: Sequence[float],
+    seed: int = 0,
+    config: Optional[str] = None,
+    goal: Optional[Sequence[float]] = None,
+) -> PlanResult:
+    """Plans one start as ``coordinator plan`` does for that configuration, seed and goal (default: the start's query's)."""
 
 def _run(
     sweep: _Path, out: _Path, workers: Optional[int] = None, resume: bool = False, worker: Optional[List[str]] = None

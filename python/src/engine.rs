@@ -85,12 +85,33 @@ pub struct Choice {
     pub planner: Planner,
 }
 
+/// The goal a call plans towards: `goal` if given (it must be one of the
+/// sweep's goals: each is its own set of jobs), else the goal of the first
+/// query from `start` (bit for bit), else the first query's goal. A sweep
+/// of one goal (`goal` with `starts`) has only that one.
+pub fn goal_for(sweep: &Sweep, goal: Option<[f64; 2]>, start: Option<[f64; 2]>) -> Result<[f64; 2], InputError> {
+    let bits = |p: [f64; 2]| p.map(f64::to_bits);
+    match goal {
+        Some(g) if sweep.queries.iter().any(|q| bits(q.goal) == bits(g)) => Ok(g),
+        Some(g) => Err(InputError::new(
+            "goal",
+            "",
+            format!("({}, {}) is not a goal of {}; its {} goals are its queries' (Sweep.goals)", g[0], g[1], sweep.file.display(), sweep.goals().len()),
+        )),
+        None => {
+            let from = start.and_then(|s| sweep.queries.iter().find(|q| bits(q.start) == bits(s)));
+            Ok(from.or(sweep.queries.first()).map_or([f64::NAN; 2], |q| q.goal))
+        }
+    }
+}
+
 /// The job `coordinator plan` builds for `method` in configuration
-/// `config` (default: the first, [`configs`]) and `seed`. A method without
-/// a seed (`optimal`, `ceiling`) has one job, carrying the sweep's first
-/// seed, whatever `seed` says; a seeded method may take a seed the sweep
-/// does not list (its job is the one the expansion would build for it).
-pub fn choose(sweep: &Sweep, method: Method, seed: u64, config: Option<&str>) -> Result<Choice, InputError> {
+/// `config` (default: the first, [`configs`]), `seed` and `goal` (one of
+/// the sweep's, [`goal_for`]). A method without a seed (`optimal`,
+/// `ceiling`) has one job, carrying the sweep's first seed, whatever
+/// `seed` says; a seeded method may take a seed the sweep does not list
+/// (its job is the one the expansion would build for it).
+pub fn choose(sweep: &Sweep, method: Method, seed: u64, config: Option<&str>, goal: [f64; 2]) -> Result<Choice, InputError> {
     let names = configs(sweep, method);
     let config = match config {
         None => names.first().cloned().ok_or_else(|| InputError::new(sweep.file.display().to_string(), "", format!("no configuration runs {}", method.name())))?,
@@ -116,8 +137,8 @@ pub fn choose(sweep: &Sweep, method: Method, seed: u64, config: Option<&str>) ->
     let jobs = expand(&s).map_err(|e| InputError::new(&file, "", e))?;
     let job = jobs
         .into_iter()
-        .find(|j| j.config == config && j.seed == seed && j.method_tags().contains(&method))
-        .ok_or_else(|| InputError::new(&file, "", format!("no job runs {} in `{config}` with seed {seed}", method.name())))?;
+        .find(|j| j.config == config && j.seed == seed && j.goal.map(f64::to_bits) == goal.map(f64::to_bits) && j.method_tags().contains(&method))
+        .ok_or_else(|| InputError::new(&file, "", format!("no job runs {} in `{config}` with seed {seed} to the goal ({}, {})", method.name(), goal[0], goal[1])))?;
     // An unlisted method or seed adds a job the file's check did not see.
     hapf_proto::resources::check_sweep(&sweep.file, sweep.service.max_job_memory, std::slice::from_ref(&job))?;
     let planner = job.methods.iter().copied().find(|p| p.method() == method);
@@ -169,61 +190,43 @@ impl Planned {
     }
 }
 
-/// Where `start` sits in the job's list of starts, bit for bit.
-fn start_index(job: &Job, start: [f64; 2]) -> Option<usize> {
-    job.starts.iter().position(|s| s[0].to_bits() == start[0].to_bits() && s[1].to_bits() == start[1].to_bits())
+/// The sweep's index of `start` in the job (its query's, bit for bit):
+/// the row's `start_index`; 0 for a start the job does not hold.
+fn start_index(job: &Job, start: [f64; 2]) -> usize {
+    let at = job.starts.iter().position(|s| s[0].to_bits() == start[0].to_bits() && s[1].to_bits() == start[1].to_bits());
+    at.map_or(0, |at| job.start_index(at))
 }
 
-/// Whether a method's row depends on the start's place in the job, not
-/// only on the start: RRT* draws from one ChaCha stream per start index
-/// (`hapf_worker::baselines::rrt_rng`). No other method's row depends on
-/// the job's other starts (the rollouts, the training, the PRM* roadmap and
-/// the fast-marching solve do not read them; python/tests/test_plan.py
-/// checks every method). The registry does not record this (nothing but
-/// the bindings runs a job from one start), hence the one variant here.
-fn rows_depend_on_start_index(m: Method) -> bool {
-    m == Method::RrtStar
-}
-
-/// The job of `c` from one start, as small as its row allows, and where
-/// the start is in it: the start alone, or for RRT* the sweep's starts up
-/// to it (so that it draws from its own stream; the earlier starts' runs are
-/// wasted work, in parallel).
-fn one_start_job(c: &Choice, start: [f64; 2]) -> (Job, usize, Option<usize>) {
-    let index = start_index(&c.job, start);
+/// The job of `c` from `start` alone, keeping the start's index in the
+/// sweep: no row depends on the job's other starts (the rollouts, the
+/// training, the PRM* roadmap and the fast-marching solve do not read
+/// them, and RRT* draws from the stream of the start's index,
+/// `hapf_worker::baselines::rrt_rng`; python/tests/test_plan.py checks
+/// every method), so this is the row `coordinator plan` writes.
+fn one_start_job(c: &Choice, start: [f64; 2]) -> Job {
     let mut job = c.job.clone();
     job.methods = vec![c.planner];
-    let at = match index {
-        Some(i) if rows_depend_on_start_index(c.planner.method()) => {
-            job.starts.truncate(i + 1);
-            i
-        }
-        _ => {
-            job.starts = vec![start];
-            0
-        }
-    };
-    (job, at, index)
+    job.start_indices = vec![start_index(&c.job, start)];
+    job.starts = vec![start];
+    job
 }
 
-/// The row of `job`'s result for start `at`, renumbered to the sweep's
-/// index of the start (0 for a start the sweep does not list).
-fn pick(job: &Job, res: JobResult, at: usize, index: Option<usize>) -> Planned {
+/// The row of `job`'s result (one start, one method) and its path.
+fn pick(job: &Job, res: JobResult) -> Planned {
     let method = job.methods[0].method();
-    let points = res.trajectories.into_iter().find(|t| t.method == method && t.start_index == at).map_or_else(Vec::new, |t| t.points);
-    let row = res.rows.into_iter().find(|r| r.method == method && r.start_index == at);
+    let points = res.trajectories.into_iter().find(|t| t.method == method).map_or_else(Vec::new, |t| t.points);
+    let row = res.rows.into_iter().find(|r| r.method == method);
     // run_job answers every (method, start) of its job; never reached.
-    let mut row = row.unwrap_or_else(|| RunRow::template(job, &job.methods[0], at).failed("the job returned no row for this start"));
-    row.start_index = index.unwrap_or(0);
+    let row = row.unwrap_or_else(|| RunRow::template(job, &job.methods[0], 0).failed("the job returned no row for this start"));
     Planned { row, points }
 }
 
 /// Plans `c` from `start` as `coordinator plan` does (the same job, the
 /// same code), returning the row it writes, timings aside.
 pub fn plan_one(c: &Choice, start: [f64; 2]) -> Planned {
-    let (job, at, index) = one_start_job(c, start);
+    let job = one_start_job(c, start);
     let res = run_job_guarded(&job);
-    pick(&job, res, at, index)
+    pick(&job, res)
 }
 
 /// The harmonic map of a workspace at `[map] boundary_panels` (probe's 800 by default).
@@ -447,9 +450,9 @@ impl PolicyState {
     /// One closed-loop rollout from `start`, measured like the worker's
     /// rows: the row `plan` gives for this start, timings aside.
     pub fn rollout(&self, start: [f64; 2]) -> Planned {
-        let (job, at, index) = one_start_job(&self.choice, start);
+        let job = one_start_job(&self.choice, start);
         let planner = self.choice.planner;
-        let template = RunRow::template(&job, &planner, at);
+        let template = RunRow::template(&job, &planner, 0);
         let fly = |ctl: &Controller, policy: &dyn Policy| {
             let t = Instant::now();
             let r = rollout(&PolicyFlow { ctl, policy: &Dyn(policy) }, &job.workspace, start, job.goal, &job.cost, &job.rollout);
@@ -459,16 +462,14 @@ impl PolicyState {
             Trained::Ceiling(plan) => self.controller().and_then(|ctl| plan.policy_at(start).map(|p| fly(&ctl, &p))),
             _ => self.with_policy(fly),
         };
-        let mut planned = match flown {
+        match flown {
             Err(e) => Planned { row: template.failed(e), points: Vec::new() },
             Ok((r, plan_s)) => {
                 let mut row = hapf_worker::hapf::runner::fill(template, &r);
                 (row.plan_s, row.train_s, row.iterations) = (plan_s, self.train_s, self.iterations);
                 Planned { row, points: r.points }
             }
-        };
-        planned.row.start_index = index.unwrap_or(0);
-        planned
+        }
     }
 }
 

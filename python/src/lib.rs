@@ -56,6 +56,16 @@ fn start_arg(start: Vec<f64>, ws: &RWorkspace) -> PyResult<[f64; 2]> {
     engine::check_start(ws, [start[0], start[1]]).map_err(value_error)
 }
 
+/// A goal (x, y) given to `plan` or `Policy.train`: two numbers (whether
+/// it is one of the sweep's goals is [`engine::goal_for`]'s check).
+fn goal_arg(goal: Option<Vec<f64>>) -> PyResult<Option<[f64; 2]>> {
+    match goal {
+        None => Ok(None),
+        Some(g) if g.len() == 2 => Ok(Some([g[0], g[1]])),
+        Some(g) => Err(PyValueError::new_err(format!("goal: expected a point (x, y), got {} numbers", g.len()))),
+    }
+}
+
 /// A numpy array of `shape` that owns `data`.
 fn array<'py>(py: Python<'py>, data: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
     let a = PyArray1::from_vec(py, data);
@@ -188,16 +198,35 @@ impl Sweep {
         Workspace { inner: Arc::new(self.inner.workspace.clone()) }
     }
 
-    /// The goal p0, (x, y).
+    /// The goal p0, (x, y): the sweep's `goal`, or with `queries` the
+    /// first query's (see `goals`).
     #[getter]
     fn goal(&self) -> (f64, f64) {
-        (self.inner.goal[0], self.inner.goal[1])
+        let g = self.inner.queries.first().map_or([f64::NAN; 2], |q| q.goal);
+        (g[0], g[1])
     }
 
-    /// The starts (listed, then drawn by `[random_starts]`), shape (N, 2).
+    /// The distinct goals, in order of first appearance, shape (G, 2): one
+    /// for a sweep of `goal` and `starts`, one a goal for `queries`.
+    #[getter]
+    fn goals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        points_array(py, &self.inner.goals().iter().map(|g| g.goal).collect::<Vec<_>>())
+    }
+
+    /// The starts, shape (N, 2): row i is the start of runs.csv's
+    /// `start_index` i (listed, then drawn by `[random_starts]`; or the
+    /// queries' starts).
     #[getter]
     fn starts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        points_array(py, &self.inner.starts)
+        points_array(py, &self.inner.queries.iter().map(|q| q.start).collect::<Vec<_>>())
+    }
+
+    /// The queries, shape (N, 4): row i is (start x, start y, goal x,
+    /// goal y) of `start_index` i.
+    #[getter]
+    fn queries<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let flat = self.inner.queries.iter().flat_map(|q| [q.start[0], q.start[1], q.goal[0], q.goal[1]]).collect();
+        array(py, flat, &[self.inner.queries.len(), 4])
     }
 
     /// The methods the sweep runs, by name.
@@ -220,7 +249,7 @@ impl Sweep {
     }
 
     fn __repr__(&self) -> String {
-        format!("Sweep({:?}, {} starts, methods {:?})", self.inner.name, self.inner.starts.len(), self.methods())
+        format!("Sweep({:?}, {} starts, {} goals, methods {:?})", self.inner.name, self.inner.queries.len(), self.inner.goals().len(), self.methods())
     }
 }
 
@@ -412,10 +441,14 @@ impl PlanResult {
     }
 }
 
-fn choose(py: Python<'_>, sweep: PathBuf, method: &str, seed: u64, config: Option<String>) -> PyResult<(Choice, Arc<RSweep>)> {
+/// The job of `method`, `seed`, `config` and the goal (given, else that of
+/// the first query from `start`, else the first), and the sweep.
+fn choose(py: Python<'_>, sweep: PathBuf, method: &str, seed: u64, config: Option<String>, goal: Option<Vec<f64>>, start: Option<Vec<f64>>) -> PyResult<(Choice, Arc<RSweep>)> {
     let m = engine::method(method).map_err(value_error)?;
     let sweep = Arc::new(load_sweep(py, sweep)?);
-    let c = engine::choose(&sweep, m, seed, config.as_deref()).map_err(value_error)?;
+    let start = start.filter(|s| s.len() == 2).map(|s| [s[0], s[1]]);
+    let goal = engine::goal_for(&sweep, goal_arg(goal)?, start).map_err(value_error)?;
+    let c = engine::choose(&sweep, m, seed, config.as_deref(), goal).map_err(value_error)?;
     Ok((c, sweep))
 }
 
@@ -423,12 +456,14 @@ fn choose(py: Python<'_>, sweep: PathBuf, method: &str, seed: u64, config: Optio
 /// the sweep's job of that configuration and seed: the returned row equals
 /// the line of runs.csv (timings aside). `config` names a configuration
 /// (see `Sweep.configs`); default the first. Methods without a seed
-/// (`optimal`, `ceiling`) use the sweep's first seed. Runs without the GIL;
-/// Ctrl-C raises KeyboardInterrupt.
+/// (`optimal`, `ceiling`) use the sweep's first seed. `goal` is one of the
+/// sweep's goals (`Sweep.goals`); default: the goal of the sweep's first
+/// query from `start`, else its first goal. Runs without the GIL; Ctrl-C
+/// raises KeyboardInterrupt.
 #[pyfunction]
-#[pyo3(signature = (sweep, method, start, seed = 0, config = None))]
-fn plan(py: Python<'_>, sweep: PathBuf, method: &str, start: Vec<f64>, seed: u64, config: Option<String>) -> PyResult<PlanResult> {
-    let (choice, sweep) = choose(py, sweep, method, seed, config)?;
+#[pyo3(signature = (sweep, method, start, seed = 0, config = None, goal = None))]
+fn plan(py: Python<'_>, sweep: PathBuf, method: &str, start: Vec<f64>, seed: u64, config: Option<String>, goal: Option<Vec<f64>>) -> PyResult<PlanResult> {
+    let (choice, sweep) = choose(py, sweep, method, seed, config, goal, Some(start.clone()))?;
     let start = start_arg(start, &sweep.workspace)?;
     let planned = signals::blocking(py, move || engine::plan_one(&choice, start))?;
     Ok(PlanResult { inner: planned })
@@ -470,17 +505,18 @@ impl Policy {
 impl Policy {
     /// Trains `method`'s policy for the sweep's job of `config` (default:
     /// the first) and `seed`, as the worker does (the same samples, basis and
-    /// training; `ceiling` solves its fast-marching critic). Raises
-    /// ValueError for bad input or a method without a fixed policy, and
-    /// RuntimeError when training fails numerically.
+    /// training; `ceiling` solves its fast-marching critic), towards `goal`
+    /// (one of `Sweep.goals`; default the first). Raises ValueError for bad
+    /// input or a method without a fixed policy, and RuntimeError when
+    /// training fails numerically.
     #[staticmethod]
-    #[pyo3(signature = (sweep, method, seed = 0, config = None))]
-    fn train(py: Python<'_>, sweep: PathBuf, method: &str, seed: u64, config: Option<String>) -> PyResult<Policy> {
+    #[pyo3(signature = (sweep, method, seed = 0, config = None, goal = None))]
+    fn train(py: Python<'_>, sweep: PathBuf, method: &str, seed: u64, config: Option<String>, goal: Option<Vec<f64>>) -> PyResult<Policy> {
         let m = engine::method(method).map_err(value_error)?;
         if !engine::policy_methods().contains(&m) {
             return Err(PyValueError::new_err(format!("method: {method} has no fixed policy to train; the policies are {}", engine::policy_names())));
         }
-        let (choice, _) = choose(py, sweep, method, seed, config)?;
+        let (choice, _) = choose(py, sweep, method, seed, config, goal, None)?;
         let st = signals::blocking(py, move || engine::train_policy(&choice))?.map_err(PyRuntimeError::new_err)?;
         Ok(Policy { inner: Arc::new(st) })
     }

@@ -83,3 +83,26 @@ def comparable(row: dict) -> dict:
     import hapf
 
     return {k: v for k, v in row.items() if k not in hapf.TIMING_COLUMNS and not k.startswith("_")}
+
+
+def queries_sweep(dir: Path) -> Path:
+    """smoke.toml's problem as `queries`: four queries towards two goals,
+    interleaved, so that a goal's job holds starts 0 and 2 (or 1 and 3)."""
+    ws = dir / "workspaces"
+    ws.mkdir(parents=True, exist_ok=True)
+    shutil.copy(EXPERIMENTS / "workspaces" / "thesis_square.toml", ws / "thesis_square.toml")
+    text = SMOKE.read_text().replace('name = "smoke"', 'name = "queries"')
+    text, n = re.subn(r"(?m)^goal = .*\nstarts = .*$", "queries = [[-4.0, 0.0, 1.0, 1.0], [4.0, -4.0, -3.0, 3.0], [4.0, -4.0, 1.0, 1.0], [0.0, 4.0, -3.0, 3.0]]", text)
+    assert n == 1, "smoke.toml has one goal and one starts line, in that order"
+    text = text.replace("grid = [8, 10]", "grid = [8]")
+    path = dir / "queries.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="session")
+def queries(coordinator, tmp_path_factory):
+    """(sweep path, runs.csv rows of `coordinator plan` on it)."""
+    d = tmp_path_factory.mktemp("queries")
+    sweep = queries_sweep(d)
+    return sweep, run_plan(coordinator, sweep, d / "out")

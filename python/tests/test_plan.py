@@ -13,13 +13,14 @@ import hapf
 from conftest import SMOKE, comparable
 
 
-def check_rows(sweep, rows, methods):
+def check_rows(sweep, rows, methods, goals=False):
     seen = set()
     for row in rows:
         if row["method"] not in methods:
             continue
         start = (float(row["start_x"]), float(row["start_y"]))
-        got = hapf.plan(sweep, row["method"], start, seed=int(row["seed"]), config=row["config"])
+        goal = (float(row["goal_x"]), float(row["goal_y"])) if goals else None
+        got = hapf.plan(sweep, row["method"], start, seed=int(row["seed"]), config=row["config"], goal=goal)
         assert comparable(got.row) == comparable(row), f"{row['method']} {row['config']} seed {row['seed']} start {row['start_index']}"
         assert got.status == row["status"] and got.reached == (row["reached"] == "1")
         assert got.cost == float(row["cost"]) or (math.isnan(got.cost) and row["cost"] == "")
@@ -59,3 +60,23 @@ def test_a_start_the_sweep_does_not_list_is_planned_as_start_zero():
     r = hapf.plan(SMOKE, "harmonic", (3.0, 3.0))
     assert r.start_index == 0 and r.row["start_x"] == "3" and r.row["start_y"] == "3"
     assert r.status == "ok" and r.min_clearance > 0
+
+
+def test_plan_rows_equal_coordinator_plan_for_a_sweep_of_queries(queries):
+    """Rows of two goals, each goal's job holding two of the four queries:
+    hapf.plan of (start, goal) gives the row of that query's index."""
+    sweep, rows = queries
+    s = hapf.Sweep.load(sweep)
+    assert s.queries.shape == (4, 4) and s.goals.shape == (2, 2) and s.starts.shape == (4, 2)
+    np.testing.assert_array_equal(s.goals, [[1.0, 1.0], [-3.0, 3.0]])
+    assert s.goal == (1.0, 1.0), "the first query's goal"
+    assert {r["start_index"] for r in rows} == {"0", "1", "2", "3"}
+    for r in rows:
+        q = s.queries[int(r["start_index"])]
+        assert (float(r["start_x"]), float(r["start_y"]), float(r["goal_x"]), float(r["goal_y"])) == tuple(q), r["start_index"]
+    check_rows(sweep, rows, s.methods, goals=True)
+    # Start (4, -4) belongs to queries 1 and 2: without `goal`, the first's.
+    r = hapf.plan(sweep, "rrt_star", (4.0, -4.0))
+    assert r.start_index == 1 and r.row["goal_x"] == "-3"
+    with pytest.raises(ValueError, match="is not a goal of"):
+        hapf.plan(sweep, "rrt_star", (4.0, -4.0), goal=(2.0, 2.0))

@@ -160,7 +160,7 @@ fn radial_dominance_holds_near_every_puncture_of_the_cluttered_room() {
 fn ceiling_at_scale(name: &str, ws: Workspace, goal: [f64; 2], count: usize, seed: u64) {
     assert!(CeilingParams::DEFAULT.circulation > 0.0);
     let mut job = hapf_proto::fixtures::thesis_job_with(vec![Planner::Ceiling(CeilingParams::DEFAULT)]);
-    job.starts = random_starts(&ws, count, seed);
+    job.set_starts(random_starts(&ws, count, seed));
     (job.workspace, job.goal) = (ws, goal);
     job.id = job.content_id().unwrap();
     let out = run_job(&job);

@@ -167,7 +167,7 @@ mod tests {
                 let id = format!("{:016x}", hapf_proto::job::fnv1a64(format!("{c}{seed}").as_bytes()));
                 let mut j = hapf_proto::fixtures::unit_square_job(&id, c, vec![Method::RrtStar, Method::Optimal]);
                 j.seed = seed;
-                j.starts = (0..starts).map(|k| [0.1 + 0.01 * k as f64, 0.1]).collect();
+                j.set_starts((0..starts).map(|k| [0.1 + 0.01 * k as f64, 0.1]).collect());
                 jobs.push(j);
             }
         }

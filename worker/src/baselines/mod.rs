@@ -33,8 +33,10 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::time::Instant;
 
-/// The RNG of one RRT* run: the job seed, one ChaCha stream per start, so a
-/// run does not depend on how starts are scheduled.
+/// The RNG of one RRT* run: the job seed, one ChaCha stream per start,
+/// numbered by the start's index in the sweep (its query's), so a run
+/// depends neither on how starts are scheduled nor on how queries are
+/// grouped into jobs.
 pub fn rrt_rng(seed: u64, start_index: usize) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(start_index as u64);
@@ -54,15 +56,15 @@ pub fn run_rrt_star(job: &Job, params: &RrtParams) -> JobResult {
             if !job.workspace.is_free(start) {
                 return (row.failed(format!("start ({}, {}) is not in the free space", start[0], start[1])), None, None);
             }
-            let mut rng = rrt_rng(job.seed, i);
+            let mut rng = rrt_rng(job.seed, job.start_index(i));
             let o = rrt_star::plan(&job.workspace, start, job.goal, &f, params, &mut rng);
             row.iterations = o.iterations;
             row.plan_s = o.wall_s;
-            let anytime = Anytime { start_index: i, checkpoints: o.checkpoints, tree: o.tree };
+            let anytime = Anytime { start_index: job.start_index(i), checkpoints: o.checkpoints, tree: o.tree };
             let traj = match o.path {
                 Some(path) => {
                     score_path(&mut row, &job.workspace, &f, job.goal, &path);
-                    Some(trajectory(Method::RrtStar, i, &path))
+                    Some(trajectory(Method::RrtStar, job.start_index(i), &path))
                 }
                 None => {
                     row.reached = false;
@@ -102,7 +104,7 @@ pub fn run_optimal(job: &Job, params: &OptimalParams) -> JobResult {
                 Ok(sol) => {
                     row.cost_native = sol.extrapolated;
                     score_path(&mut row, &job.workspace, &f, job.goal, &sol.path);
-                    out.trajectories.push(trajectory(Method::Optimal, i, &sol.path));
+                    out.trajectories.push(trajectory(Method::Optimal, job.start_index(i), &sol.path));
                 }
             },
         }

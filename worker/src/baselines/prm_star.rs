@@ -211,7 +211,7 @@ pub fn run(job: &Job, planner: &Planner, params: &PrmParams) -> JobResult {
             match q.path {
                 Some(path) => {
                     super::score_path(&mut row, &job.workspace, &f, job.goal, &path);
-                    (row, Some(super::trajectory(planner.method(), i, &path)))
+                    (row, Some(super::trajectory(planner.method(), job.start_index(i), &path)))
                 }
                 None => {
                     row.reached = false;
@@ -307,7 +307,7 @@ mod tests {
     fn rows_share_the_roadmap_time_and_fail_with_a_reason() {
         // Labelled with any planner: the registry's entry is the lead's.
         let mut job = hapf_proto::fixtures::thesis_job(vec![hapf_proto::job::Method::RrtStar]);
-        job.starts = vec![[-4.0, 0.0], [-2.0, 0.5], [4.0, -4.0]];
+        job.set_starts(vec![[-4.0, 0.0], [-2.0, 0.5], [4.0, -4.0]]);
         let out = run(&job, &job.methods[0].clone(), &PrmParams { milestones: 2000 });
         assert_eq!(out.rows.len(), 3);
         let (a, b, c) = (&out.rows[0], &out.rows[1], &out.rows[2]);

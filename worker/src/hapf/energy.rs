@@ -723,7 +723,7 @@ mod tests {
         ]);
         job.workspace = ws;
         job.goal = [goal[0], goal[1]];
-        job.starts = match std::env::var("MEASURE_STARTS") {
+        let starts = match std::env::var("MEASURE_STARTS") {
             // "x,y;x,y;...": given starts instead of random ones.
             Ok(list) => list
                 .split(';')
@@ -734,6 +734,7 @@ mod tests {
                 .collect(),
             Err(_) => hapf_proto::starts::random_starts(&job.workspace, count, seed, 0.2).unwrap(),
         };
+        job.set_starts(starts);
         job.seed = env_or("MEASURE_JOBSEED", "0").parse().unwrap();
         let base = crate::run_job::run_job(&job);
         let mut tuning = Tuning::DEFAULT;

@@ -133,7 +133,7 @@ pub fn run_prepared_in<P: ForStart>(
                 Err(e) => (template.failed(e), Vec::new()),
             };
             (row.plan_s, row.train_s, row.iterations) = (t.elapsed().as_secs_f64(), train_s, prepared.iterations);
-            (row, Trajectory { method: planner.method(), start_index: s, points })
+            (row, Trajectory { method: planner.method(), start_index: job.start_index(s), points })
         })
         .collect();
     let mut out = JobResult::new(&job.id);
@@ -262,7 +262,7 @@ impl Context<'_> {
                         row.train_s = self.train_s;
                     }
                 }
-                (row, Some(Trajectory { method, start_index: start, points: r.points }))
+                (row, Some(Trajectory { method, start_index: self.job.start_index(start), points: r.points }))
             }
         }
     }
@@ -333,7 +333,7 @@ mod tests {
     #[test]
     fn only_hapf_methods_run_once_each() {
         let mut job = thesis_job(vec![Method::RrtStar, Method::Harmonic, Method::Optimal, Method::Harmonic]);
-        job.starts.truncate(2);
+        job.set_starts(job.starts[..2].to_vec());
         let thesis: Vec<&Planner> = job.methods.iter().filter(|p| matches!(p, Planner::Harmonic(_) | Planner::Offline(_) | Planner::Online(_))).collect();
         let out = run_hapf(&job, &thesis);
         assert_eq!(out.rows.len(), 2);
@@ -350,7 +350,7 @@ mod tests {
             Planner::Offline(HapfParams::DEFAULT),
             Planner::Online(hapf_proto::methods::online::Settings { hapf: HapfParams::DEFAULT, law }),
         ]);
-        job.starts = vec![[0.0, 4.0]];
+        job.set_starts(vec![[0.0, 4.0]]);
         let out = crate::run_job::run_job(&job);
         let online = out.rows.iter().find(|r| r.method == Method::Online).unwrap();
         let offline = out.rows.iter().find(|r| r.method == Method::Offline).unwrap();
