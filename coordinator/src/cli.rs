@@ -1,4 +1,4 @@
-//! The command line: `coordinator run | plan | merge | export | probe`.
+//! The command line: `coordinator run | plan | merge | export | probe | import`.
 //!
 //! Exit status: 0 on success, 2 for bad input (a message naming the file,
 //! the field and the problem; clap's usage errors are 2 as well), 1 for a
@@ -82,6 +82,11 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         ompl_db: Option<PathBuf>,
     },
+    /// Read another tool's problem files into DIR/workspace.toml and a runnable DIR/sweep.toml.
+    Import {
+        #[command(subcommand)]
+        format: ImportFormat,
+    },
     /// Evaluate the harmonic map at points: reads x,y rows, writes x,y,inside,qx,qy,j11,j12,j21,j22.
     Probe {
         /// The workspace file (TOML).
@@ -92,6 +97,26 @@ enum Command {
         /// Write the punctures `k,Qx,Qy` here instead of to stderr.
         #[arg(long)]
         punctures: Option<PathBuf>,
+    },
+}
+
+/// The formats `coordinator import` reads (one module each under import/).
+#[derive(Subcommand)]
+enum ImportFormat {
+    /// OMPL's 2-D circles problem (circle_obstacles.txt and circle_queries.txt of OMPL's tests/resources):
+    /// the disks as obstacles, the bounds their bounding box grown by --margin, every query in the sweep.
+    #[command(name = "ompl-circles")]
+    OmplCircles {
+        /// The obstacles file: `units: meter`, a header `x y r`, then one `id x y r` a line.
+        obstacles: PathBuf,
+        /// The queries file: `i start: x y` then `i goal: x y` for each query.
+        queries: PathBuf,
+        /// The folder to write (new, or empty): workspace.toml and sweep.toml.
+        #[arg(long)]
+        out: PathBuf,
+        /// Metres the bounds extend beyond the disks' bounding box on every side (> 0: OMPL's disks touch its box).
+        #[arg(long, default_value_t = crate::import::ompl_circles::DEFAULT_MARGIN, allow_negative_numbers = true)]
+        margin: f64,
     },
 }
 
@@ -185,6 +210,15 @@ pub fn main(backend: &Backend) -> i32 {
                 e.exit_code()
             }
         },
+        Command::Import { format: ImportFormat::OmplCircles { obstacles, queries, out, margin } } => {
+            match crate::import::ompl_circles::import(&obstacles, &queries, &out, margin) {
+                Ok(()) => {
+                    eprintln!("hapf import: wrote {} and {}", out.join("workspace.toml").display(), out.join("sweep.toml").display());
+                    0
+                }
+                Err(e) => failed(&e),
+            }
+        }
         Command::Probe { workspace, points, punctures } => {
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();

@@ -11,6 +11,7 @@
 pub mod cli;
 pub mod expand;
 pub mod export;
+pub mod import;
 pub mod kept;
 pub mod output;
 pub mod plan;

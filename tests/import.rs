@@ -1,0 +1,129 @@
+//! `coordinator import ompl-circles` on OMPL's own files
+//! (tests/fixtures/ompl_circles/): the workspace holds every disk inside
+//! bounds grown by the margin, the sweep every query in file order, the
+//! shipped experiments/ompl_circles.toml is that output, and the output
+//! runs. Bad files are in the bad-input corpus (tests/bad_inputs/import_*).
+
+mod common;
+
+use hapf_proto::job::{Method, Status};
+use hapf_proto::workspace::Obstacle;
+use hapf_proto::sweep::Sweep;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const COORDINATOR: &str = env!("CARGO_BIN_EXE_coordinator");
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/ompl_circles").join(name)
+}
+
+fn import(out: &Path, margin: &str) -> std::process::Output {
+    Command::new(COORDINATOR)
+        .args(["import", "ompl-circles"])
+        .arg(fixture("circle_obstacles.txt"))
+        .arg(fixture("circle_queries.txt"))
+        .arg("--out")
+        .arg(out)
+        .args(["--margin", margin])
+        .output()
+        .unwrap()
+}
+
+/// The file's data lines split into fields (after `skip` header lines).
+fn fields(name: &str, skip: usize) -> Vec<Vec<String>> {
+    let text = fs::read_to_string(fixture(name)).unwrap();
+    text.lines().skip(skip).filter(|l| !l.trim().is_empty()).map(|l| l.split_whitespace().map(String::from).collect()).collect()
+}
+
+#[test]
+fn the_import_holds_every_disk_and_query_and_is_the_shipped_experiment() {
+    let dir = std::env::temp_dir().join(format!("hapf-import-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("ompl_circles");
+    let o = import(&out, "1");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sweep = Sweep::load(&out.join("sweep.toml")).unwrap();
+    let ws = &sweep.workspace;
+
+    // Every disk, as the file gives it, and the bounds 1 m beyond them
+    // (OMPL's own box is [2, 66] x [-4.6, 62]).
+    let disks = fields("circle_obstacles.txt", 2);
+    assert_eq!(ws.obstacles.len(), 70);
+    for (d, o) in disks.iter().zip(&ws.obstacles) {
+        let n = |i: usize| d[i].parse::<f64>().unwrap();
+        assert_eq!(o, &Obstacle::Disk { center: [n(1), n(2)], radius: n(3) }, "disk {}", d[0]);
+    }
+    assert_eq!(ws.bbox(), [2.0 - 1.0, -4.6 - 1.0, 66.0 + 1.0, 62.0 + 1.0]);
+
+    // Every query in file order: start_index i is OMPL's query i.
+    let lines = fields("circle_queries.txt", 0);
+    assert_eq!(sweep.queries.len(), 100);
+    for (i, q) in sweep.queries.iter().enumerate() {
+        let (s, g) = (&lines[2 * i], &lines[2 * i + 1]);
+        assert_eq!((s[0].as_str(), s[1].as_str(), g[0].as_str(), g[1].as_str()), (i.to_string().as_str(), "start:", i.to_string().as_str(), "goal:"));
+        let p = |l: &Vec<String>| [l[2].parse::<f64>().unwrap(), l[3].parse::<f64>().unwrap()];
+        assert_eq!((q.start, q.goal), (p(s), p(g)), "query {i}");
+    }
+    assert_eq!(sweep.goals().len(), 100, "OMPL's 100 goals are distinct: a set of jobs each");
+    // Every job of the default sweep fits the host's default memory limit.
+    let jobs = hapf_coordinator::expand::expand(&sweep).unwrap();
+    hapf_proto::resources::check_sweep(&sweep.file, sweep.service.max_job_memory, &jobs).unwrap();
+
+    // The shipped experiment is this output, its workspace moved under workspaces/.
+    let shipped = Sweep::load(&common::experiments("ompl_circles.toml")).unwrap();
+    assert_eq!((shipped.queries == sweep.queries, &shipped.workspace.obstacles, shipped.workspace.bbox()), (true, &ws.obstacles, ws.bbox()));
+    assert_eq!(shipped.methods, sweep.methods);
+    let few = Sweep::load(&common::experiments("ompl_circles_few.toml")).unwrap();
+    assert_eq!(few.queries, sweep.queries[..4]);
+
+    // An import never overwrites: the same --out again is refused, unchanged.
+    let before = fs::read(out.join("sweep.toml")).unwrap();
+    let again = import(&out, "1");
+    assert_eq!(again.status.code(), Some(2));
+    assert_eq!(fs::read(out.join("sweep.toml")).unwrap(), before);
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_imported_sweep_runs() {
+    let dir = std::env::temp_dir().join(format!("hapf-import-run-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("circles");
+    assert!(import(&out, "2").status.success());
+    // Two of its queries, with the baselines at small budgets (no map to build).
+    let text = fs::read_to_string(out.join("sweep.toml")).unwrap();
+    let baselines: Vec<String> = Method::baselines().map(|m| format!("\"{}\"", m.name())).collect();
+    let head: Vec<String> = text
+        .split("queries = [")
+        .next()
+        .unwrap()
+        .lines()
+        .map(|l| if l.starts_with("methods = ") { format!("methods = [{}]", baselines.join(", ")) } else { l.to_string() })
+        .collect();
+    let queries: Vec<&str> = text.lines().filter(|l| l.contains("# OMPL query")).take(2).collect();
+    let small = format!(
+        "{}\nqueries = [\n{}\n]\n[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n[rrt_star]\niterations = 3000\n[prm_star]\nmilestones = [3000]\n[optimal]\nresolution = 0.1\n",
+        head.join("\n"),
+        queries.join("\n")
+    );
+    fs::write(out.join("small.toml"), small).unwrap();
+    let o = Command::new(COORDINATOR).arg("plan").arg(out.join("small.toml")).arg("--out").arg(dir.join("res")).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = hapf_coordinator::output::read_runs(&dir.join("res/runs.csv"), false).unwrap();
+    assert_eq!(rows.len(), 2 * baselines.len());
+    let sweep = Sweep::load(&out.join("sweep.toml")).unwrap();
+    for r in &rows {
+        let q = sweep.queries[r.start_index];
+        assert_eq!(([r.start_x, r.start_y], [r.goal_x, r.goal_y]), (q.start, q.goal));
+        assert_eq!(r.status, Status::Ok, "{} {}: {}", r.method.name(), r.start_index, r.reason);
+        if r.method == Method::Optimal {
+            assert!(r.reached && r.cost.is_finite(), "the optimum reaches query {}", r.start_index);
+        }
+    }
+    assert!(fs::read_to_string(dir.join("res/report.md")).unwrap().contains("prm_star"));
+    let _ = fs::remove_dir_all(&dir);
+}
