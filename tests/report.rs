@@ -572,7 +572,10 @@ fn a_multi_config_report_opens_with_the_ranking_by_gap_and_stays_small() {
     let (dir, _) = make_dir_with("sweep27", false, &layout27(false));
     write_reports(&dir).unwrap();
     let report = fs::read_to_string(dir.join("report.md")).unwrap();
-    assert!(report.len() < 40_000, "report.md is {} bytes", report.len());
+    // 40 KB was the bound until "Why runs ended without the goal" (its 9
+    // stalled online rows add 0.5 KB here); the real 27-configuration sweep
+    // is 17.4 KB (README, Performance).
+    assert!(report.len() < 41_000, "report.md is {} bytes", report.len());
     let first = report.lines().find(|l| l.starts_with("## ")).unwrap();
     assert_eq!(first, "## Sweep summary", "the sweep summary comes first");
     // The ranking is by the median over starts of summary.csv's gap, ascending.
@@ -948,4 +951,86 @@ fn a_best_configuration_that_misses_the_goal_is_flagged_with_the_best_that_alway
     let cells = |v: &str| sec.lines().find(|l| l.starts_with(&format!("| {v} |"))).unwrap().split('|').map(str::trim).collect::<Vec<_>>().join("|");
     assert!(cells("11").contains("(100.0%)") && cells("15").contains("(75.00%)"), "{}\n{}", cells("11"), cells("15"));
     cleanup(&dir);
+}
+
+/// The table under "## Why runs ended without the goal": its header cells
+/// and its lines, each (method, rows, ended, counts by kind).
+fn endings_table(report: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let at = report.find("## Why runs ended without the goal").expect("the endings section");
+    let lines: Vec<Vec<String>> = report[at..]
+        .lines()
+        .skip_while(|l| !l.starts_with('|'))
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.trim_matches('|').split('|').map(|c| c.trim().to_string()).collect())
+        .collect();
+    (lines[0].clone(), lines[2..].to_vec())
+}
+
+#[test]
+fn unreached_and_failed_rows_are_counted_per_method_by_reason_and_the_gap_note_says_what_it_checked() {
+    // The texts the worker writes (worker/src/hapf/rollout.rs, baselines/),
+    // with the kind each must be counted as; the last is one no kind knows.
+    const REASONS: [(&str, bool, &str); 8] = [
+        ("stalled at (42.3113, 51.0478), 23.388 m from the goal: |u| < 1e-6 m/s for 10 s, a false equilibrium", false, "stalled"),
+        ("circling at (1, 2), 0.500 m from the goal: it moved 1e-3 m net while flying 2.0 m in the last 10 s", false, "circling"),
+        ("time limit at (7.6317, 11.1033) after 3000 s, 4.916 m from the goal, moving at 1.22e-4 m/s", false, "time limit"),
+        ("step budget of 20000 steps spent at (1, 2) after 12.5 s of simulated time", false, "step budget"),
+        ("wall budget of 60 s spent at (1, 2) after 30 s of simulated time", false, "wall budget"),
+        ("the integrator could not step on near (1, 2) at t = 0.1000 s (the map is invalid there)", true, "integrator / invalid map"),
+        ("offline training failed: least squares: singular system", true, "preparation failed"),
+        ("a reason no version wrote", false, "other"),
+    ];
+    let (dir, mut rows) = make_dir_with("endings", false, &Layout::two_grids());
+    let mut want: BTreeMap<(Method, &str), usize> = BTreeMap::new();
+    for (k, r) in rows.iter_mut().filter(|r| !r.method.info().baseline).enumerate() {
+        let (reason, failed, kind) = REASONS[k % REASONS.len()];
+        (r.reached, r.reason, r.status) = (false, reason.into(), if failed { Status::Failed } else { Status::Ok });
+        *want.entry((r.method, kind)).or_default() += 1;
+    }
+    // A reached row with a remark did not end; a timeout row did, whatever its text.
+    let mut rrt: Vec<&mut RunRow> = rows.iter_mut().filter(|r| r.method == Method::RrtStar).collect();
+    let [first, second, ..] = &mut rrt[..] else { panic!("RRT* rows") };
+    first.reason = "the path touches an obstacle or the boundary (min clearance 0e0)".into();
+    (second.status, second.reason) = (Status::Timeout, "exceeded the 3600 s job time limit on 3 attempts; gave up".into());
+    *want.entry((Method::RrtStar, "job timeout")).or_default() += 1;
+    write_atomic(&dir.join("runs.csv"), &runs_csv_bytes(&rows).unwrap()).unwrap();
+    write_reports(&dir).unwrap();
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+
+    let (head, lines) = endings_table(&report);
+    assert_eq!(&head[..3], ["method", "rows", "ended"]);
+    let mut got: BTreeMap<(Method, &str), usize> = BTreeMap::new();
+    for line in &lines {
+        let m = Method::parse(&line[0]).unwrap();
+        let mine = rows.iter().filter(|r| r.method == m).count();
+        assert_eq!(line[1], mine.to_string(), "{}: its rows", line[0]);
+        let ended: usize = line[3..].iter().filter(|c| *c != "·").map(|c| c.parse::<usize>().unwrap()).sum();
+        assert_eq!(line[2], ended.to_string(), "{}: ended = the sum of its kinds", line[0]);
+        for (kind, cell) in head[3..].iter().zip(&line[3..]) {
+            if cell != "·" {
+                let kind = REASONS.iter().map(|r| r.2).chain(["job timeout"]).find(|k| k == kind).expect("a known column");
+                got.insert((m, kind), cell.parse().unwrap());
+            }
+        }
+    }
+    assert_eq!(got, want, "counts per method and kind");
+    assert!(!lines.iter().any(|l| l[0] == Method::optimum().name()), "the optimum reached everywhere: no line");
+    // The sweep summary's note says what it checked instead of guessing.
+    assert!(!report.contains("did `optimal` run"), "the old guess is gone");
+    let n_rrt = rows.iter().filter(|r| r.method == Method::RrtStar).count();
+    for part in ["No method under test has a configuration with a finite median optimality gap", "gave J* for 4 of 4 problems", &format!("rrt_star {} of {n_rrt}", n_rrt - 1), "harmonic 0 of"] {
+        assert!(report.contains(part), "the note lacks `{part}`");
+    }
+    // Every row reached: no section.
+    let (dir2, _) = make_dir_with("endings-none", false, &Layout::two_grids());
+    let all_ok: Vec<RunRow> = read_runs_of(&dir2).into_iter().map(|mut r| { (r.reached, r.status) = (true, Status::Ok); r }).collect();
+    write_atomic(&dir2.join("runs.csv"), &runs_csv_bytes(&all_ok).unwrap()).unwrap();
+    write_reports(&dir2).unwrap();
+    assert!(!fs::read_to_string(dir2.join("report.md")).unwrap().contains("## Why runs ended"));
+    cleanup(&dir);
+    cleanup(&dir2);
+}
+
+fn read_runs_of(dir: &Path) -> Vec<RunRow> {
+    hapf_coordinator::output::read_runs(&dir.join("runs.csv"), false).unwrap()
 }

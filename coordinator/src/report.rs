@@ -22,6 +22,7 @@
 //! its own, because the thesis compared it against RRT*'s quadratic cost.
 
 mod claims;
+mod failures;
 mod gap_sources;
 mod many;
 mod overview;
@@ -259,6 +260,7 @@ fn render(full: &Ctx, plots: &[crate::plots::PlotOutcome], detail: &[String], un
         overview::section(&mut out, full, detail, unknown);
     }
     gap_sources::section(&mut out, full);
+    failures::section(&mut out, full.rows);
     let (rows, summary) = detail_subset(full, detail);
     let ctx = &Ctx::new(full.dir, &rows, &summary);
     let dir = ctx.dir;

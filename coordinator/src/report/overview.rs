@@ -240,7 +240,7 @@ fn best_line(out: &mut String, ctx: &Ctx) {
         })
         .collect();
     if best.is_empty() {
-        out.push_str("No configuration has a finite optimality gap (did `optimal` run, and did any start reach the goal?).\n\n");
+        no_finite_gap(out, ctx);
         return;
     }
     out.push_str("### Best configuration per method\n\n");
@@ -248,6 +248,38 @@ fn best_line(out: &mut String, ctx: &Ctx) {
         let _ = writeln!(out, "- {b}.");
     }
     out.push('\n');
+}
+
+/// Why no method under test has a best configuration, from what was
+/// checked: how many problems (cost configuration and start) have J* from
+/// the optimum's rows, and how many rows of each method succeeded (ok,
+/// reached, finite cost). A configuration's median gap is over its starts,
+/// an unreached start counting as ∞: it is ∞ once half its starts were
+/// never reached, and NaN where J* is missing.
+fn no_finite_gap(out: &mut String, ctx: &Ctx) {
+    let problems: std::collections::BTreeSet<_> = ctx.rows.iter().map(crate::axes::problem_key).collect();
+    let with_j_star = crate::summary::optimal_costs(ctx.rows).len();
+    let reach = |m: Method| {
+        let mine: Vec<_> = ctx.rows.iter().filter(|r| r.method == m).collect();
+        (!mine.is_empty()).then(|| format!("{} {} of {}", m.name(), mine.iter().filter(|r| crate::summary::succeeded(r)).count(), mine.len()))
+    };
+    let (under_test, baselines): (Vec<Method>, Vec<Method>) = Method::ALL.into_iter().partition(|m| !m.info().baseline);
+    let list = |ms: &[Method]| {
+        let v: Vec<String> = ms.iter().filter_map(|m| reach(*m)).collect();
+        if v.is_empty() { "none ran".to_string() } else { v.join(", ") }
+    };
+    let _ = writeln!(
+        out,
+        "No method under test has a configuration with a finite median optimality gap. What was checked: `{}` gave J* for \
+         {with_j_star} of {} problems (cost configuration and start); rows that reached the goal (ok, finite cost), per method \
+         under test: {}; per baseline: {}. A configuration's median gap is over its starts, an unreached start counting as ∞ \
+         (so ∞ once half its starts were never reached), and undefined where J* is missing. \"Why runs ended without the goal\" \
+         below says how the other rows ended.\n",
+        Method::optimum().name(),
+        problems.len(),
+        list(&under_test),
+        list(&baselines)
+    );
 }
 
 /// The main effect of each swept axis: per value and method, the median
