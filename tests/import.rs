@@ -37,11 +37,17 @@ fn fields(name: &str, skip: usize) -> Vec<Vec<String>> {
     text.lines().skip(skip).filter(|l| !l.trim().is_empty()).map(|l| l.split_whitespace().map(String::from).collect()).collect()
 }
 
-#[test]
-fn the_import_holds_every_disk_and_query_and_is_the_shipped_experiment() {
-    let dir = std::env::temp_dir().join(format!("hapf-import-{}", std::process::id()));
+/// An empty scratch folder `hapf-<name>-<pid>`.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hapf-{name}-{}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn the_import_holds_every_disk_and_query_and_is_the_shipped_experiment() {
+    let dir = scratch("import");
     let out = dir.join("ompl_circles");
     let o = import(&out, "1");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -89,9 +95,7 @@ fn the_import_holds_every_disk_and_query_and_is_the_shipped_experiment() {
 
 #[test]
 fn the_imported_sweep_runs() {
-    let dir = std::env::temp_dir().join(format!("hapf-import-run-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("import-run");
     let out = dir.join("circles");
     assert!(import(&out, "2").status.success());
     // Two of its queries, with the baselines at small budgets (no map to build).

@@ -51,31 +51,44 @@ def smoke_plan(coordinator, tmp_path_factory):
     return run_plan(coordinator, SMOKE, tmp_path_factory.mktemp("smoke") / "out")
 
 
+def smoke_variant(dir: Path, name: str, edit) -> Path:
+    """smoke.toml under `name`, with its workspace copied beside it, its
+    text passed through `edit` and its grid axis cut to [8]."""
+    ws = dir / "workspaces"
+    ws.mkdir(parents=True, exist_ok=True)
+    shutil.copy(EXPERIMENTS / "workspaces" / "thesis_square.toml", ws / "thesis_square.toml")
+    text = edit(SMOKE.read_text().replace('name = "smoke"', f'name = "{name}"')).replace("grid = [8, 10]", "grid = [8]")
+    path = dir / f"{name}.toml"
+    path.write_text(text)
+    return path
+
+
 def beyond_sweep(dir: Path) -> Path:
     """smoke.toml's problem with the beyond-the-thesis policies `ceiling`,
     `energy` and `roadmap` (which smoke.toml does not run), at a coarse
     critic grid, smoke's [hapf] sizes and 1000 roadmap samples so that the
     sweep stays small."""
-    ws = dir / "workspaces"
-    ws.mkdir(parents=True, exist_ok=True)
-    shutil.copy(EXPERIMENTS / "workspaces" / "thesis_square.toml", ws / "thesis_square.toml")
-    text = SMOKE.read_text()
-    text = text.replace('name = "smoke"', 'name = "beyond"')
-    text, n = re.subn(r"(?m)^methods = \[.*\]$", 'methods = ["ceiling", "energy", "roadmap"]', text)
-    assert n == 1, "smoke.toml has one methods line"
-    text = text.replace("grid = [8, 10]", "grid = [8]")
-    text += "\n[ceiling]\nresolution = 0.05\n\n[energy]\niterations = 3\n\n[roadmap]\nsamples = [1000]\n"
-    path = dir / "beyond.toml"
-    path.write_text(text)
-    return path
+
+    def edit(text):
+        text, n = re.subn(r"(?m)^methods = \[.*\]$", 'methods = ["ceiling", "energy", "roadmap"]', text)
+        assert n == 1, "smoke.toml has one methods line"
+        return text + "\n[ceiling]\nresolution = 0.05\n\n[energy]\niterations = 3\n\n[roadmap]\nsamples = [1000]\n"
+
+    return smoke_variant(dir, "beyond", edit)
+
+
+def planned(coordinator, tmp_path_factory, name, make):
+    """(sweep path, runs.csv rows of `coordinator plan` on it) for the sweep
+    `make` writes into a fresh folder."""
+    d = tmp_path_factory.mktemp(name)
+    sweep = make(d)
+    return sweep, run_plan(coordinator, sweep, d / "out")
 
 
 @pytest.fixture(scope="session")
 def beyond(coordinator, tmp_path_factory):
     """(sweep path, runs.csv rows of `coordinator plan` on it)."""
-    d = tmp_path_factory.mktemp("beyond")
-    sweep = beyond_sweep(d)
-    return sweep, run_plan(coordinator, sweep, d / "out")
+    return planned(coordinator, tmp_path_factory, "beyond", beyond_sweep)
 
 
 def comparable(row: dict) -> dict:
@@ -88,21 +101,17 @@ def comparable(row: dict) -> dict:
 def queries_sweep(dir: Path) -> Path:
     """smoke.toml's problem as `queries`: four queries towards two goals,
     interleaved, so that a goal's job holds starts 0 and 2 (or 1 and 3)."""
-    ws = dir / "workspaces"
-    ws.mkdir(parents=True, exist_ok=True)
-    shutil.copy(EXPERIMENTS / "workspaces" / "thesis_square.toml", ws / "thesis_square.toml")
-    text = SMOKE.read_text().replace('name = "smoke"', 'name = "queries"')
-    text, n = re.subn(r"(?m)^goal = .*\nstarts = .*$", "queries = [[-4.0, 0.0, 1.0, 1.0], [4.0, -4.0, -3.0, 3.0], [4.0, -4.0, 1.0, 1.0], [0.0, 4.0, -3.0, 3.0]]", text)
-    assert n == 1, "smoke.toml has one goal and one starts line, in that order"
-    text = text.replace("grid = [8, 10]", "grid = [8]")
-    path = dir / "queries.toml"
-    path.write_text(text)
-    return path
+
+    def edit(text):
+        queries = "queries = [[-4.0, 0.0, 1.0, 1.0], [4.0, -4.0, -3.0, 3.0], [4.0, -4.0, 1.0, 1.0], [0.0, 4.0, -3.0, 3.0]]"
+        text, n = re.subn(r"(?m)^goal = .*\nstarts = .*$", queries, text)
+        assert n == 1, "smoke.toml has one goal and one starts line, in that order"
+        return text
+
+    return smoke_variant(dir, "queries", edit)
 
 
 @pytest.fixture(scope="session")
 def queries(coordinator, tmp_path_factory):
     """(sweep path, runs.csv rows of `coordinator plan` on it)."""
-    d = tmp_path_factory.mktemp("queries")
-    sweep = queries_sweep(d)
-    return sweep, run_plan(coordinator, sweep, d / "out")
+    return planned(coordinator, tmp_path_factory, "queries", queries_sweep)

@@ -329,13 +329,20 @@ mod tests {
         parse_obstacles(OBST, "o.txt").unwrap()
     }
 
+    /// Each text is refused with a message containing its fragment.
+    fn each_fails_with(parse: impl Fn(&str) -> Result<(), InputError>, cases: &[(&str, &str)]) {
+        for (text, want) in cases {
+            let e = parse(text).unwrap_err().to_string();
+            assert!(e.contains(want), "{text:?}: {e}");
+        }
+    }
+
     #[test]
     fn obstacles_parse_and_bad_lines_name_their_line_and_field() {
         let d = disks();
         assert_eq!(d.len(), 3);
         assert_eq!((d[2].id, d[2].center, d[2].radius, d[2].line), (3, [1.5, 2.0], 0.5, 5));
-        let bad = |text: &str| parse_obstacles(text, "o.txt").unwrap_err().to_string();
-        for (text, want) in [
+        each_fails_with(|text| parse_obstacles(text, "o.txt").map(|_| ()), &[
             ("units: meter\nx y r\n1 0 0\n", "o.txt: line 3: has 3 fields, expected 4"),
             ("units: meter\nx y r\n1 0 zero 1\n", "o.txt: line 3: y: `zero` is not a finite number"),
             ("units: meter\nx y r\n1 0 0 -1\n", "o.txt: line 3: r: must be a positive radius, got -1"),
@@ -346,10 +353,7 @@ mod tests {
             ("x y r\n1 0 0 1\n", "o.txt: line 1: must begin with the two header lines"),
             ("units: meter\nx y r\n", "has no disks"),
             ("units: meter\nx y r\n-1 0 0 1\n", "o.txt: line 3: id: `-1` is not a whole number"),
-        ] {
-            let e = bad(text);
-            assert!(e.contains(want), "{text:?}: {e}");
-        }
+        ]);
     }
 
     #[test]
@@ -369,8 +373,7 @@ mod tests {
         let b = bounds(&d, 1.0, "o.txt").unwrap();
         let q = parse_queries("0\tstart:\t1.5\t0\n0\tgoal:\t4.5\t3\n\n7 start: -1.5 1\n7 goal: 1.5 3.2\n", "q.txt", &d, b).unwrap();
         assert_eq!(q, vec![OmplQuery { id: 0, start: [1.5, 0.0], goal: [4.5, 3.0] }, OmplQuery { id: 7, start: [-1.5, 1.0], goal: [1.5, 3.2] }]);
-        let bad = |text: &str| parse_queries(text, "q.txt", &d, b).unwrap_err().to_string();
-        for (text, want) in [
+        each_fails_with(|text| parse_queries(text, "q.txt", &d, b).map(|_| ()), &[
             ("0 start: 0.5 0\n0 goal: 4.5 3\n", "q.txt: line 1: start: query 0's start (0.5, 0) is inside disk 1"),
             ("0 start: 1.5 0\n0 goal: 1 0\n", "q.txt: line 2: goal: query 0's goal (1, 0) is inside disk 1"),
             ("0 start: 1.5 0\n0 goal: 6 0\n", "q.txt: line 2: goal: query 0's goal (6, 0) is off the bounds [-2, 5] x [-2, 3.5]"),
@@ -383,10 +386,7 @@ mod tests {
             ("0 begin: 1.5 0\n", "q.txt: line 1: kind: `begin:` is neither"),
             ("0 start: 1.5 nan\n", "q.txt: line 1: y: `nan` is not a finite number"),
             ("", "holds no query"),
-        ] {
-            let e = bad(text);
-            assert!(e.contains(want), "{text:?}: {e}");
-        }
+        ]);
     }
 
     #[test]
