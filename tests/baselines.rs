@@ -23,6 +23,7 @@ fn job(methods: Vec<Method>, seed: u64, iterations: usize) -> Job {
         workspace: thesis_workspace(),
         goal: [1.0, 1.0],
         starts: STARTS.to_vec(),
+        start_indices: (0..STARTS.len()).collect(),
         methods: methods
             .into_iter()
             .map(|m| match m {
@@ -33,7 +34,7 @@ fn job(methods: Vec<Method>, seed: u64, iterations: usize) -> Job {
             .collect(),
         seed,
         cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
-        map: MapParams { boundary_panels: 400, ..MapParams::DEFAULT },
+        map: MapParams::uniform(400),
         rollout: RolloutParams::DEFAULT,
     };
     j.id = j.content_id().unwrap();

@@ -35,8 +35,34 @@ pub struct CostParams {
 pub struct MapParams {
     /// Panels on the outer boundary; obstacles get panels of the same length.
     pub boundary_panels: usize,
+    /// How panels are sized: by the local feature size, or uniformly.
+    pub panels: PanelRule,
+    /// Under [`PanelRule::Feature`], a panel is at most this fraction of its
+    /// distance to the nearest other boundary, in (0, 1].
+    pub feature_fraction: f64,
+    /// Dense LU, GMRES with a treecode product, or by size.
+    pub solver: MapSolver,
     /// Which τ multiplies the field's columns (DESIGN.md section 16).
     pub tau: Tau,
+}
+
+/// `[map].panels` (DESIGN.md section 16, "The map at scale").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PanelRule {
+    /// Length ≤ min(S / boundary_panels, feature_fraction × distance to the
+    /// nearest other boundary), corners graded.
+    Feature,
+    /// Length S / boundary_panels on every boundary, corners graded.
+    Uniform,
+}
+
+/// `[map].solver`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MapSolver {
+    /// Dense below the size the worker's map module states, else iterative.
+    Auto,
+    Dense,
+    Iterative,
 }
 
 /// The scalar τ(p) ≥ 0 that multiplies every column of the field g(p)
@@ -100,10 +126,29 @@ pub struct RolloutParams {
 }
 
 impl MapParams {
-    /// 800 panels on the outer boundary (0.05 m on the thesis square), and
-    /// the scaled τ (issue 28: the thesis's τ stalls the field on crowded
-    /// maps; experiments/thesis.toml pins `tau = "thesis"`).
-    pub const DEFAULT: MapParams = MapParams { boundary_panels: 800, tau: Tau::Scaled };
+    /// 800 panels on the outer boundary (0.05 m on the thesis square) at
+    /// most, shorter where boundaries are close; the scaled τ (issue 28:
+    /// the thesis's τ stalls the field on crowded maps; experiments/thesis.toml
+    /// pins `tau = "thesis"`).
+    pub const DEFAULT: MapParams = MapParams {
+        boundary_panels: 800,
+        panels: PanelRule::Feature,
+        feature_fraction: 0.25,
+        solver: MapSolver::Auto,
+        tau: Tau::Scaled,
+    };
+
+    /// `solver = "auto"` solves by dense LU up to this many unknowns N + M
+    /// (panels and obstacles), by GMRES beyond. At 3000 the dense build is
+    /// about 1.5 s and 144 MB (2 copies of the matrix), and GMRES is slower
+    /// below that on this 2-core machine (DESIGN.md section 16).
+    pub const DENSE_LIMIT: usize = 3000;
+
+    /// Uniform panels, `boundary_panels` on the outer boundary, solver by
+    /// size: the rule before feature-sized panels.
+    pub const fn uniform(boundary_panels: usize) -> MapParams {
+        MapParams { boundary_panels, panels: PanelRule::Uniform, ..MapParams::DEFAULT }
+    }
 }
 
 impl RolloutParams {
@@ -148,6 +193,12 @@ pub struct Job {
     pub workspace: Workspace,
     pub goal: Point,
     pub starts: Vec<Point>,
+    /// Each start's index in the sweep's queries, one per start, distinct:
+    /// a row's `start_index`, the key of its side files and of RRT*'s
+    /// random stream, so that no row depends on how the queries were
+    /// grouped into jobs (one set of jobs per goal). 0..n for a sweep of
+    /// one goal.
+    pub start_indices: Vec<usize>,
     /// The methods to run, each with its settings (see [`Planner`]).
     pub methods: Vec<Planner>,
     pub seed: u64,
@@ -157,13 +208,15 @@ pub struct Job {
 }
 
 /// What to solve, apart from how (OMPL's ProblemDefinition): the workspace
-/// (which is also the validity checker), the goal, the starts, and the
-/// objective, the common functional of DESIGN.md section 8.
+/// (which is also the validity checker), the goal, the starts (with their
+/// indices in the sweep), and the objective, the common functional of
+/// DESIGN.md section 8.
 #[derive(Debug, Clone, Copy)]
 pub struct Problem<'a> {
     pub workspace: &'a Workspace,
     pub goal: Point,
     pub starts: &'a [Point],
+    pub start_indices: &'a [usize],
     pub cost: CostParams,
 }
 
@@ -200,6 +253,13 @@ impl Job {
                 return Err(format!("job {}: {what} {p:?} is not a finite point of the free space", self.id));
             }
         }
+        if self.start_indices.len() != self.starts.len() {
+            return Err(format!("job {}: {} start indices for {} starts", self.id, self.start_indices.len(), self.starts.len()));
+        }
+        let distinct: std::collections::HashSet<_> = self.start_indices.iter().collect();
+        if distinct.len() != self.start_indices.len() {
+            return Err(format!("job {}: a start index is listed twice", self.id));
+        }
         if self.methods.is_empty() {
             return Err(format!("job {}: no method", self.id));
         }
@@ -208,7 +268,26 @@ impl Job {
 
     /// The problem this job solves.
     pub fn problem(&self) -> Problem<'_> {
-        Problem { workspace: &self.workspace, goal: self.goal, starts: &self.starts, cost: self.cost }
+        Problem { workspace: &self.workspace, goal: self.goal, starts: &self.starts, start_indices: &self.start_indices, cost: self.cost }
+    }
+
+    /// The sweep's index of the job's start at place `at` (a row's
+    /// `start_index`). A validated job has one per start; for one that is
+    /// not, `at` itself rather than a panic.
+    pub fn start_index(&self, at: usize) -> usize {
+        self.start_indices.get(at).copied().unwrap_or(at)
+    }
+
+    /// Replaces the starts by `starts`, indexed 0..n (a one-goal problem
+    /// built by hand: tests, benches, examples).
+    pub fn set_starts(&mut self, starts: Vec<Point>) {
+        self.start_indices = (0..starts.len()).collect();
+        self.starts = starts;
+    }
+
+    /// The place in the job of the start with sweep index `index`.
+    pub fn place_of(&self, index: usize) -> Option<usize> {
+        self.start_indices.iter().position(|&i| i == index)
     }
 
     /// The methods of the job, in job order.
@@ -346,7 +425,7 @@ impl JobResult {
         }
         let mut seen = std::collections::HashSet::new();
         for r in &self.rows {
-            let start = job.starts.get(r.start_index);
+            let start = job.place_of(r.start_index).and_then(|at| job.starts.get(at));
             if r.job != job.id || r.config != job.config || r.seed != job.seed || r.workspace != job.workspace.name {
                 return bad(format!("a row of job `{}`, configuration `{}`, seed {}", r.job, r.config, r.seed));
             }
@@ -357,7 +436,7 @@ impl JobResult {
                 return bad(format!("two rows for {} from start {}", r.method.name(), r.start_index));
             }
         }
-        let side_ok = |m: Method, s: usize| methods.contains(&m) && s < job.starts.len();
+        let side_ok = |m: Method, s: usize| methods.contains(&m) && job.place_of(s).is_some();
         if let Some(t) = self.trajectories.iter().find(|t| !side_ok(t.method, t.start_index)) {
             return bad(format!("a trajectory of {} from start {}", t.method.name(), t.start_index));
         }
@@ -401,12 +480,12 @@ impl JobResult {
 }
 
 impl RunRow {
-    /// A row for `planner` from start `start_index` of `job`, with the
-    /// job's parameters and the planner's setting columns filled in and
-    /// every measured field empty (NaN), status ok. Methods then fill in
-    /// what they measured.
-    pub fn template(job: &Job, planner: &Planner, start_index: usize) -> RunRow {
-        let start = job.starts[start_index];
+    /// A row for `planner` from the job's start at place `at`, with the
+    /// job's parameters, the start's sweep index ([`Job::start_index`]) and
+    /// the planner's setting columns filled in and every measured field
+    /// empty (NaN), status ok. Methods then fill in what they measured.
+    pub fn template(job: &Job, planner: &Planner, at: usize) -> RunRow {
+        let start = job.starts[at];
         RunRow {
             job: job.id.clone(),
             config: job.config.clone(),
@@ -417,7 +496,7 @@ impl RunRow {
             rho: job.cost.rho,
             u_max: job.cost.u_max,
             settings: planner.setting_values().into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
-            start_index,
+            start_index: job.start_index(at),
             start_x: start[0],
             start_y: start[1],
             goal_x: job.goal[0],
@@ -470,6 +549,25 @@ mod tests {
         stray_path.trajectories.push(Trajectory { method: Method::RrtStar, start_index: 7, points: vec![] });
         let mut short = answer(&job);
         short.rows.pop();
+        // A job of queries 4 and 9 of a sweep: rows and side files carry those.
+        let mut queries = job.clone();
+        queries.start_indices = vec![4, 9];
+        let good = answer(&queries);
+        assert_eq!(good.rows.iter().map(|r| r.start_index).collect::<Vec<_>>(), vec![4, 9, 4, 9]);
+        assert_eq!(good.answers(&queries), Ok(()));
+        let mut by_place = good.clone();
+        by_place.rows[0].start_index = 0;
+        let mut swapped = good.clone();
+        swapped.rows[0].start_index = 9;
+        let mut placed_path = good.clone();
+        placed_path.trajectories.push(Trajectory { method: Method::RrtStar, start_index: 1, points: vec![] });
+        let mut indexed_path = good.clone();
+        indexed_path.trajectories.push(Trajectory { method: Method::RrtStar, start_index: 9, points: vec![] });
+        assert_eq!(indexed_path.answers(&queries), Ok(()));
+        for (bad, what) in [(by_place, "did not ask for"), (swapped, "did not ask for"), (placed_path, "trajectory")] {
+            let e = bad.answers(&queries).unwrap_err();
+            assert!(e.contains(what), "{e}");
+        }
         for (bad, what) in [
             (wrong_config, "configuration"),
             (wrong_start, "did not ask for"),

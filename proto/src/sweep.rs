@@ -1,6 +1,7 @@
-//! The sweep file (DESIGN.md section 10): a workspace, a goal, starts,
-//! methods, seeds, and lists of values for each axis. Every combination of
-//! the axes is one configuration.
+//! The sweep file (DESIGN.md section 10): a workspace, a goal and starts
+//! (or `queries`, each a start with its own goal: section 16), methods,
+//! seeds, and lists of values for each axis. Every combination of the axes
+//! is one configuration.
 //!
 //! [`Sweep::load`] parses with `deny_unknown_fields`, reads the workspace
 //! (relative to the sweep file), and validates every value, so the
@@ -9,9 +10,9 @@
 
 use crate::error::{from_toml, Checker, InputError};
 use crate::geometry::Point;
-use crate::job::{CostParams, MapParams, RolloutParams, Tau};
+use crate::job::{CostParams, MapParams, MapSolver, PanelRule, RolloutParams, Tau};
 use crate::methods::{Method, Sections, SweepContext};
-use crate::starts::{random_starts, MAX_RANDOM_STARTS};
+use crate::starts::{random_starts, Query, MAX_RANDOM_STARTS};
 use crate::workspace::Workspace;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -23,10 +24,11 @@ use std::path::{Path, PathBuf};
 struct RawSweep {
     name: String,
     workspace: String,
-    goal: Point,
-    #[serde(default)]
-    starts: Vec<Point>,
+    goal: Option<Point>,
+    starts: Option<Vec<Point>>,
     random_starts: Option<RawRandomStarts>,
+    /// `[sx, sy, gx, gy]` each: instead of `goal`, `starts` and `[random_starts]`.
+    queries: Option<Vec<[f64; 4]>>,
     methods: Vec<String>,
     seeds: Vec<u64>,
     cost: RawCost,
@@ -97,12 +99,69 @@ impl Default for RawRollout {
 #[serde(deny_unknown_fields, default)]
 struct RawMap {
     boundary_panels: i64,
+    panels: String,
+    feature_fraction: f64,
+    solver: String,
     tau: String,
 }
 
 impl Default for RawMap {
     fn default() -> Self {
-        RawMap { boundary_panels: MapParams::DEFAULT.boundary_panels as i64, tau: MapParams::DEFAULT.tau.name().into() }
+        let d = MapParams::DEFAULT;
+        RawMap {
+            boundary_panels: d.boundary_panels as i64,
+            panels: panel_rule_name(d.panels).into(),
+            feature_fraction: d.feature_fraction,
+            solver: map_solver_name(d.solver).into(),
+            tau: d.tau.name().into(),
+        }
+    }
+}
+
+/// The TOML spelling of a panel rule.
+pub fn panel_rule_name(rule: PanelRule) -> &'static str {
+    match rule {
+        PanelRule::Feature => "feature",
+        PanelRule::Uniform => "uniform",
+    }
+}
+
+/// The TOML spelling of a map solver.
+pub fn map_solver_name(solver: MapSolver) -> &'static str {
+    match solver {
+        MapSolver::Auto => "auto",
+        MapSolver::Dense => "dense",
+        MapSolver::Iterative => "iterative",
+    }
+}
+
+impl RawMap {
+    /// `[map]`, every field checked, errors naming it.
+    fn params(&self, c: &Checker) -> Result<MapParams, InputError> {
+        let boundary_panels = c.count("[map].boundary_panels", self.boundary_panels)?;
+        if boundary_panels < 16 {
+            return Err(c.err("[map].boundary_panels", format!("must be at least 16, got {boundary_panels}")));
+        }
+        let panels = match self.panels.as_str() {
+            "feature" => PanelRule::Feature,
+            "uniform" => PanelRule::Uniform,
+            other => return Err(c.err("[map].panels", format!("\"{other}\": must be \"feature\" or \"uniform\""))),
+        };
+        let feature_fraction = self.feature_fraction;
+        if !(feature_fraction > 0.0 && feature_fraction <= 1.0) {
+            return Err(c.err("[map].feature_fraction", format!("must be in (0, 1], got {feature_fraction}")));
+        }
+        let solver = match self.solver.as_str() {
+            "auto" => MapSolver::Auto,
+            "dense" => MapSolver::Dense,
+            "iterative" => MapSolver::Iterative,
+            other => {
+                return Err(c.err("[map].solver", format!("\"{other}\": must be \"auto\", \"dense\" or \"iterative\"")))
+            }
+        };
+        let tau = Tau::parse(&self.tau)
+            .ok_or_else(|| c.err("[map].tau", format!("must be \"scaled\" or \"thesis\", got \"{}\"", self.tau)))?;
+        Ok(MapParams { boundary_panels, panels, feature_fraction, solver, tau })
     }
 }
 
@@ -166,8 +225,10 @@ pub struct Sweep {
     /// The workspace file, resolved against the sweep file's folder.
     pub workspace_file: PathBuf,
     pub workspace: Workspace,
-    pub goal: Point,
-    pub starts: Vec<Point>,
+    /// Every start with its goal, in order: the listed `starts`, then the
+    /// `[random_starts]` draws, all towards `goal`; or the `queries`. A
+    /// row's `start_index` is its query's place here.
+    pub queries: Vec<Query>,
     pub methods: Vec<Method>,
     pub seeds: Vec<u64>,
     pub beta: Vec<f64>,
@@ -197,6 +258,57 @@ impl PointCheck for Checker<'_> {
         }
         Ok(p)
     }
+}
+
+/// The queries of a sweep that gives `goal` with `starts` and/or
+/// `[random_starts]`: the listed starts, then the drawn ones, all to `goal`.
+fn goal_and_starts(c: &Checker, raw: &RawSweep, ws: &Workspace) -> Result<Vec<Query>, InputError> {
+    let goal = raw.goal.ok_or_else(|| c.err("goal", "is missing: give `goal` with `starts` (or [random_starts]), or give `queries`"))?;
+    let goal = c.point("goal", goal, ws)?;
+    let mut starts = raw
+        .starts
+        .iter()
+        .flatten()
+        .enumerate()
+        .map(|(i, p)| c.point(&format!("starts[{i}]"), *p, ws))
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(r) = &raw.random_starts {
+        let count = c.count("[random_starts].count", r.count)?;
+        if count > MAX_RANDOM_STARTS {
+            return Err(c.err("[random_starts].count", format!("{count} is more than the {MAX_RANDOM_STARTS} starts a sweep may draw")));
+        }
+        if !r.min_clearance.is_finite() || r.min_clearance < 0.0 {
+            return Err(c.err("[random_starts].min_clearance", format!("must be a finite number >= 0, got {}", r.min_clearance)));
+        }
+        let drawn = random_starts(ws, count, r.seed, r.min_clearance).map_err(|e| c.err("[random_starts].min_clearance", e))?;
+        starts.extend(drawn);
+    }
+    if starts.is_empty() {
+        return Err(c.err("starts", "must list at least one value (or give [random_starts])"));
+    }
+    Ok(starts.into_iter().map(|start| Query { start, goal }).collect())
+}
+
+/// The queries of a sweep that lists `queries = [[sx, sy, gx, gy], ...]`:
+/// each start and goal a finite point of the free space. `goal`, `starts`
+/// and `[random_starts]` may not stand beside it (which goal would they
+/// share, and which indices would they take?).
+fn given_queries(c: &Checker, list: &[[f64; 4]], raw: &RawSweep, ws: &Workspace) -> Result<Vec<Query>, InputError> {
+    let beside = [("goal", raw.goal.is_some()), ("starts", raw.starts.is_some()), ("[random_starts]", raw.random_starts.is_some())];
+    if let Some((field, _)) = beside.iter().find(|(_, given)| *given) {
+        return Err(c.err(field, "cannot stand beside `queries` (each query carries its own start and goal): give either `queries` or `goal` with `starts`/[random_starts]"));
+    }
+    c.nonempty("queries", list)?;
+    let mut out = Vec::with_capacity(list.len());
+    for (i, &[sx, sy, gx, gy]) in list.iter().enumerate() {
+        for (what, p) in [("start", [sx, sy]), ("goal", [gx, gy])] {
+            if let Some(why) = ws.why_not_free(p) {
+                return Err(c.err(&format!("queries[{i}]"), format!("{what} ({}, {}) {why}", p[0], p[1])));
+            }
+        }
+        out.push(Query { start: [sx, sy], goal: [gx, gy] });
+    }
+    Ok(out)
 }
 
 /// Reads a sweep file's text. Exposed for tests and for the corpus.
@@ -232,27 +344,10 @@ impl Sweep {
                 e
             }
         })?;
-        let goal = c.point("goal", raw.goal, &workspace)?;
-        let mut starts = raw
-            .starts
-            .iter()
-            .enumerate()
-            .map(|(i, p)| c.point(&format!("starts[{i}]"), *p, &workspace))
-            .collect::<Result<Vec<_>, _>>()?;
-        if let Some(r) = &raw.random_starts {
-            let count = c.count("[random_starts].count", r.count)?;
-            if count > MAX_RANDOM_STARTS {
-                return Err(c.err("[random_starts].count", format!("{count} is more than the {MAX_RANDOM_STARTS} starts a sweep may draw")));
-            }
-            if !r.min_clearance.is_finite() || r.min_clearance < 0.0 {
-                return Err(c.err("[random_starts].min_clearance", format!("must be a finite number >= 0, got {}", r.min_clearance)));
-            }
-            let drawn = random_starts(&workspace, count, r.seed, r.min_clearance).map_err(|e| c.err("[random_starts].min_clearance", e))?;
-            starts.extend(drawn);
-        }
-        if starts.is_empty() {
-            return Err(c.err("starts", "must list at least one value (or give [random_starts])"));
-        }
+        let queries = match &raw.queries {
+            Some(list) => given_queries(&c, list, &raw, &workspace)?,
+            None => goal_and_starts(&c, &raw, &workspace)?,
+        };
         c.nonempty("methods", &raw.methods)?;
         let mut methods = Vec::new();
         for (i, m) in raw.methods.iter().enumerate() {
@@ -290,12 +385,7 @@ impl Sweep {
         let bb = workspace.bbox();
         let context = SweepContext { check: c, methods: &methods, extent: (bb[2] - bb[0]).max(bb[3] - bb[1]) };
         let settings = Sections::from_table(&file, raw.sections, &context)?;
-        let tau = Tau::parse(&raw.map.tau)
-            .ok_or_else(|| c.err("[map].tau", format!("must be \"scaled\" or \"thesis\", got \"{}\"", raw.map.tau)))?;
-        let map = MapParams { boundary_panels: c.count("[map].boundary_panels", raw.map.boundary_panels)?, tau };
-        if map.boundary_panels < 16 {
-            return Err(c.err("[map].boundary_panels", format!("must be at least 16, got {}", map.boundary_panels)));
-        }
+        let map = raw.map.params(&c)?;
         let service = ServiceParams {
             job_timeout_s: c.positive("[service].job_timeout_s", raw.service.job_timeout_s)?,
             retries: u32::try_from(raw.service.retries)
@@ -308,8 +398,7 @@ impl Sweep {
             file: path.to_path_buf(),
             workspace_file: ws_path,
             workspace,
-            goal,
-            starts,
+            queries,
             methods,
             seeds: raw.seeds,
             beta,
@@ -320,6 +409,12 @@ impl Sweep {
             map,
             service,
         })
+    }
+
+    /// The queries grouped by goal, in order of first appearance: the unit
+    /// of expansion (one set of jobs per goal).
+    pub fn goals(&self) -> Vec<crate::starts::GoalGroup> {
+        crate::starts::by_goal(&self.queries)
     }
 
     /// The cost-parameter combinations, in axis order.
