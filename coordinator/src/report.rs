@@ -254,7 +254,7 @@ fn header(out: &mut String, ctx: &Ctx) {
 fn tau_line((tau, set): (Tau, bool)) -> String {
     let formula = match tau {
         Tau::Thesis => "Π tanh |f − V_i|², thesis eq. 3.3",
-        Tau::Scaled => "Π tanh(|f − V_i|²/s_i²), s_i = min(1, δ_i/2), DESIGN.md §16",
+        Tau::Scaled => "(1 + |f|²)^{3/2} Π tanh(|f − V_i|²/s_i²), s_i = min(1, δ_i/2), DESIGN.md §16",
     };
     let how = if set { "set by the sweep file" } else { "the default" };
     format!("Field speed factor τ: `[map] tau = \"{}\"` ({formula}; {how}).", tau.name())
