@@ -36,6 +36,11 @@ iterations = 3
 samples = [300]
 [prm_star]
 milestones = [500]
+# The thesis's τ: under the scaled default, roadmap at 300 samples follows
+# its critic to within 3-5 mm of a disk, where the 0.05 m panels are not
+# valid, and stops (issue 28); this test needs every row ok.
+[map]
+tau = "thesis"
 "#;
 
 fn coordinator(dir: &Path, args: &[&str]) {
