@@ -5,7 +5,9 @@
 //!   hard RLIMIT_AS far below the job, set by a wrapper, so that the
 //!   estimate "was wrong") fails that one job with an "out of memory" row
 //!   naming the estimate and the limit, and the other jobs complete;
-//! - the panel count the estimate uses is the one the map builds.
+//! - the panel count the estimate uses is the one the map builds;
+//! - the estimate of an iterative map build is above its measured peak
+//!   RSS, within a factor of 4.
 //!
 //! The refusals themselves (exit 2, nothing written) are cases of the
 //! bad-input corpus (tests/bad_inputs/*memory*).
@@ -137,4 +139,43 @@ fn the_estimated_panel_count_is_the_one_the_map_builds() {
         let est = hapf_proto::resources::panel_count(&ws, &params);
         assert!(est >= map.panel_count() && est <= 3 * map.panel_count(), "{} feature: estimated {est}, built {}", ws.name, map.panel_count());
     }
+}
+
+/// Child mode of the test below: build one map and print VmHWM.
+const RSS_CHILD: &str = "HAPF_TEST_MAP_RSS_CHILD";
+
+fn crowded_job() -> hapf_proto::job::Job {
+    let mut job = hapf_proto::fixtures::thesis_job(vec![hapf_proto::job::Method::Harmonic]);
+    job.workspace = hapf_proto::fixtures::random_disk_field(4, 12.0, 50, 0.093).unwrap();
+    job.map = hapf_proto::job::MapParams::DEFAULT;
+    job.starts = vec![[0.05, 0.05]];
+    job
+}
+
+#[test]
+fn an_iterative_map_build_stays_within_its_memory_estimate() {
+    let job = crowded_job();
+    if std::env::var_os(RSS_CHILD).is_some() {
+        let map = hapf_worker::map::harmonic_map::HarmonicMap::build(&job.workspace, &job.map).unwrap();
+        let status = std::fs::read_to_string("/proc/self/status").unwrap();
+        let kb: f64 = status.lines().find(|l| l.starts_with("VmHWM:")).unwrap().split_whitespace().nth(1).unwrap().parse().unwrap();
+        println!("RSS_BYTES={} PANELS={} ITERATIVE={}", kb * 1024.0, map.panel_count(), map.solver_iterations().is_some());
+        return;
+    }
+    // A fresh process, so that the peak is this map's alone.
+    let out = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "an_iterative_map_build_stays_within_its_memory_estimate", "--nocapture", "--test-threads", "1"])
+        .env(RSS_CHILD, "1")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().find(|l| l.contains("RSS_BYTES=")).unwrap_or_else(|| panic!("child output: {text}"));
+    let field = |k: &str| line.split_whitespace().find_map(|w| w.strip_prefix(k)).unwrap().to_string();
+    let rss: f64 = field("RSS_BYTES=").parse().unwrap();
+    assert_eq!(field("ITERATIVE="), "true", "the field must be large enough for GMRES: {line}");
+    let est = hapf_proto::resources::estimate(&job);
+    let what = est.peak.as_ref().map(|p| p.what.clone()).unwrap_or_default();
+    assert!(what.contains("GMRES"), "{what}");
+    let est = est.bytes as f64;
+    assert!(est >= rss && est <= 4.0 * rss, "estimate {est:.3e} B vs measured peak {rss:.3e} B ({line})");
 }

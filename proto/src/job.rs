@@ -95,7 +95,7 @@ impl MapParams {
     pub const DEFAULT: MapParams = MapParams {
         boundary_panels: 800,
         panels: PanelRule::Feature,
-        feature_fraction: 0.25,
+        feature_fraction: 0.5,
         solver: MapSolver::Auto,
     };
 

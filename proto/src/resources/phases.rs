@@ -85,13 +85,13 @@ pub struct Phase {
 /// every polygon-obstacle vertex turning more than that (counted whichever
 /// way it turns, which can only overestimate).
 ///
-/// Under `panels = "feature"` it is an upper bound instead: each uniform
-/// piece of length L (as above) is cut into ⌈L / h⌉ panels with
-/// h = max(L/64, min(L, f · (lfs(mid) - L/2))), lfs(mid) the distance from
-/// the piece's midpoint to the nearest other boundary (module
+/// Under `panels = "feature"` it is an estimate from above instead: each
+/// edge or disk, in pieces of length about L, needs 1.1 Σ L_piece / h + 1
+/// panels with h = max(L/64, min(L, f · (lfs(mid) - L/2))), lfs(mid) the
+/// distance from the piece's midpoint to the nearest other boundary (module
 /// `worker/src/map/harmonic_map/feature_size.rs`): lfs is 1-Lipschitz, so
 /// lfs(mid) - L/2 bounds it from below on the whole piece (on a disk of
-/// radius r, lfs is also at most r, and there are at least 64 sides).
+/// radius r, h is also at most f·r and 2πr/64: at least 64 sides).
 pub fn panel_count(ws: &Workspace, map: &MapParams) -> usize {
     let uniform = uniform_panel_count(ws, map.boundary_panels);
     match map.panels {
@@ -149,10 +149,16 @@ fn feature_panel_bound(ws: &Workspace, map: &MapParams) -> usize {
         }
         best
     };
-    let pieces_of = |mid: [f64; 2], own: usize, edge: Option<usize>, len: f64, cap: f64| -> usize {
-        let h = (f * (lfs(mid, own, edge) - 0.5 * target).min(cap)).min(target).max(target / 64.0);
-        (len / h).ceil().max(1.0) as usize
+    // Panels a piece of length `len` needs: len / h with h the lower bound
+    // of the module doc (on a disk also ≤ 2πr/64, the least number of
+    // sides, and ≤ f·r).
+    let per_piece = |mid: [f64; 2], own: usize, edge: Option<usize>, len: f64, disk_cap: f64| -> f64 {
+        let h = (f * (lfs(mid, own, edge) - 0.5 * target)).min(disk_cap).min(target).max(target / 64.0);
+        len / h
     };
+    // The walk's steps: at most 10% more than ∫ ds/h (its look-ahead and
+    // final rescaling), plus one.
+    let steps = |sum: f64| (1.1 * sum).ceil() as usize + 1;
     let mut total = 0usize;
     for &(k, v) in &polygons {
         let n = v.len();
@@ -160,25 +166,28 @@ fn feature_panel_bound(ws: &Workspace, map: &MapParams) -> usize {
             let (a, c) = (v[i], v[(i + 1) % n]);
             let len = dist(a, c);
             let chunks = (len / target).ceil().max(1.0) as usize;
-            for q in 0..chunks {
-                let t = (q as f64 + 0.5) / chunks as f64;
-                let mid = [a[0] + t * (c[0] - a[0]), a[1] + t * (c[1] - a[1])];
-                total = total.saturating_add(pieces_of(mid, k, Some(i), len / chunks as f64, f64::INFINITY));
-            }
-            total += GRADED; // every vertex counted as graded: an upper bound
+            let sum: f64 = (0..chunks)
+                .map(|q| {
+                    let t = (q as f64 + 0.5) / chunks as f64;
+                    let mid = [a[0] + t * (c[0] - a[0]), a[1] + t * (c[1] - a[1])];
+                    per_piece(mid, k, Some(i), len / chunks as f64, f64::INFINITY)
+                })
+                .sum();
+            total = total.saturating_add(steps(sum) + GRADED); // every vertex counted as graded
         }
     }
     for &(k, c, r) in &disks {
         let circumference = 2.0 * std::f64::consts::PI * r;
         let chunks = (circumference / target).ceil().max(8.0) as usize;
-        let mut sides = 0usize;
-        for q in 0..chunks {
-            let phi = 2.0 * std::f64::consts::PI * (q as f64 + 0.5) / chunks as f64;
-            let mid = [c[0] + r * phi.cos(), c[1] + r * phi.sin()];
-            // One more per piece: the walk's rounding at piece ends.
-            sides = sides.saturating_add(pieces_of(mid, k, None, circumference / chunks as f64, r) + 1);
-        }
-        total = total.saturating_add(sides.max(64)); // MIN_DISK_SIDES
+        let cap = (f * r).max(target / 64.0).min(circumference / 64.0);
+        let sum: f64 = (0..chunks)
+            .map(|q| {
+                let phi = 2.0 * std::f64::consts::PI * (q as f64 + 0.5) / chunks as f64;
+                let mid = [c[0] + r * phi.cos(), c[1] + r * phi.sin()];
+                per_piece(mid, k, None, circumference / chunks as f64, cap)
+            })
+            .sum();
+        total = total.saturating_add(steps(sum).max(64)); // MIN_DISK_SIDES
     }
     total
 }

@@ -15,11 +15,43 @@
 //! - obstacle k, zero flux: `Σ_{j on k} L_j σ_j = 0` (length-weighted, the
 //!   exact condition; hntf2d's unweighted sum is wrong for unequal panels).
 //!
-//! That is one (N+M)x(N+M) system, one LU factorisation, two right-hand
-//! sides. The unknowns are the panel charges μ_j = L_j σ_j (a column scaling
-//! that keeps the entries O(1)).
+//! That is one (N+M)x(N+M) system with two right-hand sides. The unknowns
+//! are the panel charges μ_j = L_j σ_j (a column scaling that keeps the
+//! entries O(1)).
+//!
+//! **Solvers** (`[map] solver`, DESIGN.md section 16, "The map at scale"):
+//! - `dense`: one LU factorisation (N³ time, 2 (N+M)² doubles), with Hager's
+//!   condition estimate;
+//! - `iterative`: restarted GMRES(100) to ‖r‖₂ ≤ 1e-12 ‖b‖₂ (module
+//!   `gmres`), the product by a treecode whose near field is precomputed
+//!   (module `collocation`, O(N log N) a product, within 1e-13 ‖μ‖₁ of the
+//!   dense one), preconditioned by block-Jacobi LU of 128-panel blocks with
+//!   each obstacle's puncture and zero-flux row (module `precondition`); no
+//!   condition estimate (NaN);
+//! - `auto` (default): dense up to [`DENSE_LIMIT`] = 3000 unknowns, where
+//!   both take about 3 s on the 140-disk field (dense 144 MB, GMRES 14 MB),
+//!   iterative beyond.
+//!
+//! Both accept a solution only below the relative residual
+//! ‖A x - b‖∞ / (max|A_lj| ‖x‖∞ + ‖b‖∞) ≤ 1e-9 (GMRES's with the same
+//! product). On the thesis square (1201 panels) GMRES takes 35 iterations
+//! and gives the dense map to 1.2e-12 in q and 2.3e-11 in J_q; iterations
+//! grow with the panel count (31 at 1,460 unknowns, 59 at 9,700, 149 at
+//! 28,000 on the 140-disk field): block-Jacobi does not couple the
+//! obstacles.
 //!
 //! Decisions recorded here (DESIGN.md leaves them open):
+//! - **Panels** (`[map] panels`). Under `"feature"` (the default) a panel
+//!   is at most max(L/64, min(L, fraction · lfs)), lfs the distance to the
+//!   nearest other boundary (module `feature_size`, DESIGN.md section 16),
+//!   on a disk also at most fraction · r, and a disk is a circumscribed
+//!   polygon of at least 64 sides whose edges touch it at the walk's
+//!   angles. Default fraction 0.5, measured on two seeded 140-disk fields
+//!   (20 m, gaps ≥ 0.093 m, L = 0.1 m): valid at 3 mm from the disks at 0.1:
+//!   88–89%, 0.25: 90–92%, 0.5: 92–94%, 1.0: 92–94%, against 71% with
+//!   uniform panels; at equal L, what limits validity there is the disk
+//!   panel length (100% with 25 mm panels), not the gaps. Under
+//!   `"uniform"`, today's rule below.
 //! - **Panel count.** `MapParams::boundary_panels` is the number of panels
 //!   on the outer boundary, so the target panel length is L = S / n for the
 //!   outer perimeter S. Each outer edge gets `max(1, round(len/L))` equal
