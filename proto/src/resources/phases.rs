@@ -127,24 +127,54 @@ fn feature_panel_bound(ws: &Workspace, map: &MapParams) -> usize {
         let t = if l2 > 0.0 { (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
         dist(p, [a[0] + t * d[0], a[1] + t * d[1]])
     };
-    // lfs at p on loop `own` (edge `edge` of a polygon, None on a disk).
-    let lfs = |p: [f64; 2], own: usize, edge: Option<usize>| -> f64 {
-        let mut best = target / f;
-        for &(k, v) in &polygons {
-            let n = v.len();
-            for i in 0..n {
-                if let (true, Some(e)) = (k == own, edge) {
-                    let gap = (i + n - e) % n;
-                    if gap == 0 || gap == 1 || gap == n - 1 {
-                        continue;
-                    }
-                }
-                best = best.min(seg(p, v[i], v[(i + 1) % n]));
+    // Every edge (loop, index, edges in loop, a, b) and disk (loop, c, r),
+    // in a grid of cells of the largest distance that matters.
+    let cap = target / f + target; // beyond: h = L after the L/2 margin
+    let mut items: Vec<(usize, usize, usize, [f64; 2], [f64; 2], f64)> = Vec::new();
+    for &(k, v) in &polygons {
+        let n = v.len();
+        items.extend((0..n).map(|i| (k, i, n, v[i], v[(i + 1) % n], -1.0)));
+    }
+    items.extend(disks.iter().map(|&(k, c, r)| (k, 0, 0, c, c, r)));
+    // Cells of at least 1/1024 of the box, so that a tiny L does not make
+    // the grid huge (a 3 x 3 search still covers the cap).
+    let [x0, y0, x1, y1] = ws.bbox();
+    let cell = cap.max((x1 - x0).max(y1 - y0) / 1024.0);
+    let cell_of = |x: f64| (x / cell).floor() as i64;
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = std::collections::HashMap::new();
+    for (idx, &(_, _, _, a, b, r)) in items.iter().enumerate() {
+        let pad = r.max(0.0);
+        for cx in cell_of(a[0].min(b[0]) - pad)..=cell_of(a[0].max(b[0]) + pad) {
+            for cy in cell_of(a[1].min(b[1]) - pad)..=cell_of(a[1].max(b[1]) + pad) {
+                grid.entry((cx, cy)).or_default().push(idx);
             }
         }
-        for &(k, c, r) in &disks {
-            if k != own {
-                best = best.min(dist(p, c) - r);
+    }
+    // lfs at p on loop `own` (edge `edge` of a polygon, None on a disk),
+    // capped at `cap`.
+    let lfs = |p: [f64; 2], own: usize, edge: Option<usize>| -> f64 {
+        let mut best = cap;
+        let (px, py) = (cell_of(p[0]), cell_of(p[1]));
+        for cx in px - 1..=px + 1 {
+            for cy in py - 1..=py + 1 {
+                for &idx in grid.get(&(cx, cy)).map_or(&[][..], |v| &v[..]) {
+                    let (k, i, n, a, b, r) = items[idx];
+                    let d = if r >= 0.0 {
+                        if k == own {
+                            continue;
+                        }
+                        dist(p, a) - r
+                    } else {
+                        if let (true, Some(e)) = (k == own, edge) {
+                            let gap = (i + n - e) % n;
+                            if gap == 0 || gap == 1 || gap == n - 1 {
+                                continue;
+                            }
+                        }
+                        seg(p, a, b)
+                    };
+                    best = best.min(d);
+                }
             }
         }
         best
