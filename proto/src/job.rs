@@ -105,6 +105,10 @@ impl MapParams {
     /// below that on this 2-core machine (DESIGN.md section 16).
     pub const DENSE_LIMIT: usize = 3000;
 
+    /// Most panels a map may have (the iterative solve needs about 5 kB
+    /// each): the worker refuses more.
+    pub const MAX_PANELS: usize = 1_000_000;
+
     /// Uniform panels, `boundary_panels` on the outer boundary, solver by
     /// size: the rule before feature-sized panels.
     pub const fn uniform(boundary_panels: usize) -> MapParams {

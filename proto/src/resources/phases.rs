@@ -96,6 +96,9 @@ pub fn panel_count(ws: &Workspace, map: &MapParams) -> usize {
     let uniform = uniform_panel_count(ws, map.boundary_panels);
     match map.panels {
         PanelRule::Uniform => uniform,
+        // Beyond MAX_PANELS the worker refuses the map anyway: the uniform
+        // count suffices (and the finer estimate would take long).
+        PanelRule::Feature if uniform > MapParams::MAX_PANELS => uniform,
         PanelRule::Feature => feature_panel_bound(ws, map).max(uniform),
     }
 }

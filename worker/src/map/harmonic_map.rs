@@ -115,8 +115,8 @@ pub const NORMALISED_HALF_DIAGONAL: f64 = 0.5;
 /// ‖A x - b‖∞ / (max|A_lj| ‖x‖∞ + ‖b‖∞), either solver.
 const MAX_RELATIVE_RESIDUAL: f64 = 1e-9;
 
-/// Most panels a map may have (the iterative solve needs about 3 kB each).
-pub const MAX_PANELS: usize = 1_000_000;
+/// Most panels a map may have ([`MapParams::MAX_PANELS`]).
+pub const MAX_PANELS: usize = MapParams::MAX_PANELS;
 
 /// `solver = "auto"` solves by dense LU up to this many unknowns N + M,
 /// by GMRES beyond (the resource estimate follows the same rule).
