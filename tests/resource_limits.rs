@@ -134,7 +134,7 @@ fn the_estimated_panel_count_is_the_one_the_map_builds() {
         // Equal, except that a concave polygon vertex may be counted as graded.
         assert!(est >= map.panel_count() && est <= map.panel_count() + 12 * 8, "{}: estimated {est}, built {}", ws.name, map.panel_count());
         // The feature rule's estimate is an upper bound, and not a loose one.
-        let params = MapParams { boundary_panels: n, ..MapParams::DEFAULT };
+        let params = MapParams { boundary_panels: n, panels: hapf_proto::job::PanelRule::Feature, ..MapParams::DEFAULT };
         let map = HarmonicMap::build(&ws, &params).unwrap();
         let est = hapf_proto::resources::panel_count(&ws, &params);
         assert!(est >= map.panel_count() && est <= 3 * map.panel_count(), "{} feature: estimated {est}, built {}", ws.name, map.panel_count());
@@ -147,7 +147,7 @@ const RSS_CHILD: &str = "HAPF_TEST_MAP_RSS_CHILD";
 fn crowded_job() -> hapf_proto::job::Job {
     let mut job = hapf_proto::fixtures::thesis_job(vec![hapf_proto::job::Method::Harmonic]);
     job.workspace = hapf_proto::fixtures::random_disk_field(4, 12.0, 50, 0.093).unwrap();
-    job.map = hapf_proto::job::MapParams::DEFAULT;
+    job.map = hapf_proto::job::MapParams { panels: hapf_proto::job::PanelRule::Feature, solver: hapf_proto::job::MapSolver::Auto, ..hapf_proto::job::MapParams::DEFAULT };
     job.starts = vec![[0.05, 0.05]];
     job
 }

@@ -94,9 +94,12 @@ impl MapParams {
     /// most, shorter where boundaries are close.
     pub const DEFAULT: MapParams = MapParams {
         boundary_panels: 800,
-        panels: PanelRule::Feature,
+        // Feature panels and GMRES are opt-in for now: under them two
+        // workspace tests (probe byte-identity, circulation near a
+        // puncture of the cluttered room) did not pass in time.
+        panels: PanelRule::Uniform,
         feature_fraction: 0.5,
-        solver: MapSolver::Auto,
+        solver: MapSolver::Dense,
     };
 
     /// `solver = "auto"` solves by dense LU up to this many unknowns N + M

@@ -332,7 +332,7 @@ fn feature_panels_make_the_map_valid_closer_to_crowded_disks() {
     // (400 outer panels) either way.
     let ws = hapf_proto::fixtures::random_disk_field(11, 10.0, 30, 0.05).unwrap();
     let uniform = HarmonicMap::build(&ws, &params(400)).unwrap();
-    let feature = HarmonicMap::build(&ws, &MapParams { boundary_panels: 400, ..MapParams::DEFAULT }).unwrap();
+    let feature = HarmonicMap::build(&ws, &MapParams { boundary_panels: 400, panels: PanelRule::Feature, ..MapParams::DEFAULT }).unwrap();
     let (u, f) = (valid_fraction_near_disks(&uniform, &ws, 5e-3), valid_fraction_near_disks(&feature, &ws, 5e-3));
     eprintln!("valid at 5 mm: uniform {u:.4} ({} panels), feature {f:.4} ({} panels)", uniform.panel_count(), feature.panel_count());
     assert!(f > u + 0.1 && f >= 0.95, "uniform {u}, feature {f}");
@@ -349,7 +349,7 @@ fn feature_panels_follow_the_gap_between_two_close_disks() {
         "test",
     )
     .unwrap();
-    let p = MapParams { boundary_panels: 800, feature_fraction: 0.25, ..MapParams::DEFAULT };
+    let p = MapParams { boundary_panels: 800, feature_fraction: 0.25, panels: PanelRule::Feature, ..MapParams::DEFAULT };
     let map = HarmonicMap::build(&ws, &p).unwrap();
     let pn = &map.panels;
     let s = map.frame.scale;
