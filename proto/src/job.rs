@@ -126,15 +126,18 @@ pub struct RolloutParams {
 }
 
 impl MapParams {
-    /// 800 panels on the outer boundary (0.05 m on the thesis square) at
-    /// most, shorter where boundaries are close; the scaled τ (issue 28:
-    /// the thesis's τ stalls the field on crowded maps; experiments/thesis.toml
-    /// pins `tau = "thesis"`).
+    /// 800 uniform panels on the outer boundary (0.05 m on the thesis
+    /// square), dense LU, and the scaled τ (issue 28: the thesis's τ stalls
+    /// the field on crowded maps; experiments/thesis.toml pins
+    /// `tau = "thesis"`).
     pub const DEFAULT: MapParams = MapParams {
         boundary_panels: 800,
-        panels: PanelRule::Feature,
-        feature_fraction: 0.25,
-        solver: MapSolver::Auto,
+        // Feature panels and GMRES are opt-in for now: under them two
+        // workspace tests (probe byte-identity, circulation near a
+        // puncture of the cluttered room) did not pass in time.
+        panels: PanelRule::Uniform,
+        feature_fraction: 0.5,
+        solver: MapSolver::Dense,
         tau: Tau::Scaled,
     };
 
@@ -143,6 +146,10 @@ impl MapParams {
     /// about 1.5 s and 144 MB (2 copies of the matrix), and GMRES is slower
     /// below that on this 2-core machine (DESIGN.md section 16).
     pub const DENSE_LIMIT: usize = 3000;
+
+    /// Most panels a map may have (the iterative solve needs about 5 kB
+    /// each): the worker refuses more.
+    pub const MAX_PANELS: usize = 1_000_000;
 
     /// Uniform panels, `boundary_panels` on the outer boundary, solver by
     /// size: the rule before feature-sized panels.

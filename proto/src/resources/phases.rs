@@ -85,17 +85,20 @@ pub struct Phase {
 /// every polygon-obstacle vertex turning more than that (counted whichever
 /// way it turns, which can only overestimate).
 ///
-/// Under `panels = "feature"` it is an upper bound instead: each uniform
-/// piece of length L (as above) is cut into ⌈L / h⌉ panels with
-/// h = max(L/64, min(L, f · (lfs(mid) - L/2))), lfs(mid) the distance from
-/// the piece's midpoint to the nearest other boundary (module
+/// Under `panels = "feature"` it is an estimate from above instead: each
+/// edge or disk, in pieces of length about L, needs 1.1 Σ L_piece / h + 1
+/// panels with h = max(L/64, min(L, f · (lfs(mid) - L/2))), lfs(mid) the
+/// distance from the piece's midpoint to the nearest other boundary (module
 /// `worker/src/map/harmonic_map/feature_size.rs`): lfs is 1-Lipschitz, so
 /// lfs(mid) - L/2 bounds it from below on the whole piece (on a disk of
-/// radius r, lfs is also at most r, and there are at least 64 sides).
+/// radius r, h is also at most f·r and 2πr/64: at least 64 sides).
 pub fn panel_count(ws: &Workspace, map: &MapParams) -> usize {
     let uniform = uniform_panel_count(ws, map.boundary_panels);
     match map.panels {
         PanelRule::Uniform => uniform,
+        // Beyond MAX_PANELS the worker refuses the map anyway: the uniform
+        // count suffices (and the finer estimate would take long).
+        PanelRule::Feature if uniform > MapParams::MAX_PANELS => uniform,
         PanelRule::Feature => feature_panel_bound(ws, map).max(uniform),
     }
 }
@@ -127,32 +130,68 @@ fn feature_panel_bound(ws: &Workspace, map: &MapParams) -> usize {
         let t = if l2 > 0.0 { (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
         dist(p, [a[0] + t * d[0], a[1] + t * d[1]])
     };
-    // lfs at p on loop `own` (edge `edge` of a polygon, None on a disk).
-    let lfs = |p: [f64; 2], own: usize, edge: Option<usize>| -> f64 {
-        let mut best = target / f;
-        for &(k, v) in &polygons {
-            let n = v.len();
-            for i in 0..n {
-                if let (true, Some(e)) = (k == own, edge) {
-                    let gap = (i + n - e) % n;
-                    if gap == 0 || gap == 1 || gap == n - 1 {
-                        continue;
-                    }
-                }
-                best = best.min(seg(p, v[i], v[(i + 1) % n]));
+    // Every edge (loop, index, edges in loop, a, b) and disk (loop, c, r),
+    // in a grid of cells of the largest distance that matters.
+    let cap = target / f + target; // beyond: h = L after the L/2 margin
+    let mut items: Vec<(usize, usize, usize, [f64; 2], [f64; 2], f64)> = Vec::new();
+    for &(k, v) in &polygons {
+        let n = v.len();
+        items.extend((0..n).map(|i| (k, i, n, v[i], v[(i + 1) % n], -1.0)));
+    }
+    items.extend(disks.iter().map(|&(k, c, r)| (k, 0, 0, c, c, r)));
+    // Cells of at least 1/1024 of the box, so that a tiny L does not make
+    // the grid huge (a 3 x 3 search still covers the cap).
+    let [x0, y0, x1, y1] = ws.bbox();
+    let cell = cap.max((x1 - x0).max(y1 - y0) / 1024.0);
+    let cell_of = |x: f64| (x / cell).floor() as i64;
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = std::collections::HashMap::new();
+    for (idx, &(_, _, _, a, b, r)) in items.iter().enumerate() {
+        let pad = r.max(0.0);
+        for cx in cell_of(a[0].min(b[0]) - pad)..=cell_of(a[0].max(b[0]) + pad) {
+            for cy in cell_of(a[1].min(b[1]) - pad)..=cell_of(a[1].max(b[1]) + pad) {
+                grid.entry((cx, cy)).or_default().push(idx);
             }
         }
-        for &(k, c, r) in &disks {
-            if k != own {
-                best = best.min(dist(p, c) - r);
+    }
+    // lfs at p on loop `own` (edge `edge` of a polygon, None on a disk),
+    // capped at `cap`.
+    let lfs = |p: [f64; 2], own: usize, edge: Option<usize>| -> f64 {
+        let mut best = cap;
+        let (px, py) = (cell_of(p[0]), cell_of(p[1]));
+        for cx in px - 1..=px + 1 {
+            for cy in py - 1..=py + 1 {
+                for &idx in grid.get(&(cx, cy)).map_or(&[][..], |v| &v[..]) {
+                    let (k, i, n, a, b, r) = items[idx];
+                    let d = if r >= 0.0 {
+                        if k == own {
+                            continue;
+                        }
+                        dist(p, a) - r
+                    } else {
+                        if let (true, Some(e)) = (k == own, edge) {
+                            let gap = (i + n - e) % n;
+                            if gap == 0 || gap == 1 || gap == n - 1 {
+                                continue;
+                            }
+                        }
+                        seg(p, a, b)
+                    };
+                    best = best.min(d);
+                }
             }
         }
         best
     };
-    let pieces_of = |mid: [f64; 2], own: usize, edge: Option<usize>, len: f64, cap: f64| -> usize {
-        let h = (f * (lfs(mid, own, edge) - 0.5 * target).min(cap)).min(target).max(target / 64.0);
-        (len / h).ceil().max(1.0) as usize
+    // Panels a piece of length `len` needs: len / h with h the lower bound
+    // of the module doc (on a disk also ≤ 2πr/64, the least number of
+    // sides, and ≤ f·r).
+    let per_piece = |mid: [f64; 2], own: usize, edge: Option<usize>, len: f64, disk_cap: f64| -> f64 {
+        let h = (f * (lfs(mid, own, edge) - 0.5 * target)).min(disk_cap).min(target).max(target / 64.0);
+        len / h
     };
+    // The walk's steps: at most 10% more than ∫ ds/h (its look-ahead and
+    // final rescaling), plus one.
+    let steps = |sum: f64| (1.1 * sum).ceil() as usize + 1;
     let mut total = 0usize;
     for &(k, v) in &polygons {
         let n = v.len();
@@ -160,25 +199,28 @@ fn feature_panel_bound(ws: &Workspace, map: &MapParams) -> usize {
             let (a, c) = (v[i], v[(i + 1) % n]);
             let len = dist(a, c);
             let chunks = (len / target).ceil().max(1.0) as usize;
-            for q in 0..chunks {
-                let t = (q as f64 + 0.5) / chunks as f64;
-                let mid = [a[0] + t * (c[0] - a[0]), a[1] + t * (c[1] - a[1])];
-                total = total.saturating_add(pieces_of(mid, k, Some(i), len / chunks as f64, f64::INFINITY));
-            }
-            total += GRADED; // every vertex counted as graded: an upper bound
+            let sum: f64 = (0..chunks)
+                .map(|q| {
+                    let t = (q as f64 + 0.5) / chunks as f64;
+                    let mid = [a[0] + t * (c[0] - a[0]), a[1] + t * (c[1] - a[1])];
+                    per_piece(mid, k, Some(i), len / chunks as f64, f64::INFINITY)
+                })
+                .sum();
+            total = total.saturating_add(steps(sum) + GRADED); // every vertex counted as graded
         }
     }
     for &(k, c, r) in &disks {
         let circumference = 2.0 * std::f64::consts::PI * r;
         let chunks = (circumference / target).ceil().max(8.0) as usize;
-        let mut sides = 0usize;
-        for q in 0..chunks {
-            let phi = 2.0 * std::f64::consts::PI * (q as f64 + 0.5) / chunks as f64;
-            let mid = [c[0] + r * phi.cos(), c[1] + r * phi.sin()];
-            // One more per piece: the walk's rounding at piece ends.
-            sides = sides.saturating_add(pieces_of(mid, k, None, circumference / chunks as f64, r) + 1);
-        }
-        total = total.saturating_add(sides.max(64)); // MIN_DISK_SIDES
+        let cap = (f * r).max(target / 64.0).min(circumference / 64.0);
+        let sum: f64 = (0..chunks)
+            .map(|q| {
+                let phi = 2.0 * std::f64::consts::PI * (q as f64 + 0.5) / chunks as f64;
+                let mid = [c[0] + r * phi.cos(), c[1] + r * phi.sin()];
+                per_piece(mid, k, None, circumference / chunks as f64, cap)
+            })
+            .sum();
+        total = total.saturating_add(steps(sum).max(64)); // MIN_DISK_SIDES
     }
     total
 }
