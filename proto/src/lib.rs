@@ -23,6 +23,7 @@ pub mod error;
 pub mod fixtures;
 pub mod geometry;
 pub mod job;
+pub mod map_settings;
 pub mod methods;
 pub mod starts;
 pub mod resources;

@@ -3,7 +3,7 @@
 //! formula and where in the worker the memory is allocated. A method's
 //! module (`crate::methods`) lists its phases from these.
 
-use crate::job::{MapParams, MapSolver, PanelRule};
+use crate::map_settings::{MapParams, MapSolver, PanelRule};
 use crate::methods::hapf::HapfParams;
 use crate::workspace::{Obstacle, Workspace};
 
