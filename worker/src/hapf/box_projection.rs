@@ -32,8 +32,9 @@
 //! O(n³) per step) or, since H = MᵀM + λI is the identity plus rank 2, by
 //! Woodbury in O(n) ([`Solver::LowRank`], used by `energy`: with M = 16
 //! obstacles the dense steps were over half of its rollouts' time);
-//! [`Solver::Auto`], the default, is dense up to 8 unknowns (the thesis
-//! square, whose rows are pinned) and Woodbury above.
+//! or by Newton steps on the QP's two-variable dual ([`Solver::Dual`],
+//! O(n) a step). A new box is dense up to [`SMALL_UNKNOWNS`] = 8 unknowns
+//! (the thesis square, whose rows are pinned) and dual above.
 //!
 //! **Circulation** (DESIGN.md section 15). With the vortex columns R beside
 //! P ([`crate::hapf::controller::vortex_matrix`]), the unknowns are (k, w),
