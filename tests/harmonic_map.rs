@@ -5,7 +5,7 @@
 use hapf_coordinator::probe::HEADER;
 use hapf_proto::job::MapParams;
 use hapf_proto::workspace::{Obstacle, Workspace};
-use hapf_worker::map::harmonic_map::{HarmonicMap, Matrix2, Vector2, DEFAULT_BOUNDARY_PANELS};
+use hapf_worker::map::harmonic_map::{HarmonicMap, Matrix2, Vector2};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -15,7 +15,7 @@ fn workspace_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/workspaces").join(name)
 }
 
-/// Each shipped workspace and its map at the default panel count, built once.
+/// Each shipped workspace and its default map (what `plan`, `run` and `probe` build), built once.
 fn maps() -> &'static [(Workspace, HarmonicMap)] {
     static MAPS: OnceLock<Vec<(Workspace, HarmonicMap)>> = OnceLock::new();
     MAPS.get_or_init(|| {
@@ -23,7 +23,7 @@ fn maps() -> &'static [(Workspace, HarmonicMap)] {
             .iter()
             .map(|name| {
                 let ws = Workspace::load(&workspace_path(name)).expect("shipped workspace is valid");
-                let map = HarmonicMap::build(&ws, &MapParams::uniform(DEFAULT_BOUNDARY_PANELS))
+                let map = HarmonicMap::build(&ws, &MapParams::DEFAULT)
                     .expect("map builds");
                 (ws, map)
             })
@@ -156,7 +156,7 @@ fn map_is_invariant_under_translation_and_scaling() {
     let (ws, map) = &maps()[1];
     let (lambda, t) = (0.37, [12.0, -3.5]);
     let moved = ws.similar(lambda, t).unwrap();
-    let other = HarmonicMap::build(&moved, &MapParams::uniform(DEFAULT_BOUNDARY_PANELS)).unwrap();
+    let other = HarmonicMap::build(&moved, &MapParams::DEFAULT).unwrap();
     for (a, b) in map.punctures().iter().zip(other.punctures()) {
         assert!((a - b).norm() < 1e-9, "punctures {a:?} vs {b:?}");
     }

@@ -138,6 +138,14 @@ fn the_estimated_panel_count_is_the_one_the_map_builds() {
         let map = HarmonicMap::build(&ws, &params).unwrap();
         let est = hapf_proto::resources::panel_count(&ws, &params);
         assert!(est >= map.panel_count() && est <= 3 * map.panel_count(), "{} feature: estimated {est}, built {}", ws.name, map.panel_count());
+        // Under the default disk series the estimate counts the map's
+        // panels (the disks have none) and its series unknowns exactly.
+        let map = HarmonicMap::build(&ws, &MapParams::DEFAULT).unwrap();
+        let (unknowns, disks) = hapf_proto::resources::phases::series_unknowns(&ws, &MapParams::DEFAULT);
+        let orders = map.series_orders();
+        assert_eq!((unknowns, disks), (orders.iter().map(|p| 2 * p + 1).sum(), orders.len()), "{}", ws.name);
+        let est = hapf_proto::resources::panel_count(&ws, &MapParams::DEFAULT);
+        assert!(est >= map.panel_count() && est <= map.panel_count() + 12 * 8, "{} series: estimated {est}, built {}", ws.name, map.panel_count());
     }
 }
 

@@ -20,7 +20,7 @@ pub use crate::methods::roadmap::RoadmapParams;
 pub use crate::methods::rrt_star::RrtParams;
 pub use crate::methods::{Method, Planner};
 pub use crate::row::{RunRow, Status};
-pub use crate::map_settings::{MapParams, MapSolver, PanelRule, Tau};
+pub use crate::map_settings::{DiskRule, MapParams, MapSolver, PanelRule, Tau};
 
 /// The common cost functional J = ∫ (β|p-p0|² + ρ|u|²) dt, |u| ≤ ū (DESIGN.md section 8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -3,6 +3,7 @@
 //! carries it. A module of its own below `job` and `resources`, which both
 //! read it (the resource estimate counts panels the way the rule cuts them).
 
+use crate::workspace::{Obstacle, Workspace};
 use serde::{Deserialize, Serialize};
 
 /// The harmonic map's discretisation, and the speed factor τ of the field
@@ -20,6 +21,36 @@ pub struct MapParams {
     pub solver: MapSolver,
     /// Which τ multiplies the field's columns (DESIGN.md section 16).
     pub tau: Tau,
+    /// How disk obstacles enter the map: exact circles with Fourier
+    /// series, or circumscribed polygons of panels.
+    pub disks: DiskRule,
+}
+
+/// `[map].disks` (DESIGN.md section 16, "The map at scale").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DiskRule {
+    /// Each disk is its exact circle, carrying the series
+    /// Re Σ_{n=1..p} α_n (r / (z - c))^n of each component of q, its order
+    /// p from the gap to its nearest neighbour (worker module
+    /// `harmonic_map/disk_series.rs`).
+    Series,
+    /// Each disk is the circumscribed polygon of panels that `panels` cuts.
+    Panels,
+}
+
+impl DiskRule {
+    /// The sweep file's word for it (`[map] disks`).
+    pub fn name(self) -> &'static str {
+        match self {
+            DiskRule::Series => "series",
+            DiskRule::Panels => "panels",
+        }
+    }
+
+    /// The rule a `[map] disks` word names.
+    pub fn parse(word: &str) -> Option<DiskRule> {
+        [DiskRule::Series, DiskRule::Panels].into_iter().find(|t| t.name() == word)
+    }
 }
 
 /// `[map].panels` (DESIGN.md section 16, "The map at scale").
@@ -88,6 +119,7 @@ impl MapParams {
         feature_fraction: 0.5,
         solver: MapSolver::Dense,
         tau: Tau::Scaled,
+        disks: DiskRule::Series,
     };
 
     /// `solver = "auto"` solves by dense LU up to this many unknowns N + M
@@ -100,9 +132,59 @@ impl MapParams {
     /// each): the worker refuses more.
     pub const MAX_PANELS: usize = 1_000_000;
 
-    /// Uniform panels, `boundary_panels` on the outer boundary, solver by
-    /// size: the rule before feature-sized panels.
+    /// Uniform panels on every boundary, disks included (their
+    /// circumscribed polygons), `boundary_panels` on the outer boundary:
+    /// the map before feature-sized panels and disk series.
     pub const fn uniform(boundary_panels: usize) -> MapParams {
-        MapParams { boundary_panels, panels: PanelRule::Uniform, ..MapParams::DEFAULT }
+        MapParams { boundary_panels, panels: PanelRule::Uniform, disks: DiskRule::Panels, ..MapParams::DEFAULT }
     }
+}
+
+/// ε of the disk series' order rule: the coefficients' decay target.
+pub const SERIES_ORDER_TOLERANCE: f64 = 1e-11;
+/// Fewest terms a disk's series gets.
+pub const MIN_SERIES_ORDER: usize = 8;
+/// Most terms a disk's series gets (2049 collocation points).
+pub const MAX_SERIES_ORDER: usize = 1024;
+
+/// The order p of obstacle k's series under `disks = "series"` (None when
+/// it is not a disk): p = ⌈ln ε / ln ρ⌉ for ε = [`SERIES_ORDER_TOLERANCE`],
+/// within [[`MIN_SERIES_ORDER`], [`MAX_SERIES_ORDER`]], ρ the largest ratio
+/// x / r_k over every other boundary of the limit point x inside the disk:
+/// for a disk of radius r_j at centre distance d,
+/// x = (B - √(B² - 4r_k²))/2 with B = (d² + r_k² - r_j²)/d; for a wall
+/// (polygon or outer boundary) at gap g, x = h - √(h² - r_k²), h = r_k + g
+/// (worker module `harmonic_map/disk_series.rs` says why).
+pub fn disk_series_order(ws: &Workspace, k: usize) -> Option<usize> {
+    let Obstacle::Disk { center: c, radius: r } = ws.obstacles[k] else {
+        return None;
+    };
+    let wall = |gap: f64| {
+        let h = r + gap.max(0.0);
+        r * r / (h + (h * h - r * r).max(0.0).sqrt())
+    };
+    let mut rho = wall(crate::geometry::distance_to_polygon_boundary(c, &ws.boundary) - r) / r;
+    for (j, o) in ws.obstacles.iter().enumerate() {
+        if j == k {
+            continue;
+        }
+        let x = match o {
+            Obstacle::Polygon { .. } => wall(o.signed_distance(c) - r),
+            Obstacle::Disk { center, radius: rj } => {
+                let d = crate::geometry::dist(c, *center);
+                let b = (d * d + r * r - rj * rj) / d;
+                // The small root of x² - Bx + r² = 0 without cancellation:
+                // the roots' product is r².
+                2.0 * r * r / (b + (b * b - 4.0 * r * r).max(0.0).sqrt())
+            }
+        };
+        rho = rho.max(x / r);
+    }
+    Some(if !(rho > 0.0) {
+        MIN_SERIES_ORDER
+    } else if rho >= 1.0 {
+        MAX_SERIES_ORDER
+    } else {
+        ((SERIES_ORDER_TOLERANCE.ln() / rho.ln()).ceil() as usize).clamp(MIN_SERIES_ORDER, MAX_SERIES_ORDER)
+    })
 }

@@ -262,10 +262,10 @@ mod tests {
         // 64x it (h ≥ L/64) plus the grading and the disks' rounding.
         let ws = crate::fixtures::thesis_workspace();
         let uniform = panel_count(&ws, &MapParams::uniform(800));
-        let feature = panel_count(&ws, &MapParams { panels: crate::job::PanelRule::Feature, ..MapParams::DEFAULT });
+        let feature = panel_count(&ws, &MapParams { panels: crate::job::PanelRule::Feature, disks: crate::job::DiskRule::Panels, ..MapParams::DEFAULT });
         assert!(feature >= uniform && feature < 3 * uniform, "{feature} vs {uniform}");
         // A finer fraction never gives fewer panels.
-        let finer = panel_count(&ws, &MapParams { feature_fraction: 0.05, panels: crate::job::PanelRule::Feature, ..MapParams::DEFAULT });
+        let finer = panel_count(&ws, &MapParams { feature_fraction: 0.05, panels: crate::job::PanelRule::Feature, disks: crate::job::DiskRule::Panels, ..MapParams::DEFAULT });
         assert!(finer >= feature, "{finer} vs {feature}");
     }
 

@@ -10,7 +10,7 @@
 
 use crate::error::{from_toml, Checker, InputError};
 use crate::geometry::Point;
-use crate::job::{CostParams, MapParams, MapSolver, PanelRule, RolloutParams, Tau};
+use crate::job::{CostParams, DiskRule, MapParams, MapSolver, PanelRule, RolloutParams, Tau};
 use crate::methods::{Method, Sections, SweepContext};
 use crate::starts::{random_starts, Query, MAX_RANDOM_STARTS};
 use crate::workspace::Workspace;
@@ -103,6 +103,7 @@ struct RawMap {
     feature_fraction: f64,
     solver: String,
     tau: String,
+    disks: String,
 }
 
 impl Default for RawMap {
@@ -114,6 +115,7 @@ impl Default for RawMap {
             feature_fraction: d.feature_fraction,
             solver: map_solver_name(d.solver).into(),
             tau: d.tau.name().into(),
+            disks: d.disks.name().into(),
         }
     }
 }
@@ -161,7 +163,9 @@ impl RawMap {
         };
         let tau = Tau::parse(&self.tau)
             .ok_or_else(|| c.err("[map].tau", format!("must be \"scaled\" or \"thesis\", got \"{}\"", self.tau)))?;
-        Ok(MapParams { boundary_panels, panels, feature_fraction, solver, tau })
+        let disks = DiskRule::parse(&self.disks)
+            .ok_or_else(|| c.err("[map].disks", format!("must be \"series\" or \"panels\", got \"{}\"", self.disks)))?;
+        Ok(MapParams { boundary_panels, panels, feature_fraction, solver, tau, disks })
     }
 }
 

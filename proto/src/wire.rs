@@ -28,7 +28,7 @@ use std::fmt;
 /// The first four bytes of every message.
 pub const MAGIC: [u8; 4] = *b"HAPF";
 /// The wire version; bump it whenever [`Message`] or anything it carries changes shape.
-pub const VERSION: u16 = 9;
+pub const VERSION: u16 = 10;
 /// Length of the header: magic and version.
 pub const HEADER_LEN: usize = 6;
 /// The largest message either side encodes or decodes (and bincode's decode limit).

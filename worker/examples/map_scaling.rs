@@ -90,6 +90,10 @@ fn main() {
                 params.feature_fraction = num(i + 2);
                 i += 3;
             }
+            "series" | "panels" => {
+                params.disks = hapf_proto::job::DiskRule::parse(&args[i]).expect("a disk rule");
+                i += 1;
+            }
             "auto" | "dense" | "iterative" => {
                 params.solver = match args[i].as_str() {
                     "auto" => MapSolver::Auto,
@@ -129,20 +133,32 @@ fn main() {
             let (q, j) = map.eval(p);
             if q.norm() < 1.0 && j.determinant() > 0.0 {
                 valid += 1;
+            } else if std::env::var_os("MAP_SCALING_SHOW").is_some() {
+                eprintln!(
+                    "invalid at ({:.4}, {:.4}): |q| = {:.6}, det J = {:.3e}",
+                    p.x,
+                    p.y,
+                    q.norm(),
+                    j.determinant()
+                );
             }
         }
     }
     let its = map.solver_iterations().map_or("dense".to_string(), |[a, b]| format!("{a},{b}"));
     println!(
         "disks={} min_gap={min_gap:.4} panels={} unknowns={} seconds={seconds:.3} iterations={its} peak_rss_mb={:.0} \
-         valid_at_{:.0}mm={:.4} shortest_panel_mm={:.3} longest_panel_mm={:.1}",
+         valid_at_{:.0}mm={:.4} shortest_panel_mm={:.3} longest_panel_mm={:.1} series_terms={} max_order={} \
+         circle_error={:.1e}",
         disks.len(),
         map.panel_count(),
-        map.panel_count() + disks.len(),
+        map.panel_count() + disks.len() + map.series_orders().iter().map(|p| 2 * p).sum::<usize>(),
         peak_rss_mb(),
         d * 1e3,
         valid as f64 / total.max(1) as f64,
         map.shortest_panel_length() * 1e3,
         map.panel_length() * 1e3,
+        map.series_orders().iter().sum::<usize>(),
+        map.series_orders().iter().max().unwrap_or(&0),
+        map.circle_error(),
     );
 }

@@ -3,7 +3,7 @@
 //! formula and where in the worker the memory is allocated. A method's
 //! module (`crate::methods`) lists its phases from these.
 
-use crate::map_settings::{MapParams, MapSolver, PanelRule};
+use crate::map_settings::{DiskRule, MapParams, MapSolver, PanelRule};
 use crate::methods::hapf::HapfParams;
 use crate::workspace::{Obstacle, Workspace};
 
@@ -92,7 +92,17 @@ pub struct Phase {
 /// `worker/src/map/harmonic_map/feature_size.rs`): lfs is 1-Lipschitz, so
 /// lfs(mid) - L/2 bounds it from below on the whole piece (on a disk of
 /// radius r, h is also at most f·r and 2πr/64: at least 64 sides).
+///
+/// Under `disks = "series"` the disks have no panels: they are counted
+/// by [`series_unknowns`] instead.
 pub fn panel_count(ws: &Workspace, map: &MapParams) -> usize {
+    if map.disks == DiskRule::Series && ws.obstacles.iter().any(|o| matches!(o, Obstacle::Disk { .. })) {
+        let polygons = Workspace {
+            obstacles: ws.obstacles.iter().filter(|o| matches!(o, Obstacle::Polygon { .. })).cloned().collect(),
+            ..ws.clone()
+        };
+        return panel_count(&polygons, map);
+    }
     let uniform = uniform_panel_count(ws, map.boundary_panels);
     match map.panels {
         PanelRule::Uniform => uniform,
@@ -281,6 +291,10 @@ pub(crate) const ITERATIVE_BYTES_PER_UNKNOWN: f64 = 6000.0;
 /// place (`lu.rs`), 2·(P+M)²·8 bytes; GMRES: (P+M) ·
 /// [`ITERATIVE_BYTES_PER_UNKNOWN`]; plus the map's retained part.
 pub fn map_build(job: &JobSizes) -> Phase {
+    let series = series_unknowns(job.workspace, &job.map);
+    if series.0 > 0 {
+        return series_build(job, series);
+    }
     let p = panel_count(job.workspace, &job.map) as f64;
     let s = p + job.workspace.obstacles.len() as f64;
     let dense = match job.map.solver {
@@ -307,9 +321,51 @@ pub fn map_build(job: &JobSizes) -> Phase {
     }
 }
 
-/// The built map that every later HAPF phase keeps: P · [`MAP_BYTES_PER_PANEL`].
+/// Under `disks = "series"`, the disks' unknowns Σ (2p_k + 1) and their
+/// count, p_k by `crate::map_settings::disk_series_order`; (0, 0) otherwise.
+pub fn series_unknowns(ws: &Workspace, map: &MapParams) -> (usize, usize) {
+    if map.disks != DiskRule::Series {
+        return (0, 0);
+    }
+    (0..ws.obstacles.len())
+        .filter_map(|k| crate::map_settings::disk_series_order(ws, k))
+        .fold((0, 0), |(u, d), p| (u + 2 * p + 1, d + 1))
+}
+
+/// Building a map with series disks (`harmonic_map.rs`, `solve_hybrid`):
+/// the panel part as [`map_build`] has it (dense when small), the table
+/// of terms kept per (target, disk) pair (2 bytes each, targets = panels +
+/// series unknowns), and per unknown two Krylov bases of 100 vectors, the
+/// right-hand sides and solutions (about 2 kB), plus the retained map.
+fn series_build(job: &JobSizes, (unknowns, disks): (usize, usize)) -> Phase {
+    let p = panel_count(job.workspace, &job.map) as f64;
+    let pp = p + (job.workspace.obstacles.len() - disks) as f64;
+    let dense = match job.map.solver {
+        MapSolver::Dense => true,
+        MapSolver::Iterative => false,
+        MapSolver::Auto => pp <= MapParams::DENSE_LIMIT as f64,
+    };
+    let panel_part = if dense { 2.0 * pp * pp * F64 } else { pp * ITERATIVE_BYTES_PER_UNKNOWN };
+    let u = unknowns as f64;
+    let targets = p + u;
+    let series_bytes = 2.0 * targets * disks as f64 + 2048.0 * u;
+    Phase {
+        what: format!("the harmonic map's system ({pp} panel and {u} disk-series unknowns, GMRES)"),
+        // What makes it large: the panels (their count is boundary_panels'
+        // doing) or the disks' series.
+        field: if panel_part + 2048.0 * pp >= series_bytes { "[map].boundary_panels" } else { "[map].disks" },
+        bytes: panel_part + 2.0 * targets * disks as f64 + 2048.0 * (pp + u) + map_retained(job),
+        // About 80 products of ~40 ns a (target, disk) pair: 4 s on
+        // OMPL's circles (10,200 targets, 70 disks).
+        seconds: 3.2e-6 * targets * disks as f64 + if dense { 4.5e-11 * pp * pp * pp } else { 5e-4 * pp },
+    }
+}
+
+/// The built map that every later HAPF phase keeps: P · [`MAP_BYTES_PER_PANEL`],
+/// and 40 bytes a series term.
 pub fn map_retained(job: &JobSizes) -> f64 {
-    panel_count(job.workspace, &job.map) as f64 * MAP_BYTES_PER_PANEL
+    let (series, disks) = series_unknowns(job.workspace, &job.map);
+    panel_count(job.workspace, &job.map) as f64 * MAP_BYTES_PER_PANEL + 20.0 * (series - disks) as f64
 }
 
 /// Offline training (`worker/src/hapf/training.rs`) with N samples and

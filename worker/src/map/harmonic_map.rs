@@ -86,6 +86,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod collocation;
+mod disk_series;
 mod feature_size;
 mod gmres;
 mod inverse;
@@ -94,7 +95,7 @@ mod panels;
 mod precondition;
 mod treecode;
 
-use hapf_proto::job::{MapParams, MapSolver, PanelRule};
+use hapf_proto::job::{DiskRule, MapParams, MapSolver, PanelRule};
 use hapf_proto::workspace::{Obstacle, Workspace};
 use nalgebra::DMatrix;
 /// The point and matrix types of this module's interface, re-exported so
@@ -170,6 +171,8 @@ pub struct HarmonicMap {
     /// Densities σ_ij for q_x (i = 0) and q_y (i = 1), normalised frame.
     sigma: [Vec<f64>; 2],
     punctures: Vec<Vector2<f64>>,
+    /// Disks as exact circles with Fourier series (`[map] disks = "series"`).
+    series: disk_series::Series,
     tree: Tree,
     condition: f64,
     iterations: Option<[usize; 2]>,
@@ -224,7 +227,11 @@ impl HarmonicMap {
     pub fn approx_bytes(&self) -> u64 {
         const BYTES_PER_PANEL: u64 = 1_200;
         let lookup = self.lookup.get().map_or(0, |l| l.len() * std::mem::size_of::<(Vector2<f64>, Vector2<f64>)>());
-        self.panel_count() as u64 * BYTES_PER_PANEL + lookup as u64
+        // A series term: two complex coefficients and a tail bound.
+        const BYTES_PER_TERM: u64 = 40;
+        self.panel_count() as u64 * BYTES_PER_PANEL
+            + self.series.coefficient_count() as u64 * BYTES_PER_TERM
+            + lookup as u64
     }
 
     /// Builds the map: panels, the (N+M)x(N+M) system, one factorisation,
@@ -240,42 +247,120 @@ impl HarmonicMap {
         if !(frame.scale.is_finite() && frame.scale > 0.0) {
             return Err(MapError("the outer boundary has no extent".into()));
         }
-        let panels = cut_workspace(ws, &frame, params);
+        let (panels, loop_obstacles, disks) = cut_workspace(ws, &frame, params);
         if panels.count() > MAX_PANELS {
             return Err(MapError(format!(
                 "{} panels exceed the limit of {MAX_PANELS}; lower boundary_panels or raise feature_fraction",
                 panels.count()
             )));
         }
-        let solved = solve_system(&panels, params.solver)?;
+        let solved = if disks.is_empty() {
+            solve_system(&panels, params.solver)?
+        } else {
+            solve_hybrid(&panels, disks, params.solver)?
+        };
         let sigma = solved.sigma;
         let tree = Tree::build(&panels, &sigma);
-        Ok(HarmonicMap {
+        // Punctures in obstacle order: the panel loops' (loop k + 1 is
+        // obstacle loop_obstacles[k]), then the disks' own.
+        let mut punctures = vec![Vector2::zeros(); ws.obstacles.len()];
+        for (k, &o) in loop_obstacles.iter().enumerate() {
+            punctures[o] = solved.punctures[k];
+        }
+        for (d, q) in solved.series.disks.iter().zip(&solved.series.punctures) {
+            punctures[d.obstacle] = Vector2::new(q[0], q[1]);
+        }
+        if let Some(k) = punctures.iter().position(|q| !(q.norm() < 1.0)) {
+            return Err(MapError(format!(
+                "puncture of obstacle[{k}] is at |Q| = {:.4} ≥ 1; the discretisation is too coarse",
+                punctures[k].norm()
+            )));
+        }
+        let map = HarmonicMap {
             ws: ws.clone(),
             frame,
             panels,
             sigma,
-            punctures: solved.punctures,
+            punctures,
+            series: solved.series,
             tree,
             condition: solved.condition,
             iterations: solved.iterations,
             lookup: OnceLock::new(),
-        })
+        };
+        map.check_circles()?;
+        Ok(map)
+    }
+
+    /// Under `disks = "series"`, refuses the map when q is off Q_k by more
+    /// than disk_series::MAX_CIRCLE_ERROR half-way between the collocation
+    /// points of disk k: the series' order was too low for its gap.
+    fn check_circles(&self) -> Result<(), MapError> {
+        for d in &self.series.disks {
+            let q_k = self.punctures[d.obstacle];
+            let worst = (0..d.points())
+                .into_par_iter()
+                .map(|i| {
+                    let z = d.point_at(i as f64 + 0.5);
+                    let mut acc = self.tree.eval(&self.panels, &self.sigma, z.re, z.im);
+                    self.series.add_to(&mut acc, z, false);
+                    (acc.q[0] - q_k.x).hypot(acc.q[1] - q_k.y)
+                })
+                .reduce(|| 0.0, f64::max);
+            if !(worst <= disk_series::MAX_CIRCLE_ERROR) {
+                return Err(MapError(format!(
+                    "obstacle[{}] (a disk): its series of order {} leaves q {worst:.1e} off its puncture on the circle; \
+                     the disk is too close to a neighbour for {} terms",
+                    d.obstacle, d.order, disk_series::MAX_ORDER
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The largest |q - Q_k| on the disks' circles half-way between the
+    /// collocation points (0 without series disks).
+    pub fn circle_error(&self) -> f64 {
+        self.series
+            .disks
+            .iter()
+            .flat_map(|d| (0..d.points()).map(move |i| (d, d.point_at(i as f64 + 0.5))))
+            .map(|(d, z)| {
+                let q_k = self.punctures[d.obstacle];
+                let mut acc = self.tree.eval(&self.panels, &self.sigma, z.re, z.im);
+                self.series.add_to(&mut acc, z, false);
+                (acc.q[0] - q_k.x).hypot(acc.q[1] - q_k.y)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Orders of the disks' series, in disk order (empty under panels).
+    pub fn series_orders(&self) -> Vec<usize> {
+        self.series.disks.iter().map(|d| d.order).collect()
     }
 
     /// q(p) and J_q(p) = ∂q/∂p at a point p of the workspace frame, by the
     /// treecode (within about 1e-12 of [`Self::eval_direct`]).
     pub fn eval(&self, p: Vector2<f64>) -> (Vector2<f64>, Matrix2<f64>) {
         let [x, y] = self.frame.to_normalised([p.x, p.y]);
-        self.to_world(self.tree.eval(&self.panels, &self.sigma, x, y))
+        if let Some(k) = self.series.inside(nalgebra::Complex::new(x, y)) {
+            return (self.punctures[self.series.disks[k].obstacle], Matrix2::zeros());
+        }
+        let mut acc = self.tree.eval(&self.panels, &self.sigma, x, y);
+        self.series.add_to(&mut acc, nalgebra::Complex::new(x, y), false);
+        self.to_world(acc)
     }
 
     /// q(p) and J_q(p) by the direct sum over every panel: the reference
     /// that any speed-up must match.
     pub fn eval_direct(&self, p: Vector2<f64>) -> (Vector2<f64>, Matrix2<f64>) {
         let [x, y] = self.frame.to_normalised([p.x, p.y]);
+        if let Some(k) = self.series.inside(nalgebra::Complex::new(x, y)) {
+            return (self.punctures[self.series.disks[k].obstacle], Matrix2::zeros());
+        }
         let mut acc = Accum::default();
         acc.add_direct(&self.panels, &self.sigma, 0, self.panels.count(), x, y);
+        self.series.add_to(&mut acc, nalgebra::Complex::new(x, y), true);
         self.to_world(acc)
     }
 
@@ -354,7 +439,11 @@ impl HarmonicMap {
 /// The workspace's boundaries in the normalised frame, cut into panels by
 /// `params.panels`: uniform ones of length L = S / boundary_panels, or
 /// ones sized by the local feature size (module `feature_size`), at most L.
-fn cut_workspace(ws: &Workspace, frame: &Frame, params: &MapParams) -> Panels {
+///
+/// Under `disks = "series"` the disks are not cut: they come back as
+/// [`disk_series::Disk`]s with their orders, and the second value lists
+/// the obstacle of each panel loop after the outer one.
+fn cut_workspace(ws: &Workspace, frame: &Frame, params: &MapParams) -> (Panels, Vec<usize>, Vec<disk_series::Disk>) {
     let outer: Vec<[f64; 2]> = ws.boundary.iter().map(|&p| frame.to_normalised(p)).collect();
     let perimeter: f64 = hapf_proto::geometry::edges(&outer).map(|(a, b)| hapf_proto::geometry::dist(a, b)).sum();
     let target = perimeter / params.boundary_panels as f64;
@@ -383,8 +472,17 @@ fn cut_workspace(ws: &Workspace, frame: &Frame, params: &MapParams) -> Panels {
     // it, so every corner is singular from one side: grade them all.
     let graded = sharp_corners(&outer, |turn| turn.abs() > CORNER_ANGLE);
     let breaks = breaks_of(&outer, 0);
+    let disks = match params.disks {
+        DiskRule::Series => series_disks(ws, frame),
+        DiskRule::Panels => Vec::new(),
+    };
     let mut loops = vec![Loop { vertices: outer, ceil: false, graded, breaks }];
+    let mut loop_obstacles = Vec::new();
     for (k, o) in obstacles.into_iter().enumerate() {
+        if params.disks == DiskRule::Series && matches!(o, Shape::Disk(..)) {
+            continue;
+        }
+        loop_obstacles.push(k);
         let lp = match o {
             Shape::Polygon(v) => {
                 // Inside an obstacle the potential is the constant Q_k, so
@@ -409,7 +507,30 @@ fn cut_workspace(ws: &Workspace, frame: &Frame, params: &MapParams) -> Panels {
         };
         loops.push(lp);
     }
-    Panels::cut(&loops, target)
+    (Panels::cut(&loops, target), loop_obstacles, disks)
+}
+
+/// The disks of `ws` in the normalised frame, each with the order that
+/// `hapf_proto::map_settings::disk_series_order` gives it.
+fn series_disks(ws: &Workspace, frame: &Frame) -> Vec<disk_series::Disk> {
+    let disks: Vec<usize> =
+        (0..ws.obstacles.len()).filter(|&k| matches!(ws.obstacles[k], Obstacle::Disk { .. })).collect();
+    disks
+        .par_iter()
+        .filter_map(|&k| {
+            let Obstacle::Disk { center, radius } = ws.obstacles[k] else {
+                return None;
+            };
+            let order = hapf_proto::map_settings::disk_series_order(ws, k)?;
+            let centre = frame.to_normalised(center);
+            Some(disk_series::Disk {
+                centre: nalgebra::Complex::new(centre[0], centre[1]),
+                radius: radius * frame.scale,
+                order,
+                obstacle: k,
+            })
+        })
+        .collect()
 }
 
 /// An obstacle in the normalised frame, before it is cut.
@@ -465,7 +586,9 @@ fn circumscribed_polygon_at(c: [f64; 2], r: f64, theta: &[f64]) -> Vec<[f64; 2]>
 
 struct Solved {
     sigma: [Vec<f64>; 2],
+    /// The panel loops' punctures, loop order.
     punctures: Vec<Vector2<f64>>,
+    series: disk_series::Series,
     condition: f64,
     iterations: Option<[usize; 2]>,
 }
@@ -525,6 +648,60 @@ fn solve_iterative(panels: &Panels) -> Result<Solved, MapError> {
     unpack(panels, &x, f64::NAN, Some([o0.iterations, o1.iterations]))
 }
 
+/// The panels with series disks (module `disk_series`): GMRES on both
+/// right-hand sides at once, the panel part dense (its LU the
+/// preconditioner's) when `solver` says so or it is small, else the
+/// treecode product and block-Jacobi.
+fn solve_hybrid(panels: &Panels, disks: Vec<disk_series::Disk>, solver: MapSolver) -> Result<Solved, MapError> {
+    let m = panels.loops.len() - 1;
+    let pp = panels.count() + m;
+    let dense = match solver {
+        MapSolver::Dense => true,
+        MapSolver::Iterative => false,
+        MapSolver::Auto => pp <= DENSE_LIMIT,
+    };
+    let part = if dense {
+        let a = assemble(panels);
+        let lu = lu::Lu::factor(a.clone()).ok_or_else(|| MapError("the collocation matrix is singular".into()))?;
+        disk_series::PanelPart::Dense { a, lu }
+    } else {
+        let op = collocation::Collocation::build(panels);
+        let pre = precondition::BlockJacobi::build(panels)
+            .ok_or_else(|| MapError("a preconditioner block is singular".into()))?;
+        disk_series::PanelPart::Tree { op, pre }
+    };
+    let op = disk_series::Hybrid::build(panels, &disks, part);
+    let size = op.size();
+    let panel_rhs = right_hand_sides(panels, m);
+    let rhs = DMatrix::from_fn(size, 2, |i, c| if i < pp { panel_rhs[(i, c)] } else { 0.0 });
+    let solve_one = |c: usize| {
+        let b: Vec<f64> = rhs.column(c).iter().copied().collect();
+        gmres::solve(
+            |v, o| op.apply(v, o),
+            |v| op.precondition(v),
+            &b,
+            GMRES_TOLERANCE,
+            GMRES_RESTART,
+            GMRES_MAX_ITERATIONS,
+        )
+    };
+    let ((x0, o0), (x1, o1)) = rayon::join(|| solve_one(0), || solve_one(1));
+    let x = DMatrix::from_fn(size, 2, |i, c| if c == 0 { x0[i] } else { x1[i] });
+    let mut ax = DMatrix::<f64>::zeros(size, 2);
+    for (c, xc) in [&x0, &x1].into_iter().enumerate() {
+        let mut out = vec![0.0; size];
+        op.apply(xc, &mut out);
+        ax.set_column(c, &nalgebra::DVector::from_vec(out));
+    }
+    check_residual(&x, &rhs, op.max_abs_entry(), &ax)?;
+    let head = DMatrix::from_fn(pp, 2, |i, c| x[(i, c)]);
+    let mut solved = unpack(panels, &head, f64::NAN, Some([o0.iterations, o1.iterations]))?;
+    let offsets = op.offsets.clone();
+    drop(op);
+    solved.series = disk_series::Series::from_solution(disks, &offsets, [&x0, &x1]);
+    Ok(solved)
+}
+
 /// Refuses non-finite solutions and relative residuals
 /// ‖A x - b‖∞ / (max|A| ‖x‖∞ + ‖b‖∞) above [`MAX_RELATIVE_RESIDUAL`].
 fn check_residual(x: &DMatrix<f64>, rhs: &DMatrix<f64>, a_max: f64, ax: &DMatrix<f64>) -> Result<(), MapError> {
@@ -544,13 +721,7 @@ fn unpack(panels: &Panels, x: &DMatrix<f64>, condition: f64, iterations: Option<
     let m = panels.loops.len() - 1;
     let sigma = [0, 1].map(|c| (0..n).map(|j| x[(j, c)] / panels.len[j]).collect::<Vec<_>>());
     let punctures: Vec<Vector2<f64>> = (0..m).map(|k| Vector2::new(x[(n + k, 0)], x[(n + k, 1)])).collect();
-    if let Some(k) = punctures.iter().position(|q| !(q.norm() < 1.0)) {
-        return Err(MapError(format!(
-            "puncture of obstacle[{k}] is at |Q| = {:.4} ≥ 1; the discretisation is too coarse",
-            punctures[k].norm()
-        )));
-    }
-    Ok(Solved { sigma, punctures, condition, iterations })
+    Ok(Solved { sigma, punctures, series: disk_series::Series::default(), condition, iterations })
 }
 
 /// The (N+M)x(N+M) matrix with unknowns [μ_1..μ_N, Q_1..Q_M]:

@@ -244,7 +244,7 @@ fn treecode_product_agrees_with_the_dense_matrix() {
     // bound of module collocation) plus rounding.
     let ws = l_room();
     let frame = Frame::of(&ws);
-    let panels = cut_workspace(&ws, &frame, &params(DEFAULT_BOUNDARY_PANELS));
+    let (panels, _, _) = cut_workspace(&ws, &frame, &params(DEFAULT_BOUNDARY_PANELS));
     let a = assemble(&panels);
     let op = collocation::Collocation::build(&panels);
     let size = a.nrows();
@@ -265,7 +265,7 @@ fn the_kernel_at_a_panel_midpoint_is_the_self_term() {
     // the general closed form; it must equal 2L(ln(L/2) - 1).
     let ws = l_room();
     let frame = Frame::of(&ws);
-    let panels = cut_workspace(&ws, &frame, &params(400));
+    let (panels, _, _) = cut_workspace(&ws, &frame, &params(400));
     for j in 0..panels.count() {
         let c = panels.midpoint(j);
         let w = panels.kernel_at(j, c[0], c[1]).w;
@@ -332,7 +332,7 @@ fn feature_panels_make_the_map_valid_closer_to_crowded_disks() {
     // (400 outer panels) either way.
     let ws = hapf_proto::fixtures::random_disk_field(11, 10.0, 30, 0.05).unwrap();
     let uniform = HarmonicMap::build(&ws, &params(400)).unwrap();
-    let feature = HarmonicMap::build(&ws, &MapParams { boundary_panels: 400, panels: PanelRule::Feature, ..MapParams::DEFAULT }).unwrap();
+    let feature = HarmonicMap::build(&ws, &MapParams { boundary_panels: 400, panels: PanelRule::Feature, disks: hapf_proto::job::DiskRule::Panels, ..MapParams::DEFAULT }).unwrap();
     let (u, f) = (valid_fraction_near_disks(&uniform, &ws, 5e-3), valid_fraction_near_disks(&feature, &ws, 5e-3));
     eprintln!("valid at 5 mm: uniform {u:.4} ({} panels), feature {f:.4} ({} panels)", uniform.panel_count(), feature.panel_count());
     assert!(f > u + 0.1 && f >= 0.95, "uniform {u}, feature {f}");
@@ -349,7 +349,7 @@ fn feature_panels_follow_the_gap_between_two_close_disks() {
         "test",
     )
     .unwrap();
-    let p = MapParams { boundary_panels: 800, feature_fraction: 0.25, panels: PanelRule::Feature, ..MapParams::DEFAULT };
+    let p = MapParams { boundary_panels: 800, feature_fraction: 0.25, panels: PanelRule::Feature, disks: hapf_proto::job::DiskRule::Panels, ..MapParams::DEFAULT };
     let map = HarmonicMap::build(&ws, &p).unwrap();
     let pn = &map.panels;
     let s = map.frame.scale;
@@ -371,6 +371,93 @@ fn feature_panels_follow_the_gap_between_two_close_disks() {
         for j in pn.loops[k].clone() {
             let a = [pn.ax[j] / s + map.frame.centre[0], pn.ay[j] / s + map.frame.centre[1]];
             assert!((a[0] - r).hypot(a[1]) >= 1.0 - 1e-12);
+        }
+    }
+}
+
+/// The default map: disks as exact circles with series.
+fn series(n: usize) -> MapParams {
+    MapParams { boundary_panels: n, disks: hapf_proto::job::DiskRule::Series, ..MapParams::DEFAULT }
+}
+
+#[test]
+fn series_disks_hold_q_at_their_punctures_and_the_map_is_valid_at_3_mm() {
+    // The field of the panel test above (30 disks, gaps ≥ 0.05 m): under
+    // panels 5 mm was the best reached (≥ 95%); with series every point at
+    // 3 mm from every disk is valid, and q = Q_k on every circle between
+    // the collocation points.
+    let ws = hapf_proto::fixtures::random_disk_field(11, 10.0, 30, 0.05).unwrap();
+    let map = HarmonicMap::build(&ws, &series(400)).unwrap();
+    assert_eq!(map.series_orders().len(), 30);
+    // What limits q = Q_k here is the outer wall's 0.1 m panels 5 cm from
+    // some disks (6.6e-8 measured), not the series (4e-12 on OMPL's
+    // circles, 1 m from the walls).
+    assert!(map.circle_error() <= 1e-7, "circle error {:e}", map.circle_error());
+    assert!(map.solver_iterations().is_some());
+    let v = valid_fraction_near_disks(&map, &ws, 3e-3);
+    assert_eq!(v, 1.0, "valid at 3 mm: {v}");
+    // The punctures are where the disks went: q inside a disk is its own.
+    for (k, o) in ws.obstacles.iter().enumerate() {
+        let Obstacle::Disk { center, .. } = o else { unreachable!() };
+        let (q, j) = map.eval(Vector2::new(center[0], center[1]));
+        assert_eq!(q, map.punctures()[k]);
+        assert_eq!(j, Matrix2::zeros());
+    }
+}
+
+#[test]
+fn series_map_agrees_with_fine_panels_away_from_the_disks() {
+    // The same problem two ways: exact circles with series, and
+    // circumscribed polygons of 2.5 cm panels (3200 on the outer boundary),
+    // whose own error is about 1e-3 at half a metre from the boundaries.
+    // A wrong sign or a missing block would be O(0.1) off.
+    let ws = thesis_square();
+    let exact = HarmonicMap::build(&ws, &series(800)).unwrap();
+    let panels = HarmonicMap::build(&ws, &MapParams { solver: MapSolver::Iterative, ..params(3200) }).unwrap();
+    let mut worst = 0.0f64;
+    for p in interior_grid(&ws, 24, 0.5) {
+        worst = worst.max((exact.q(p) - panels.q(p)).norm());
+    }
+    for (a, b) in exact.punctures().iter().zip(panels.punctures()) {
+        worst = worst.max((a - b).norm());
+    }
+    eprintln!("series vs 3200-panel map: max |Δq| = {worst:.2e}");
+    assert!(worst < 2e-3, "max |Δq| = {worst:e}");
+}
+
+#[test]
+fn series_jacobian_matches_finite_differences_next_to_the_circles() {
+    // Central differences at 5 mm and 5 cm from each disk of a two-disk
+    // gap of 2 cm (orders near the cap of the rule), and against the
+    // direct sum with every term kept.
+    let ws = Workspace::new(
+        "gap".into(),
+        vec![[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]],
+        vec![disk(-1.01, 0.0, 1.0), disk(1.01, 0.0, 1.0)],
+        "test",
+    )
+    .unwrap();
+    let map = HarmonicMap::build(&ws, &series(800)).unwrap();
+    assert!(map.series_orders().iter().all(|&p| p >= 100), "{:?}", map.series_orders());
+    let h = 1e-6;
+    for (cx, sign) in [(-1.01, 1.0), (1.01, -1.0)] {
+        for d in [5e-3, 5e-2] {
+            for phi in [0.3f64, 1.2, 2.5, 4.0] {
+                let p = Vector2::new(cx + (1.0 + d) * phi.cos() * sign, (1.0 + d) * phi.sin());
+                let (q, j) = map.eval(p);
+                let (qd, jd) = map.eval_direct(p);
+                assert!((q - qd).norm() <= 1e-12 && (j - jd).norm() <= 1e-10 * jd.norm().max(1.0));
+                for axis in 0..2 {
+                    let e = if axis == 0 { Vector2::new(h, 0.0) } else { Vector2::new(0.0, h) };
+                    let fd = (map.q(p + e) - map.q(p - e)) / (2.0 * h);
+                    let col = j.column(axis);
+                    assert!(
+                        (fd - col).norm() <= 1e-6 * col.norm().max(1e-3),
+                        "at {p:?} axis {axis}: {fd:?} vs {col:?}"
+                    );
+                }
+                assert!(j.determinant() > 0.0, "det J ≤ 0 at {p:?}");
+            }
         }
     }
 }
