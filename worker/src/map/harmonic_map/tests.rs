@@ -339,16 +339,21 @@ fn feature_panels_make_the_map_valid_closer_to_crowded_disks() {
     assert!(feature.panel_length() <= uniform.panel_length() * (1.0 + 1e-9));
 }
 
-#[test]
-fn feature_panels_follow_the_gap_between_two_close_disks() {
-    // Gap 0.02 m between two disks of radius 1 in a 10 m square; L = 0.05.
-    let ws = Workspace::new(
+/// Two disks of radius 1 with a 0.02 m gap between them, in a 10 m square.
+fn two_disk_gap() -> Workspace {
+    Workspace::new(
         "gap".into(),
         vec![[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]],
         vec![disk(-1.01, 0.0, 1.0), disk(1.01, 0.0, 1.0)],
         "test",
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn feature_panels_follow_the_gap_between_two_close_disks() {
+    // Gap 0.02 m between two disks of radius 1 in a 10 m square; L = 0.05.
+    let ws = two_disk_gap();
     let p = MapParams { boundary_panels: 800, feature_fraction: 0.25, panels: PanelRule::Feature, disks: hapf_proto::job::DiskRule::Panels, ..MapParams::DEFAULT };
     let map = HarmonicMap::build(&ws, &p).unwrap();
     let pn = &map.panels;
@@ -430,13 +435,7 @@ fn series_jacobian_matches_finite_differences_next_to_the_circles() {
     // Central differences at 5 mm and 5 cm from each disk of a two-disk
     // gap of 2 cm (orders near the cap of the rule), and against the
     // direct sum with every term kept.
-    let ws = Workspace::new(
-        "gap".into(),
-        vec![[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]],
-        vec![disk(-1.01, 0.0, 1.0), disk(1.01, 0.0, 1.0)],
-        "test",
-    )
-    .unwrap();
+    let ws = two_disk_gap();
     let map = HarmonicMap::build(&ws, &series(800)).unwrap();
     assert!(map.series_orders().iter().all(|&p| p >= 100), "{:?}", map.series_orders());
     let h = 1e-6;
