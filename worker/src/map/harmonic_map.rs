@@ -87,6 +87,7 @@
 
 mod collocation;
 mod disk_series;
+mod disk_tree;
 mod feature_size;
 mod gmres;
 mod inverse;

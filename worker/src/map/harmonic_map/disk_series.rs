@@ -36,10 +36,13 @@
 //! half-way between the collocation points after the solve and refuses
 //! the map when it is off by more than [`MAX_CIRCLE_ERROR`].
 //!
-//! **Evaluation.** A term n of disk j at distance R is at most
-//! A_n (r_j/R)^n with A_n = max_{m ≥ n} |α_jm|; the sum stops where the
-//! rest is below [`EVAL_TOLERANCE`] (absolute, in q's units; |q| < 1).
+//! **Evaluation.** Far groups of disks are one expansion each (module
+//! `disk_tree`), in the solver's products and in [`Series::add_to`]. A term
+//! n of a near disk j at distance R is at most A_n (r_j/R)^n with
+//! A_n = max_{m ≥ n} |α_jm|; the sum stops where the rest is below
+//! [`EVAL_TOLERANCE`] (absolute, in q's units; |q| < 1).
 
+use super::disk_tree::{self, DiskTree, Visit};
 use super::panels::Panels;
 use super::treecode::{Accum, Tree};
 use nalgebra::Complex;
@@ -116,6 +119,10 @@ pub(super) struct Series {
     /// and -∞ past the end.
     ln_tail: Vec<Vec<f64>>,
     pub punctures: Vec<[f64; 2]>,
+    tree: DiskTree,
+    /// The tree's node expansions of q_x and q_y, and their largest |β|.
+    beta: [Vec<C>; 2],
+    beta_max: f64,
 }
 
 impl Series {
@@ -138,7 +145,11 @@ impl Series {
             alpha.push(a);
             ln_tail.push(tail);
         }
-        Series { disks, alpha, ln_tail, punctures }
+        let geometry: Vec<(C, f64)> = disks.iter().map(|d| (d.centre, d.radius)).collect();
+        let tree = DiskTree::build(&geometry);
+        let beta = [0, 1].map(|i| tree.expansions(&geometry, |k| &alpha[k][i][..]));
+        let beta_max = beta.iter().flatten().fold(0.0f64, |m, b| m.max(b.norm()));
+        Series { disks, alpha, ln_tail, punctures, tree, beta, beta_max }
     }
 
     /// Coefficients kept [count]: the map's memory.
@@ -175,34 +186,57 @@ impl Series {
     }
 
     /// Adds every disk's u_k and ∇u_k (both components) at z, normalised
-    /// frame; `all` keeps every term (the direct reference).
+    /// frame: far groups by their node expansions, near disks by their own
+    /// series; `all` sums every disk's whole series (the direct reference).
     pub fn add_to(&self, acc: &mut Accum, z: C, all: bool) {
-        for (k, d) in self.disks.iter().enumerate() {
-            let dz = z - d.centre;
-            let w = C::new(d.radius, 0.0) / dz;
-            let terms = self.eval_terms(k, w.norm(), all);
-            if terms == 0 {
-                continue;
+        if all {
+            for k in 0..self.disks.len() {
+                self.add_disk(acc, k, z, true);
             }
-            // s = Σ α_n w^n and t = Σ n α_n w^n; F' = -(w / r) t.
-            let zero = C::new(0.0, 0.0);
-            let (ax, ay) = (&self.alpha[k][0], &self.alpha[k][1]);
-            let (mut sx, mut sy, mut tx, mut ty) = (zero, zero, zero, zero);
-            for n in (0..terms).rev() {
-                let nf = (n + 1) as f64;
-                sx = (sx + ax[n]) * w;
-                sy = (sy + ay[n]) * w;
-                tx = (tx + ax[n] * nf) * w;
-                ty = (ty + ay[n] * nf) * w;
-            }
-            let f = -w / d.radius;
-            for (i, (s, t)) in [(sx, tx), (sy, ty)].into_iter().enumerate() {
-                let dfdz = f * t;
-                acc.q[i] += s.re;
-                acc.j[i][0] += dfdz.re;
-                acc.j[i][1] -= dfdz.im;
-            }
+            return;
         }
+        let tolerance = EVAL_TOLERANCE / self.beta_max.max(f64::MIN_POSITIVE);
+        self.tree.visit(z, tolerance, |v| match v {
+            Visit::Far(i, n) => {
+                let (w, radius) = self.tree.frame(i, z);
+                let b = [&self.beta[0][i * disk_tree::P..], &self.beta[1][i * disk_tree::P..]];
+                add_series(acc, [&b[0][..n], &b[1][..n]], w, radius);
+            }
+            Visit::Near(k) => self.add_disk(acc, k, z, false),
+        });
+    }
+
+    fn add_disk(&self, acc: &mut Accum, k: usize, z: C, all: bool) {
+        let d = &self.disks[k];
+        let w = C::new(d.radius, 0.0) / (z - d.centre);
+        let terms = self.eval_terms(k, w.norm(), all);
+        if terms > 0 {
+            add_series(acc, [&self.alpha[k][0][..terms], &self.alpha[k][1][..terms]], w, d.radius);
+        }
+    }
+}
+
+/// Adds Re F and ∇ Re F of F(z) = Σ_n α_n w^n, w = r/(z - c), for both
+/// components: with s = Σ α_n w^n and t = Σ n α_n w^n, F' = -(w / r) t,
+/// ∂/∂x = Re F', ∂/∂y = -Im F'.
+#[inline]
+fn add_series(acc: &mut Accum, alpha: [&[C]; 2], w: C, radius: f64) {
+    let zero = C::new(0.0, 0.0);
+    let (ax, ay) = (alpha[0], alpha[1]);
+    let (mut sx, mut sy, mut tx, mut ty) = (zero, zero, zero, zero);
+    for n in (0..ax.len()).rev() {
+        let nf = (n + 1) as f64;
+        sx = (sx + ax[n]) * w;
+        sy = (sy + ay[n]) * w;
+        tx = (tx + ax[n] * nf) * w;
+        ty = (ty + ay[n] * nf) * w;
+    }
+    let f = -w / radius;
+    for (i, (s, t)) in [(sx, tx), (sy, ty)].into_iter().enumerate() {
+        let dfdz = f * t;
+        acc.q[i] += s.re;
+        acc.j[i][0] += dfdz.re;
+        acc.j[i][1] -= dfdz.im;
     }
 }
 
@@ -268,8 +302,15 @@ pub(super) struct Hybrid<'a> {
     size: usize,
     /// Targets: panel midpoints, then every disk's points in order.
     targets: Vec<C>,
-    /// terms[t * D + j]: terms of disk j kept at target t.
-    terms: Vec<u16>,
+    /// The disks' tree, their (c, r), and per target its far nodes (with
+    /// terms) at far[far_start[t]..far_start[t + 1]] and its near disks
+    /// (with terms) likewise.
+    tree: DiskTree,
+    geometry: Vec<(C, f64)>,
+    far_start: Vec<usize>,
+    far: Vec<(u32, u8)>,
+    near_start: Vec<usize>,
+    near: Vec<(u32, u16)>,
     /// cos and sin of 2π m / K for each disk, m < K.
     trig: Vec<(Vec<f64>, Vec<f64>)>,
 }
@@ -294,13 +335,16 @@ impl<'a> Hybrid<'a> {
         for d in disks {
             targets.extend((0..d.points()).map(|i| d.point_at(i as f64)));
         }
-        let nd = disks.len();
-        let mut terms = vec![0u16; targets.len() * nd];
-        terms.par_chunks_mut(nd.max(1)).zip(targets.par_iter()).for_each(|(row, &z)| {
-            for (j, d) in disks.iter().enumerate() {
-                row[j] = d.product_terms(z);
-            }
-        });
+        let geometry: Vec<(C, f64)> = disks.iter().map(|d| (d.centre, d.radius)).collect();
+        let tree = DiskTree::build(&geometry);
+        let lists: Vec<_> = targets.par_iter().map(|&z| tree.interactions(z, PRODUCT_TOLERANCE)).collect();
+        let (mut far_start, mut far, mut near_start, mut near) = (vec![0], Vec::new(), vec![0], Vec::new());
+        for (l, &z) in lists.into_iter().zip(&targets) {
+            far.extend(l.far);
+            near.extend(l.near.iter().map(|&k| (k, disks[k as usize].product_terms(z))));
+            far_start.push(far.len());
+            near_start.push(near.len());
+        }
         let trig = disks
             .iter()
             .map(|d| {
@@ -313,7 +357,7 @@ impl<'a> Hybrid<'a> {
                     .unzip()
             })
             .collect();
-        Hybrid { panels, disks, part, offsets, size, targets, terms, trig }
+        Hybrid { panels, disks, part, offsets, size, targets, tree, geometry, far_start, far, near_start, near, trig }
     }
 
     pub fn size(&self) -> usize {
@@ -343,7 +387,15 @@ impl<'a> Hybrid<'a> {
         // with σ_j = μ_j / L_j.
         let sigma = [(0..np).map(|j| x[j] / self.panels.len[j]).collect::<Vec<_>>(), vec![0.0; np]];
         let tree = Tree::build(self.panels, &sigma);
-        let nd = self.disks.len();
+        // The disks' coefficients α_kn = a_kn - i b_kn, and the tree's
+        // expansions of them.
+        let alpha: Vec<Vec<C>> = self
+            .disks
+            .iter()
+            .zip(&self.offsets)
+            .map(|(d, &o)| (0..d.order).map(|n| C::new(x[o + 2 * n], -x[o + 2 * n + 1])).collect())
+            .collect();
+        let beta = self.tree.expansions(&self.geometry, |k| &alpha[k][..]);
         // Every target: the disks' series (and the panels' layer at disk points).
         let values: Vec<f64> = (0..self.targets.len())
             .into_par_iter()
@@ -353,10 +405,13 @@ impl<'a> Hybrid<'a> {
                 if t >= np {
                     s += tree.eval(self.panels, &sigma, z.re, z.im).q[0];
                 }
-                for (j, d) in self.disks.iter().enumerate() {
+                for &(i, n) in &self.far[self.far_start[t]..self.far_start[t + 1]] {
+                    s += self.tree.value(&beta, i as usize, z, n as usize);
+                }
+                for &(j, n) in &self.near[self.near_start[t]..self.near_start[t + 1]] {
+                    let (j, d) = (j as usize, &self.disks[j as usize]);
                     let o = self.offsets[j];
-                    let terms = self.terms[t * nd + j] as usize;
-                    s += series_value(&x[o..o + 2 * d.order], d.w(z), terms);
+                    s += series_value(&x[o..o + 2 * d.order], d.w(z), n as usize);
                 }
                 s
             })
