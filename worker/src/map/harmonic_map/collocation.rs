@@ -43,13 +43,16 @@ const FAR_RHO: f64 = 0.4;
 /// Truncation bound per node relative to the node's Σ|μ_j|.
 const RELATIVE_TOLERANCE: f64 = 1e-13;
 
+/// A node of a binary tree over items in an order array: a disk holding
+/// them (centre, radius), the items order[lo..hi], its two children. Also
+/// the node of module `disk_tree`.
 #[derive(Debug, Clone)]
-struct Node {
-    centre: C,
-    radius: f64,
-    lo: usize,
-    hi: usize,
-    children: Option<[usize; 2]>,
+pub(super) struct Node {
+    pub centre: C,
+    pub radius: f64,
+    pub lo: usize,
+    pub hi: usize,
+    pub children: Option<[usize; 2]>,
 }
 
 /// The operator y = A x of the (N+M)-unknown panel system.

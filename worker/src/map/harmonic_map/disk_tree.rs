@@ -18,6 +18,7 @@
 //! expansion; their terms n > P are at most (r/|z - c|)^n ≤ (1/2)^n there
 //! (|z - c| ≥ R + r when |z - z_ν| ≥ 2R), below 1e-12 of α.
 
+use super::collocation::Node;
 use nalgebra::Complex;
 
 type C = Complex<f64>;
@@ -29,15 +30,6 @@ pub(super) const THETA: f64 = 0.4;
 /// Most disks in a leaf.
 const LEAF: usize = 4;
 
-#[derive(Debug, Clone)]
-struct Node {
-    centre: C,
-    radius: f64,
-    /// Disks order[lo..hi].
-    lo: usize,
-    hi: usize,
-    children: Option<[usize; 2]>,
-}
 
 /// The tree, over disks given as (centre, radius).
 #[derive(Debug, Clone, Default)]
