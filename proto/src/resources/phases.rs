@@ -355,9 +355,11 @@ fn series_build(job: &JobSizes, (unknowns, disks): (usize, usize)) -> Phase {
         // doing) or the disks' series.
         field: if panel_part + 2048.0 * pp >= series_bytes { "[map].boundary_panels" } else { "[map].disks" },
         bytes: panel_part + 2.0 * targets * disks as f64 + 2048.0 * (pp + u) + map_retained(job),
-        // About 80 products of ~40 ns a (target, disk) pair: 4 s on
-        // OMPL's circles (10,200 targets, 70 disks).
-        seconds: 3.2e-6 * targets * disks as f64 + if dense { 4.5e-11 * pp * pp * pp } else { 5e-4 * pp },
+        // The disk tree makes a product about targets · log₂(disks) work:
+        // fitted to 3.3 s on OMPL's circles (10,200 targets, 70 disks),
+        // 2.0 s at 140 disks and 5.6 s at 400 (25,000 targets) within 1.5x.
+        seconds: 4e-5 * targets * (disks as f64 + 1.0).log2()
+            + if dense { 4.5e-11 * pp * pp * pp } else { 5e-4 * pp },
     }
 }
 

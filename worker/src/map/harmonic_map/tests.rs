@@ -180,27 +180,30 @@ fn jacobian_matches_finite_differences_near_obstacles() {
 
 #[test]
 fn inverse_round_trips_through_q() {
+    // Disks as panels, and as series (the default).
     let ws = thesis_square();
-    let map = HarmonicMap::build(&ws, &params(DEFAULT_BOUNDARY_PANELS)).unwrap();
-    let mut found = 0;
-    for p in interior_grid(&ws, 15, 3.0 * map.panel_length()) {
-        let target = map.q(p);
-        let back = map.inverse(target).expect("inverse of an interior image");
-        assert!((map.q(back) - target).norm() < 1e-10, "p={p:?}");
-        assert!(ws.clearance([back.x, back.y]) > 0.0);
-        // det J_q > 0 there, so q is locally one-to-one: the point itself.
-        assert!((back - p).norm() < 1e-6, "p={p:?}: came back as {back:?}");
-        found += 1;
-    }
-    assert!(found > 100);
-    // Sunflower-like targets spread over the disk (DESIGN.md section 5).
-    let n = 200;
-    for i in 0..n {
-        let r = ((i as f64 + 0.5) / n as f64).sqrt() * 0.98;
-        let phi = i as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
-        let target = Vector2::new(r * phi.cos(), r * phi.sin());
-        if let Some(p) = map.inverse(target) {
-            assert!((map.q(p) - target).norm() < 1e-10 && ws.clearance([p.x, p.y]) > 0.0);
+    for params in [params(DEFAULT_BOUNDARY_PANELS), series(DEFAULT_BOUNDARY_PANELS)] {
+        let map = HarmonicMap::build(&ws, &params).unwrap();
+        let mut found = 0;
+        for p in interior_grid(&ws, 15, 3.0 * map.panel_length()) {
+            let target = map.q(p);
+            let back = map.inverse(target).expect("inverse of an interior image");
+            assert!((map.q(back) - target).norm() < 1e-10, "p={p:?}");
+            assert!(ws.clearance([back.x, back.y]) > 0.0);
+            // det J_q > 0 there, so q is locally one-to-one: the point itself.
+            assert!((back - p).norm() < 1e-6, "p={p:?}: came back as {back:?}");
+            found += 1;
+        }
+        assert!(found > 100);
+        // Sunflower-like targets spread over the disk (DESIGN.md section 5).
+        let n = 200;
+        for i in 0..n {
+            let r = ((i as f64 + 0.5) / n as f64).sqrt() * 0.98;
+            let phi = i as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+            let target = Vector2::new(r * phi.cos(), r * phi.sin());
+            if let Some(p) = map.inverse(target) {
+                assert!((map.q(p) - target).norm() < 1e-10 && ws.clearance([p.x, p.y]) > 0.0);
+            }
         }
     }
 }
