@@ -20,7 +20,7 @@
 
 use hapf_proto::job::{MapParams, MapSolver, PanelRule};
 use hapf_proto::workspace::{Obstacle, Workspace};
-use hapf_worker::map::harmonic_map::{HarmonicMap, Vector2};
+use hapf_worker::map::harmonic_map::HarmonicMap;
 use std::time::Instant;
 
 fn ompl(path: &str) -> (Vec<([f64; 2], f64)>, [f64; 4]) {
@@ -120,30 +120,16 @@ fn main() {
         .enumerate()
         .flat_map(|(i, a)| disks[i + 1..].iter().map(move |b| (a.0[0] - b.0[0]).hypot(a.0[1] - b.0[1]) - a.1 - b.1))
         .fold(f64::INFINITY, f64::min);
-    // 256 points at distance d around every disk.
-    let (mut valid, mut total) = (0usize, 0usize);
-    for &(c, r) in &disks {
-        for k in 0..256 {
-            let phi = 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / 256.0;
-            let p = Vector2::new(c[0] + (r + d) * phi.cos(), c[1] + (r + d) * phi.sin());
-            if ws.clearance([p.x, p.y]) <= 0.0 {
-                continue;
-            }
-            total += 1;
-            let (q, j) = map.eval(p);
-            if q.norm() < 1.0 && j.determinant() > 0.0 {
-                valid += 1;
-            } else if std::env::var_os("MAP_SCALING_SHOW").is_some() {
-                eprintln!(
-                    "invalid at ({:.4}, {:.4}): |q| = {:.6}, det J = {:.3e}",
-                    p.x,
-                    p.y,
-                    q.norm(),
-                    j.determinant()
-                );
-            }
+    // 256 points at distance d around every disk; MAP_SCALING_SHOW=1
+    // lists the invalid ones with |q| and det J_q.
+    let (invalid, total) = map.invalid_near_disks(d, 256);
+    if std::env::var_os("MAP_SCALING_SHOW").is_some() {
+        for p in &invalid {
+            let (q, j) = map.eval(*p);
+            eprintln!("invalid at ({:.4}, {:.4}): |q| = {:.6}, det J = {:.3e}", p.x, p.y, q.norm(), j.determinant());
         }
     }
+    let valid = total - invalid.len();
     let its = map.solver_iterations().map_or("dense".to_string(), |[a, b]| format!("{a},{b}"));
     println!(
         "disks={} min_gap={min_gap:.4} panels={} unknowns={} seconds={seconds:.3} iterations={its} peak_rss_mb={:.0} \

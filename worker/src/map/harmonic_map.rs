@@ -298,16 +298,7 @@ impl HarmonicMap {
     /// points of disk k: the series' order was too low for its gap.
     fn check_circles(&self) -> Result<(), MapError> {
         for d in &self.series.disks {
-            let q_k = self.punctures[d.obstacle];
-            let worst = (0..d.points())
-                .into_par_iter()
-                .map(|i| {
-                    let z = d.point_at(i as f64 + 0.5);
-                    let mut acc = self.tree.eval(&self.panels, &self.sigma, z.re, z.im);
-                    self.series.add_to(&mut acc, z, false);
-                    (acc.q[0] - q_k.x).hypot(acc.q[1] - q_k.y)
-                })
-                .reduce(|| 0.0, f64::max);
+            let worst = self.circle_error_of(d);
             if !(worst <= disk_series::MAX_CIRCLE_ERROR) {
                 return Err(MapError(format!(
                     "obstacle[{}] (a disk): its series of order {} leaves q {worst:.1e} off its puncture on the circle; \
@@ -319,20 +310,56 @@ impl HarmonicMap {
         Ok(())
     }
 
+    /// The largest |q - Q_k| on disk k's circle half-way between its
+    /// collocation points.
+    fn circle_error_of(&self, d: &disk_series::Disk) -> f64 {
+        let q_k = self.punctures[d.obstacle];
+        (0..d.points())
+            .into_par_iter()
+            .map(|i| {
+                let z = d.point_at(i as f64 + 0.5);
+                let (acc, _) = self.sum_at(z);
+                (acc.q[0] - q_k.x).hypot(acc.q[1] - q_k.y)
+            })
+            .reduce(|| 0.0, f64::max)
+    }
+
     /// The largest |q - Q_k| on the disks' circles half-way between the
     /// collocation points (0 without series disks).
     pub fn circle_error(&self) -> f64 {
-        self.series
-            .disks
-            .iter()
-            .flat_map(|d| (0..d.points()).map(move |i| (d, d.point_at(i as f64 + 0.5))))
-            .map(|(d, z)| {
-                let q_k = self.punctures[d.obstacle];
-                let mut acc = self.tree.eval(&self.panels, &self.sigma, z.re, z.im);
-                self.series.add_to(&mut acc, z, false);
-                (acc.q[0] - q_k.x).hypot(acc.q[1] - q_k.y)
-            })
-            .fold(0.0, f64::max)
+        self.series.disks.iter().map(|d| self.circle_error_of(d)).fold(0.0, f64::max)
+    }
+
+    /// q and ∇q at z (normalised frame): the panels' treecode and the
+    /// disks' series, with the disk z lies in if any (the sum is then
+    /// meaningless there: q is that disk's puncture).
+    fn sum_at(&self, z: nalgebra::Complex<f64>) -> (Accum, Option<usize>) {
+        let mut acc = self.tree.eval(&self.panels, &self.sigma, z.re, z.im);
+        let inside = self.series.add_to(&mut acc, z, false);
+        (acc, inside)
+    }
+
+    /// The map's validity (|q| < 1 and det J_q > 0) at `per_disk` points a
+    /// distance d from every disk of the workspace, those in W: the points
+    /// where it fails, and how many were tried.
+    pub fn invalid_near_disks(&self, d: f64, per_disk: usize) -> (Vec<Vector2<f64>>, usize) {
+        let (mut invalid, mut total) = (Vec::new(), 0);
+        for o in &self.ws.obstacles {
+            let Obstacle::Disk { center, radius } = o else { continue };
+            for k in 0..per_disk {
+                let phi = 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / per_disk as f64;
+                let p = Vector2::new(center[0] + (radius + d) * phi.cos(), center[1] + (radius + d) * phi.sin());
+                if self.ws.clearance([p.x, p.y]) <= 0.0 {
+                    continue;
+                }
+                total += 1;
+                let (q, j) = self.eval(p);
+                if !(q.norm() < 1.0 && j.determinant() > 0.0) {
+                    invalid.push(p);
+                }
+            }
+        }
+        (invalid, total)
     }
 
     /// Orders of the disks' series, in disk order (empty under panels).
@@ -344,25 +371,22 @@ impl HarmonicMap {
     /// treecode (within about 1e-12 of [`Self::eval_direct`]).
     pub fn eval(&self, p: Vector2<f64>) -> (Vector2<f64>, Matrix2<f64>) {
         let [x, y] = self.frame.to_normalised([p.x, p.y]);
-        if let Some(k) = self.series.inside(nalgebra::Complex::new(x, y)) {
-            return (self.punctures[self.series.disks[k].obstacle], Matrix2::zeros());
+        match self.sum_at(nalgebra::Complex::new(x, y)) {
+            (_, Some(k)) => (self.punctures[self.series.disks[k].obstacle], Matrix2::zeros()),
+            (acc, None) => self.to_world(acc),
         }
-        let mut acc = self.tree.eval(&self.panels, &self.sigma, x, y);
-        self.series.add_to(&mut acc, nalgebra::Complex::new(x, y), false);
-        self.to_world(acc)
     }
 
     /// q(p) and J_q(p) by the direct sum over every panel: the reference
     /// that any speed-up must match.
     pub fn eval_direct(&self, p: Vector2<f64>) -> (Vector2<f64>, Matrix2<f64>) {
         let [x, y] = self.frame.to_normalised([p.x, p.y]);
-        if let Some(k) = self.series.inside(nalgebra::Complex::new(x, y)) {
-            return (self.punctures[self.series.disks[k].obstacle], Matrix2::zeros());
-        }
         let mut acc = Accum::default();
         acc.add_direct(&self.panels, &self.sigma, 0, self.panels.count(), x, y);
-        self.series.add_to(&mut acc, nalgebra::Complex::new(x, y), true);
-        self.to_world(acc)
+        match self.series.add_to(&mut acc, nalgebra::Complex::new(x, y), true) {
+            Some(k) => (self.punctures[self.series.disks[k].obstacle], Matrix2::zeros()),
+            None => self.to_world(acc),
+        }
     }
 
     /// World J_q = normalised J_q · scale, since p_n = (p - centre) · scale.

@@ -42,7 +42,7 @@
 //! A_n = max_{m ≥ n} |α_jm|; the sum stops where the rest is below
 //! [`EVAL_TOLERANCE`] (absolute, in q's units; |q| < 1).
 
-use super::disk_tree::{self, DiskTree, Visit};
+use super::disk_tree::{self, series_re, DiskTree, Visit};
 use super::panels::Panels;
 use super::treecode::{Accum, Tree};
 use nalgebra::Complex;
@@ -97,15 +97,10 @@ impl Disk {
     }
 }
 
-/// Re Σ_{n=1..terms} (a_n - i b_n) w^n by Horner, from the block
-/// [a_1, b_1, ..., a_p, b_p] of the unknowns.
-#[inline]
-fn series_value(block: &[f64], w: C, terms: usize) -> f64 {
-    let mut s = C::new(0.0, 0.0);
-    for n in (0..terms).rev() {
-        s = (s + C::new(block[2 * n], -block[2 * n + 1])) * w;
-    }
-    s.re
+/// α_n = a_n - i b_n, n = 1..p, from a disk's block [a_1, b_1, ..., a_p, b_p]
+/// of the unknowns.
+fn coefficients(block: &[f64], p: usize) -> Vec<C> {
+    (0..p).map(|n| C::new(block[2 * n], -block[2 * n + 1])).collect()
 }
 
 /// The solved series of every disk: α_kn for q_x and q_y, and the tail
@@ -134,7 +129,7 @@ impl Series {
         for (k, d) in disks.iter().enumerate() {
             let o = offsets[k];
             let p = d.order;
-            let a = [0, 1].map(|i| (0..p).map(|n| C::new(x[i][o + 2 * n], -x[i][o + 2 * n + 1])).collect::<Vec<_>>());
+            let a = [0, 1].map(|i| coefficients(&x[i][o..], p));
             let mut tail = vec![f64::NEG_INFINITY; p];
             let mut m = 0.0f64;
             for n in (0..p).rev() {
@@ -155,11 +150,6 @@ impl Series {
     /// Coefficients kept [count]: the map's memory.
     pub fn coefficient_count(&self) -> usize {
         self.disks.iter().map(|d| d.order).sum()
-    }
-
-    /// The disk containing z, if any.
-    pub fn inside(&self, z: C) -> Option<usize> {
-        self.disks.iter().position(|d| (z - d.centre).norm_sqr() < d.radius * d.radius)
     }
 
     /// Terms of disk k needed at ρ = r/R for EVAL_TOLERANCE: the least n
@@ -188,12 +178,15 @@ impl Series {
     /// Adds every disk's u_k and ∇u_k (both components) at z, normalised
     /// frame: far groups by their node expansions, near disks by their own
     /// series; `all` sums every disk's whole series (the direct reference).
-    pub fn add_to(&self, acc: &mut Accum, z: C, all: bool) {
+    /// Returns the disk z lies in, if any: only a near disk can hold z (a
+    /// node used as one expansion is at least 2.5 of its radii away).
+    pub fn add_to(&self, acc: &mut Accum, z: C, all: bool) -> Option<usize> {
+        let mut inside = None;
         if all {
             for k in 0..self.disks.len() {
-                self.add_disk(acc, k, z, true);
+                inside = inside.or(self.add_disk(acc, k, z, true));
             }
-            return;
+            return inside;
         }
         let tolerance = EVAL_TOLERANCE / self.beta_max.max(f64::MIN_POSITIVE);
         self.tree.visit(z, tolerance, |v| match v {
@@ -202,17 +195,21 @@ impl Series {
                 let b = [&self.beta[0][i * disk_tree::P..], &self.beta[1][i * disk_tree::P..]];
                 add_series(acc, [&b[0][..n], &b[1][..n]], w, radius);
             }
-            Visit::Near(k) => self.add_disk(acc, k, z, false),
+            Visit::Near(k) => inside = inside.or(self.add_disk(acc, k, z, false)),
         });
+        inside
     }
 
-    fn add_disk(&self, acc: &mut Accum, k: usize, z: C, all: bool) {
+    /// Adds disk k's series at z; Some(k) when z lies inside the disk.
+    fn add_disk(&self, acc: &mut Accum, k: usize, z: C, all: bool) -> Option<usize> {
         let d = &self.disks[k];
-        let w = C::new(d.radius, 0.0) / (z - d.centre);
+        let dz = z - d.centre;
+        let w = C::new(d.radius, 0.0) / dz;
         let terms = self.eval_terms(k, w.norm(), all);
         if terms > 0 {
             add_series(acc, [&self.alpha[k][0][..terms], &self.alpha[k][1][..terms]], w, d.radius);
         }
+        (dz.norm_sqr() < d.radius * d.radius).then_some(k)
     }
 }
 
@@ -393,7 +390,7 @@ impl<'a> Hybrid<'a> {
             .disks
             .iter()
             .zip(&self.offsets)
-            .map(|(d, &o)| (0..d.order).map(|n| C::new(x[o + 2 * n], -x[o + 2 * n + 1])).collect())
+            .map(|(d, &o)| coefficients(&x[o..], d.order))
             .collect();
         let beta = self.tree.expansions(&self.geometry, |k| &alpha[k][..]);
         // Every target: the disks' series (and the panels' layer at disk points).
@@ -409,9 +406,8 @@ impl<'a> Hybrid<'a> {
                     s += self.tree.value(&beta, i as usize, z, n as usize);
                 }
                 for &(j, n) in &self.near[self.near_start[t]..self.near_start[t + 1]] {
-                    let (j, d) = (j as usize, &self.disks[j as usize]);
-                    let o = self.offsets[j];
-                    s += series_value(&x[o..o + 2 * d.order], d.w(z), n as usize);
+                    let j = j as usize;
+                    s += series_re(&alpha[j][..n as usize], self.disks[j].w(z));
                 }
                 s
             })

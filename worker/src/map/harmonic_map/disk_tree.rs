@@ -40,6 +40,13 @@ pub(super) struct DiskTree {
     binomial: Vec<f64>,
 }
 
+/// Re Σ_{n=1..} a_n w^n by Horner: a disk's series (w = r/(z - c)) or a
+/// node's (w = R/(z - z_ν)).
+#[inline]
+pub(super) fn series_re(a: &[C], w: C) -> f64 {
+    a.iter().rev().fold(C::new(0.0, 0.0), |s, &an| (s + an) * w).re
+}
+
 /// One step of [`DiskTree::visit`]: a node as one expansion with its
 /// terms, or one disk by itself.
 pub(super) enum Visit {
@@ -190,12 +197,7 @@ impl DiskTree {
     pub fn value(&self, beta: &[C], i: usize, z: C, terms: usize) -> f64 {
         let node = &self.nodes[i];
         let w = C::new(node.radius, 0.0) / (z - node.centre);
-        let b = &beta[i * P..(i + 1) * P];
-        let mut s = C::new(0.0, 0.0);
-        for m in (0..terms).rev() {
-            s = (s + b[m]) * w;
-        }
-        s.re
+        series_re(&beta[i * P..i * P + terms], w)
     }
 
     /// Node i's (w, radius) at z, for the value and the derivative.
@@ -215,10 +217,7 @@ mod tests {
         disks
             .iter()
             .zip(alpha)
-            .map(|(&(c, r), a)| {
-                let w = C::new(r, 0.0) / (z - c);
-                a.iter().rev().fold(C::new(0.0, 0.0), |s, &an| (s + an) * w).re
-            })
+            .map(|(&(c, r), a)| series_re(a, C::new(r, 0.0) / (z - c)))
             .sum()
     }
 
@@ -258,8 +257,7 @@ mod tests {
                 }
                 Visit::Near(j) => {
                     let (c, r) = disks[j];
-                    let w = C::new(r, 0.0) / (z - c);
-                    s += alpha[j].iter().rev().fold(C::new(0.0, 0.0), |acc, &an| (acc + an) * w).re;
+                    s += series_re(&alpha[j], C::new(r, 0.0) / (z - c));
                 }
             });
             worst = worst.max((s - direct(&disks, &alpha, z)).abs());

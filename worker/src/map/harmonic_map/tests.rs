@@ -311,22 +311,9 @@ fn auto_solver_is_dense_below_the_limit() {
 
 /// Fraction of points at distance `d` around every disk of `ws` where the
 /// map is valid: |q| < 1 and det J_q > 0 (by `eval`).
-fn valid_fraction_near_disks(map: &HarmonicMap, ws: &Workspace, d: f64) -> f64 {
-    let (mut valid, mut total) = (0, 0);
-    for o in &ws.obstacles {
-        let Obstacle::Disk { center, radius } = o else { continue };
-        for k in 0..128 {
-            let phi = 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / 128.0;
-            let p = Vector2::new(center[0] + (radius + d) * phi.cos(), center[1] + (radius + d) * phi.sin());
-            if ws.clearance([p.x, p.y]) <= 0.0 {
-                continue;
-            }
-            total += 1;
-            let (q, j) = map.eval(p);
-            valid += (q.norm() < 1.0 && j.determinant() > 0.0) as usize;
-        }
-    }
-    valid as f64 / total as f64
+fn valid_fraction_near_disks(map: &HarmonicMap, d: f64) -> f64 {
+    let (invalid, total) = map.invalid_near_disks(d, 128);
+    1.0 - invalid.len() as f64 / total as f64
 }
 
 #[test]
@@ -336,7 +323,7 @@ fn feature_panels_make_the_map_valid_closer_to_crowded_disks() {
     let ws = hapf_proto::fixtures::random_disk_field(11, 10.0, 30, 0.05).unwrap();
     let uniform = HarmonicMap::build(&ws, &params(400)).unwrap();
     let feature = HarmonicMap::build(&ws, &MapParams { boundary_panels: 400, panels: PanelRule::Feature, disks: hapf_proto::job::DiskRule::Panels, ..MapParams::DEFAULT }).unwrap();
-    let (u, f) = (valid_fraction_near_disks(&uniform, &ws, 5e-3), valid_fraction_near_disks(&feature, &ws, 5e-3));
+    let (u, f) = (valid_fraction_near_disks(&uniform, 5e-3), valid_fraction_near_disks(&feature, 5e-3));
     eprintln!("valid at 5 mm: uniform {u:.4} ({} panels), feature {f:.4} ({} panels)", uniform.panel_count(), feature.panel_count());
     assert!(f > u + 0.1 && f >= 0.95, "uniform {u}, feature {f}");
     assert!(feature.panel_length() <= uniform.panel_length() * (1.0 + 1e-9));
@@ -402,7 +389,7 @@ fn series_disks_hold_q_at_their_punctures_and_the_map_is_valid_at_3_mm() {
     // circles, 1 m from the walls).
     assert!(map.circle_error() <= 1e-7, "circle error {:e}", map.circle_error());
     assert!(map.solver_iterations().is_some());
-    let v = valid_fraction_near_disks(&map, &ws, 3e-3);
+    let v = valid_fraction_near_disks(&map, 3e-3);
     assert_eq!(v, 1.0, "valid at 3 mm: {v}");
     // The punctures are where the disks went: q inside a disk is its own.
     for (k, o) in ws.obstacles.iter().enumerate() {
