@@ -480,6 +480,9 @@ impl Policy for Dyn<'_> {
     fn gains(&self, ctl: &Controller, frame: &hapf_worker::hapf::controller::Frame) -> nalgebra::DVector<f64> {
         self.0.gains(ctl, frame)
     }
+    fn supervision(&self) -> Option<&hapf_worker::hapf::box_projection::GainBox> {
+        self.0.supervision()
+    }
 }
 
 /// Runs the sweep service (`coordinator run`) with workers started as

@@ -384,6 +384,9 @@ impl Policy for CeilingPolicy {
             None => self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha),
         }
     }
+    fn supervision(&self) -> Option<&GainBox> {
+        Some(&self.gains)
+    }
 }
 
 /// `ceiling`'s preparation for one job (the rows' train_s) and its policy
@@ -418,6 +421,9 @@ impl StartPolicy<'_> {
 impl Policy for StartPolicy<'_> {
     fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64> {
         self.policy().gains(ctl, frame)
+    }
+    fn supervision(&self) -> Option<&GainBox> {
+        self.policy().supervision()
     }
 }
 

@@ -23,6 +23,7 @@
 
 use crate::map::harmonic_map::HarmonicMap;
 use crate::hapf::basis::RbfBasis;
+use crate::hapf::box_projection::GainBox;
 pub use crate::hapf::tau::Tau;
 pub use hapf_proto::job::Tau as TauRule;
 use hapf_proto::geometry::Point;
@@ -83,6 +84,9 @@ pub struct Frame {
     /// M + 1: the first `k_len` columns of pm are P (gains k), the rest R
     /// (weights w).
     pub k_len: usize,
+    /// J_f(p), the map's Jacobian: J_f u is the plane velocity ḟ of a
+    /// workspace velocity u (the descent guard measures there).
+    pub jf: Matrix2<f64>,
 }
 
 impl Frame {
@@ -161,6 +165,7 @@ impl<'m> Controller<'m> {
     /// is not valid.
     pub fn frame(&self, p: Vector2<f64>) -> Option<Frame> {
         let (f, jf_inv) = self.map.f_and_jf_inv(p)?;
+        let jf = jf_inv.try_inverse()?;
         let pm = field_matrix(f, &self.images, &self.tau, &jf_inv);
         if pm.iter().any(|v| !v.is_finite()) {
             return None;
@@ -168,14 +173,14 @@ impl<'m> Controller<'m> {
         let alpha = alpha(self.u_max, &pm);
         let k_len = pm.ncols();
         if !self.circulation {
-            return Some(Frame { p, f, pm, alpha, k_len });
+            return Some(Frame { p, f, pm, alpha, k_len, jf });
         }
         let rm = vortex_matrix(f, &self.images, &self.tau, &jf_inv);
         if rm.iter().any(|v| !v.is_finite()) {
             return None;
         }
         let both = Matrix2xX::from_fn(2 * k_len, |r, j| if j < k_len { pm[(r, j)] } else { rm[(r, j - k_len)] });
-        Some(Frame { p, f, pm: both, alpha, k_len })
+        Some(Frame { p, f, pm: both, alpha, k_len, jf })
     }
 
     /// Q(p) = β|p - p0|², thesis eq. 3.6.
@@ -292,12 +297,22 @@ pub fn improved_gain(alpha: f64, gamma_i: f64) -> f64 {
 pub trait Policy: Sync {
     /// k(p) at a frame of the controller.
     fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64>;
+    /// For a learned actor, its gain box, whose point nearest α·1 (the
+    /// harmonic gains) it falls back on: its rollouts are then supervised
+    /// ([`crate::hapf::supervision`]). None, the default, for the thesis's
+    /// own policies, whose rollouts are never altered.
+    fn supervision(&self) -> Option<&GainBox> {
+        None
+    }
 }
 
 /// A borrowed policy is the policy.
 impl<P: Policy + ?Sized> Policy for &P {
     fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64> {
         (**self).gains(ctl, frame)
+    }
+    fn supervision(&self) -> Option<&GainBox> {
+        (**self).supervision()
     }
 }
 

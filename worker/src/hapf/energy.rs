@@ -258,6 +258,18 @@ impl Policy for EnergyPolicy {
     fn gains(&self, _ctl: &Controller, frame: &Frame) -> DVector<f64> {
         self.gains_for(frame, self.critic.gradient(frame.p))
     }
+    fn supervision(&self) -> Option<&GainBox> {
+        Some(&self.gains)
+    }
+}
+
+/// A policy with its supervision taken off ([`Policy::supervision`] None).
+struct Unsupervised<'a, P: Policy>(&'a P);
+
+impl<P: Policy> Policy for Unsupervised<'_, P> {
+    fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64> {
+        self.0.gains(ctl, frame)
+    }
 }
 
 /// The result of [`train_energy`]: the kept policy and the record.
@@ -466,7 +478,10 @@ pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis,
     let mut selection_steps = 0u64;
     // Goals reached, their total J_path, and the flown paths.
     let score = |pol: &EnergyPolicy, best_from: &[f64]| -> (usize, f64, Vec<f64>, Vec<Vec<[f64; 3]>>, u64) {
-        let flow = PolicyFlow { ctl, policy: pol };
+        // Selection judges a policy by its own closed loop: unsupervised,
+        // so that a policy that stalls loses to one that arrives (and the
+        // selection's step budget is not spent on supervised recoveries).
+        let flow = PolicyFlow { ctl, policy: &Unsupervised(pol) };
         let outs: Vec<Rollout> = selection
             .par_iter()
             .zip(best_from)

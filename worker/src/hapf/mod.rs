@@ -12,6 +12,7 @@ pub mod online;
 pub mod rollout;
 pub mod runner;
 pub mod box_projection;
+pub mod supervision;
 pub mod ceiling;
 pub mod energy;
 pub mod roadmap;

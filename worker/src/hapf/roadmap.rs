@@ -290,6 +290,9 @@ impl Policy for RoadmapPolicy<'_> {
             None => self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha),
         }
     }
+    fn supervision(&self) -> Option<&GainBox> {
+        Some(&self.gains)
+    }
 }
 
 /// Method `roadmap` for a job: training (samples, graph, Dijkstra: the

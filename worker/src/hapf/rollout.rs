@@ -36,6 +36,13 @@
 //!   map's domain) or the path leaves the free space: not reached, with
 //!   the place.
 //!
+//! A supervised flow (a learned actor: [`Policy::supervision`]) is not
+//! stopped by a stall or an orbit: the stall (L, the harmonic potential,
+//! has not fallen by PROGRESS in WINDOW seconds and the path went nowhere)
+//! or the circling rule lowers its cap on L ([`supervision`]) and the
+//! integrator starts afresh from there, with the rest of the step budget.
+//! The other rules, budgets included, end it as any rollout.
+//!
 //! Clearance is checked at every accepted step and at three interior points
 //! of each step (dense output); `cost` is J_path (DESIGN.md section 8) of
 //! the polyline through all those points.
@@ -47,6 +54,7 @@ use hapf_proto::geometry::Point;
 use hapf_proto::job::{CostParams, RolloutParams};
 use hapf_proto::workspace::Workspace;
 use nalgebra::{DVector, Vector2};
+use crate::hapf::supervision;
 use std::cell::Cell;
 use std::time::Instant;
 
@@ -63,19 +71,48 @@ pub trait Flow: Sync {
     /// u, the running native cost Q + W(k), and d(extra)/dt written into
     /// `extra_dot`; None where the map is not valid at p.
     fn eval(&self, p: Vector2<f64>, extra: &[f64], extra_dot: &mut [f64]) -> Option<(Vector2<f64>, f64)>;
+    /// [`Flow::eval`] under a cap C on the harmonic potential
+    /// ([`supervision`]; C = +∞ is `eval` itself). The default ignores the
+    /// cap: only a supervised flow has one.
+    fn eval_capped(&self, p: Vector2<f64>, extra: &[f64], extra_dot: &mut [f64], _cap: f64) -> Option<(Vector2<f64>, f64)> {
+        self.eval(p, extra, extra_dot)
+    }
+    /// For a supervised flow, the harmonic potential L(p) that measures its
+    /// progress; None (the default) for the others, whose rollouts the
+    /// supervision never touches.
+    fn potential(&self, _p: Vector2<f64>) -> Option<f64> {
+        None
+    }
 }
 
-/// ṗ = P(p) k(p) for a fixed policy k (methods `harmonic` and `offline`).
+/// ṗ = P(p) k(p) for a fixed policy k: the thesis's `harmonic` and
+/// `offline`, and the learned actors (whose policy has a
+/// [`Policy::supervision`] box), supervised below a cap on the harmonic
+/// potential once they stall.
 pub struct PolicyFlow<'a, P: Policy> {
     pub ctl: &'a Controller<'a>,
     pub policy: &'a P,
 }
 
 impl<P: Policy> Flow for PolicyFlow<'_, P> {
-    fn eval(&self, p: Vector2<f64>, _extra: &[f64], _extra_dot: &mut [f64]) -> Option<(Vector2<f64>, f64)> {
+    fn eval(&self, p: Vector2<f64>, extra: &[f64], extra_dot: &mut [f64]) -> Option<(Vector2<f64>, f64)> {
+        self.eval_capped(p, extra, extra_dot, f64::INFINITY)
+    }
+
+    fn eval_capped(&self, p: Vector2<f64>, _extra: &[f64], _extra_dot: &mut [f64], cap: f64) -> Option<(Vector2<f64>, f64)> {
         let frame = self.ctl.frame(p)?;
-        let k = self.policy.gains(self.ctl, &frame);
+        let mut k = self.policy.gains(self.ctl, &frame);
+        if let (true, Some(gains)) = (cap.is_finite(), self.policy.supervision()) {
+            let kappa = supervision::strength(supervision::potential(self.ctl, &frame), cap);
+            let kh = gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha);
+            k = supervision::guard(&frame, k, &kh, kappa);
+        }
         Some((&frame.pm * &k, self.ctl.running_cost(&frame, &k)))
+    }
+
+    fn potential(&self, p: Vector2<f64>) -> Option<f64> {
+        self.policy.supervision()?;
+        self.ctl.frame(p).map(|frame| supervision::potential(self.ctl, &frame))
     }
 }
 
@@ -176,6 +213,16 @@ fn pos(y: &DVector<f64>) -> Vector2<f64> {
 /// stall_time seconds below this share of the arc length flown.
 pub const CIRCLING_RATIO: f64 = 0.01;
 
+/// A supervised rollout's progress: the flow's potential L, the least L
+/// seen (by PROGRESS steps) and when, and (t, p, arc length) at the
+/// accepted steps of the last WINDOW seconds and one before.
+struct Progress<'a> {
+    flow: &'a dyn Flow,
+    best: f64,
+    since: f64,
+    recent: std::collections::VecDeque<(f64, Vector2<f64>, f64)>,
+}
+
 /// The bookkeeping of the step callback.
 struct Monitor<'a> {
     ws: &'a Workspace,
@@ -196,6 +243,10 @@ struct Monitor<'a> {
     /// Set when the callback stops: the final state (interpolated at the
     /// goal crossing) and the reason (empty when reached).
     stop: Option<(DVector<f64>, f64, String)>,
+    /// A supervised flow's progress ([`supervision`]); None for the others.
+    progress: Option<Progress<'a>>,
+    /// Set when the callback stops for a supervised stall: L there.
+    stalled_at: Option<f64>,
 }
 
 impl Monitor<'_> {
@@ -214,6 +265,44 @@ impl Monitor<'_> {
             }
         }
         tb
+    }
+
+    /// A supervised flow's stall ([`supervision`]): over the last WINDOW
+    /// seconds L has not fallen by PROGRESS and the path went nowhere, its
+    /// net displacement below NET_SHARE of the arc flown or below MIN_NET. Sets `stalled_at`
+    /// to L there.
+    fn supervised_stall(&mut self, step: &Step) -> bool {
+        let Some(pr) = self.progress.as_mut() else { return false };
+        let (t1, p1, s1) = (step.t1, pos(step.y1), step.y1[LENGTH]);
+        let Some(l) = pr.flow.potential(p1) else { return false };
+        pr.recent.push_back((t1, p1, s1));
+        while pr.recent.len() > 2 && t1 - pr.recent[1].0 >= supervision::WINDOW {
+            pr.recent.pop_front();
+        }
+        if l < pr.best - supervision::PROGRESS || !pr.best.is_finite() {
+            (pr.best, pr.since) = (l, t1);
+            return false;
+        }
+        let Some(&(t0, p0, s0)) = pr.recent.front() else { return false };
+        let net = (p1 - p0).norm();
+        let went_nowhere = net <= supervision::NET_SHARE * (s1 - s0) || net < supervision::MIN_NET;
+        if t1 - pr.since < supervision::WINDOW || t1 - t0 < supervision::WINDOW || !went_nowhere {
+            return false;
+        }
+        self.stalled_at = Some(l);
+        true
+    }
+
+    /// After the cap was lowered: the stall clocks start again at t.
+    fn restart(&mut self, t: f64) {
+        self.slow_since = None;
+        if let Some(r) = self.recent.as_mut() {
+            r.clear();
+        }
+        if let Some(pr) = self.progress.as_mut() {
+            (pr.best, pr.since) = (f64::INFINITY, t);
+            pr.recent.clear();
+        }
     }
 
     fn on_step(&mut self, step: &Step) -> Control {
@@ -246,6 +335,9 @@ impl Monitor<'_> {
         }
         let speed = Vector2::new(step.f1[X], step.f1[X + 1]).norm();
         self.max_speed = self.max_speed.max(speed);
+        if self.supervised_stall(step) {
+            return Control::Stop;
+        }
         if speed < self.rp.stall_speed {
             let since = *self.slow_since.get_or_insert(step.t0);
             if step.t1 - since >= self.rp.stall_time {
@@ -263,6 +355,12 @@ impl Monitor<'_> {
             self.slow_since = None;
         }
         if let Some(reason) = self.circling(step) {
+            // A supervised flow's wider orbit (one the WINDOW test above
+            // missed) lowers its cap too, instead of ending the rollout.
+            if let Some(l) = self.progress.as_ref().and_then(|pr| pr.flow.potential(pos(step.y1))) {
+                self.stalled_at = Some(l);
+                return Control::Stop;
+            }
             self.stop = Some((step.y1.clone(), step.t1, reason));
             return Control::Stop;
         }
@@ -343,13 +441,15 @@ pub fn rollout_capped(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point
     }
     let (beta, rho) = (cost.beta, cost.rho);
     let evals = Cell::new(0u64);
+    // The supervision's cap C on the potential (+∞ until a stall).
+    let cap = Cell::new(f64::INFINITY);
     let rhs = |_t: f64, y: &DVector<f64>| -> Option<DVector<f64>> {
         evals.set(evals.get() + 1);
         let p = pos(y);
         let mut dy = DVector::zeros(y.len());
         let (u, native) = {
             let (head, tail) = dy.as_mut_slice().split_at_mut(EXTRA);
-            let r = flow.eval(p, &y.as_slice()[EXTRA..], tail)?;
+            let r = flow.eval_capped(p, &y.as_slice()[EXTRA..], tail, cap.get())?;
             head[X] = r.0.x;
             head[X + 1] = r.0.y;
             r
@@ -372,20 +472,37 @@ pub fn rollout_capped(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point
         started: Instant::now(),
         cost_cap,
         stop: None,
+        progress: flow.potential(start_p).map(|_| Progress { flow, best: f64::INFINITY, since: 0.0, recent: Default::default() }),
+        stalled_at: None,
     };
     let max_steps = usize::try_from(rp.max_steps).unwrap_or(usize::MAX);
-    let opts = OdeOptions { max_steps, ..OdeOptions::new(rp.rtol, rp.atol) };
     // The last field says whether the integration broke down (a numerical
     // failure) rather than stopping short of the goal for a stated reason.
     let mut integrator_evals = 0;
     let (y_end, t_end, reason, steps, numerical_failure) = if (start_p - p0).norm() < rp.goal_tolerance {
         (y0.clone(), 0.0, String::new(), 0, false)
     } else {
-        let integrated = integrate(&rhs, 0.0, y0.clone(), rp.time_limit, &opts, |s| mon.on_step(s));
+        // Steps spent before the last restart (a supervised stall lowers
+        // the cap, which changes the field: the integrator starts afresh
+        // from the stalled state, with the rest of the step budget).
+        let (mut used, mut t0, mut ys) = (0usize, 0.0, y0.clone());
+        let integrated = loop {
+            let opts = OdeOptions { max_steps: max_steps - used, ..OdeOptions::new(rp.rtol, rp.atol) };
+            let out = integrate(&rhs, t0, ys.clone(), rp.time_limit, &opts, |s| mon.on_step(s));
+            match (out, mon.stalled_at.take()) {
+                (Ok(o), Some(l)) => {
+                    used += o.accepted + o.rejected;
+                    cap.set(cap.get().min(l) - supervision::DROP);
+                    mon.restart(o.t);
+                    (t0, ys) = (o.t, o.y);
+                }
+                (out, _) => break out,
+            }
+        };
         integrator_evals = evals.get();
         match integrated {
             Ok(out) => match mon.stop.take() {
-                Some((y, t, reason)) => (y, t, reason, out.accepted + out.rejected, false),
+                Some((y, t, reason)) => (y, t, reason, used + out.accepted + out.rejected, false),
                 None => {
                     let speed = rhs(out.t, &out.y).map_or(f64::NAN, |f| Vector2::new(f[X], f[X + 1]).norm());
                     let reason = format!(
@@ -395,7 +512,7 @@ pub fn rollout_capped(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point
                         (pos(&out.y) - p0).norm(),
                         speed
                     );
-                    (out.y, out.t, reason, out.accepted + out.rejected, false)
+                    (out.y, out.t, reason, used + out.accepted + out.rejected, false)
                 }
             },
             Err(OdeError::TooManySteps { t, y }) => {
