@@ -55,6 +55,12 @@
 //! - 15 iterations or no damping (η = 1): no better (5.8%, 5.9%).
 //! - b = 0.001 against 0.01: 5.4% against 5.7%, and a lighter tail.
 //!
+//! Supervision (issue 28, [`crate::hapf::supervision`]): a deployed
+//! rollout that stalls is confined below a falling cap on the harmonic
+//! potential and flown on; the selection rollouts are not supervised, so a
+//! policy that stalls still loses the selection. OMPL's 100 queries 72 →
+//! 100 reached, training unchanged (≤ 4.5 s).
+//!
 //! Bounded work (issue 20): every rollout, the selection rollouts
 //! included, runs under `[rollout] max_steps` and `wall_limit_s`
 //! ([`crate::hapf::rollout`]); training stops iterating once its

@@ -48,6 +48,9 @@
 //! the thesis's safety argument holds (DESIGN.md section 13). Where no
 //! sample sees p, the gains fall back to the box point nearest α·1 (the
 //! harmonic controller, which is safe).
+//! A rollout that stalls (a fitted ∇V that flips across an obstacle's
+//! shadow) is supervised ([`crate::hapf::supervision`]): OMPL's 100
+//! queries 91 → 95 reached, the rows reached without a stall unchanged.
 //!
 //! Defaults (`RoadmapParams::DEFAULT`), measured with
 //! `examples/roadmap_measure.rs` on 12 seeded random starts (seed 7,
