@@ -118,6 +118,42 @@ enum ImportFormat {
         #[arg(long, default_value_t = crate::import::ompl_circles::DEFAULT_MARGIN, allow_negative_numbers = true)]
         margin: f64,
     },
+    /// A MovingAI grid map (.map) and optionally its scenarios (.scen): one workspace and sweep for each free
+    /// region a scenario lies in (DIR/<name>_c<k>/ when there are several), or random starts without --scen.
+    #[command(name = "movingai")]
+    Movingai {
+        /// The map: `type octile`, `height H`, `width W`, `map`, then H rows of W characters (`.GS` free, `@OTW` blocked).
+        map: PathBuf,
+        /// The scenarios: `version 1`, then `bucket map width height sx sy gx gy optimal_length` a line.
+        #[arg(long)]
+        scen: Option<PathBuf>,
+        /// The folder to write (new, or empty).
+        #[arg(long)]
+        out: PathBuf,
+        /// The cell size in metres (> 0).
+        #[arg(long, default_value_t = crate::import::movingai::DEFAULT_RESOLUTION, allow_negative_numbers = true)]
+        resolution: f64,
+    },
+    /// A ROS map_server map (YAML and its PGM or PNG image, trinary, unknown cells blocked): the largest free
+    /// region as the workspace, a sweep of random starts to its deepest cell.
+    #[command(name = "ros")]
+    Ros {
+        /// The YAML file: image, resolution, origin [x, y, 0], negate, occupied_thresh, free_thresh (mode: trinary).
+        yaml: PathBuf,
+        /// The folder to write (new, or empty).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// The success message of a grid import: the files written, folder by folder.
+fn wrote(folders: &[PathBuf]) -> String {
+    let files: Vec<String> = folders.iter().flat_map(|d| [d.join("workspace.toml"), d.join("sweep.toml")]).map(|p| p.display().to_string()).collect();
+    if folders.len() > 1 {
+        format!("hapf import: the scenarios lie in {} separate free regions of the map, one folder each; wrote {}", folders.len(), files.join(", "))
+    } else {
+        format!("hapf import: wrote {}", files.join(" and "))
+    }
 }
 
 /// The `methods = [...]` a sweep file may name, from the method registry.
@@ -219,6 +255,22 @@ pub fn main(backend: &Backend) -> i32 {
                 Err(e) => failed(&e),
             }
         }
+        Command::Import { format: ImportFormat::Movingai { map, scen, out, resolution } } => {
+            match crate::import::movingai::import(&map, scen.as_deref(), &out, resolution) {
+                Ok(folders) => {
+                    eprintln!("{}", wrote(&folders));
+                    0
+                }
+                Err(e) => failed(&e),
+            }
+        }
+        Command::Import { format: ImportFormat::Ros { yaml, out } } => match crate::import::ros::import(&yaml, &out) {
+            Ok(folders) => {
+                eprintln!("{}", wrote(&folders));
+                0
+            }
+            Err(e) => failed(&e),
+        },
         Command::Probe { workspace, points, punctures } => {
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();

@@ -21,7 +21,7 @@
 //! Every error names the file, the line and the field; nothing is parsed
 //! leniently, so a file that reads here is the file OMPL reads.
 
-use super::{name_of, toml_float, Imported};
+use super::{lines, name_of, number, read, sweep_tail, toml_float, whole, Imported, METHODS};
 use hapf_proto::geometry::{dist, Point};
 use hapf_proto::methods::Method;
 use hapf_proto::InputError;
@@ -29,14 +29,6 @@ use std::path::Path;
 
 /// The bounds' default growth beyond the disks' bounding box [m].
 pub const DEFAULT_MARGIN: f64 = 1.0;
-
-/// The methods the generated sweep runs, by name: one of each kind that
-/// stays affordable over a hundred goals (each goal is a set of jobs): the
-/// untrained field, the exact-critic ceiling, the learned critic without
-/// a grid solve, both sampling baselines and the optimum. The trained
-/// thesis methods (`offline`, `online`) and `energy` train seconds per goal;
-/// the generated file says how to add them.
-const METHODS: &[&str] = &["harmonic", "ceiling", "roadmap", "rrt_star", "prm_star", "optimal"];
 
 /// One disk of the obstacles file.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,33 +55,6 @@ pub struct Circles {
     /// `[xmin, ymin, xmax, ymax]`: the disks' bounding box grown by the margin.
     pub bounds: [f64; 4],
     pub queries: Vec<OmplQuery>,
-}
-
-/// The lines of a file that hold something, with their 1-based numbers,
-/// split into fields.
-fn lines(text: &str) -> impl Iterator<Item = (usize, Vec<&str>)> {
-    text.lines().enumerate().map(|(i, l)| (i + 1, l.split_whitespace().collect::<Vec<_>>())).filter(|(_, f)| !f.is_empty())
-}
-
-fn read(path: &Path) -> Result<String, InputError> {
-    let file = path.display().to_string();
-    if path.is_dir() {
-        return Err(InputError::new(&file, "", "is a folder, not a file"));
-    }
-    std::fs::read_to_string(path).map_err(|e| InputError::new(&file, "", format!("cannot read: {e}")))
-}
-
-/// Field `name` of line `n`: a finite number.
-fn number(file: &str, n: usize, name: &str, s: &str) -> Result<f64, InputError> {
-    match s.parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(x),
-        _ => Err(InputError::new(file, format!("line {n}: {name}"), format!("`{s}` is not a finite number"))),
-    }
-}
-
-/// Field `name` of line `n`: a whole number >= 0.
-fn whole(file: &str, n: usize, name: &str, s: &str) -> Result<u64, InputError> {
-    s.parse::<u64>().map_err(|_| InputError::new(file, format!("line {n}: {name}"), format!("`{s}` is not a whole number >= 0")))
 }
 
 /// Parses and checks the obstacles file's text (`file` names it): the
@@ -249,18 +214,6 @@ pub fn read_problem(obstacles: &Path, queries: &Path, margin: f64) -> Result<Cir
     Ok(Circles { disks, bounds, queries })
 }
 
-/// The `[optimal] resolution` of the generated sweep: the larger side over
-/// 2000, to one significant digit below (0.03 m on OMPL's 66.6 m box): a
-/// fast-marching grid of about 2000 x 2000 nodes a goal (80 MB, a few
-/// seconds), where the default 0.01 m would be 45 million.
-fn resolution(b: [f64; 4]) -> f64 {
-    let h = (b[2] - b[0]).max(b[3] - b[1]) / 2000.0;
-    let e = h.log10().floor() as i32;
-    let digit = (h / 10f64.powi(e)).floor().max(1.0);
-    // Printed at e's decimals and read back, so that 3 x 10^-2 is 0.03, not 0.030000000000000002.
-    format!("{:.prec$}", digit * 10f64.powi(e), prec = (-e).max(0) as usize).parse().unwrap_or(h)
-}
-
 /// The workspace and sweep texts of `c`, named `name`, with comments saying
 /// where they came from.
 pub fn render(c: &Circles, name: &str, obstacles: &Path, queries: &Path, margin: f64) -> Imported {
@@ -302,12 +255,8 @@ pub fn render(c: &Circles, name: &str, obstacles: &Path, queries: &Path, margin:
             q.id
         ));
     }
-    sw.push_str(&format!(
-        "]\n\n[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n\n\
-         # About 2000 x 2000 fast-marching nodes a goal (the default 0.01 m would be 45 million here).\n\
-         [optimal]\nresolution = {}\n",
-        toml_float(resolution(c.bounds))
-    ));
+    sw.push_str("]\n\n");
+    sw.push_str(&sweep_tail(c.bounds));
     Imported { workspace: ws, sweep: sw }
 }
 
