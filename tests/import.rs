@@ -131,3 +131,87 @@ fn the_imported_sweep_runs() {
     assert!(fs::read_to_string(dir.join("res/report.md")).unwrap().contains("prm_star"));
     let _ = fs::remove_dir_all(&dir);
 }
+
+/// `coordinator import ARGS... --out OUT` on the grid fixtures (tests/fixtures/<format>/).
+fn import_grid(format: &str, files: &[&str], extra: &[&str], out: &Path) -> std::process::Output {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(format);
+    let mut cmd = Command::new(COORDINATOR);
+    cmd.args(["import", format]);
+    for (i, f) in files.iter().enumerate() {
+        if i > 0 {
+            cmd.arg("--scen");
+        }
+        cmd.arg(dir.join(f));
+    }
+    cmd.args(extra).arg("--out").arg(out).output().unwrap()
+}
+
+#[test]
+fn a_movingai_map_with_scenarios_imports_and_plans() {
+    let dir = scratch("import-movingai");
+    let out = dir.join("tiny");
+    let o = import_grid("movingai", &["tiny.map", "tiny.scen"], &["--resolution", "0.5"], &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sweep.toml"));
+    let sweep = Sweep::load(&out.join("sweep.toml")).unwrap();
+    // The scenarios in file order, between cell centres ((x + 0.5)·R, (H - y - 0.5)·R), H = 10, R = 0.5.
+    let c = |x: f64, y: f64| [(x + 0.5) * 0.5, (10.0 - y - 0.5) * 0.5];
+    let want: Vec<_> = [((0.0, 0.0), (11.0, 0.0)), ((0.0, 9.0), (11.0, 4.0)), ((5.0, 5.0), (3.0, 6.0))].iter().map(|&(s, g)| (c(s.0, s.1), c(g.0, g.1))).collect();
+    assert_eq!(sweep.queries.iter().map(|q| (q.start, q.goal)).collect::<Vec<_>>(), want);
+    // Four obstacles: the 2 x 2 block, the T group and the two diagonal pairs
+    // (the 2 x 2 block in the corner is part of the boundary).
+    let ws = &sweep.workspace;
+    assert_eq!(ws.obstacles.len(), 4);
+    let e = 0.5 * hapf_coordinator::import::occupancy::EPS;
+    assert_eq!(ws.bbox(), [e, e, 6.0 - e, 5.0 - e]);
+
+    // The baselines on two of its queries, at small budgets.
+    let text = fs::read_to_string(out.join("sweep.toml")).unwrap();
+    let baselines: Vec<String> = Method::baselines().map(|m| format!("\"{}\"", m.name())).collect();
+    let head: Vec<String> = text
+        .split("queries = [")
+        .next()
+        .unwrap()
+        .lines()
+        .map(|l| if l.starts_with("methods = ") { format!("methods = [{}]", baselines.join(", ")) } else { l.to_string() })
+        .collect();
+    let queries: Vec<&str> = text.lines().filter(|l| l.contains("# scen line")).take(2).collect();
+    let small = format!(
+        "{}\nqueries = [\n{}\n]\n[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n[rrt_star]\niterations = 2000\n[prm_star]\nmilestones = [1000]\n[optimal]\nresolution = 0.02\n",
+        head.join("\n"),
+        queries.join("\n")
+    );
+    fs::write(out.join("small.toml"), small).unwrap();
+    let o = Command::new(COORDINATOR).arg("plan").arg(out.join("small.toml")).arg("--out").arg(dir.join("res")).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = hapf_coordinator::output::read_runs(&dir.join("res/runs.csv"), false).unwrap();
+    assert_eq!(rows.len(), 2 * baselines.len());
+    for r in &rows {
+        assert_eq!(r.status, Status::Ok, "{} {}: {}", r.method.name(), r.start_index, r.reason);
+        if r.method == Method::Optimal {
+            assert!(r.reached && r.cost.is_finite(), "the optimum reaches query {}", r.start_index);
+        }
+    }
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_ros_map_imports_its_largest_free_region_with_random_starts() {
+    let dir = scratch("import-ros");
+    let out = dir.join("room");
+    let o = import_grid("ros", &["room.yaml"], &[], &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sweep = Sweep::load(&out.join("sweep.toml")).unwrap();
+    let ws = &sweep.workspace;
+    // The 8 x 6 free pixels inside the walls, 0.5 m each, from the origin (-3, -2.5):
+    // columns 2..10 are x in [-2, 2], rows 2..8 of 10 are y in [-1.5, 1.5].
+    let e = 0.5 * hapf_coordinator::import::occupancy::EPS;
+    let b = ws.bbox();
+    for (got, want) in b.iter().zip([-2.0 + e, -1.5 + e, 2.0 - e, 1.5 - e]) {
+        assert!((got - want).abs() < 1e-12, "{b:?}");
+    }
+    assert_eq!((ws.boundary.len(), ws.obstacles.len()), (4, 1), "the room and the 2 x 2 block in it");
+    assert_eq!(sweep.queries.len(), hapf_coordinator::import::occupancy::RANDOM_STARTS);
+    assert!(sweep.queries.iter().all(|q| q.goal == sweep.queries[0].goal && ws.is_free(q.start)));
+    let _ = fs::remove_dir_all(&dir);
+}
