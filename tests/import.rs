@@ -93,12 +93,10 @@ fn the_import_holds_every_disk_and_query_and_is_the_shipped_experiment() {
     let _ = fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn the_imported_sweep_runs() {
-    let dir = scratch("import-run");
-    let out = dir.join("circles");
-    assert!(import(&out, "2").status.success());
-    // Two of its queries, with the baselines at small budgets (no map to build).
+/// Plans the baselines on the first two queries (lines holding `marker`)
+/// of the imported sweep in `out`, at the small budgets of `tail` (a
+/// `[cost]` and the baselines' sections), and returns the rows.
+fn plan_baselines(out: &Path, res: &Path, marker: &str, tail: &str) -> Vec<hapf_proto::job::RunRow> {
     let text = fs::read_to_string(out.join("sweep.toml")).unwrap();
     let baselines: Vec<String> = Method::baselines().map(|m| format!("\"{}\"", m.name())).collect();
     let head: Vec<String> = text
@@ -108,17 +106,24 @@ fn the_imported_sweep_runs() {
         .lines()
         .map(|l| if l.starts_with("methods = ") { format!("methods = [{}]", baselines.join(", ")) } else { l.to_string() })
         .collect();
-    let queries: Vec<&str> = text.lines().filter(|l| l.contains("# OMPL query")).take(2).collect();
-    let small = format!(
-        "{}\nqueries = [\n{}\n]\n[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n[rrt_star]\niterations = 3000\n[prm_star]\nmilestones = [3000]\n[optimal]\nresolution = 0.1\n",
-        head.join("\n"),
-        queries.join("\n")
-    );
+    let queries: Vec<&str> = text.lines().filter(|l| l.contains(marker)).take(2).collect();
+    let small = format!("{}\nqueries = [\n{}\n]\n{tail}", head.join("\n"), queries.join("\n"));
     fs::write(out.join("small.toml"), small).unwrap();
-    let o = Command::new(COORDINATOR).arg("plan").arg(out.join("small.toml")).arg("--out").arg(dir.join("res")).output().unwrap();
+    let o = Command::new(COORDINATOR).arg("plan").arg(out.join("small.toml")).arg("--out").arg(res).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rows = hapf_coordinator::output::read_runs(&dir.join("res/runs.csv"), false).unwrap();
+    let rows = hapf_coordinator::output::read_runs(&res.join("runs.csv"), false).unwrap();
     assert_eq!(rows.len(), 2 * baselines.len());
+    rows
+}
+
+#[test]
+fn the_imported_sweep_runs() {
+    let dir = scratch("import-run");
+    let out = dir.join("circles");
+    assert!(import(&out, "2").status.success());
+    // Two of its queries, with the baselines at small budgets (no map to build).
+    let tail = "[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n[rrt_star]\niterations = 3000\n[prm_star]\nmilestones = [3000]\n[optimal]\nresolution = 0.1\n";
+    let rows = plan_baselines(&out, &dir.join("res"), "# OMPL query", tail);
     let sweep = Sweep::load(&out.join("sweep.toml")).unwrap();
     for r in &rows {
         let q = sweep.queries[r.start_index];
@@ -166,26 +171,8 @@ fn a_movingai_map_with_scenarios_imports_and_plans() {
     assert_eq!(ws.bbox(), [e, e, 6.0 - e, 5.0 - e]);
 
     // The baselines on two of its queries, at small budgets.
-    let text = fs::read_to_string(out.join("sweep.toml")).unwrap();
-    let baselines: Vec<String> = Method::baselines().map(|m| format!("\"{}\"", m.name())).collect();
-    let head: Vec<String> = text
-        .split("queries = [")
-        .next()
-        .unwrap()
-        .lines()
-        .map(|l| if l.starts_with("methods = ") { format!("methods = [{}]", baselines.join(", ")) } else { l.to_string() })
-        .collect();
-    let queries: Vec<&str> = text.lines().filter(|l| l.contains("# scen line")).take(2).collect();
-    let small = format!(
-        "{}\nqueries = [\n{}\n]\n[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n[rrt_star]\niterations = 2000\n[prm_star]\nmilestones = [1000]\n[optimal]\nresolution = 0.02\n",
-        head.join("\n"),
-        queries.join("\n")
-    );
-    fs::write(out.join("small.toml"), small).unwrap();
-    let o = Command::new(COORDINATOR).arg("plan").arg(out.join("small.toml")).arg("--out").arg(dir.join("res")).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rows = hapf_coordinator::output::read_runs(&dir.join("res/runs.csv"), false).unwrap();
-    assert_eq!(rows.len(), 2 * baselines.len());
+    let tail = "[cost]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n[rrt_star]\niterations = 2000\n[prm_star]\nmilestones = [1000]\n[optimal]\nresolution = 0.02\n";
+    let rows = plan_baselines(&out, &dir.join("res"), "# scen line", tail);
     for r in &rows {
         assert_eq!(r.status, Status::Ok, "{} {}: {}", r.method.name(), r.start_index, r.reason);
         if r.method == Method::Optimal {

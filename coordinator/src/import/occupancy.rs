@@ -43,6 +43,9 @@ use hapf_proto::InputError;
 /// The growth of the blocked set, as a fraction of the cell size (see the module doc).
 pub const EPS: f64 = 1e-3;
 
+/// The `[map]` section of every sweep written here (see `render`).
+const FEATURE_PANELS: &str = "\n# Panels sized by the local feature size: a grid map's walls have a corner every few cells.\n[map]\npanels = \"feature\"\n";
+
 /// How many random starts a sweep without queries draws (seed 0) towards
 /// its goal.
 pub const RANDOM_STARTS: usize = 8;
@@ -351,6 +354,13 @@ pub fn render(grid: &Grid, queries: &[GridQuery], qfile: &str, name: &str, from:
                 sw.push_str("]\n\n");
             }
             sw.push_str(&sweep_tail(bbox(&region.outer)));
+            // A grid map's walls are rectilinear with a corner every few
+            // cells, where uniform panels leave the map invalid near them
+            // (DESIGN.md section 2): on MovingAI's den312d (81 x 65 cells of
+            // 0.5 m, the 8 random starts written here) uniform panels lost
+            // one start of harmonic, ceiling and roadmap to an invalid map,
+            // feature panels reached 8 of 8 (ceiling +0.30% median).
+            sw.push_str(FEATURE_PANELS);
             (folder, Imported { workspace: ws, sweep: sw })
         })
         .collect())
