@@ -480,8 +480,8 @@ impl Policy for Dyn<'_> {
     fn gains(&self, ctl: &Controller, frame: &hapf_worker::hapf::controller::Frame) -> nalgebra::DVector<f64> {
         self.0.gains(ctl, frame)
     }
-    fn supervision(&self) -> Option<&hapf_worker::hapf::box_projection::GainBox> {
-        self.0.supervision()
+    fn supervised_fallback(&self, frame: &hapf_worker::hapf::controller::Frame) -> Option<nalgebra::DVector<f64>> {
+        self.0.supervised_fallback(frame)
     }
 }
 

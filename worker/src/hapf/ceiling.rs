@@ -384,8 +384,8 @@ impl Policy for CeilingPolicy {
             None => self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha),
         }
     }
-    fn supervision(&self) -> Option<&GainBox> {
-        Some(&self.gains)
+    fn supervised_fallback(&self, frame: &Frame) -> Option<DVector<f64>> {
+        Some(self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha))
     }
 }
 
@@ -422,8 +422,8 @@ impl Policy for StartPolicy<'_> {
     fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64> {
         self.policy().gains(ctl, frame)
     }
-    fn supervision(&self) -> Option<&GainBox> {
-        self.policy().supervision()
+    fn supervised_fallback(&self, frame: &Frame) -> Option<DVector<f64>> {
+        self.policy().supervised_fallback(frame)
     }
 }
 

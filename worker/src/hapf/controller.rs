@@ -23,7 +23,6 @@
 
 use crate::map::harmonic_map::HarmonicMap;
 use crate::hapf::basis::RbfBasis;
-use crate::hapf::box_projection::GainBox;
 pub use crate::hapf::tau::Tau;
 pub use hapf_proto::job::Tau as TauRule;
 use hapf_proto::geometry::Point;
@@ -297,11 +296,11 @@ pub fn improved_gain(alpha: f64, gamma_i: f64) -> f64 {
 pub trait Policy: Sync {
     /// k(p) at a frame of the controller.
     fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64>;
-    /// For a learned actor, its gain box, whose point nearest α·1 (the
-    /// harmonic gains) it falls back on: its rollouts are then supervised
+    /// For a learned actor, the harmonic gains it falls back on at a frame
+    /// (its box's point nearest α·1): its rollouts are then supervised
     /// ([`crate::hapf::supervision`]). None, the default, for the thesis's
     /// own policies, whose rollouts are never altered.
-    fn supervision(&self) -> Option<&GainBox> {
+    fn supervised_fallback(&self, _frame: &Frame) -> Option<DVector<f64>> {
         None
     }
 }
@@ -311,8 +310,8 @@ impl<P: Policy + ?Sized> Policy for &P {
     fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64> {
         (**self).gains(ctl, frame)
     }
-    fn supervision(&self) -> Option<&GainBox> {
-        (**self).supervision()
+    fn supervised_fallback(&self, frame: &Frame) -> Option<DVector<f64>> {
+        (**self).supervised_fallback(frame)
     }
 }
 

@@ -264,12 +264,12 @@ impl Policy for EnergyPolicy {
     fn gains(&self, _ctl: &Controller, frame: &Frame) -> DVector<f64> {
         self.gains_for(frame, self.critic.gradient(frame.p))
     }
-    fn supervision(&self) -> Option<&GainBox> {
-        Some(&self.gains)
+    fn supervised_fallback(&self, frame: &Frame) -> Option<DVector<f64>> {
+        Some(self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha))
     }
 }
 
-/// A policy with its supervision taken off ([`Policy::supervision`] None).
+/// A policy with its supervision taken off ([`Policy::supervised_fallback`] None).
 struct Unsupervised<'a, P: Policy>(&'a P);
 
 impl<P: Policy> Policy for Unsupervised<'_, P> {

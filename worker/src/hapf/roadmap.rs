@@ -293,8 +293,8 @@ impl Policy for RoadmapPolicy<'_> {
             None => self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha),
         }
     }
-    fn supervision(&self) -> Option<&GainBox> {
-        Some(&self.gains)
+    fn supervised_fallback(&self, frame: &Frame) -> Option<DVector<f64>> {
+        Some(self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha))
     }
 }
 

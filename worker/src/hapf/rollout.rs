@@ -36,7 +36,7 @@
 //!   map's domain) or the path leaves the free space: not reached, with
 //!   the place.
 //!
-//! A supervised flow (a learned actor: [`Policy::supervision`]) is not
+//! A supervised flow (a learned actor: [`Policy::supervised_fallback`]) is not
 //! stopped by a stall or an orbit: the stall (L, the harmonic potential,
 //! has not fallen by PROGRESS in WINDOW seconds and the path went nowhere)
 //! or the circling rule lowers its cap on L ([`supervision`]) and the
@@ -87,8 +87,8 @@ pub trait Flow: Sync {
 
 /// ṗ = P(p) k(p) for a fixed policy k: the thesis's `harmonic` and
 /// `offline`, and the learned actors (whose policy has a
-/// [`Policy::supervision`] box), supervised below a cap on the harmonic
-/// potential once they stall.
+/// [`Policy::supervised_fallback`]), supervised below a cap on the
+/// harmonic potential once they stall.
 pub struct PolicyFlow<'a, P: Policy> {
     pub ctl: &'a Controller<'a>,
     pub policy: &'a P,
@@ -102,17 +102,19 @@ impl<P: Policy> Flow for PolicyFlow<'_, P> {
     fn eval_capped(&self, p: Vector2<f64>, _extra: &[f64], _extra_dot: &mut [f64], cap: f64) -> Option<(Vector2<f64>, f64)> {
         let frame = self.ctl.frame(p)?;
         let mut k = self.policy.gains(self.ctl, &frame);
-        if let (true, Some(gains)) = (cap.is_finite(), self.policy.supervision()) {
+        if let Some(kh) = cap.is_finite().then(|| self.policy.supervised_fallback(&frame)).flatten() {
             let kappa = supervision::strength(supervision::potential(self.ctl, &frame), cap);
-            let kh = gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha);
             k = supervision::guard(&frame, k, &kh, kappa);
         }
         Some((&frame.pm * &k, self.ctl.running_cost(&frame, &k)))
     }
 
+    /// Asked once at the start (an unsupervised rollout is never asked
+    /// again) and at each accepted step of a supervised one.
     fn potential(&self, p: Vector2<f64>) -> Option<f64> {
-        self.policy.supervision()?;
-        self.ctl.frame(p).map(|frame| supervision::potential(self.ctl, &frame))
+        let frame = self.ctl.frame(p)?;
+        self.policy.supervised_fallback(&frame)?;
+        Some(supervision::potential(self.ctl, &frame))
     }
 }
 

@@ -189,8 +189,8 @@ mod tests {
         fn gains(&self, _ctl: &Controller, frame: &Frame) -> DVector<f64> {
             self.gains.project_frame_capped(frame, desired_velocity((frame.p - self.trap) * 2.0, 1.0, 1.0), 1.0)
         }
-        fn supervision(&self) -> Option<&GainBox> {
-            self.supervised.then_some(&self.gains)
+        fn supervised_fallback(&self, frame: &Frame) -> Option<DVector<f64>> {
+            self.supervised.then(|| self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha))
         }
     }
 
