@@ -294,6 +294,17 @@ mod tests {
     }
 
     #[test]
+    fn under_feature_panels_the_map_estimate_names_the_panel_rule() {
+        // Feature panels follow every corner (an imported grid map has one
+        // every few cells), so the count is theirs, not boundary_panels'.
+        let mut job = thesis_job(vec![Method::Harmonic]);
+        job.map.panels = crate::job::PanelRule::Feature;
+        job.map.disks = crate::job::DiskRule::Panels;
+        let p = map_build(&sizes(&job));
+        assert!(p.field.starts_with("[map].panels = \"feature\""), "{}", p.field);
+    }
+
+    #[test]
     fn the_issue_sizes_are_estimated_at_their_dominant_term() {
         // [hapf] grid = 200, samples = 50000: one N x L matrix is 16 GB (the
         // abort of issue 14); four of them are held, and five L x L = 12.8 GB

@@ -305,7 +305,7 @@ pub fn map_build(job: &JobSizes) -> Phase {
     if dense {
         Phase {
             what: format!("the harmonic map's panel system ({s} x {s}, and its LU copy)"),
-            field: "[map].boundary_panels",
+            field: panels_field(&job.map),
             bytes: 2.0 * s * s * F64 + map_retained(job),
             // LU is (2/3) s³ flops: 71–81 ms at s = 1204.
             seconds: 4.5e-11 * s * s * s,
@@ -313,11 +313,21 @@ pub fn map_build(job: &JobSizes) -> Phase {
     } else {
         Phase {
             what: format!("the harmonic map's panel system ({s} unknowns, GMRES)"),
-            field: "[map].boundary_panels",
+            field: panels_field(&job.map),
             bytes: s * ITERATIVE_BYTES_PER_UNKNOWN + map_retained(job),
             // About 50 products of 10 µs per unknown (measured at 5,000).
             seconds: 5e-4 * s,
         }
+    }
+}
+
+/// The setting that sets the panel count: `boundary_panels` under uniform
+/// panels; under feature panels the walls' feature size does (a grid map's
+/// corners every few cells), so the message names `[map].panels`.
+fn panels_field(map: &MapParams) -> &'static str {
+    match map.panels {
+        PanelRule::Uniform => "[map].boundary_panels",
+        PanelRule::Feature => "[map].panels = \"feature\", whose panels follow every corner; \"uniform\" with boundary_panels sets their count",
     }
 }
 
@@ -353,7 +363,7 @@ fn series_build(job: &JobSizes, (unknowns, disks): (usize, usize)) -> Phase {
         what: format!("the harmonic map's system ({pp} panel and {u} disk-series unknowns, GMRES)"),
         // What makes it large: the panels (their count is boundary_panels'
         // doing) or the disks' series.
-        field: if panel_part + 2048.0 * pp >= series_bytes { "[map].boundary_panels" } else { "[map].disks" },
+        field: if panel_part + 2048.0 * pp >= series_bytes { panels_field(&job.map) } else { "[map].disks" },
         bytes: panel_part + 2.0 * targets * disks as f64 + 2048.0 * (pp + u) + map_retained(job),
         // The disk tree makes a product about targets · log₂(disks) work:
         // fitted to 3.3 s on OMPL's circles (10,200 targets, 70 disks),
