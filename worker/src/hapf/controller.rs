@@ -83,9 +83,9 @@ pub struct Frame {
     /// M + 1: the first `k_len` columns of pm are P (gains k), the rest R
     /// (weights w).
     pub k_len: usize,
-    /// J_f(p), the map's Jacobian: J_f u is the plane velocity ḟ of a
-    /// workspace velocity u (the descent guard measures there).
-    pub jf: Matrix2<f64>,
+    /// J_f⁻¹(p), as the map gives it (P and R are built from it); the
+    /// supervision's guard inverts it to measure plane velocities J_f u.
+    pub jf_inv: Matrix2<f64>,
 }
 
 impl Frame {
@@ -164,7 +164,6 @@ impl<'m> Controller<'m> {
     /// is not valid.
     pub fn frame(&self, p: Vector2<f64>) -> Option<Frame> {
         let (f, jf_inv) = self.map.f_and_jf_inv(p)?;
-        let jf = jf_inv.try_inverse()?;
         let pm = field_matrix(f, &self.images, &self.tau, &jf_inv);
         if pm.iter().any(|v| !v.is_finite()) {
             return None;
@@ -172,14 +171,14 @@ impl<'m> Controller<'m> {
         let alpha = alpha(self.u_max, &pm);
         let k_len = pm.ncols();
         if !self.circulation {
-            return Some(Frame { p, f, pm, alpha, k_len, jf });
+            return Some(Frame { p, f, pm, alpha, k_len, jf_inv });
         }
         let rm = vortex_matrix(f, &self.images, &self.tau, &jf_inv);
         if rm.iter().any(|v| !v.is_finite()) {
             return None;
         }
         let both = Matrix2xX::from_fn(2 * k_len, |r, j| if j < k_len { pm[(r, j)] } else { rm[(r, j - k_len)] });
-        Some(Frame { p, f, pm: both, alpha, k_len, jf })
+        Some(Frame { p, f, pm: both, alpha, k_len, jf_inv })
     }
 
     /// Q(p) = β|p - p0|², thesis eq. 3.6.

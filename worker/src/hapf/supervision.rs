@@ -98,7 +98,11 @@ pub fn guard(frame: &Frame, k: DVector<f64>, kh: &DVector<f64>, kappa: f64) -> D
     if kappa <= 0.0 {
         return k;
     }
-    let plane = frame.jf * &frame.pm;
+    let Some(jf) = frame.jf_inv.try_inverse() else {
+        // J_f⁻¹ singular: no plane velocity to measure; the safe gains.
+        return kh.clone();
+    };
+    let plane = jf * &frame.pm;
     let vh = &plane * kh;
     let dh = vh.norm_squared();
     let dk = vh.dot(&(&plane * &k));
