@@ -71,7 +71,9 @@ pub fn parse_map(text: &str, file: &str, r: f64) -> Result<Grid, InputError> {
     if h == 0 || w == 0 {
         return Err(InputError::new(file, "", format!("has a {w} x {h} grid: the width and the height must be at least 1")));
     }
-    let mut cells = Vec::with_capacity(w * h);
+    // Not preallocated from the header: its sizes are the user's, and the
+    // rows read bound the grid (a `height 99999999999` used to abort here).
+    let mut cells = Vec::new();
     let mut last = map_line;
     for (row, (n, l)) in rows.by_ref().take(h).enumerate() {
         last = n;
@@ -90,7 +92,7 @@ pub fn parse_map(text: &str, file: &str, r: f64) -> Result<Grid, InputError> {
             cells.push(b);
         }
     }
-    if cells.len() < w * h {
+    if cells.len() < w.saturating_mul(h) {
         let rows_read = cells.len() / w;
         return Err(InputError::new(file, format!("line {}", last + 1), format!("the file ends after {rows_read} rows, expected the height {h}")));
     }
