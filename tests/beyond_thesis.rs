@@ -14,7 +14,7 @@ use hapf_proto::workspace::Workspace;
 use hapf_worker::baselines::eikonal;
 use hapf_worker::cost::Quadratic;
 use hapf_worker::hapf::ceiling::{CeilingPlan, CeilingPolicy};
-use hapf_worker::hapf::runner::ForStart;
+use hapf_worker::hapf::fielded::ForStart;
 use hapf_worker::hapf::controller::{Controller, Harmonic, Policy};
 use hapf_worker::hapf::energy::{train_energy_on_map, EnergySetup, TrainedEnergy};
 use hapf_worker::hapf::roadmap::{RoadmapParams, RoadmapPolicy};

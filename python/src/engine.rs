@@ -8,8 +8,9 @@
 //! - [`run_job_guarded`]: one job, the entry point `plan` and the worker
 //!   share (a panic becomes failed rows there);
 //! - [`HarmonicMap::build`] and `eval`: what `coordinator probe` evaluates;
-//! - the policies of `hapf_worker::hapf` (the harmonic controller, offline
-//!   training, `ceiling`, `energy`) and [`rollout`], for [`PolicyState`];
+//! - the worker's harness ([`harness::prepare`], [`harness::solve_row`]),
+//!   for [`PolicyState`]: a policy is trained by its method's own `prepare`
+//!   and flown by its own `solve`, and its row is made where every row is;
 //! - [`service::run`] with a [`WorkerCommand`], and the worker's job loop;
 //! - [`header`] and [`RunRow::record`]: a row exactly as runs.csv has it.
 //!
@@ -23,25 +24,20 @@
 use hapf_coordinator::expand::{cost_config, expand};
 use hapf_coordinator::output::read_runs;
 use hapf_coordinator::service::{self, RunOptions, RunSummary, WorkerCommand};
-use hapf_proto::job::{HapfParams, Job, JobResult, Method, Planner, RunRow};
+use hapf_proto::job::{Job, JobResult, Method, Planner, RunRow};
 use hapf_proto::row::header;
 use hapf_proto::sweep::Sweep;
 use hapf_proto::workspace::Workspace;
 use hapf_proto::{Error, InputError};
-use hapf_worker::hapf::ceiling::CeilingPlan;
-use hapf_worker::hapf::controller::{Controller, Harmonic, Policy};
-use hapf_worker::hapf::energy::{train_energy_on_map, EnergyPolicy, EnergySetup};
-use hapf_worker::hapf::rollout::{rollout, PolicyFlow};
-use hapf_worker::hapf::roadmap::RoadmapPolicy;
-use hapf_worker::hapf::runner::train_offline;
-use hapf_worker::hapf::training;
+use hapf_worker::hapf::fielded::Field;
+use hapf_worker::harness::{self, Shared};
 use hapf_worker::map::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
+use hapf_worker::methods::Ready;
+use hapf_worker::problem::Problem;
 use hapf_worker::run_job::run_job_guarded;
 use nalgebra::Vector2;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
-use std::time::Instant;
 
 /// A method by name; the message is the sweep file's for an unknown method.
 pub fn method(name: &str) -> Result<Method, InputError> {
@@ -252,105 +248,34 @@ pub fn map_points(map: &HarmonicMap, pts: &[[f64; 2]], q: &mut [f64], j: &mut [f
     });
 }
 
-/// A trained policy k(p) of one method.
-enum Trained {
-    Harmonic,
-    Offline(training::Trained),
-    /// The method's preparation: its per-start policy flies a rollout as
-    /// the worker's rows do, its whole-grid policy serves fields and values
-    /// over the workspace.
-    Ceiling(Box<CeilingPlan>),
-    Energy(EnergyPolicy),
-    /// It borrows its workspace: [`interned`]'s copy, which lives as long
-    /// as the process.
-    Roadmap(RoadmapPolicy<'static>),
-}
-
-/// A copy of `ws` that lives as long as the process, one per distinct
-/// workspace (so that a policy that borrows its workspace, `roadmap`'s, can
-/// be kept; training many policies on one workspace keeps one copy).
-fn interned(ws: &Workspace) -> &'static Workspace {
-    static KEPT: Mutex<Vec<&'static Workspace>> = Mutex::new(Vec::new());
-    let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
-    match kept.iter().find(|w| **w == ws) {
-        Some(w) => w,
-        None => {
-            let w: &'static Workspace = Box::leak(Box::new(ws.clone()));
-            kept.push(w);
-            w
-        }
-    }
-}
-
 /// The methods with a fixed policy: those the registry gives a role in the
 /// report's decomposition of the gap (the untrained field, a learned critic,
-/// the ceiling), in registry order. [`train_policy`] trains each of them
-/// (its match names every planner, so a new method must be placed there).
+/// the ceiling), in registry order. Their prepared state is a [`Field`].
 pub fn policy_methods() -> Vec<Method> {
     Method::ALL.into_iter().filter(|m| m.info().role.is_some()).collect()
 }
 
-/// A policy trained once from a sweep's job and reused: its map, its
-/// controller's γ, and what training produced.
+/// A policy trained once from a sweep's job and reused: the job's shared
+/// settings and map, and what the method's `prepare` made.
 pub struct PolicyState {
     pub choice: Choice,
-    map: Arc<HarmonicMap>,
-    /// The controller's γ: the configuration's for `offline` (its policy
-    /// improvement uses it), the default for the others (as the worker).
-    gamma: f64,
-    /// Whether the controller's frames carry the vortex columns (the
-    /// `circulation` setting of `ceiling`, `energy` and `roadmap`, as the worker).
-    circulation: bool,
-    trained: Trained,
-    /// Training's wall time (NaN for `harmonic`, which trains nothing).
+    shared: Shared,
+    ready: Ready,
+    /// Training's wall time, as the rows' train_s (NaN for `harmonic`,
+    /// which trains nothing).
     pub train_s: f64,
-    /// The `iterations` column: policy evaluations of the training.
-    pub iterations: u64,
 }
 
-/// Trains the policy of `c` as the worker does in its job (the same map,
-/// controller, samples, basis and training: the worker's own functions).
-/// Fails with the method's reason.
+/// Trains the policy of `c` as the worker's harness prepares it (the same
+/// `prepare`, the same map and controller), then builds its whole-workspace
+/// policy, which fields and values read. Fails with the method's reason.
 pub fn train_policy(c: &Choice) -> Result<PolicyState, String> {
-    let job = &c.job;
-    let map = HarmonicMap::shared(&job.workspace, &job.map).map_err(|e| e.to_string())?;
-    // γ and circulation as `hapf::runner` (offline) and `run_prepared_in`
-    // (ceiling, energy, roadmap) set them.
-    let (gamma, circulation) = match &c.planner {
-        Planner::Offline(h) => (h.gamma, false),
-        Planner::Ceiling(p) => (HapfParams::DEFAULT.gamma, p.circulation > 0.0),
-        Planner::Energy(s) => (HapfParams::DEFAULT.gamma, s.energy.circulation > 0.0),
-        Planner::Roadmap(p) => (HapfParams::DEFAULT.gamma, p.circulation > 0.0),
-        _ => (HapfParams::DEFAULT.gamma, false),
-    };
-    let ctl = Controller::new(&*map, job.goal, &job.cost, gamma)?.with_circulation(circulation).with_tau(job.map.tau);
-    let t = Instant::now();
-    let (trained, iterations) = match &c.planner {
-        Planner::Harmonic(_) => (Trained::Harmonic, 0),
-        Planner::Offline(h) => {
-            let tr = train_offline(job, h, &map, &ctl)?;
-            let n = tr.iterations.len() as u64;
-            (Trained::Offline(tr), n)
-        }
-        Planner::Ceiling(p) => {
-            let plan = CeilingPlan::prepare(&job.workspace, job.goal, &job.cost, p)?;
-            plan.whole()?;
-            (Trained::Ceiling(Box::new(plan)), 0)
-        }
-        Planner::Energy(s) => {
-            let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf: &s.hapf, params: &s.energy };
-            let tr = train_energy_on_map(&map, &ctl, &setup, job.seed)?;
-            (Trained::Energy(tr.policy), tr.iterations.len() as u64)
-        }
-        // `iterations` as hapf::roadmap::run writes it: the samples.
-        Planner::Roadmap(p) => (Trained::Roadmap(RoadmapPolicy::train(interned(&job.workspace), job.goal, &job.cost, job.seed, p)?), p.samples as u64),
-        other @ (Planner::Online(_) | Planner::RrtStar(_) | Planner::PrmStar(_) | Planner::Optimal(_)) => {
-            return Err(format!("{} has no fixed policy to train (it is not one of {})", other.method().name(), policy_names()))
-        }
-    };
-    let train_s = if matches!(trained, Trained::Harmonic) { f64::NAN } else { t.elapsed().as_secs_f64() };
-    drop(ctl);
-    Ok(PolicyState { choice: c.clone(), map, gamma, circulation, trained, train_s, iterations })
+    let problem = Problem::of_job(&c.job);
+    let shared = Shared::of_job(&c.job);
+    let (ready, train_s) = harness::prepare(&c.planner, &problem, &shared)?;
+    let field = ready.prepared.field().ok_or_else(|| format!("{} has no fixed policy to train (it is not one of {})", c.planner.method().name(), policy_names()))?;
+    field.with_whole(&mut |_| {})?;
+    Ok(PolicyState { choice: c.clone(), shared, ready, train_s })
 }
 
 /// "harmonic, offline, ceiling, energy": [`policy_methods`] for messages.
@@ -359,32 +284,20 @@ pub fn policy_names() -> String {
 }
 
 impl PolicyState {
-    fn controller(&self) -> Result<Controller<'_>, String> {
-        let job = &self.choice.job;
-        Ok(Controller::new(&*self.map, job.goal, &job.cost, self.gamma)?.with_circulation(self.circulation).with_tau(job.map.tau))
-    }
-
-    /// Calls `f` with the controller and the policy as a trait object.
-    fn with_policy<R>(&self, f: impl FnOnce(&Controller, &dyn Policy) -> R) -> Result<R, String> {
-        let ctl = self.controller()?;
-        Ok(match &self.trained {
-            Trained::Harmonic => f(&ctl, &Harmonic),
-            Trained::Offline(t) => f(&ctl, &t.policy()),
-            Trained::Ceiling(p) => f(&ctl, p.whole()?),
-            Trained::Energy(p) => f(&ctl, p),
-            Trained::Roadmap(p) => f(&ctl, p),
-        })
+    /// Its prepared policy as a field ([`train_policy`] checked it is one).
+    fn prepared_field(&self) -> Result<&dyn Field, String> {
+        self.ready.prepared.field().ok_or_else(|| format!("{} has no fixed policy", self.choice.planner.method().name()))
     }
 
     /// The number of gains M + 1 (one per obstacle, plus the goal's).
     pub fn gains_len(&self) -> usize {
-        self.map.punctures().len() + 1
+        self.prepared_field().map_or(0, |f| f.gains_len())
     }
 
     /// Whether the policy's class has the vortex columns R beside P (its
     /// velocity is then u = P k + R w, with M + 1 weights w).
     pub fn circulation(&self) -> bool {
-        self.circulation
+        self.prepared_field().is_ok_and(|f| f.circulation())
     }
 
     /// The gains and u = P(p) k(p) (+ R(p) w(p) with circulation) at every
@@ -392,14 +305,16 @@ impl PolicyState {
     /// circulation, M + 1 more (w), `velocity` 2; NaN where p is not in the
     /// free space or the map is not valid there (as the worker's value field).
     pub fn field(&self, pts: &[[f64; 2]], gains: &mut [f64], velocity: &mut [f64]) -> Result<(), String> {
-        let m = self.gains_len() * if self.circulation { 2 } else { 1 };
+        let field = self.prepared_field()?;
+        let m = field.gains_len() * if field.circulation() { 2 } else { 1 };
         let ws = &self.choice.job.workspace;
-        self.with_policy(|ctl, policy| {
+        let ctl = field.controller(&Problem::of_job(&self.choice.job), &self.shared)?;
+        field.with_whole(&mut |policy| {
             gains.par_chunks_mut(m).zip(velocity.par_chunks_mut(2)).zip(pts.par_iter()).with_min_len(64).for_each(|((k, u), p)| {
                 let frame = if ws.is_free(*p) { ctl.frame(Vector2::new(p[0], p[1])) } else { None };
                 match frame {
                     Some(fr) => {
-                        let kk = policy.gains(ctl, &fr);
+                        let kk = policy.gains(&ctl, &fr);
                         let uu = &fr.pm * &kk;
                         k.copy_from_slice(kk.as_slice());
                         u.copy_from_slice(&[uu.x, uu.y]);
@@ -416,72 +331,22 @@ impl PolicyState {
     /// The critic's value at every point, relative to the goal: wᵀφ(p) −
     /// wᵀφ(p0) for `offline`, the fast-marching T for `ceiling`, the
     /// structured V for `energy` (V(p0) = 0); NaN outside the free space,
-    /// where T is not finite, and everywhere for `harmonic` (no critic) and
-    /// `roadmap` (whose V is known at its samples only).
+    /// where T is not finite, and everywhere for a method without a critic
+    /// everywhere (`harmonic`; `roadmap`, whose V is known at its samples only).
     pub fn value(&self, pts: &[[f64; 2]], out: &mut [f64]) {
         let ws = &self.choice.job.workspace;
-        let goal = Vector2::new(self.choice.job.goal[0], self.choice.job.goal[1]);
-        let v0 = match &self.trained {
-            Trained::Offline(t) => t.value(goal),
-            _ => 0.0,
-        };
-        // Built and kept at training, so this is the kept policy.
-        let ceiling = match &self.trained {
-            Trained::Ceiling(p) => p.whole().ok(),
-            _ => None,
-        };
+        let field = self.prepared_field().ok();
         out.par_iter_mut().zip(pts.par_iter()).with_min_len(256).for_each(|(o, p)| {
-            let v = Vector2::new(p[0], p[1]);
-            *o = if !ws.is_free(*p) {
-                f64::NAN
-            } else {
-                match &self.trained {
-                    Trained::Harmonic => f64::NAN,
-                    Trained::Offline(t) => t.value(v) - v0,
-                    Trained::Ceiling(_) => ceiling.and_then(|c| c.critic.value(v)).unwrap_or(f64::NAN),
-                    Trained::Energy(e) => e.critic.value(v),
-                    // Its V is known at its samples only (the policy fits ∇V).
-                    Trained::Roadmap(_) => f64::NAN,
-                }
-            };
+            *o = field.filter(|_| ws.is_free(*p)).map_or(f64::NAN, |f| f.value(Vector2::new(p[0], p[1])));
         });
     }
 
-    /// One closed-loop rollout from `start`, measured like the worker's
-    /// rows: the row `plan` gives for this start, timings aside.
+    /// One closed-loop rollout from `start`, through the harness: the row
+    /// `plan` gives for this start, timings aside.
     pub fn rollout(&self, start: [f64; 2]) -> Planned {
         let job = one_start_job(&self.choice, start);
-        let planner = self.choice.planner;
-        let template = RunRow::template(&job, &planner, 0);
-        let fly = |ctl: &Controller, policy: &dyn Policy| {
-            let t = Instant::now();
-            let r = rollout(&PolicyFlow { ctl, policy: &Dyn(policy) }, &job.workspace, start, job.goal, &job.cost, &job.rollout);
-            (r, t.elapsed().as_secs_f64())
-        };
-        let flown = match &self.trained {
-            Trained::Ceiling(plan) => self.controller().and_then(|ctl| plan.policy_at(start).map(|p| fly(&ctl, &p))),
-            _ => self.with_policy(fly),
-        };
-        match flown {
-            Err(e) => Planned { row: template.failed(e), points: Vec::new() },
-            Ok((r, plan_s)) => {
-                let mut row = hapf_worker::hapf::runner::fill(template, &r);
-                (row.plan_s, row.train_s, row.iterations) = (plan_s, self.train_s, self.iterations);
-                Planned { row, points: r.points }
-            }
-        }
-    }
-}
-
-/// A `&dyn Policy` as a sized [`Policy`], for [`PolicyFlow`].
-struct Dyn<'a>(&'a dyn Policy);
-
-impl Policy for Dyn<'_> {
-    fn gains(&self, ctl: &Controller, frame: &hapf_worker::hapf::controller::Frame) -> nalgebra::DVector<f64> {
-        self.0.gains(ctl, frame)
-    }
-    fn supervised_fallback(&self, frame: &hapf_worker::hapf::controller::Frame) -> Option<nalgebra::DVector<f64>> {
-        self.0.supervised_fallback(frame)
+        let (row, points, _) = harness::solve_row(&job, &Problem::of_job(&job), &self.shared, &self.choice.planner, &self.ready, 0, self.train_s);
+        Planned { row, points }
     }
 }
 

@@ -1,33 +1,16 @@
-//! Runs one job: every requested method from every start, and collects the
-//! rows and side data into a [`JobResult`]. This is the single entry point
-//! that both `coordinator plan` (in-process) and the worker's job loop call,
-//! so the two paths cannot drift apart.
-//!
-//! Each planner runs through its method's module ([`crate::methods::plan`]);
-//! the methods of the thesis group (`offline`, `online`) of one job run
-//! together in the thesis runner, because they share the map, the
-//! controller and the offline training.
+//! Runs one job: every requested method from every start, through the
+//! harness ([`crate::harness::run`]), which collects the rows and side data
+//! into a [`JobResult`]. This is the single entry point that both
+//! `coordinator plan` (in-process) and the worker's job loop call, so the
+//! two paths cannot drift apart.
 
-use crate::hapf::runner::run_hapf;
-use hapf_proto::job::{Job, JobResult, Planner, Status};
-use hapf_proto::methods::Group;
+use hapf_proto::job::{Job, JobResult, Status};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Runs a job to completion. Never panics on numerical trouble: a method
 /// that fails produces `failed` rows with a reason, and the others still run.
 pub fn run_job(job: &Job) -> JobResult {
-    let mut out = JobResult::new(&job.id);
-    let in_group = |p: &&Planner| p.method().info().group == Group::Thesis;
-    let thesis: Vec<&Planner> = job.methods.iter().filter(in_group).collect();
-    if thesis.len() > 1 {
-        out.absorb(run_hapf(job, &thesis));
-    }
-    for planner in job.methods.iter().filter(|p| thesis.len() < 2 || !in_group(p)) {
-        out.absorb(crate::methods::plan(job, planner));
-    }
-    // What the map figure draws, from the map the job used (issue 18).
-    out.map = crate::map::picture::of_job(job);
-    out
+    crate::harness::run(job)
 }
 
 /// [`run_job`], with a panic turned into one `failed` row per (method,

@@ -578,9 +578,43 @@ pub struct OptimalPath {
     pub path: Vec<Point>,
 }
 
-/// Solves the eikonal equation from `goal` once (twice with `extrapolate`)
-/// and, for each start, reports T(start) and the descended path. One entry
-/// per start; a start the solver cannot serve gets its reason.
+/// The eikonal solution of `optimal`: T on the fine grid (spacing h) and,
+/// when extrapolating, on the coarse one (2h). One solve serves every start.
+pub struct Solved {
+    pub fine: Field,
+    pub coarse: Option<Field>,
+}
+
+impl Solved {
+    /// Solves the eikonal equation from `goal` once (twice, at h and 2h in
+    /// parallel, with `extrapolate`).
+    pub fn new(ws: &Workspace, goal: Point, f: &dyn Functional, h: f64, extrapolate: bool) -> Result<Solved, String> {
+        let (fine, coarse) = if extrapolate {
+            let (a, b) = rayon::join(|| solve(ws, goal, f, h), || solve(ws, goal, f, 2.0 * h));
+            (a?, Some(b?))
+        } else {
+            (solve(ws, goal, f, h)?, None)
+        };
+        Ok(Solved { fine, coarse })
+    }
+
+    /// T(start) and the descended, polished path from `s`; a start the
+    /// grid cannot serve gets its reason.
+    pub fn path_from(&self, ws: &Workspace, f: &dyn Functional, s: Point) -> Result<OptimalPath, String> {
+        let unreachable = || format!("start ({}, {}) is blocked or unreachable on the grid", s[0], s[1]);
+        let value = self.fine.value_at(s).ok_or_else(unreachable)?;
+        let value_coarse = match &self.coarse {
+            Some(c) => Some(c.value_at(s).ok_or_else(unreachable)?),
+            None => None,
+        };
+        let extrapolated = value_coarse.map_or(value, |vc| 2.0 * value - vc);
+        let path = polish::refine_path(ws, f, &self.fine.descend(ws, s)?, REFINE_SPACING);
+        Ok(OptimalPath { value, value_coarse, extrapolated, path })
+    }
+}
+
+/// [`Solved::new`], then [`Solved::path_from`] each start in parallel: one
+/// entry per start.
 pub fn optimal_paths(
     ws: &Workspace,
     goal: Point,
@@ -589,26 +623,8 @@ pub fn optimal_paths(
     extrapolate: bool,
     starts: &[Point],
 ) -> Result<Vec<Result<OptimalPath, String>>, String> {
-    let (fine, coarse) = if extrapolate {
-        let (a, b) = rayon::join(|| solve(ws, goal, f, h), || solve(ws, goal, f, 2.0 * h));
-        (a?, Some(b?))
-    } else {
-        (solve(ws, goal, f, h)?, None)
-    };
-    let unreachable = |s: Point| format!("start ({}, {}) is blocked or unreachable on the grid", s[0], s[1]);
-    Ok(starts
-        .par_iter()
-        .map(|&s| {
-            let value = fine.value_at(s).ok_or_else(|| unreachable(s))?;
-            let value_coarse = match &coarse {
-                Some(c) => Some(c.value_at(s).ok_or_else(|| unreachable(s))?),
-                None => None,
-            };
-            let extrapolated = value_coarse.map_or(value, |vc| 2.0 * value - vc);
-            let path = polish::refine_path(ws, f, &fine.descend(ws, s)?, REFINE_SPACING);
-            Ok(OptimalPath { value, value_coarse, extrapolated, path })
-        })
-        .collect())
+    let solved = Solved::new(ws, goal, f, h, extrapolate)?;
+    Ok(starts.par_iter().map(|&s| solved.path_from(ws, f, s)).collect())
 }
 
 impl Field {

@@ -40,13 +40,11 @@
 //! Algorithm 4 with k-nearest connections).
 
 use super::roadmap_graph::{cheapest_free_link, near_candidates, SampleGraph, Values};
-use crate::cost::{Functional, Quadratic};
+use crate::cost::Functional;
 use hapf_proto::geometry::{self as g, Point};
-use hapf_proto::job::{Job, JobResult, Planner, PrmParams, RunRow};
 use hapf_proto::workspace::Workspace;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use std::time::Instant;
 
 /// The ChaCha8 stream of the milestones ("prm" in ASCII): RRT* uses the
@@ -183,54 +181,10 @@ impl Roadmap {
     }
 }
 
-/// `prm_star` for a job: one roadmap (its build time is every row's
-/// train_s), then every start's query in parallel (plan_s). `planner` is
-/// the registry's entry the rows are labelled with.
-pub fn run(job: &Job, planner: &Planner, params: &PrmParams) -> JobResult {
-    let mut out = JobResult::new(&job.id);
-    let f = Quadratic::new(&job.cost, job.goal);
-    let roadmap = match Roadmap::build(&job.workspace, job.goal, &f, params.milestones, &mut roadmap_rng(job.seed)) {
-        Ok(r) => r,
-        Err(e) => {
-            out.rows = (0..job.starts.len()).map(|i| RunRow::template(job, planner, i).failed(format!("the PRM* roadmap failed: {e}"))).collect();
-            return out;
-        }
-    };
-    let rows: Vec<_> = (0..job.starts.len())
-        .into_par_iter()
-        .map(|i| {
-            let start = job.starts[i];
-            let mut row = RunRow::template(job, planner, i);
-            row.iterations = roadmap.milestones as u64;
-            row.train_s = roadmap.build_s;
-            if !job.workspace.is_free(start) {
-                return (row.failed(format!("start ({}, {}) is not in the free space", start[0], start[1])), None);
-            }
-            let q = roadmap.query(&job.workspace, &f, start);
-            row.plan_s = q.wall_s;
-            match q.path {
-                Some(path) => {
-                    super::score_path(&mut row, &job.workspace, &f, job.goal, &path);
-                    (row, Some(super::trajectory(planner.method(), job.start_index(i), &path)))
-                }
-                None => {
-                    row.reached = false;
-                    row.reason = format!("no free edge from the start to the {} nearest roadmap points that reach the goal ({} milestones)", neighbours(roadmap.len() + 1), roadmap.milestones);
-                    (row, None)
-                }
-            }
-        })
-        .collect();
-    for (row, traj) in rows {
-        out.rows.push(row);
-        out.trajectories.extend(traj);
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cost::Quadratic;
     use crate::cost::PathLength;
     use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, THESIS_STARTS, UNIT_COST};
 
@@ -305,10 +259,10 @@ mod tests {
 
     #[test]
     fn rows_share_the_roadmap_time_and_fail_with_a_reason() {
-        // Labelled with any planner: the registry's entry is the lead's.
-        let mut job = hapf_proto::fixtures::thesis_job(vec![hapf_proto::job::Method::RrtStar]);
+        use hapf_proto::job::{Planner, PrmParams};
+        let mut job = hapf_proto::fixtures::thesis_job_with(vec![Planner::PrmStar(PrmParams { milestones: 2000 })]);
         job.set_starts(vec![[-4.0, 0.0], [-2.0, 0.5], [4.0, -4.0]]);
-        let out = run(&job, &job.methods[0].clone(), &PrmParams { milestones: 2000 });
+        let out = crate::harness::run(&job);
         assert_eq!(out.rows.len(), 3);
         let (a, b, c) = (&out.rows[0], &out.rows[1], &out.rows[2]);
         assert!(a.reached && c.reached && a.min_clearance > 0.0 && a.final_distance == 0.0);
@@ -319,7 +273,8 @@ mod tests {
         assert_eq!(out.trajectories.len(), 2);
         let mut bad = job.clone();
         bad.goal = [-2.0, 0.5];
-        let out = run(&bad, &job.methods[0].clone(), &PrmParams { milestones: 100 });
+        bad.methods = vec![Planner::PrmStar(PrmParams { milestones: 100 })];
+        let out = crate::harness::run(&bad);
         assert!(out.rows.iter().all(|r| r.status == hapf_proto::job::Status::Failed && r.reason.contains("goal")));
     }
 }

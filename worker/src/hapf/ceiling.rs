@@ -15,7 +15,7 @@
 //! perfect critic. With `circulation` W > 0 (the default) the class is the
 //! wider one of DESIGN.md section 15, u = P k + R w with |w_j| ≤ W·α, and
 //! the actor projects over (k, w) ([`GainBox::project_frame_capped`]); the
-//! controller's frames then carry [P | R] ([`crate::hapf::runner::run_prepared_in`]).
+//! controller's frames then carry [P | R] ([`crate::hapf::fielded::Fielded::prepare`]).
 //!
 //! Circulation W, first round (no corner margin; the default was then
 //! K = W = 1000), measured on 20 seeded random starts (seed 11, min
@@ -468,22 +468,32 @@ impl CeilingPlan {
     }
 }
 
-impl crate::hapf::runner::ForStart for CeilingPlan {
+/// A whole-workspace ceiling policy flies the same from every start.
+impl crate::hapf::fielded::ForStart for CeilingPolicy {
+    type Policy<'a> = &'a CeilingPolicy;
+    fn for_start(&self, _: Point) -> Result<&CeilingPolicy, String> {
+        Ok(self)
+    }
+    fn whole(&self) -> Result<&CeilingPolicy, String> {
+        Ok(self)
+    }
+    fn value(&self, p: Vector2<f64>) -> f64 {
+        self.critic.value(p).unwrap_or(f64::NAN)
+    }
+}
+
+impl crate::hapf::fielded::ForStart for CeilingPlan {
     type Policy<'a> = StartPolicy<'a>;
     fn for_start(&self, start: Point) -> Result<StartPolicy<'_>, String> {
         self.policy_at(start)
     }
-}
-
-/// Method `ceiling` for a job: its preparation ([`CeilingPlan::prepare`],
-/// the rows' train_s), then one rollout per start, each with its policy
-/// ([`CeilingPlan::policy_at`], in the start's plan_s).
-pub fn run(job: &hapf_proto::job::Job, params: &CeilingParams) -> hapf_proto::job::JobResult {
-    let planner = hapf_proto::job::Planner::Ceiling(*params);
-    crate::hapf::runner::run_prepared_in(job, &planner, params.circulation > 0.0, |_, _| {
-        let policy = CeilingPlan::prepare(&job.workspace, job.goal, &job.cost, params)?;
-        Ok(crate::hapf::runner::Prepared { policy, training: vec![], iterations: 0 })
-    })
+    fn whole(&self) -> Result<StartPolicy<'_>, String> {
+        self.whole().map(StartPolicy::Shared)
+    }
+    /// The fast-marching T of the whole-workspace critic.
+    fn value(&self, p: Vector2<f64>) -> f64 {
+        self.whole().ok().and_then(|c| c.critic.value(p)).unwrap_or(f64::NAN)
+    }
 }
 
 #[cfg(test)]

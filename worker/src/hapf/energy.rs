@@ -599,21 +599,35 @@ pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis,
     Ok(TrainedEnergy { policy, iterations: records, kept_iteration, selection })
 }
 
-/// Method `energy` for a job: training on the `[hapf]` grid, overlap and
-/// samples (its train_s; every iteration goes to training/), then one
-/// rollout per start with the kept policy.
-pub fn run(job: &hapf_proto::job::Job, hapf: &HapfParams, params: &EnergyParams) -> hapf_proto::job::JobResult {
-    run_tuned(job, hapf, params, &Tuning::DEFAULT)
+/// `energy` prepared (the rows' train_s): its training on the shared map
+/// with `tuning`, on a controller of the default γ (γ enters only
+/// `cost_native`), with the vortex columns when `circulation` > 0.
+pub fn prepare(problem: &crate::problem::Problem, shared: &crate::harness::Shared, hapf: &HapfParams, params: &EnergyParams, tuning: &Tuning) -> Result<crate::methods::Ready<crate::hapf::fielded::Fielded<EnergyPolicy>>, String> {
+    let mut training = Vec::new();
+    let cost = problem.cost();
+    let fielded = crate::hapf::fielded::Fielded::prepare(problem, shared, HapfParams::DEFAULT.gamma, params.circulation > 0.0, |map, ctl| {
+        let setup = EnergySetup { ws: problem.workspace, cost: &cost, rollout: &shared.rollout, hapf, params };
+        let t = train_energy_tuned(map, ctl, &setup, shared.seed, tuning).map_err(crate::hapf::fielded::failed_to_prepare(hapf_proto::job::Method::Energy))?;
+        training = t.iterations;
+        Ok(t.policy)
+    })?;
+    let iterations = training.len() as u64;
+    Ok(crate::methods::Ready { training, ..crate::methods::Ready::measured(fielded).with_iterations(iterations) })
 }
 
-/// [`run`] with the given [`Tuning`].
-pub fn run_tuned(job: &hapf_proto::job::Job, hapf: &HapfParams, params: &EnergyParams, tuning: &Tuning) -> hapf_proto::job::JobResult {
-    let planner = hapf_proto::job::Planner::Energy(hapf_proto::methods::energy::Settings { hapf: *hapf, energy: *params });
-    crate::hapf::runner::run_prepared_in(job, &planner, params.circulation > 0.0, |map, ctl| {
-        let setup = EnergySetup { ws: &job.workspace, cost: &job.cost, rollout: &job.rollout, hapf, params };
-        let t = train_energy_tuned(map, ctl, &setup, job.seed, tuning)?;
-        Ok(crate::hapf::runner::Prepared { policy: t.policy, iterations: t.iterations.len() as u64, training: t.iterations })
-    })
+/// `energy` flies the same policy from every start; its critic is the
+/// structured V (V(p0) = 0).
+impl crate::hapf::fielded::ForStart for EnergyPolicy {
+    type Policy<'a> = &'a EnergyPolicy;
+    fn for_start(&self, _: hapf_proto::geometry::Point) -> Result<&EnergyPolicy, String> {
+        Ok(self)
+    }
+    fn whole(&self) -> Result<&EnergyPolicy, String> {
+        Ok(self)
+    }
+    fn value(&self, p: Vector2<f64>) -> f64 {
+        self.critic.value(p)
+    }
 }
 
 #[cfg(test)]
@@ -621,6 +635,16 @@ mod tests {
     use super::*;
     use hapf_proto::job::{Job, Planner, Status};
     use hapf_proto::job::OptimalParams;
+
+    /// The energy rows of `job` with `tuning`, through the harness.
+    fn run_tuned(job: &Job, hapf: &HapfParams, params: &EnergyParams, tuning: &Tuning) -> hapf_proto::job::JobResult {
+        let s = hapf_proto::methods::energy::Settings { hapf: *hapf, energy: *params };
+        crate::harness::run_prepared(job, &Planner::Energy(s), |problem, shared| prepare(problem, shared, hapf, params, tuning).map(|r| r.map(|p| crate::methods::PreparedPlanner::Energy(s, p))))
+    }
+
+    fn run(job: &Job, hapf: &HapfParams, params: &EnergyParams) -> hapf_proto::job::JobResult {
+        run_tuned(job, hapf, params, &Tuning::DEFAULT)
+    }
 
     /// Whatever the critic does, the step budget bounds the job: with a
     /// budget far below what any start needs, every selection rollout and

@@ -1,7 +1,8 @@
 //! The harmonic potential field method (DESIGN.md sections 4-7, thesis
 //! chapters 3-4): the parametrised controller u = P(p) k, the RBF value
 //! basis and its samples, offline policy iteration, the online adaptive
-//! law, and closed-loop rollouts; [`runner`] runs these methods for a job.
+//! law, and closed-loop rollouts; [`fielded`] is a policy method prepared on the
+//! shared map, flown from each start.
 
 pub mod controller;
 pub mod tau;
@@ -10,7 +11,7 @@ pub mod samples;
 pub mod training;
 pub mod online;
 pub mod rollout;
-pub mod runner;
+pub mod fielded;
 pub mod box_projection;
 pub mod supervision;
 pub mod ceiling;

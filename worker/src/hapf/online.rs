@@ -17,7 +17,58 @@
 use crate::hapf::basis::RbfBasis;
 use crate::hapf::controller::{Controller, Frame};
 use crate::hapf::rollout::Flow;
+use crate::harness::{Outcome, Shared, Solution};
+use crate::map::harmonic_map::HarmonicMap;
+use crate::problem::Problem;
+use hapf_proto::job::{HapfParams, LawParams, OnlineInit};
 use nalgebra::{DVector, Vector2};
+use std::sync::Arc;
+
+/// The law prepared for a job: the map, γ, the basis and ŵ(0) (zeros on
+/// the online basis of width factor c, or the offline weights on the
+/// offline basis), and the learning rate.
+pub struct Law {
+    map: Arc<HarmonicMap>,
+    gamma: f64,
+    basis: RbfBasis,
+    init: DVector<f64>,
+    learning_rate: f64,
+    /// The offline training's wall time when ŵ(0) is its weights, else NaN.
+    pub train_s: f64,
+}
+
+impl Law {
+    /// Checks the controller (its error is every row's), then takes ŵ(0):
+    /// from the job's shared offline training of `hapf` when the law starts
+    /// from it.
+    pub fn prepare(problem: &Problem, shared: &Shared, hapf: &HapfParams, law: &LawParams) -> Result<Law, String> {
+        let map = shared.map(problem)?;
+        crate::hapf::fielded::controller(&map, problem, shared, hapf.gamma, false)?;
+        let (basis, init, train_s) = match law.init {
+            OnlineInit::Zero => {
+                let b = RbfBasis::new(problem.workspace.bbox(), hapf.grid, hapf.overlap, law.width_factor)?;
+                let l = b.len();
+                (b, DVector::zeros(l), f64::NAN)
+            }
+            OnlineInit::Offline => {
+                let t = shared.offline(problem, hapf)?;
+                (t.trained.basis.clone(), t.trained.weights.clone(), t.train_s)
+            }
+        };
+        Ok(Law { map, gamma: hapf.gamma, basis, init, learning_rate: law.learning_rate, train_s })
+    }
+
+    /// One rollout of the joint state (p, ŵ) from start `at`.
+    pub fn fly(&self, problem: &Problem, shared: &Shared, at: usize) -> Outcome {
+        let ctl = match crate::hapf::fielded::controller(&self.map, problem, shared, self.gamma, false) {
+            Ok(c) => c,
+            Err(e) => return Outcome::failed(e),
+        };
+        let flow = OnlineFlow { ctl: &ctl, basis: &self.basis, learning_rate: self.learning_rate, init: self.init.clone() };
+        let r = crate::hapf::rollout::rollout(&flow, problem.workspace, problem.starts[at], problem.goal, &problem.cost(), &shared.rollout);
+        Outcome::of(Solution::Flown(r))
+    }
+}
 
 /// The online law: closed loop ṗ = P(p) k(ŵ), ŵ̇ from the adaptive law.
 pub struct OnlineFlow<'a> {

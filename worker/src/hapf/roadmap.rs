@@ -115,11 +115,10 @@ use crate::baselines::roadmap_graph::SampleGraph;
 use crate::cost::{Functional, Quadratic};
 use crate::hapf::box_projection::{desired_velocity, GainBox};
 use crate::hapf::controller::{Controller, Frame, Policy};
-use crate::hapf::runner::{run_prepared_in, Prepared};
 use crate::hapf::samples;
 use hapf_proto::geometry::{self as g, Point};
 pub use hapf_proto::job::RoadmapParams;
-use hapf_proto::job::{CostParams, Job, JobResult, Planner};
+use hapf_proto::job::CostParams;
 use hapf_proto::workspace::{Obstacle, Workspace};
 use nalgebra::{DVector, Matrix3, Vector2, Vector3};
 
@@ -249,15 +248,15 @@ impl<'w> Nearby<'w> {
 }
 
 /// The `roadmap` policy: the box projection of u* = -∇V/(2ρ) clipped to ū.
-pub struct RoadmapPolicy<'w> {
+pub struct RoadmapPolicy {
     pub critic: RoadmapCritic,
     pub gains: GainBox,
-    ws: &'w Workspace,
+    ws: Workspace,
     rho: f64,
     u_max: f64,
 }
 
-impl<'w> RoadmapPolicy<'w> {
+impl RoadmapPolicy {
     /// The policy of one job: samples, graph, Dijkstra. Its wall time is
     /// the method's training time. The samples are uniform in the free
     /// space with clearance above `margin`, and unlike `offline`'s they are
@@ -265,7 +264,7 @@ impl<'w> RoadmapPolicy<'w> {
     /// at a sample, and evaluating the map at every draw was 60% of the
     /// training (thesis square 0.017 → 0.007 s CPU; the same samples and
     /// rows, since at 0.1 m from every wall the map is valid).
-    pub fn train(ws: &'w Workspace, goal: Point, cost: &CostParams, seed: u64, params: &RoadmapParams) -> Result<RoadmapPolicy<'w>, String> {
+    pub fn train(ws: &Workspace, goal: Point, cost: &CostParams, seed: u64, params: &RoadmapParams) -> Result<RoadmapPolicy, String> {
         let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
         if !(cost.rho > 0.0) {
             return Err(format!("roadmap needs ρ > 0 (u* = -∇V/(2ρ)), got {}", cost.rho));
@@ -276,16 +275,16 @@ impl<'w> RoadmapPolicy<'w> {
         let pts = samples::uniform(ws, params.samples, params.margin, seed, &|_| true)?;
         let pts: Vec<Point> = pts.iter().map(|p| [p.x, p.y]).collect();
         let critic = RoadmapCritic::build(ws, goal, cost, pts, params.neighbours, params.fit, params.exact_radius)?;
-        Ok(RoadmapPolicy { critic, gains, ws, rho: cost.rho, u_max: cost.u_max })
+        Ok(RoadmapPolicy { critic, gains, ws: ws.clone(), rho: cost.rho, u_max: cost.u_max })
     }
 
     /// u*(p), or None where the critic has no gradient.
     pub fn desired(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
-        self.critic.gradient(self.ws, [p.x, p.y]).map(|g| desired_velocity(g, self.rho, self.u_max))
+        self.critic.gradient(&self.ws, [p.x, p.y]).map(|g| desired_velocity(g, self.rho, self.u_max))
     }
 }
 
-impl Policy for RoadmapPolicy<'_> {
+impl Policy for RoadmapPolicy {
     fn gains(&self, _ctl: &Controller, frame: &Frame) -> DVector<f64> {
         match self.desired(frame.p) {
             Some(u) => self.gains.project_frame_capped(frame, u, self.u_max),
@@ -298,15 +297,16 @@ impl Policy for RoadmapPolicy<'_> {
     }
 }
 
-/// Method `roadmap` for a job: training (samples, graph, Dijkstra: the
-/// rows' train_s), then one rollout per start. `planner` is the registry's
-/// entry the rows are labelled with.
-pub fn run(job: &Job, params: &RoadmapParams) -> JobResult {
-    let planner = Planner::Roadmap(*params);
-    run_prepared_in(job, &planner, params.circulation > 0.0, |_, _| {
-        let policy = RoadmapPolicy::train(&job.workspace, job.goal, &job.cost, job.seed, params)?;
-        Ok(Prepared { policy, training: vec![], iterations: params.samples as u64 })
-    })
+/// `roadmap` flies the same policy from every start; its V is known at
+/// its samples only (the policy fits ∇V), so its field has no value.
+impl crate::hapf::fielded::ForStart for RoadmapPolicy {
+    type Policy<'a> = &'a RoadmapPolicy;
+    fn for_start(&self, _: Point) -> Result<&RoadmapPolicy, String> {
+        Ok(self)
+    }
+    fn whole(&self) -> Result<&RoadmapPolicy, String> {
+        Ok(self)
+    }
 }
 
 #[cfg(test)]
