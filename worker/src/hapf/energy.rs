@@ -172,7 +172,7 @@ use crate::hapf::controller::{control_cost, Controller, Frame, Policy};
 use crate::hapf::rollout::{rollout_capped, PolicyFlow, Rollout};
 use crate::hapf::samples;
 use crate::map::harmonic_map::HarmonicMap;
-use crate::hapf::training::{least_squares, policy_change};
+use crate::hapf::training::{least_squares, policy_change, Solve};
 use hapf_proto::job::EnergyParams;
 use hapf_proto::job::{CostParams, HapfParams, RolloutParams, TrainingIter};
 use hapf_proto::workspace::Workspace;
@@ -439,11 +439,67 @@ fn on_policy_points(ctl: &Controller, ws: &Workspace, paths: &[Vec<[f64; 3]>], m
     all.into_iter().step_by(stride).take(max).collect()
 }
 
-/// [`train_energy`] with the given [`Tuning`].
+/// [`train_energy`] with the given [`Tuning`]: policy iteration on the
+/// common functional with the barrier (module doc; DESIGN.md sections 6
+/// and 13). From k⁽⁰⁾ = α·1, each iteration evaluates the current gains
+/// (`evaluate`), blends the critic's weights (`blend_weights`), improves
+/// the gains at the samples (`improve`), records the iteration (`record`)
+/// and scores the new policy on the selection starts (`Selection`); the
+/// best policy seen is kept.
 pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samples: &[Vector2<f64>], tuning: &Tuning) -> Result<TrainedEnergy, String> {
     let EnergySetup { ws, cost, rollout: rp, params, .. } = *setup;
-    // The Woodbury solver (O(M) per active-set step, not O(M³)).
-    let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?.with_small_solver(Solver::LowRank);
+    let gains = energy_gain_box(params)?;
+    check_settings(params, cost)?;
+    let mut policy = untrained_policy(ctl.goal(), cost, params, basis, gains, tuning);
+    let mut pts: Vec<Vector2<f64>> = samples.to_vec();
+    let mut fixed = precompute(ctl, &policy.critic, &pts)?;
+    let n0 = samples.len();
+    let pins = Pins::at(&policy.critic.basis, ctl.goal());
+    let mut selection = Selection::from_samples(samples, params.selection_starts, rp, tuning);
+    let mut k = initial_gains(&policy.gains, &fixed.frames);
+    let mut records = Vec::new();
+    let mut best: Option<(EnergyPolicy, usize, (usize, f64))> = None;
+    let mut since_best = 0usize;
+    for iteration in 0..params.iterations {
+        let (solve, y_norm) = evaluate(&fixed, &k, &pins, cost, params, iteration)?;
+        blend_weights(&mut policy.critic.weights, &solve.w, params.blend, iteration);
+        let k_new = improve(&policy, &fixed);
+        records.push(record(iteration, &solve, y_norm, &fixed, &policy.critic.weights, policy_change(&k, &k_new)));
+        k = k_new;
+        if !selection.is_empty() {
+            let score = selection.score(ctl, ws, cost, &policy);
+            if score.beats(&best) {
+                best = Some((policy.clone(), iteration, (score.reached, score.total)));
+                since_best = 0;
+            } else {
+                since_best += 1;
+            }
+            if (tuning.patience > 0 && since_best >= tuning.patience) || selection.steps >= tuning.selection_steps {
+                break;
+            }
+            if tuning.on_policy > 0 && iteration + 1 < params.iterations {
+                let extra = on_policy_points(ctl, ws, &score.paths, setup.hapf.margin, tuning.on_policy);
+                fixed = with_on_policy_samples(ctl, &policy, &mut pts, n0, extra, &mut k)?;
+            }
+        }
+    }
+    let last = records.len() - 1;
+    let (policy, kept_iteration, selection) = best.unwrap_or((policy, last, (0, f64::NAN)));
+    Ok(TrainedEnergy { policy, iterations: records, kept_iteration, selection })
+}
+
+/// The actor's box ε·α ≤ k_i ≤ K·α (and |w_j| ≤ W·α with circulation) with
+/// the Tikhonov term δ of `[energy]`, on the Woodbury solver
+/// ([`Solver::LowRank`]: O(M) per active-set step, not O(M³); module doc).
+fn energy_gain_box(params: &EnergyParams) -> Result<GainBox, String> {
+    Ok(GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?.with_small_solver(Solver::LowRank))
+}
+
+/// The settings training needs and a sweep file's validation does not
+/// guarantee for a job built in code: at least one iteration, b ≥ 0, the
+/// blend η in (0, 1], a positive window a, a pin weight ≥ 0, and ρ > 0
+/// (u* = -∇V/(2ρ)). The error names the setting.
+fn check_settings(params: &EnergyParams, cost: &CostParams) -> Result<(), String> {
     if params.iterations == 0 {
         return Err("[energy] iterations must be at least 1".into());
     }
@@ -459,144 +515,210 @@ pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis,
     if !(cost.rho > 0.0) {
         return Err(format!("energy needs ρ > 0 (u* = -∇V/(2ρ)), got {}", cost.rho));
     }
-    let goal = ctl.goal();
+    Ok(())
+}
+
+/// The policy before training: the critic V = J_free + s·wᵀφ with w = 0
+/// (so V = J_free, the free-space value), on the given basis and box.
+fn untrained_policy(goal: Vector2<f64>, cost: &CostParams, params: &EnergyParams, basis: RbfBasis, gains: GainBox, tuning: &Tuning) -> EnergyPolicy {
     let l = basis.len();
-    let mut policy = EnergyPolicy {
+    EnergyPolicy {
         critic: EnergyCritic { basis, weights: DVector::zeros(l), free: Quadratic::new(cost, [goal.x, goal.y]), goal, window: params.window },
         gains,
         rho: cost.rho,
         u_max: cost.u_max,
         guard: tuning.stall_guard,
-    };
-    let mut pts: Vec<Vector2<f64>> = samples.to_vec();
-    let mut fixed = precompute(ctl, &policy.critic, &pts)?;
-    let n0 = samples.len();
-    // The pinning rows: wᵀφ(p0) = 0 and ∇(wᵀφ)(p0) = 0.
-    let phi0 = policy.critic.basis.phi(goal);
-    let (g0x, g0y) = policy.critic.basis.grad(goal);
-    let selection: Vec<[f64; 2]> = {
-        let m = params.selection_starts.min(n0);
-        (0..m).map(|i| samples[i * n0 / m]).map(|p| [p.x, p.y]).collect()
-    };
-    let selection_rp = RolloutParams { max_steps: rp.max_steps.min(tuning.selection_rollout_steps), ..*rp };
-    // The best J_path reached from each selection start so far (its cap).
-    let mut best_from: Vec<f64> = vec![f64::INFINITY; selection.len()];
-    let mut selection_steps = 0u64;
-    // Goals reached, their total J_path, and the flown paths.
-    let score = |pol: &EnergyPolicy, best_from: &[f64]| -> (usize, f64, Vec<f64>, Vec<Vec<[f64; 3]>>, u64) {
-        // Selection judges a policy by its own closed loop: unsupervised,
-        // so that a policy that stalls loses to one that arrives (and the
-        // selection's step budget is not spent on supervised recoveries).
-        let flow = PolicyFlow { ctl, policy: &Unsupervised(pol) };
-        let outs: Vec<Rollout> = selection
-            .par_iter()
-            .zip(best_from)
-            .map(|(s, b)| rollout_capped(&flow, ws, *s, [goal.x, goal.y], cost, &selection_rp, tuning.abandon_factor * b))
-            .collect();
-        let ok = |r: &Rollout| r.reached && r.cost.is_finite();
-        (
-            outs.iter().filter(|r| ok(r)).count(),
-            outs.iter().filter(|r| ok(r)).map(|r| r.cost).sum(),
-            outs.iter().map(|r| if ok(r) { r.cost } else { f64::INFINITY }).collect(),
-            outs.iter().map(|r| r.points.clone()).collect(),
-            outs.iter().map(|r| r.steps).sum(),
-        )
-    };
-    // k⁽⁰⁾ = α·1 (clamped into the box), as offline training starts
-    // (DESIGN.md section 6). Starting from the greedy policy of V = J_free
-    // was measured too: it left 2 of 12 random thesis-square starts stalled
-    // behind an obstacle, against none from α·1.
-    let initial = |f: &Frame| gains.centre(f.k_len, f.pm.ncols(), f.alpha);
-    let mut k: Vec<DVector<f64>> = fixed.frames.iter().map(initial).collect();
-    let mut records = Vec::new();
-    let mut best: Option<(EnergyPolicy, usize, (usize, f64))> = None;
-    let mut since_best = 0usize;
-    for iteration in 0..params.iterations {
-        let n = pts.len();
-        // Evaluation: X_nl = u_n·∇(sφ_l)(p_n), y_n = r_n + u_n·∇J_free(p_n).
-        let u: Vec<Vector2<f64>> = fixed.frames.iter().zip(&k).map(|(f, kn)| &f.pm * kn).collect();
-        let mut x = DMatrix::zeros(n + 3, l);
-        let mut y = DVector::zeros(n + 3);
+    }
+}
+
+/// k⁽⁰⁾ = α·1 (clamped into the box; w = 0 with circulation) at every
+/// sample, as offline training starts (DESIGN.md section 6). Starting from
+/// the greedy policy of V = J_free was measured too: it left 2 of 12
+/// random thesis-square starts stalled behind an obstacle, against none
+/// from α·1.
+fn initial_gains(gains: &GainBox, frames: &[Frame]) -> Vec<DVector<f64>> {
+    frames.iter().map(|f| gains.centre(f.k_len, f.pm.ncols(), f.alpha)).collect()
+}
+
+/// The pinning rows of the evaluation, φ(p0), ∂φ/∂x(p0) and ∂φ/∂y(p0):
+/// weighted, they ask wᵀφ(p0) = 0 and ∇(wᵀφ)(p0) = 0 (module doc).
+struct Pins {
+    rows: [DVector<f64>; 3],
+}
+
+impl Pins {
+    fn at(basis: &RbfBasis, goal: Vector2<f64>) -> Pins {
+        let phi0 = basis.phi(goal);
+        let (g0x, g0y) = basis.grad(goal);
+        Pins { rows: [phi0, g0x, g0y] }
+    }
+}
+
+/// Policy evaluation (DESIGN.md section 6 with the energy running cost):
+/// the sampled HJB residual ∇V(p_n)·u_n + r_n = 0 as least squares in w,
+///
+///   X_nl = u_n·∇(sφ_l)(p_n),   y_n = r_n + u_n·∇J_free(p_n),
+///   r_n = β|p_n - p0|² + ρ|u_n|² + b·W(k_n),   u_n = P_n k_n,
+///
+/// with the barrier W on the gains k only (never the vortex weights w),
+/// plus three rows [`Pins`] scaled to `pin_weight` times the RMS row norm
+/// of X, solved by [`least_squares`] with `[energy] ridge`. Returns the
+/// solve and |y| over the samples (the residual's scale).
+fn evaluate(fixed: &Fixed, k: &[DVector<f64>], pins: &Pins, cost: &CostParams, params: &EnergyParams, iteration: usize) -> Result<(Solve, f64), String> {
+    let n = fixed.frames.len();
+    let l = fixed.gx.ncols();
+    let u: Vec<Vector2<f64>> = fixed.frames.iter().zip(k).map(|(f, kn)| &f.pm * kn).collect();
+    let mut x = DMatrix::zeros(n + 3, l);
+    let mut y = DVector::zeros(n + 3);
+    for i in 0..n {
+        let f = &fixed.frames[i];
+        let r = fixed.q[i] + cost.rho * u[i].norm_squared() + control_cost(&k[i].rows(0, f.k_len).into_owned(), f.alpha, params.barrier);
+        y[i] = r + u[i].dot(&fixed.free_grad[i]);
+    }
+    for j in 0..l {
         for i in 0..n {
-            // The barrier W acts on the gains k only, never on the vortex weights w.
-            let f = &fixed.frames[i];
-            let r = fixed.q[i] + cost.rho * u[i].norm_squared() + control_cost(&k[i].rows(0, f.k_len).into_owned(), f.alpha, params.barrier);
-            y[i] = r + u[i].dot(&fixed.free_grad[i]);
-        }
-        for j in 0..l {
-            for i in 0..n {
-                x[(i, j)] = u[i].x * fixed.gx[(i, j)] + u[i].y * fixed.gy[(i, j)];
-            }
-        }
-        let rms_row = (x.rows(0, n).norm_squared() / n as f64).sqrt();
-        for (row, v) in [&phi0, &g0x, &g0y].into_iter().enumerate() {
-            let w = params.pin_weight * rms_row / v.norm().max(1e-300);
-            for j in 0..l {
-                x[(n + row, j)] = w * v[j];
-            }
-        }
-        if x.iter().any(|v| !v.is_finite()) || y.iter().any(|v| !v.is_finite()) {
-            return Err(format!("energy iteration {iteration}: the regression has non-finite entries"));
-        }
-        let y_norm = y.rows(0, n).norm();
-        let solve = least_squares(x, &y, params.ridge).map_err(|e| format!("energy iteration {iteration}: {e}"))?;
-        let w_old = policy.critic.weights.clone();
-        policy.critic.weights = if iteration == 0 { solve.w.clone() } else { &w_old * (1.0 - params.blend) + &solve.w * params.blend };
-        let w = &policy.critic.weights;
-        let v = &fixed.free_value + &fixed.sphi * w;
-        // Improvement at the samples: ∇V_n = ∇J_free + ∇(sφ)ᵀ w.
-        let (dvx, dvy) = (&fixed.gx * w, &fixed.gy * w);
-        let k_new: Vec<DVector<f64>> = fixed
-            .frames
-            .iter()
-            .enumerate()
-            .map(|(i, f)| policy.gains_for(f, fixed.free_grad[i] + Vector2::new(dvx[i], dvy[i])))
-            .collect();
-        let change = policy_change(&k, &k_new);
-        records.push(TrainingIter {
-            iteration,
-            residual: solve.residual / y_norm.max(1e-300),
-            condition: solve.condition,
-            mean_v: v.mean(),
-            min_v: v.min(),
-            policy_change: change,
-            weight_norm: w.norm(),
-        });
-        k = k_new;
-        if !selection.is_empty() {
-            let (reached, total, per_start, paths, steps) = score(&policy, &best_from);
-            selection_steps += steps;
-            for (b, c) in best_from.iter_mut().zip(&per_start) {
-                *b = b.min(*c);
-            }
-            let better = match &best {
-                None => true,
-                Some((_, _, (r, t))) => reached > *r || (reached == *r && total < *t),
-            };
-            if better {
-                best = Some((policy.clone(), iteration, (reached, total)));
-                since_best = 0;
-            } else {
-                since_best += 1;
-            }
-            if (tuning.patience > 0 && since_best >= tuning.patience) || selection_steps >= tuning.selection_steps {
-                break;
-            }
-            if tuning.on_policy > 0 && iteration + 1 < params.iterations {
-                // The next evaluation also sees where this policy goes; the
-                // previous iteration's on-policy points are dropped.
-                pts.truncate(n0);
-                pts.extend(on_policy_points(ctl, ws, &paths, setup.hapf.margin, tuning.on_policy));
-                fixed = precompute(ctl, &policy.critic, &pts)?;
-                k.truncate(n0);
-                let tail: Vec<DVector<f64>> = fixed.frames[n0..].iter().map(|f| policy.gains_for(f, policy.critic.gradient(f.p))).collect();
-                k.extend(tail);
-            }
+            x[(i, j)] = u[i].x * fixed.gx[(i, j)] + u[i].y * fixed.gy[(i, j)];
         }
     }
-    let last = records.len() - 1;
-    let (policy, kept_iteration, selection) = best.unwrap_or((policy, last, (0, f64::NAN)));
-    Ok(TrainedEnergy { policy, iterations: records, kept_iteration, selection })
+    let rms_row = (x.rows(0, n).norm_squared() / n as f64).sqrt();
+    for (row, v) in pins.rows.iter().enumerate() {
+        let w = params.pin_weight * rms_row / v.norm().max(1e-300);
+        for j in 0..l {
+            x[(n + row, j)] = w * v[j];
+        }
+    }
+    if x.iter().any(|v| !v.is_finite()) || y.iter().any(|v| !v.is_finite()) {
+        return Err(format!("energy iteration {iteration}: the regression has non-finite entries"));
+    }
+    let y_norm = y.rows(0, n).norm();
+    let solve = least_squares(x, &y, params.ridge).map_err(|e| format!("energy iteration {iteration}: {e}"))?;
+    Ok((solve, y_norm))
+}
+
+/// The damped weight update w ← (1 - η) w + η w_new, η = `[energy] blend`
+/// (the reference's undamped iteration stalled); iteration 0 takes w_new.
+fn blend_weights(w: &mut DVector<f64>, w_new: &DVector<f64>, blend: f64, iteration: usize) {
+    *w = if iteration == 0 { w_new.clone() } else { &*w * (1.0 - blend) + w_new * blend };
+}
+
+/// Policy improvement at the samples: k_n = the policy's gains for
+/// ∇V(p_n) = ∇J_free(p_n) + ∇(sφ)(p_n)ᵀ w, that is the capped box
+/// projection of u* = -∇V/(2ρ) and the stall guard
+/// ([`EnergyPolicy::gains_for`]).
+fn improve(policy: &EnergyPolicy, fixed: &Fixed) -> Vec<DVector<f64>> {
+    let w = &policy.critic.weights;
+    let (dvx, dvy) = (&fixed.gx * w, &fixed.gy * w);
+    fixed.frames.iter().enumerate().map(|(i, f)| policy.gains_for(f, fixed.free_grad[i] + Vector2::new(dvx[i], dvy[i]))).collect()
+}
+
+/// The training record of one iteration: the relative residual
+/// |Xw + y|/|y|, X's condition, the mean and least of
+/// V(p_n) = J_free(p_n) + (sΦ w)_n over the samples, the policy change and
+/// ‖w‖ (training/<config>.csv).
+fn record(iteration: usize, solve: &Solve, y_norm: f64, fixed: &Fixed, w: &DVector<f64>, policy_change: f64) -> TrainingIter {
+    let v = &fixed.free_value + &fixed.sphi * w;
+    TrainingIter {
+        iteration,
+        residual: solve.residual / y_norm.max(1e-300),
+        condition: solve.condition,
+        mean_v: v.mean(),
+        min_v: v.min(),
+        policy_change,
+        weight_norm: w.norm(),
+    }
+}
+
+/// The selection: rollouts from `selection_starts` starts taken evenly
+/// from the samples (never a configuration's own starts), under
+/// min(`[rollout] max_steps`, [`Tuning::selection_rollout_steps`]) steps
+/// each; the policy with the most goals reached, then the lowest total
+/// J_path, is kept (Lemma 4 needs an exact evaluation, so the last policy
+/// need not be the best).
+struct Selection {
+    starts: Vec<[f64; 2]>,
+    rollout: RolloutParams,
+    abandon_factor: f64,
+    /// The best J_path reached from each start so far (its cost cap is
+    /// `abandon_factor` times it).
+    best_from: Vec<f64>,
+    /// Integrator steps spent by all selection rollouts so far.
+    steps: u64,
+}
+
+/// One policy's selection rollouts: goals reached, their total J_path,
+/// and the flown paths (for on-policy samples).
+struct SelectionScore {
+    reached: usize,
+    total: f64,
+    paths: Vec<Vec<[f64; 3]>>,
+}
+
+impl SelectionScore {
+    /// More goals reached, or as many at a lower total J_path, than the
+    /// best kept so far (or nothing kept yet).
+    fn beats(&self, best: &Option<(EnergyPolicy, usize, (usize, f64))>) -> bool {
+        match best {
+            None => true,
+            Some((_, _, (r, t))) => self.reached > *r || (self.reached == *r && self.total < *t),
+        }
+    }
+}
+
+impl Selection {
+    /// Starts samples[i·N/m] for i < m = min(`selection_starts`, N).
+    fn from_samples(samples: &[Vector2<f64>], selection_starts: usize, rp: &RolloutParams, tuning: &Tuning) -> Selection {
+        let n0 = samples.len();
+        let m = selection_starts.min(n0);
+        let starts: Vec<[f64; 2]> = (0..m).map(|i| samples[i * n0 / m]).map(|p| [p.x, p.y]).collect();
+        let rollout = RolloutParams { max_steps: rp.max_steps.min(tuning.selection_rollout_steps), ..*rp };
+        let best_from = vec![f64::INFINITY; starts.len()];
+        Selection { starts, rollout, abandon_factor: tuning.abandon_factor, best_from, steps: 0 }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.starts.is_empty()
+    }
+
+    /// Rolls `policy` out from every start, adds the steps spent and
+    /// lowers each start's best cost. Selection judges a policy by its own
+    /// closed loop: unsupervised, so that a policy that stalls loses to
+    /// one that arrives (and the selection's step budget is not spent on
+    /// supervised recoveries).
+    fn score(&mut self, ctl: &Controller, ws: &Workspace, cost: &CostParams, policy: &EnergyPolicy) -> SelectionScore {
+        let goal = ctl.goal();
+        let flow = PolicyFlow { ctl, policy: &Unsupervised(policy) };
+        let outs: Vec<Rollout> = self
+            .starts
+            .par_iter()
+            .zip(&self.best_from)
+            .map(|(s, b)| rollout_capped(&flow, ws, *s, [goal.x, goal.y], cost, &self.rollout, self.abandon_factor * b))
+            .collect();
+        let ok = |r: &Rollout| r.reached && r.cost.is_finite();
+        self.steps += outs.iter().map(|r| r.steps).sum::<u64>();
+        for (b, r) in self.best_from.iter_mut().zip(&outs) {
+            *b = b.min(if ok(r) { r.cost } else { f64::INFINITY });
+        }
+        SelectionScore {
+            reached: outs.iter().filter(|r| ok(r)).count(),
+            total: outs.iter().filter(|r| ok(r)).map(|r| r.cost).sum(),
+            paths: outs.iter().map(|r| r.points.clone()).collect(),
+        }
+    }
+}
+
+/// The next evaluation also sees where this policy goes: the samples
+/// become the first `n0` drawn ones plus `extra` (the previous
+/// iteration's on-policy points are dropped), the fixed quantities are
+/// recomputed, and `k` keeps its first `n0` gains and takes the policy's
+/// gains at the new points. Returns the new [`Fixed`].
+fn with_on_policy_samples(ctl: &Controller, policy: &EnergyPolicy, pts: &mut Vec<Vector2<f64>>, n0: usize, extra: Vec<Vector2<f64>>, k: &mut Vec<DVector<f64>>) -> Result<Fixed, String> {
+    pts.truncate(n0);
+    pts.extend(extra);
+    let fixed = precompute(ctl, &policy.critic, pts)?;
+    k.truncate(n0);
+    let tail: Vec<DVector<f64>> = fixed.frames[n0..].iter().map(|f| policy.gains_for(f, policy.critic.gradient(f.p))).collect();
+    k.extend(tail);
+    Ok(fixed)
 }
 
 /// Method `energy` for a job: training on the `[hapf]` grid, overlap and
