@@ -10,201 +10,35 @@
 //!   u*(p) = -∇T(p)/(2ρ), clipped to |u*| ≤ ū   ([`desired_velocity`]).
 //!
 //! The actor is k(p) = argmin over ε·α ≤ k_i ≤ K·α of |P k - u*|² (plus the
-//! small Tikhonov term of [`GainBox`]), ε = `k_floor`, K = `k_cap`. This is
-//! the class ceiling: the best a k-field of this structure reaches given a
-//! perfect critic. With `circulation` W > 0 (the default) the class is the
-//! wider one of DESIGN.md section 15, u = P k + R w with |w_j| ≤ W·α, and
-//! the actor projects over (k, w) ([`GainBox::project_frame_capped`]); the
-//! controller's frames then carry [P | R] ([`crate::hapf::runner::run_prepared_in`]).
+//! Tikhonov term δ of [`GainBox`]), ε = `k_floor`, K = `k_cap`: the class
+//! ceiling, the best a k-field of this structure reaches given a perfect
+//! critic. With `circulation` W > 0 (the default) the class is the wider one
+//! of DESIGN.md section 15, u = P k + R w with |w_j| ≤ W·α, projected over
+//! (k, w) ([`GainBox::project_frame_capped`]; the frames carry [P | R],
+//! [`crate::hapf::runner::run_prepared_in`]).
 //!
-//! Circulation W, first round (no corner margin; the default was then
-//! K = W = 1000), measured on 20 seeded random starts (seed 11, min
-//! clearance 0.2) of four workspaces that are not the targets'
-//! (worker/examples/circulation_gaps.rs; J* = 2T_0.01 - T_0.02):
+//! **The critic** ([`FmmCritic`]): T from [`eikonal::solve`] at `resolution`
+//! (0.01 m); node gradients by central differences, one-sided beside a
+//! blocked node and never across one (the solver's upwind differences jump
+//! at shocks, which Dormand–Prince's error control rejects), bilinear
+//! between nodes; the analytic 2√(βρ)(p - p0) inside the seeded disk round
+//! the goal; where no corner of p's cell is finite, the box point nearest
+//! α·1 (the harmonic controller, which is safe).
 //!
-//! | setting (K, W, δ) | thin_walls | forest | cluttered | nonconvex |
-//! |---|---|---|---|---|
-//! | 1000, 0, 1e-4 (thesis class) | med 6.05%, worst 12.5% | 1.03%, 21.3% | 1.34%, 18.6% | 2.54%, 45.8% |
-//! | **1000, 1000, 1e-4** | **0.46%, 2.04%** | **0.10%, 5.89%** | **0.10%, 1.24%** | **0.04%, 1.02%** |
-//! | 1000, 1000, 1e-6 | 0.30%, 0.77% | 0.04%, 5.89% | 0.08%, 1.03% | 0.04%, 0.28% |
-//! | 1000, 5000, 1e-6 | 0.20%, 0.73% | 0.01%, 4.18% | 0.04%, 2 unreached | 0.04%, 0.26% |
-//! | 1000, 1000, 1e-8 | 0.38%, 3 unreached | 0.04%, 5.89% | 0.08%, 1.06% | 0.03%, 1 unreached |
-//! | 3000, 3000, 1e-8 | unreached ≥ 1 | | 2 unreached | 1 unreached |
-//! | 10000, 10000, 1e-8 | 0.18%, 5 unreached | 0.01%, 1.09% | 0.04%, 7 unreached | 0.03%, 1 unreached |
-//!
-//! δ = 1e-6 is better than δ = 1e-4 everywhere and reached every start
-//! (with large gains the Tikhonov pull δ‖M‖²|x - c|² is no longer a
-//! relative O(δ): it holds the field back near obstacles), so
-//! `CeilingParams::DEFAULT.tikhonov` = 1e-6 is the measured choice with
-//! circulation; the constants live in hapf_proto::methods::ceiling.
-//!
-//! **Corner margin** (`corner_margin` m, default 0.01 m). Every unreached
-//! start above stopped where the panel map is invalid, within 1-5 mm of a
-//! polygon corner that the bolder field hugs, because the critic's
-//! geodesics run through the vertices. The critic's fast marching now
-//! blocks a disk of radius m around every polygon vertex
-//! ([`eikonal::solve_clear_of_corners`]), so u* rounds corners at m or
-//! more; the detour costs at most 0.43·m a right-angle corner. That lifted
-//! the gain box's limit. Same program, same starts (seed 11; seed 12 as a
-//! second draw), δ = 1e-6, median / worst gap:
-//!
-//! | K = W, m | thin_walls | forest | cluttered | nonconvex |
-//! |---|---|---|---|---|
-//! | 1000, 0 (before) | 0.30%, 0.77% | 0.04%, 5.89% | 0.08%, 1.03% | 0.04%, 0.28% |
-//! | 3000, 0 | 0.17%, 0.72% | 0.01%, 3.43% | 2 unreached | 0.04%, 0.23% |
-//! | 3000, 0.01 | 0.26%, 0.79% | 0.01%, 3.44% | 0.06%, 0.79% | 0.04%, 0.47% |
-//! | 3000, 0.02 | 0.48%, 1.69% | 0.01%, 3.44% | 0.08%, 1.22% | 0.04%, 0.51% |
-//! | 10000, 0.005 | 0.13%, 0.78% | 0.01%, 1.09% | 2 unreached | 0.04%, 0.25% |
-//! | 10000, 0.01 | 0.23%, 0.79% | 0.01%, 1.17% | 0.04%, 0.68% | 0.04%, 0.51% |
-//! | **30000, 0.01** | **0.23%, 0.79%** | **0.01%, 0.43%** | **0.04%, 0.67%** | **0.04%, 0.51%** |
-//! | seed 12: 1000, 0.01 | 0.34%, 0.93% | 0.01%, 7.66% | 0.32%, 1.50% | 0.02%, 0.36% |
-//! | seed 12: 10000, 0.01 | 0.27%, 0.61% | 0.01%, 0.68% | 0.16%, 0.89% | 0.02%, 0.36% |
-//! | seed 12: **30000, 0.01** | **0.27%, 0.61%** | **0.01%, 0.45%** | **0.15%, 0.89%** | **0.02%, 0.36%** |
-//!
-//! Every start was reached in the rows without "unreached". The margin
-//! must be at least the 1-5 mm where the map fails (0.005 m left two
-//! cluttered starts there); beyond that it only adds detour (0.02 m).
-//! K = W = 30000 was at least as good as 10000 on every workspace of both
-//! draws, and a rollout took as long (2.42 s against 2.36 s for the 20
-//! forest starts). At W = 0 (K = 1000) the margin changed no median by more
-//! than 0.12 points. With the corner margin 0 and W = 0 the critic is the
-//! plain fast-marching solve, node for node (tested). Coarser critics
-//! failed: at 0.02 m (margin 0.02 m) two thin_walls and two cluttered
-//! starts stopped unreached, at 0.015 m six thin_walls starts.
-//!
-//! Measured at the second round's defaults (K = W = 30000, m = 0.01 m, δ = 1e-6; not
-//! tuned there), gap against `optimal`'s polished path, seed 0:
-//! - thesis starts: +0.42 / +0.80 / +0.00 / +0.39% against 2T_h - T_2h
-//!   (+0.43 / +0.81 / 0.00 / +0.39% against `optimal`'s rows in the
-//!   thesis sweep's report), all reached, clearance
-//!   ≥ 0.010 m (before: +0.43 / +1.05 / +0.00 / +0.39%); at W = 0 with the
-//!   same box +0.38 / +0.79 / +0.00 / +0.45%: on the thesis square the class
-//!   is not the limit, the critic is (flying u* itself, outside any class,
-//!   gives +0.33 / +0.71 / 0.00 / +0.25% at 0.01 m and +0.16 / +0.42 /
-//!   0.00 / +0.15% at 0.005 m);
-//! - `experiments/nonconvex_random.toml` (its 0.02 m critic): median +0.09%,
-//!   worst +0.70% (W = 0: +2.19%, +48.0%), 40 of 40 reached, clearance
-//!   ≥ 0.015 m;
-//! - `experiments/thin_walls_random.toml`: median +0.21%, worst +1.26%
-//!   (W = 0: +2.64%, +17.7%); `experiments/forest_random.toml`: median
-//!   +0.04%, worst +1.25% (W = 0: +0.31%, +35.7%); 40 of 40 reached on
-//!   each, clearance ≥ 0.0044 m and ≥ 0.012 m (with the wall correction).
-//!
-//! **Wall correction** ([`CeilingPolicy::off_walls`]): within clearance
-//! b = 2h of a wall, u*'s component into the wall is removed in part (fully
-//! at the wall). The staircased grid's gradient points into an obstacle
-//! within a cell or two of it, where the exact one never does; flying u*
-//! alone then leaves the free space by about 1 mm at the sides of two
-//! forest disks, and the class, pushed into a stiff balance of attraction
-//! and repulsion there, stopped 4 of 1,000 seeded forest starts ("the
-//! integrator could not step"). With the correction all 1,000 were reached,
-//! and the tuning table above moved by at most 0.1 points (seed 11:
-//! thin_walls 0.25%, 0.88%; forest 0.01%, 0.43%; cluttered 0.04%, 0.77%;
-//! nonconvex 0.04%, 0.52%; least clearance 0.0015 → 0.0045 m).
-//!
-//! **The gain box near the outer boundary** (third round). The outer
-//! boundary maps to infinity in the plane, so the class's speed vanishes
-//! there, and with K = W = 30000 a start near a corner of the outer
-//! boundary could not be pulled off the walls: it slid along them (one of
-//! 1,000 U-room starts, 0.06 m from (10, 8), into the re-entrant corner
-//! (7, 3)). Probe: 57 seeded starts within 0.15 m of both walls of every
-//! convex corner of the outer boundary, 3 per corner
-//! (`circulation_gaps ... corners:3:21`), median / worst gap; and the
-//! tuning draws of the table above (seeds 11 and 12; a third, seed 13, at
-//! clearance ≥ 0.03 m):
-//!
-//! | K = W | thin_walls | forest | cluttered | nonconvex | tuning draws |
-//! |---|---|---|---|---|---|
-//! | 3·10⁴ | 3.34%, 73.0% | 9.97%, 73.0% | 5.94%, 1 unreached | 31.7%, 6 unreached | as above; seed 13 worst 1.09 / 1.39 / 0.73 / 0.81% |
-//! | 3·10⁵ | 0.41%, 63.7% | 1.46%, 71.9% | 1.93%, 70.8% | 0.81%, 1 unreached | no worse; seed 13 forest worst 0.64% |
-//! | 3·10⁶ | 0.03%, 7.68% | 0.06%, 30.1% | 0.11%, 16.0% | 0.17%, 5.77% | the same |
-//! | **3·10⁷** | **0.03%, 0.35%** | **0.003%, 0.18%** | **0.04%, 0.15%** | **0.007%, 0.48%** | **the same** |
-//! | 3·10⁸ | 0.03%, 0.35% | 0.003%, 0.18% | 0.04%, 0.15% | 0.006%, 0.48% | the same |
-//!
-//! Every probe start was reached from 3·10⁶ on, least clearance 0.003 m; a
-//! rollout took no longer. Default K = W = 3·10⁷, the smallest that
-//! saturates. Read afterwards on the targets (seed 0): the thesis starts,
-//! nonconvex_random and thin_walls_random as before, forest_random worst
-//! 1.25 → 0.34%, and 1,000 of 1,000 reached on each of the thesis square,
-//! the forest and the U-room.
-//!
-//! Tried and not kept: Richardson extrapolation of the gradient
-//! (2∇T_h - ∇T_2h): +0.39 / +0.98% on the two thesis starts that go round
-//! an obstacle at 0.01 m, worse at 0.02 m (+0.75 / +1.70%); the staircase
-//! error is not smooth in h. Shrinking the obstacles by h/2-1.5h in the
-//! critic (to undo the staircase's inflation): six of 20 thin_walls starts
-//! unreached, at the corners again.
-//!
-//! **Narrow band** (fourth round; [`CeilingPlan`]). The whole-grid solve
-//! at 0.01 m was 0.25-0.41 s of preparation. The job now solves the whole
-//! grid at `coarse` (0.04 m) once, its train_s; each start then solves
-//! `resolution` only on the nodes within `band` r = 0.2 m of its descent
-//! down the coarse T ([`eikonal::band_around`], [`eikonal::solve_in_band`],
-//! 10-20 ms in the start's plan_s), and the coarse gradient serves where a
-//! rollout leaves the band. A start whose coarse descent fails gets the
-//! whole fine grid. On the tuning protocol above (seeds 11, 12, 13 and the
-//! corner probe on the four rooms; seed 7 on the thesis square), median /
-//! worst gap, whole grid → band:
-//!
-//! | draw | thin_walls | forest | cluttered | nonconvex |
-//! |---|---|---|---|---|
-//! | seed 11 | 0.25, 0.88 → same | 0.01, 0.32 → same | 0.04, 0.77 → same | 0.04, 0.52 → same |
-//! | seed 12 | 0.28, 0.61 → same | 0.01, 0.44 → same | 0.15, 0.89 → same | 0.02, 0.36 → 0.02, 0.33 |
-//! | seed 13 | 0.27, 0.76 → same | 0.05, 0.64 → 0.05, **1.00** | 0.08, 0.73 → 0.08, 0.74 | 0.01, 0.56 → same |
-//! | corners | 0.03, 0.35 → same | 0.00, 0.18 → same | 0.04, 0.15 → same | 0.01, 0.48 → 0.01, 0.49 |
-//!
-//! (thesis square, seed 7: 0.005, 0.54 → same.) The one change is a
-//! forest start behind a disk where two routes nearly tie and the coarse
-//! grid picks the other. r = 0.15 m moved the corner probe (forest worst
-//! 0.20), r = 0.3 m changed nothing, a 0.03 m coarse grid moved the
-//! U-room's seed-12 worst to 0.46. Coarser fine grids lost starts instead:
-//! 0.02 m (corner margin 0.01) lost a thin-walls start, and with a 0.02 m
-//! margin had worst gaps of 1.5-1.75% on thin walls and the cluttered
-//! room; shrinking the critic's obstacles by h at 0.02 m helped the
-//! disks of the thesis square (worst 0.85 → 0.54%) and lost 6-14 of 20
-//! thin-walls starts per draw (the shrunk corners cut the real ones).
-//!
-//! The critic ([`FmmCritic`]), chosen by measurement:
-//! - T from [`eikonal::solve`] at `resolution` (default 0.01 m): once per
-//!   job with `band` = 0, else in each start's band (above).
-//! - A node gradient field: central differences (T(i+1) - T(i-1))/(2h) along
-//!   each axis where both neighbours are finite, the one-sided difference
-//!   towards the finite neighbour where only one is, and 0 along an axis
-//!   with none. Never across a blocked node (T = +∞ there). Central
-//!   differences are second order and vary smoothly from node to node,
-//!   which the Dormand–Prince integrator needs (its error control rejects
-//!   steps across jumps of the field). The solver's own upwind differences
-//!   (which switch side at shocks) were not measured here. Free-space error
-//!   of the interpolated gradient at 0.02 m: below 1% (tests).
-//!
-//! Defaults, measured on 30 seeded random starts (seed 7) of each of the
-//! thesis square, the nonconvex U-room and the cluttered room (goal
-//! (1.5, 1.5) in the rooms), never on the thesis starts:
-//! - K = `k_cap`: 100 → medians 0.23% (thesis square), 3.8% (nonconvex), 5.1% (cluttered);
-//!   1000 → 0.14%, 2.0%, 2.0%, every start reached; 10000 → 5 of 30
-//!   cluttered starts fail: paths graze an obstacle corner within 1 mm,
-//!   where the harmonic map is no longer valid. Default 1000 then (the
-//!   thesis class, W = 0, no corner margin); 30000 with circulation and
-//!   the corner margin, then 3·10⁷ for starts near the outer boundary
-//!   (above).
-//! - ε = `k_floor` ∈ {0.02, 0.05, 0.1, 0.2} at K = 1000 changed medians by
-//!   < 0.1 point; 0.05 kept (the reference saw ε = 1e-3 fail once).
-//! - δ = `tikhonov` 1e-4 and 1e-8 gave the same gaps; 1e-4 kept, as the
-//!   smoother field (Lipschitz constant ∝ 1/δ).
-//! - The remaining large gaps (up to 50% from the top of the U-room's right
-//!   arm) are the class's: there u* lies outside the cone {P k : k > 0}
-//!   (angle deficits of 40-140° measured along the path) and the projection
-//!   can only creep; the critic is exact.
-//! - ∇T(p) by bilinear interpolation of the node gradients over the finite
-//!   corners of p's cell (renormalised next to obstacles), the same
-//!   interpolation as T itself ([`Field::interpolate`]).
-//! - Inside the exactly seeded disk around the goal (radius 3h, far inside
-//!   the cap radius ū√(ρ/β)), the analytic free-space gradient
-//!   ∇T = 2√(βρ)(p - p0): the grid gradient there is dominated by the seed's
-//!   discretisation, and near p0 T is tiny against grid error.
-//! - Where no corner of p's cell is finite (p within a cell of a staircased
-//!   obstacle), the gains fall back to the box point nearest α·1: the
-//!   harmonic controller, which is safe.
+//! Decisions, each with its deciding figure (the measurements, the rejected
+//! variants and their numbers: docs/ceiling.md):
+//! - K = W = 3·10⁷: the smallest box that saturates on 57 seeded starts
+//!   near the outer boundary's corners (median gaps 0.003-0.04%, worst
+//!   0.48%, against 3.3-32% and 7 unreached at 3·10⁴).
+//! - δ = 1e-6: better than 1e-4 on all four tuning rooms with circulation.
+//! - **Corner margin** 0.01 m ([`eikonal::solve_clear_of_corners`]): 0.005
+//!   m still left two cluttered starts where the map fails, 0.02 m only
+//!   added detour. **Wall correction** ([`CeilingPolicy::off_walls`]): 4 of
+//!   1,000 forest starts stopped without it.
+//! - **Narrow band** ([`CeilingPlan`]): the whole grid at `coarse` (0.04 m)
+//!   once per job, then `resolution` within `band` (0.2 m) of each start's
+//!   coarse descent: preparation 0.25-0.41 s → 0.02-0.03 s, every gap within
+//!   0.03 points of the whole grid's but one start (1.00% against 0.64%).
 
 use crate::baselines::eikonal::{self, Field};
 use crate::cost::Quadratic;

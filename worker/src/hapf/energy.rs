@@ -6,164 +6,37 @@
 //!
 //! W the thesis's term (DESIGN.md section 4, [`control_cost`] with γ → b),
 //! used only as a log barrier with a small weight b (`[energy] barrier`).
-//!
-//! The critic is structured so that the basis fits only the obstacles'
-//! effect:
+//! The critic fits only the obstacles' effect:
 //!
 //!   V(p) = J_free(p) + s(p)·wᵀφ(p),   s(p) = 1 - exp(-(|p - p0|/a)²),
 //!
-//! with J_free(p) the capped free-space value of the straight segment from
-//! p0 (closed form of [`Quadratic`], DESIGN.md section 8), φ the [hapf] RBF
-//! basis and a = `window`. So V(p0) = 0 and ∇V(p0) = 0 exactly, V is the
-//! exact value where obstacles do not matter, and near p0 (where T is tiny
-//! against any fit error) V ≈ J_free. Two heavy least-squares rows pin
-//! wᵀφ(p0) = 0 and ∇(wᵀφ)(p0) = 0, so the window's r²/a² factor does not
-//! change V's curvature at the goal.
+//! J_free the capped free-space value of the straight segment from p0
+//! ([`Quadratic`], DESIGN.md section 8), φ the [hapf] RBF basis, a =
+//! `window`; so V(p0) = 0 and ∇V(p0) = 0, and two heavy rows pin
+//! wᵀφ(p0) = 0 and ∇(wᵀφ)(p0) = 0. Evaluation (DESIGN.md section 6): the
+//! sampled HJB residual Σ_l w_l u_n·∇(s φ_l)(p_n) + [u_n·∇J_free(p_n) + r_n]
+//! = 0, by [`least_squares`]; the weights are blended, w ← (1-η) w + η w_new;
+//! improvement is the capped box projection of u* = -∇V/(2ρ)
+//! ([`GainBox::project_frame_capped`]). Each iteration's policy is rolled
+//! out, unsupervised, from `selection_starts` sample starts; the most goals
+//! reached, then the lowest total J_path, is kept (Lemma 4 needs an exact
+//! evaluation). Deployed rollouts are supervised
+//! ([`crate::hapf::supervision`]); every rollout runs under the step budget.
 //!
-//! Evaluation (DESIGN.md section 6 with the new r): with u_n = P_n k_n the
-//! sampled HJB residual ∇V(p_n)·u_n + r_n = 0 is linear in w:
-//!
-//!   Σ_l w_l u_n·∇(s φ_l)(p_n) + [u_n·∇J_free(p_n) + r_n] = 0,
-//!
-//! solved by the same QR + SVD ridge least squares as offline training
-//! ([`least_squares`]). The new weights are blended, w ← (1-η) w + η w_new
-//! (damping; the reference's undamped iteration stalled), and the improved
-//! policy is the box projection ([`GainBox::project_capped`]) of
-//! u* = -∇V/(2ρ) clipped to ū: the minimiser of the Hamiltonian's physical
-//! part over the box, with |P k| ≤ ū. Every k lies in [ε·α, K·α].
-//!
-//! Each iteration's policy is rolled out from `selection_starts` training
-//! starts taken from the samples (never from a configuration's own starts);
-//! the policy with the most goals reached, then the lowest total J_path, is
-//! kept. Policy iteration with an approximate critic does not improve
-//! monotonically (Lemma 4 needs an exact evaluation), so this keeps the
-//! best policy seen rather than the last one.
-//!
-//! Defaults, measured on 12 seeded random starts (seed 7) of the thesis
-//! square, never on the thesis starts (median gap; the one start that no
-//! variant reached is 0.08 m from a corner, where harmonic stalls too):
-//! - K = `k_cap` 20: 5% median; K = 100: 15% median, training 24-120 s
-//!   (stiff fields: rollouts of a poor critic with large gains crawl);
-//!   K = 1000 did not finish. The class ceiling wants K large, the learned
-//!   critic does not tolerate it.
-//! - ridge 1e-10 / 1e-8 / 1e-6: 5.5% / 4.9% / 6.8%.
-//! - ε = 0.2 against 0.05: 4.9% against 5.9%.
-//! - δ = 0.01 / 1e-4 / 0.04: 4.6% / 4.9% / 6.5%.
-//! - k⁽⁰⁾ = α·1 against the greedy policy of J_free: 1 against 3 starts
-//!   unreached (the latter stalled on an obstacle's far side, where the
-//!   smoothed critic points into the obstacle).
-//! - 15 iterations or no damping (η = 1): no better (5.8%, 5.9%).
-//! - b = 0.001 against 0.01: 5.4% against 5.7%, and a lighter tail.
-//!
-//! Supervision (issue 28, [`crate::hapf::supervision`]): a deployed
-//! rollout that stalls is confined below a falling cap on the harmonic
-//! potential and flown on; the selection rollouts are not supervised, so a
-//! policy that stalls still loses the selection. OMPL's 100 queries 72 →
-//! 100 reached, training unchanged (≤ 4.5 s).
-//!
-//! Bounded work (issue 20): every rollout, the selection rollouts
-//! included, runs under `[rollout] max_steps` and `wall_limit_s`
-//! ([`crate::hapf::rollout`]); training stops iterating once its
-//! selection rollouts have spent [`Tuning::selection_steps`] steps in all
-//! (48,000: a deterministic cap on training's time), keeping the best
-//! policy so far. So a poor critic ends as unreached rows with a reason
-//! (step budget, time limit, stall), never a job of minutes.
-//!
-//! Measured for issue 20 (8 seeded random starts, seed 7, job seed 0;
-//! median / worst gap to `optimal`; CPU s of the whole measuring process,
-//! `optimal` and `harmonic` included; the machine was heavily loaded, so
-//! only the CPU figures compare), and left off by default ([`Tuning`]):
-//! - abandoning a selection rollout at 1.5x the best cost from its start,
-//!   with patience 3 and a 30,000-step cap: thesis square 0.9% / 12.6% ->
-//!   4.8% / 48.6% (CPU 1.29 -> 0.84), U-room 5.7% / 24.7% -> 6.5% / 25.7%,
-//!   cluttered 6 -> 5 of 8 reached (CPU 9.6 -> 7.2). An abandoned rollout
-//!   counts as unreached, so later, better policies lose the selection.
-//! - on-policy samples (500 points of the selection paths each iteration):
-//!   thesis 1.2% / 11.5%, U-room 5.0% / 154.5% (one start much worse),
-//!   cluttered unchanged: no gain for a 30-60% longer training.
-//! - 30% of the samples in a 0.5 m band along the boundary: cluttered 5 of
-//!   8 reached, 7.3% / 94.6% against 6.4% / 40.1% without.
-//! - circulation W > 0 (the merged box projection over (k, w)): W = 1 and
-//!   W = 20 left 0 of 8 thesis-square starts reached (against 8 of 8 at
-//!   W = 0), W = 20 2 of 8 on the U-room: the vortex columns let the field
-//!   follow the poor critic's gradient into its false minima, which the
-//!   thesis class (every k_i > 0) cannot. So W = 0 stays the default.
-//! - Not tried (time): a basis in the disk coordinates q(p) (the policy
-//!   sees P and f at a frame but not J_f, which ∇_p φ(q(p)) needs).
-//!
-//! Profile and speed (issue 20, second round; `perf record -g` of
-//! `coordinator plan`, 4 seed-7 starts, G = 15, N = 2000). Training was
-//! 70-83% selection rollouts (the least squares 1-3%, the improvement at
-//! the samples 1-5%). Inside them, on the forest (M = 16) the box
-//! projection's dense active-set steps (Cholesky of up to 17 x 17 per
-//! step) were 58% of all samples and the harmonic map's evaluation 12%;
-//! on thin walls the map evaluation was 67% and one selection rollout
-//! crept along a wall at 5e-6 m/s to the 3000 s time limit (4,200 of the
-//! iteration's 5,000 steps). Kept:
-//! - the Woodbury box-QP solver ([`Solver::LowRank`], O(M) per step):
-//!   forest training 2.90 -> 1.80 CPU s, the same kept policy;
-//! - 1,000 steps per selection rollout ([`Tuning`]): thin walls training
-//!   2.33 -> 1.18 CPU s, the same kept policy; on 12 seed-7 starts of the
-//!   thesis square, U-room and forest no selection rollout came near it
-//!   (the most a reaching one took: 267, 272, 664);
-//! - the stall guard c = 0.6 ([`EnergyPolicy`]; 40 seed-7 starts, median /
-//!   worst gap): U-room G = 10 6.4% / 103% -> 5.7% / 54%, G = 15 6.4% /
-//!   123% -> 6.2% / 115%, thesis square 2.4% / 23.3% unchanged (the guard
-//!   never acts there), thin walls (12 starts) 19.5% / 74.6% -> 21.2% /
-//!   75.2%; c = 0.3: U-room G = 10 6.2% / 76%. It does not help the
-//!   forest, where the harmonic field itself stalls (2 of 12 seed-7 starts
-//!   unreached by `harmonic` too).
-//! Tried, not kept: 12 selection starts (thesis square 20 starts: no
-//! change, training +80%); 12 iterations (with the guard, 40 starts:
-//! thesis square 2.3% / 15.8%, U-room G = 10 5.0% / 57.5%, G = 15 6.6% /
-//! 87.3%, but training +40-80% CPU, against the 2 s bar); K = 40 (thesis
-//! 1.9% / 19.2%, U-room 8.7% / 90.7% on 20 starts: no better).
-//!
-//! Defaults, third round (issue 20), measured on 40 seeded random starts
-//! (min clearance 0.2 m) x job seeds 0, 1, 2 at G = 15, N = 2000, never on
-//! the thesis starts nor on nonconvex_random's: thesis square draws seed
-//! 2031 / 2032, U-room (goal (1.5, 1.5)) 2033 / 2034; median gap to
-//! `optimal` (0.02 m) over the reached rows, then over the starts farther
-//! than 3.5 m from the goal, worst gap, unreached rows of 120:
-//! - the old defaults (η = 0.5, K = 20, pin weight 100): thesis 1.80 /
-//!   2.41 / 41.1% / 0 and 2.23 / 4.00 / 35.9% / 0; U-room 7.19 / 16.8 /
-//!   135% / 5 and 7.24 / 12.0 / 119% / 3.
-//! - η = 0.7, K = 30, pin weight 30 (kept): thesis 1.42 / 1.30 / 24.9% / 0
-//!   and 1.45 / 2.06 / 27.1% / 0; U-room 8.53 / 16.7 / 98.9% / 6 and 7.08
-//!   / 11.9 / 106% / 3. On fresh draws (seed 2036 / 2037) against the old:
-//!   thesis 1.96 / 2.19 / 24.2% against 2.74 / 3.56 / 29.8%, U-room 5.75 /
-//!   9.81 / 73.5% / 4 against 5.20 / 9.47 / 134% / 3. Training and jobs as
-//!   before (forest, thin walls, cluttered room, 40 seed-2035 starts, one
-//!   worker: training 1.60 / 0.82 / 1.42 s against 1.50 / 0.86 / 1.94 s).
-//! - alone, on the four draws (thesis far medians; U-room unreached): η =
-//!   0.7: 2.11 / 2.42%, 12 / 6; η = 0.6 and 0.8 alike; η = 0.3: 2.82 /
-//!   5.84%; K = 30: 1.68 / 4.05%, 7 / 3; K = 10: 2.71 / 4.62%; pin weight
-//!   30: 1.90 / 4.28%, 2 / 0 (U-room medians 9.3 / 8.3%); pin weight 10:
-//!   U-room 10.6 / 8.1%; pin weight 1000: 15 / 7 unreached; window 0.25,
-//!   1 and 2 m, b = 3e-4 and 3e-3, ε = 0.4, 3, 12 or 20 selection starts:
-//!   within 0.3 points of the old on the thesis square; 6 iterations:
-//!   worse (2.39 / 4.90%); 12: 2.13 / 2.40% but U-room 11 / 6 unreached.
-//! - 16 selection starts with η = 0.7, K = 30 reached every U-room row
-//!   (0 / 0; the unreached rows are one or two seeds' policies creeping
-//!   along the right arm's inner wall x = 7 at 1e-6 to 1e-5 m/s to the
-//!   time limit, and more starts let the selection see that arm), but
-//!   tripled the forest's training (6.5 against 2.3 s under load) and
-//!   doubled the cluttered room's (5.6 against 2.8 s): past the 2 s bar.
-//!   Selection starts in farthest-point order (a trial code change, not
-//!   kept: 6 starts, the goal the first point chosen) did not help: with
-//!   η = 0.7, K = 30 U-room 9 / 4 unreached, with the old settings 6 / 3.
-//! - circulation W = 5, 20, 100: 112-120 of 120 thesis-square rows
-//!   unreached, as in the first round.
-//! Read once after the choice: the thesis sweep's starts 24.9 / 7.68 /
-//! 0.35 / 11.9% (median 9.80%; 10.17% before), nonconvex_random 80 of 80
-//! reached, median 5.69% at G = 10 and 8.92% at G = 15 (4.63%, 8.75%
-//! before).
-//!
-//! Known limits: the Bellman residual stays near 0.38-0.7 (the critic is
-//! poor in the least-squares sense; V goes negative on some samples); in
-//! the cluttered room (M = 9) 2 of 8 random starts end unreached (one at
-//! the step budget crawling at 1e-2 m/s behind an obstacle, one at the
-//! time limit near the outer wall, where |u| vanishes).
+//! Decisions, each with its deciding figure (the measurement log, rejected
+//! variants and their numbers: docs/energy.md):
+//! - η = 0.7, K = 30, pin weight 30: on four draws of 40 random starts the
+//!   thesis square's far-start medians 2.41 / 4.00% → 1.30 / 2.06%; the
+//!   thesis sweep's median 9.80% (10.17% before).
+//! - b = 1e-3, ε = 0.2, ridge 1e-8, δ = 0.01: each the best of its
+//!   alternatives on 12 random thesis-square starts (4.6-5.4% medians).
+//! - [`Solver::LowRank`] (Woodbury, O(M) a step): forest training 2.90 →
+//!   1.80 CPU s, the same kept policy.
+//! - [`Tuning::DEFAULT`]: 1,000 steps a selection rollout, 48,000 in all
+//!   (thin walls training 2.33 → 1.18 CPU s), and the stall guard c = 0.6
+//!   ([`EnergyPolicy`]; U-room worst gap at G = 10 103% → 54%).
+//! - W = 0: W = 1 and 20 reached 0 of 8 random thesis-square starts (the
+//!   vortex columns follow the learned critic into its false minima).
 
 use crate::cost::{Functional, Quadratic};
 use crate::hapf::basis::RbfBasis;
@@ -347,7 +220,7 @@ fn precompute(ctl: &Controller, critic: &EnergyCritic, samples: &[Vector2<f64>])
 }
 
 /// How training places its samples and bounds its work: the choices of
-/// issue 20, each measured (module doc). Not sweep settings: fixed
+/// issue 20, each measured (docs/energy.md). Not sweep settings: fixed
 /// numerical choices, as the basis construction is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tuning {
@@ -381,7 +254,7 @@ pub struct Tuning {
 }
 
 impl Tuning {
-    /// The measured choice (module doc): uniform samples only, no
+    /// The measured choice (docs/energy.md): uniform samples only, no
     /// on-policy samples, no abandonment and no patience (each made the
     /// kept policy worse on seeded random starts), a cap of 48,000
     /// selection steps (8 iterations x 6 starts x 1,000 steps, over 3x the

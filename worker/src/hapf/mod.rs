@@ -1,7 +1,18 @@
-//! The harmonic potential field method (DESIGN.md sections 4-7, thesis
-//! chapters 3-4): the parametrised controller u = P(p) k, the RBF value
-//! basis and its samples, offline policy iteration, the online adaptive
-//! law, and closed-loop rollouts; [`runner`] runs these methods for a job.
+//! The harmonic potential field and every method that steers it (DESIGN.md
+//! sections 4-7, 13, 15 and 16; thesis chapters 3-4):
+//! - the field: the parametrised controller u = P(p) k with its
+//!   circulation columns ([`controller`]), its speed factor τ ([`tau`]),
+//!   closed-loop rollouts with their budgets ([`rollout`]), and the
+//!   supervision of a learned actor's stalled rollout ([`supervision`]);
+//! - the thesis's methods: the RBF value basis and its samples ([`basis`],
+//!   [`samples`]), offline policy iteration ([`training`]) and the online
+//!   adaptive law ([`online`]); [`runner`] runs `harmonic`, `offline` and
+//!   `online` for a job, and the other field methods' policies from what
+//!   they prepare once a job ([`runner::run_prepared`]);
+//! - the methods beyond the thesis: the safe box-projection actor
+//!   ([`box_projection`]) and the critics it follows, the fast-marching value
+//!   ([`ceiling`]), energy policy iteration ([`energy`]) and Bellman backups
+//!   on the sample graph ([`roadmap`]).
 
 pub mod controller;
 pub mod tau;
