@@ -6,164 +6,37 @@
 //!
 //! W the thesis's term (DESIGN.md section 4, [`control_cost`] with γ → b),
 //! used only as a log barrier with a small weight b (`[energy] barrier`).
-//!
-//! The critic is structured so that the basis fits only the obstacles'
-//! effect:
+//! The critic fits only the obstacles' effect:
 //!
 //!   V(p) = J_free(p) + s(p)·wᵀφ(p),   s(p) = 1 - exp(-(|p - p0|/a)²),
 //!
-//! with J_free(p) the capped free-space value of the straight segment from
-//! p0 (closed form of [`Quadratic`], DESIGN.md section 8), φ the [hapf] RBF
-//! basis and a = `window`. So V(p0) = 0 and ∇V(p0) = 0 exactly, V is the
-//! exact value where obstacles do not matter, and near p0 (where T is tiny
-//! against any fit error) V ≈ J_free. Two heavy least-squares rows pin
-//! wᵀφ(p0) = 0 and ∇(wᵀφ)(p0) = 0, so the window's r²/a² factor does not
-//! change V's curvature at the goal.
+//! J_free the capped free-space value of the straight segment from p0
+//! ([`Quadratic`], DESIGN.md section 8), φ the [hapf] RBF basis, a =
+//! `window`; so V(p0) = 0 and ∇V(p0) = 0, and two heavy rows pin
+//! wᵀφ(p0) = 0 and ∇(wᵀφ)(p0) = 0. Evaluation (DESIGN.md section 6): the
+//! sampled HJB residual Σ_l w_l u_n·∇(s φ_l)(p_n) + [u_n·∇J_free(p_n) + r_n]
+//! = 0, by [`least_squares`]; the weights are blended, w ← (1-η) w + η w_new;
+//! improvement is the capped box projection of u* = -∇V/(2ρ)
+//! ([`GainBox::project_frame_capped`]). Each iteration's policy is rolled
+//! out, unsupervised, from `selection_starts` sample starts; the most goals
+//! reached, then the lowest total J_path, is kept (Lemma 4 needs an exact
+//! evaluation). Deployed rollouts are supervised
+//! ([`crate::hapf::supervision`]); every rollout runs under the step budget.
 //!
-//! Evaluation (DESIGN.md section 6 with the new r): with u_n = P_n k_n the
-//! sampled HJB residual ∇V(p_n)·u_n + r_n = 0 is linear in w:
-//!
-//!   Σ_l w_l u_n·∇(s φ_l)(p_n) + [u_n·∇J_free(p_n) + r_n] = 0,
-//!
-//! solved by the same QR + SVD ridge least squares as offline training
-//! ([`least_squares`]). The new weights are blended, w ← (1-η) w + η w_new
-//! (damping; the reference's undamped iteration stalled), and the improved
-//! policy is the box projection ([`GainBox::project_capped`]) of
-//! u* = -∇V/(2ρ) clipped to ū: the minimiser of the Hamiltonian's physical
-//! part over the box, with |P k| ≤ ū. Every k lies in [ε·α, K·α].
-//!
-//! Each iteration's policy is rolled out from `selection_starts` training
-//! starts taken from the samples (never from a configuration's own starts);
-//! the policy with the most goals reached, then the lowest total J_path, is
-//! kept. Policy iteration with an approximate critic does not improve
-//! monotonically (Lemma 4 needs an exact evaluation), so this keeps the
-//! best policy seen rather than the last one.
-//!
-//! Defaults, measured on 12 seeded random starts (seed 7) of the thesis
-//! square, never on the thesis starts (median gap; the one start that no
-//! variant reached is 0.08 m from a corner, where harmonic stalls too):
-//! - K = `k_cap` 20: 5% median; K = 100: 15% median, training 24-120 s
-//!   (stiff fields: rollouts of a poor critic with large gains crawl);
-//!   K = 1000 did not finish. The class ceiling wants K large, the learned
-//!   critic does not tolerate it.
-//! - ridge 1e-10 / 1e-8 / 1e-6: 5.5% / 4.9% / 6.8%.
-//! - ε = 0.2 against 0.05: 4.9% against 5.9%.
-//! - δ = 0.01 / 1e-4 / 0.04: 4.6% / 4.9% / 6.5%.
-//! - k⁽⁰⁾ = α·1 against the greedy policy of J_free: 1 against 3 starts
-//!   unreached (the latter stalled on an obstacle's far side, where the
-//!   smoothed critic points into the obstacle).
-//! - 15 iterations or no damping (η = 1): no better (5.8%, 5.9%).
-//! - b = 0.001 against 0.01: 5.4% against 5.7%, and a lighter tail.
-//!
-//! Supervision (issue 28, [`crate::hapf::supervision`]): a deployed
-//! rollout that stalls is confined below a falling cap on the harmonic
-//! potential and flown on; the selection rollouts are not supervised, so a
-//! policy that stalls still loses the selection. OMPL's 100 queries 72 →
-//! 100 reached, training unchanged (≤ 4.5 s).
-//!
-//! Bounded work (issue 20): every rollout, the selection rollouts
-//! included, runs under `[rollout] max_steps` and `wall_limit_s`
-//! ([`crate::hapf::rollout`]); training stops iterating once its
-//! selection rollouts have spent [`Tuning::selection_steps`] steps in all
-//! (48,000: a deterministic cap on training's time), keeping the best
-//! policy so far. So a poor critic ends as unreached rows with a reason
-//! (step budget, time limit, stall), never a job of minutes.
-//!
-//! Measured for issue 20 (8 seeded random starts, seed 7, job seed 0;
-//! median / worst gap to `optimal`; CPU s of the whole measuring process,
-//! `optimal` and `harmonic` included; the machine was heavily loaded, so
-//! only the CPU figures compare), and left off by default ([`Tuning`]):
-//! - abandoning a selection rollout at 1.5x the best cost from its start,
-//!   with patience 3 and a 30,000-step cap: thesis square 0.9% / 12.6% ->
-//!   4.8% / 48.6% (CPU 1.29 -> 0.84), U-room 5.7% / 24.7% -> 6.5% / 25.7%,
-//!   cluttered 6 -> 5 of 8 reached (CPU 9.6 -> 7.2). An abandoned rollout
-//!   counts as unreached, so later, better policies lose the selection.
-//! - on-policy samples (500 points of the selection paths each iteration):
-//!   thesis 1.2% / 11.5%, U-room 5.0% / 154.5% (one start much worse),
-//!   cluttered unchanged: no gain for a 30-60% longer training.
-//! - 30% of the samples in a 0.5 m band along the boundary: cluttered 5 of
-//!   8 reached, 7.3% / 94.6% against 6.4% / 40.1% without.
-//! - circulation W > 0 (the merged box projection over (k, w)): W = 1 and
-//!   W = 20 left 0 of 8 thesis-square starts reached (against 8 of 8 at
-//!   W = 0), W = 20 2 of 8 on the U-room: the vortex columns let the field
-//!   follow the poor critic's gradient into its false minima, which the
-//!   thesis class (every k_i > 0) cannot. So W = 0 stays the default.
-//! - Not tried (time): a basis in the disk coordinates q(p) (the policy
-//!   sees P and f at a frame but not J_f, which ∇_p φ(q(p)) needs).
-//!
-//! Profile and speed (issue 20, second round; `perf record -g` of
-//! `coordinator plan`, 4 seed-7 starts, G = 15, N = 2000). Training was
-//! 70-83% selection rollouts (the least squares 1-3%, the improvement at
-//! the samples 1-5%). Inside them, on the forest (M = 16) the box
-//! projection's dense active-set steps (Cholesky of up to 17 x 17 per
-//! step) were 58% of all samples and the harmonic map's evaluation 12%;
-//! on thin walls the map evaluation was 67% and one selection rollout
-//! crept along a wall at 5e-6 m/s to the 3000 s time limit (4,200 of the
-//! iteration's 5,000 steps). Kept:
-//! - the Woodbury box-QP solver ([`Solver::LowRank`], O(M) per step):
-//!   forest training 2.90 -> 1.80 CPU s, the same kept policy;
-//! - 1,000 steps per selection rollout ([`Tuning`]): thin walls training
-//!   2.33 -> 1.18 CPU s, the same kept policy; on 12 seed-7 starts of the
-//!   thesis square, U-room and forest no selection rollout came near it
-//!   (the most a reaching one took: 267, 272, 664);
-//! - the stall guard c = 0.6 ([`EnergyPolicy`]; 40 seed-7 starts, median /
-//!   worst gap): U-room G = 10 6.4% / 103% -> 5.7% / 54%, G = 15 6.4% /
-//!   123% -> 6.2% / 115%, thesis square 2.4% / 23.3% unchanged (the guard
-//!   never acts there), thin walls (12 starts) 19.5% / 74.6% -> 21.2% /
-//!   75.2%; c = 0.3: U-room G = 10 6.2% / 76%. It does not help the
-//!   forest, where the harmonic field itself stalls (2 of 12 seed-7 starts
-//!   unreached by `harmonic` too).
-//! Tried, not kept: 12 selection starts (thesis square 20 starts: no
-//! change, training +80%); 12 iterations (with the guard, 40 starts:
-//! thesis square 2.3% / 15.8%, U-room G = 10 5.0% / 57.5%, G = 15 6.6% /
-//! 87.3%, but training +40-80% CPU, against the 2 s bar); K = 40 (thesis
-//! 1.9% / 19.2%, U-room 8.7% / 90.7% on 20 starts: no better).
-//!
-//! Defaults, third round (issue 20), measured on 40 seeded random starts
-//! (min clearance 0.2 m) x job seeds 0, 1, 2 at G = 15, N = 2000, never on
-//! the thesis starts nor on nonconvex_random's: thesis square draws seed
-//! 2031 / 2032, U-room (goal (1.5, 1.5)) 2033 / 2034; median gap to
-//! `optimal` (0.02 m) over the reached rows, then over the starts farther
-//! than 3.5 m from the goal, worst gap, unreached rows of 120:
-//! - the old defaults (η = 0.5, K = 20, pin weight 100): thesis 1.80 /
-//!   2.41 / 41.1% / 0 and 2.23 / 4.00 / 35.9% / 0; U-room 7.19 / 16.8 /
-//!   135% / 5 and 7.24 / 12.0 / 119% / 3.
-//! - η = 0.7, K = 30, pin weight 30 (kept): thesis 1.42 / 1.30 / 24.9% / 0
-//!   and 1.45 / 2.06 / 27.1% / 0; U-room 8.53 / 16.7 / 98.9% / 6 and 7.08
-//!   / 11.9 / 106% / 3. On fresh draws (seed 2036 / 2037) against the old:
-//!   thesis 1.96 / 2.19 / 24.2% against 2.74 / 3.56 / 29.8%, U-room 5.75 /
-//!   9.81 / 73.5% / 4 against 5.20 / 9.47 / 134% / 3. Training and jobs as
-//!   before (forest, thin walls, cluttered room, 40 seed-2035 starts, one
-//!   worker: training 1.60 / 0.82 / 1.42 s against 1.50 / 0.86 / 1.94 s).
-//! - alone, on the four draws (thesis far medians; U-room unreached): η =
-//!   0.7: 2.11 / 2.42%, 12 / 6; η = 0.6 and 0.8 alike; η = 0.3: 2.82 /
-//!   5.84%; K = 30: 1.68 / 4.05%, 7 / 3; K = 10: 2.71 / 4.62%; pin weight
-//!   30: 1.90 / 4.28%, 2 / 0 (U-room medians 9.3 / 8.3%); pin weight 10:
-//!   U-room 10.6 / 8.1%; pin weight 1000: 15 / 7 unreached; window 0.25,
-//!   1 and 2 m, b = 3e-4 and 3e-3, ε = 0.4, 3, 12 or 20 selection starts:
-//!   within 0.3 points of the old on the thesis square; 6 iterations:
-//!   worse (2.39 / 4.90%); 12: 2.13 / 2.40% but U-room 11 / 6 unreached.
-//! - 16 selection starts with η = 0.7, K = 30 reached every U-room row
-//!   (0 / 0; the unreached rows are one or two seeds' policies creeping
-//!   along the right arm's inner wall x = 7 at 1e-6 to 1e-5 m/s to the
-//!   time limit, and more starts let the selection see that arm), but
-//!   tripled the forest's training (6.5 against 2.3 s under load) and
-//!   doubled the cluttered room's (5.6 against 2.8 s): past the 2 s bar.
-//!   Selection starts in farthest-point order (a trial code change, not
-//!   kept: 6 starts, the goal the first point chosen) did not help: with
-//!   η = 0.7, K = 30 U-room 9 / 4 unreached, with the old settings 6 / 3.
-//! - circulation W = 5, 20, 100: 112-120 of 120 thesis-square rows
-//!   unreached, as in the first round.
-//! Read once after the choice: the thesis sweep's starts 24.9 / 7.68 /
-//! 0.35 / 11.9% (median 9.80%; 10.17% before), nonconvex_random 80 of 80
-//! reached, median 5.69% at G = 10 and 8.92% at G = 15 (4.63%, 8.75%
-//! before).
-//!
-//! Known limits: the Bellman residual stays near 0.38-0.7 (the critic is
-//! poor in the least-squares sense; V goes negative on some samples); in
-//! the cluttered room (M = 9) 2 of 8 random starts end unreached (one at
-//! the step budget crawling at 1e-2 m/s behind an obstacle, one at the
-//! time limit near the outer wall, where |u| vanishes).
+//! Decisions, each with its deciding figure (the measurement log, rejected
+//! variants and their numbers: docs/energy.md):
+//! - η = 0.7, K = 30, pin weight 30: on four draws of 40 random starts the
+//!   thesis square's far-start medians 2.41 / 4.00% → 1.30 / 2.06%; the
+//!   thesis sweep's median 9.80% (10.17% before).
+//! - b = 1e-3, ε = 0.2, ridge 1e-8, δ = 0.01: each the best of its
+//!   alternatives on 12 random thesis-square starts (4.6-5.4% medians).
+//! - [`Solver::LowRank`] (Woodbury, O(M) a step): forest training 2.90 →
+//!   1.80 CPU s, the same kept policy.
+//! - [`Tuning::DEFAULT`]: 1,000 steps a selection rollout, 48,000 in all
+//!   (thin walls training 2.33 → 1.18 CPU s), and the stall guard c = 0.6
+//!   ([`EnergyPolicy`]; U-room worst gap at G = 10 103% → 54%).
+//! - W = 0: W = 1 and 20 reached 0 of 8 random thesis-square starts (the
+//!   vortex columns follow the learned critic into its false minima).
 
 use crate::cost::{Functional, Quadratic};
 use crate::hapf::basis::RbfBasis;
@@ -172,7 +45,7 @@ use crate::hapf::controller::{control_cost, Controller, Frame, Policy};
 use crate::hapf::rollout::{rollout_capped, PolicyFlow, Rollout};
 use crate::hapf::samples;
 use crate::map::harmonic_map::HarmonicMap;
-use crate::hapf::training::{least_squares, policy_change};
+use crate::hapf::training::{least_squares, policy_change, Solve};
 use hapf_proto::job::EnergyParams;
 use hapf_proto::job::{CostParams, HapfParams, RolloutParams, TrainingIter};
 use hapf_proto::workspace::Workspace;
@@ -347,7 +220,7 @@ fn precompute(ctl: &Controller, critic: &EnergyCritic, samples: &[Vector2<f64>])
 }
 
 /// How training places its samples and bounds its work: the choices of
-/// issue 20, each measured (module doc). Not sweep settings: fixed
+/// issue 20, each measured (docs/energy.md). Not sweep settings: fixed
 /// numerical choices, as the basis construction is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tuning {
@@ -381,7 +254,7 @@ pub struct Tuning {
 }
 
 impl Tuning {
-    /// The measured choice (module doc): uniform samples only, no
+    /// The measured choice (docs/energy.md): uniform samples only, no
     /// on-policy samples, no abandonment and no patience (each made the
     /// kept policy worse on seeded random starts), a cap of 48,000
     /// selection steps (8 iterations x 6 starts x 1,000 steps, over 3x the
@@ -439,11 +312,67 @@ fn on_policy_points(ctl: &Controller, ws: &Workspace, paths: &[Vec<[f64; 3]>], m
     all.into_iter().step_by(stride).take(max).collect()
 }
 
-/// [`train_energy`] with the given [`Tuning`].
+/// [`train_energy`] with the given [`Tuning`]: policy iteration on the
+/// common functional with the barrier (module doc; DESIGN.md sections 6
+/// and 13). From k⁽⁰⁾ = α·1, each iteration evaluates the current gains
+/// (`evaluate`), blends the critic's weights (`blend_weights`), improves
+/// the gains at the samples (`improve`), records the iteration (`record`)
+/// and scores the new policy on the selection starts (`Selection`); the
+/// best policy seen is kept.
 pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis, samples: &[Vector2<f64>], tuning: &Tuning) -> Result<TrainedEnergy, String> {
     let EnergySetup { ws, cost, rollout: rp, params, .. } = *setup;
-    // The Woodbury solver (O(M) per active-set step, not O(M³)).
-    let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?.with_small_solver(Solver::LowRank);
+    let gains = energy_gain_box(params)?;
+    check_settings(params, cost)?;
+    let mut policy = untrained_policy(ctl.goal(), cost, params, basis, gains, tuning);
+    let mut pts: Vec<Vector2<f64>> = samples.to_vec();
+    let mut fixed = precompute(ctl, &policy.critic, &pts)?;
+    let n0 = samples.len();
+    let pins = Pins::at(&policy.critic.basis, ctl.goal());
+    let mut selection = Selection::from_samples(samples, params.selection_starts, rp, tuning);
+    let mut k = initial_gains(&policy.gains, &fixed.frames);
+    let mut records = Vec::new();
+    let mut best: Option<(EnergyPolicy, usize, (usize, f64))> = None;
+    let mut since_best = 0usize;
+    for iteration in 0..params.iterations {
+        let (solve, y_norm) = evaluate(&fixed, &k, &pins, cost, params, iteration)?;
+        blend_weights(&mut policy.critic.weights, &solve.w, params.blend, iteration);
+        let k_new = improve(&policy, &fixed);
+        records.push(record(iteration, &solve, y_norm, &fixed, &policy.critic.weights, policy_change(&k, &k_new)));
+        k = k_new;
+        if !selection.is_empty() {
+            let score = selection.score(ctl, ws, cost, &policy);
+            if score.beats(&best) {
+                best = Some((policy.clone(), iteration, (score.reached, score.total)));
+                since_best = 0;
+            } else {
+                since_best += 1;
+            }
+            if (tuning.patience > 0 && since_best >= tuning.patience) || selection.steps >= tuning.selection_steps {
+                break;
+            }
+            if tuning.on_policy > 0 && iteration + 1 < params.iterations {
+                let extra = on_policy_points(ctl, ws, &score.paths, setup.hapf.margin, tuning.on_policy);
+                fixed = with_on_policy_samples(ctl, &policy, &mut pts, n0, extra, &mut k)?;
+            }
+        }
+    }
+    let last = records.len() - 1;
+    let (policy, kept_iteration, selection) = best.unwrap_or((policy, last, (0, f64::NAN)));
+    Ok(TrainedEnergy { policy, iterations: records, kept_iteration, selection })
+}
+
+/// The actor's box ε·α ≤ k_i ≤ K·α (and |w_j| ≤ W·α with circulation) with
+/// the Tikhonov term δ of `[energy]`, on the Woodbury solver
+/// ([`Solver::LowRank`]: O(M) per active-set step, not O(M³); module doc).
+fn energy_gain_box(params: &EnergyParams) -> Result<GainBox, String> {
+    Ok(GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?.with_small_solver(Solver::LowRank))
+}
+
+/// The settings training needs and a sweep file's validation does not
+/// guarantee for a job built in code: at least one iteration, b ≥ 0, the
+/// blend η in (0, 1], a positive window a, a pin weight ≥ 0, and ρ > 0
+/// (u* = -∇V/(2ρ)). The error names the setting.
+fn check_settings(params: &EnergyParams, cost: &CostParams) -> Result<(), String> {
     if params.iterations == 0 {
         return Err("[energy] iterations must be at least 1".into());
     }
@@ -459,144 +388,210 @@ pub fn train_energy_with(ctl: &Controller, setup: &EnergySetup, basis: RbfBasis,
     if !(cost.rho > 0.0) {
         return Err(format!("energy needs ρ > 0 (u* = -∇V/(2ρ)), got {}", cost.rho));
     }
-    let goal = ctl.goal();
+    Ok(())
+}
+
+/// The policy before training: the critic V = J_free + s·wᵀφ with w = 0
+/// (so V = J_free, the free-space value), on the given basis and box.
+fn untrained_policy(goal: Vector2<f64>, cost: &CostParams, params: &EnergyParams, basis: RbfBasis, gains: GainBox, tuning: &Tuning) -> EnergyPolicy {
     let l = basis.len();
-    let mut policy = EnergyPolicy {
+    EnergyPolicy {
         critic: EnergyCritic { basis, weights: DVector::zeros(l), free: Quadratic::new(cost, [goal.x, goal.y]), goal, window: params.window },
         gains,
         rho: cost.rho,
         u_max: cost.u_max,
         guard: tuning.stall_guard,
-    };
-    let mut pts: Vec<Vector2<f64>> = samples.to_vec();
-    let mut fixed = precompute(ctl, &policy.critic, &pts)?;
-    let n0 = samples.len();
-    // The pinning rows: wᵀφ(p0) = 0 and ∇(wᵀφ)(p0) = 0.
-    let phi0 = policy.critic.basis.phi(goal);
-    let (g0x, g0y) = policy.critic.basis.grad(goal);
-    let selection: Vec<[f64; 2]> = {
-        let m = params.selection_starts.min(n0);
-        (0..m).map(|i| samples[i * n0 / m]).map(|p| [p.x, p.y]).collect()
-    };
-    let selection_rp = RolloutParams { max_steps: rp.max_steps.min(tuning.selection_rollout_steps), ..*rp };
-    // The best J_path reached from each selection start so far (its cap).
-    let mut best_from: Vec<f64> = vec![f64::INFINITY; selection.len()];
-    let mut selection_steps = 0u64;
-    // Goals reached, their total J_path, and the flown paths.
-    let score = |pol: &EnergyPolicy, best_from: &[f64]| -> (usize, f64, Vec<f64>, Vec<Vec<[f64; 3]>>, u64) {
-        // Selection judges a policy by its own closed loop: unsupervised,
-        // so that a policy that stalls loses to one that arrives (and the
-        // selection's step budget is not spent on supervised recoveries).
-        let flow = PolicyFlow { ctl, policy: &Unsupervised(pol) };
-        let outs: Vec<Rollout> = selection
-            .par_iter()
-            .zip(best_from)
-            .map(|(s, b)| rollout_capped(&flow, ws, *s, [goal.x, goal.y], cost, &selection_rp, tuning.abandon_factor * b))
-            .collect();
-        let ok = |r: &Rollout| r.reached && r.cost.is_finite();
-        (
-            outs.iter().filter(|r| ok(r)).count(),
-            outs.iter().filter(|r| ok(r)).map(|r| r.cost).sum(),
-            outs.iter().map(|r| if ok(r) { r.cost } else { f64::INFINITY }).collect(),
-            outs.iter().map(|r| r.points.clone()).collect(),
-            outs.iter().map(|r| r.steps).sum(),
-        )
-    };
-    // k⁽⁰⁾ = α·1 (clamped into the box), as offline training starts
-    // (DESIGN.md section 6). Starting from the greedy policy of V = J_free
-    // was measured too: it left 2 of 12 random thesis-square starts stalled
-    // behind an obstacle, against none from α·1.
-    let initial = |f: &Frame| gains.centre(f.k_len, f.pm.ncols(), f.alpha);
-    let mut k: Vec<DVector<f64>> = fixed.frames.iter().map(initial).collect();
-    let mut records = Vec::new();
-    let mut best: Option<(EnergyPolicy, usize, (usize, f64))> = None;
-    let mut since_best = 0usize;
-    for iteration in 0..params.iterations {
-        let n = pts.len();
-        // Evaluation: X_nl = u_n·∇(sφ_l)(p_n), y_n = r_n + u_n·∇J_free(p_n).
-        let u: Vec<Vector2<f64>> = fixed.frames.iter().zip(&k).map(|(f, kn)| &f.pm * kn).collect();
-        let mut x = DMatrix::zeros(n + 3, l);
-        let mut y = DVector::zeros(n + 3);
+    }
+}
+
+/// k⁽⁰⁾ = α·1 (clamped into the box; w = 0 with circulation) at every
+/// sample, as offline training starts (DESIGN.md section 6). Starting from
+/// the greedy policy of V = J_free was measured too: it left 2 of 12
+/// random thesis-square starts stalled behind an obstacle, against none
+/// from α·1.
+fn initial_gains(gains: &GainBox, frames: &[Frame]) -> Vec<DVector<f64>> {
+    frames.iter().map(|f| gains.centre(f.k_len, f.pm.ncols(), f.alpha)).collect()
+}
+
+/// The pinning rows of the evaluation, φ(p0), ∂φ/∂x(p0) and ∂φ/∂y(p0):
+/// weighted, they ask wᵀφ(p0) = 0 and ∇(wᵀφ)(p0) = 0 (module doc).
+struct Pins {
+    rows: [DVector<f64>; 3],
+}
+
+impl Pins {
+    fn at(basis: &RbfBasis, goal: Vector2<f64>) -> Pins {
+        let phi0 = basis.phi(goal);
+        let (g0x, g0y) = basis.grad(goal);
+        Pins { rows: [phi0, g0x, g0y] }
+    }
+}
+
+/// Policy evaluation (DESIGN.md section 6 with the energy running cost):
+/// the sampled HJB residual ∇V(p_n)·u_n + r_n = 0 as least squares in w,
+///
+///   X_nl = u_n·∇(sφ_l)(p_n),   y_n = r_n + u_n·∇J_free(p_n),
+///   r_n = β|p_n - p0|² + ρ|u_n|² + b·W(k_n),   u_n = P_n k_n,
+///
+/// with the barrier W on the gains k only (never the vortex weights w),
+/// plus three rows [`Pins`] scaled to `pin_weight` times the RMS row norm
+/// of X, solved by [`least_squares`] with `[energy] ridge`. Returns the
+/// solve and |y| over the samples (the residual's scale).
+fn evaluate(fixed: &Fixed, k: &[DVector<f64>], pins: &Pins, cost: &CostParams, params: &EnergyParams, iteration: usize) -> Result<(Solve, f64), String> {
+    let n = fixed.frames.len();
+    let l = fixed.gx.ncols();
+    let u: Vec<Vector2<f64>> = fixed.frames.iter().zip(k).map(|(f, kn)| &f.pm * kn).collect();
+    let mut x = DMatrix::zeros(n + 3, l);
+    let mut y = DVector::zeros(n + 3);
+    for i in 0..n {
+        let f = &fixed.frames[i];
+        let r = fixed.q[i] + cost.rho * u[i].norm_squared() + control_cost(&k[i].rows(0, f.k_len).into_owned(), f.alpha, params.barrier);
+        y[i] = r + u[i].dot(&fixed.free_grad[i]);
+    }
+    for j in 0..l {
         for i in 0..n {
-            // The barrier W acts on the gains k only, never on the vortex weights w.
-            let f = &fixed.frames[i];
-            let r = fixed.q[i] + cost.rho * u[i].norm_squared() + control_cost(&k[i].rows(0, f.k_len).into_owned(), f.alpha, params.barrier);
-            y[i] = r + u[i].dot(&fixed.free_grad[i]);
-        }
-        for j in 0..l {
-            for i in 0..n {
-                x[(i, j)] = u[i].x * fixed.gx[(i, j)] + u[i].y * fixed.gy[(i, j)];
-            }
-        }
-        let rms_row = (x.rows(0, n).norm_squared() / n as f64).sqrt();
-        for (row, v) in [&phi0, &g0x, &g0y].into_iter().enumerate() {
-            let w = params.pin_weight * rms_row / v.norm().max(1e-300);
-            for j in 0..l {
-                x[(n + row, j)] = w * v[j];
-            }
-        }
-        if x.iter().any(|v| !v.is_finite()) || y.iter().any(|v| !v.is_finite()) {
-            return Err(format!("energy iteration {iteration}: the regression has non-finite entries"));
-        }
-        let y_norm = y.rows(0, n).norm();
-        let solve = least_squares(x, &y, params.ridge).map_err(|e| format!("energy iteration {iteration}: {e}"))?;
-        let w_old = policy.critic.weights.clone();
-        policy.critic.weights = if iteration == 0 { solve.w.clone() } else { &w_old * (1.0 - params.blend) + &solve.w * params.blend };
-        let w = &policy.critic.weights;
-        let v = &fixed.free_value + &fixed.sphi * w;
-        // Improvement at the samples: ∇V_n = ∇J_free + ∇(sφ)ᵀ w.
-        let (dvx, dvy) = (&fixed.gx * w, &fixed.gy * w);
-        let k_new: Vec<DVector<f64>> = fixed
-            .frames
-            .iter()
-            .enumerate()
-            .map(|(i, f)| policy.gains_for(f, fixed.free_grad[i] + Vector2::new(dvx[i], dvy[i])))
-            .collect();
-        let change = policy_change(&k, &k_new);
-        records.push(TrainingIter {
-            iteration,
-            residual: solve.residual / y_norm.max(1e-300),
-            condition: solve.condition,
-            mean_v: v.mean(),
-            min_v: v.min(),
-            policy_change: change,
-            weight_norm: w.norm(),
-        });
-        k = k_new;
-        if !selection.is_empty() {
-            let (reached, total, per_start, paths, steps) = score(&policy, &best_from);
-            selection_steps += steps;
-            for (b, c) in best_from.iter_mut().zip(&per_start) {
-                *b = b.min(*c);
-            }
-            let better = match &best {
-                None => true,
-                Some((_, _, (r, t))) => reached > *r || (reached == *r && total < *t),
-            };
-            if better {
-                best = Some((policy.clone(), iteration, (reached, total)));
-                since_best = 0;
-            } else {
-                since_best += 1;
-            }
-            if (tuning.patience > 0 && since_best >= tuning.patience) || selection_steps >= tuning.selection_steps {
-                break;
-            }
-            if tuning.on_policy > 0 && iteration + 1 < params.iterations {
-                // The next evaluation also sees where this policy goes; the
-                // previous iteration's on-policy points are dropped.
-                pts.truncate(n0);
-                pts.extend(on_policy_points(ctl, ws, &paths, setup.hapf.margin, tuning.on_policy));
-                fixed = precompute(ctl, &policy.critic, &pts)?;
-                k.truncate(n0);
-                let tail: Vec<DVector<f64>> = fixed.frames[n0..].iter().map(|f| policy.gains_for(f, policy.critic.gradient(f.p))).collect();
-                k.extend(tail);
-            }
+            x[(i, j)] = u[i].x * fixed.gx[(i, j)] + u[i].y * fixed.gy[(i, j)];
         }
     }
-    let last = records.len() - 1;
-    let (policy, kept_iteration, selection) = best.unwrap_or((policy, last, (0, f64::NAN)));
-    Ok(TrainedEnergy { policy, iterations: records, kept_iteration, selection })
+    let rms_row = (x.rows(0, n).norm_squared() / n as f64).sqrt();
+    for (row, v) in pins.rows.iter().enumerate() {
+        let w = params.pin_weight * rms_row / v.norm().max(1e-300);
+        for j in 0..l {
+            x[(n + row, j)] = w * v[j];
+        }
+    }
+    if x.iter().any(|v| !v.is_finite()) || y.iter().any(|v| !v.is_finite()) {
+        return Err(format!("energy iteration {iteration}: the regression has non-finite entries"));
+    }
+    let y_norm = y.rows(0, n).norm();
+    let solve = least_squares(x, &y, params.ridge).map_err(|e| format!("energy iteration {iteration}: {e}"))?;
+    Ok((solve, y_norm))
+}
+
+/// The damped weight update w ← (1 - η) w + η w_new, η = `[energy] blend`
+/// (the reference's undamped iteration stalled); iteration 0 takes w_new.
+fn blend_weights(w: &mut DVector<f64>, w_new: &DVector<f64>, blend: f64, iteration: usize) {
+    *w = if iteration == 0 { w_new.clone() } else { &*w * (1.0 - blend) + w_new * blend };
+}
+
+/// Policy improvement at the samples: k_n = the policy's gains for
+/// ∇V(p_n) = ∇J_free(p_n) + ∇(sφ)(p_n)ᵀ w, that is the capped box
+/// projection of u* = -∇V/(2ρ) and the stall guard
+/// ([`EnergyPolicy::gains_for`]).
+fn improve(policy: &EnergyPolicy, fixed: &Fixed) -> Vec<DVector<f64>> {
+    let w = &policy.critic.weights;
+    let (dvx, dvy) = (&fixed.gx * w, &fixed.gy * w);
+    fixed.frames.iter().enumerate().map(|(i, f)| policy.gains_for(f, fixed.free_grad[i] + Vector2::new(dvx[i], dvy[i]))).collect()
+}
+
+/// The training record of one iteration: the relative residual
+/// |Xw + y|/|y|, X's condition, the mean and least of
+/// V(p_n) = J_free(p_n) + (sΦ w)_n over the samples, the policy change and
+/// ‖w‖ (training/<config>.csv).
+fn record(iteration: usize, solve: &Solve, y_norm: f64, fixed: &Fixed, w: &DVector<f64>, policy_change: f64) -> TrainingIter {
+    let v = &fixed.free_value + &fixed.sphi * w;
+    TrainingIter {
+        iteration,
+        residual: solve.residual / y_norm.max(1e-300),
+        condition: solve.condition,
+        mean_v: v.mean(),
+        min_v: v.min(),
+        policy_change,
+        weight_norm: w.norm(),
+    }
+}
+
+/// The selection: rollouts from `selection_starts` starts taken evenly
+/// from the samples (never a configuration's own starts), under
+/// min(`[rollout] max_steps`, [`Tuning::selection_rollout_steps`]) steps
+/// each; the policy with the most goals reached, then the lowest total
+/// J_path, is kept (Lemma 4 needs an exact evaluation, so the last policy
+/// need not be the best).
+struct Selection {
+    starts: Vec<[f64; 2]>,
+    rollout: RolloutParams,
+    abandon_factor: f64,
+    /// The best J_path reached from each start so far (its cost cap is
+    /// `abandon_factor` times it).
+    best_from: Vec<f64>,
+    /// Integrator steps spent by all selection rollouts so far.
+    steps: u64,
+}
+
+/// One policy's selection rollouts: goals reached, their total J_path,
+/// and the flown paths (for on-policy samples).
+struct SelectionScore {
+    reached: usize,
+    total: f64,
+    paths: Vec<Vec<[f64; 3]>>,
+}
+
+impl SelectionScore {
+    /// More goals reached, or as many at a lower total J_path, than the
+    /// best kept so far (or nothing kept yet).
+    fn beats(&self, best: &Option<(EnergyPolicy, usize, (usize, f64))>) -> bool {
+        match best {
+            None => true,
+            Some((_, _, (r, t))) => self.reached > *r || (self.reached == *r && self.total < *t),
+        }
+    }
+}
+
+impl Selection {
+    /// Starts samples[i·N/m] for i < m = min(`selection_starts`, N).
+    fn from_samples(samples: &[Vector2<f64>], selection_starts: usize, rp: &RolloutParams, tuning: &Tuning) -> Selection {
+        let n0 = samples.len();
+        let m = selection_starts.min(n0);
+        let starts: Vec<[f64; 2]> = (0..m).map(|i| samples[i * n0 / m]).map(|p| [p.x, p.y]).collect();
+        let rollout = RolloutParams { max_steps: rp.max_steps.min(tuning.selection_rollout_steps), ..*rp };
+        let best_from = vec![f64::INFINITY; starts.len()];
+        Selection { starts, rollout, abandon_factor: tuning.abandon_factor, best_from, steps: 0 }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.starts.is_empty()
+    }
+
+    /// Rolls `policy` out from every start, adds the steps spent and
+    /// lowers each start's best cost. Selection judges a policy by its own
+    /// closed loop: unsupervised, so that a policy that stalls loses to
+    /// one that arrives (and the selection's step budget is not spent on
+    /// supervised recoveries).
+    fn score(&mut self, ctl: &Controller, ws: &Workspace, cost: &CostParams, policy: &EnergyPolicy) -> SelectionScore {
+        let goal = ctl.goal();
+        let flow = PolicyFlow { ctl, policy: &Unsupervised(policy) };
+        let outs: Vec<Rollout> = self
+            .starts
+            .par_iter()
+            .zip(&self.best_from)
+            .map(|(s, b)| rollout_capped(&flow, ws, *s, [goal.x, goal.y], cost, &self.rollout, self.abandon_factor * b))
+            .collect();
+        let ok = |r: &Rollout| r.reached && r.cost.is_finite();
+        self.steps += outs.iter().map(|r| r.steps).sum::<u64>();
+        for (b, r) in self.best_from.iter_mut().zip(&outs) {
+            *b = b.min(if ok(r) { r.cost } else { f64::INFINITY });
+        }
+        SelectionScore {
+            reached: outs.iter().filter(|r| ok(r)).count(),
+            total: outs.iter().filter(|r| ok(r)).map(|r| r.cost).sum(),
+            paths: outs.iter().map(|r| r.points.clone()).collect(),
+        }
+    }
+}
+
+/// The next evaluation also sees where this policy goes: the samples
+/// become the first `n0` drawn ones plus `extra` (the previous
+/// iteration's on-policy points are dropped), the fixed quantities are
+/// recomputed, and `k` keeps its first `n0` gains and takes the policy's
+/// gains at the new points. Returns the new [`Fixed`].
+fn with_on_policy_samples(ctl: &Controller, policy: &EnergyPolicy, pts: &mut Vec<Vector2<f64>>, n0: usize, extra: Vec<Vector2<f64>>, k: &mut Vec<DVector<f64>>) -> Result<Fixed, String> {
+    pts.truncate(n0);
+    pts.extend(extra);
+    let fixed = precompute(ctl, &policy.critic, pts)?;
+    k.truncate(n0);
+    let tail: Vec<DVector<f64>> = fixed.frames[n0..].iter().map(|f| policy.gains_for(f, policy.critic.gradient(f.p))).collect();
+    k.extend(tail);
+    Ok(fixed)
 }
 
 /// `energy` prepared (the rows' train_s): its training on the shared map
