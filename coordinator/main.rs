@@ -8,7 +8,7 @@ use hapf_coordinator::cli::Backend;
 use hapf_coordinator::probe::ProbeMap;
 use hapf_proto::job::MapParams;
 use hapf_proto::workspace::Workspace;
-use hapf_worker::map::harmonic_map::{HarmonicMap, Vector2};
+use hapf_algorithms::map::harmonic_map::{HarmonicMap, Vector2};
 
 /// The worker crate's map, as `probe` reads it.
 struct Probed(HarmonicMap);

@@ -8,9 +8,9 @@
 
 use hapf_proto::job::{CostParams, MapParams, RolloutParams, Tau};
 use hapf_proto::workspace::Workspace;
-use hapf_worker::hapf::controller::{Controller, Harmonic};
-use hapf_worker::hapf::rollout::{rollout, PolicyFlow, Rollout};
-use hapf_worker::map::harmonic_map::HarmonicMap;
+use hapf_algorithms::hapf::controller::{Controller, Harmonic};
+use hapf_algorithms::hapf::rollout::{rollout, PolicyFlow, Rollout};
+use hapf_algorithms::map::harmonic_map::HarmonicMap;
 
 mod common;
 use common::experiments;

@@ -5,7 +5,7 @@
 use hapf_coordinator::probe::HEADER;
 use hapf_proto::job::MapParams;
 use hapf_proto::workspace::{Obstacle, Workspace};
-use hapf_worker::map::harmonic_map::{HarmonicMap, Matrix2, Vector2};
+use hapf_algorithms::map::harmonic_map::{HarmonicMap, Matrix2, Vector2};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 

@@ -969,7 +969,7 @@ fn endings_table(report: &str) -> (Vec<String>, Vec<Vec<String>>) {
 
 #[test]
 fn unreached_and_failed_rows_are_counted_per_method_by_reason_and_the_gap_note_says_what_it_checked() {
-    // The texts the worker writes (worker/src/hapf/rollout.rs, baselines/),
+    // The texts the worker writes (algorithms/src/hapf/rollout.rs, baselines/),
     // with the kind each must be counted as; the last is one no kind knows.
     const REASONS: [(&str, bool, &str); 8] = [
         ("stalled at (42.3113, 51.0478), 23.388 m from the goal: |u| < 1e-6 m/s for 10 s, a false equilibrium", false, "stalled"),

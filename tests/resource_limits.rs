@@ -127,7 +127,7 @@ fn a_worker_out_of_memory_fails_its_job_with_the_estimate_and_the_rest_completes
 #[test]
 fn the_estimated_panel_count_is_the_one_the_map_builds() {
     use hapf_proto::job::MapParams;
-    use hapf_worker::map::harmonic_map::HarmonicMap;
+    use hapf_algorithms::map::harmonic_map::HarmonicMap;
     for (ws, n) in [(hapf_proto::fixtures::thesis_workspace(), 800), (common::nonconvex_ws(), 400), (common::nonconvex_ws(), 64)] {
         let map = HarmonicMap::build(&ws, &MapParams::uniform(n)).unwrap();
         let est = hapf_proto::resources::panel_count(&ws, &MapParams::uniform(n));
@@ -164,7 +164,7 @@ fn crowded_job() -> hapf_proto::job::Job {
 fn an_iterative_map_build_stays_within_its_memory_estimate() {
     let job = crowded_job();
     if std::env::var_os(RSS_CHILD).is_some() {
-        let map = hapf_worker::map::harmonic_map::HarmonicMap::build(&job.workspace, &job.map).unwrap();
+        let map = hapf_algorithms::map::harmonic_map::HarmonicMap::build(&job.workspace, &job.map).unwrap();
         let status = std::fs::read_to_string("/proc/self/status").unwrap();
         let kb: f64 = status.lines().find(|l| l.starts_with("VmHWM:")).unwrap().split_whitespace().nth(1).unwrap().parse().unwrap();
         println!("RSS_BYTES={} PANELS={} ITERATIVE={}", kb * 1024.0, map.panel_count(), map.solver_iterations().is_some());

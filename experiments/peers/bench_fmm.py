@@ -14,7 +14,7 @@ workspace's bounding box, obstacles and the outer boundary masked. The front
 starts on the circle of radius 3h around the goal (hapf seeds that disk with
 the exact value). Only the `travel_time` call is timed (the numpy set-up is
 reported apart); hapf's time is the criterion median of
-`fast_marching/solve_h<h>` from worker/benches/baselines.rs, which includes
+`fast_marching/solve_h<h>` from algorithms/benches/baselines.rs, which includes
 building the free-space mask and the rate, so the comparison is conservative
 for hapf.
 
@@ -80,7 +80,7 @@ def hapf_median(h, run_cargo):
     if run_cargo:
         env = dict(os.environ)
         subprocess.run(
-            ["cargo", "bench", "-p", "hapf-worker", "--bench", "baselines", "--", f"fast_marching/{name}$"],
+            ["cargo", "bench", "-p", "hapf-algorithms", "--bench", "baselines", "--", f"fast_marching/{name}$"],
             cwd=ROOT, env=env, check=True, stdout=subprocess.DEVNULL,
         )
     target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))

@@ -33,7 +33,7 @@ mkdir -p "$OUT"
 echo "== build" >&2
 g++ -O2 -std=c++17 -I/usr/include/ompl-1.5 -I/usr/include/eigen3 \
     experiments/peers/ompl_prmstar_bench.cpp -o "$OUT/ompl_prmstar_bench" -lompl
-cargo build --release -q -p hapf-worker --example prm_bench
+cargo build --release -q -p hapf-algorithms --example prm_bench
 cp target/release/examples/prm_bench "$OUT/prm_bench"   # immune to concurrent rebuilds
 OURS=$OUT/prm_bench
 

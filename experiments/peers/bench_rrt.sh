@@ -34,7 +34,7 @@ mkdir -p "$OUT"
 echo "== build" >&2
 g++ -O2 -std=c++17 -I/usr/include/ompl-1.5 -I/usr/include/eigen3 \
     experiments/peers/ompl_rrtstar_bench.cpp -o "$OUT/ompl_rrtstar_bench" -lompl
-cargo build --release -q -p hapf-worker --example rrt_bench
+cargo build --release -q -p hapf-algorithms --example rrt_bench
 cp target/release/examples/rrt_bench "$OUT/rrt_bench"   # immune to concurrent rebuilds
 OURS=$OUT/rrt_bench
 

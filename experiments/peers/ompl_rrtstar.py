@@ -15,7 +15,7 @@ Cost: the Python bindings never call a Python `stateCost` override on
 StateCostIntegralObjective (the cost silently becomes path length), so the
 objective here subclasses OptimizationObjective and overrides both stateCost
 and motionCost; motionCost is the exact segment integral of c(p) (a port of
-worker/src/cost.rs). Collision checks: a Python MotionValidator doing the
+algorithms/src/cost.rs). Collision checks: a Python MotionValidator doing the
 same exact segment tests as hapf (disks: point-segment distance; polygons and
 the boundary: segment intersection).
 

@@ -6,7 +6,7 @@
 // Problem: the square [-5,5]^2 with disks (-2,0.5) r1.0, (0.5,2.5) r0.8,
 // (2.5,-1.5) r1.0; goal p0 = (1,1) as a GoalState; beta = rho = u_max = 1.
 // Objective: motionCost is the exact segment integral J = int c(p) ds
-// (a port of worker/src/cost.rs: the asinh closed form of int r ds, its
+// (a port of algorithms/src/cost.rs: the asinh closed form of int r ds, its
 // h = 0 branch and 4-point Gauss-Legendre for short intervals, the split at
 // the cap radius); stateCost 0; combineCosts is the default sum.
 // Collision checks are exact (segment-disk distance, endpoints in the square,
@@ -35,7 +35,7 @@ namespace thesis
     const double DISKS[3][3] = {{-2.0, 0.5, 1.0}, {0.5, 2.5, 0.8}, {2.5, -1.5, 1.0}};
     const double LO = -5.0, HI = 5.0;
 
-    // ---- the functional (port of worker/src/cost.rs, Quadratic) ----
+    // ---- the functional (port of algorithms/src/cost.rs, Quadratic) ----
     struct Quadratic
     {
         double beta, rho, u_max, two_sqrt_br, r_cap;

@@ -29,11 +29,12 @@ use hapf_proto::row::header;
 use hapf_proto::sweep::Sweep;
 use hapf_proto::workspace::Workspace;
 use hapf_proto::{Error, InputError};
-use hapf_worker::hapf::fielded::Field;
-use hapf_worker::harness::{self, Shared};
-use hapf_worker::map::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
-use hapf_worker::methods::Ready;
-use hapf_worker::problem::Problem;
+use hapf_algorithms::hapf::fielded::Field;
+use hapf_algorithms::shared::Shared;
+use hapf_worker::harness;
+use hapf_algorithms::map::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
+use hapf_algorithms::methods::Ready;
+use hapf_algorithms::problem::Problem;
 use hapf_worker::run_job::run_job_guarded;
 use nalgebra::Vector2;
 use rayon::prelude::*;
@@ -197,7 +198,7 @@ fn start_index(job: &Job, start: [f64; 2]) -> usize {
 /// sweep: no row depends on the job's other starts (the rollouts, the
 /// training, the PRM* roadmap and the fast-marching solve do not read
 /// them, and RRT* draws from the stream of the start's index,
-/// `hapf_worker::baselines::rrt_rng`; python/tests/test_plan.py checks
+/// `hapf_algorithms::baselines::rrt_rng`; python/tests/test_plan.py checks
 /// every method), so this is the row `coordinator plan` writes.
 fn one_start_job(c: &Choice, start: [f64; 2]) -> Job {
     let mut job = c.job.clone();

@@ -16,7 +16,7 @@ use engine::{Choice, Planned, PolicyState};
 use hapf_proto::sweep::Sweep as RSweep;
 use hapf_proto::workspace::{Obstacle, Workspace as RWorkspace};
 use hapf_proto::InputError;
-use hapf_worker::map::harmonic_map::HarmonicMap as RMap;
+use hapf_algorithms::map::harmonic_map::HarmonicMap as RMap;
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike2, PyArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;

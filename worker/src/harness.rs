@@ -5,144 +5,32 @@
 //! (each timed: `plan_s`), scores every outcome under the problem's
 //! objective, fills the row and collects the side data (paths, training
 //! records, anytime curves, the value field). The methods themselves
-//! ([`crate::methods`]) never touch a row.
+//! ([`hapf_algorithms::methods`]) never touch a row.
 //!
 //! What the methods of one job share is kept in [`Shared`]: the harmonic
-//! map (built once, before any method's timing starts) and the offline
-//! training of each `[hapf]` configuration (`offline` trains it, and
-//! `online` started from the offline weights takes it), so the thesis
+//! map (built here once, before any method's timing starts) and the
+//! offline training of each `[hapf]` configuration (`offline` trains it,
+//! and `online` started from the offline weights takes it), so the thesis
 //! group runs through the same interface as every other method.
 //!
 //! Scoring (DESIGN.md section 8), whatever the method optimised:
-//! - a rollout is measured as it was flown ([`crate::hapf::rollout`]):
+//! - a rollout is measured as it was flown ([`hapf_algorithms::hapf::rollout`]):
 //!   `cost` is J along the flown trajectory, `cost_native` the thesis's
 //!   ∫ Q + γW;
-//! - a path is scored by J_path ([`crate::cost::Functional::path`]), its
+//! - a path is scored by J_path ([`hapf_algorithms::cost::Functional::path`]), its
 //!   length, its exact minimum clearance and its end's distance to the
 //!   goal; it reached the goal when it ends exactly there.
 
-use crate::cost::Functional;
-use crate::hapf::rollout::Rollout;
-use crate::hapf::training::Trained;
-use crate::map::harmonic_map::HarmonicMap;
-use crate::methods::{self, Ready};
-use crate::problem::Problem;
+use hapf_algorithms::cost::Functional;
+use hapf_algorithms::hapf::rollout::Rollout;
+use hapf_algorithms::methods::{self, Ready};
+use hapf_algorithms::outcome::Solution;
+use hapf_algorithms::problem::Problem;
+use hapf_algorithms::shared::Shared;
 use hapf_proto::geometry::{self as g, Point};
-use hapf_proto::job::{Anytime, HapfParams, Job, JobResult, MapParams, Planner, RolloutParams, RunRow, Status, TrainingIter, Trajectory, ValueField};
+use hapf_proto::job::{Anytime, Job, JobResult, Planner, RunRow, Status, Trajectory};
 use rayon::prelude::*;
-use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
-
-/// What one start's solve produced.
-pub struct Outcome {
-    pub solution: Solution,
-    /// The row's `iterations`, where the start has its own (RRT*'s samples);
-    /// None takes the prepared one.
-    pub iterations: Option<u64>,
-    /// The method's own figure of the cost (`optimal`'s T(start)); NaN for
-    /// none. A rollout's comes from the rollout.
-    pub cost_native: f64,
-    /// RRT*'s anytime curve and tree from this start.
-    pub anytime: Option<Anytime>,
-}
-
-/// A start's result, before scoring.
-pub enum Solution {
-    /// A closed-loop rollout, measured as flown.
-    Flown(Rollout),
-    /// A geometric path from the start, scored by the harness.
-    Path(Vec<Point>),
-    /// No path, for a reason that is no failure (a budget spent): an `ok`
-    /// row with `reached` false.
-    Unreached(String),
-    /// A numerical failure or an unusable start: a `failed` row.
-    Failed(String),
-}
-
-impl Outcome {
-    pub fn of(solution: Solution) -> Outcome {
-        Outcome { solution, iterations: None, cost_native: f64::NAN, anytime: None }
-    }
-
-    pub fn failed(reason: impl Into<String>) -> Outcome {
-        Outcome::of(Solution::Failed(reason.into()))
-    }
-}
-
-/// The offline training of one `[hapf]` configuration (DESIGN.md sections
-/// 5-6), with its wall time and the value field drawn from it.
-pub struct OfflineTraining {
-    pub trained: Trained,
-    pub train_s: f64,
-    pub value: ValueField,
-}
-
-/// What the methods of one job share: the settings of how to solve (the
-/// map's, the rollouts', the seed), the harmonic map built from them, and
-/// each configuration's offline training.
-pub struct Shared {
-    pub map_params: MapParams,
-    pub rollout: RolloutParams,
-    pub seed: u64,
-    map: OnceLock<Result<Arc<HarmonicMap>, String>>,
-    #[allow(clippy::type_complexity)]
-    offline: Mutex<Vec<(HapfParams, Arc<OnceLock<Result<Arc<OfflineTraining>, String>>>)>>,
-}
-
-impl Shared {
-    pub fn of_job(job: &Job) -> Shared {
-        Shared { map_params: job.map, rollout: job.rollout, seed: job.seed, map: OnceLock::new(), offline: Mutex::new(Vec::new()) }
-    }
-
-    /// The harmonic map of the problem's workspace at the job's map
-    /// settings (the process keeps the last one built,
-    /// [`HarmonicMap::shared`]); a failed build is every caller's reason.
-    pub fn map(&self, problem: &Problem) -> Result<Arc<HarmonicMap>, String> {
-        self.map.get_or_init(|| HarmonicMap::shared(problem.workspace, &self.map_params).map_err(|e| e.to_string())).clone()
-    }
-
-    /// The offline training of `hapf`, run on first use and kept. An error
-    /// is the map's or the controller's as they give it, or the training's
-    /// as "offline training failed: …".
-    pub fn offline(&self, problem: &Problem, hapf: &HapfParams) -> Result<Arc<OfflineTraining>, String> {
-        let cell = {
-            let mut kept = self.offline.lock().unwrap_or_else(|e| e.into_inner());
-            match kept.iter().find(|(h, _)| h == hapf) {
-                Some((_, c)) => Arc::clone(c),
-                None => {
-                    let c = Arc::new(OnceLock::new());
-                    kept.push((*hapf, Arc::clone(&c)));
-                    c
-                }
-            }
-        };
-        cell.get_or_init(|| {
-            let map = self.map(problem)?;
-            let ctl = crate::hapf::fielded::controller(&map, problem, self, hapf.gamma, false)?;
-            let t = Instant::now();
-            let trained = crate::hapf::fielded::train_offline(problem, self.seed, hapf, &map, &ctl).map_err(|e| format!("offline training failed: {e}"))?;
-            let train_s = t.elapsed().as_secs_f64();
-            let value = crate::hapf::fielded::value_field(problem, &ctl, &trained);
-            Ok(Arc::new(OfflineTraining { trained, train_s, value }))
-        })
-        .clone()
-    }
-
-    /// The training records and value field of every offline training that
-    /// ran and succeeded, for the job's side files.
-    fn offline_side(&self) -> (Vec<TrainingIter>, Option<ValueField>) {
-        let kept = self.offline.lock().unwrap_or_else(|e| e.into_inner());
-        let mut training = Vec::new();
-        let mut value = None;
-        for (_, cell) in kept.iter() {
-            if let Some(Ok(t)) = cell.get() {
-                training.extend(t.trained.iterations.iter().cloned());
-                value = Some(t.value.clone());
-            }
-        }
-        (training, value)
-    }
-}
 
 /// Runs every planner of `job` (each distinct planner once) from every
 /// start. Never panics on numerical trouble: a method that fails gives
@@ -181,7 +69,7 @@ fn finish(job: &Job, shared: &Shared, mut out: JobResult) -> JobResult {
         out.value = value;
     }
     // What the map figure draws, from the map the job used (issue 18).
-    out.map = crate::map::picture::of_job(job);
+    out.map = hapf_algorithms::map::picture::of_job(job);
     out
 }
 
@@ -287,5 +175,82 @@ fn score_path(row: &mut RunRow, problem: &Problem, path: &[Point]) {
     row.reached = row.final_distance == 0.0;
     if row.min_clearance.is_nan() || row.min_clearance <= 0.0 {
         row.reason = format!("the path touches an obstacle or the boundary (min clearance {:.3e})", row.min_clearance);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use hapf_proto::job::*;
+
+    /// J* from (-4, 0) for β = ρ = ū = 1 (tests/baselines.rs, from an
+    /// independent fast-marching solver extrapolated to spacing 0).
+    const THESIS_J_STAR: [f64; 1] = [54.775];
+
+    
+
+    #[test]
+    fn each_planner_runs_once_and_its_rows_come_in_the_order_of_the_job() {
+        let mut job = hapf_proto::fixtures::thesis_job(vec![Method::Harmonic, Method::Harmonic]);
+        job.set_starts(job.starts[..2].to_vec());
+        let out = super::run(&job);
+        assert_eq!(out.rows.len(), 2);
+        assert!(out.rows.iter().all(|r| r.method == Method::Harmonic && r.status == Status::Ok && r.reached));
+        assert_eq!(out.trajectories.len(), 2);
+        assert!(out.training.is_empty() && out.value.is_none());
+        assert!(out.rows.iter().all(|r| r.train_s.is_nan() && r.plan_s.is_finite()), "harmonic trains nothing");
+    }
+
+    #[test]
+    fn online_can_start_from_the_offline_weights() {
+        let law = LawParams { init: OnlineInit::Offline, ..LawParams::DEFAULT };
+        let mut job = hapf_proto::fixtures::thesis_job_with(vec![
+            Planner::Offline(HapfParams::DEFAULT),
+            Planner::Online(hapf_proto::methods::online::Settings { hapf: HapfParams::DEFAULT, law }),
+        ]);
+        job.set_starts(vec![[0.0, 4.0]]);
+        let out = crate::run_job::run_job(&job);
+        let online = out.rows.iter().find(|r| r.method == Method::Online).unwrap();
+        let offline = out.rows.iter().find(|r| r.method == Method::Offline).unwrap();
+        assert_eq!(online.status, Status::Ok, "{}", online.reason);
+        assert!(online.train_s.is_finite() && offline.train_s == online.train_s, "the training is shared, not repeated");
+        assert!(online.min_clearance > 0.0 && offline.iterations as usize == out.training.len());
+        let v = out.value.unwrap();
+        assert_eq!(v.value.len(), v.nx * v.ny);
+        // The goal's cell is free and V - V(p0) is finite around it.
+        assert!(v.value.iter().filter(|x| x.is_finite()).count() > v.nx * v.ny / 2);
+    }
+
+    /// Online alone from the offline weights trains them itself, once,
+    /// and reports the training.
+    #[test]
+    fn online_alone_from_the_offline_weights_trains_them_once() {
+        let law = LawParams { init: OnlineInit::Offline, ..LawParams::DEFAULT };
+        let mut job = hapf_proto::fixtures::thesis_job_with(vec![Planner::Online(hapf_proto::methods::online::Settings { hapf: HapfParams::DEFAULT, law })]);
+        job.set_starts(vec![[0.0, 4.0], [4.0, 0.0]]);
+        let out = crate::run_job::run_job(&job);
+        assert_eq!(out.rows.len(), 2);
+        assert!(out.rows.iter().all(|r| r.status == Status::Ok && r.train_s.is_finite() && r.train_s == out.rows[0].train_s));
+        assert!(!out.training.is_empty() && out.value.is_some());
+    }
+
+    #[test]
+    fn rows_share_the_roadmap_time_and_fail_with_a_reason() {
+        use hapf_proto::job::{Planner, PrmParams};
+        let mut job = hapf_proto::fixtures::thesis_job_with(vec![Planner::PrmStar(PrmParams { milestones: 2000 })]);
+        job.set_starts(vec![[-4.0, 0.0], [-2.0, 0.5], [4.0, -4.0]]);
+        let out = super::run(&job);
+        assert_eq!(out.rows.len(), 3);
+        let (a, b, c) = (&out.rows[0], &out.rows[1], &out.rows[2]);
+        assert!(a.reached && c.reached && a.min_clearance > 0.0 && a.final_distance == 0.0);
+        assert!(a.train_s > 0.0 && a.train_s == c.train_s && a.iterations == 2000);
+        assert!(a.cost >= THESIS_J_STAR[0] * (1.0 - 2e-3) && a.cost < THESIS_J_STAR[0] * 1.05, "{}", a.cost);
+        assert_eq!(b.status, hapf_proto::job::Status::Failed);
+        assert!(b.reason.contains("not in the free space"), "{}", b.reason);
+        assert_eq!(out.trajectories.len(), 2);
+        let mut bad = job.clone();
+        bad.goal = [-2.0, 0.5];
+        bad.methods = vec![Planner::PrmStar(PrmParams { milestones: 100 })];
+        let out = super::run(&bad);
+        assert!(out.rows.iter().all(|r| r.status == hapf_proto::job::Status::Failed && r.reason.contains("goal")));
     }
 }

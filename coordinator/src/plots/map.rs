@@ -7,7 +7,7 @@ use std::path::Path;
 
 /// The workspace with a grid, and the grid's image under q in the unit disk,
 /// from the picture a job of the sweep wrote (`map/`, see
-/// `hapf_worker::map::picture`): the report draws from the folder alone and
+/// `hapf_algorithms::map::picture`): the report draws from the folder alone and
 /// builds no map. A folder without the picture (written before hapf kept
 /// it, or a sweep of baselines only) gets no figure, and the report says why.
 pub(crate) fn plot(dir: &Path, ws: &Workspace) -> Result<String, String> {

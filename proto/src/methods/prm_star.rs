@@ -87,7 +87,7 @@ impl MethodSpec for Spec {
         s.prm_star.milestones.iter().map(|&milestones| (if many { format!("prm_m{milestones}") } else { String::new() }, PrmParams { milestones })).collect()
     }
 
-    /// The roadmap (`worker/src/baselines/roadmap_graph.rs`): 88 bytes a
+    /// The roadmap (`algorithms/src/baselines/roadmap_graph.rs`): 88 bytes a
     /// point (its position, Dijkstra state, heap entry and the bucket
     /// grid's copy) and 33 an edge candidate, about k(n) = e(1 + 1/2)·ln n
     /// candidates a milestone each way (41 a milestone at 20,000, measured:

@@ -197,7 +197,7 @@ impl MethodSpec for Spec {
         out
     }
 
-    /// The map, then the graph (`worker/src/baselines/roadmap_graph.rs`,
+    /// The map, then the graph (`algorithms/src/baselines/roadmap_graph.rs`,
     /// as PRM*'s: 88 bytes a point and 33 an edge candidate, k each way),
     /// then the rollouts: a gradient is one k-nearest query, `fit` segment
     /// checks and a 3 x 3 solve, about 40 µs a step at fit 16.

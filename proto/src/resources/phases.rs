@@ -37,7 +37,7 @@ const ROLLOUT_BYTES: f64 = 1e6;
 
 /// Bytes per RRT* tree node: the tree's arrays (position 16, parent 4,
 /// edge cost 8, cost 8, three child-list links 12 = 48), the bucket grid of
-/// `worker/src/baselines/neighbours.rs` (a point copy 16; an entry of 24 in
+/// `algorithms/src/baselines/neighbours.rs` (a point copy 16; an entry of 24 in
 /// a cell vector grown by doubling, and the cell headers: about 64; its old
 /// and new cells both alive while it is rebuilt: 144 then), the edge list
 /// of the result (32) and its encoded copy on the way to the coordinator
@@ -75,7 +75,7 @@ pub struct Phase {
 
 
 /// Panels the harmonic map cuts the workspace into, as
-/// `worker/src/map/harmonic_map.rs` (`cut_workspace`) and `panels.rs`
+/// `algorithms/src/map/harmonic_map.rs` (`cut_workspace`) and `panels.rs`
 /// (`Panels::cut`) do: target length L = S/n for the outer perimeter S and
 /// n = `boundary_panels`; an outer edge gets max(1, round(len/L)) panels, an
 /// obstacle edge max(1, ceil(len/L)); a disk of radius r is the
@@ -89,7 +89,7 @@ pub struct Phase {
 /// edge or disk, in pieces of length about L, needs 1.1 Σ L_piece / h + 1
 /// panels with h = max(L/64, min(L, f · (lfs(mid) - L/2))), lfs(mid) the
 /// distance from the piece's midpoint to the nearest other boundary (module
-/// `worker/src/map/harmonic_map/feature_size.rs`): lfs is 1-Lipschitz, so
+/// `algorithms/src/map/harmonic_map/feature_size.rs`): lfs is 1-Lipschitz, so
 /// lfs(mid) - L/2 bounds it from below on the whole piece (on a disk of
 /// radius r, h is also at most f·r and 2πr/64: at least 64 sides).
 ///
@@ -380,7 +380,7 @@ pub fn map_retained(job: &JobSizes) -> f64 {
     panel_count(job.workspace, &job.map) as f64 * MAP_BYTES_PER_PANEL + 20.0 * (series - disks) as f64
 }
 
-/// Offline training (`worker/src/hapf/training.rs`) with N samples and
+/// Offline training (`algorithms/src/hapf/training.rs`) with N samples and
 /// L = G² Gaussians: ∂φ/∂x, ∂φ/∂y and Φ - φ(p0) (three N x L matrices,
 /// `precompute`), the regression matrix X (one more, which nalgebra's QR
 /// factors in place), R (L x L), and the SVD of R with U, Vᵀ and its work
@@ -416,7 +416,7 @@ pub fn rollouts(job: &JobSizes, grid: usize, extra: f64, field: &'static str) ->
     }
 }
 
-/// RRT* (`worker/src/baselines/rrt_star.rs`) from every start at once: up
+/// RRT* (`algorithms/src/baselines/rrt_star.rs`) from every start at once: up
 /// to iterations + 1 nodes a tree, [`RRT_BYTES_PER_NODE`] each, times the
 /// growth slack of a vector past its initial capacity of 4,000,000 nodes
 /// (at most 2, about 1.5 on average). The wall-time budget may end a run
@@ -433,7 +433,7 @@ pub fn rrt_tree(job: &JobSizes, iterations: usize) -> Phase {
     }
 }
 
-/// Fast marching (`worker/src/baselines/eikonal.rs`, `solve`) at spacing h
+/// Fast marching (`algorithms/src/baselines/eikonal.rs`, `solve`) at spacing h
 /// on the bounding box: (⌈w/h⌉+1)(⌈H/h⌉+1) nodes of [`FMM_BYTES_PER_NODE`];
 /// with extrapolation the 2h grid is solved at the same time (a quarter as
 /// many nodes more).

@@ -243,7 +243,7 @@ fn kept_map_fits(job: &Job, threads: usize) -> bool {
     if unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut lim) } != 0 || lim.rlim_cur == libc::RLIM_INFINITY {
         return true;
     }
-    let need = crate::map::harmonic_map::HarmonicMap::kept_bytes()
+    let need = hapf_algorithms::map::harmonic_map::HarmonicMap::kept_bytes()
         .saturating_add(hapf_proto::resources::estimate(job).bytes)
         .saturating_add(hapf_proto::resources::worker_reserved_address_space(threads));
     need <= lim.rlim_cur as u64
@@ -269,7 +269,7 @@ fn run_with_heartbeats(args: &WorkerArgs, conn: &Connection, job: &Job, delay: O
             // keeps it throughout: its jobs run side by side, and dropping
             // it there made HAPF jobs rebuild the map.
             if job.methods.iter().all(|p| p.method().info().baseline) && !kept_map_fits(job, args.threads) {
-                crate::map::harmonic_map::HarmonicMap::release_shared();
+                hapf_algorithms::map::harmonic_map::HarmonicMap::release_shared();
             }
             run_job_guarded(job)
         });
