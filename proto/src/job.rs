@@ -348,7 +348,9 @@ impl JobResult {
         if let Some(t) = self.trajectories.iter().find(|t| !side_ok(t.method, t.start_index)) {
             return bad(format!("a trajectory of {} from start {}", t.method.name(), t.start_index));
         }
-        if let Some(a) = self.anytime.iter().find(|a| !side_ok(Method::RrtStar, a.start_index)) {
+        // Anytime curves carry no method: any anytime method of the job may send them.
+        let anytime = methods.iter().any(|m| m.info().anytime);
+        if let Some(a) = self.anytime.iter().find(|a| !anytime || job.place_of(a.start_index).is_none()) {
             return bad(format!("an anytime curve from start {}", a.start_index));
         }
         if self.map.is_some() && !MapPicture::comes_with(job) {
@@ -445,6 +447,13 @@ mod tests {
     fn a_result_answers_its_job_and_nothing_else() {
         let job = crate::fixtures::unit_square_job("j1", "c", vec![Method::RrtStar, Method::Optimal]);
         assert_eq!(answer(&job).answers(&job), Ok(()));
+        let mut curve = answer(&job);
+        curve.anytime.push(Anytime { start_index: 1, checkpoints: vec![], tree: vec![] });
+        assert_eq!(curve.answers(&job), Ok(()), "the anytime method's curve");
+        let no_anytime = crate::fixtures::unit_square_job("j2", "c", vec![Method::Optimal]);
+        let mut stray_curve = answer(&no_anytime);
+        stray_curve.anytime.push(Anytime { start_index: 0, checkpoints: vec![], tree: vec![] });
+        assert!(stray_curve.answers(&no_anytime).unwrap_err().contains("anytime"), "a curve from a job without an anytime method");
         let mut wrong_config = answer(&job);
         wrong_config.rows[0].config = "../../etc".into();
         let mut wrong_start = answer(&job);

@@ -29,6 +29,36 @@ use std::fmt;
 pub const MAGIC: [u8; 4] = *b"HAPF";
 /// The wire version; bump it whenever [`Message`] or anything it carries changes shape.
 pub const VERSION: u16 = 10;
+/// [`fingerprint`] of the method list and the row schema that [`VERSION`]
+/// was set for. A unit test asserts they are equal, so that adding,
+/// renaming or reordering a method, a setting column or a runs.csv column
+/// fails until the version is bumped (workers of the old list would send
+/// rows the coordinator reads wrongly) and this constant updated.
+pub const FINGERPRINT: u64 = 0x128a_db93_c116_9368;
+
+/// FNV-1a (64 bit) over the method names in registry order, each followed
+/// by its setting columns, then runs.csv's header (the row struct's fixed
+/// fields and the setting columns, in order); every name ends in a NUL.
+pub fn fingerprint() -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |s: &str| {
+        for b in s.bytes().chain(std::iter::once(0)) {
+            h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for m in crate::methods::Method::ALL {
+        eat(m.name());
+        for c in m.columns() {
+            eat(c.name);
+        }
+        eat("");
+    }
+    for c in crate::row::header() {
+        eat(&c);
+    }
+    h
+}
+
 /// Length of the header: magic and version.
 pub const HEADER_LEN: usize = 6;
 /// The largest message either side encodes or decodes (and bincode's decode limit).
@@ -165,6 +195,16 @@ mod tests {
     use crate::job::*;
     use crate::workspace::{Obstacle, Workspace};
     use proptest::prelude::*;
+
+    #[test]
+    fn the_wire_version_matches_the_method_list_and_row_schema() {
+        assert_eq!(
+            fingerprint(),
+            FINGERPRINT,
+            "the method list or row schema changed: bump wire::VERSION (now {VERSION}) and update FINGERPRINT to {:#018x}",
+            fingerprint()
+        );
+    }
 
     /// A workspace in its validated form, as every job carries it.
     fn workspace(r: f64) -> Workspace {

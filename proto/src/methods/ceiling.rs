@@ -93,10 +93,10 @@ impl Default for Raw {
 }
 
 /// The gain-box columns ε and K, shared with `energy`.
-pub const K_FLOOR: Column = Column { name: "k_floor", kind: ColumnKind::Own };
-pub const K_CAP: Column = Column { name: "k_cap", kind: ColumnKind::Own };
+pub const K_FLOOR: Column = Column { name: "k_floor", kind: ColumnKind::Own, count: false };
+pub const K_CAP: Column = Column { name: "k_cap", kind: ColumnKind::Own, count: false };
 /// The circulation bound W, shared with `energy`.
-pub const CIRCULATION: Column = Column { name: "circulation", kind: ColumnKind::Own };
+pub const CIRCULATION: Column = Column { name: "circulation", kind: ColumnKind::Own, count: false };
 
 /// W: finite and ≥ 0, each value of the list.
 pub fn circulations(ctx: &SectionContext, field: &str, v: &[f64]) -> Result<Vec<f64>, InputError> {
@@ -124,13 +124,16 @@ impl MethodSpec for Spec {
     type Raw = Raw;
     const INFO: MethodInfo = MethodInfo {
         name: "ceiling",
+        display: "ceiling",
         summary: "beyond the thesis: u = P(p)k with k in a box above 0 projected onto -∇T/(2ρ), T the fast-marching value (the class ceiling)",
         color: (140, 86, 75),
         dash: Some((2, 2)),
         baseline: false,
         optimum: false,
         reference: false,
+        anytime: false,
         seeded: false,
+        start_indexed: false,
         group: Group::Alone,
         role: Some(Role::Ceiling),
     };

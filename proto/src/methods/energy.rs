@@ -115,7 +115,7 @@ impl Default for Raw {
 }
 
 /// G, λ, N (not γ), then ε, K, W and b.
-const COLUMNS: [Column; 7] = [HAPF_COLUMNS[0], HAPF_COLUMNS[1], HAPF_COLUMNS[3], K_FLOOR, K_CAP, CIRCULATION, Column { name: "barrier", kind: ColumnKind::Own }];
+const COLUMNS: [Column; 7] = [HAPF_COLUMNS[0], HAPF_COLUMNS[1], HAPF_COLUMNS[3], K_FLOOR, K_CAP, CIRCULATION, Column { name: "barrier", kind: ColumnKind::Own, count: false }];
 
 pub struct Spec;
 
@@ -125,13 +125,16 @@ impl MethodSpec for Spec {
     type Raw = Raw;
     const INFO: MethodInfo = MethodInfo {
         name: "energy",
+        display: "energy",
         summary: "beyond the thesis: policy iteration on the common functional plus a log barrier on k (thesis chapter 6)",
         color: (227, 119, 194),
         dash: Some((6, 2)),
         baseline: false,
         optimum: false,
         reference: false,
+        anytime: false,
         seeded: true,
+        start_indexed: false,
         group: Group::Alone,
         role: Some(Role::Learned),
     };

@@ -179,10 +179,10 @@ pub fn validate(h: &Raw, ctx: &SweepContext) -> Result<Section, InputError> {
 
 /// The HAPF columns of a configuration: G, λ, γ, N.
 pub const HAPF_COLUMNS: [Column; 4] = [
-    Column { name: "grid", kind: ColumnKind::Hapf },
-    Column { name: "overlap", kind: ColumnKind::Hapf },
-    Column { name: "gamma", kind: ColumnKind::Hapf },
-    Column { name: "samples", kind: ColumnKind::Hapf },
+    Column { name: "grid", kind: ColumnKind::Hapf, count: true },
+    Column { name: "overlap", kind: ColumnKind::Hapf, count: false },
+    Column { name: "gamma", kind: ColumnKind::Hapf, count: false },
+    Column { name: "samples", kind: ColumnKind::Hapf, count: true },
 ];
 
 /// The values of [`HAPF_COLUMNS`].

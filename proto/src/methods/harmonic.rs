@@ -21,13 +21,16 @@ impl MethodSpec for Spec {
     type Raw = ();
     const INFO: MethodInfo = MethodInfo {
         name: "harmonic",
+        display: "harmonic",
         summary: "the untrained harmonic controller k = α(p)·1, the policy training starts from",
         color: (31, 119, 180),
         dash: Some((3, 3)),
         baseline: false,
         optimum: false,
         reference: false,
+        anytime: false,
         seeded: true,
+        start_indexed: false,
         group: Group::Alone,
         role: Some(Role::Untrained),
     };

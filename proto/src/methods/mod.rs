@@ -42,8 +42,13 @@ pub enum Group {
 /// settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MethodInfo {
-    /// The name in sweep files, runs.csv and the report.
+    /// The name in sweep files, runs.csv, file names and the report's
+    /// tables (`rrt_star`).
     pub name: &'static str,
+    /// The name the report's prose, headings, figure titles and legends
+    /// print (`RRT*`, `PRM*`); the sweep name for a method the literature
+    /// has no other name for.
+    pub display: &'static str,
     /// One line for `--help`, the README and the report.
     pub summary: &'static str,
     /// Plot colour (RGB).
@@ -57,12 +62,26 @@ pub struct MethodInfo {
     pub optimum: bool,
     /// The planner every method under test is paired with (the signed-rank
     /// tests, time-to-match, the anytime figure): exactly one method, RRT*,
-    /// the thesis's baseline. Its rows carry an anytime curve
-    /// (`anytime/<job>_<start>.csv`) and its tree is drawn.
+    /// the thesis's baseline. It must be [`MethodInfo::anytime`]:
+    /// time-to-match reads its curve.
     pub reference: bool,
+    /// Whether its rows carry an anytime curve (`anytime/<job>_<start>.csv`:
+    /// best cost by iteration and wall time) and a search tree
+    /// (`trees/<job>_<start>.csv`, drawn for the rows `crate::job::JobResult`
+    /// and the coordinator's `kept` rule pick). A result may carry curves
+    /// only from a job with such a method.
+    pub anytime: bool,
     /// Whether its rows depend on the seed (random samples or draws). A
     /// method without a seed runs once, and its rows carry the first seed.
     pub seeded: bool,
+    /// Whether its rows depend on the start's index in the sweep, not only
+    /// on the start's point: RRT* draws one random stream per start index
+    /// (`hapf_worker::baselines::rrt_rng`), so a job cut down to one start
+    /// (Python's `plan`) must keep the start's index
+    /// ([`crate::job::Job::start_indices`]) to give the sweep's row. Only a
+    /// seeded method can be.
+    pub start_indexed: bool,
+    /// Which methods it shares a job with.
     pub group: Group,
     /// What its policy is, for the report's "where the gap comes from":
     /// the untrained thesis field, a trained (learned) critic, or the class
@@ -88,16 +107,24 @@ pub enum Role {
 /// configuration). The cost columns (β, ρ, ū) are every row's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ColumnKind {
+    /// A setting of a HAPF configuration (`[hapf]`, `[online]`).
     Hapf,
+    /// A setting of a method alone in its jobs (its own section).
     Own,
 }
 
-/// One runs.csv setting column a method writes: its name and kind. Columns
-/// of the same name written by several methods are one column.
+/// One runs.csv setting column a method writes: its name, kind and type.
+/// Columns of the same name written by several methods are one column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Column {
+    /// The runs.csv header cell.
     pub name: &'static str,
+    /// What it parameterises.
     pub kind: ColumnKind,
+    /// Whether its values are counts (whole numbers: grid cells, samples,
+    /// milestones), so that a reader types the column as integers (empty
+    /// for the methods without it); otherwise a real number.
+    pub count: bool,
 }
 
 /// One job's worth of planners before the cost configuration and the seed
@@ -312,8 +339,14 @@ pub struct SweepContext<'a> {
 }
 
 impl Method {
+    /// Its name in sweep files and runs.csv ([`MethodInfo::name`]).
     pub fn name(self) -> &'static str {
         self.info().name
+    }
+
+    /// Its name in the report's prose and the figures ([`MethodInfo::display`]).
+    pub fn display(self) -> &'static str {
+        self.info().display
     }
 
     pub fn parse(s: &str) -> Option<Method> {
@@ -395,6 +428,15 @@ mod tests {
         assert_eq!(Method::parse("astar"), None);
         assert_eq!(Method::ALL.iter().filter(|m| m.info().optimum).count(), 1);
         assert_eq!(Method::ALL.iter().filter(|m| m.info().reference).count(), 1);
+    }
+
+    #[test]
+    fn the_reference_is_anytime_and_start_indexed_methods_are_seeded() {
+        assert!(Method::reference().info().anytime, "time-to-match reads the reference's anytime curve");
+        for m in Method::ALL {
+            assert!(!m.info().start_indexed || m.info().seeded, "{}: a stream per start index needs a seed", m.name());
+            assert!(!m.display().is_empty(), "{}", m.name());
+        }
     }
 
     #[test]

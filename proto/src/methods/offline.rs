@@ -17,13 +17,16 @@ impl MethodSpec for Spec {
     type Raw = ();
     const INFO: MethodInfo = MethodInfo {
         name: "offline",
+        display: "offline",
         summary: "offline policy iteration on an RBF value function (thesis Algorithm 2)",
         color: (255, 127, 14),
         dash: Some((9, 5)),
         baseline: false,
         optimum: false,
         reference: false,
+        anytime: false,
         seeded: true,
+        start_indexed: false,
         group: Group::Thesis,
         role: Some(Role::Learned),
     };

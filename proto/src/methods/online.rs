@@ -61,7 +61,7 @@ impl Default for Raw {
     }
 }
 
-const COLUMNS: [Column; 5] = [HAPF_COLUMNS[0], HAPF_COLUMNS[1], HAPF_COLUMNS[2], HAPF_COLUMNS[3], Column { name: "learning_rate", kind: ColumnKind::Hapf }];
+const COLUMNS: [Column; 5] = [HAPF_COLUMNS[0], HAPF_COLUMNS[1], HAPF_COLUMNS[2], HAPF_COLUMNS[3], Column { name: "learning_rate", kind: ColumnKind::Hapf, count: false }];
 
 /// The thesis group's configurations: every `[hapf]` combination, times
 /// the learning rates when `online` is requested (it runs in the same
@@ -92,13 +92,16 @@ impl MethodSpec for Spec {
     type Raw = Raw;
     const INFO: MethodInfo = MethodInfo {
         name: "online",
+        display: "online",
         summary: "the online adaptive law along one trajectory (thesis chapter 4)",
         color: (44, 160, 44),
         dash: None,
         baseline: false,
         optimum: false,
         reference: false,
+        anytime: false,
         seeded: true,
+        start_indexed: false,
         group: Group::Thesis,
         role: None,
     };

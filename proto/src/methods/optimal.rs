@@ -42,13 +42,16 @@ impl MethodSpec for Spec {
     type Raw = Raw;
     const INFO: MethodInfo = MethodInfo {
         name: "optimal",
+        display: "optimal",
         summary: "fast marching on the eikonal equation of the same functional: the yardstick of every gap",
         color: (148, 103, 189),
         dash: None,
         baseline: true,
         optimum: true,
         reference: false,
+        anytime: false,
         seeded: false,
+        start_indexed: false,
         group: Group::Alone,
         role: None,
     };

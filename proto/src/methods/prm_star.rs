@@ -57,18 +57,21 @@ impl MethodSpec for Spec {
     type Raw = Raw;
     const INFO: MethodInfo = MethodInfo {
         name: "prm_star",
+        display: "PRM*",
         summary: "PRM* (multi-query: one roadmap per seed answers every start), under the same functional",
         color: (188, 189, 34),
         dash: Some((4, 2)),
         baseline: true,
         optimum: false,
         reference: false,
+        anytime: false,
         seeded: true,
+        start_indexed: false,
         group: Group::Alone,
         role: None,
     };
     const SECTION: Option<&'static str> = Some("prm_star");
-    const COLUMNS: &'static [Column] = &[Column { name: "milestones", kind: ColumnKind::Own }];
+    const COLUMNS: &'static [Column] = &[Column { name: "milestones", kind: ColumnKind::Own, count: true }];
 
     fn validate(raw: &Raw, ctx: &SectionContext) -> Result<Section, InputError> {
         let milestones = ctx.check.counts("[prm_star].milestones", &raw.milestones)?;

@@ -105,8 +105,8 @@ const MAX_SAMPLES: usize = 50_000_000;
 /// N is `roadmap_samples`, not `samples`: that column is the `[hapf]`
 /// configuration's, and a roadmap row belongs to no HAPF configuration.
 const COLUMNS: [Column; 5] = [
-    Column { name: "roadmap_samples", kind: ColumnKind::Own },
-    Column { name: "neighbours", kind: ColumnKind::Own },
+    Column { name: "roadmap_samples", kind: ColumnKind::Own, count: true },
+    Column { name: "neighbours", kind: ColumnKind::Own, count: true },
     K_FLOOR,
     K_CAP,
     CIRCULATION,
@@ -120,13 +120,16 @@ impl MethodSpec for Spec {
     type Raw = Raw;
     const INFO: MethodInfo = MethodInfo {
         name: "roadmap",
+        display: "roadmap",
         summary: "beyond the thesis: a critic by Bellman backups on the training samples (k-NN graph, Dijkstra from the goal), ceiling's safe projection",
         color: (23, 190, 207),
         dash: Some((8, 3)),
         baseline: false,
         optimum: false,
         reference: false,
+        anytime: false,
         seeded: true,
+        start_indexed: false,
         group: Group::Alone,
         role: Some(Role::Learned),
     };

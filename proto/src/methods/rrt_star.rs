@@ -52,13 +52,16 @@ impl MethodSpec for Spec {
     type Raw = Raw;
     const INFO: MethodInfo = MethodInfo {
         name: "rrt_star",
+        display: "RRT*",
         summary: "RRT* with OMPL's defaults, under the same functional",
         color: (214, 39, 40),
         dash: None,
         baseline: true,
         optimum: false,
         reference: true,
+        anytime: true,
         seeded: true,
+        start_indexed: true,
         group: Group::Alone,
         role: None,
     };
