@@ -12,10 +12,13 @@ use std::path::{Path, PathBuf};
 #[command(
     name = "coordinator",
     version,
-    about = "hapf: harmonic potential fields tuned towards the HJB optimum, against RRT*, at sweep scale",
-    long_about = "hapf: harmonic potential fields tuned towards the HJB optimum, against RRT*, at sweep scale.\n\n\
+    about = about(),
+    long_about = format!(
+        "{}.\n\n\
 Expands a sweep file into jobs, runs them (in worker processes over iceoryx2 with `run`, or in this process with \
 `plan`), and writes runs.csv, summary.csv, report.md and plots/*.svg into the output folder.",
+        about()
+    ),
     after_long_help = methods_help()
 )]
 struct Cli {
@@ -154,6 +157,11 @@ fn wrote(folders: &[PathBuf]) -> String {
     } else {
         format!("hapf import: wrote {}", files.join(" and "))
     }
+}
+
+/// The one line of `--help`: what hapf compares against (the reference planner).
+fn about() -> String {
+    format!("hapf: harmonic potential fields tuned towards the HJB optimum, against {}, at sweep scale", hapf_proto::methods::Method::reference().display())
 }
 
 /// The `methods = [...]` a sweep file may name, from the method registry.

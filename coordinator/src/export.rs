@@ -235,9 +235,9 @@ pub fn planner_of(r: &RunRow) -> (String, Vec<(String, String)>) {
 }
 
 /// Whether a method's rows carry an anytime curve (the progress block):
-/// the reference planner's do (`MethodInfo::reference`).
+/// `MethodInfo::anytime`.
 fn has_progress(m: Method) -> bool {
-    m.info().reference
+    m.info().anytime
 }
 
 /// What the folder's input copies say: the sweep's name, its setup text,

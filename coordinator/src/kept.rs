@@ -15,7 +15,7 @@
 //! and it uses neither.
 
 use crate::axes::MANY_STARTS;
-use hapf_proto::job::{Job, MapPicture, Method};
+use hapf_proto::job::{Job, MapPicture};
 use std::collections::{BTreeMap, HashSet};
 
 /// An RRT* row as the tree rule sees it.
@@ -70,7 +70,7 @@ pub struct Kept {
 
 impl Kept {
     pub fn of_jobs(jobs: &[Job]) -> Kept {
-        let rrt = jobs.iter().filter(|j| j.method_tags().contains(&Method::reference()));
+        let rrt = jobs.iter().filter(|j| j.method_tags().iter().any(|m| m.info().anytime));
         let items = rrt.flat_map(|j| j.start_indices.iter().map(move |&s| (j, s)));
         let key = |(j, s): &(&Job, usize)| TreeKey { config: j.config.clone(), start: *s, seed: j.seed, job: j.id.clone() };
         let trees = drawn(items, key).into_iter().map(|(j, s)| (j.id.clone(), s)).collect();
@@ -92,6 +92,7 @@ impl Kept {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hapf_proto::job::Method;
 
     #[test]
     fn one_map_job_of_the_whole_sweep_is_kept_and_every_shard_agrees() {

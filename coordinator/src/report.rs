@@ -179,13 +179,15 @@ fn ranking(out: &mut String, lines: &[(usize, Vec<Option<&SummaryRow>>)]) {
 fn gap_tables(out: &mut String, ctx: &Ctx) {
     out.push_str("## Optimality gap\n\n");
     if !ctx.summary.iter().any(|s| s.method == Method::optimum()) {
-        out.push_str("The `optimal` method did not run, so there is no optimality gap.\n\n");
+        let _ = write!(out, "The `{}` method did not run, so there is no optimality gap.\n\n", Method::optimum().name());
         return;
     }
-    out.push_str(
+    let _ = write!(
+        out,
         "Gap = median(cost) / J* - 1, where J* = T(start) is the fast-marching value at the start (extrapolated to \
          grid spacing 0 when that is on): the best estimate of the optimum. cost(optimal path) is J_path of the \
-         path that descends T; it is feasible but keeps the grid's error, so RRT* may beat it.\n\n",
+         path that descends T; it is feasible but keeps the grid's error, so {} may beat it.\n\n",
+        Method::reference().display()
     );
     for config in ctx.table_configs() {
         if many::many_starts(ctx, &config) {
@@ -286,10 +288,13 @@ fn render(full: &Ctx, plots: &[crate::plots::PlotOutcome], detail: &[String], un
         training::note(&mut out, ctx, &config);
     }
     if !ctx.hapf_configs.is_empty() {
-        out.push_str(
+        let _ = write!(
+            out,
             "## Thesis-style table: native cost\n\nAs the thesis compared them: the HAPF methods' `cost_native` \
-             (∫(Q+W)dt) beside RRT*'s quadratic `cost`, and the eikonal T(start) for `optimal`. Different \
+             (∫(Q+W)dt) beside {}'s quadratic `cost`, and the eikonal T(start) for `{}`. Different \
              functionals: do not rank by this table.\n\n",
+            Method::reference().display(),
+            Method::optimum().name()
         );
         for config in &ctx.hapf_configs {
             let _ = writeln!(out, "### {config}\n");

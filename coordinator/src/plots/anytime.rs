@@ -24,7 +24,7 @@ pub(crate) fn plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&
     let cpad = 0.08 * (c1 - c0).max(1e-9 * c1.abs().max(1.0));
     let (t0, t1) = (t0 / 2.0, (t1 * 2.0).max(t0 * 4.0));
     let (w, h) = (860u32, 480u32);
-    let title = format!("Anytime RRT* vs HAPF, {config}, start {} (seed {})", rrt.start_index + 1, rrt.seed);
+    let title = format!("Anytime {} vs HAPF, {config}, start {} (seed {})", rrt.method.display(), rrt.start_index + 1, rrt.seed);
     Some(render((w, h), |root| {
         let left = titled_area(root, &title, 34, 190, 12)?;
         let mut chart = ChartBuilder::on(&left)
@@ -42,7 +42,7 @@ pub(crate) fn plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(err)?;
-        let red = rgb(method_color(Method::reference()));
+        let red = rgb(method_color(rrt.method));
         // The best cost is a step function of time.
         let mut steps = Vec::new();
         for (k, c) in curve.iter().enumerate() {
@@ -64,12 +64,12 @@ pub(crate) fn plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&
             chart.draw_series(DashedLineSeries::new(vec![(t0, *c), (t1, *c)], 2, 4, col.stroke_width(1))).map_err(err)?;
             chart.draw_series(std::iter::once(Circle::new((*t, *c), 6, col.filled()))).map_err(err)?;
         }
-        let mut entries = vec![(method_swatch(Method::reference()), "RRT* best cost".to_string())];
+        let mut entries = vec![(method_swatch(rrt.method), format!("{} best cost", rrt.method.display()))];
         for (m, _, _) in &marks {
             entries.push((Swatch::Marker { color: method_color(*m) }, format!("{} (plan_s, cost)", m.name())));
         }
         if opt.is_some() {
-            entries.push((Swatch::Line { color: method_color(Method::optimum()), dash: Some((6, 4)), width: 1 }, "optimal cost".into()));
+            entries.push((Swatch::Line { color: method_color(Method::optimum()), dash: Some((6, 4)), width: 1 }, format!("{} cost", Method::optimum().display())));
         }
         Ok(legend_svg((w - 182, 46), "", &entries))
     }))

@@ -96,6 +96,11 @@ impl LogGap {
     }
 }
 
+/// The error of a gap figure with no finite gap: the optimum did not run, or reached no start.
+fn no_gap() -> String {
+    format!("no finite optimality gap (did `{}` run?)", Method::optimum().name())
+}
+
 /// 10^e exactly as written in decimal (0.001, not 0.0010000000000000002).
 fn decade_value(e: i32) -> f64 {
     format!("1e{e}").parse().unwrap_or(f64::NAN)
@@ -142,7 +147,7 @@ pub(crate) fn cdf_plot(ctx: &Ctx, config: &str) -> Result<String, String> {
         }
         curves.push((*m, steps));
     }
-    let scale = LogGap::new(curves.iter().flat_map(|c| c.1.iter().map(|p| p.0))).ok_or("no finite optimality gap (did `optimal` run?)")?;
+    let scale = LogGap::new(curves.iter().flat_map(|c| c.1.iter().map(|p| p.0))).ok_or_else(no_gap)?;
     let (x0, x1) = (scale.u(scale.lo), scale.u(scale.hi));
     let (w, h) = (820u32, 460u32);
     render((w, h), |root| {
@@ -210,9 +215,9 @@ pub(crate) fn map_plot(ctx: &Ctx, ws: &Workspace, config: &str) -> Result<String
     let series = start_gaps(ctx, config);
     let all: Vec<f64> = series.iter().flat_map(|s| s.1.iter().map(|p| p.2)).filter(|g| g.is_finite()).collect();
     if all.is_empty() {
-        return Err("no finite optimality gap (did `optimal` run?)".into());
+        return Err(no_gap());
     }
-    let scale = LogGap::new(all.iter().copied()).ok_or("no finite optimality gap (did `optimal` run?)")?;
+    let scale = LogGap::new(all.iter().copied()).ok_or_else(no_gap)?;
     let goal = ctx.rows.iter().find(|r| r.config == config).map(|r| (r.goal_x, r.goal_y));
     let (layout, x, y) = equal_aspect(ws.bbox(), 0);
     let (pw, ph) = layout.size();

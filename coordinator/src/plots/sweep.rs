@@ -51,8 +51,8 @@ pub(crate) fn gaps(ctx: &Ctx, axis: &SweptAxis, m: Method) -> Vec<Vec<f64>> {
 
 /// The gap against one swept axis (see the module doc).
 pub(crate) fn plot(ctx: &Ctx, axis: &SweptAxis) -> Result<String, String> {
-    // `optimal` is the yardstick the gap is measured against.
-    let methods: Vec<Method> = Method::ALL.into_iter().filter(|m| *m != Method::Optimal).collect();
+    // The optimum is the yardstick the gap is measured against.
+    let methods: Vec<Method> = Method::ALL.into_iter().filter(|m| *m != Method::optimum()).collect();
     let mut series: Vec<(Method, Vec<(f64, f64, f64, f64)>)> = Vec::new();
     let mut meta = String::from("method,value,median,lo,hi,n\n");
     for m in methods {
@@ -82,7 +82,7 @@ pub(crate) fn plot(ctx: &Ctx, axis: &SweptAxis) -> Result<String, String> {
     let all = series.iter().flat_map(|s| s.1.iter()).flat_map(|p| [p.2, p.3]);
     let (c0, c1) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), c| (l.min(c), h.max(c)));
     if !c0.is_finite() {
-        return Err("no finite optimality gap on this axis (did `optimal` run?)".into());
+        return Err(format!("no finite optimality gap on this axis (did `{}` run?)", Method::optimum().name()));
     }
     let pad = 0.08 * (c1 - c0).max(1e-9 * c1.abs().max(1.0));
     let (w, h) = (820u32, 460u32);

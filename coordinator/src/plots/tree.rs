@@ -17,15 +17,16 @@ use super::svg::*;
 use plotters::prelude::*;
 use crate::output::read_tree;
 use crate::kept::{drawn, TreeKey};
-use hapf_proto::job::{Method, RunRow};
+use hapf_proto::job::RunRow;
 use hapf_proto::workspace::Workspace;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// [`drawn`] among the RRT* rows of runs.csv.
+/// [`drawn`] among the rows of runs.csv that carry a tree (the anytime
+/// method's, [`hapf_proto::methods::MethodInfo::anytime`]: RRT*'s).
 pub(crate) fn drawn_rows<'a>(rows: &'a [RunRow]) -> Vec<&'a RunRow> {
     let key = |r: &&RunRow| TreeKey { config: r.config.clone(), start: r.start_index, seed: r.seed, job: r.job.clone() };
-    drawn(rows.iter().filter(|r| r.method == Method::reference()), key)
+    drawn(rows.iter().filter(|r| r.method.info().anytime), key)
 }
 
 /// The RRT* tree and its path from one start (Fig. 5.3); None when the row
@@ -34,7 +35,7 @@ pub(crate) fn plot(dir: &Path, ws: &Workspace, rrt: &RunRow) -> Option<Result<St
     let tree = read_tree(dir, &rrt.job, rrt.start_index).ok()?;
     let path = read_points(dir, rrt);
     let (layout, x, y) = equal_aspect(ws.bbox(), 170);
-    let title = format!("RRT* tree, {}, start {} (seed {})", rrt.config, rrt.start_index + 1, rrt.seed);
+    let title = format!("{} tree, {}, start {} (seed {})", rrt.method.display(), rrt.config, rrt.start_index + 1, rrt.seed);
     let (x0, y0) = (x.start, y.start);
     let mut tree_d = String::new();
     let svg = render(layout.size(), |root| {
@@ -47,15 +48,15 @@ pub(crate) fn plot(dir: &Path, ws: &Workspace, rrt: &RunRow) -> Option<Result<St
         let at = (x0, y0);
         chart.draw_series(std::iter::once(Text::new(MARK, at, ("sans-serif", 1)))).map_err(err)?;
         if let Some(p) = &path {
-            draw_path(&mut chart, Method::reference(), p)?;
+            draw_path(&mut chart, rrt.method, p)?;
         }
         chart.draw_series(std::iter::once(Circle::new((rrt.start_x, rrt.start_y), 5, BLACK.filled()))).map_err(err)?;
         let entries = vec![
             (Swatch::Line { color: (120, 140, 200), dash: None, width: 1 }, format!("tree ({} edges)", tree.len())),
-            (method_swatch(Method::reference()), "best path".into()),
+            (method_swatch(rrt.method), "best path".into()),
             (Swatch::Marker { color: (0, 0, 0) }, "start".into()),
         ];
-        Ok(legend_svg(layout.legend_origin(), "RRT*", &entries))
+        Ok(legend_svg(layout.legend_origin(), rrt.method.display(), &entries))
     });
     Some(svg.and_then(|s| {
         let (a, b) = marker_span(&s).ok_or("the tree placeholder was not drawn")?;
@@ -130,7 +131,7 @@ pub(crate) fn tree_path_data(edges: &[[(i32, i32); 2]]) -> String {
 mod tests {
     use super::*;
     use crate::axes::MANY_STARTS;
-    use hapf_proto::job::Job;
+    use hapf_proto::job::{Job, Method};
 
     /// The segments a path's data draws, by replaying it.
     fn segments(d: &str) -> Vec<((i32, i32), (i32, i32))> {

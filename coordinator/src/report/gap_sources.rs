@@ -78,7 +78,7 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
             let _ = write!(head, " share closed by {} |", m.name());
             rule.push_str("---:|");
         }
-        head.push_str(" rrt_star |");
+        let _ = write!(head, " {} |", Method::reference().name());
         rule.push_str("---:|");
         let _ = writeln!(out, "{head}\n{rule}");
         for (_, p, gaps, rrt, share) in &per_start {
@@ -98,6 +98,7 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
     }
     class_against_critic(out, ctx, top, ceiling, starts.len(), untrained);
     // The verdict against RRT*: how long RRT* needs to match each method.
+    let rrt_name = Method::reference().display();
     for (m, c) in best.iter().filter(|(m, _)| *m != untrained) {
         let rows = ctx.rows_in(c, *m);
         let n_starts = starts.len().max(1) as f64;
@@ -130,8 +131,8 @@ pub(crate) fn section(out: &mut String, ctx: &Ctx) {
         let slower = race.values().filter(|(rrt, own)| quantile_unbounded(rrt, 0.5) > median(own)).count();
         let _ = writeln!(
             out,
-            "- **{}** against RRT*: RRT* matched its cost in {matched} of {total} paired runs (median {} s when it did); {} plans in {} s a start, after {} s of preparation ({} s a start, amortised over {} starts). \
-             Per start (medians over seeds), RRT* took longer to match it than its plan plus amortised preparation on {slower} of {} starts.",
+            "- **{}** against {rrt_name}: {rrt_name} matched its cost in {matched} of {total} paired runs (median {} s when it did); {} plans in {} s a start, after {} s of preparation ({} s a start, amortised over {} starts). \
+             Per start (medians over seeds), {rrt_name} took longer to match it than its plan plus amortised preparation on {slower} of {} starts.",
             m.name(),
             sig4(median(&times)),
             m.name(),
@@ -199,6 +200,7 @@ fn over_starts(
          | method | 25% gap | median gap | 75% gap | worst starts | 25% share closed | median share closed | 75% share closed |\n\
          |:---|---:|---:|---:|:---|---:|---:|---:|\n",
     );
+    // None is the reference planner's line.
     let columns = best.iter().map(|b| Some(b.0)).chain(std::iter::once(None));
     for (k, m) in columns.enumerate() {
         let gap_of = |p: &(usize, (f64, f64), Vec<f64>, f64, Vec<f64>)| if m.is_some() { p.2[k] } else { p.3 };
@@ -210,7 +212,7 @@ fn over_starts(
         let _ = writeln!(
             out,
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
-            m.map_or("rrt_star", |m| m.name()),
+            m.unwrap_or_else(Method::reference).name(),
             q(&gaps, 0.25, pct),
             q(&gaps, 0.5, pct),
             q(&gaps, 0.75, pct),

@@ -385,12 +385,13 @@ fn paired_tests(out: &mut String, ctx: &Ctx) {
     let p: Vec<f64> = tests.iter().map(|(_, s)| s.wilcoxon.filter(|w| w.n > 0).map_or(f64::NAN, |w| w.p_value)).collect();
     let adj = holm(&p);
     let family = p.iter().filter(|x| x.is_finite()).count();
+    let rrt = Method::reference().display();
     let _ = writeln!(
         out,
-        "### Paired tests against RRT*, every configuration\n\nWilcoxon signed-rank on d = cost - cost(RRT*), pairs \
+        "### Paired tests against {rrt}, every configuration\n\nWilcoxon signed-rank on d = cost - cost({rrt}), pairs \
          matched by start, seed and cost parameters (as in the detailed section). Holm p: Holm's step-down \
          correction over the family of all {family} tests in this table; read significance from it.\n\n\
-         | configuration | method | pairs | median cost ratio vs RRT* | win rate | p | Holm p |\n|:---|:---|---:|---:|---:|---:|---:|"
+         | configuration | method | pairs | median cost ratio vs {rrt} | win rate | p | Holm p |\n|:---|:---|---:|---:|---:|---:|---:|"
     );
     for (k, (config, s)) in tests.iter().enumerate() {
         let _ = writeln!(

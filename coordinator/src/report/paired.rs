@@ -82,8 +82,10 @@ fn p_text(w: &Option<Wilcoxon>) -> String {
 }
 
 fn stats_table(out: &mut String, stats: &[Paired]) {
-    out.push_str(
-        "| method | pairs | W+ | W- | p (two-sided) | median cost ratio vs RRT* | win rate | only HAPF reached | only RRT* reached | median plan_s HAPF | median plan_s RRT* |\n\
+    let rrt = Method::reference().display();
+    let _ = write!(
+        out,
+        "| method | pairs | W+ | W- | p (two-sided) | median cost ratio vs {rrt} | win rate | only HAPF reached | only {rrt} reached | median plan_s HAPF | median plan_s {rrt} |\n\
          |:---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for s in stats {
@@ -111,19 +113,23 @@ fn stats_table(out: &mut String, stats: &[Paired]) {
 /// cost; with many starts, per method over starts and seeds ([`super::many`]).
 fn match_table(out: &mut String, dir: &Path, ctx: &Ctx, config: &str, methods: &[Method]) -> Vec<(Method, usize, usize)> {
     let many = super::many::many_starts(ctx, config);
-    out.push_str(
-        "Time-to-match: for each seed, the first RRT* anytime checkpoint whose best cost is at most the HAPF run's \
+    let rrt = Method::reference().display();
+    let _ = write!(
+        out,
+        "Time-to-match: for each seed, the first {rrt} anytime checkpoint whose best cost is at most the HAPF run's \
          cost (medians over the seeds where it happened).\n\n",
     );
     if many {
         super::many::where_every_start_is(out, ctx.table(config).1.len());
-        out.push_str(
-            "| method | runs | RRT* matched | median iterations to match | median time to match [s] | starts RRT* never matched |\n\
+        let _ = write!(
+            out,
+            "| method | runs | {rrt} matched | median iterations to match | median time to match [s] | starts {rrt} never matched |\n\
              |:---|---:|---:|---:|---:|:---|\n",
         );
     } else {
-        out.push_str(
-            "| # | method | median cost HAPF | median cost RRT* (final) | RRT* matched | median iterations to match | median time to match [s] |\n\
+        let _ = write!(
+            out,
+            "| # | method | median cost HAPF | median cost {rrt} (final) | {rrt} matched | median iterations to match | median time to match [s] |\n\
              |:---:|:---|---:|---:|:---|---:|---:|\n",
         );
     }
@@ -202,14 +208,15 @@ fn start_list(starts: &[usize]) -> String {
 /// The plain-language verdict sentence for one method.
 fn verdict(s: &Paired, matched: Option<(usize, usize)>) -> String {
     let name = s.method.name();
+    let rrt = Method::reference().display();
     if s.n == 0 {
-        return format!("{name}: no start and seed where both {name} and RRT* reached the goal, so no comparison is possible.");
+        return format!("{name}: no start and seed where both {name} and {rrt} reached the goal, so no comparison is possible.");
     }
     let Some(w) = s.wilcoxon else { return format!("{name}: no valid pairs.") };
     let diff = s.median_ratio - 1.0;
     let how = if diff > 0.0 { "costlier" } else { "cheaper" };
     let mut v = format!(
-        "{name} is {} {how} than RRT* at median (cost ratio {}, p = {}, n = {}, {name} cheaper in {} of pairs)",
+        "{name} is {} {how} than {rrt} at median (cost ratio {}, p = {}, n = {}, {name} cheaper in {} of pairs)",
         pct(diff.abs()),
         sig4(s.median_ratio),
         sig4(w.p_value),
@@ -218,47 +225,49 @@ fn verdict(s: &Paired, matched: Option<(usize, usize)>) -> String {
     );
     let claim = s.method.info().role != Some(hapf_proto::methods::Role::Untrained);
     let significant = w.p_value < 0.05;
-    v.push_str(match (claim, significant, diff < 0.0) {
-        (true, true, true) => ": the thesis's claim that it beats RRT* on cost reproduces here",
-        (true, true, false) => ": the thesis's claim that it beats RRT* does not reproduce here; RRT* is significantly cheaper",
-        (true, false, _) => ": the difference is not significant at the 5% level, so the thesis's claim that it beats RRT* is not supported here",
-        (false, true, true) => ": even the untrained controller is significantly cheaper than RRT*",
-        (false, true, false) => ": the untrained controller is significantly costlier than RRT*",
-        (false, false, _) => ": the untrained controller and RRT* do not differ significantly at the 5% level",
-    });
+    let _ = match (claim, significant, diff < 0.0) {
+        (true, true, true) => write!(v, ": the thesis's claim that it beats {rrt} on cost reproduces here"),
+        (true, true, false) => write!(v, ": the thesis's claim that it beats {rrt} does not reproduce here; {rrt} is significantly cheaper"),
+        (true, false, _) => write!(v, ": the difference is not significant at the 5% level, so the thesis's claim that it beats {rrt} is not supported here"),
+        (false, true, true) => write!(v, ": even the untrained controller is significantly cheaper than {rrt}"),
+        (false, true, false) => write!(v, ": the untrained controller is significantly costlier than {rrt}"),
+        (false, false, _) => write!(v, ": the untrained controller and {rrt} do not differ significantly at the 5% level"),
+    };
     if s.n < 6 && !significant {
         v.push_str(" (with fewer than 6 pairs no two-sided p below 0.05 is possible)");
     }
     v.push('.');
     if s.only_hapf + s.only_rrt > 0 {
-        let _ = write!(v, " Only {name} reached the goal in {} pairs, only RRT* in {}.", s.only_hapf, s.only_rrt);
+        let _ = write!(v, " Only {name} reached the goal in {} pairs, only {rrt} in {}.", s.only_hapf, s.only_rrt);
     }
     if s.median_plan_hapf.is_finite() && s.median_plan_rrt.is_finite() {
         let faster = if s.median_plan_hapf < s.median_plan_rrt { "faster" } else { "slower" };
         let _ = write!(
             v,
-            " Its median planning time is {} s against RRT*'s {} s ({faster}; training excluded).",
+            " Its median planning time is {} s against {rrt}'s {} s ({faster}; training excluded).",
             sig4(s.median_plan_hapf),
             sig4(s.median_plan_rrt)
         );
     }
     if let Some((k, n)) = matched.filter(|(_, n)| *n > 0) {
-        let _ = write!(v, " RRT* reached {name}'s cost within its budget in {k} of {n} runs.");
+        let _ = write!(v, " {rrt} reached {name}'s cost within its budget in {k} of {n} runs.");
     }
     v
 }
 
 /// The "paired statistics against RRT*" section.
 pub(crate) fn section(out: &mut String, dir: &Path, ctx: &Ctx) {
-    out.push_str("## Paired statistics against RRT*\n\n");
+    let (rrt, rrt_name) = (Method::reference().display(), Method::reference().name());
+    let _ = write!(out, "## Paired statistics against {rrt}\n\n");
     if !ctx.rows.iter().any(|r| r.method == Method::reference()) || ctx.hapf_configs.is_empty() {
-        out.push_str("Needs both a HAPF method and rrt_star in the sweep; not available here.\n\n");
+        let _ = write!(out, "Needs both a HAPF method and {rrt_name} in the sweep; not available here.\n\n");
         return;
     }
-    out.push_str(
-        "Each HAPF run is paired with the RRT* run on the same start, seed and cost parameters (β, ρ, ū); pairs \
+    let _ = write!(
+        out,
+        "Each HAPF run is paired with the {rrt} run on the same start, seed and cost parameters (β, ρ, ū); pairs \
          where both reached the goal enter the statistics, pooled over starts. Wilcoxon signed-rank test, two-sided, \
-         on d = cost(HAPF) - cost(RRT*): zero differences dropped (Wilcoxon's method), average ranks for ties, exact \
+         on d = cost(HAPF) - cost({rrt}): zero differences dropped (Wilcoxon's method), average ranks for ties, exact \
          (conditional on the ranks) for up to 50 pairs, otherwise the normal approximation with tie and continuity \
          corrections, marked (normal). Win rate: share of pairs where HAPF is cheaper, ties counted one half.\n\n",
     );
