@@ -29,6 +29,7 @@ import sys
 from typing import Any, Dict, Optional, Tuple, Union
 
 from hapf._hapf import (
+    COUNT_COLUMNS,
     METHODS,
     POLICY_METHODS,
     RUN_COLUMNS,
@@ -45,6 +46,7 @@ from hapf import _hapf
 from hapf.results import read_results
 
 __all__ = [
+    "COUNT_COLUMNS",
     "METHODS",
     "POLICY_METHODS",
     "RUN_COLUMNS",

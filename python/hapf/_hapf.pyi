@@ -23,6 +23,8 @@ POLICY_METHODS: List[str]
 """The methods ``Policy.train`` accepts."""
 RUN_COLUMNS: List[str]
 """runs.csv's columns, in order (without the ``_end`` marker)."""
+COUNT_COLUMNS: List[str]
+"""The setting columns of runs.csv that hold counts (from the registry's columns), in order."""
 SUMMARY_COLUMNS: List[str]
 """summary.csv's columns, in order."""
 TIMING_COLUMNS: List[str]

@@ -3,9 +3,9 @@
 The files are read as text first (every cell as the program wrote it) and
 each column is then given its type: ``reached`` is bool; ``seed``,
 ``start_index``, ``iterations``, ``n`` and ``n_success`` are int64;
-the counts among the setting columns (``grid``, ``samples``,
-``milestones``, ``roadmap_samples``, ``neighbours``) are nullable Int64
-(empty for methods without them); ``job``, ``config``, ``workspace``,
+the counts among the setting columns (``_hapf.COUNT_COLUMNS``, from the
+method registry: ``grid``, ``samples``, ``milestones``, ...) are nullable
+Int64 (empty for methods without them); ``job``, ``config``, ``workspace``,
 ``method`` and ``status`` are categories (``method`` in the registry's
 order, ``status`` as ok, failed, timeout); ``reason`` stays text; every other column is float64, with an
 empty cell as NaN and ``inf`` as infinity. Columns this version does not
@@ -19,7 +19,7 @@ from hapf import _hapf
 
 BOOLS = {"reached"}
 INTS = {"seed", "start_index", "iterations", "n", "n_success"}
-NULLABLE_INTS = {"grid", "samples", "milestones", "roadmap_samples", "neighbours"}
+NULLABLE_INTS = set(_hapf.COUNT_COLUMNS)
 CATEGORIES = {"job", "config", "workspace", "method", "status"}
 TEXT = {"reason"}
 STATUSES = ["ok", "failed", "timeout"]

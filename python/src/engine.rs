@@ -512,6 +512,12 @@ pub fn run_columns() -> Vec<String> {
     header().into_iter().filter(|c| !c.starts_with('_')).collect()
 }
 
+/// The setting columns of runs.csv whose values are counts
+/// (`Column::count`: grid, samples, milestones, ...), in header order.
+pub fn count_columns() -> Vec<&'static str> {
+    hapf_proto::methods::setting_columns().into_iter().filter(|c| c.count).map(|c| c.name).collect()
+}
+
 /// summary.csv's columns.
 pub fn summary_columns() -> Vec<&'static str> {
     hapf_coordinator::summary::SUMMARY_COLUMNS.to_vec()

@@ -721,6 +721,7 @@ fn _hapf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("METHODS", engine::method_names())?;
     m.add("POLICY_METHODS", engine::policy_methods().iter().map(|m| m.name()).collect::<Vec<_>>())?;
     m.add("RUN_COLUMNS", engine::run_columns())?;
+    m.add("COUNT_COLUMNS", engine::count_columns())?;
     m.add("SUMMARY_COLUMNS", engine::summary_columns())?;
     m.add("TIMING_COLUMNS", engine::timing_columns())?;
     Ok(())
