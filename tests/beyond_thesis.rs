@@ -13,12 +13,12 @@ use hapf_proto::job::{CostParams, HapfParams, MapParams, RolloutParams};
 use hapf_proto::workspace::Workspace;
 use hapf_algorithms::baselines::eikonal;
 use hapf_algorithms::cost::Quadratic;
-use hapf_algorithms::hapf::ceiling::{CeilingPlan, CeilingPolicy};
-use hapf_algorithms::hapf::fielded::ForStart;
-use hapf_algorithms::hapf::controller::{Controller, Harmonic, Policy};
-use hapf_algorithms::hapf::energy::{train_energy_on_map, EnergySetup, TrainedEnergy};
-use hapf_algorithms::hapf::roadmap::{RoadmapParams, RoadmapPolicy};
-use hapf_algorithms::hapf::rollout::{rollout, PolicyFlow, Rollout};
+use hapf_algorithms::box_projection::ceiling::{CeilingPlan, CeilingPolicy};
+use hapf_algorithms::field::fielded::ForStart;
+use hapf_algorithms::field::controller::{Controller, Harmonic, Policy};
+use hapf_algorithms::box_projection::energy::{train_energy_on_map, EnergySetup, TrainedEnergy};
+use hapf_algorithms::box_projection::roadmap::{RoadmapParams, RoadmapPolicy};
+use hapf_algorithms::field::rollout::{rollout, PolicyFlow, Rollout};
 use hapf_algorithms::map::harmonic_map::HarmonicMap;
 use hapf_algorithms::map::harmonic_map::Vector2;
 use std::time::Instant;
@@ -226,7 +226,7 @@ fn energy_reaches_every_thesis_start_and_beats_harmonic() {
     gaps.sort_by(f64::total_cmp);
     let median = 0.5 * (gaps[1] + gaps[2]);
     println!("energy median gap on the thesis starts: {:+.2}%", 100.0 * median);
-    // Issue 11 asks for ≤ 10%; measured 11.4% (see hapf::energy): this
+    // Issue 11 asks for ≤ 10%; measured 11.4% (see box_projection::energy): this
     // guards against a regression, not the target.
     assert!(median <= 0.15, "median gap {median}");
 }
@@ -238,7 +238,7 @@ fn energy_reaches_every_thesis_start_and_beats_harmonic() {
 #[test]
 #[ignore]
 fn prints_the_gap_table() {
-    use hapf_algorithms::hapf::training::train;
+    use hapf_algorithms::thesis::training::train;
     let rooms = [
         ("thesis", thesis_workspace(), THESIS_GOAL, None),
         ("nonconvex", common::nonconvex_ws(), ROOM_GOAL, Some(8)),
@@ -259,8 +259,8 @@ fn prints_the_gap_table() {
         let energy_s = t.elapsed().as_secs_f64();
         let inverse = |q: Vector2<f64>| m.inverse(q);
         let valid = |p: Vector2<f64>| ctl.frame(p).is_some();
-        let pts = hapf_algorithms::hapf::samples::draw(&ws, &HAPF, 0, &inverse, &valid).unwrap();
-        let basis = hapf_algorithms::hapf::basis::RbfBasis::new(ws.bbox(), HAPF.grid, HAPF.overlap, HAPF.width_factor).unwrap();
+        let pts = hapf_algorithms::thesis::samples::draw(&ws, &HAPF, 0, &inverse, &valid).unwrap();
+        let basis = hapf_algorithms::thesis::basis::RbfBasis::new(ws.bbox(), HAPF.grid, HAPF.overlap, HAPF.width_factor).unwrap();
         let offline = train(&ctl, basis, &pts, &HAPF).unwrap();
         let opt = optimum(&ws, goal, &UNIT_COST, &starts);
         println!("\n{name}: ceiling build {ceiling_s:.2} s, energy training {energy_s:.2} s (kept iteration {})", trained.kept_iteration);

@@ -8,8 +8,8 @@
 
 use hapf_proto::job::{CostParams, MapParams, RolloutParams, Tau};
 use hapf_proto::workspace::Workspace;
-use hapf_algorithms::hapf::controller::{Controller, Harmonic};
-use hapf_algorithms::hapf::rollout::{rollout, PolicyFlow, Rollout};
+use hapf_algorithms::field::controller::{Controller, Harmonic};
+use hapf_algorithms::field::rollout::{rollout, PolicyFlow, Rollout};
 use hapf_algorithms::map::harmonic_map::HarmonicMap;
 
 mod common;

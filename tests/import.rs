@@ -111,7 +111,7 @@ fn plan_baselines(out: &Path, res: &Path, marker: &str, tail: &str) -> Vec<hapf_
     fs::write(out.join("small.toml"), small).unwrap();
     let o = Command::new(COORDINATOR).arg("plan").arg(out.join("small.toml")).arg("--out").arg(res).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rows = hapf_coordinator::output::read_runs(&res.join("runs.csv"), false).unwrap();
+    let rows = hapf_report::output::read_runs(&res.join("runs.csv"), false).unwrap();
     assert_eq!(rows.len(), 2 * baselines.len());
     rows
 }

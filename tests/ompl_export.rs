@@ -6,8 +6,8 @@
 
 mod common;
 
-use hapf_coordinator::export::{PROGRESS_PROPERTIES, RUN_PROPERTIES, STATUS_ENUM};
-use hapf_coordinator::output::read_runs;
+use hapf_report::export::{PROGRESS_PROPERTIES, RUN_PROPERTIES, STATUS_ENUM};
+use hapf_report::output::read_runs;
 use hapf_proto::job::{Method, RunRow, Status};
 use rusqlite::Connection;
 use std::collections::BTreeMap;
@@ -116,7 +116,7 @@ fn csv_runs(rows: &[RunRow]) -> BTreeMap<Place, Vec<Measured>> {
     by.into_iter()
         .map(|(k, mut v)| {
             v.sort_by_key(|r| r.seed);
-            let m = v.iter().map(|r| (some(r.cost), some(r.path_length), some(r.plan_s), r.reached as i64, hapf_coordinator::export::status_value(r) as i64)).collect();
+            let m = v.iter().map(|r| (some(r.cost), some(r.path_length), some(r.plan_s), r.reached as i64, hapf_report::export::status_value(r) as i64)).collect();
             (k, m)
         })
         .collect()

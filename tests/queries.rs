@@ -8,8 +8,8 @@
 
 mod common;
 
-use hapf_coordinator::output::{read_runs, read_trajectory, trajectory_path};
-use hapf_coordinator::summary::summarize;
+use hapf_report::output::{read_runs, read_trajectory, trajectory_path};
+use hapf_report::summary::summarize;
 use hapf_proto::job::{Method, RunRow};
 use std::collections::BTreeMap;
 use std::fs;

@@ -2,8 +2,8 @@
 //! against a synthetic sweep folder, by independent recomputation from
 //! runs.csv read with the csv crate alone.
 
-use hapf_coordinator::output::{runs_csv_bytes, write_atomic, write_side_files};
-use hapf_coordinator::report::{write_reports, write_reports_with};
+use hapf_report::output::{runs_csv_bytes, write_atomic, write_side_files};
+use hapf_report::report::{write_reports, write_reports_with};
 use hapf_proto::job::{Anytime, JobResult, Method, RunRow, Status, TrainingIter, Trajectory, ValueField};
 use hapf_proto::fixtures::{thesis_workspace, THESIS_SQUARE_TOML, THESIS_STARTS};
 use std::collections::BTreeMap;
@@ -443,12 +443,12 @@ fn every_plot_is_valid_svg_and_paths_lie_inside_the_drawn_workspace() {
     let colors: Vec<String> = Method::ALL
         .iter()
         .map(|m| {
-            let c = hapf_coordinator::plots::method_color(*m);
+            let c = hapf_report::plots::method_color(*m);
             format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
         })
         .collect();
     let free = {
-        let c = hapf_coordinator::plots::FREE_SPACE;
+        let c = hapf_report::plots::FREE_SPACE;
         format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
     };
     for p in &plots {
@@ -656,7 +656,7 @@ fn sweep_plots_show_the_median_gap_of_summary_csv_per_axis_value() {
     let colors: BTreeMap<&str, String> = Method::ALL
         .iter()
         .map(|m| {
-            let c = hapf_coordinator::plots::method_color(*m);
+            let c = hapf_report::plots::method_color(*m);
             (m.name(), format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2))
         })
         .collect();
@@ -764,7 +764,7 @@ fn many_starts_give_a_gap_cdf_and_a_gap_map_that_agree_with_summary_csv() {
     let ((g0, x0), (g1, x1)) = (ticks[0], ticks[ticks.len() - 1]);
     assert!(g1 >= 10.0 * g0 && x1 > x0, "ticks a decade or more apart, left to right: {ticks:?}");
     let px = |g: f64| x0 + (g.max(g0).log10() - g0.log10()) / (g1.log10() - g0.log10()) * (x1 - x0);
-    let rrt = hapf_coordinator::plots::method_color(Method::RrtStar);
+    let rrt = hapf_report::plots::method_color(Method::RrtStar);
     let rrt = format!("#{:02X}{:02X}{:02X}", rrt.0, rrt.1, rrt.2);
     let line = doc.descendants().find(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(rrt.as_str())).expect("rrt_star ECDF");
     let pts = points_of(line.attribute("points").unwrap());
@@ -969,7 +969,7 @@ fn endings_table(report: &str) -> (Vec<String>, Vec<Vec<String>>) {
 
 #[test]
 fn unreached_and_failed_rows_are_counted_per_method_by_reason_and_the_gap_note_says_what_it_checked() {
-    // The texts the worker writes (algorithms/src/hapf/rollout.rs, baselines/),
+    // The texts the worker writes (algorithms/src/field/rollout.rs, baselines/),
     // with the kind each must be counted as; the last is one no kind knows.
     const REASONS: [(&str, bool, &str); 8] = [
         ("stalled at (42.3113, 51.0478), 23.388 m from the goal: |u| < 1e-6 m/s for 10 s, a false equilibrium", false, "stalled"),
@@ -1033,5 +1033,5 @@ fn unreached_and_failed_rows_are_counted_per_method_by_reason_and_the_gap_note_s
 }
 
 fn read_runs_of(dir: &Path) -> Vec<RunRow> {
-    hapf_coordinator::output::read_runs(&dir.join("runs.csv"), false).unwrap()
+    hapf_report::output::read_runs(&dir.join("runs.csv"), false).unwrap()
 }

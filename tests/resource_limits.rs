@@ -110,7 +110,7 @@ fn a_worker_out_of_memory_fails_its_job_with_the_estimate_and_the_rest_completes
     assert!(out.status.success(), "{stderr}");
     let all = rows(&dir.join("out"));
     assert_eq!(all.len(), 2, "{stderr}");
-    let header = hapf_coordinator::output::run_header();
+    let header = hapf_report::output::run_header();
     let col = |name: &str| header.iter().position(|c| c == name).unwrap();
     let (status, reason) = (col("status"), col("reason"));
     let by_method = |m: &str| all.iter().find(|r| &r[col("method")] == m).unwrap_or_else(|| panic!("no {m} row"));

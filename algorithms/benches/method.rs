@@ -12,12 +12,12 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use hapf_proto::job::{CostParams, HapfParams, MapParams, RolloutParams};
 use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, UNIT_COST};
-use hapf_algorithms::hapf::basis::RbfBasis;
-use hapf_algorithms::hapf::controller::{Controller, Harmonic};
+use hapf_algorithms::thesis::basis::RbfBasis;
+use hapf_algorithms::field::controller::{Controller, Harmonic};
 use hapf_algorithms::map::harmonic_map::HarmonicMap;
-use hapf_algorithms::hapf::rollout::{rollout, PolicyFlow};
-use hapf_algorithms::hapf::samples;
-use hapf_algorithms::hapf::training::train;
+use hapf_algorithms::field::rollout::{rollout, PolicyFlow};
+use hapf_algorithms::thesis::samples;
+use hapf_algorithms::thesis::training::train;
 use nalgebra::Vector2;
 use std::hint::black_box;
 

@@ -19,9 +19,9 @@ use hapf_proto::job::{MapParams, RolloutParams};
 use hapf_proto::workspace::Workspace;
 use hapf_algorithms::baselines::eikonal;
 use hapf_algorithms::cost::Quadratic;
-use hapf_algorithms::hapf::ceiling::{CeilingPlan, CeilingPolicy};
-use hapf_algorithms::hapf::controller::Controller;
-use hapf_algorithms::hapf::rollout::{rollout, PolicyFlow};
+use hapf_algorithms::box_projection::ceiling::{CeilingPlan, CeilingPolicy};
+use hapf_algorithms::field::controller::Controller;
+use hapf_algorithms::field::rollout::{rollout, PolicyFlow};
 use hapf_algorithms::map::harmonic_map::HarmonicMap;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -35,7 +35,7 @@ fn pair(s: &str) -> [f64; 2] {
 /// critic alone would fly.
 struct Pure<'a>(&'a CeilingPolicy);
 
-impl hapf_algorithms::hapf::rollout::Flow for Pure<'_> {
+impl hapf_algorithms::field::rollout::Flow for Pure<'_> {
     fn eval(&self, p: nalgebra::Vector2<f64>, _: &[f64], _: &mut [f64]) -> Option<(nalgebra::Vector2<f64>, f64)> {
         self.0.desired(p).map(|u| (u, 0.0))
     }

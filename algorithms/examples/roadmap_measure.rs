@@ -12,10 +12,10 @@
 
 use hapf_proto::job::{CostParams, HapfParams, MapParams, RolloutParams};
 use hapf_proto::workspace::Workspace;
-use hapf_algorithms::hapf::ceiling::FmmCritic;
-use hapf_algorithms::hapf::controller::{Controller, Harmonic};
-use hapf_algorithms::hapf::roadmap::{RoadmapParams, RoadmapPolicy};
-use hapf_algorithms::hapf::rollout::{rollout, PolicyFlow};
+use hapf_algorithms::box_projection::ceiling::FmmCritic;
+use hapf_algorithms::field::controller::{Controller, Harmonic};
+use hapf_algorithms::box_projection::roadmap::{RoadmapParams, RoadmapPolicy};
+use hapf_algorithms::field::rollout::{rollout, PolicyFlow};
 use hapf_algorithms::map::harmonic_map::HarmonicMap;
 use nalgebra::Vector2;
 use rayon::prelude::*;

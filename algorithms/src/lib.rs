@@ -4,9 +4,15 @@
 //! name the ideas:
 //! - [`map`]: the harmonic map q: W -> punctured disk and the plane map v
 //!   (DESIGN.md sections 2-3);
-//! - [`hapf`]: the harmonic potential field: controller, basis, samples,
-//!   training, the online law, rollouts, and the critics beyond the thesis
-//!   (sections 4-7, 13-16);
+//! - [`field`]: the harmonic potential field every field method flies: the
+//!   controller u = P(p) k, its speed factor τ, rollouts and supervision
+//!   (sections 4, 7, 15-16; thesis chapter 3);
+//! - [`thesis`]: the thesis's learning: the RBF value basis, its samples,
+//!   offline policy iteration and the online adaptive law (sections 5-6;
+//!   thesis sections 3.2-3.3 and chapter 4);
+//! - [`box_projection`]: the methods beyond the thesis: the safe
+//!   box-projection actor and the critics it follows (fast marching,
+//!   energy policy iteration, the sample graph; sections 13 and 15);
 //! - [`cost`]: the one functional every method is scored by (section 8);
 //! - [`ode`]: Dormand–Prince 5(4);
 //! - [`baselines`]: RRT*, PRM* and the fast-marching optimum (section 9);
@@ -22,7 +28,9 @@
 
 pub mod map;
 pub mod ode;
-pub mod hapf;
+pub mod field;
+pub mod thesis;
+pub mod box_projection;
 pub mod cost;
 pub mod baselines;
 pub mod problem;

@@ -1,7 +1,7 @@
 //! What a method's `solve` gives for one start ([`Outcome`]), before the
 //! harness scores it under the objective and makes its row.
 
-use crate::hapf::rollout::Rollout;
+use crate::field::rollout::Rollout;
 use hapf_proto::geometry::Point;
 use hapf_proto::job::Anytime;
 

@@ -4,8 +4,8 @@
 //! `online` started from the offline weights takes it (the thesis group
 //! through the same interface as every other method).
 
-use crate::hapf::controller::Controller;
-use crate::hapf::training::{train_offline, value_field, Trained};
+use crate::field::controller::Controller;
+use crate::thesis::training::{train_offline, value_field, Trained};
 use crate::map::harmonic_map::HarmonicMap;
 use crate::problem::Problem;
 use hapf_proto::job::{HapfParams, Job, MapParams, RolloutParams, TrainingIter, ValueField};

@@ -247,7 +247,7 @@ pub fn main(backend: &Backend) -> i32 {
             Ok(_) => 0,
             Err(e) => failed(&e),
         },
-        Command::Export { dir, ompl_log, ompl_db } => match crate::export::export(&dir, ompl_log.as_deref(), ompl_db.as_deref()) {
+        Command::Export { dir, ompl_log, ompl_db } => match hapf_report::export::export(&dir, ompl_log.as_deref(), ompl_db.as_deref()) {
             Ok(_) => 0,
             Err(e) => {
                 eprintln!("error: {e}");

@@ -17,14 +17,10 @@
 //! Job ids are content hashes ([`Job::content_id`]), so they are stable
 //! across runs, orders and shards. The list is sorted by id.
 
-use hapf_proto::job::{CostParams, Job};
-use hapf_proto::methods::num;
+use hapf_proto::job::Job;
 use hapf_proto::sweep::Sweep;
 
-/// The readable name of the cost part of a configuration.
-pub fn cost_config(c: &CostParams) -> String {
-    format!("b{}_r{}_u{}", num(c.beta), num(c.rho), num(c.u_max))
-}
+pub use hapf_proto::job::cost_config;
 
 /// Expands a validated sweep into its jobs, sorted by id: for every goal
 /// and cost configuration, the registry's job plans

@@ -15,7 +15,7 @@ pub mod occupancy;
 pub mod ompl_circles;
 pub mod ros;
 
-use crate::output::write_atomic;
+use hapf_report::output::write_atomic;
 use hapf_proto::sweep::Sweep;
 use hapf_proto::{Error, InputError};
 use std::fs;

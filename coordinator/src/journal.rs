@@ -25,13 +25,13 @@
 //! complete (a job is done iff every one of its expected rows, one per
 //! (method, start), is present), rewrites the journal without them, and
 //! runs only the jobs that are not done. At the end the journal is
-//! rewritten sorted ([`crate::output::write_runs_sorted`]), so the final
+//! rewritten sorted ([`hapf_report::output::write_runs_sorted`]), so the final
 //! file does not depend on the order in which jobs finished, and is
 //! byte-identical to `plan`'s apart from the timing columns.
 
 use crate::expand::expected_rows;
-use crate::kept::Kept;
-use crate::output::{read_runs, write_map_picture, write_runs_sorted, write_side_files_keeping};
+use hapf_report::kept::Kept;
+use hapf_report::output::{read_runs, write_map_picture, write_runs_sorted, write_side_files_keeping};
 use hapf_proto::job::{Job, JobResult, RunRow};
 use hapf_proto::Error;
 use std::collections::{BTreeSet, HashMap, HashSet};
@@ -310,9 +310,9 @@ mod tests {
         }
         j.finish().unwrap();
         // "0a" is the lowest id, so its picture (q = 0.3) is the one on disk.
-        assert_eq!(crate::output::read_map_picture(&dir).unwrap(), Some(pic(0.3)));
+        assert_eq!(hapf_report::output::read_map_picture(&dir).unwrap(), Some(pic(0.3)));
         let _ = std::fs::remove_dir_all(&dir);
-        assert_eq!(crate::output::read_map_picture(&dir).unwrap(), None, "a folder without the picture has none");
+        assert_eq!(hapf_report::output::read_map_picture(&dir).unwrap(), None, "a folder without the picture has none");
     }
 
     #[test]

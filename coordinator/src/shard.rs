@@ -27,7 +27,7 @@
 //! replaced, so running a merge again gives the same folder. Anything
 //! else in OUT is refused, untouched. One merge at a time per OUT.
 
-use crate::output::{copy_inputs, prepare_out_dir, read_runs, write_atomic, write_runs_sorted};
+use hapf_report::output::{copy_inputs, prepare_out_dir, read_runs, write_atomic, write_runs_sorted};
 use hapf_proto::job::RunRow;
 use hapf_proto::{Error, InputError};
 use std::collections::{BTreeMap, BTreeSet};
@@ -241,7 +241,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, detail: &[String]) -> Result<MergeSum
         }
     }
     write_runs_sorted(&staging.join("runs.csv"), &rows).map_err(|e| io(&staging.join("runs.csv"), e))?;
-    crate::report::write_reports_with(&staging, detail)?;
+    hapf_report::report::write_reports_with(&staging, detail)?;
     let listing: String = dirs.iter().map(|d| format!("{}\n", d.display())).collect();
     write_atomic(&staging.join(MERGE_MARKER), listing.as_bytes()).map_err(|e| io(&staging, e))?;
     // The earlier merge is moved aside, not removed, until the new one is in place.

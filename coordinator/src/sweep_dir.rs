@@ -17,8 +17,8 @@
 
 use crate::expand::expand;
 use crate::journal::{Journal, WriteTime};
-use crate::kept::Kept;
-use crate::output::{load_with_texts, prepare_out_dir};
+use hapf_report::kept::Kept;
+use hapf_report::output::{load_with_texts, prepare_out_dir};
 use crate::shard::{in_shard, read_shard_file, start_folder, write_shard_file};
 use hapf_proto::job::{Job, RunRow};
 use hapf_proto::sweep::Sweep;
@@ -72,7 +72,7 @@ impl SweepDir {
         let SweepDir { journal, out, shard, .. } = self;
         let (rows, written) = journal.finish().map_err(Error::runtime(out.join("runs.csv").display()))?;
         write_shard_file(&out, shard, true).map_err(Error::runtime(out.display()))?;
-        crate::report::write_reports_with(&out, detail).map_err(Error::runtime("writing the reports"))?;
+        hapf_report::report::write_reports_with(&out, detail).map_err(Error::runtime("writing the reports"))?;
         Ok(Finished { rows, written })
     }
 }

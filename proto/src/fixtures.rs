@@ -38,7 +38,7 @@ pub fn square(obstacles: &str) -> Workspace {
 
 /// The disk of radius 5 about the origin as an inscribed regular polygon
 /// of `sides` sides, with no obstacle: the domain of the synthetic disk map
-/// (`algorithms/src/hapf/controller.rs`, `synthetic::DiskMap`), where the
+/// (`algorithms/src/field/controller.rs`, `synthetic::DiskMap`), where the
 /// harmonic field is radial and the straight line is the optimum.
 pub fn disk(sides: usize) -> Workspace {
     let poly: Vec<Point> = (0..sides)

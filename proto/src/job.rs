@@ -30,6 +30,12 @@ pub struct CostParams {
     pub u_max: f64,
 }
 
+/// The readable name of the cost part of a configuration (`b1_r0.1_u1`):
+/// the config column's suffix and the OMPL export's experiment name.
+pub fn cost_config(c: &CostParams) -> String {
+    use crate::methods::num;
+    format!("b{}_r{}_u{}", num(c.beta), num(c.rho), num(c.u_max))
+}
 
 /// Integration and stopping of HAPF rollouts (DESIGN.md section 7).
 ///
@@ -115,19 +121,6 @@ pub struct Job {
     pub rollout: RolloutParams,
 }
 
-/// What to solve, apart from how (OMPL's ProblemDefinition): the workspace
-/// (which is also the validity checker), the goal, the starts (with their
-/// indices in the sweep), and the objective, the common functional of
-/// DESIGN.md section 8.
-#[derive(Debug, Clone, Copy)]
-pub struct Problem<'a> {
-    pub workspace: &'a Workspace,
-    pub goal: Point,
-    pub starts: &'a [Point],
-    pub start_indices: &'a [usize],
-    pub cost: CostParams,
-}
-
 impl Job {
     /// A stable 64-bit FNV-1a hash of the job's content (everything but the
     /// id), as 16 hex digits. bincode's encoding is fixed for a given struct
@@ -172,11 +165,6 @@ impl Job {
             return Err(format!("job {}: no method", self.id));
         }
         Ok(())
-    }
-
-    /// The problem this job solves.
-    pub fn problem(&self) -> Problem<'_> {
-        Problem { workspace: &self.workspace, goal: self.goal, starts: &self.starts, start_indices: &self.start_indices, cost: self.cost }
     }
 
     /// The sweep's index of the job's start at place `at` (a row's

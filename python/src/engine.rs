@@ -22,14 +22,14 @@
 //! [`MethodInfo`]: hapf_proto::methods::MethodInfo
 
 use hapf_coordinator::expand::{cost_config, expand};
-use hapf_coordinator::output::read_runs;
+use hapf_report::output::read_runs;
 use hapf_coordinator::service::{self, RunOptions, RunSummary, WorkerCommand};
 use hapf_proto::job::{Job, JobResult, Method, Planner, RunRow};
 use hapf_proto::row::header;
 use hapf_proto::sweep::Sweep;
 use hapf_proto::workspace::Workspace;
 use hapf_proto::{Error, InputError};
-use hapf_algorithms::hapf::fielded::Field;
+use hapf_algorithms::field::fielded::Field;
 use hapf_algorithms::shared::Shared;
 use hapf_worker::harness;
 use hapf_algorithms::map::harmonic_map::{HarmonicMap, DEFAULT_BOUNDARY_PANELS};
@@ -386,10 +386,10 @@ pub fn count_columns() -> Vec<&'static str> {
 
 /// summary.csv's columns.
 pub fn summary_columns() -> Vec<&'static str> {
-    hapf_coordinator::summary::SUMMARY_COLUMNS.to_vec()
+    hapf_report::summary::SUMMARY_COLUMNS.to_vec()
 }
 
 /// The columns that hold wall times.
 pub fn timing_columns() -> Vec<&'static str> {
-    hapf_coordinator::output::TIMING_COLUMNS.to_vec()
+    hapf_report::output::TIMING_COLUMNS.to_vec()
 }

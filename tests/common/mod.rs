@@ -28,7 +28,7 @@ pub fn nonconvex_ws() -> Workspace {
 /// `count` seeded starts with clearance > 0.05, uniform in the workspace
 /// (the library's ChaCha8 sampler, so the set is fixed by the seed).
 pub fn random_starts(ws: &Workspace, count: usize, seed: u64) -> Vec<[f64; 2]> {
-    hapf_algorithms::hapf::samples::uniform(ws, count, 0.05, seed, &|_| true).unwrap().iter().map(|p| [p.x, p.y]).collect()
+    hapf_algorithms::thesis::samples::uniform(ws, count, 0.05, seed, &|_| true).unwrap().iter().map(|p| [p.x, p.y]).collect()
 }
 
 /// runs.csv at `path` without its timing columns (train_s, plan_s), which

@@ -14,7 +14,7 @@
 //! group runs through the same interface as every other method.
 //!
 //! Scoring (DESIGN.md section 8), whatever the method optimised:
-//! - a rollout is measured as it was flown ([`hapf_algorithms::hapf::rollout`]):
+//! - a rollout is measured as it was flown ([`hapf_algorithms::field::rollout`]):
 //!   `cost` is J along the flown trajectory, `cost_native` the thesis's
 //!   ∫ Q + γW;
 //! - a path is scored by J_path ([`hapf_algorithms::cost::Functional::path`]), its
@@ -22,7 +22,7 @@
 //!   goal; it reached the goal when it ends exactly there.
 
 use hapf_algorithms::cost::Functional;
-use hapf_algorithms::hapf::rollout::Rollout;
+use hapf_algorithms::field::rollout::Rollout;
 use hapf_algorithms::methods::{self, Ready};
 use hapf_algorithms::outcome::Solution;
 use hapf_algorithms::problem::Problem;

@@ -27,7 +27,7 @@ use hapf_proto::job::CeilingParams;
 use hapf_proto::fixtures::{thesis_workspace, UNIT_COST};
 use hapf_proto::job::{MapParams, Method, Planner, Status};
 use hapf_proto::workspace::Workspace;
-use hapf_algorithms::hapf::controller::{basis_vectors, vortex_vectors, Controller, PlaneMap, Tau};
+use hapf_algorithms::field::controller::{basis_vectors, vortex_vectors, Controller, PlaneMap, Tau};
 use hapf_algorithms::map::harmonic_map::HarmonicMap;
 use hapf_worker::run_job::run_job;
 use nalgebra::{Matrix2xX, Vector2};
@@ -44,7 +44,7 @@ fn nonconvex_ws() -> Workspace {
 /// `count` seeded starts with clearance > 0.05, uniform in the workspace
 /// (as tests/common's helper).
 fn random_starts(ws: &Workspace, count: usize, seed: u64) -> Vec<[f64; 2]> {
-    hapf_algorithms::hapf::samples::uniform(ws, count, 0.05, seed, &|_| true).unwrap().iter().map(|p| [p.x, p.y]).collect()
+    hapf_algorithms::thesis::samples::uniform(ws, count, 0.05, seed, &|_| true).unwrap().iter().map(|p| [p.x, p.y]).collect()
 }
 
 const EPS: f64 = 0.05;

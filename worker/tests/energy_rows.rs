@@ -1,8 +1,8 @@
 //! `energy`'s rows under other tunings, through the harness: the step and
 //! selection caps (tests), and a measurement on random starts (ignored).
 
-use hapf_algorithms::hapf::controller::Controller;
-use hapf_algorithms::hapf::energy::{prepare, train_energy_tuned, EnergySetup, Tuning};
+use hapf_algorithms::field::controller::Controller;
+use hapf_algorithms::box_projection::energy::{prepare, train_energy_tuned, EnergySetup, Tuning};
 use hapf_algorithms::map::harmonic_map::HarmonicMap;
 use hapf_proto::job::{EnergyParams, HapfParams, Job, OptimalParams, Planner, Status};
 use hapf_proto::workspace::Workspace;

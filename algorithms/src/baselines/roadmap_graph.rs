@@ -7,7 +7,7 @@
 //! - `prm_star` ([`super::prm_star`]): the milestones and the goal, joined as
 //!   OMPL's PRMstar joins them ([`SampleGraph::incremental`]: each point, in
 //!   order, to its k(i + 1) nearest predecessors);
-//! - `roadmap` ([`crate::hapf::roadmap`]): the training samples and the
+//! - `roadmap` ([`crate::box_projection::roadmap`]): the training samples and the
 //!   goal, each joined to its k nearest among all ([`SampleGraph::symmetric`]).
 //!
 //! Both need the value V(v) = min over free paths from v to the source of

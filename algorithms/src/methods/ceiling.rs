@@ -1,8 +1,8 @@
-//! `ceiling`: the box projection on the fast-marching critic (`hapf::ceiling`).
+//! `ceiling`: the box projection on the fast-marching critic (`box_projection::ceiling`).
 
 use super::{Plan, Ready};
-use crate::hapf::ceiling::CeilingPlan;
-use crate::hapf::fielded::{failed_to_prepare, Field, Fielded};
+use crate::box_projection::ceiling::CeilingPlan;
+use crate::field::fielded::{failed_to_prepare, Field, Fielded};
 use crate::outcome::Outcome;
 use crate::shared::Shared;
 use crate::problem::Problem;

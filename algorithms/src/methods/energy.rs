@@ -1,8 +1,8 @@
-//! `energy`: the structured critic's policy iteration (`hapf::energy`).
+//! `energy`: the structured critic's policy iteration (`box_projection::energy`).
 
 use super::{Plan, Ready};
-use crate::hapf::energy::{prepare, EnergyPolicy, Tuning};
-use crate::hapf::fielded::{Field, Fielded};
+use crate::box_projection::energy::{prepare, EnergyPolicy, Tuning};
+use crate::field::fielded::{Field, Fielded};
 use crate::outcome::Outcome;
 use crate::shared::Shared;
 use crate::problem::Problem;

@@ -1,8 +1,8 @@
 //! `harmonic`: the untrained field k = α(p)·1 (thesis eq. 3.10).
 
 use super::{Plan, Ready};
-use crate::hapf::controller::Harmonic;
-use crate::hapf::fielded::{Field, Fielded};
+use crate::field::controller::Harmonic;
+use crate::field::fielded::{Field, Fielded};
 use crate::outcome::Outcome;
 use crate::shared::Shared;
 use crate::problem::Problem;

@@ -16,7 +16,7 @@
 //! critics, rollouts) and `baselines/` (RRT*, PRM*, fast marching), so that
 //! methods share code through those and never through each other.
 
-use crate::hapf::fielded::Field;
+use crate::field::fielded::Field;
 use crate::shared::Shared;
 use crate::problem::Problem;
 use crate::outcome::Outcome;

@@ -3,7 +3,7 @@
 //! shared with `online` through the job's [`Shared`].
 
 use super::{Plan, Ready, TrainTime};
-use crate::hapf::fielded::{Field, Fielded, OfflinePolicy};
+use crate::field::fielded::{Field, Fielded, OfflinePolicy};
 use crate::outcome::Outcome;
 use crate::shared::Shared;
 use crate::problem::Problem;

@@ -2,8 +2,8 @@
 //! from ŵ = 0 or from the offline weights.
 
 use super::{Plan, Ready, TrainTime};
-use crate::hapf::fielded::Field;
-use crate::hapf::online::Law;
+use crate::field::fielded::Field;
+use crate::thesis::online::Law;
 use crate::outcome::Outcome;
 use crate::shared::Shared;
 use crate::problem::Problem;

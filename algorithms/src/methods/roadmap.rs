@@ -1,8 +1,8 @@
-//! `roadmap`: the box projection on the sample-graph critic (`hapf::roadmap`).
+//! `roadmap`: the box projection on the sample-graph critic (`box_projection::roadmap`).
 
 use super::{Plan, Ready};
-use crate::hapf::fielded::{failed_to_prepare, Field, Fielded};
-use crate::hapf::roadmap::RoadmapPolicy;
+use crate::field::fielded::{failed_to_prepare, Field, Fielded};
+use crate::box_projection::roadmap::RoadmapPolicy;
 use crate::outcome::Outcome;
 use crate::shared::Shared;
 use crate::problem::Problem;

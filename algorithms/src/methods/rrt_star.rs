@@ -3,7 +3,7 @@
 
 use super::{Plan, Ready};
 use crate::baselines::{rrt_rng, rrt_star};
-use crate::hapf::fielded::Field;
+use crate::field::fielded::Field;
 use crate::outcome::{Outcome, Solution};
 use crate::shared::Shared;
 use crate::problem::Problem;

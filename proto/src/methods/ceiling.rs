@@ -25,11 +25,11 @@ pub struct CeilingParams {
     pub circulation: f64,
     /// m ≥ 0 [m]: the critic's fast marching treats a disk of radius m
     /// around every polygon vertex as blocked, so that u* rounds corners
-    /// at m or more (the worker's `hapf::ceiling`); 0 is the plain solve.
+    /// at m or more (the algorithms' `box_projection::ceiling`); 0 is the plain solve.
     pub corner_margin: f64,
     /// r ≥ 0 [m]: the critic is solved, for each start, on the nodes within
     /// r of the start's path down a coarse solve at `coarse` (a narrow
-    /// band, the worker's `hapf::ceiling`); 0 solves the whole grid once
+    /// band, the algorithms' `box_projection::ceiling`); 0 solves the whole grid once
     /// per job.
     pub band: f64,
     /// Grid spacing of the coarse solve that finds each start's band [m].
@@ -39,7 +39,7 @@ pub struct CeilingParams {
 impl CeilingParams {
     /// ε = 0.05, K = 3·10⁷, 0.01 m, W = 3·10⁷, δ = 1e-6, corner margin
     /// 0.01 m (measured on seeded random starts of other workspaces than
-    /// the targets', see the worker's `hapf::ceiling`: with the corner
+    /// the targets', see the algorithms' `box_projection::ceiling`: with the corner
     /// margin, K = W = 30000 was at least as good as 1000 and 10000 on all
     /// four of thin_walls, forest, cluttered and the U-room, 20 starts each
     /// of two draws, every start reached; near the outer boundary's corners,

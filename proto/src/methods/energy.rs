@@ -45,7 +45,7 @@ pub struct EnergyParams {
 
 impl EnergyParams {
     /// Measured defaults on seeded random starts of the thesis square (see
-    /// the worker's `hapf::energy`): b = 0.001, ε = 0.2, K = 30, δ = 0.01,
+    /// the algorithms' `box_projection::energy`): b = 0.001, ε = 0.2, K = 30, δ = 0.01,
     /// 8 iterations, ridge 1e-8, η = 0.7, a = 0.5 m, pin weight 30, 6
     /// selection starts.
     pub const DEFAULT: EnergyParams = EnergyParams {

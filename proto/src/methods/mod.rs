@@ -6,16 +6,17 @@
 //! memory check (its phases) and to the report (name, colour, dash,
 //! baseline). All of that for one method lives in its module here
 //! (`methods/<name>.rs`, implementing [`MethodSpec`]); what it runs lives in
-//! the worker's `methods/<name>.rs`, implementing the worker's planning
-//! trait. The list of methods is written once, in the [`methods!`] line at
+//! the algorithms crate's `methods/<name>.rs`, implementing its planning
+//! trait (`Plan`). The list of methods is written once, in the [`methods!`] line at
 //! the end of this file; the enums [`Method`] and [`Planner`] and every
 //! dispatch are generated from it, so a method left out of either crate is
 //! a compile error, never a silent default.
 //!
-//! The model is OMPL's: the problem ([`crate::job::Problem`]), the validity
-//! checker ([`crate::workspace::Workspace`]), the objective (the common
-//! functional, [`crate::job::CostParams`]) and the planner are separate
-//! types, and a planner is one entry behind one interface: a [`Planner`]
+//! The model is OMPL's: the problem (`hapf_algorithms::problem::Problem`,
+//! built from a job), the validity checker ([`crate::workspace::Workspace`]),
+//! the objective (the common functional, [`crate::job::CostParams`]) and the
+//! planner are separate types, and a planner is one entry behind one
+//! interface (`hapf_algorithms::methods::Plan`): a [`Planner`]
 //! value is a method together with its settings, so a job can never name a
 //! method without them.
 

@@ -5,7 +5,7 @@
 //! a Dijkstra from the goal), ∇V from a local fit over nearby samples, and
 //! `ceiling`'s safe box-and-circulation projection as the actor. No grid
 //! solve: a policy over the whole workspace, learned from samples, as
-//! `energy`'s. The worker's `hapf::roadmap` holds the algorithm and the
+//! `energy`'s. The algorithms' `box_projection::roadmap` holds the algorithm and the
 //! measurements behind the defaults.
 
 use super::ceiling::{circulations, gain_box_axes, CIRCULATION, K_CAP, K_FLOOR};
@@ -41,7 +41,7 @@ pub struct RoadmapParams {
 impl RoadmapParams {
     /// Measured on seeded random starts of the thesis square, the U-room
     /// and the cluttered room, never on the targets' starts (the worker's
-    /// `hapf::roadmap` module doc has the figures).
+    /// `box_projection::roadmap` module doc has the figures).
     pub const DEFAULT: RoadmapParams = RoadmapParams {
         samples: 2000,
         neighbours: 16,

@@ -380,7 +380,7 @@ pub fn map_retained(job: &JobSizes) -> f64 {
     panel_count(job.workspace, &job.map) as f64 * MAP_BYTES_PER_PANEL + 20.0 * (series - disks) as f64
 }
 
-/// Offline training (`algorithms/src/hapf/training.rs`) with N samples and
+/// Offline training (`algorithms/src/thesis/training.rs`) with N samples and
 /// L = G² Gaussians: ∂φ/∂x, ∂φ/∂y and Φ - φ(p0) (three N x L matrices,
 /// `precompute`), the regression matrix X (one more, which nalgebra's QR
 /// factors in place), R (L x L), and the SVD of R with U, Vᵀ and its work

@@ -22,7 +22,7 @@
 //!
 //! **The guard** ([`guard`]). With v_h = J_f P k_h the harmonic plane
 //! velocity (k_h the policy box's point nearest α·1,
-//! [`GainBox::centre`](crate::hapf::box_projection::GainBox::centre)), the
+//! [`GainBox::centre`](crate::box_projection::GainBox::centre)), the
 //! rate condition
 //!
 //!   dL/dt(k) ≤ κ dL/dt(k_h)   ⇔   v_h · J_f P k ≥ κ |v_h|²
@@ -41,7 +41,7 @@
 //! 6001 and 6002) a guard everywhere at κ = 0.1 reached every start but
 //! moved `roadmap`'s median gap from +1.25% / +1.19% to +2.96% / +1.62%
 //! and its worst from +4.5% to +66.6%. So the guard acts only after a
-//! stall: the rollout ([`crate::hapf::rollout`]) watches L at its accepted
+//! stall: the rollout ([`crate::field::rollout`]) watches L at its accepted
 //! steps, and when L has not fallen by [`PROGRESS`] for [`WINDOW`] seconds
 //! it lowers the cap, C ← min(C, L(p)) - [`DROP`], and integrates on. The
 //! guard's strength is κ_eff = κ·clamp((L - (C - DROP))/DROP, 0, 1): full at
@@ -52,7 +52,7 @@
 //! a supervised rollout stalls finitely often before it arrives or a
 //! budget ends it.
 
-use crate::hapf::controller::{Controller, Frame};
+use crate::field::controller::{Controller, Frame};
 use nalgebra::{DVector, Vector2};
 
 /// κ: under the cap, L falls at least κ times as fast as under k_h.
@@ -120,10 +120,10 @@ pub fn guard(frame: &Frame, k: DVector<f64>, kh: &DVector<f64>, kappa: f64) -> D
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hapf::box_projection::{desired_velocity, GainBox};
-    use crate::hapf::controller::synthetic::DiskMap;
-    use crate::hapf::controller::{PlaneMap, Policy};
-    use crate::hapf::rollout::{rollout, PolicyFlow};
+    use crate::box_projection::{desired_velocity, GainBox};
+    use crate::field::controller::synthetic::DiskMap;
+    use crate::field::controller::{PlaneMap, Policy};
+    use crate::field::rollout::{rollout, PolicyFlow};
     use hapf_proto::job::{CostParams, RolloutParams};
 
     const COST: CostParams = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };

@@ -22,8 +22,8 @@
 //! and they run unchanged on the panel-method [`HarmonicMap`].
 
 use crate::map::harmonic_map::HarmonicMap;
-use crate::hapf::basis::RbfBasis;
-pub use crate::hapf::tau::Tau;
+use crate::thesis::basis::RbfBasis;
+pub use crate::field::tau::Tau;
 pub use hapf_proto::job::Tau as TauRule;
 use hapf_proto::geometry::Point;
 use hapf_proto::job::CostParams;
@@ -297,7 +297,7 @@ pub trait Policy: Sync {
     fn gains(&self, ctl: &Controller, frame: &Frame) -> DVector<f64>;
     /// For a learned actor, the harmonic gains it falls back on at a frame
     /// (its box's point nearest α·1): its rollouts are then supervised
-    /// ([`crate::hapf::supervision`]). None, the default, for the thesis's
+    /// ([`crate::field::supervision`]). None, the default, for the thesis's
     /// own policies, whose rollouts are never altered.
     fn supervised_fallback(&self, _frame: &Frame) -> Option<DVector<f64>> {
         None

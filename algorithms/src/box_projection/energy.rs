@@ -21,7 +21,7 @@
 //! out, unsupervised, from `selection_starts` sample starts; the most goals
 //! reached, then the lowest total J_path, is kept (Lemma 4 needs an exact
 //! evaluation). Deployed rollouts are supervised
-//! ([`crate::hapf::supervision`]); every rollout runs under the step budget.
+//! ([`crate::field::supervision`]); every rollout runs under the step budget.
 //!
 //! Decisions, each with its deciding figure (the measurement log, rejected
 //! variants and their numbers: docs/energy.md):
@@ -39,13 +39,13 @@
 //!   vortex columns follow the learned critic into its false minima).
 
 use crate::cost::{Functional, Quadratic};
-use crate::hapf::basis::RbfBasis;
-use crate::hapf::box_projection::{desired_velocity, GainBox, Solver};
-use crate::hapf::controller::{control_cost, Controller, Frame, Policy};
-use crate::hapf::rollout::{rollout_capped, PolicyFlow, Rollout};
-use crate::hapf::samples;
+use crate::thesis::basis::RbfBasis;
+use crate::box_projection::{desired_velocity, GainBox, Solver};
+use crate::field::controller::{control_cost, Controller, Frame, Policy};
+use crate::field::rollout::{rollout_capped, PolicyFlow, Rollout};
+use crate::thesis::samples;
 use crate::map::harmonic_map::HarmonicMap;
-use crate::hapf::training::{least_squares, policy_change, Solve};
+use crate::thesis::training::{least_squares, policy_change, Solve};
 use hapf_proto::job::EnergyParams;
 use hapf_proto::job::{CostParams, HapfParams, RolloutParams, TrainingIter};
 use hapf_proto::workspace::Workspace;
@@ -597,12 +597,12 @@ fn with_on_policy_samples(ctl: &Controller, policy: &EnergyPolicy, pts: &mut Vec
 /// `energy` prepared (the rows' train_s): its training on the shared map
 /// with `tuning`, on a controller of the default γ (γ enters only
 /// `cost_native`), with the vortex columns when `circulation` > 0.
-pub fn prepare(problem: &crate::problem::Problem, shared: &crate::shared::Shared, hapf: &HapfParams, params: &EnergyParams, tuning: &Tuning) -> Result<crate::methods::Ready<crate::hapf::fielded::Fielded<EnergyPolicy>>, String> {
+pub fn prepare(problem: &crate::problem::Problem, shared: &crate::shared::Shared, hapf: &HapfParams, params: &EnergyParams, tuning: &Tuning) -> Result<crate::methods::Ready<crate::field::fielded::Fielded<EnergyPolicy>>, String> {
     let mut training = Vec::new();
     let cost = problem.cost();
-    let fielded = crate::hapf::fielded::Fielded::prepare(problem, shared, HapfParams::DEFAULT.gamma, params.circulation > 0.0, |map, ctl| {
+    let fielded = crate::field::fielded::Fielded::prepare(problem, shared, HapfParams::DEFAULT.gamma, params.circulation > 0.0, |map, ctl| {
         let setup = EnergySetup { ws: problem.workspace, cost: &cost, rollout: &shared.rollout, hapf, params };
-        let t = train_energy_tuned(map, ctl, &setup, shared.seed, tuning).map_err(crate::hapf::fielded::failed_to_prepare(hapf_proto::job::Method::Energy))?;
+        let t = train_energy_tuned(map, ctl, &setup, shared.seed, tuning).map_err(crate::field::fielded::failed_to_prepare(hapf_proto::job::Method::Energy))?;
         training = t.iterations;
         Ok(t.policy)
     })?;
@@ -612,7 +612,7 @@ pub fn prepare(problem: &crate::problem::Problem, shared: &crate::shared::Shared
 
 /// `energy` flies the same policy from every start; its critic is the
 /// structured V (V(p0) = 0).
-impl crate::hapf::fielded::ForStart for EnergyPolicy {
+impl crate::field::fielded::ForStart for EnergyPolicy {
     type Policy<'a> = &'a EnergyPolicy;
     fn for_start(&self, _: hapf_proto::geometry::Point) -> Result<&EnergyPolicy, String> {
         Ok(self)
@@ -637,7 +637,7 @@ mod tests {
     #[test]
     fn the_stall_guard_blends_towards_the_harmonic_gains_only_where_the_field_is_slow() {
         use rand::{Rng, SeedableRng};
-        let m = crate::hapf::controller::synthetic::DiskMap { radius: 5.0, obstacles: vec![Vector2::new(-0.8, 0.3), Vector2::new(0.5, -0.9)] };
+        let m = crate::field::controller::synthetic::DiskMap { radius: 5.0, obstacles: vec![Vector2::new(-0.8, 0.3), Vector2::new(0.5, -0.9)] };
         let cost = CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
         let ctl = Controller::new(&m, [1.0, 1.0], &cost, 1.0).unwrap();
         let basis = RbfBasis::new([-5.0, -5.0, 5.0, 5.0], 6, 0.5, 4.0).unwrap();

@@ -20,9 +20,9 @@
 //! two N x L matrices ∂φ/∂x, ∂φ/∂y), P(p_n), α(p_n) and Q(p_n) are computed
 //! once; an iteration is one N x L QR, one L x L SVD and a few products.
 
-use crate::hapf::basis::RbfBasis;
-use crate::hapf::controller::{control_cost, Controller, Frame, Greedy, Policy};
-use crate::hapf::samples;
+use crate::thesis::basis::RbfBasis;
+use crate::field::controller::{control_cost, Controller, Frame, Greedy, Policy};
+use crate::thesis::samples;
 use crate::map::harmonic_map::HarmonicMap;
 use hapf_proto::job::{HapfParams, TrainingIter, ValueField};
 use hapf_proto::workspace::Workspace;
@@ -277,8 +277,8 @@ pub fn value_field(ws: &Workspace, ctl: &Controller, t: &Trained) -> ValueField 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hapf::controller::synthetic::DiskMap;
-    use crate::hapf::controller::Policy;
+    use crate::field::controller::synthetic::DiskMap;
+    use crate::field::controller::Policy;
     use hapf_proto::job::CostParams;
 
     fn params(n: usize) -> HapfParams {
@@ -287,7 +287,7 @@ mod tests {
 
     fn disk_samples(n: usize) -> Vec<Vector2<f64>> {
         // A deterministic sunflower in the disk of radius 4.5.
-        (0..n).map(|i| crate::hapf::samples::sunflower_point(i, n, 0.0) * 4.5).collect()
+        (0..n).map(|i| crate::thesis::samples::sunflower_point(i, n, 0.0) * 4.5).collect()
     }
 
     #[test]

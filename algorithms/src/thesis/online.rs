@@ -12,11 +12,11 @@
 //!   derivative; the thesis's long σ₂ is this plus a term that vanishes.
 //!
 //! The joint state is integrated by the same Dormand–Prince 5(4) as every
-//! rollout ([`crate::hapf::rollout::rollout`] with the [`OnlineFlow`]).
+//! rollout ([`crate::field::rollout::rollout`] with the [`OnlineFlow`]).
 
-use crate::hapf::basis::RbfBasis;
-use crate::hapf::controller::{Controller, Frame};
-use crate::hapf::rollout::Flow;
+use crate::thesis::basis::RbfBasis;
+use crate::field::controller::{Controller, Frame};
+use crate::field::rollout::Flow;
 use crate::outcome::{Outcome, Solution};
 use crate::shared::Shared;
 use crate::map::harmonic_map::HarmonicMap;
@@ -66,7 +66,7 @@ impl Law {
             Err(e) => return Outcome::failed(e),
         };
         let flow = OnlineFlow { ctl: &ctl, basis: &self.basis, learning_rate: self.learning_rate, init: self.init.clone() };
-        let r = crate::hapf::rollout::rollout(&flow, problem.workspace, problem.starts[at], problem.goal, &problem.cost(), &shared.rollout);
+        let r = crate::field::rollout::rollout(&flow, problem.workspace, problem.starts[at], problem.goal, &problem.cost(), &shared.rollout);
         Outcome::of(Solution::Flown(r))
     }
 }
@@ -130,8 +130,8 @@ impl Flow for OnlineFlow<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hapf::controller::synthetic::DiskMap;
-    use crate::hapf::rollout::rollout;
+    use crate::field::controller::synthetic::DiskMap;
+    use crate::field::rollout::rollout;
     use hapf_proto::geometry::Point;
     use hapf_proto::job::{CostParams, RolloutParams};
     use hapf_proto::workspace::Workspace;

@@ -220,7 +220,7 @@ pub fn status_value(r: &RunRow) -> u8 {
 /// OMPL writes them.
 pub fn planner_of(r: &RunRow) -> (String, Vec<(String, String)>) {
     let method = r.method.name();
-    let cost = crate::expand::cost_config(&CostParams { beta: r.beta, rho: r.rho, u_max: r.u_max });
+    let cost = hapf_proto::job::cost_config(&CostParams { beta: r.beta, rho: r.rho, u_max: r.u_max });
     let label = r.config.strip_suffix(cost.as_str()).map_or(r.config.as_str(), |s| s.trim_end_matches('_'));
     let label = label.strip_prefix(method).map_or(label, |s| s.trim_start_matches('_'));
     let name = if label.is_empty() { format!("{LIBRARY}_{method}") } else { format!("{LIBRARY}_{method}_{label}") };
@@ -292,7 +292,7 @@ pub fn build(dir: &Path) -> Result<Benchmark, InputError> {
         let first = rows[0];
         let j = j_star.get(&key).copied().unwrap_or(f64::NAN);
         let planners = planners(dir, &rows, j)?;
-        let cost = crate::expand::cost_config(&CostParams { beta: first.beta, rho: first.rho, u_max: first.u_max });
+        let cost = hapf_proto::job::cost_config(&CostParams { beta: first.beta, rho: first.rho, u_max: first.u_max });
         let name = format!("{sweep_name}_start{}_({},{})", first.start_index, fmt_f64(first.start_x), fmt_f64(first.start_y));
         let mut properties = vec![
             ("beta REAL", token(first.beta)),

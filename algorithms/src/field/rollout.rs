@@ -7,7 +7,7 @@
 //! C_flown = ∫ (β|p-p0|² + ρ|u|²) dt (the common functional with the
 //! controller's own, unclipped u), and the arc length s = ∫|u| dt, are
 //! integrated with the path, to the same tolerance. `extra` carries the
-//! online law's weights ŵ (see [`crate::hapf::online`]).
+//! online law's weights ŵ (see [`crate::thesis::online`]).
 //!
 //! A rollout stops
 //! - at the goal, |p - p0| < goal_tolerance: reached; the crossing time is
@@ -47,14 +47,14 @@
 //! of each step (dense output); `cost` is J_path (DESIGN.md section 8) of
 //! the polyline through all those points.
 
-use crate::hapf::controller::{Controller, Policy};
+use crate::field::controller::{Controller, Policy};
 use crate::cost::path_cost;
 use crate::ode::{integrate, Control, OdeError, OdeOptions, Step};
 use hapf_proto::geometry::Point;
 use hapf_proto::job::{CostParams, RolloutParams};
 use hapf_proto::workspace::Workspace;
 use nalgebra::{DVector, Vector2};
-use crate::hapf::supervision;
+use crate::field::supervision;
 use std::cell::Cell;
 use std::time::Instant;
 
@@ -571,8 +571,8 @@ pub fn rollout_capped(flow: &dyn Flow, ws: &Workspace, start: Point, goal: Point
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hapf::controller::synthetic::DiskMap;
-    use crate::hapf::controller::Harmonic;
+    use crate::field::controller::synthetic::DiskMap;
+    use crate::field::controller::Harmonic;
 
     /// A 256-gon inscribed in the disk of radius 5 (the synthetic map's domain).
     fn disk_ws() -> Workspace {
@@ -745,7 +745,7 @@ mod tests {
         struct Out(DiskMap);
         impl Flow for Out {
             fn eval(&self, p: Vector2<f64>, _: &[f64], _: &mut [f64]) -> Option<(Vector2<f64>, f64)> {
-                use crate::hapf::controller::PlaneMap;
+                use crate::field::controller::PlaneMap;
                 self.0.f_and_jf_inv(p)?;
                 Some((Vector2::new(1.0, 0.0), 0.0))
             }

@@ -37,7 +37,7 @@
 //! (the thesis square, whose rows are pinned) and dual above.
 //!
 //! **Circulation** (DESIGN.md section 15). With the vortex columns R beside
-//! P ([`crate::hapf::controller::vortex_matrix`]), the unknowns are (k, w),
+//! P ([`crate::field::controller::vortex_matrix`]), the unknowns are (k, w),
 //! 2(M+1) of them, and the objective is
 //!
 //!   |P k + R w - u*|² + δ‖[P R]‖_F² (|k - α·1|² + |w|²)
@@ -48,8 +48,17 @@
 //! one nearest the harmonic gains with the least circulation, so (k, w) is
 //! unique and continuous in p. With W = 0 the w block is skipped and w = 0,
 //! so the thesis class is reproduced bit for bit (pinned by a test).
+//!
+//! The methods that fly this actor, beyond the thesis (sections 13 and 15), differ
+//! only in the critic u* comes from: [`ceiling`] (fast marching on the
+//! objective's HJB), [`energy`] (policy iteration on the energy critic)
+//! and [`roadmap`] (Bellman backups on a sample graph).
 
-use crate::hapf::controller::Frame;
+pub mod ceiling;
+pub mod energy;
+pub mod roadmap;
+
+use crate::field::controller::Frame;
 use nalgebra::{DMatrix, DVector, Matrix2xX, Vector2};
 
 /// The box ε·α ≤ k_i ≤ K·α, the circulation box -W·α ≤ w_j ≤ W·α and the
@@ -843,9 +852,9 @@ mod tests {
     fn capped_circulation_projection_keeps_the_speed_bound_and_both_boxes() {
         let mut rng = ChaCha8Rng::seed_from_u64(24);
         let bx = GainBox::new(0.05, 20.0, 1e-4).unwrap().with_circulation(20.0).unwrap();
-        let m = crate::hapf::controller::synthetic::DiskMap { radius: 5.0, obstacles: vec![Vector2::new(-0.8, 0.3), Vector2::new(0.5, -0.9)] };
+        let m = crate::field::controller::synthetic::DiskMap { radius: 5.0, obstacles: vec![Vector2::new(-0.8, 0.3), Vector2::new(0.5, -0.9)] };
         let cost = hapf_proto::job::CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 };
-        let ctl = crate::hapf::controller::Controller::new(&m, [1.0, 1.0], &cost, 1.0).unwrap().with_circulation(true);
+        let ctl = crate::field::controller::Controller::new(&m, [1.0, 1.0], &cost, 1.0).unwrap().with_circulation(true);
         for _ in 0..2000 {
             let p = Vector2::new(rng.random_range(-3.5..3.5), rng.random_range(-3.5..3.5));
             let fr = ctl.frame(p).unwrap();

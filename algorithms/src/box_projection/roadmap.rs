@@ -49,7 +49,7 @@
 //! sample sees p, the gains fall back to the box point nearest α·1 (the
 //! harmonic controller, which is safe).
 //! A rollout that stalls (a fitted ∇V that flips across an obstacle's
-//! shadow) is supervised ([`crate::hapf::supervision`]): OMPL's 100
+//! shadow) is supervised ([`crate::field::supervision`]): OMPL's 100
 //! queries 91 → 95 reached, the rows reached without a stall unchanged.
 //!
 //! Defaults (`RoadmapParams::DEFAULT`), measured with
@@ -113,9 +113,9 @@
 use crate::baselines::neighbours::{BucketGrid, Neighbour};
 use crate::baselines::roadmap_graph::SampleGraph;
 use crate::cost::{Functional, Quadratic};
-use crate::hapf::box_projection::{desired_velocity, GainBox};
-use crate::hapf::controller::{Controller, Frame, Policy};
-use crate::hapf::samples;
+use crate::box_projection::{desired_velocity, GainBox};
+use crate::field::controller::{Controller, Frame, Policy};
+use crate::thesis::samples;
 use hapf_proto::geometry::{self as g, Point};
 pub use hapf_proto::job::RoadmapParams;
 use hapf_proto::job::CostParams;
@@ -299,7 +299,7 @@ impl Policy for RoadmapPolicy {
 
 /// `roadmap` flies the same policy from every start; its V is known at
 /// its samples only (the policy fits ∇V), so its field has no value.
-impl crate::hapf::fielded::ForStart for RoadmapPolicy {
+impl crate::field::fielded::ForStart for RoadmapPolicy {
     type Policy<'a> = &'a RoadmapPolicy;
     fn for_start(&self, _: Point) -> Result<&RoadmapPolicy, String> {
         Ok(self)

@@ -62,7 +62,7 @@ const BAND_STREAM: u64 = 1 << 32;
 /// of the free space's boundary, by rejection from the bounding box (as
 /// [`uniform`], on its own stream). Why: the value function bends most
 /// where paths wrap around obstacles, and a uniform set puts few samples
-/// there (`hapf::energy` measures it).
+/// there (`box_projection::energy` measures it).
 pub fn near_boundary(ws: &Workspace, n: usize, margin: f64, band: f64, seed: u64, accept: &dyn Fn(Vector2<f64>) -> bool) -> Result<Vec<Vector2<f64>>, String> {
     let in_band = |p: Vector2<f64>| ws.clearance([p.x, p.y]) < band && accept(p);
     uniform_on(ws, n, margin, seed, BAND_STREAM, &in_band)

@@ -15,7 +15,7 @@
 //! critic. With `circulation` W > 0 (the default) the class is the wider one
 //! of DESIGN.md section 15, u = P k + R w with |w_j| ≤ W·α, projected over
 //! (k, w) ([`GainBox::project_frame_capped`]; the frames carry [P | R],
-//! [`crate::hapf::fielded::Fielded::prepare`]).
+//! [`crate::field::fielded::Fielded::prepare`]).
 //!
 //! **The critic** ([`FmmCritic`]): T from [`eikonal::solve`] at `resolution`
 //! (0.01 m); node gradients by central differences, one-sided beside a
@@ -42,8 +42,8 @@
 
 use crate::baselines::eikonal::{self, Field};
 use crate::cost::Quadratic;
-use crate::hapf::box_projection::{desired_velocity, GainBox};
-use crate::hapf::controller::{Controller, Frame, Policy};
+use crate::box_projection::{desired_velocity, GainBox};
+use crate::field::controller::{Controller, Frame, Policy};
 use hapf_proto::job::CeilingParams;
 use hapf_proto::geometry::Point;
 use hapf_proto::job::CostParams;
@@ -303,7 +303,7 @@ impl CeilingPlan {
 }
 
 /// A whole-workspace ceiling policy flies the same from every start.
-impl crate::hapf::fielded::ForStart for CeilingPolicy {
+impl crate::field::fielded::ForStart for CeilingPolicy {
     type Policy<'a> = &'a CeilingPolicy;
     fn for_start(&self, _: Point) -> Result<&CeilingPolicy, String> {
         Ok(self)
@@ -316,7 +316,7 @@ impl crate::hapf::fielded::ForStart for CeilingPolicy {
     }
 }
 
-impl crate::hapf::fielded::ForStart for CeilingPlan {
+impl crate::field::fielded::ForStart for CeilingPlan {
     type Policy<'a> = StartPolicy<'a>;
     fn for_start(&self, start: Point) -> Result<StartPolicy<'_>, String> {
         self.policy_at(start)
@@ -387,8 +387,8 @@ mod tests {
         // harmonic field is radial, u* is radial, so the rollout is the
         // straight line and J_path = √(βρ) r² (no cap) or the capped closed
         // form ∫_0^1 2r dr + ∫_1^3 (r² + 1) dr = 1 + 26/3 + 2 (ū = 1).
-        use crate::hapf::controller::synthetic::DiskMap;
-        use crate::hapf::rollout::{rollout, PolicyFlow};
+        use crate::field::controller::synthetic::DiskMap;
+        use crate::field::rollout::{rollout, PolicyFlow};
         use hapf_proto::job::RolloutParams;
         let ws = disk_ws();
         let map = DiskMap { radius: 5.0, obstacles: vec![] };

@@ -7,8 +7,8 @@
 //! policy is Python's `Policy` ([`Field`]): its gains, velocity and critic
 //! anywhere in the workspace.
 
-use crate::hapf::controller::{Controller, Policy};
-use crate::hapf::rollout::{rollout, PolicyFlow};
+use crate::field::controller::{Controller, Policy};
+use crate::field::rollout::{rollout, PolicyFlow};
 use crate::outcome::{Outcome, Solution};
 use crate::shared::Shared;
 use crate::map::harmonic_map::HarmonicMap;
@@ -25,7 +25,7 @@ pub fn failed_to_prepare(method: hapf_proto::job::Method) -> impl FnOnce(String)
 
 /// A prepared policy as one start flies it: the policy itself for every
 /// method but `ceiling`, whose fine critic is solved per start in a band
-/// around a coarse path ([`crate::hapf::ceiling::CeilingPlan`]). Its
+/// around a coarse path ([`crate::box_projection::ceiling::CeilingPlan`]). Its
 /// work is in the start's plan_s.
 pub trait ForStart: Send + Sync {
     type Policy<'a>: Policy
@@ -116,8 +116,8 @@ impl<P: ForStart> Field for Fielded<P> {
 }
 
 /// `harmonic`'s policy, k = α(p)·1: the same from every start.
-impl ForStart for crate::hapf::controller::Harmonic {
-    type Policy<'a> = &'a crate::hapf::controller::Harmonic;
+impl ForStart for crate::field::controller::Harmonic {
+    type Policy<'a> = &'a crate::field::controller::Harmonic;
     fn for_start(&self, _: Point) -> Result<Self::Policy<'_>, String> {
         Ok(self)
     }
@@ -133,7 +133,7 @@ pub struct OfflinePolicy {
 }
 
 impl ForStart for OfflinePolicy {
-    type Policy<'a> = crate::hapf::controller::Greedy<'a>;
+    type Policy<'a> = crate::field::controller::Greedy<'a>;
     fn for_start(&self, _: Point) -> Result<Self::Policy<'_>, String> {
         Ok(self.training.trained.policy())
     }

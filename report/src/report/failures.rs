@@ -1,7 +1,7 @@
 //! "Why runs ended without the goal": when any row of the sweep is
 //! unreached or not `ok`, per method how many rows ended so and why, the
 //! reasons grouped by what they say (the texts the rollouts write in
-//! algorithms/src/hapf/rollout.rs, the baselines in algorithms/src/baselines/, and
+//! algorithms/src/field/rollout.rs, the baselines in algorithms/src/baselines/, and
 //! the service when it gives a job up). A text no group knows counts as
 //! "other", so a new reason shows up rather than vanishing.
 //!
