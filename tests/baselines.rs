@@ -34,6 +34,7 @@ fn job(methods: Vec<Method>, seed: u64, iterations: usize) -> Job {
             .collect(),
         seed,
         cost: CostParams { beta: 1.0, rho: 1.0, u_max: 1.0 },
+        objective: hapf_proto::job::Objective::Quadratic,
         map: MapParams::uniform(400),
         rollout: RolloutParams::DEFAULT,
     };

@@ -79,6 +79,7 @@ fn row(method: Method, grid: usize, seed: u64, start: usize) -> RunRow {
         beta: 1.0,
         rho: 1.0,
         u_max: 1.0,
+        objective: Default::default(),
         settings: settings_of(method, hapf, grid),
         start_index: start,
         start_x: STARTS[start][0],

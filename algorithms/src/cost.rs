@@ -14,10 +14,12 @@
 //! path all go through the [`Functional`] trait, so that no planner
 //! hard-codes a cost (STYLE.md, "an OptimizationObjective says what better
 //! means"). [`Quadratic`] is the functional of DESIGN.md section 8;
-//! [`PathLength`] (c ≡ 1) exists for closed-form tests of the planners.
+//! [`PathLength`] (c ≡ 1) is path length, and [`Scored`] is the one a sweep
+//! chose (`[cost] objective`, DESIGN.md section 16), the one every planner
+//! of its jobs is handed.
 
 use hapf_proto::geometry::{self as g, Point};
-use hapf_proto::job::CostParams;
+use hapf_proto::job::{CostParams, Objective};
 
 /// What "cheaper" means for a path: a per-length cost rate and its exact
 /// integral along a straight segment.
@@ -194,8 +196,9 @@ impl Functional for Quadratic {
     }
 }
 
-/// Path length: c ≡ 1. For closed-form tests of the planners (a shortest
-/// path around a disk is tangent lines plus an arc).
+/// Path length: c ≡ 1 (`[cost] objective = ["length"]`; and closed-form
+/// tests of the planners: a shortest path around a disk is tangent lines
+/// plus an arc).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct PathLength;
 
@@ -208,6 +211,46 @@ impl Functional for PathLength {
     }
     fn segment_lower_bound(&self, _a: Point, _b: Point, len: f64) -> f64 {
         len * (1.0 - 1e-12)
+    }
+}
+
+/// The sweep's objective as a functional (DESIGN.md section 16): what RRT*
+/// and PRM* optimise edge by edge, what fast marching solves, and what the
+/// harness scores every path by. Under `Length` a path's cost is its length
+/// in metres whatever ū, since ū scales only the time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scored {
+    Quadratic(Quadratic),
+    Length(PathLength),
+}
+
+impl Scored {
+    /// The functional of `objective` for the goal p0 (β, ρ, ū enter only
+    /// the quadratic one).
+    pub fn new(objective: Objective, params: &CostParams, goal: Point) -> Scored {
+        match objective {
+            Objective::Quadratic => Scored::Quadratic(Quadratic::new(params, goal)),
+            Objective::Length => Scored::Length(PathLength),
+        }
+    }
+
+    fn inner(&self) -> &dyn Functional {
+        match self {
+            Scored::Quadratic(q) => q,
+            Scored::Length(l) => l,
+        }
+    }
+}
+
+impl Functional for Scored {
+    fn rate(&self, p: Point) -> f64 {
+        self.inner().rate(p)
+    }
+    fn segment(&self, a: Point, b: Point) -> f64 {
+        self.inner().segment(a, b)
+    }
+    fn segment_lower_bound(&self, a: Point, b: Point, len: f64) -> f64 {
+        self.inner().segment_lower_bound(a, b, len)
     }
 }
 

@@ -8,18 +8,24 @@
 //! ([`hapf_proto::job::Job`]) is its wire form, with the settings of how to
 //! solve it beside it.
 
-use crate::cost::Quadratic;
+use crate::cost::Scored;
 use hapf_proto::geometry::Point;
-use hapf_proto::job::{CostParams, Job};
+use hapf_proto::job::{CostParams, Job, Objective};
 use hapf_proto::workspace::Workspace;
 
 /// One goal, its starts and the objective, on one workspace.
 pub struct Problem<'a> {
     /// The workspace: the free space and its validity checker.
     pub workspace: &'a Workspace,
-    /// The objective every method is scored by: J = ∫ (β|p − p0|² + ρ|u|²) dt
-    /// with |u| ≤ ū (DESIGN.md section 8).
-    pub objective: Quadratic,
+    /// The objective every method optimises and is scored by (DESIGN.md
+    /// section 16): J = ∫ (β|p − p0|² + ρ|u|²) dt with |u| ≤ ū (section 8),
+    /// or path length.
+    pub objective: Scored,
+    /// Which one, by name.
+    pub kind: Objective,
+    /// β, ρ, ū: J's parameters (what the thesis's methods train on under
+    /// either objective) and ū, the speed bound of every rollout.
+    pub params: CostParams,
     /// p0.
     pub goal: Point,
     pub starts: &'a [Point],
@@ -33,17 +39,33 @@ impl<'a> Problem<'a> {
     pub fn of_job(job: &'a Job) -> Problem<'a> {
         Problem {
             workspace: &job.workspace,
-            objective: Quadratic::new(&job.cost, job.goal),
+            objective: Scored::new(job.objective, &job.cost, job.goal),
+            kind: job.objective,
+            params: job.cost,
             goal: job.goal,
             starts: &job.starts,
             start_indices: &job.start_indices,
         }
     }
 
-    /// The objective's parameters (β, ρ, ū): what the critics solve the
-    /// HJB equation of and the rollouts integrate.
+    /// J's parameters (β, ρ, ū): what the thesis's critics solve the HJB
+    /// equation of and the rollouts integrate.
     pub fn cost(&self) -> CostParams {
-        CostParams { beta: self.objective.beta, rho: self.objective.rho, u_max: self.objective.u_max }
+        self.params
+    }
+
+    /// A flown rollout's `cost` under the objective: J as flown (its
+    /// `cost`, §8), or the length of its trajectory closed by the straight
+    /// segment from where it stopped to the goal (`final_distance`, within
+    /// the goal tolerance for a rollout that reached it), so that a
+    /// rollout is not 0.01 m shorter than the path it stands for. Under J
+    /// that last stretch costs O(tolerance²) and is left out, as the
+    /// thesis does.
+    pub fn flown_cost(&self, j: f64, length: f64, final_distance: f64) -> f64 {
+        match self.kind {
+            Objective::Quadratic => j,
+            Objective::Length => length + final_distance,
+        }
     }
 
     /// The sweep's index of the start at place `at`; `at` itself for a

@@ -46,6 +46,7 @@ pub fn expand(sweep: &Sweep) -> Result<Vec<Job>, String> {
                         methods: plan.planners.clone(),
                         seed,
                         cost,
+                        objective: sweep.objective,
                         map: sweep.map,
                         rollout: sweep.rollout,
                     });

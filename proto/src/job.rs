@@ -30,6 +30,46 @@ pub struct CostParams {
     pub u_max: f64,
 }
 
+/// What a sweep's rows are scored by, and what each planner optimises
+/// (DESIGN.md section 16, "Objectives"): one objective per sweep.
+/// - `Quadratic`: §8's J = ∫ (β|p − p0|² + ρ|u|²) dt with |u| ≤ ū (the
+///   default, and the thesis's);
+/// - `Length`: the path's Euclidean length in metres, whatever ū (ū only
+///   scales the time).
+///
+/// The thesis's own methods (harmonic, offline, online, energy) keep J as
+/// their training cost under either; their rows are scored under this.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Objective {
+    #[default]
+    Quadratic,
+    Length,
+}
+
+impl Objective {
+    pub const ALL: [Objective; 2] = [Objective::Quadratic, Objective::Length];
+
+    /// The name in a sweep file and in runs.csv's `objective` column.
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Quadratic => "quadratic",
+            Objective::Length => "length",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Objective> {
+        Objective::ALL.into_iter().find(|o| o.name() == s)
+    }
+
+    /// What `cost` means under it, for reports and the OMPL export.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Objective::Quadratic => "J = ∫ (β|p − p0|² + ρ|u|²) dt, |u| ≤ ū (DESIGN.md section 8)",
+            Objective::Length => "path length [m]",
+        }
+    }
+}
+
 /// The readable name of the cost part of a configuration (`b1_r0.1_u1`):
 /// the config column's suffix and the OMPL export's experiment name.
 pub fn cost_config(c: &CostParams) -> String {
@@ -117,6 +157,8 @@ pub struct Job {
     pub methods: Vec<Planner>,
     pub seed: u64,
     pub cost: CostParams,
+    /// What the rows are scored by and the planners optimise.
+    pub objective: Objective,
     pub map: MapParams,
     pub rollout: RolloutParams,
 }
@@ -393,6 +435,7 @@ impl RunRow {
             beta: job.cost.beta,
             rho: job.cost.rho,
             u_max: job.cost.u_max,
+            objective: job.objective,
             settings: planner.setting_values().into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
             start_index: job.start_index(at),
             start_x: start[0],

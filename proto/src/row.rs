@@ -17,6 +17,7 @@
 
 use crate::error::InputError;
 use crate::methods::{setting_columns, Method};
+use crate::job::Objective;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -128,6 +129,18 @@ impl Cell for Method {
     }
 }
 
+impl Cell for Objective {
+    fn to_cell(&self) -> String {
+        self.name().into()
+    }
+    fn from_cell(s: &str) -> Result<Self, String> {
+        if s.is_empty() {
+            return Ok(Objective::Quadratic);
+        }
+        Objective::parse(s).ok_or_else(|| format!("unknown objective `{s}` (known: quadratic, length)"))
+    }
+}
+
 impl Cell for Status {
     fn to_cell(&self) -> String {
         self.name().into()
@@ -214,6 +227,10 @@ run_row! {
         beta: f64,
         rho: f64,
         u_max: f64,
+        /// What `cost` is (DESIGN.md section 16): `quadratic` (J) or
+        /// `length` (metres); empty in files written before it, read as
+        /// `quadratic`.
+        objective: Objective,
     }
     tail {
         start_index: usize,

@@ -10,7 +10,7 @@
 
 use crate::error::{from_toml, Checker, InputError};
 use crate::geometry::Point;
-use crate::job::{CostParams, DiskRule, MapParams, MapSolver, PanelRule, RolloutParams, Tau};
+use crate::job::{CostParams, DiskRule, MapParams, MapSolver, Objective, PanelRule, RolloutParams, Tau};
 use crate::methods::{Method, Sections, SweepContext};
 use crate::starts::{random_starts, Query, MAX_RANDOM_STARTS};
 use crate::workspace::Workspace;
@@ -63,6 +63,16 @@ struct RawCost {
     beta: Vec<f64>,
     rho: Vec<f64>,
     u_max: Vec<f64>,
+    /// `["quadratic"]` (the default) or `["length"]`; a bare string reads too.
+    #[serde(default)]
+    objective: Option<RawObjective>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawObjective {
+    One(String),
+    List(Vec<String>),
 }
 
 #[derive(Deserialize)]
@@ -238,12 +248,34 @@ pub struct Sweep {
     pub beta: Vec<f64>,
     pub rho: Vec<f64>,
     pub u_max: Vec<f64>,
+    /// What every row is scored by and every planner optimises
+    /// (`[cost] objective`, DESIGN.md section 16): one per sweep.
+    pub objective: Objective,
     /// The method sections (`[hapf]`, `[online]`, `[rrt_star]`, ...): their
     /// axes and settings, validated by the registry.
     pub settings: Sections,
     pub rollout: RolloutParams,
     pub map: MapParams,
     pub service: ServiceParams,
+}
+
+/// `[cost] objective`: one known name, as a one-element list (DESIGN.md
+/// section 16) or a bare string; absent is `quadratic`. One objective per
+/// sweep, so that every row of a report is scored alike: a second one is
+/// a second sweep.
+fn objective(c: &Checker, raw: Option<&RawObjective>) -> Result<Objective, InputError> {
+    const FIELD: &str = "[cost].objective";
+    let names: Vec<&str> = match raw {
+        None => return Ok(Objective::Quadratic),
+        Some(RawObjective::One(s)) => vec![s.as_str()],
+        Some(RawObjective::List(v)) => v.iter().map(String::as_str).collect(),
+    };
+    let known = || Objective::ALL.map(|o| format!("\"{}\"", o.name())).join(", ");
+    match names[..] {
+        [name] => Objective::parse(name).ok_or_else(|| c.err(FIELD, format!("unknown objective `{name}`; known: {}", known()))),
+        [] => Err(c.err(FIELD, format!("is empty; give one of {}", known()))),
+        _ => Err(c.err(FIELD, format!("lists {} objectives; a sweep has one (every row of its report is scored by it): run one sweep per objective", names.len()))),
+    }
 }
 
 /// The sweep's own check beside the shared [`Checker`] ones.
@@ -370,6 +402,7 @@ impl Sweep {
         let beta = c.positives("[cost].beta", &raw.cost.beta)?;
         let rho = c.positives("[cost].rho", &raw.cost.rho)?;
         let u_max = c.positives("[cost].u_max", &raw.cost.u_max)?;
+        let objective = objective(&c, raw.cost.objective.as_ref())?;
         let r = &raw.rollout;
         let time_limit = c.positive("[rollout].time_limit", r.time_limit)?;
         let max_steps = match r.max_steps {
@@ -408,6 +441,7 @@ impl Sweep {
             beta,
             rho,
             u_max,
+            objective,
             settings,
             rollout,
             map,

@@ -298,6 +298,9 @@ pub fn build(dir: &Path) -> Result<Benchmark, InputError> {
             ("beta REAL", token(first.beta)),
             ("goal_x REAL", token(first.goal_x)),
             ("goal_y REAL", token(first.goal_y)),
+            // What `cost` is: `quadratic` (J) or `length` (OMPL's
+            // PathLengthOptimizationObjective).
+            ("objective TEXT", first.objective.name().to_string()),
             ("rho REAL", token(first.rho)),
             ("start_index INTEGER", first.start_index.to_string()),
             ("start_x REAL", token(first.start_x)),

@@ -35,7 +35,7 @@ use crate::format::point;
 use crate::output::{read_runs, write_atomic};
 use crate::summary::{summarize, summary_csv_bytes, SummaryRow};
 use crate::axes::{cost_key, is_configured};
-use hapf_proto::job::{Method, RunRow, Tau};
+use hapf_proto::job::{Method, Objective, RunRow, Tau};
 use hapf_proto::workspace::Workspace;
 use hapf_proto::Error;
 use std::fmt::Write as _;
@@ -241,15 +241,30 @@ fn header(out: &mut String, ctx: &Ctx) {
         seeds
     );
     let _ = writeln!(out, "{}\n", tau_line(ctx.settings.tau));
-    out.push_str(
-        "**How to read this report.** Methods are ranked by `cost`, the common functional \
+    let ranked_by = match objective_of(ctx) {
+        Objective::Quadratic => "the common functional \
          J = ∫ (β|p-p0|² + ρ|u|²) dt with |u| ≤ ū, evaluated on each method's path with its optimal speed profile \
-         (J_path, DESIGN.md section 8). `cost_native` is the thesis's own functional ∫(Q+W)dt and is shown in a \
+         (J_path, DESIGN.md section 8)",
+        Objective::Length => "the objective of this sweep, `[cost] objective = [\"length\"]`: the Euclidean \
+         length of each method's path in metres (DESIGN.md section 16). RRT*, PRM* and `optimal` minimise length; \
+         `ceiling` and `roadmap` follow the minimum-time critic |∇T| = 1/ū; the thesis's methods (harmonic, \
+         offline, online, energy) still train on J with the sweep's β, ρ, ū and are scored by the length they fly",
+    };
+    let _ = write!(
+        out,
+        "**How to read this report.** Methods are ranked by `cost`, {ranked_by}. `cost_native` is the thesis's own \
+         functional ∫(Q+W)dt and is shown in a \
          thesis-style table only; it is not comparable across methods. Every number is rounded to 4 significant \
          digits; costs are medians over seeds of the rows that succeeded (status ok and goal reached), with (k/n) \
          when only k of n seeds did; run time is the median wall time `plan_s` of planning one start. \
          summary.csv holds the same statistics at full precision.\n\n",
     );
+}
+
+/// The objective the rows were scored by (`[cost] objective`; a sweep
+/// has one, so the first row's).
+pub fn objective_of(ctx: &Ctx) -> Objective {
+    ctx.rows.first().map_or(Objective::Quadratic, |r| r.objective)
 }
 
 /// Which τ the harmonic field ran with (issue 28: every report says so).

@@ -137,6 +137,7 @@ pub fn solve_row(job: &Job, problem: &Problem, shared: &Shared, planner: &Planne
         }
         Solution::Flown(r) => {
             row = fill(row, &r);
+            row.cost = problem.flown_cost(r.cost, r.path_length, r.final_distance);
             r.points
         }
     };

@@ -41,12 +41,10 @@
 //!   0.03 points of the whole grid's but one start (1.00% against 0.64%).
 
 use crate::baselines::eikonal::{self, Field};
-use crate::cost::Quadratic;
-use crate::box_projection::{desired_velocity, GainBox};
+use crate::box_projection::{GainBox, Hjb};
 use crate::field::controller::{Controller, Frame, Policy};
 use hapf_proto::job::CeilingParams;
 use hapf_proto::geometry::Point;
-use hapf_proto::job::CostParams;
 use hapf_proto::workspace::Workspace;
 use nalgebra::{DVector, Vector2};
 use std::sync::{Arc, OnceLock};
@@ -56,8 +54,8 @@ use std::sync::{Arc, OnceLock};
 pub struct FmmCritic {
     pub field: Field,
     goal: Vector2<f64>,
-    /// 2√(βρ), the slope of the analytic gradient in the seed disk.
-    two_sqrt_br: f64,
+    /// The equation T solves; its free-space gradient serves the seed disk.
+    hjb: Hjb,
     /// When `field` is solved in a band: the band, and the coarse critic
     /// that serves the points outside it.
     outside: Option<Box<(eikonal::Band, Arc<FmmCritic>)>>,
@@ -65,30 +63,30 @@ pub struct FmmCritic {
 
 impl FmmCritic {
     /// Solves T at spacing h.
-    pub fn solve(ws: &Workspace, goal: Point, cost: &CostParams, h: f64) -> Result<FmmCritic, String> {
-        FmmCritic::solve_clear_of_corners(ws, goal, cost, h, 0.0)
+    pub fn solve(ws: &Workspace, goal: Point, hjb: impl Into<Hjb>, h: f64) -> Result<FmmCritic, String> {
+        FmmCritic::solve_clear_of_corners(ws, goal, hjb, h, 0.0)
     }
 
     /// [`FmmCritic::solve`] with every polygon vertex's disk of radius
     /// `corner_margin` blocked ([`eikonal::solve_clear_of_corners`]).
-    pub fn solve_clear_of_corners(ws: &Workspace, goal: Point, cost: &CostParams, h: f64, corner_margin: f64) -> Result<FmmCritic, String> {
-        let q = Quadratic::new(cost, goal);
-        let field = eikonal::solve_clear_of_corners(ws, goal, &q, h, corner_margin)?;
-        Ok(FmmCritic::from_field(field, cost))
+    pub fn solve_clear_of_corners(ws: &Workspace, goal: Point, hjb: impl Into<Hjb>, h: f64, corner_margin: f64) -> Result<FmmCritic, String> {
+        let hjb = hjb.into();
+        let field = eikonal::solve_clear_of_corners(ws, goal, &hjb.functional(goal), h, corner_margin)?;
+        Ok(FmmCritic::from_field(field, hjb))
     }
 
     /// The critic of a solved field. Its node gradients are taken on
     /// demand ([`FmmCritic::node_gradient`]): a rollout reads a few hundred
     /// cells, so a table over every node (a million at 0.01 m on the thesis
     /// square, 16 MB) was preparation time spent on nodes never read.
-    pub fn from_field(field: Field, cost: &CostParams) -> FmmCritic {
+    pub fn from_field(field: Field, hjb: impl Into<Hjb>) -> FmmCritic {
         let goal = Vector2::new(field.source[0], field.source[1]);
-        FmmCritic { field, goal, two_sqrt_br: 2.0 * (cost.beta * cost.rho).sqrt(), outside: None }
+        FmmCritic { field, goal, hjb: hjb.into(), outside: None }
     }
 
     /// The critic of a field solved in `band`, with `coarse` outside it.
-    pub fn in_band(field: Field, band: eikonal::Band, coarse: Arc<FmmCritic>, cost: &CostParams) -> FmmCritic {
-        FmmCritic { outside: Some(Box::new((band, coarse))), ..FmmCritic::from_field(field, cost) }
+    pub fn in_band(field: Field, band: eikonal::Band, coarse: Arc<FmmCritic>, hjb: impl Into<Hjb>) -> FmmCritic {
+        FmmCritic { outside: Some(Box::new((band, coarse))), ..FmmCritic::from_field(field, hjb) }
     }
 
     /// ∇T at node (i, j): central differences where both neighbours along
@@ -127,7 +125,7 @@ impl FmmCritic {
     pub fn gradient(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
         let d = p - self.goal;
         if d.norm() <= self.field.seed_radius {
-            return Some(d * self.two_sqrt_br);
+            return Some(self.hjb.seed_gradient(d));
         }
         match (self.field.interpolate([p.x, p.y], |i, j| self.node_gradient(i, j)), &self.outside) {
             (Some(g), _) => Some(Vector2::new(g[0], g[1])),
@@ -142,8 +140,8 @@ impl FmmCritic {
 pub struct CeilingPolicy {
     pub critic: FmmCritic,
     pub gains: GainBox,
-    rho: f64,
-    u_max: f64,
+    /// The improvement u*(∇T) and ū.
+    hjb: Hjb,
     /// The workspace, for the wall correction of [`CeilingPolicy::desired`].
     ws: Workspace,
     /// b: within clearance b of a wall, u*'s component into it is removed
@@ -154,31 +152,31 @@ pub struct CeilingPolicy {
 impl CeilingPolicy {
     /// Builds the policy of one job: one fast-marching solve at
     /// `params.resolution` (the method's training time).
-    pub fn build(ws: &Workspace, goal: Point, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPolicy, String> {
-        let critic = FmmCritic::solve_clear_of_corners(ws, goal, cost, params.resolution, params.corner_margin)?;
-        CeilingPolicy::with_critic(ws, critic, cost, params)
+    pub fn build(ws: &Workspace, goal: Point, hjb: impl Into<Hjb>, params: &CeilingParams) -> Result<CeilingPolicy, String> {
+        let hjb = hjb.into();
+        let critic = FmmCritic::solve_clear_of_corners(ws, goal, hjb, params.resolution, params.corner_margin)?;
+        CeilingPolicy::with_critic(ws, critic, hjb, params)
     }
 
     /// The policy of a solved critic.
-    pub fn with_critic(ws: &Workspace, critic: FmmCritic, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPolicy, String> {
-        let gains = CeilingPolicy::gain_box(cost, params)?;
+    pub fn with_critic(ws: &Workspace, critic: FmmCritic, hjb: impl Into<Hjb>, params: &CeilingParams) -> Result<CeilingPolicy, String> {
+        let hjb = hjb.into();
+        let gains = CeilingPolicy::gain_box(&hjb, params)?;
         let wall_band = 2.0 * critic.field.h;
-        Ok(CeilingPolicy { critic, gains, rho: cost.rho, u_max: cost.u_max, ws: ws.clone(), wall_band })
+        Ok(CeilingPolicy { critic, gains, hjb, ws: ws.clone(), wall_band })
     }
 
     /// The actor's gain box, or why the settings allow none (ρ must be
     /// positive: u* = -∇T/(2ρ)).
-    fn gain_box(cost: &CostParams, params: &CeilingParams) -> Result<GainBox, String> {
+    fn gain_box(hjb: &Hjb, params: &CeilingParams) -> Result<GainBox, String> {
         let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
-        if !(cost.rho > 0.0) {
-            return Err(format!("ceiling needs ρ > 0 (u* = -∇T/(2ρ)), got {}", cost.rho));
-        }
+        hjb.check("ceiling")?;
         Ok(gains)
     }
 
     /// The desired velocity u*(p), or None where the critic has no gradient.
     pub fn desired(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
-        self.critic.gradient(p).map(|g| self.off_walls(p, desired_velocity(g, self.rho, self.u_max)))
+        self.critic.gradient(p).map(|g| self.off_walls(p, self.hjb.desired(g)))
     }
 
     /// u*'s wall correction: with c the clearance of p and n = ∇c its
@@ -213,7 +211,7 @@ impl CeilingPolicy {
 impl Policy for CeilingPolicy {
     fn gains(&self, _ctl: &Controller, frame: &Frame) -> DVector<f64> {
         match self.desired(frame.p) {
-            Some(u) => self.gains.project_frame_capped(frame, u, self.u_max),
+            Some(u) => self.gains.project_frame_capped(frame, u, self.hjb.cost.u_max),
             // The box point nearest α·1, with no circulation.
             None => self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha),
         }
@@ -234,7 +232,7 @@ pub enum CeilingPlan {
     Whole(CeilingPolicy),
     /// The coarse critic is shared by every start's policy; the whole
     /// fine grid's policy is built once, on first use ([`CeilingPlan::whole`]).
-    Banded { coarse: Arc<FmmCritic>, whole: OnceLock<Result<CeilingPolicy, String>>, ws: Workspace, goal: Point, cost: CostParams, params: CeilingParams },
+    Banded { coarse: Arc<FmmCritic>, whole: OnceLock<Result<CeilingPolicy, String>>, ws: Workspace, goal: Point, hjb: Hjb, params: CeilingParams },
 }
 
 /// A start's `ceiling` policy: the job's whole-grid one, or its own.
@@ -263,13 +261,14 @@ impl Policy for StartPolicy<'_> {
 
 impl CeilingPlan {
     /// The job's preparation: the coarse solve, or the whole fine one.
-    pub fn prepare(ws: &Workspace, goal: Point, cost: &CostParams, params: &CeilingParams) -> Result<CeilingPlan, String> {
+    pub fn prepare(ws: &Workspace, goal: Point, hjb: impl Into<Hjb>, params: &CeilingParams) -> Result<CeilingPlan, String> {
+        let hjb = hjb.into();
         if params.band > 0.0 {
-            CeilingPolicy::gain_box(cost, params)?;
-            let coarse = FmmCritic::solve_clear_of_corners(ws, goal, cost, params.coarse, params.corner_margin)?;
-            Ok(CeilingPlan::Banded { coarse: Arc::new(coarse), whole: OnceLock::new(), ws: ws.clone(), goal, cost: *cost, params: *params })
+            CeilingPolicy::gain_box(&hjb, params)?;
+            let coarse = FmmCritic::solve_clear_of_corners(ws, goal, hjb, params.coarse, params.corner_margin)?;
+            Ok(CeilingPlan::Banded { coarse: Arc::new(coarse), whole: OnceLock::new(), ws: ws.clone(), goal, hjb, params: *params })
         } else {
-            CeilingPolicy::build(ws, goal, cost, params).map(CeilingPlan::Whole)
+            CeilingPolicy::build(ws, goal, hjb, params).map(CeilingPlan::Whole)
         }
     }
 
@@ -279,7 +278,7 @@ impl CeilingPlan {
     pub fn whole(&self) -> Result<&CeilingPolicy, String> {
         match self {
             CeilingPlan::Whole(p) => Ok(p),
-            CeilingPlan::Banded { whole, ws, goal, cost, params, .. } => whole.get_or_init(|| CeilingPolicy::build(ws, *goal, cost, params)).as_ref().map_err(Clone::clone),
+            CeilingPlan::Banded { whole, ws, goal, hjb, params, .. } => whole.get_or_init(|| CeilingPolicy::build(ws, *goal, *hjb, params)).as_ref().map_err(Clone::clone),
         }
     }
 
@@ -288,7 +287,7 @@ impl CeilingPlan {
     /// where that descent fails (a start the coarse grid cannot join to
     /// the goal).
     pub fn policy_at(&self, start: Point) -> Result<StartPolicy<'_>, String> {
-        let CeilingPlan::Banded { coarse, ws, goal, cost, params, .. } = self else {
+        let CeilingPlan::Banded { coarse, ws, goal, hjb, params, .. } = self else {
             return self.whole().map(StartPolicy::Shared);
         };
         let Ok(path) = coarse.field.descend(ws, start) else {
@@ -296,9 +295,9 @@ impl CeilingPlan {
         };
         let h = params.resolution;
         let band = eikonal::band_around(ws, h, &path, params.band)?;
-        let field = eikonal::solve_in_band(ws, *goal, &Quadratic::new(cost, *goal), h, params.corner_margin, Some(&band))?;
-        let critic = FmmCritic::in_band(field, band, Arc::clone(coarse), cost);
-        CeilingPolicy::with_critic(ws, critic, cost, params).map(|p| StartPolicy::Own(Box::new(p)))
+        let field = eikonal::solve_in_band(ws, *goal, &hjb.functional(*goal), h, params.corner_margin, Some(&band))?;
+        let critic = FmmCritic::in_band(field, band, Arc::clone(coarse), *hjb);
+        CeilingPolicy::with_critic(ws, critic, *hjb, params).map(|p| StartPolicy::Own(Box::new(p)))
     }
 }
 
@@ -333,7 +332,8 @@ impl crate::field::fielded::ForStart for CeilingPlan {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cost::Functional;
+    use crate::cost::{Functional, Quadratic};
+    use hapf_proto::job::CostParams;
     use hapf_proto::geometry as g;
 
     use hapf_proto::fixtures::square;

@@ -58,7 +58,10 @@ pub mod ceiling;
 pub mod energy;
 pub mod roadmap;
 
+use crate::cost::{Functional, Quadratic, Scored};
 use crate::field::controller::Frame;
+use hapf_proto::geometry::Point;
+use hapf_proto::job::{CostParams, Objective};
 use nalgebra::{DMatrix, DVector, Matrix2xX, Vector2};
 
 /// The box ε·α ≤ k_i ≤ K·α, the circulation box -W·α ≤ w_j ≤ W·α and the
@@ -460,7 +463,86 @@ impl GainBox {
 /// 8, 13), clipped to |u*| ≤ ū (the minimiser over the disk |u| ≤ ū is the
 /// radial clip, since the Hamiltonian is isotropic in u about -∇V/(2ρ)).
 pub fn desired_velocity(grad_v: Vector2<f64>, rho: f64, u_max: f64) -> Vector2<f64> {
-    let u = -grad_v / (2.0 * rho);
+    clipped(-grad_v / (2.0 * rho), u_max)
+}
+
+/// The HJB equation a box-projection critic solves, and its policy
+/// improvement, for the sweep's objective (DESIGN.md sections 13 and 16):
+/// - quadratic: |∇T| = c(p), §8's per-length cost, and
+///   u* = −∇T/(2ρ) clipped to ū ([`desired_velocity`]);
+/// - length: the minimum-time problem |∇T| = 1/ū, whose time-optimal
+///   flow is the shortest path flown at ū: u* = −ū ∇T/|∇T|. T is solved
+///   as the distance (|∇T| = 1), which has the same direction field.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hjb {
+    pub objective: Objective,
+    pub cost: CostParams,
+}
+
+impl From<&CostParams> for Hjb {
+    /// §8's J: the thesis's objective.
+    fn from(cost: &CostParams) -> Hjb {
+        Hjb { objective: Objective::Quadratic, cost: *cost }
+    }
+}
+
+impl Hjb {
+    pub fn new(objective: Objective, cost: &CostParams) -> Hjb {
+        Hjb { objective, cost: *cost }
+    }
+
+    /// The functional whose value T the critic approximates: c(p) of §8,
+    /// or c ≡ 1.
+    pub fn functional(&self, goal: Point) -> Scored {
+        Scored::new(self.objective, &self.cost, goal)
+    }
+
+    /// The closed-form value where no obstacle matters, as a functional of
+    /// the segment from the goal (radial: its rate depends on |p − p0|).
+    pub fn free_rate_at_radius(&self, r: f64) -> f64 {
+        match self.objective {
+            Objective::Quadratic => Quadratic::new(&self.cost, [0.0, 0.0]).rate_at_radius(r),
+            Objective::Length => 1.0,
+        }
+    }
+
+    /// ∇T near the goal, where T is the free-space value: 2√(βρ)(p − p0)
+    /// on the quadratic's uncapped branch, (p − p0)/|p − p0| for length.
+    pub fn seed_gradient(&self, d: Vector2<f64>) -> Vector2<f64> {
+        match self.objective {
+            Objective::Quadratic => d * (2.0 * (self.cost.beta * self.cost.rho).sqrt()),
+            Objective::Length => d / d.norm().max(f64::MIN_POSITIVE),
+        }
+    }
+
+    /// u*(p) from ∇T(p) (the type doc).
+    pub fn desired(&self, grad: Vector2<f64>) -> Vector2<f64> {
+        match self.objective {
+            Objective::Quadratic => desired_velocity(grad, self.cost.rho, self.cost.u_max),
+            Objective::Length => {
+                let n = grad.norm();
+                if n > 0.0 { -grad * (self.cost.u_max / n) } else { Vector2::zeros() }
+            }
+        }
+    }
+
+    /// Why these settings allow no policy: the quadratic improvement
+    /// divides by ρ.
+    pub fn check(&self, method: &str) -> Result<(), String> {
+        if self.objective == Objective::Quadratic && !(self.cost.rho > 0.0) {
+            return Err(format!("{method} needs ρ > 0 (u* = -∇V/(2ρ)), got {}", self.cost.rho));
+        }
+        Ok(())
+    }
+
+    /// The free-space value of the segment from the goal to x.
+    pub fn free_value(&self, goal: Point, x: Point) -> f64 {
+        self.functional(goal).segment(goal, x)
+    }
+}
+
+/// u clipped to |u| ≤ ū.
+fn clipped(u: Vector2<f64>, u_max: f64) -> Vector2<f64> {
     let n = u.norm();
     if n > u_max {
         u * (u_max / n)

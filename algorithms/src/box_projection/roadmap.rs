@@ -112,13 +112,12 @@
 
 use crate::baselines::neighbours::{BucketGrid, Neighbour};
 use crate::baselines::roadmap_graph::SampleGraph;
-use crate::cost::{Functional, Quadratic};
-use crate::box_projection::{desired_velocity, GainBox};
+use crate::cost::Functional;
+use crate::box_projection::{GainBox, Hjb};
 use crate::field::controller::{Controller, Frame, Policy};
 use crate::thesis::samples;
 use hapf_proto::geometry::{self as g, Point};
 pub use hapf_proto::job::RoadmapParams;
-use hapf_proto::job::CostParams;
 use hapf_proto::workspace::{Obstacle, Workspace};
 use nalgebra::{DVector, Matrix3, Vector2, Vector3};
 
@@ -129,7 +128,9 @@ pub struct RoadmapCritic {
     values: Vec<f64>,
     residuals: Vec<f64>,
     grid: BucketGrid,
-    free: Quadratic,
+    /// The objective's HJB: the free-space value the fit is a residual
+    /// from (its gradient), and the improvement.
+    hjb: Hjb,
     goal: Point,
     fit: usize,
     exact_radius: f64,
@@ -140,11 +141,12 @@ impl RoadmapCritic {
     /// any-angle Dijkstra from the goal
     /// ([`SampleGraph::values_any_angle_from`]). Fails when the goal is not
     /// free or no sample reaches it.
-    pub fn build(ws: &Workspace, goal: Point, cost: &CostParams, samples: Vec<Point>, k: usize, fit: usize, exact_radius: f64) -> Result<RoadmapCritic, String> {
+    pub fn build(ws: &Workspace, goal: Point, hjb: impl Into<Hjb>, samples: Vec<Point>, k: usize, fit: usize, exact_radius: f64) -> Result<RoadmapCritic, String> {
+        let hjb = hjb.into();
         if !ws.is_free(goal) {
             return Err(format!("the goal ({}, {}) is not in the free space", goal[0], goal[1]));
         }
-        let free = Quadratic::new(cost, goal);
+        let free = hjb.functional(goal);
         let mut points = samples;
         points.push(goal);
         let source = (points.len() - 1) as u32;
@@ -159,7 +161,7 @@ impl RoadmapCritic {
         points.iter().for_each(|&p| {
             grid.push(p);
         });
-        Ok(RoadmapCritic { points, values, residuals, grid, free, goal, fit: fit.max(3), exact_radius })
+        Ok(RoadmapCritic { points, values, residuals, grid, hjb, goal, fit: fit.max(3), exact_radius })
     }
 
     /// The samples reached and V there (the goal last but one is not
@@ -172,7 +174,7 @@ impl RoadmapCritic {
     fn free_gradient(&self, p: Point) -> Vector2<f64> {
         let d = Vector2::new(p[0] - self.goal[0], p[1] - self.goal[1]);
         let r = d.norm();
-        if r > 0.0 { d * (self.free.rate_at_radius(r) / r) } else { Vector2::zeros() }
+        if r > 0.0 { d * (self.hjb.free_rate_at_radius(r) / r) } else { Vector2::zeros() }
     }
 
     /// ∇V(p) (module doc), or None where fewer than 3 samples see p.
@@ -252,8 +254,8 @@ pub struct RoadmapPolicy {
     pub critic: RoadmapCritic,
     pub gains: GainBox,
     ws: Workspace,
-    rho: f64,
-    u_max: f64,
+    /// The improvement u*(∇V) and ū.
+    hjb: Hjb,
 }
 
 impl RoadmapPolicy {
@@ -264,30 +266,29 @@ impl RoadmapPolicy {
     /// at a sample, and evaluating the map at every draw was 60% of the
     /// training (thesis square 0.017 → 0.007 s CPU; the same samples and
     /// rows, since at 0.1 m from every wall the map is valid).
-    pub fn train(ws: &Workspace, goal: Point, cost: &CostParams, seed: u64, params: &RoadmapParams) -> Result<RoadmapPolicy, String> {
+    pub fn train(ws: &Workspace, goal: Point, hjb: impl Into<Hjb>, seed: u64, params: &RoadmapParams) -> Result<RoadmapPolicy, String> {
+        let hjb = hjb.into();
         let gains = GainBox::new(params.k_floor, params.k_cap, params.tikhonov)?.with_circulation(params.circulation)?;
-        if !(cost.rho > 0.0) {
-            return Err(format!("roadmap needs ρ > 0 (u* = -∇V/(2ρ)), got {}", cost.rho));
-        }
+        hjb.check("roadmap")?;
         if params.neighbours == 0 || params.samples == 0 {
             return Err(format!("roadmap needs samples > 0 and neighbours > 0, got {} and {}", params.samples, params.neighbours));
         }
         let pts = samples::uniform(ws, params.samples, params.margin, seed, &|_| true)?;
         let pts: Vec<Point> = pts.iter().map(|p| [p.x, p.y]).collect();
-        let critic = RoadmapCritic::build(ws, goal, cost, pts, params.neighbours, params.fit, params.exact_radius)?;
-        Ok(RoadmapPolicy { critic, gains, ws: ws.clone(), rho: cost.rho, u_max: cost.u_max })
+        let critic = RoadmapCritic::build(ws, goal, hjb, pts, params.neighbours, params.fit, params.exact_radius)?;
+        Ok(RoadmapPolicy { critic, gains, ws: ws.clone(), hjb })
     }
 
     /// u*(p), or None where the critic has no gradient.
     pub fn desired(&self, p: Vector2<f64>) -> Option<Vector2<f64>> {
-        self.critic.gradient(&self.ws, [p.x, p.y]).map(|g| desired_velocity(g, self.rho, self.u_max))
+        self.critic.gradient(&self.ws, [p.x, p.y]).map(|g| self.hjb.desired(g))
     }
 }
 
 impl Policy for RoadmapPolicy {
     fn gains(&self, _ctl: &Controller, frame: &Frame) -> DVector<f64> {
         match self.desired(frame.p) {
-            Some(u) => self.gains.project_frame_capped(frame, u, self.u_max),
+            Some(u) => self.gains.project_frame_capped(frame, u, self.hjb.cost.u_max),
             // The box point nearest α·1, with no circulation: the harmonic controller.
             None => self.gains.centre(frame.k_len, frame.pm.ncols(), frame.alpha),
         }
@@ -312,7 +313,9 @@ impl crate::field::fielded::ForStart for RoadmapPolicy {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cost::Quadratic;
     use hapf_proto::fixtures::square;
+    use hapf_proto::job::CostParams;
 
     fn workspace(name: &str) -> Workspace {
         Workspace::load(std::path::Path::new(&format!("{}/../experiments/workspaces/{name}.toml", env!("CARGO_MANIFEST_DIR")))).unwrap()

@@ -3,6 +3,7 @@
 use super::{Plan, Ready};
 use crate::field::fielded::{failed_to_prepare, Field, Fielded};
 use crate::box_projection::roadmap::RoadmapPolicy;
+use crate::box_projection::Hjb;
 use crate::outcome::Outcome;
 use crate::shared::Shared;
 use crate::problem::Problem;
@@ -16,7 +17,7 @@ impl Plan for RoadmapParams {
     fn prepare(&self, problem: &Problem, shared: &Shared) -> Result<Ready<Self::Prepared>, String> {
         let cost = problem.cost();
         Fielded::prepare(problem, shared, HapfParams::DEFAULT.gamma, self.circulation > 0.0, |_, _| {
-            RoadmapPolicy::train(problem.workspace, problem.goal, &cost, shared.seed, self).map_err(failed_to_prepare(Method::Roadmap))
+            RoadmapPolicy::train(problem.workspace, problem.goal, Hjb::new(problem.kind, &cost), shared.seed, self).map_err(failed_to_prepare(Method::Roadmap))
         })
         .map(|f| Ready::measured(f).with_iterations(self.samples as u64))
     }

@@ -1,0 +1,89 @@
+//! `[cost] objective = ["length"]` (DESIGN.md section 16) end to end on
+//! the thesis square: every row says which objective scored it, `cost` is
+//! the path's length in metres, and the planners that optimise length
+//! come within 1% of the closed-form shortest path (tangents and an arc).
+
+use hapf_proto::fixtures::{thesis_job_with, THESIS_GOAL, THESIS_STARTS};
+use hapf_proto::geometry::{dist, Point};
+use hapf_proto::job::{CeilingParams, Job, Method, Objective, OptimalParams, Planner, PrmParams, RrtParams, RunRow, Status};
+use hapf_worker::harness;
+
+/// The shortest path from a to b around one disk (c, r) that blocks the
+/// segment ab, when no other obstacle is in the way: two tangents and the
+/// arc between their touching points,
+///   L = √(|ac|² − r²) + √(|bc|² − r²) + r (∠acb − acos(r/|ac|) − acos(r/|bc|)),
+/// written here independently of the planners.
+fn around_disk(a: Point, b: Point, c: Point, r: f64) -> f64 {
+    let (da, db) = (dist(a, c), dist(b, c));
+    let (ca, cb) = ([a[0] - c[0], a[1] - c[1]], [b[0] - c[0], b[1] - c[1]]);
+    let angle = ((ca[0] * cb[0] + ca[1] * cb[1]) / (da * db)).clamp(-1.0, 1.0).acos();
+    (da * da - r * r).sqrt() + (db * db - r * r).sqrt() + r * (angle - (r / da).acos() - (r / db).acos())
+}
+
+/// The thesis starts' shortest lengths to (1, 1): starts 0, 1 and 3 wrap
+/// one disk each (the other disks are clear of the wrap, checked by the
+/// planners' agreement below), start 2 is a free straight line.
+fn shortest() -> [f64; 4] {
+    let s = THESIS_STARTS;
+    [
+        around_disk(s[0], THESIS_GOAL, [-2.0, 0.5], 1.0),
+        around_disk(s[1], THESIS_GOAL, [0.5, 2.5], 0.8),
+        dist(s[2], THESIS_GOAL),
+        around_disk(s[3], THESIS_GOAL, [2.5, -1.5], 1.0),
+    ]
+}
+
+fn job(objective: Objective) -> Job {
+    let mut j = thesis_job_with(vec![
+        Planner::RrtStar(RrtParams { iterations: 20_000, ..RrtParams::DEFAULT }),
+        Planner::PrmStar(PrmParams { milestones: 20_000 }),
+        Planner::Optimal(OptimalParams { resolution: 0.01, extrapolate: true }),
+        Planner::Ceiling(CeilingParams::DEFAULT),
+        Planner::default_for(Method::Harmonic),
+    ]);
+    j.objective = objective;
+    j.id = j.content_id().unwrap();
+    j
+}
+
+fn rows(j: &Job) -> Vec<RunRow> {
+    let rows = harness::run(j).rows;
+    assert_eq!(rows.len(), 5 * THESIS_STARTS.len());
+    rows
+}
+
+#[test]
+fn under_length_cost_is_metres_and_the_optimisers_are_within_one_percent_of_the_closed_form() {
+    let l_star = shortest();
+    assert!((l_star[0] - 5.4367).abs() < 1e-4 && (l_star[2] - 5.0).abs() < 1e-15, "{l_star:?}");
+    for r in rows(&job(Objective::Length)) {
+        let what = format!("{} from start {}", r.method.name(), r.start_index);
+        assert_eq!(r.objective, Objective::Length, "{what}");
+        assert!(r.status == Status::Ok && r.reached, "{what}: {} {}", r.status.name(), r.reason);
+        // A path's cost is its length; a rollout's is its trajectory closed
+        // to the goal from where it stopped.
+        let closed = r.path_length + if r.method == Method::Harmonic || r.method == Method::Ceiling { r.final_distance } else { 0.0 };
+        assert!((r.cost - closed).abs() <= 1e-12 * closed, "{what}: cost {} against length {closed}", r.cost);
+        let l = l_star[r.start_index];
+        assert!(r.cost >= l * (1.0 - 1e-6), "{what}: {} is shorter than the shortest path {l}", r.cost);
+        let bound = match r.method {
+            Method::Optimal => 1e-3,
+            Method::RrtStar | Method::PrmStar | Method::Ceiling => 1e-2,
+            // The untrained field optimises nothing: only that it flies.
+            _ => f64::INFINITY,
+        };
+        assert!(r.cost <= l * (1.0 + bound), "{what}: {} against the shortest {l} (+{:.3}%)", r.cost, 100.0 * (r.cost / l - 1.0));
+    }
+}
+
+#[test]
+fn the_objective_changes_what_is_scored_and_quadratic_rows_say_so() {
+    let (len, quad) = (rows(&job(Objective::Length)), rows(&job(Objective::Quadratic)));
+    for (a, b) in len.iter().zip(&quad) {
+        assert_eq!((a.method, a.start_index), (b.method, b.start_index));
+        assert_eq!(b.objective, Objective::Quadratic);
+        // Under J the cost is J_path, not the length (β = ρ = ū = 1: J is
+        // tens, the lengths a few metres).
+        assert!(b.cost > 2.0 * b.path_length, "{} from {}: J {} against length {}", b.method.name(), b.start_index, b.cost, b.path_length);
+    }
+}
