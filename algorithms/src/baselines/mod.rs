@@ -4,6 +4,7 @@
 //! planner of its own; its method module (`crate::methods`) adapts it to
 //! the one interface, and the harness scores its path under the objective
 //! (DESIGN.md section 8), whatever it optimised internally.
+//! `visibility` is the exact shortest path for length (issue 30), a library function.
 //!
 //! Column use specific to the baselines:
 //! - `rrt_star`: `iterations` = samples drawn from the start;
@@ -21,6 +22,7 @@ pub mod polish;
 pub mod prm_star;
 pub mod roadmap_graph;
 pub mod rrt_star;
+pub mod visibility;
 
 use hapf_proto::workspace::Workspace;
 use rand::SeedableRng;
