@@ -979,49 +979,101 @@ mod tests {
         Some(len)
     }
 
-    #[test]
-    fn visibility_thesis_starts_match_brute_force_over_tangent_sequences() {
-        let ws = fixtures::thesis_workspace();
-        let disks: Vec<(Point, f64)> = ws
-            .obstacles
+    /// The shortest of the straight segment and every tangent-and-arc path
+    /// round a sequence of distinct disks, each either way round.
+    fn brute_force(ws: &Workspace, disks: &[(Point, f64)], s: Point, t: Point) -> f64 {
+        let mut best = if ws.segment_is_free(s, t) { g::dist(s, t) } else { f64::INFINITY };
+        let mut seqs: Vec<Vec<(usize, f64)>> = vec![vec![]];
+        for _ in 0..disks.len() {
+            let mut next = Vec::new();
+            for q in &seqs {
+                for i in (0..disks.len()).filter(|i| q.iter().all(|e| e.0 != *i)) {
+                    for o in [-1.0, 1.0] {
+                        let mut q2 = q.clone();
+                        q2.push((i, o));
+                        next.push(q2);
+                    }
+                }
+            }
+            for q in &next {
+                if let Some(l) = candidate(disks, q, s, t) {
+                    best = best.min(l);
+                }
+            }
+            seqs = next;
+        }
+        best
+    }
+
+    fn disks_of(ws: &Workspace) -> Vec<(Point, f64)> {
+        ws.obstacles
             .iter()
             .map(|o| match o {
                 Obstacle::Disk { center, radius } => (*center, *radius),
-                _ => unreachable!("the thesis obstacles are disks"),
+                _ => unreachable!("disks only"),
             })
-            .collect();
-        assert_eq!(disks.len(), 3);
+            .collect()
+    }
+
+    /// Among disjoint disks in a convex room the optimum is one of the brute
+    /// force's sequences, so the lengths agree (to 1e-9) both ways.
+    fn assert_matches_brute_force(ws: &Workspace, graph: &VisibilityGraph, s: Point, t: Point) {
+        let best = brute_force(ws, &disks_of(ws), s, t);
+        let r = graph.shortest(ws, s, t).unwrap().unwrap();
+        check_path(ws, s, t, &r);
+        assert!(r.length >= g::dist(s, t) - 1e-12);
+        assert!(r.length <= best + 1e-9, "{s:?} → {t:?}: {} > brute force {best}", r.length);
+        assert!(r.length >= best - 1e-9, "{s:?} → {t:?}: {} < brute force {best}", r.length);
+    }
+
+    #[test]
+    fn visibility_thesis_starts_match_brute_force_over_tangent_sequences() {
+        let ws = fixtures::thesis_workspace();
+        assert_eq!(disks_of(&ws).len(), 3);
         let graph = VisibilityGraph::build(&ws).unwrap();
-        let goal = fixtures::THESIS_GOAL;
         for start in fixtures::THESIS_STARTS {
-            // Every sequence of distinct disks (up to all three) with every orientation.
-            let mut best = if ws.segment_is_free(start, goal) { g::dist(start, goal) } else { f64::INFINITY };
-            let mut seqs: Vec<Vec<(usize, f64)>> = vec![vec![]];
-            for _ in 0..3 {
-                let mut next = Vec::new();
-                for q in &seqs {
-                    for i in (0..3).filter(|i| q.iter().all(|e| e.0 != *i)) {
-                        for o in [-1.0, 1.0] {
-                            let mut q2 = q.clone();
-                            q2.push((i, o));
-                            next.push(q2);
-                        }
-                    }
-                }
-                for q in &next {
-                    if let Some(l) = candidate(&disks, q, start, goal) {
-                        best = best.min(l);
-                    }
-                }
-                seqs = next;
-            }
-            let r = graph.shortest(&ws, start, goal).unwrap().unwrap();
-            check_path(&ws, start, goal, &r);
-            assert!(r.length >= g::dist(start, goal) - 1e-12);
-            assert!(r.length <= best + 1e-9, "start {start:?}: {} > brute force {best}", r.length);
-            // Among disjoint disks in a convex room the optimum is one of those sequences.
-            assert!(r.length >= best - 1e-9, "start {start:?}: {} < brute force {best}", r.length);
+            assert_matches_brute_force(&ws, &graph, start, fixtures::THESIS_GOAL);
         }
+    }
+
+    #[test]
+    fn visibility_random_disk_rooms_match_brute_force() {
+        let mut rng = ChaCha8Rng::seed_from_u64(31);
+        let mut inner = 0;
+        for _ in 0..30 {
+            let mut disks: Vec<Obstacle> = Vec::new();
+            while disks.len() < 4 {
+                let o = disk([rng.random_range(-3.5..3.5), rng.random_range(-3.5..3.5)], rng.random_range(0.6..1.6));
+                let mut trial = disks.clone();
+                trial.push(o);
+                if Workspace::new("r".into(), square_room(vec![]).boundary, trial.clone(), "test").is_ok() {
+                    disks = trial;
+                }
+            }
+            let ws = square_room(disks);
+            let graph = VisibilityGraph::build(&ws).unwrap();
+            for _ in 0..4 {
+                let mut free = || loop {
+                    let p = [rng.random_range(-4.9..4.9), rng.random_range(-4.9..4.9)];
+                    if ws.is_free(p) {
+                        return p;
+                    }
+                };
+                let (s, t) = (free(), free());
+                assert_matches_brute_force(&ws, &graph, s, t);
+                // Count paths that switch sides between two disks (an inner bitangent).
+                let r = graph.shortest(&ws, s, t).unwrap().unwrap();
+                // (A tangent point is collinear with its neighbours: skip zero turns.)
+                let turns: Vec<f64> = r
+                    .path
+                    .windows(3)
+                    .map(|w| g::cross(g::sub(w[1], w[0]), g::sub(w[2], w[1])))
+                    .filter(|x| x.abs() > 1e-12)
+                    .collect();
+                inner += turns.windows(2).any(|w| w[0] * w[1] < 0.0) as usize;
+            }
+        }
+        assert!(inner >= 5, "only {inner} paths used an inner bitangent");
     }
 
     #[test]
@@ -1035,6 +1087,12 @@ mod tests {
         assert!((r.length - exact).abs() <= 1e-9 * exact, "{} vs {exact}", r.length);
         assert!(r.path.contains(&[-1.0, 1.0]) && r.path.contains(&[1.0, 1.0]), "{:?}", r.path);
         assert!(r.contact);
+        // Along the diagonal the straight line touches the square only at two
+        // corners yet crosses its inside: round one far corner instead.
+        let (s, t) = ([-3.0, -3.0], [3.0, 3.0]);
+        let r = solve(&ws, s, t);
+        let exact = 2.0 * 20f64.sqrt();
+        assert!((r.length - exact).abs() <= 1e-9 * exact, "{} vs {exact}", r.length);
     }
 
     #[test]
