@@ -2,7 +2,7 @@
 //! section 9: the optimum that `optimal`'s fast marching approaches at first
 //! order in h, here without a grid).
 //!
-//! Among disjoint convex disks and simple polygons inside a simple outer
+//! Among disjoint disks and simple polygons inside a simple outer
 //! boundary, a shortest path in the closure of the free space is a chain of
 //! straight segments and arcs of obstacle circles: each segment joins two of
 //! {start, goal, a convex vertex of an obstacle polygon, a reflex vertex of
@@ -42,13 +42,14 @@
 //! from the other segment's line; otherwise the contacts (within tol) cut
 //! the segment into pieces, and a piece blocks when its midpoint is inside
 //! the obstacle (outside the boundary) by more than tol. Only items (disks
-//! and polygon and boundary edges) in the cells of a uniform grid along the
-//! segment are tested.
+//! and polygon and boundary edges) in the cells of a uniform grid (about two
+//! items a cell, at most 512 cells a side) along the segment are tested.
 //!
 //! **Arcs.** In a validated workspace obstacles are pairwise disjoint and
 //! strictly inside the boundary, so a disk's circle is clear of everything
 //! else and every arc on it is free; [`VisibilityGraph::build`] checks that
-//! per disk (exactly: centre distances minus radii). For a hand-built
+//! per disk (exactly: the centre's distance to every other obstacle and to
+//! the boundary, against the radius). For a hand-built
 //! workspace where it fails, an arc is checked at points 1e-3 rad apart.
 //!
 //! **The path polyline.** [`Shortest::path`] samples each arc of angle Δ in
@@ -69,11 +70,20 @@
 //! possible by hand) leave a zero-width gap that the closure semantics lets
 //! a path through.
 //!
-//! **Measured** (release, one core of the shared 2-core machine, the
-//! `#[ignore]` test `timings`): see the figures in that test's doc,
-//! repeated here:
-//! - 70 random disks (radius 0.25–0.6 m) in a 60 m square: build TIMING_70;
-//! - 300 random unit squares in a 60 m square: build TIMING_300.
+//! **Cost.** The build tests every pair of vertex nodes that is tangent at
+//! both ends (O(V²) candidates, each walked through the grid), V·D vertex–disk
+//! tangents and 4·D(D−1)/2 bitangents, sequentially; a query tests the start
+//! and the goal against the V vertices and the 2D tangent points and runs
+//! Dijkstra on the result. Measured (release, sequential, on the shared
+//! 2-core machine at a load average near 4, two runs; the `#[ignore]` test
+//! `timing::timings`, queries between random free points):
+//! - 70 random disks (radius 0.25–0.6 m, `fixtures::random_disk_field`) in a
+//!   60 m square: 12,354 nodes, 37,062 directed edges; build 11–23 ms, query
+//!   2–4 ms;
+//! - 300 random unit squares in a 60 m square (1,200 vertices): 38,926
+//!   directed edges; build 136–197 ms, query 1.3–1.8 ms;
+//! - 1,000 random unit squares in a 110 m square (4,000 vertices): 156,860
+//!   directed edges; build 1.9–2.2 s, query 7–10 ms.
 
 use hapf_proto::geometry::{self as g, Point};
 use hapf_proto::workspace::{Obstacle, Workspace};
@@ -122,9 +132,16 @@ impl Edge {
 
 #[derive(Debug, Clone)]
 enum Item {
-    Disk { c: Point, r: f64 },
+    Disk {
+        c: Point,
+        r: f64,
+    },
     /// An edge of obstacle `owner`'s polygon, or of the boundary (`NONE`).
-    Edge { owner: u32, a: Point, b: Point },
+    Edge {
+        owner: u32,
+        a: Point,
+        b: Point,
+    },
 }
 
 /// A uniform grid of items (disks by bounding box, edges by the cells
@@ -577,10 +594,7 @@ impl VisibilityGraph {
 
     fn arc_edges(&self, k: usize, from: u32, to: u32, a0: f64, delta: f64) -> (Edge, Edge) {
         let len = self.disks[k].r * delta;
-        (
-            Edge { to, len, disk: k as u32, from_angle: a0, delta },
-            Edge { to: from, len, disk: k as u32, from_angle: a0 + delta, delta: -delta },
-        )
+        (Edge { to, len, disk: k as u32, from_angle: a0, delta }, Edge { to: from, len, disk: k as u32, from_angle: a0 + delta, delta: -delta })
     }
 
     /// Whether the circle of disk k keeps a positive distance (> tol) from
@@ -1064,12 +1078,8 @@ mod tests {
                 // Count paths that switch sides between two disks (an inner bitangent).
                 let r = graph.shortest(&ws, s, t).unwrap().unwrap();
                 // (A tangent point is collinear with its neighbours: skip zero turns.)
-                let turns: Vec<f64> = r
-                    .path
-                    .windows(3)
-                    .map(|w| g::cross(g::sub(w[1], w[0]), g::sub(w[2], w[1])))
-                    .filter(|x| x.abs() > 1e-12)
-                    .collect();
+                let turns: Vec<f64> =
+                    r.path.windows(3).map(|w| g::cross(g::sub(w[1], w[0]), g::sub(w[2], w[1]))).filter(|x| x.abs() > 1e-12).collect();
                 inner += turns.windows(2).any(|w| w[0] * w[1] < 0.0) as usize;
             }
         }
@@ -1275,5 +1285,70 @@ mod tests {
         assert_eq!(shortest_path(&wall, [2.0, 2.0], [8.0, 8.0]).unwrap(), None);
         let r = shortest_path(&wall, [2.0, 2.0], [8.0, 2.5]).unwrap().unwrap();
         assert!(r.contact && r.length > 6.0);
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use std::time::Instant;
+
+    /// `count` axis-aligned unit squares in the square [0, side]², pairwise at
+    /// least 0.2 m apart (bounding boxes) and 0.2 m from the walls.
+    fn random_squares(seed: u64, side: f64, count: usize) -> Workspace {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut corners: Vec<Point> = Vec::new();
+        while corners.len() < count {
+            let p = [rng.random_range(0.2..side - 1.2), rng.random_range(0.2..side - 1.2)];
+            if corners.iter().all(|q| (p[0] - q[0]).abs() >= 1.2 || (p[1] - q[1]).abs() >= 1.2) {
+                corners.push(p);
+            }
+        }
+        let obstacles =
+            corners.iter().map(|&[x, y]| Obstacle::Polygon { vertices: vec![[x, y], [x + 1.0, y], [x + 1.0, y + 1.0], [x, y + 1.0]] }).collect();
+        Workspace::new("squares".into(), vec![[0.0, 0.0], [side, 0.0], [side, side], [0.0, side]], obstacles, "timing").unwrap()
+    }
+
+    fn measure(ws: &Workspace, seed: u64) {
+        let t0 = Instant::now();
+        let graph = VisibilityGraph::build(ws).unwrap();
+        let build = t0.elapsed().as_secs_f64();
+        let (nodes, edges) = graph.size();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let [x0, y0, x1, y1] = ws.bbox();
+        let mut free = || loop {
+            let p = [rng.random_range(x0..x1), rng.random_range(y0..y1)];
+            if ws.is_free(p) {
+                return p;
+            }
+        };
+        let queries = 20;
+        let pairs: Vec<(Point, Point)> = (0..queries).map(|_| (free(), free())).collect();
+        let t1 = Instant::now();
+        let mut total = 0.0;
+        for &(s, t) in &pairs {
+            total += graph.shortest(ws, s, t).unwrap().unwrap().length;
+        }
+        let query = t1.elapsed().as_secs_f64() / queries as f64;
+        println!(
+            "{}: {} obstacles, {nodes} nodes, {edges} directed edges: build {:.1} ms, query {:.2} ms (mean of {queries}, mean length {:.2} m)",
+            ws.name,
+            ws.obstacles.len(),
+            build * 1e3,
+            query * 1e3,
+            total / queries as f64
+        );
+    }
+
+    /// The figures of the module doc: `cargo test --release -p
+    /// hapf-algorithms --lib visibility::timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn timings() {
+        let disks = hapf_proto::fixtures::random_disk_field(7, 60.0, 70, 0.1).unwrap();
+        measure(&disks, 1);
+        measure(&random_squares(7, 60.0, 300), 2);
+        measure(&random_squares(7, 110.0, 1000), 3);
     }
 }
