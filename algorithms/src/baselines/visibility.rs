@@ -300,10 +300,10 @@ fn angle_of(v: Point) -> f64 {
     }
 }
 
-/// Contact of segment ab (length `le`) with segment cd: `None` when they
-/// are more than `tol` apart, `Some(true)` for a transversal crossing
-/// (every endpoint more than tol from the other's line), otherwise the
-/// parameters along ab of the contacts, pushed to `out`.
+/// Contact of segment ab (length `le`) with segment cd: true for a
+/// transversal crossing (every endpoint more than `tol` from the other
+/// segment's line); otherwise false, with the parameters along ab of the
+/// contacts within tol (none when they are further apart) pushed to `out`.
 fn contact(a: Point, b: Point, le: f64, c: Point, d: Point, tol: f64, out: &mut Vec<f64>) -> bool {
     let e = g::sub(b, a);
     let f = g::sub(d, c);
@@ -354,7 +354,7 @@ fn tangent_at(v: &Vertex, w: Point, tol: f64) -> bool {
 /// The two tangent points on disk (c, r) seen from p, with their angles.
 fn point_tangents(p: Point, c: Point, r: f64) -> Option<[(f64, Point); 2]> {
     let d = g::dist(p, c);
-    if !(d > r) {
+    if d.is_nan() || d <= r {
         return None;
     }
     let phi = (p[1] - c[1]).atan2(p[0] - c[0]);
@@ -465,10 +465,8 @@ impl VisibilityGraph {
             for i in 0..n {
                 let (prev, p, next) = (poly[(i + n - 1) % n], poly[i], poly[(i + 1) % n]);
                 let turn = sigma * g::cross(g::sub(p, prev), g::sub(next, p));
-                if (convex && turn > 0.0) || (!convex && turn < 0.0) {
-                    if graph.node_ok(p, skip) {
-                        vertices.push(Vertex { p, prev, next });
-                    }
+                if ((convex && turn > 0.0) || (!convex && turn < 0.0)) && graph.node_ok(p, skip) {
+                    vertices.push(Vertex { p, prev, next });
                 }
             }
         };
