@@ -1209,8 +1209,8 @@ mod tests {
     /// Obstacles that Workspace::new accepts, added one at a time.
     fn random_workspace(rng: &mut ChaCha8Rng) -> Workspace {
         let mut obstacles = Vec::new();
-        let want = rng.random_range(2..8);
-        for _ in 0..200 {
+        let want = rng.random_range(6..12);
+        for _ in 0..500 {
             if obstacles.len() == want {
                 break;
             }
@@ -1235,18 +1235,19 @@ mod tests {
     #[test]
     fn visibility_random_workspaces_beat_a_grid_path_and_stay_free() {
         let mut rng = ChaCha8Rng::seed_from_u64(30);
-        let mut compared = 0;
-        for case in 0..12 {
+        let (mut compared, mut bent) = (0, 0);
+        for case in 0..20 {
             let ws = random_workspace(&mut rng);
             let graph = VisibilityGraph::build(&ws).unwrap();
-            let mut free = || loop {
-                let p = [rng.random_range(-4.8..4.8), rng.random_range(-4.8..4.8)];
+            // The start on the left, the goal on the right, so most paths bend.
+            let mut free = |x0: f64, x1: f64| loop {
+                let p = [rng.random_range(x0..x1), rng.random_range(-4.8..4.8)];
                 if ws.clearance(p) > 0.15 {
                     return p;
                 }
             };
             for _ in 0..3 {
-                let (s, t) = (free(), free());
+                let (s, t) = (free(-4.8, -2.0), free(2.0, 4.8));
                 let r = graph.shortest(&ws, s, t).unwrap().unwrap_or_else(|| panic!("case {case}: no path {s:?} → {t:?}"));
                 check_path(&ws, s, t, &r);
                 assert!(r.length >= g::dist(s, t) - 1e-12);
@@ -1254,10 +1255,11 @@ mod tests {
                 if let Some(l) = grid_length(&ws, s, t, 0.05) {
                     assert!(r.length <= l + 1e-9, "case {case} {s:?} → {t:?}: {} > grid {l}", r.length);
                     compared += 1;
+                    bent += (r.path.len() > 2) as usize;
                 }
             }
         }
-        assert!(compared >= 30, "only {compared} grid comparisons");
+        assert!(compared >= 50 && bent >= 30, "only {compared} grid comparisons, {bent} of them bent");
     }
 
     #[test]
