@@ -28,7 +28,7 @@ fn job(methods: Vec<Method>, seed: u64, iterations: usize) -> Job {
             .into_iter()
             .map(|m| match m {
                 Method::RrtStar => Planner::RrtStar(RrtParams { iterations, ..RrtParams::DEFAULT }),
-                Method::Optimal => Planner::Optimal(OptimalParams { resolution: 0.01, extrapolate: true }),
+                Method::Optimal => Planner::Optimal(OptimalParams { resolution: 0.01, ..OptimalParams::DEFAULT }),
                 m => Planner::default_for(m),
             })
             .collect(),

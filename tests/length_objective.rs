@@ -1,11 +1,13 @@
 //! `[cost] objective = ["length"]` (DESIGN.md section 16) end to end on
 //! the thesis square: every row says which objective scored it, `cost` is
 //! the path's length in metres, and the planners that optimise length
-//! come within 1% of the closed-form shortest path (tangents and an arc).
+//! come within 1% of the closed-form shortest path (tangents and an arc);
+//! `optimal`, exact under length by default, equals it to 1e-9, and fast
+//! marching, its opt-in cross-check, agrees within its grid error.
 
 use hapf_proto::fixtures::{thesis_job_with, THESIS_GOAL, THESIS_STARTS};
 use hapf_proto::geometry::{dist, Point};
-use hapf_proto::job::{CeilingParams, Job, Method, Objective, OptimalParams, Planner, PrmParams, RrtParams, RunRow, Status};
+use hapf_proto::job::{CeilingParams, Job, Method, Objective, OptimalParams, OptimalSolver, Planner, PrmParams, RrtParams, RunRow, Status};
 use hapf_worker::harness;
 
 /// The shortest path from a to b around one disk (c, r) that blocks the
@@ -16,7 +18,9 @@ use hapf_worker::harness;
 fn around_disk(a: Point, b: Point, c: Point, r: f64) -> f64 {
     let (da, db) = (dist(a, c), dist(b, c));
     let (ca, cb) = ([a[0] - c[0], a[1] - c[1]], [b[0] - c[0], b[1] - c[1]]);
-    let angle = ((ca[0] * cb[0] + ca[1] * cb[1]) / (da * db)).clamp(-1.0, 1.0).acos();
+    // atan2, not acos of the cosine: at ∠acb = π (starts 1 and 3 aim
+    // through the centre) acos loses half the digits (2e-8 rad).
+    let angle = (ca[0] * cb[1] - ca[1] * cb[0]).abs().atan2(ca[0] * cb[0] + ca[1] * cb[1]);
     (da * da - r * r).sqrt() + (db * db - r * r).sqrt() + r * (angle - (r / da).acos() - (r / db).acos())
 }
 
@@ -37,7 +41,7 @@ fn job(objective: Objective) -> Job {
     let mut j = thesis_job_with(vec![
         Planner::RrtStar(RrtParams { iterations: 20_000, ..RrtParams::DEFAULT }),
         Planner::PrmStar(PrmParams { milestones: 20_000 }),
-        Planner::Optimal(OptimalParams { resolution: 0.01, extrapolate: true }),
+        Planner::Optimal(OptimalParams { resolution: 0.01, ..OptimalParams::DEFAULT }),
         Planner::Ceiling(CeilingParams::DEFAULT),
         Planner::default_for(Method::Harmonic),
     ]);
@@ -63,11 +67,17 @@ fn under_length_cost_is_metres_and_the_optimisers_are_within_one_percent_of_the_
         // A path's cost is its length; a rollout's is its trajectory closed
         // to the goal from where it stopped.
         let closed = r.path_length + if r.method == Method::Harmonic || r.method == Method::Ceiling { r.final_distance } else { 0.0 };
-        assert!((r.cost - closed).abs() <= 1e-12 * closed, "{what}: cost {} against length {closed}", r.cost);
+        if r.method == Method::Optimal {
+            // The exact length; the polyline samples its arcs just outside
+            // the disks, so it is a little longer.
+            assert!(r.cost <= closed && closed <= r.cost * (1.0 + 1e-4), "{what}: cost {} against its polyline {closed}", r.cost);
+        } else {
+            assert!((r.cost - closed).abs() <= 1e-12 * closed, "{what}: cost {} against length {closed}", r.cost);
+        }
         let l = l_star[r.start_index];
-        assert!(r.cost >= l * (1.0 - 1e-6), "{what}: {} is shorter than the shortest path {l}", r.cost);
+        assert!(r.cost >= l * (1.0 - 1e-9), "{what}: {} is shorter than the shortest path {l}", r.cost);
         let bound = match r.method {
-            Method::Optimal => 1e-3,
+            Method::Optimal => 1e-9,
             Method::RrtStar | Method::PrmStar | Method::Ceiling => 1e-2,
             // The untrained field optimises nothing: only that it flies.
             _ => f64::INFINITY,
@@ -85,5 +95,22 @@ fn the_objective_changes_what_is_scored_and_quadratic_rows_say_so() {
         // Under J the cost is J_path, not the length (β = ρ = ū = 1: J is
         // tens, the lengths a few metres).
         assert!(b.cost > 2.0 * b.path_length, "{} from {}: J {} against length {}", b.method.name(), b.start_index, b.cost, b.path_length);
+    }
+}
+
+#[test]
+fn fast_marching_under_length_is_the_cross_check_within_its_grid_error() {
+    let mut j = thesis_job_with(vec![Planner::Optimal(OptimalParams { resolution: 0.01, solver: OptimalSolver::FastMarching, ..OptimalParams::DEFAULT })]);
+    j.objective = Objective::Length;
+    j.id = j.content_id().unwrap();
+    let l_star = shortest();
+    for r in harness::run(&j).rows {
+        let l = l_star[r.start_index];
+        assert!(r.status == Status::Ok && r.reached, "{}", r.reason);
+        // T(start) (extrapolated) and the descended path's length: within
+        // 0.1% at 0.01 m (measured 0.00-0.04%), the path never shorter than
+        // the exact optimum.
+        assert!((r.cost_native / l - 1.0).abs() < 1e-3, "start {}: T {} against {l}", r.start_index, r.cost_native);
+        assert!(r.cost >= l * (1.0 - 1e-9) && r.cost < l * 1.001, "start {}: path {} against {l}", r.start_index, r.cost);
     }
 }

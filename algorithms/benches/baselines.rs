@@ -52,7 +52,7 @@ fn fmm(c: &mut Criterion) {
 
 fn optimal(c: &mut Criterion) {
     let (ws, f) = setup();
-    let OptimalParams { resolution, extrapolate } = OptimalParams::DEFAULT;
+    let OptimalParams { resolution, extrapolate, .. } = OptimalParams::DEFAULT;
     let mut group = c.benchmark_group("optimal");
     group.sample_size(10);
     for n in [1, THESIS_STARTS.len()] {

@@ -16,6 +16,10 @@ pub struct Outcome {
     pub cost_native: f64,
     /// RRT*'s anytime curve and tree from this start.
     pub anytime: Option<Anytime>,
+    /// The path's exact cost, where the method knows it better than the
+    /// polyline it returns (the exact shortest path's arcs, sampled for
+    /// plots and clearance): the row's `cost`.
+    pub exact_cost: Option<f64>,
 }
 
 /// A start's result, before scoring.
@@ -33,7 +37,7 @@ pub enum Solution {
 
 impl Outcome {
     pub fn of(solution: Solution) -> Outcome {
-        Outcome { solution, iterations: None, cost_native: f64::NAN, anytime: None }
+        Outcome { solution, iterations: None, cost_native: f64::NAN, anytime: None, exact_cost: None }
     }
 
     pub fn failed(reason: impl Into<String>) -> Outcome {

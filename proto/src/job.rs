@@ -14,7 +14,7 @@ pub use crate::methods::ceiling::CeilingParams;
 pub use crate::methods::energy::EnergyParams;
 pub use crate::methods::hapf::{HapfParams, Sampling};
 pub use crate::methods::online::{LawParams, OnlineInit};
-pub use crate::methods::optimal::OptimalParams;
+pub use crate::methods::optimal::{OptimalParams, OptimalSolver};
 pub use crate::methods::prm_star::PrmParams;
 pub use crate::methods::roadmap::RoadmapParams;
 pub use crate::methods::rrt_star::RrtParams;

@@ -42,7 +42,7 @@ pub struct Estimate {
 
 /// What the phases need to know of `job`.
 pub fn sizes(job: &Job) -> JobSizes<'_> {
-    JobSizes { workspace: &job.workspace, starts: job.starts.len(), map: job.map }
+    JobSizes { workspace: &job.workspace, starts: job.starts.len(), map: job.map, objective: job.objective }
 }
 
 /// The phases of one planner of `job`, from its method's module.
@@ -335,7 +335,7 @@ mod tests {
         let bigger = |h: HapfParams| estimate(&thesis_job_with(vec![Planner::Offline(h)])).bytes;
         assert!(bigger(HapfParams { samples: 8000, ..HapfParams::DEFAULT }) > base);
         assert!(bigger(HapfParams { grid: 40, ..HapfParams::DEFAULT }) > base);
-        let fm = |h: f64| estimate(&thesis_job_with(vec![Planner::Optimal(OptimalParams { resolution: h, extrapolate: true })])).bytes;
+        let fm = |h: f64| estimate(&thesis_job_with(vec![Planner::Optimal(OptimalParams { resolution: h, ..OptimalParams::DEFAULT })])).bytes;
         // Halving h quadruples the nodes: the grid term grows about 4x.
         let (a, b) = (fm(0.01) as f64 - PROCESS_BASE, fm(0.005) as f64 - PROCESS_BASE);
         assert!((b / a - 4.0).abs() < 0.01, "{}", b / a);

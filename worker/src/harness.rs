@@ -133,6 +133,15 @@ pub fn solve_row(job: &Job, problem: &Problem, shared: &Shared, planner: &Planne
         Solution::Path(path) => {
             score_path(&mut row, problem, &path);
             row.cost_native = outcome.cost_native;
+            if let Some(exact) = outcome.exact_cost {
+                // The exact optimum touches obstacles (it wraps disks and
+                // corners): zero clearance is the infimum of free paths'
+                // costs, reached by none, not a collision.
+                row.cost = exact;
+                if row.min_clearance <= 0.0 {
+                    row.reason = format!("the exact shortest path touches the obstacles (min clearance {:.1e}): the infimum of free paths, not a collision", row.min_clearance);
+                }
+            }
             path.iter().map(|p| [f64::NAN, p[0], p[1]]).collect()
         }
         Solution::Flown(r) => {

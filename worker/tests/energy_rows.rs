@@ -94,7 +94,7 @@ fn measure_on_random_starts() {
     let seed: u64 = env_or("MEASURE_SEED", "7").parse().unwrap();
     let res: f64 = env_or("MEASURE_RES", "0.02").parse().unwrap();
     let mut job: Job = hapf_proto::fixtures::thesis_job_with(vec![
-        Planner::Optimal(OptimalParams { resolution: res, extrapolate: false }),
+        Planner::Optimal(OptimalParams { resolution: res, extrapolate: false, ..OptimalParams::DEFAULT }),
         Planner::Harmonic(Default::default()),
     ]);
     job.workspace = ws;

@@ -14,6 +14,8 @@ pub struct JobSizes<'a> {
     pub workspace: &'a Workspace,
     pub starts: usize,
     pub map: MapParams,
+    /// The sweep's objective (which solver `optimal` runs).
+    pub objective: crate::job::Objective,
 }
 
 /// Bytes of an f64.
@@ -437,6 +439,32 @@ pub fn rrt_tree(job: &JobSizes, iterations: usize) -> Phase {
 /// on the bounding box: (⌈w/h⌉+1)(⌈H/h⌉+1) nodes of [`FMM_BYTES_PER_NODE`];
 /// with extrapolation the 2h grid is solved at the same time (a quarter as
 /// many nodes more).
+/// The exact shortest paths' visibility graph (`baselines::visibility`):
+/// nodes are the polygon vertices and the disks' tangent points (about 4
+/// per other disk and vertex, and a few per disk); edges are at most a few
+/// per node pair that sees each other, ~40 bytes each with the grid of
+/// obstacles. Build time is O(V²) visibility tests. Measured: 70 disks,
+/// 12,354 nodes and 37,062 edges in 11-23 ms; 1,000 unit squares, 4,000
+/// nodes and 156,860 edges in 1.9-2.2 s.
+pub fn visibility_graph(job: &JobSizes) -> Phase {
+    let (mut disks, mut vertices) = (0.0, job.workspace.boundary.len() as f64);
+    for o in &job.workspace.obstacles {
+        match o {
+            crate::workspace::Obstacle::Disk { .. } => disks += 1.0,
+            crate::workspace::Obstacle::Polygon { vertices: v } => vertices += v.len() as f64,
+        }
+    }
+    let nodes = vertices + 4.0 * disks * (disks + vertices) + 2.0 * job.starts as f64;
+    Phase {
+        what: format!("the visibility graph (about {nodes} nodes)"),
+        field: "workspace obstacles",
+        // Edges: a node sees at most all others; 40 bytes each, with
+        // ~3 edges a node for disks measured, capped at every pair.
+        bytes: 40.0 * (40.0 * nodes).min(nodes * nodes) + 64.0 * nodes,
+        seconds: 1.3e-7 * vertices.max(1.0).powi(2) + 2e-7 * nodes + 0.01 * job.starts as f64,
+    }
+}
+
 pub fn fast_marching(job: &JobSizes, resolution: f64, extrapolate: bool) -> Phase {
     let [x0, y0, x1, y1] = job.workspace.bbox();
     let nodes = |h: f64| (((x1 - x0) / h).ceil() + 1.0) * (((y1 - y0) / h).ceil() + 1.0);
