@@ -296,6 +296,11 @@ pub struct Schema {
     width: usize,
 }
 
+/// Fixed columns added after runs.csv files were first written: a file
+/// without one reads it as an empty cell (`objective`: quadratic, the only
+/// objective before it).
+const ADDED_LATER: &[&str] = &["objective"];
+
 impl Schema {
     /// The schema of a header: every fixed column must be there (in any
     /// order) and `_end` last; the setting columns this version knows are
@@ -305,7 +310,13 @@ impl Schema {
         let fixed = |names: &[&str]| -> Result<Vec<usize>, InputError> {
             names
                 .iter()
-                .map(|n| at(n).ok_or_else(|| InputError::new(file, "header", format!("is not a hapf runs.csv header: it has no `{n}` column"))))
+                .map(|n| match at(n) {
+                    Some(i) => Ok(i),
+                    // Read as an empty cell: the column's value in files
+                    // written before it.
+                    None if ADDED_LATER.contains(n) => Ok(usize::MAX),
+                    None => Err(InputError::new(file, "header", format!("is not a hapf runs.csv header: it has no `{n}` column"))),
+                })
                 .collect()
         };
         if header.iter().last() != Some(END) {

@@ -246,9 +246,10 @@ fn header(out: &mut String, ctx: &Ctx) {
          J = ∫ (β|p-p0|² + ρ|u|²) dt with |u| ≤ ū, evaluated on each method's path with its optimal speed profile \
          (J_path, DESIGN.md section 8)",
         Objective::Length => "the objective of this sweep, `[cost] objective = [\"length\"]`: the Euclidean \
-         length of each method's path in metres (DESIGN.md section 16). RRT*, PRM* and `optimal` minimise length; \
-         `ceiling` and `roadmap` follow the minimum-time critic |∇T| = 1/ū; the thesis's methods (harmonic, \
-         offline, online, energy) still train on J with the sweep's β, ρ, ū and are scored by the length they fly",
+         length of each method's path in metres (DESIGN.md section 16). The sampling planners and `optimal` \
+         minimise length (`optimal` exactly, on the visibility graph, unless `[optimal] solver` asks for fast \
+         marching); the box-projection methods follow the minimum-time critic |∇T| = 1/ū; the thesis's \
+         learned methods still train on J with the sweep's β, ρ, ū and are scored by the length they fly",
     };
     let _ = write!(
         out,
