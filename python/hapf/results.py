@@ -6,8 +6,9 @@ each column is then given its type: ``reached`` is bool; ``seed``,
 the counts among the setting columns (``_hapf.COUNT_COLUMNS``, from the
 method registry: ``grid``, ``samples``, ``milestones``, ...) are nullable
 Int64 (empty for methods without them); ``job``, ``config``, ``workspace``,
-``method`` and ``status`` are categories (``method`` in the registry's
-order, ``status`` as ok, failed, timeout); ``reason`` stays text; every other column is float64, with an
+``method``, ``status`` and ``objective`` are categories (``method`` in the
+registry's order, ``status`` as ok, failed, timeout, ``objective`` as
+quadratic, length); ``reason`` stays text; every other column is float64, with an
 empty cell as NaN and ``inf`` as infinity. Columns this version does not
 know are kept: as float64 when every cell is a number, else as text.
 """
@@ -20,9 +21,11 @@ from hapf import _hapf
 BOOLS = {"reached"}
 INTS = {"seed", "start_index", "iterations", "n", "n_success"}
 NULLABLE_INTS = set(_hapf.COUNT_COLUMNS)
-CATEGORIES = {"job", "config", "workspace", "method", "status"}
+CATEGORIES = {"job", "config", "workspace", "method", "status", "objective"}
 TEXT = {"reason"}
 STATUSES = ["ok", "failed", "timeout"]
+# `[cost] objective` (DESIGN.md section 16): what every row's `cost` is.
+OBJECTIVES = ["quadratic", "length"]
 
 
 def _typed(frame, known):
@@ -47,6 +50,8 @@ def _typed(frame, known):
                 cats = list(_hapf.METHODS) + sorted(set(s) - set(_hapf.METHODS))
             elif col == "status":
                 cats = STATUSES + sorted(set(s) - set(STATUSES))
+            elif col == "objective":
+                cats = OBJECTIVES + sorted(set(s) - set(OBJECTIVES))
             else:
                 cats = sorted(set(s))
             out[col] = pd.Categorical(s, categories=cats)
