@@ -234,6 +234,22 @@ impl Scored {
         }
     }
 
+    /// Which objective this is.
+    pub fn kind(&self) -> Objective {
+        match self {
+            Scored::Quadratic(_) => Objective::Quadratic,
+            Scored::Length(_) => Objective::Length,
+        }
+    }
+
+    /// c at distance r from the goal: both functionals are radial.
+    pub fn rate_at_radius(&self, r: f64) -> f64 {
+        match self {
+            Scored::Quadratic(q) => q.rate_at_radius(r),
+            Scored::Length(_) => 1.0,
+        }
+    }
+
     fn inner(&self) -> &dyn Functional {
         match self {
             Scored::Quadratic(q) => q,

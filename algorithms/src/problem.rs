@@ -21,8 +21,6 @@ pub struct Problem<'a> {
     /// section 16): J = ∫ (β|p − p0|² + ρ|u|²) dt with |u| ≤ ū (section 8),
     /// or path length.
     pub objective: Scored,
-    /// Which one, by name.
-    pub kind: Objective,
     /// β, ρ, ū: J's parameters (what the thesis's methods train on under
     /// either objective) and ū, the speed bound of every rollout.
     pub params: CostParams,
@@ -40,7 +38,6 @@ impl<'a> Problem<'a> {
         Problem {
             workspace: &job.workspace,
             objective: Scored::new(job.objective, &job.cost, job.goal),
-            kind: job.objective,
             params: job.cost,
             goal: job.goal,
             starts: &job.starts,
@@ -54,6 +51,11 @@ impl<'a> Problem<'a> {
         self.params
     }
 
+    /// Which objective, by name.
+    pub fn kind(&self) -> Objective {
+        self.objective.kind()
+    }
+
     /// A flown rollout's `cost` under the objective: J as flown (its
     /// `cost`, §8), or the length of its trajectory closed by the straight
     /// segment from where it stopped to the goal (`final_distance`, within
@@ -62,7 +64,7 @@ impl<'a> Problem<'a> {
     /// that last stretch costs O(tolerance²) and is left out, as the
     /// thesis does.
     pub fn flown_cost(&self, j: f64, length: f64, final_distance: f64) -> f64 {
-        match self.kind {
+        match self.kind() {
             Objective::Quadratic => j,
             Objective::Length => length + final_distance,
         }

@@ -61,6 +61,11 @@ impl Objective {
         Objective::ALL.into_iter().find(|o| o.name() == s)
     }
 
+    /// `"quadratic", "length"`: the names, for error messages.
+    pub fn known_names() -> String {
+        Objective::ALL.map(|o| format!("\"{}\"", o.name())).join(", ")
+    }
+
     /// What `cost` means under it, for reports and the OMPL export.
     pub fn describe(self) -> &'static str {
         match self {

@@ -137,7 +137,7 @@ impl Cell for Objective {
         if s.is_empty() {
             return Ok(Objective::Quadratic);
         }
-        Objective::parse(s).ok_or_else(|| format!("unknown objective `{s}` (known: quadratic, length)"))
+        Objective::parse(s).ok_or_else(|| format!("unknown objective `{s}`; known: {}", Objective::known_names()))
     }
 }
 

@@ -270,10 +270,9 @@ fn objective(c: &Checker, raw: Option<&RawObjective>) -> Result<Objective, Input
         Some(RawObjective::One(s)) => vec![s.as_str()],
         Some(RawObjective::List(v)) => v.iter().map(String::as_str).collect(),
     };
-    let known = || Objective::ALL.map(|o| format!("\"{}\"", o.name())).join(", ");
     match names[..] {
-        [name] => Objective::parse(name).ok_or_else(|| c.err(FIELD, format!("unknown objective `{name}`; known: {}", known()))),
-        [] => Err(c.err(FIELD, format!("is empty; give one of {}", known()))),
+        [name] => Objective::parse(name).ok_or_else(|| c.err(FIELD, format!("unknown objective `{name}`; known: {}", Objective::known_names()))),
+        [] => Err(c.err(FIELD, format!("is empty; give one of {}", Objective::known_names()))),
         _ => Err(c.err(FIELD, format!("lists {} objectives; a sweep has one (every row of its report is scored by it): run one sweep per objective", names.len()))),
     }
 }

@@ -131,22 +131,12 @@ pub fn solve_row(job: &Job, problem: &Problem, shared: &Shared, planner: &Planne
             Vec::new()
         }
         Solution::Path(path) => {
-            score_path(&mut row, problem, &path);
+            score_path(&mut row, problem, &path, outcome.exact_cost);
             row.cost_native = outcome.cost_native;
-            if let Some(exact) = outcome.exact_cost {
-                // The exact optimum touches obstacles (it wraps disks and
-                // corners): zero clearance is the infimum of free paths'
-                // costs, reached by none, not a collision.
-                row.cost = exact;
-                if row.min_clearance <= 0.0 {
-                    row.reason = format!("the exact shortest path touches the obstacles (min clearance {:.1e}): the infimum of free paths, not a collision", row.min_clearance);
-                }
-            }
             path.iter().map(|p| [f64::NAN, p[0], p[1]]).collect()
         }
         Solution::Flown(r) => {
-            row = fill(row, &r);
-            row.cost = problem.flown_cost(r.cost, r.path_length, r.final_distance);
+            row = fill(row, problem, &r);
             r.points
         }
     };
@@ -155,15 +145,16 @@ pub fn solve_row(job: &Job, problem: &Problem, shared: &Shared, planner: &Planne
     (row, points, outcome.anytime)
 }
 
-/// Copies a rollout's measurements into a row: a numerical failure makes
-/// it a `failed` row.
-fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
+/// Copies a rollout's measurements into a row, its cost under the
+/// objective ([`Problem::flown_cost`]): a numerical failure makes it a
+/// `failed` row.
+fn fill(mut row: RunRow, problem: &Problem, r: &Rollout) -> RunRow {
     row.reached = r.reached;
     row.reason = r.reason.clone();
     if r.numerical_failure {
         row.status = Status::Failed;
     }
-    row.cost = r.cost;
+    row.cost = problem.flown_cost(r.cost, r.path_length, r.final_distance);
     row.cost_flown = r.cost_flown;
     row.cost_native = r.cost_native;
     row.path_length = r.path_length;
@@ -174,17 +165,24 @@ fn fill(mut row: RunRow, r: &Rollout) -> RunRow {
     row
 }
 
-/// Fills the measured path columns of a row: cost (J_path), path length,
-/// exact minimum clearance, final distance, reached.
-fn score_path(row: &mut RunRow, problem: &Problem, path: &[Point]) {
-    row.cost = problem.objective.path(path);
+/// Fills the measured path columns of a row: cost (the objective along the
+/// path, or `exact`, the method's exact cost of the path the polyline
+/// samples), path length, exact minimum clearance, final distance, reached.
+fn score_path(row: &mut RunRow, problem: &Problem, path: &[Point], exact: Option<f64>) {
+    row.cost = exact.unwrap_or_else(|| problem.objective.path(path));
     row.path_length = path.windows(2).map(|w| g::dist(w[0], w[1])).sum();
     row.min_clearance = problem.workspace.path_clearance(path);
     let end = path.last().copied().unwrap_or([f64::NAN; 2]);
     row.final_distance = g::dist(end, problem.goal);
     row.reached = row.final_distance == 0.0;
     if row.min_clearance.is_nan() || row.min_clearance <= 0.0 {
-        row.reason = format!("the path touches an obstacle or the boundary (min clearance {:.3e})", row.min_clearance);
+        row.reason = if exact.is_some() && row.min_clearance <= 0.0 {
+            // The exact optimum wraps disks and corners: zero clearance is
+            // the infimum of free paths' costs, reached by none.
+            format!("the exact shortest path touches the obstacles (min clearance {:.1e}): the infimum of free paths, not a collision", row.min_clearance)
+        } else {
+            format!("the path touches an obstacle or the boundary (min clearance {:.3e})", row.min_clearance)
+        };
     }
 }
 

@@ -58,7 +58,7 @@ pub mod ceiling;
 pub mod energy;
 pub mod roadmap;
 
-use crate::cost::{Functional, Quadratic, Scored};
+use crate::cost::Scored;
 use crate::field::controller::Frame;
 use hapf_proto::geometry::Point;
 use hapf_proto::job::{CostParams, Objective};
@@ -497,15 +497,6 @@ impl Hjb {
         Scored::new(self.objective, &self.cost, goal)
     }
 
-    /// The closed-form value where no obstacle matters, as a functional of
-    /// the segment from the goal (radial: its rate depends on |p − p0|).
-    pub fn free_rate_at_radius(&self, r: f64) -> f64 {
-        match self.objective {
-            Objective::Quadratic => Quadratic::new(&self.cost, [0.0, 0.0]).rate_at_radius(r),
-            Objective::Length => 1.0,
-        }
-    }
-
     /// ∇T near the goal, where T is the free-space value: 2√(βρ)(p − p0)
     /// on the quadratic's uncapped branch, (p − p0)/|p − p0| for length.
     pub fn seed_gradient(&self, d: Vector2<f64>) -> Vector2<f64> {
@@ -533,11 +524,6 @@ impl Hjb {
             return Err(format!("{method} needs ρ > 0 (u* = -∇V/(2ρ)), got {}", self.cost.rho));
         }
         Ok(())
-    }
-
-    /// The free-space value of the segment from the goal to x.
-    pub fn free_value(&self, goal: Point, x: Point) -> f64 {
-        self.functional(goal).segment(goal, x)
     }
 }
 

@@ -112,7 +112,7 @@
 
 use crate::baselines::neighbours::{BucketGrid, Neighbour};
 use crate::baselines::roadmap_graph::SampleGraph;
-use crate::cost::Functional;
+use crate::cost::{Functional, Scored};
 use crate::box_projection::{GainBox, Hjb};
 use crate::field::controller::{Controller, Frame, Policy};
 use crate::thesis::samples;
@@ -128,9 +128,9 @@ pub struct RoadmapCritic {
     values: Vec<f64>,
     residuals: Vec<f64>,
     grid: BucketGrid,
-    /// The objective's HJB: the free-space value the fit is a residual
-    /// from (its gradient), and the improvement.
-    hjb: Hjb,
+    /// The objective's functional: the free-space value the fit is a
+    /// residual from.
+    free: Scored,
     goal: Point,
     fit: usize,
     exact_radius: f64,
@@ -161,7 +161,7 @@ impl RoadmapCritic {
         points.iter().for_each(|&p| {
             grid.push(p);
         });
-        Ok(RoadmapCritic { points, values, residuals, grid, hjb, goal, fit: fit.max(3), exact_radius })
+        Ok(RoadmapCritic { points, values, residuals, grid, free, goal, fit: fit.max(3), exact_radius })
     }
 
     /// The samples reached and V there (the goal last but one is not
@@ -174,7 +174,7 @@ impl RoadmapCritic {
     fn free_gradient(&self, p: Point) -> Vector2<f64> {
         let d = Vector2::new(p[0] - self.goal[0], p[1] - self.goal[1]);
         let r = d.norm();
-        if r > 0.0 { d * (self.hjb.free_rate_at_radius(r) / r) } else { Vector2::zeros() }
+        if r > 0.0 { d * (self.free.rate_at_radius(r) / r) } else { Vector2::zeros() }
     }
 
     /// ∇V(p) (module doc), or None where fewer than 3 samples see p.

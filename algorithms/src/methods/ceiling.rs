@@ -17,7 +17,7 @@ impl Plan for CeilingParams {
     fn prepare(&self, problem: &Problem, shared: &Shared) -> Result<Ready<Self::Prepared>, String> {
         let cost = problem.cost();
         Fielded::prepare(problem, shared, HapfParams::DEFAULT.gamma, self.circulation > 0.0, |_, _| {
-            CeilingPlan::prepare(problem.workspace, problem.goal, Hjb::new(problem.kind, &cost), self).map_err(failed_to_prepare(Method::Ceiling))
+            CeilingPlan::prepare(problem.workspace, problem.goal, Hjb::new(problem.kind(), &cost), self).map_err(failed_to_prepare(Method::Ceiling))
         })
         .map(Ready::measured)
     }

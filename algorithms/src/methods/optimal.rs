@@ -29,7 +29,7 @@ impl Plan for OptimalParams {
     /// `iterations` is the fine grid's nodes. Exact: the graph of the
     /// obstacles' vertices and tangents; `iterations` is its nodes.
     fn prepare(&self, problem: &Problem, _: &Shared) -> Result<Ready<Optimum>, String> {
-        if self.exact(problem.kind) {
+        if self.exact(problem.kind()) {
             let graph = VisibilityGraph::build(problem.workspace).map_err(|e| format!("the visibility graph failed: {e}"))?;
             let nodes = graph.size().0 as u64;
             return Ok(Ready::measured(Optimum::Exact(graph)).with_iterations(nodes));

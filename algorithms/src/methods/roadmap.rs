@@ -17,7 +17,7 @@ impl Plan for RoadmapParams {
     fn prepare(&self, problem: &Problem, shared: &Shared) -> Result<Ready<Self::Prepared>, String> {
         let cost = problem.cost();
         Fielded::prepare(problem, shared, HapfParams::DEFAULT.gamma, self.circulation > 0.0, |_, _| {
-            RoadmapPolicy::train(problem.workspace, problem.goal, Hjb::new(problem.kind, &cost), shared.seed, self).map_err(failed_to_prepare(Method::Roadmap))
+            RoadmapPolicy::train(problem.workspace, problem.goal, Hjb::new(problem.kind(), &cost), shared.seed, self).map_err(failed_to_prepare(Method::Roadmap))
         })
         .map(|f| Ready::measured(f).with_iterations(self.samples as u64))
     }
