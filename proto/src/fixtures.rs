@@ -69,7 +69,7 @@ pub fn thesis_job_with(methods: Vec<Planner>) -> Job {
         methods,
         seed: 0,
         cost: UNIT_COST,
-        objective: crate::job::Objective::Quadratic,
+        objective: crate::objective::Objective::Quadratic,
         // experiments/thesis.toml's pinned map and field: uniform panels, dense LU, the thesis's τ.
         map: MapParams { solver: crate::job::MapSolver::Dense, tau: crate::job::Tau::Thesis, ..MapParams::uniform(800) },
         rollout: RolloutParams::DEFAULT,
@@ -95,7 +95,7 @@ pub fn unit_square_job(id: &str, config: &str, methods: Vec<Method>) -> Job {
         methods: methods.into_iter().map(Planner::default_for).collect(),
         seed: 0,
         cost: UNIT_COST,
-        objective: crate::job::Objective::Quadratic,
+        objective: crate::objective::Objective::Quadratic,
         map: MapParams::uniform(100),
         rollout: RolloutParams { time_limit: 10.0, stall_time: 1.0, ..RolloutParams::DEFAULT },
     }

@@ -10,6 +10,7 @@
 //! - [`sweep`]: the sweep file (the experiment specification) and its axes;
 //! - [`job`]: a [`job::Job`] (everything a worker needs, so a worker never
 //!   reads a user's file) and a [`job::JobResult`] (the rows it produced);
+//! - [`objective`]: what a sweep's rows are scored by (J or path length);
 //! - [`resources`]: the up-front estimate of a job's peak memory, and the
 //!   check that refuses a sweep whose jobs exceed `[service].max_job_memory`;
 //! - [`wire`]: versioned, bincode-2 framed messages between the two sides.
@@ -25,6 +26,7 @@ pub mod geometry;
 pub mod job;
 pub mod map_settings;
 pub mod methods;
+pub mod objective;
 pub mod starts;
 pub mod resources;
 pub mod row;

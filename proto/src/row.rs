@@ -17,7 +17,7 @@
 
 use crate::error::InputError;
 use crate::methods::{setting_columns, Method};
-use crate::job::Objective;
+use crate::objective::Objective;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 

@@ -238,7 +238,7 @@ mod tests {
                 },
                 seed,
                 cost: CostParams { beta: 1.0, rho: r, u_max: 1.0 },
-                objective: crate::job::Objective::Quadratic,
+                objective: crate::objective::Objective::Quadratic,
                 map: MapParams { tau: crate::job::Tau::Thesis, ..MapParams::uniform(800) },
                 rollout: RolloutParams::DEFAULT,
             };

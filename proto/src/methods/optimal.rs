@@ -38,8 +38,8 @@ impl OptimalParams {
 
     /// Whether the exact solver runs: under length, unless fast marching
     /// is asked for.
-    pub fn exact(&self, objective: crate::job::Objective) -> bool {
-        objective == crate::job::Objective::Length && self.solver == OptimalSolver::Auto
+    pub fn exact(&self, objective: crate::objective::Objective) -> bool {
+        objective == crate::objective::Objective::Length && self.solver == OptimalSolver::Auto
     }
 }
 

@@ -15,7 +15,7 @@ pub struct JobSizes<'a> {
     pub starts: usize,
     pub map: MapParams,
     /// The sweep's objective (which solver `optimal` runs).
-    pub objective: crate::job::Objective,
+    pub objective: crate::objective::Objective,
 }
 
 /// Bytes of an f64.
