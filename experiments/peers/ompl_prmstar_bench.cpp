@@ -15,13 +15,26 @@
 // - cost: the solution path's cost under the objective (inf without one);
 // - edges: the roadmap's edges (checked and free) after the query.
 //
-// Problem, objective and exact collision checks: ompl_thesis_problem.h (the
-// same as the RRTstar benchmark's). The roadmap is grown with growRoadmap
+//     ompl_prmstar_bench --circles DIR SEED MILESTONES QUERIES
+// OMPL's circles problem under PathLengthOptimizationObjective
+// (ompl_circles_problem.h, DIR the fixtures directory), multi-query: the
+// roadmap grown once to MILESTONES, then queries 0 .. QUERIES-1 each on it,
+// a fresh ProblemDefinition per query (PRM::setProblemDefinition, which
+// clears the query and keeps the roadmap); OMPL keeps each query's start and
+// goal milestones in the roadmap (as PRM::solve does). Prints one CSV line
+// per query: query,start_x,start_y,goal_x,goal_y,seed,milestones,build_seconds,query_seconds,cost,edges
+// (build_seconds the one growRoadmap, the same on every line; query_seconds
+// adding that query's goal and start and the A*, whose heuristic under
+// length is the Euclidean distance).
+//
+// Problem, objective and exact collision checks: ompl_thesis_problem.h and
+// ompl_circles_problem.h (the same as the RRTstar benchmark's). The roadmap is grown with growRoadmap
 // alone, not PRM::solve: solve alternates growing with expandRoadmap's
 // random bounce walks (a 2:1 time split) and stops on a wall-clock
 // condition, so its milestones are neither PRM*'s uniform ones nor a fixed
 // count.
 
+#include "ompl_circles_problem.h"
 #include "ompl_thesis_problem.h"
 
 #include <ompl/base/PlannerTerminationCondition.h>
@@ -32,6 +45,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 
 namespace og = ompl::geometric;
@@ -60,12 +74,53 @@ namespace
     };
 }  // namespace
 
+int circles_main(const char *dir, unsigned long seed, unsigned long n, std::size_t count)
+{
+    auto scene = circles::load_scene(dir);
+    auto queries = circles::load_queries(dir);
+    if (count > queries.size())
+    {
+        std::fprintf(stderr, "%zu queries asked, %zu in %s\n", count, queries.size(), dir);
+        return 2;
+    }
+    ompl::RNG::setSeed(seed);  // before any sampler or planner exists
+    Problem p = circles::make_problem(scene, queries[0]);
+    auto planner = std::make_shared<BenchPRMstar>(p.si);
+    planner->setProblemDefinition(p.pdef);
+    planner->setup();
+
+    auto t0 = std::chrono::steady_clock::now();
+    planner->grow(n);
+    double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    auto objective = p.pdef->getOptimizationObjective();
+    for (std::size_t i = 0; i < count; ++i)
+    {
+        const circles::Query &q = queries[i];
+        auto t1 = std::chrono::steady_clock::now();
+        planner->setProblemDefinition(peers::make_pdef(p.si, q.start, q.goal, objective));
+        ob::ScopedState<ob::RealVectorStateSpace> start(p.si), goal(p.si);
+        start[0] = q.start[0];
+        start[1] = q.start[1];
+        goal[0] = q.goal[0];
+        goal[1] = q.goal[1];
+        double cost = planner->query(start.get(), goal.get());
+        double query = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+        std::printf("%zu,%g,%g,%g,%g,%lu,%lu,%.6f,%.6f,%.9f,%lu\n", i, q.start[0], q.start[1], q.goal[0], q.goal[1],
+                    seed, n, build, query, cost, planner->edgeCount());
+    }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+    if (argc == 6 && std::strcmp(argv[1], "--circles") == 0)
+        return circles_main(argv[2], std::strtoul(argv[3], nullptr, 10), std::strtoul(argv[4], nullptr, 10),
+                            std::strtoul(argv[5], nullptr, 10));
     if (argc != 5)
     {
-        std::fprintf(stderr, "usage: %s START_X START_Y SEED MILESTONES\n", argv[0]);
+        std::fprintf(stderr, "usage: %s START_X START_Y SEED MILESTONES | --circles DIR SEED MILESTONES QUERIES\n",
+                     argv[0]);
         return 2;
     }
     double sx = std::atof(argv[1]), sy = std::atof(argv[2]);

@@ -7,15 +7,22 @@
 // (seconds: wall time of `solve` only; cost: the planner's best cost).
 //     ompl_rrtstar_bench --check
 // prints the objective's cost of straight lines against their closed forms.
+//     ompl_rrtstar_bench --circles DIR QUERY SEED ITERATIONS
+// runs OMPL's circles problem (ompl_circles_problem.h, DIR the fixtures
+// directory) under PathLengthOptimizationObjective from query QUERY's start
+// to its goal and prints query,start_x,start_y,goal_x,goal_y,seed,iterations,seconds,cost
+//     ompl_rrtstar_bench --circles-check DIR
+// prints the circles scene (bounds, disks, queries) read from DIR.
 //
-// Problem, objective and exact collision checks: ompl_thesis_problem.h
-// (shared with the PRMstar benchmark).
+// Problem, objective and exact collision checks: ompl_thesis_problem.h and
+// ompl_circles_problem.h (on ompl_problem.h; shared with the PRMstar benchmark).
 // Planner: RRTstar with OMPL's defaults (k-nearest, rewire factor 1.1,
 // range 0.2 x maximum extent, goal bias 0.05, delayed collision checking).
 // Stop: after exactly ITERATIONS loop iterations of RRTstar::solve (the
 // termination condition reads RRTstar::numIterations(), which solve
 // increments once per sample, rejected samples included).
 
+#include "ompl_circles_problem.h"
 #include "ompl_thesis_problem.h"
 
 #include <ompl/base/PlannerTerminationCondition.h>
@@ -29,6 +36,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <string>
 
 namespace og = ompl::geometric;
 using namespace thesis;
@@ -88,22 +96,15 @@ namespace
     }
 }  // namespace
 
-int main(int argc, char **argv)
+struct Run
 {
-    ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
-    if (argc == 2 && std::strcmp(argv[1], "--check") == 0)
-        return check();
-    if (argc != 5)
-    {
-        std::fprintf(stderr, "usage: %s START_X START_Y SEED ITERATIONS | --check\n", argv[0]);
-        return 2;
-    }
-    double sx = std::atof(argv[1]), sy = std::atof(argv[2]);
-    unsigned long seed = std::strtoul(argv[3], nullptr, 10);
-    unsigned int n = (unsigned int)std::strtoul(argv[4], nullptr, 10);
-    ompl::RNG::setSeed(seed);  // before any sampler or planner exists
+    unsigned int iterations;
+    double seconds, cost;
+};
 
-    Problem p = make_problem(sx, sy);
+// RRTstar with OMPL's defaults on `p` for exactly `n` iterations of solve.
+Run run_rrtstar(const Problem &p, unsigned int n)
+{
     auto planner = std::make_shared<og::RRTstar>(p.si);
     planner->setProblemDefinition(p.pdef);
     planner->setup();
@@ -115,6 +116,62 @@ int main(int argc, char **argv)
     double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     double cost = (status == ob::PlannerStatus::EXACT_SOLUTION) ? planner->bestCost().value()
                                                                 : std::numeric_limits<double>::infinity();
-    std::printf("%g,%g,%lu,%u,%.6f,%.9f\n", sx, sy, seed, raw->numIterations(), secs, cost);
+    return {raw->numIterations(), secs, cost};
+}
+
+int circles_check(const std::string &dir)
+{
+    auto scene = circles::load_scene(dir);
+    auto queries = circles::load_queries(dir);
+    std::printf("circles: %zu disks, bounds [%g, %g] x [%g, %g] (margin %g), %zu queries; query 0 (%g,%g)->(%g,%g)\n",
+                scene->disks.size(), scene->lo[0], scene->hi[0], scene->lo[1], scene->hi[1], circles::MARGIN,
+                queries.size(), queries[0].start[0], queries[0].start[1], queries[0].goal[0], queries[0].goal[1]);
+    for (std::size_t i = 0; i < queries.size(); ++i)
+        if (!scene->point_free(queries[i].start) || !scene->point_free(queries[i].goal))
+            std::printf("query %zu: start or goal not free\n", i);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+    if (argc == 2 && std::strcmp(argv[1], "--check") == 0)
+        return check();
+    if (argc == 3 && std::strcmp(argv[1], "--circles-check") == 0)
+        return circles_check(argv[2]);
+    if (argc == 6 && std::strcmp(argv[1], "--circles") == 0)
+    {
+        auto scene = circles::load_scene(argv[2]);
+        auto queries = circles::load_queries(argv[2]);
+        std::size_t qi = std::strtoul(argv[3], nullptr, 10);
+        unsigned long seed = std::strtoul(argv[4], nullptr, 10);
+        unsigned int n = (unsigned int)std::strtoul(argv[5], nullptr, 10);
+        if (qi >= queries.size())
+        {
+            std::fprintf(stderr, "query %zu out of range (%zu queries)\n", qi, queries.size());
+            return 2;
+        }
+        ompl::RNG::setSeed(seed);  // before any sampler or planner exists
+        const circles::Query &q = queries[qi];
+        Run r = run_rrtstar(circles::make_problem(scene, q), n);
+        std::printf("%zu,%g,%g,%g,%g,%lu,%u,%.6f,%.9f\n", qi, q.start[0], q.start[1], q.goal[0], q.goal[1], seed,
+                    r.iterations, r.seconds, r.cost);
+        return 0;
+    }
+    if (argc != 5)
+    {
+        std::fprintf(stderr,
+                     "usage: %s START_X START_Y SEED ITERATIONS | --check | --circles DIR QUERY SEED ITERATIONS | "
+                     "--circles-check DIR\n",
+                     argv[0]);
+        return 2;
+    }
+    double sx = std::atof(argv[1]), sy = std::atof(argv[2]);
+    unsigned long seed = std::strtoul(argv[3], nullptr, 10);
+    unsigned int n = (unsigned int)std::strtoul(argv[4], nullptr, 10);
+    ompl::RNG::setSeed(seed);  // before any sampler or planner exists
+
+    Run r = run_rrtstar(make_problem(sx, sy), n);
+    std::printf("%g,%g,%lu,%u,%.6f,%.9f\n", sx, sy, seed, r.iterations, r.seconds, r.cost);
     return 0;
 }

@@ -9,28 +9,22 @@
 // (a port of algorithms/src/cost.rs: the asinh closed form of int r ds, its
 // h = 0 branch and 4-point Gauss-Legendre for short intervals, the split at
 // the cap radius); stateCost 0; combineCosts is the default sum.
-// Collision checks are exact (segment-disk distance, endpoints in the square,
-// which is convex), no discretisation.
+// Collision checks are exact (ompl_problem.h, shared with the circles
+// problem), no discretisation.
 #pragma once
 
-#include <ompl/base/MotionValidator.h>
-#include <ompl/base/OptimizationObjective.h>
-#include <ompl/base/ProblemDefinition.h>
-#include <ompl/base/SpaceInformation.h>
-#include <ompl/base/StateValidityChecker.h>
-#include <ompl/base/goals/GoalState.h>
-#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include "ompl_problem.h"
 
-#include <algorithm>
-#include <cmath>
 #include <limits>
-#include <memory>
-#include <utility>
 
 namespace ob = ompl::base;
 
 namespace thesis
 {
+    using peers::ExactMotionValidator;
+    using peers::Problem;
+    using peers::xy;
+
     const double GOAL[2] = {1.0, 1.0};
     const double DISKS[3][3] = {{-2.0, 0.5, 1.0}, {0.5, 2.5, 0.8}, {2.5, -1.5, 1.0}};
     const double LO = -5.0, HI = 5.0;
@@ -113,11 +107,6 @@ namespace thesis
         }
     };
 
-    const double *xy(const ob::State *s)
-    {
-        return s->as<ob::RealVectorStateSpace::StateType>()->values;
-    }
-
     class SegmentObjective : public ob::OptimizationObjective
     {
     public:
@@ -139,102 +128,20 @@ namespace thesis
         Quadratic q_;
     };
 
-    // ---- exact collision checks (as hapf's Workspace::segment_is_free) ----
-    bool in_square(const double *p)
+    inline std::shared_ptr<const peers::Scene> scene()
     {
-        return p[0] > LO && p[0] < HI && p[1] > LO && p[1] < HI;
+        static const auto s = std::make_shared<const peers::Scene>(peers::Scene{
+            {LO, LO}, {HI, HI}, {{DISKS[0][0], DISKS[0][1], DISKS[0][2]}, {DISKS[1][0], DISKS[1][1], DISKS[1][2]},
+                                 {DISKS[2][0], DISKS[2][1], DISKS[2][2]}}});
+        return s;
     }
 
-    double point_segment_distance(const double *p, const double *a, const double *b)
+    inline Problem make_problem(double sx, double sy)
     {
-        double dx = b[0] - a[0], dy = b[1] - a[1];
-        double l2 = dx * dx + dy * dy;
-        if (l2 == 0.0)
-            return std::hypot(p[0] - a[0], p[1] - a[1]);
-        double t = ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2;
-        t = std::min(1.0, std::max(0.0, t));
-        return std::hypot(p[0] - (a[0] + t * dx), p[1] - (a[1] + t * dy));
-    }
-
-    bool segment_free(const double *a, const double *b)
-    {
-        if (!in_square(a) || !in_square(b))  // the square is convex
-            return false;
-        for (const auto &d : DISKS)
-            if (point_segment_distance(d, a, b) <= d[2])
-                return false;
-        return true;
-    }
-
-    bool point_free(const double *p)
-    {
-        return segment_free(p, p);
-    }
-
-    class ExactMotionValidator : public ob::MotionValidator
-    {
-    public:
-        explicit ExactMotionValidator(const ob::SpaceInformationPtr &si) : ob::MotionValidator(si)
-        {
-        }
-        bool checkMotion(const ob::State *s1, const ob::State *s2) const override
-        {
-            if (track_)
-                longest_ = std::max(longest_, si_->distance(s1, s2));
-            bool ok = segment_free(xy(s1), xy(s2));
-            if (ok)
-                ++valid_;
-            else
-                ++invalid_;
-            return ok;
-        }
-        bool checkMotion(const ob::State *s1, const ob::State *s2,
-                         std::pair<ob::State *, double> &lastValid) const override
-        {
-            // Not used by RRTstar; report no progress on failure.
-            bool ok = checkMotion(s1, s2);
-            if (!ok)
-            {
-                if (lastValid.first != nullptr)
-                    si_->copyState(lastValid.first, s1);
-                lastValid.second = 0.0;
-            }
-            return ok;
-        }
-        /// The longest motion ever checked (to see whether RRTstar connects
-        /// k-nearest neighbours farther than its range).
-        mutable double longest_ = 0.0;
-        bool track_ = false;  // only in --check: keeps the benchmark's hot path lean
-    };
-
-    struct Problem
-    {
-        ob::SpaceInformationPtr si;
-        ob::ProblemDefinitionPtr pdef;
-    };
-
-    Problem make_problem(double sx, double sy)
-    {
-        auto space = std::make_shared<ob::RealVectorStateSpace>(2);
-        space->setBounds(LO, HI);
-        auto si = std::make_shared<ob::SpaceInformation>(space);
-        si->setStateValidityChecker([](const ob::State *s) { return point_free(xy(s)); });
-        si->setMotionValidator(std::make_shared<ExactMotionValidator>(si));
-        si->setup();
-
-        ob::ScopedState<ob::RealVectorStateSpace> start(space), goal(space);
-        start[0] = sx;
-        start[1] = sy;
-        goal[0] = GOAL[0];
-        goal[1] = GOAL[1];
-        auto pdef = std::make_shared<ob::ProblemDefinition>(si);
-        pdef->addStartState(start);
-        auto gs = std::make_shared<ob::GoalState>(si);
-        gs->setState(goal);
-        gs->setThreshold(1e-9);
-        pdef->setGoal(gs);
-        pdef->setOptimizationObjective(std::make_shared<SegmentObjective>(si, Quadratic(1.0, 1.0, 1.0)));
-        return {si, pdef};
+        const double start[2] = {sx, sy};
+        return peers::make_problem(scene(), start, GOAL, [](const ob::SpaceInformationPtr &si) {
+            return std::make_shared<SegmentObjective>(si, Quadratic(1.0, 1.0, 1.0));
+        });
     }
 
 }  // namespace thesis
