@@ -9,20 +9,72 @@
 //! Dijkstra from it), query_seconds [`Roadmap::query`], cost the answer's
 //! J_path (DESIGN.md section 8) with β = ρ = ū = 1, edges the free edges
 //! the build checked (of the candidate k-nearest pairs).
+//!
+//! OMPL's circles under length (experiments/peers/bench_length.sh, issue 30):
+//! `prm_bench --circles WORKSPACE_TOML QUERIES_TXT SEED MILESTONES QUERIES`
+//! answers queries 0 .. QUERIES-1 as a sweep does (peer_circles: the
+//! imported workspace, OMPL's query file): each query has its own goal, so
+//! its own job and roadmap ([`Roadmap::build`] for that goal under
+//! [`PathLength`], the same milestones for every query since they come from
+//! [`roadmap_rng`]`(SEED)` alone), then [`Roadmap::query`] of its start.
+//! Prints one line per query,
+//! `query,start_x,start_y,goal_x,goal_y,seed,milestones,build_seconds,query_seconds,cost,edges`.
 
 use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, THESIS_STARTS, UNIT_COST};
 use hapf_algorithms::baselines::prm_star::{roadmap_rng, Roadmap};
 use hapf_algorithms::cost::{Functional, Quadratic};
+use hapf_algorithms::cost::PathLength;
 use std::process::ExitCode;
+
+mod peer_circles;
+
+fn circles(args: &[String]) -> ExitCode {
+    let [ws, queries, s, n, count] = args else {
+        eprintln!("usage: prm_bench --circles WORKSPACE_TOML QUERIES_TXT SEED MILESTONES QUERIES");
+        return ExitCode::from(2);
+    };
+    let (Ok(seed), Ok(milestones), Ok(count)) = (s.parse::<u64>(), n.parse::<usize>(), count.parse::<usize>()) else {
+        eprintln!("prm_bench: SEED, MILESTONES and QUERIES are integers");
+        return ExitCode::from(2);
+    };
+    let (ws, queries) = match peer_circles::load(ws, queries) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("prm_bench: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    if count > queries.len() {
+        eprintln!("prm_bench: {count} queries asked, {} in the file", queries.len());
+        return ExitCode::from(2);
+    }
+    for (i, q) in queries.iter().take(count).enumerate() {
+        let map = match Roadmap::build(&ws, q.goal, &PathLength, milestones, &mut roadmap_rng(seed)) {
+            Ok(m) => m,
+            Err(e) => {
+                eprintln!("prm_bench: query {i}: {e}");
+                return ExitCode::from(1);
+            }
+        };
+        let a = map.query(&ws, &PathLength, q.start);
+        let cost = a.path.as_deref().map_or(f64::INFINITY, |p| PathLength.path(p));
+        let (s, g) = (q.start, q.goal);
+        println!("{i},{},{},{},{},{seed},{milestones},{:.6},{:.6},{:.9},{}", s[0], s[1], g[0], g[1], map.build_s, a.wall_s, cost, map.work().checked);
+    }
+    ExitCode::SUCCESS
+}
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("--circles") {
+        return circles(&args[1..]);
+    }
     let parsed = match args.as_slice() {
         [i, s, n] => i.parse::<usize>().ok().zip(s.parse::<u64>().ok()).zip(n.parse::<usize>().ok()),
         _ => None,
     };
     let Some(((index, seed), milestones)) = parsed.filter(|((i, _), _)| *i < THESIS_STARTS.len()) else {
-        eprintln!("usage: prm_bench START_INDEX(0-3) SEED MILESTONES");
+        eprintln!("usage: prm_bench START_INDEX(0-3) SEED MILESTONES | --circles WORKSPACE_TOML QUERIES_TXT SEED MILESTONES QUERIES");
         return ExitCode::from(2);
     };
     let ws = thesis_workspace();
