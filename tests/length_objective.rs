@@ -9,6 +9,9 @@ use hapf_proto::fixtures::{thesis_job_with, THESIS_GOAL, THESIS_STARTS};
 use hapf_proto::geometry::{dist, Point};
 use hapf_proto::job::{CeilingParams, Job, Method, Objective, OptimalParams, OptimalSolver, Planner, PrmParams, RrtParams, RunRow, Status};
 use hapf_worker::harness;
+use std::fs;
+use std::path::Path;
+use std::process::Command;
 
 /// The shortest path from a to b around one disk (c, r) that blocks the
 /// segment ab, when no other obstacle is in the way: two tangents and the
@@ -111,6 +114,57 @@ fn fast_marching_under_length_is_the_cross_check_within_its_grid_error() {
         // 0.1% at 0.01 m (measured 0.00-0.04%), the path never shorter than
         // the exact optimum.
         assert!((r.cost_native / l - 1.0).abs() < 1e-3, "start {}: T {} against {l}", r.start_index, r.cost_native);
+        // Its own estimate of that error, |T_h − T_2h|, bounds it: the
+        // extrapolated J* is within grid_error of the exact length, up to
+        // rounding (start 2 runs along a grid line, where both grids are
+        // exact but for 3e-11 of accumulated rounding).
+        assert!(r.grid_error > 0.0 && r.grid_error < 0.01 * l, "start {}: grid error {}", r.start_index, r.grid_error);
+        assert!((r.cost_native - l).abs() <= r.grid_error + 1e-9 * l, "start {}: T {} is {} from {l}, beyond its grid error {}", r.start_index, r.cost_native, (r.cost_native - l).abs(), r.grid_error);
         assert!(r.cost >= l * (1.0 - 1e-9) && r.cost < l * 1.001, "start {}: path {} against {l}", r.start_index, r.cost);
     }
+}
+
+/// `coordinator plan` under length, then `export`: every output says what
+/// `cost` is. report.md's first line names the objective, its gap section
+/// calls J* exact with no grid error, summary.csv carries the optimum's
+/// grid error (0), the anytime plot's cost axis is a length, and OMPL's
+/// logs name it in the experiment (their first line is the library's).
+#[test]
+fn every_output_under_length_says_so() {
+    let dir = std::env::temp_dir().join(format!("hapf-length-outputs-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    fs::write(dir.join("workspace.toml"), hapf_proto::fixtures::THESIS_SQUARE_TOML).unwrap();
+    let sweep = "name = \"length outputs\"\nworkspace = \"workspace.toml\"\ngoal = [1.0, 1.0]\nstarts = [[-4.0, 0.0], [1.0, -4.0]]\n\
+                 methods = [\"rrt_star\", \"optimal\"]\nseeds = [0]\n[cost]\nobjective = [\"length\"]\nbeta = [1.0]\nrho = [1.0]\nu_max = [1.0]\n\
+                 [rrt_star]\niterations = 2000\n";
+    fs::write(dir.join("sweep.toml"), sweep).unwrap();
+    let run = |args: &[&Path]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_coordinator")).args(args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let out = dir.join("out");
+    run(&[Path::new("plan"), &dir.join("sweep.toml"), Path::new("--out"), &out]);
+    let report = fs::read_to_string(out.join("report.md")).unwrap();
+    assert_eq!(report.lines().next().unwrap(), "# hapf report: length outputs (cost = path length)");
+    assert!(report.contains("| J* (exact) | grid error | gap |") && report.contains("J* is the exact shortest length"), "{report}");
+    let summary = fs::read_to_string(out.join("summary.csv")).unwrap();
+    let head: Vec<&str> = summary.lines().next().unwrap().split(',').collect();
+    let (m, e) = (head.iter().position(|h| *h == "method").unwrap(), head.iter().position(|h| *h == "optimal_grid_error").unwrap());
+    for line in summary.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells[e], "0", "{} has the exact optimum's grid error", cells[m]);
+    }
+    let anytime = fs::read_dir(out.join("plots")).unwrap().map(|e| e.unwrap().path()).find(|p| p.file_name().unwrap().to_string_lossy().starts_with("anytime_")).expect("an anytime plot");
+    let svg = fs::read_to_string(anytime).unwrap();
+    assert!(svg.contains("cost = path length [m]") && !svg.contains("J_path"), "the anytime plot's cost axis");
+    let logs = dir.join("logs");
+    run(&[Path::new("export"), &out, Path::new("--ompl-log"), &logs]);
+    for log in fs::read_dir(&logs).unwrap() {
+        let text = fs::read_to_string(log.unwrap().path()).unwrap();
+        let experiment = text.lines().nth(1).unwrap();
+        assert!(experiment.starts_with("Experiment length_outputs_length_start"), "{experiment}");
+        assert!(text.lines().any(|l| l == "objective TEXT = length"), "{text}");
+    }
+    let _ = fs::remove_dir_all(&dir);
 }

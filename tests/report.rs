@@ -92,6 +92,7 @@ fn row(method: Method, grid: usize, seed: u64, start: usize) -> RunRow {
         cost,
         cost_flown: if hapf { cost * 1.05 } else { f64::NAN },
         cost_native: if hapf { cost * 3.0 / factor } else if method == Method::Optimal { cost * 0.998 } else { f64::NAN },
+        grid_error: if method == Method::Optimal { cost * 0.001 } else { f64::NAN },
         path_length: 6.0,
         min_clearance: if hapf { 0.2 } else { f64::NAN },
         final_distance: 0.005,
@@ -575,9 +576,10 @@ fn a_multi_config_report_opens_with_the_ranking_by_gap_and_stays_small() {
     let report = fs::read_to_string(dir.join("report.md")).unwrap();
     // 40 KB was the bound until issue 28: the τ line of the header (about
     // 120 bytes) and "Why runs ended without the goal" (its 9 stalled online
-    // rows add 0.5 KB here); the real 27-configuration sweep is 17.4 KB
-    // (README, Performance).
-    assert!(report.len() < 41_000, "report.md is {} bytes", report.len());
+    // rows add 0.5 KB here), and 42 KB since issue 30's grid-error column
+    // and the J* note of the gap section (0.4 KB here); the real
+    // 27-configuration sweep is 17.4 KB (README, Performance).
+    assert!(report.len() < 42_000, "report.md is {} bytes", report.len());
     let first = report.lines().find(|l| l.starts_with("## ")).unwrap();
     assert_eq!(first, "## Sweep summary", "the sweep summary comes first");
     // The ranking is by the median over starts of summary.csv's gap, ascending.

@@ -20,6 +20,10 @@ pub struct Outcome {
     /// polyline it returns (the exact shortest path's arcs, sampled for
     /// plots and clearance): the row's `cost`.
     pub exact_cost: Option<f64>,
+    /// The estimated error of `cost_native` where the method knows it
+    /// (`optimal`: |T_h − T_2h| on the grid, 0 when exact): the row's
+    /// `grid_error`; NaN for none.
+    pub grid_error: f64,
 }
 
 /// A start's result, before scoring.
@@ -37,7 +41,7 @@ pub enum Solution {
 
 impl Outcome {
     pub fn of(solution: Solution) -> Outcome {
-        Outcome { solution, iterations: None, cost_native: f64::NAN, anytime: None, exact_cost: None }
+        Outcome { solution, iterations: None, cost_native: f64::NAN, anytime: None, exact_cost: None, grid_error: f64::NAN }
     }
 
     pub fn failed(reason: impl Into<String>) -> Outcome {

@@ -409,6 +409,7 @@ impl RunRow {
             cost: f64::NAN,
             cost_flown: f64::NAN,
             cost_native: f64::NAN,
+            grid_error: f64::NAN,
             path_length: f64::NAN,
             min_clearance: f64::NAN,
             final_distance: f64::NAN,

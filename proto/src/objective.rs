@@ -38,6 +38,22 @@ impl Objective {
         Objective::ALL.map(|o| format!("\"{}\"", o.name())).join(", ")
     }
 
+    /// What plot titles and report headings call the cost under it.
+    pub fn short(self) -> &'static str {
+        match self {
+            Objective::Quadratic => "cost J",
+            Objective::Length => "cost = path length",
+        }
+    }
+
+    /// The cost axis of a plot.
+    pub fn axis(self) -> &'static str {
+        match self {
+            Objective::Quadratic => "cost J_path",
+            Objective::Length => "cost = path length [m]",
+        }
+    }
+
     /// What `cost` means under it, for reports and the OMPL export.
     pub fn describe(self) -> &'static str {
         match self {

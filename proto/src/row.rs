@@ -246,8 +246,14 @@ run_row! {
         cost: f64,
         /// J with the controller's own u(t) (HAPF only).
         cost_flown: f64,
-        /// ∫ (Q + W) dt, the thesis's functional (HAPF only).
+        /// ∫ (Q + W) dt, the thesis's functional (HAPF only); `optimal`'s
+        /// J* (T(start), or the exact length).
         cost_native: f64,
+        /// `optimal`'s estimate of the error of its J* (`cost_native`):
+        /// |T_h − T_2h| for fast marching with `extrapolate` (the fine
+        /// grid's error, which bounds the extrapolated value's), 0 for the
+        /// exact solver, empty otherwise and in files written before it.
+        grid_error: f64,
         path_length: f64,
         min_clearance: f64,
         final_distance: f64,
@@ -298,8 +304,8 @@ pub struct Schema {
 
 /// Fixed columns added after runs.csv files were first written: a file
 /// without one reads it as an empty cell (`objective`: quadratic, the only
-/// objective before it).
-const ADDED_LATER: &[&str] = &["objective"];
+/// objective before it; `grid_error`: NaN, not estimated).
+const ADDED_LATER: &[&str] = &["objective", "grid_error"];
 
 impl Schema {
     /// The schema of a header: every fixed column must be there (in any

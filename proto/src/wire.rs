@@ -28,13 +28,13 @@ use std::fmt;
 /// The first four bytes of every message.
 pub const MAGIC: [u8; 4] = *b"HAPF";
 /// The wire version; bump it whenever [`Message`] or anything it carries changes shape.
-pub const VERSION: u16 = 11;
+pub const VERSION: u16 = 12;
 /// [`fingerprint`] of the method list and the row schema that [`VERSION`]
 /// was set for. A unit test asserts they are equal, so that adding,
 /// renaming or reordering a method, a setting column or a runs.csv column
 /// fails until the version is bumped (workers of the old list would send
 /// rows the coordinator reads wrongly) and this constant updated.
-pub const FINGERPRINT: u64 = 0x6f26_bc33_fdc1_b13d;
+pub const FINGERPRINT: u64 = 0x5076_a6dc_be74_7974;
 
 /// FNV-1a (64 bit) over the method names in registry order, each followed
 /// by its setting columns, then runs.csv's header (the row struct's fixed

@@ -12,7 +12,7 @@
 
 use crate::axes::{cost_key, is_configured, problem_key, CostKey};
 use crate::summary::SummaryRow;
-use hapf_proto::job::{HapfParams, MapParams, Method, RunRow, Tau};
+use hapf_proto::job::{HapfParams, MapParams, Method, Objective, RunRow, Tau};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
@@ -83,6 +83,12 @@ pub struct Ctx<'a> {
 }
 
 impl<'a> Ctx<'a> {
+    /// The objective the rows were scored by (`[cost] objective`; a sweep
+    /// has one, so the first row's).
+    pub fn objective(&self) -> Objective {
+        self.rows.first().map_or(Objective::Quadratic, |r| r.objective)
+    }
+
     pub fn new(dir: &'a Path, rows: &'a [RunRow], summary: &'a [SummaryRow]) -> Ctx<'a> {
         let mut hapf_configs: Vec<String> = rows.iter().filter(|r| is_configured(r)).map(|r| r.config.clone()).collect();
         hapf_configs.sort();

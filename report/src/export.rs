@@ -290,10 +290,14 @@ pub fn build(dir: &Path) -> Result<Benchmark, InputError> {
     let mut experiments = Vec::with_capacity(by_experiment.len());
     for (n, (key, rows)) in by_experiment.into_iter().enumerate() {
         let first = rows[0];
-        let j = j_star.get(&key).copied().unwrap_or(f64::NAN);
+        let j = j_star.get(&key).map_or(f64::NAN, |j| j.value);
         let planners = planners(dir, &rows, j)?;
         let cost = hapf_proto::job::cost_config(&CostParams { beta: first.beta, rho: first.rho, u_max: first.u_max });
-        let name = format!("{sweep_name}_start{}_({},{})", first.start_index, fmt_f64(first.start_x), fmt_f64(first.start_y));
+        // OMPL's format fixes the log's first line (the library's version),
+        // so the experiment name (the second) says when `cost` is a
+        // length, beside the `objective` property.
+        let under = if first.objective == hapf_proto::job::Objective::Length { "_length" } else { "" };
+        let name = format!("{sweep_name}{under}_start{}_({},{})", first.start_index, fmt_f64(first.start_x), fmt_f64(first.start_y));
         let mut properties = vec![
             ("beta REAL", token(first.beta)),
             ("goal_x REAL", token(first.goal_x)),

@@ -182,13 +182,9 @@ fn gap_tables(out: &mut String, ctx: &Ctx) {
         let _ = write!(out, "The `{}` method did not run, so there is no optimality gap.\n\n", Method::optimum().name());
         return;
     }
-    let _ = write!(
-        out,
-        "Gap = median(cost) / J* - 1, where J* = T(start) is the fast-marching value at the start (extrapolated to \
-         grid spacing 0 when that is on): the best estimate of the optimum. cost(optimal path) is J_path of the \
-         path that descends T; it is feasible but keeps the grid's error, so {} may beat it.\n\n",
-        Method::reference().display()
-    );
+    let exact = optimum_is_exact(ctx);
+    let _ = write!(out, "{}\n\n", j_star_note(ctx.objective(), exact));
+    let j_head = if exact { "J* (exact)" } else { "J* = T(start)" };
     for config in ctx.table_configs() {
         if many::many_starts(ctx, &config) {
             let _ = writeln!(out, "### {config}\n");
@@ -196,7 +192,7 @@ fn gap_tables(out: &mut String, ctx: &Ctx) {
             continue;
         }
         let (methods, lines) = ctx.table(&config);
-        let _ = writeln!(out, "### {config}\n\n| # | method | median cost | cost(optimal path) | J* = T(start) | gap |\n|:---:|:---|---:|---:|---:|---:|");
+        let _ = writeln!(out, "### {config}\n\n| # | method | median cost | cost(optimal path) | {j_head} | grid error | gap |\n|:---:|:---|---:|---:|---:|---:|---:|");
         for (start, cells) in &lines {
             let opt = methods.iter().position(|m| *m == Method::optimum()).and_then(|i| cells[i]);
             for (m, c) in methods.iter().zip(cells) {
@@ -204,18 +200,49 @@ fn gap_tables(out: &mut String, ctx: &Ctx) {
                 let t = opt.map_or(f64::NAN, optimal_t);
                 let _ = writeln!(
                     out,
-                    "| {} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {} | {} | {} | {} | {} |",
                     start + 1,
                     m.name(),
                     sig4(c.cost_median),
                     sig4(opt.map_or(f64::NAN, |o| o.cost_median)),
                     sig4(t),
+                    sig4(c.optimal_grid_error),
                     pct(c.optimality_gap)
                 );
             }
         }
         out.push('\n');
     }
+}
+
+/// Whether every `optimal` row that found J* found it exactly (the
+/// visibility graph under length: `grid_error` 0).
+fn optimum_is_exact(ctx: &Ctx) -> bool {
+    let mut opt = ctx.rows.iter().filter(|r| r.method == Method::optimum() && crate::summary::succeeded(r)).peekable();
+    opt.peek().is_some() && opt.all(|r| r.grid_error == 0.0)
+}
+
+/// What J* is, by objective and solver, for the gap section.
+fn j_star_note(objective: Objective, exact: bool) -> String {
+    if exact {
+        return "Gap = median(cost) / J* - 1, where J* is the exact shortest length from the start (the visibility graph \
+                of DESIGN.md section 16: tangent segments and arcs, no grid error; its grid error is 0). \
+                cost(optimal path) is that length too; its path touches obstacles at zero clearance, the infimum of \
+                the free paths."
+            .to_string();
+    }
+    let path_cost = match objective {
+        Objective::Quadratic => "J_path of the path that descends T",
+        Objective::Length => "the length of the path that descends T",
+    };
+    format!(
+        "Gap = median(cost) / J* - 1, where J* = T(start) is the fast-marching value at the start (extrapolated to \
+         grid spacing 0 when that is on): the best estimate of the optimum. Grid error = |T_h - T_2h| estimates the \
+         fine grid's error, and so overstates the extrapolated J*'s (empty without `[optimal] extrapolate`): a gap \
+         below grid error / J* is not resolved. cost(optimal path) is {path_cost}; it is feasible but keeps the grid's \
+         error, so {} may beat it.",
+        Method::reference().display()
+    )
 }
 
 fn header(out: &mut String, ctx: &Ctx) {
@@ -230,7 +257,8 @@ fn header(out: &mut String, ctx: &Ctx) {
         w.dedup();
         w
     };
-    let _ = writeln!(out, "# hapf report: {name}\n");
+    // The first line says which objective scored the rows (issue 30).
+    let _ = writeln!(out, "# hapf report: {name} ({})\n", ctx.objective().short());
     let _ = writeln!(
         out,
         "{} rows from runs.csv; workspace {}; {} HAPF configuration(s); methods {}; seeds {:?}.\n",
@@ -241,7 +269,7 @@ fn header(out: &mut String, ctx: &Ctx) {
         seeds
     );
     let _ = writeln!(out, "{}\n", tau_line(ctx.settings.tau));
-    let ranked_by = match objective_of(ctx) {
+    let ranked_by = match ctx.objective() {
         Objective::Quadratic => "the common functional \
          J = ∫ (β|p-p0|² + ρ|u|²) dt with |u| ≤ ū, evaluated on each method's path with its optimal speed profile \
          (J_path, DESIGN.md section 8)",
@@ -260,12 +288,6 @@ fn header(out: &mut String, ctx: &Ctx) {
          when only k of n seeds did; run time is the median wall time `plan_s` of planning one start. \
          summary.csv holds the same statistics at full precision.\n\n",
     );
-}
-
-/// The objective the rows were scored by (`[cost] objective`; a sweep
-/// has one, so the first row's).
-pub fn objective_of(ctx: &Ctx) -> Objective {
-    ctx.rows.first().map_or(Objective::Quadratic, |r| r.objective)
 }
 
 /// Which τ the harmonic field ran with (issue 28: every report says so).

@@ -25,7 +25,7 @@ use hapf_proto::job::{fnv1a64, Method, RunRow, Status};
 use std::collections::BTreeMap;
 
 /// The summary.csv columns, in order.
-pub const SUMMARY_COLUMNS: [&str; 24] = [
+pub const SUMMARY_COLUMNS: [&str; 25] = [
     "config",
     "workspace",
     "method",
@@ -50,6 +50,7 @@ pub const SUMMARY_COLUMNS: [&str; 24] = [
     "plan_s_median",
     "optimal_cost",
     "optimality_gap",
+    "optimal_grid_error",
 ];
 
 /// One line of summary.csv.
@@ -83,6 +84,10 @@ pub struct SummaryRow {
     pub optimal_cost: f64,
     /// cost_median / optimal_cost - 1.
     pub optimality_gap: f64,
+    /// The matching `optimal` row's estimate of the error of its J*
+    /// (runs.csv's `grid_error`: |T_h − T_2h| for fast marching, 0 when
+    /// exact), NaN when it has none.
+    pub optimal_grid_error: f64,
 }
 
 /// Whether a row counts in the cost statistics.
@@ -95,13 +100,22 @@ pub fn bootstrap_seed(config: &str, start_index: usize, method: Method) -> u64 {
     fnv1a64(format!("{config}|{start_index}|{}", method.name()).as_bytes())
 }
 
-/// J* for each problem: the `optimal` row's T(start) (`cost_native`), or
-/// its path's `cost` where T is missing (the first succeeding row).
-pub fn optimal_costs(rows: &[RunRow]) -> BTreeMap<(u64, u64, u64, usize), f64> {
+/// A problem's J* and its estimated error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JStar {
+    /// The `optimal` row's T(start) or exact length (`cost_native`), or its
+    /// path's `cost` where that is missing.
+    pub value: f64,
+    /// Its `grid_error` (NaN where the row has none).
+    pub grid_error: f64,
+}
+
+/// J* for each problem, from the first succeeding `optimal` row.
+pub fn optimal_costs(rows: &[RunRow]) -> BTreeMap<(u64, u64, u64, usize), JStar> {
     let mut m = BTreeMap::new();
     for r in rows.iter().filter(|r| r.method == Method::optimum() && succeeded(r)) {
-        let j_star = if r.cost_native.is_finite() { r.cost_native } else { r.cost };
-        m.entry(problem_key(r)).or_insert(j_star);
+        let value = if r.cost_native.is_finite() { r.cost_native } else { r.cost };
+        m.entry(problem_key(r)).or_insert(JStar { value, grid_error: r.grid_error });
     }
     m
 }
@@ -132,7 +146,8 @@ pub fn summarize(rows: &[RunRow]) -> Vec<SummaryRow> {
             costs.sort_by(f64::total_cmp);
             let (lo, hi) = bootstrap_mean_ci(&costs, BOOTSTRAP_RESAMPLES, 0.05, bootstrap_seed(&config, start_index, method));
             let cost_median = median(&costs);
-            let optimal_cost = opt.get(&problem_key(first)).copied().unwrap_or(f64::NAN);
+            let j_star = opt.get(&problem_key(first)).copied().unwrap_or(JStar { value: f64::NAN, grid_error: f64::NAN });
+            let optimal_cost = j_star.value;
             SummaryRow {
                 workspace: first.workspace.clone(),
                 method,
@@ -157,6 +172,7 @@ pub fn summarize(rows: &[RunRow]) -> Vec<SummaryRow> {
                 plan_s_median: median(&finite(g.iter().map(|r| r.plan_s))),
                 optimal_cost,
                 optimality_gap: cost_median / optimal_cost - 1.0,
+                optimal_grid_error: j_star.grid_error,
                 config,
             }
         })
@@ -194,6 +210,7 @@ pub fn summary_csv_bytes(lines: &[SummaryRow]) -> std::io::Result<Vec<u8>> {
             f(s.plan_s_median),
             f(s.optimal_cost),
             f(s.optimality_gap),
+            f(s.optimal_grid_error),
         ])?;
     }
     w.into_inner().map_err(|e| std::io::Error::other(e.to_string()))

@@ -132,7 +132,7 @@ pub fn solve_row(job: &Job, problem: &Problem, shared: &Shared, planner: &Planne
         }
         Solution::Path(path) => {
             score_path(&mut row, problem, &path, outcome.exact_cost);
-            row.cost_native = outcome.cost_native;
+            (row.cost_native, row.grid_error) = (outcome.cost_native, outcome.grid_error);
             path.iter().map(|p| [f64::NAN, p[0], p[1]]).collect()
         }
         Solution::Flown(r) => {

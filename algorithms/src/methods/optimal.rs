@@ -40,18 +40,22 @@ impl Plan for OptimalParams {
     /// Fast marching: the descended, polished path (`cost` is its J_path,
     /// so cost ≥ J*); `cost_native` is T(start), Richardson extrapolated
     /// (2 T_h − T_2h) with `extrapolate`, which may lie on either side of
-    /// J* by the grid error. Exact: `cost` and `cost_native` are the exact
+    /// J* by the grid error, estimated as `grid_error` = |T_h − T_2h|
+    /// (the fine grid's error). Exact: `cost` and `cost_native` are the exact
     /// length (segments and arcs r·Δθ); the path samples the arcs just
     /// outside the disks.
     fn solve(&self, optimum: &Optimum, problem: &Problem, _: &Shared, at: usize) -> Outcome {
         let start = problem.starts[at];
         match optimum {
             Optimum::Grid(solved) => match solved.path_from(problem.workspace, &problem.objective, start) {
-                Ok(sol) => Outcome { cost_native: sol.extrapolated, ..Outcome::of(Solution::Path(sol.path)) },
+                Ok(sol) => {
+                    let grid_error = sol.value_coarse.map_or(f64::NAN, |vc| (sol.value - vc).abs());
+                    Outcome { cost_native: sol.extrapolated, grid_error, ..Outcome::of(Solution::Path(sol.path)) }
+                }
                 Err(e) => Outcome::failed(e),
             },
             Optimum::Exact(graph) => match graph.shortest(problem.workspace, start, problem.goal) {
-                Ok(Some(s)) => Outcome { cost_native: s.length, exact_cost: Some(s.length), ..Outcome::of(Solution::Path(s.path)) },
+                Ok(Some(s)) => Outcome { cost_native: s.length, exact_cost: Some(s.length), grid_error: 0.0, ..Outcome::of(Solution::Path(s.path)) },
                 Ok(None) => Outcome::of(Solution::Unreached("no free path joins the start to the goal (the visibility graph has none)".into())),
                 Err(e) => Outcome::failed(e),
             },

@@ -24,7 +24,7 @@ pub(crate) fn plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&
     let cpad = 0.08 * (c1 - c0).max(1e-9 * c1.abs().max(1.0));
     let (t0, t1) = (t0 / 2.0, (t1 * 2.0).max(t0 * 4.0));
     let (w, h) = (860u32, 480u32);
-    let title = format!("Anytime {} vs HAPF, {config}, start {} (seed {})", rrt.method.display(), rrt.start_index + 1, rrt.seed);
+    let title = format!("Anytime {} vs HAPF, {config}, start {} (seed {}; {})", rrt.method.display(), rrt.start_index + 1, rrt.seed, rrt.objective.short());
     Some(render((w, h), |root| {
         let left = titled_area(root, &title, 34, 190, 12)?;
         let mut chart = ChartBuilder::on(&left)
@@ -36,7 +36,7 @@ pub(crate) fn plot(dir: &Path, rrt: &RunRow, hapf: &[&RunRow], optimal: Option<&
         chart
             .configure_mesh()
             .x_desc("wall time [s] (log)")
-            .y_desc("cost J_path")
+            .y_desc(rrt.objective.axis())
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
             .light_line_style(RGBColor(235, 235, 235))

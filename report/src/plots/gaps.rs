@@ -88,9 +88,9 @@ impl LogGap {
 
     /// The axis description: what is plotted, and the floor when gaps lie below it.
     pub fn desc(&self) -> String {
-        let mut d = String::from("gap = cost / T(start) - 1, log scale");
+        let mut d = String::from("gap = cost / J* - 1, log scale");
         if self.clamps {
-            let _ = write!(d, "; gaps < {} (fast-marching error) drawn at {0}", gap_label(self.lo));
+            let _ = write!(d, "; gaps < {} (J*'s error) drawn at {0}", gap_label(self.lo));
         }
         d
     }
@@ -151,7 +151,7 @@ pub(crate) fn cdf_plot(ctx: &Ctx, config: &str) -> Result<String, String> {
     let (x0, x1) = (scale.u(scale.lo), scale.u(scale.hi));
     let (w, h) = (820u32, 460u32);
     render((w, h), |root| {
-        let title = format!("Optimality gap over {} starts, {config} (empirical CDF)", series.first().map_or(0, |s| s.1.len()));
+        let title = format!("Optimality gap over {} starts, {config} (empirical CDF; {})", series.first().map_or(0, |s| s.1.len()), ctx.objective().short());
         let left = titled_area(root, &title, 34, 160, 12)?;
         let mut chart = ChartBuilder::on(&left)
             .margin(12)
@@ -256,7 +256,7 @@ pub(crate) fn map_plot(ctx: &Ctx, ws: &Workspace, config: &str) -> Result<String
             })
             .collect();
         entries.push((Swatch::Fill { color: (255, 255, 255) }, "hollow: not reached".into()));
-        let title = "Gap (log scale)".to_string();
+        let title = format!("Gap (log scale; {})", ctx.objective().short());
         Ok(format!("<metadata class=\"values\">\n{meta}</metadata>\n{}", legend_svg((pw * n + 8, layout.title_h + layout.margin), &title, &entries)))
     })
 }
@@ -271,7 +271,7 @@ mod tests {
         let s = LogGap::new([-4.272e-4, 0.02, 7.859, f64::INFINITY]).unwrap();
         assert_eq!((s.lo, s.hi, s.clamps), (1e-3, 10.0, true));
         assert_eq!(s.u(-4.272e-4), s.u(1e-3), "negative gaps are drawn at the floor");
-        assert_eq!(s.desc(), "gap = cost / T(start) - 1, log scale; gaps < 0.1% (fast-marching error) drawn at 0.1%");
+        assert_eq!(s.desc(), "gap = cost / J* - 1, log scale; gaps < 0.1% (J*'s error) drawn at 0.1%");
         // No negative gap: the floor is 0.01%, or the decade below the smallest gap when higher.
         let s = LogGap::new([0.05, 0.3]).unwrap();
         assert_eq!((s.lo, s.hi, s.clamps), (0.01, 1.0, false));

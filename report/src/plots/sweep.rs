@@ -89,7 +89,7 @@ pub(crate) fn plot(ctx: &Ctx, axis: &SweptAxis) -> Result<String, String> {
     let n = axis.values.len();
     let values = axis.values.clone();
     render((w, h), |root| {
-        let title = format!("Optimality gap against {} (median over starts and configurations, 95% bootstrap CI)", axis.name);
+        let title = format!("Optimality gap against {} (median over starts and configurations, 95% bootstrap CI; {})", axis.name, ctx.objective().short());
         let left = titled_area(root, &title, 34, 160, 12)?;
         let mut chart = ChartBuilder::on(&left)
             .margin(12)
@@ -110,7 +110,7 @@ pub(crate) fn plot(ctx: &Ctx, axis: &SweptAxis) -> Result<String, String> {
             .x_labels(n.max(2) * 2 + 1)
             .x_label_formatter(&fmt)
             .x_desc(axis.name)
-            .y_desc("gap = cost / T(start) - 1 [%]")
+            .y_desc("gap = cost / J* - 1 [%]")
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
             .light_line_style(RGBColor(235, 235, 235))

@@ -24,7 +24,7 @@ pub(crate) fn plot(ctx: &Ctx, ws: &Workspace, config: &str, starts: &[usize], me
     }
     let (layout, x, y) = equal_aspect(ws.bbox(), 190);
     let seed = ctx.rows.iter().filter(|r| r.config == config).map(|r| r.seed).min().unwrap_or(0);
-    let title = format!("Paths, {config} (seed {seed})");
+    let title = format!("Paths, {config} (seed {seed}; {})", ctx.objective().short());
     render(layout.size(), |root| {
         let mut chart = workspace_chart(root, &layout, x, y, &title, METRES)?;
         draw_workspace(&mut chart, ws, goal)?;

@@ -158,7 +158,7 @@ fn against_runner_up(ctx: &Ctx, m: Method, best: &str, next: &str) -> String {
 
 fn ranking_tables(out: &mut String, ctx: &Ctx) {
     out.push_str(
-        "### Configurations ranked by optimality gap\n\nGap of a start = median cost over seeds / T(start) - 1 \
+        "### Configurations ranked by optimality gap\n\nGap of a start = median cost over seeds / J* - 1 \
          (see \"Optimality gap\"); the ranking is by the median gap over starts, a start no seed reached counting as \
          ∞. Worst gap: the largest over starts (∞: some start never reached the goal). Reach rate: rows that reached the goal, over all starts \
          and seeds. Train time: median `train_s` over seeds.\n\n",
