@@ -202,3 +202,140 @@ fn a_ros_map_imports_its_largest_free_region_with_random_starts() {
     assert!(sweep.queries.iter().all(|q| q.goal == sweep.queries[0].goal && ws.is_free(q.start)));
     let _ = fs::remove_dir_all(&dir);
 }
+
+/// The map of [`a_ros_map_written_here_round_trips_in_world_coordinates`]:
+/// 12 x 9 pixels, free (254) but for an occupied 3 x 2 block (0) at
+/// columns 4..7, rows 3..5, and an unknown 2 x 1 block (180: p = 0.29,
+/// between the thresholds) at columns 8..10, row 6; row 0 is the top.
+const ROS_W: usize = 12;
+const ROS_H: usize = 9;
+const ROS_BLOCKS: [[usize; 4]; 2] = [[4, 3, 7, 5], [8, 6, 10, 7]];
+
+fn ros_pixel(c: usize, r: usize) -> u8 {
+    match ROS_BLOCKS.iter().position(|b| (b[0]..b[2]).contains(&c) && (b[1]..b[3]).contains(&r)) {
+        Some(0) => 0,
+        Some(_) => 180,
+        None => 254,
+    }
+}
+
+/// Writes `<name>.pgm` (binary P5) and `<name>.yaml` with the origin and
+/// resolution given, as map_server's map_saver does; returns the YAML path.
+fn write_ros_map(dir: &Path, name: &str, origin: [f64; 2], resolution: f64) -> PathBuf {
+    let mut pgm = format!("P5\n# written by tests/import.rs\n{ROS_W} {ROS_H}\n255\n").into_bytes();
+    pgm.extend((0..ROS_H).flat_map(|r| (0..ROS_W).map(move |c| ros_pixel(c, r))));
+    fs::write(dir.join(format!("{name}.pgm")), pgm).unwrap();
+    let yaml = format!(
+        "image: {name}.pgm\nresolution: {resolution}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        origin[0], origin[1]
+    );
+    let path = dir.join(format!("{name}.yaml"));
+    fs::write(&path, yaml).unwrap();
+    path
+}
+
+/// The world rectangle of pixel block [c0, r0, c1, r1) (columns, rows
+/// from the top): x from the origin right, y from the origin up, the
+/// image's bottom row at the origin.
+fn world_rect(b: [usize; 4], origin: [f64; 2], res: f64) -> [f64; 4] {
+    [origin[0] + b[0] as f64 * res, origin[1] + (ROS_H - b[3]) as f64 * res, origin[0] + b[2] as f64 * res, origin[1] + (ROS_H - b[1]) as f64 * res]
+}
+
+/// Whether p is strictly inside rect r shrunk by `by`.
+fn inside(p: [f64; 2], r: [f64; 4], by: f64) -> bool {
+    p[0] > r[0] + by && p[0] < r[2] - by && p[1] > r[1] + by && p[1] < r[3] - by
+}
+
+/// A map_server pair written here, imported at two origins, planned under
+/// length: the workspace, the starts and every path stand where `origin`
+/// and `resolution` put the pixels (checked against the pixels, not the
+/// importer's polygons), no path point enters a blocked pixel (occupied
+/// or unknown), and moving the origin moves everything by it and keeps
+/// every exact optimum's length.
+#[test]
+fn a_ros_map_written_here_round_trips_in_world_coordinates() {
+    let dir = scratch("import-ros-roundtrip");
+    let res = 0.25;
+    let origins = [[-3.2, 1.7], [10.05, -4.4]];
+    let mut planned = Vec::new();
+    for (k, origin) in origins.iter().enumerate() {
+        let yaml = write_ros_map(&dir, &format!("map{k}"), *origin, res);
+        let out = dir.join(format!("ws{k}"));
+        let o = Command::new(COORDINATOR).args(["import", "ros"]).arg(&yaml).arg("--out").arg(&out).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let sweep = Sweep::load(&out.join("sweep.toml")).unwrap();
+        let ws = &sweep.workspace;
+        // The image's border pixels are free: the outer boundary is the
+        // image's world rectangle, less EPS cells (beyond the map is
+        // blocked, and blocked cells grow by EPS).
+        let grow = hapf_coordinator::import::occupancy::EPS * res;
+        let image = world_rect([0, 0, ROS_W, ROS_H], *origin, res);
+        for (got, want) in ws.bbox().iter().zip([image[0] + grow, image[1] + grow, image[2] - grow, image[3] - grow]) {
+            assert!((got - want).abs() < 1e-9, "bbox {:?} against the image at {origin:?}: {image:?}", ws.bbox());
+        }
+        // One obstacle per blocked block, its pixels grown by EPS cells.
+        assert_eq!(ws.obstacles.len(), ROS_BLOCKS.len());
+        for b in ROS_BLOCKS {
+            let want = world_rect(b, *origin, res);
+            let want = [want[0] - grow, want[1] - grow, want[2] + grow, want[3] + grow];
+            assert!(
+                ws.obstacles.iter().any(|o| o.bbox().iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-9)),
+                "no obstacle at the pixels {b:?} = {want:?}"
+            );
+        }
+        // Plan the baselines that optimise length on the sweep's own starts.
+        let text = fs::read_to_string(out.join("sweep.toml")).unwrap();
+        let text = text
+            .lines()
+            .map(|l| if l.starts_with("methods = ") { "methods = [\"rrt_star\", \"optimal\"]".to_string() } else { l.to_string() })
+            .collect::<Vec<_>>()
+            .join("\n")
+            .replace("[cost]\n", "[cost]\nobjective = [\"length\"]\n")
+            + "\n[rrt_star]\niterations = 1500\n";
+        fs::write(out.join("length.toml"), text).unwrap();
+        let o = Command::new(COORDINATOR).arg("plan").arg(out.join("length.toml")).arg("--out").arg(out.join("res")).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut rows = hapf_report::output::read_runs(&out.join("res/runs.csv"), false).unwrap();
+        rows.sort_by_key(|r| (r.method, r.start_index));
+        assert_eq!(rows.len(), 2 * hapf_coordinator::import::occupancy::RANDOM_STARTS);
+        let mut paths = Vec::new();
+        for r in &rows {
+            let what = format!("{} from start {} at origin {origin:?}", r.method.name(), r.start_index);
+            assert!(r.status == Status::Ok && r.reached, "{what}: {}", r.reason);
+            let traj = hapf_report::output::read_trajectory(&hapf_report::output::trajectory_path(&out.join("res"), &r.job, r.method, r.start_index), r.method, r.start_index).unwrap();
+            let pts: Vec<[f64; 2]> = traj.points.iter().map(|p| [p[1], p[2]]).collect();
+            // Every point of the path, sampled every millimetre, lies in
+            // the image and in no blocked pixel (the exact optimum may
+            // touch a pixel's corner: `grow` is its clearance there).
+            for w in pts.windows(2) {
+                let n = (hapf_proto::geometry::dist(w[0], w[1]) / 1e-3).ceil().max(1.0) as usize;
+                for i in 0..=n {
+                    let t = i as f64 / n as f64;
+                    let p = [w[0][0] + t * (w[1][0] - w[0][0]), w[0][1] + t * (w[1][1] - w[0][1])];
+                    assert!(inside(p, image, -1e-9), "{what}: {p:?} is off the image {image:?}");
+                    for b in ROS_BLOCKS {
+                        assert!(!inside(p, world_rect(b, *origin, res), 0.0), "{what}: {p:?} is in the blocked pixels {b:?}");
+                    }
+                }
+            }
+            assert!(r.cost >= hapf_proto::geometry::dist(pts[0], *pts.last().unwrap()) * (1.0 - 1e-12), "{what}: shorter than the straight line");
+            paths.push((r.method, r.start_index, r.cost, pts));
+        }
+        planned.push(paths);
+    }
+    // The second origin moves everything by the offset; the exact optima keep their lengths.
+    let d = [origins[1][0] - origins[0][0], origins[1][1] - origins[0][1]];
+    for (a, b) in planned[0].iter().zip(&planned[1]) {
+        assert_eq!((a.0, a.1), (b.0, b.1));
+        let (sa, sb) = (a.3[0], b.3[0]);
+        assert!((sb[0] - sa[0] - d[0]).abs() < 1e-9 && (sb[1] - sa[1] - d[1]).abs() < 1e-9, "start {} moved by {:?}", a.1, [sb[0] - sa[0], sb[1] - sa[1]]);
+        if a.0 == Method::Optimal {
+            assert!((a.2 - b.2).abs() < 1e-9 * a.2, "start {}: exact length {} at one origin, {} at the other", a.1, a.2, b.2);
+            assert_eq!(a.3.len(), b.3.len());
+            for (p, q) in a.3.iter().zip(&b.3) {
+                assert!((q[0] - p[0] - d[0]).abs() < 1e-9 && (q[1] - p[1] - d[1]).abs() < 1e-9, "start {}: path point {p:?} against {q:?}", a.1);
+            }
+        }
+    }
+    let _ = fs::remove_dir_all(&dir);
+}

@@ -84,6 +84,24 @@ impl Obstacle {
         }
     }
 
+    /// False only when the closed segment ab certainly misses a disk: the
+    /// centre lies farther than r + margin outside the segment's bounding
+    /// box along x or y, so every point of ab is more than r away. The
+    /// margin (1e-9 (r + |c|), far above the rounding of the exact test)
+    /// makes it skip only disks the exact test would also clear, so
+    /// [`Workspace::segment_is_free`] gives the same answer, faster on
+    /// crowded maps (OMPL's 70 circles: most disks are skipped with four
+    /// comparisons instead of a hypot). Polygons are always tested.
+    pub fn may_meet_segment(&self, a: Point, b: Point) -> bool {
+        match self {
+            Obstacle::Disk { center: c, radius: r } => {
+                let reach = r + 1e-9 * (r + c[0].abs() + c[1].abs());
+                c[0] >= a[0].min(b[0]) - reach && c[0] <= a[0].max(b[0]) + reach && c[1] >= a[1].min(b[1]) - reach && c[1] <= a[1].max(b[1]) + reach
+            }
+            Obstacle::Polygon { .. } => true,
+        }
+    }
+
     /// Axis-aligned bounding box `[xmin, ymin, xmax, ymax]`.
     pub fn bbox(&self) -> [f64; 4] {
         match self {
@@ -235,7 +253,7 @@ impl Workspace {
         if g::edges(&self.boundary).any(|(c, d)| g::segments_intersect(a, b, c, d)) {
             return false;
         }
-        !self.obstacles.iter().any(|o| o.hits_segment(a, b))
+        !self.obstacles.iter().any(|o| o.may_meet_segment(a, b) && o.hits_segment(a, b))
     }
 
     /// The minimum clearance along a polyline, exact per segment: the distance
@@ -408,5 +426,30 @@ polygon = [[3.0, 2.0], [3.0, 3.0], [4.0, 2.0]]
         // Tangent to the disk at (-2, 1.5): touching counts as a collision.
         assert!(!w.segment_is_free([-4.0, 1.5], [0.0, 1.5]));
         assert!(w.segment_is_free([-4.0, 1.5 + 1e-9], [0.0, 1.5 + 1e-9]));
+    }
+
+    proptest::proptest! {
+        /// The bounding-box filter never skips a disk the exact test hits
+        /// (so `segment_is_free` is unchanged by it), including segments
+        /// that graze the disk and degenerate ones; and it does skip far disks.
+        #[test]
+        fn the_disk_filter_skips_only_disks_the_segment_misses(
+            cx in -50.0f64..50.0, cy in -50.0f64..50.0, r in 0.01f64..5.0,
+            ax in -60.0f64..60.0, ay in -60.0f64..60.0, len in 0.0f64..30.0, th in 0.0f64..std::f64::consts::TAU,
+            graze in proptest::bool::ANY,
+        ) {
+            let a = [ax, ay];
+            // Half the cases: the segment ends exactly r from the centre along x or y.
+            let a = if graze { [cx - r, cy + 0.5 * r * th.sin()] } else { a };
+            let b = [a[0] + len * th.cos(), a[1] + len * th.sin()];
+            let disk = Obstacle::Disk { center: [cx, cy], radius: r };
+            if disk.hits_segment(a, b) {
+                proptest::prop_assert!(disk.may_meet_segment(a, b), "skipped a disk the segment hits: {a:?} {b:?}");
+            }
+            if g::point_segment_distance([cx, cy], a, b) > r + len + 1.0 {
+                let far = [a[0].min(b[0]) - cx, cx - a[0].max(b[0]), a[1].min(b[1]) - cy, cy - a[1].max(b[1])].iter().any(|d| *d > r + 1e-6);
+                proptest::prop_assert_eq!(disk.may_meet_segment(a, b), !far);
+            }
+        }
     }
 }
