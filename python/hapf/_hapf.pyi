@@ -114,6 +114,9 @@ class PlanResult:
     def cost_native(self) -> float:
         """The method's own cost (HAPF: the integral of Q + gamma W; optimal: T(start)); NaN where none."""
     @property
+    def grid_error(self) -> float:
+        """optimal's estimate of the error of its J*: abs(T_h - T_2h) for fast marching with extrapolation, 0 when exact (under length); NaN otherwise."""
+    @property
     def cost_flown(self) -> float:
         """J with the controller's own u(t) (HAPF methods), else NaN."""
     @property

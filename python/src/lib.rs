@@ -338,6 +338,12 @@ impl PlanResult {
     fn cost_native(&self) -> f64 {
         self.inner.row.cost_native
     }
+    /// `optimal`'s estimate of the error of its J*: |T_h − T_2h| for fast
+    /// marching with extrapolation, 0 when exact (under length); NaN otherwise.
+    #[getter]
+    fn grid_error(&self) -> f64 {
+        self.inner.row.grid_error
+    }
     /// J with the controller's own u(t) (HAPF methods), else NaN.
     #[getter]
     fn cost_flown(&self) -> f64 {

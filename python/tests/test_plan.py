@@ -24,6 +24,9 @@ def check_rows(sweep, rows, methods, goals=False):
         assert comparable(got.row) == comparable(row), f"{row['method']} {row['config']} seed {row['seed']} start {row['start_index']}"
         assert got.status == row["status"] and got.reached == (row["reached"] == "1")
         assert got.cost == float(row["cost"]) or (math.isnan(got.cost) and row["cost"] == "")
+        if row["method"] == "optimal":
+            # Fast marching with extrapolation estimates its grid error, |T_h - T_2h| > 0.
+            assert got.grid_error == float(row["grid_error"]) and got.grid_error > 0
         seen.add(row["method"])
     assert seen == set(methods), f"rows for every method: {sorted(seen)}"
 
