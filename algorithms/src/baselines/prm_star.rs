@@ -28,9 +28,25 @@
 //! which is exactly the shortest start-to-goal path of the roadmap with the
 //! start added (a cheapest path never returns to the start). So:
 //! - `train_s` = the roadmap: milestones, graph, goal and the Dijkstra
-//!   ([`Roadmap::build`]), once per job, the same in every row;
+//!   ([`Roadmap::build`]), once per job, the same in every row; or, when
+//!   the process kept the job's milestones ([`Roadmap::shared`]), what the
+//!   job actually spent: the goal joined and the Dijkstra;
 //! - `plan_s` = one start's query ([`Roadmap::query`]);
 //! - `iterations` = milestones.
+//!
+//! Multi-query across goals: the milestones, their edges and those edges'
+//! validity do not depend on the goal (it is the last point, and each point
+//! is joined to nearest *earlier* points only: [`Incremental`]), nor, under
+//! path length, their costs. [`Milestones`] is that part;
+//! [`Roadmap::shared`] keeps the last one the process built (as
+//! `HarmonicMap::shared` keeps the map), keyed by workspace, milestone count
+//! and seed, with every edge check (and, for the same functional, every
+//! exact cost) the jobs on it resolved, so the next job of the sweep (the
+//! next goal) joins its goal to it instead of building it again. Checks and
+//! costs are pure functions of the edge, and the lazy Dijkstra gives the
+//! eager one's values whatever is already resolved, so every row (path,
+//! cost, iterations, reasons) is the one a fresh roadmap gives, in any
+//! order of goals (tests): only the times change.
 //!
 //! A start the roadmap cannot reach is a row with `reached = false` and a
 //! reason, never a panic.
@@ -39,12 +55,13 @@
 //! algorithms for optimal motion planning", IJRR 30(7), 2011 (PRM*,
 //! Algorithm 4 with k-nearest connections).
 
-use super::roadmap_graph::{cheapest_free_link, near_candidates, SampleGraph, Values};
-use crate::cost::Functional;
+use super::roadmap_graph::{cheapest_free_link, near_candidates, Incremental, SampleGraph, Values};
+use crate::cost::{Functional, Scored};
 use hapf_proto::geometry::{self as g, Point};
 use hapf_proto::workspace::Workspace;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// The ChaCha8 stream of the milestones ("prm" in ASCII): RRT* uses the
@@ -90,6 +107,136 @@ pub fn draw_milestones(ws: &Workspace, n: usize, rng: &mut ChaCha8Rng) -> Result
         }
     }
     Ok(out)
+}
+
+/// The goal-independent part of a roadmap (module doc): the milestones of
+/// a (workspace, count, seed), joined, and the validity (and, for one
+/// functional, the exact cost) of every edge among them that a Dijkstra on
+/// them resolved so far.
+pub struct Milestones {
+    graph: Incremental,
+    cache: Mutex<EdgeCache>,
+}
+
+/// What the roadmaps on one [`Milestones`] resolved of its edges.
+struct EdgeCache {
+    /// By edge id: 0 unknown, 1 free, -1 blocked.
+    state: Vec<i8>,
+    /// By edge id, under `functional` (NaN before).
+    cost: Vec<f64>,
+    functional: Option<Scored>,
+}
+
+/// The last milestones this process built, with what they were drawn from
+/// (the workspace, the count and the seed): the goals of a sweep are jobs
+/// of their own, and each would otherwise draw and join the same
+/// milestones again.
+#[allow(clippy::type_complexity)]
+static SHARED: Mutex<Option<(Workspace, usize, u64, Arc<Milestones>)>> = Mutex::new(None);
+
+fn kept() -> std::sync::MutexGuard<'static, Option<(Workspace, usize, u64, Arc<Milestones>)>> {
+    SHARED.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+impl Milestones {
+    /// Draws `milestones` points ([`draw_milestones`]) and joins each to its
+    /// k(i + 1) nearest predecessors, no edge checked.
+    pub fn build(ws: &Workspace, milestones: usize, rng: &mut ChaCha8Rng) -> Result<Milestones, String> {
+        let points = draw_milestones(ws, milestones, rng)?;
+        let graph = Incremental::new(points, ws.bbox(), neighbours);
+        let m = graph.edges();
+        Ok(Milestones { graph, cache: Mutex::new(EdgeCache { state: vec![0; m], cost: vec![f64::NAN; m], functional: None }) })
+    }
+
+    /// The milestones of `ws`, `milestones` and `seed` ([`roadmap_rng`]):
+    /// the ones built last in this process if they match, else built now
+    /// and kept in their place (a failed build keeps nothing; one set is
+    /// kept at most). As `HarmonicMap::shared`, the lock is not held while
+    /// building: two jobs that miss at once both build (the same points),
+    /// and the second's is kept; jobs running at once on the same
+    /// milestones share them, each with its own copy of the edge cache.
+    pub fn shared(ws: &Workspace, milestones: usize, seed: u64) -> Result<Arc<Milestones>, String> {
+        if let Some((w, n, s, m)) = kept().as_ref() {
+            if w == ws && *n == milestones && *s == seed {
+                return Ok(Arc::clone(m));
+            }
+        }
+        let m = Arc::new(Milestones::build(ws, milestones, &mut roadmap_rng(seed))?);
+        *kept() = Some((ws.clone(), milestones, seed, Arc::clone(&m)));
+        Ok(m)
+    }
+
+    /// Drops the kept milestones.
+    pub fn release_shared() {
+        *kept() = None;
+    }
+
+    /// About how much memory the kept milestones hold [bytes], 0 when none.
+    pub fn kept_bytes() -> u64 {
+        kept().as_ref().map_or(0, |(_, _, _, m)| m.approx_bytes())
+    }
+
+    /// About how much memory these milestones hold [bytes]: points (twice,
+    /// with the grid's entry) and edges (ends, cost, state).
+    pub fn approx_bytes(&self) -> u64 {
+        (self.graph.len() * (16 + 24) + self.graph.edges() * (8 + 8 + 8 + 1)) as u64
+    }
+
+    /// Number of milestones.
+    pub fn len(&self) -> usize {
+        self.graph.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.graph.is_empty()
+    }
+
+    /// Edges among the milestones whose validity is known so far.
+    pub fn resolved(&self) -> usize {
+        self.cache.lock().unwrap_or_else(|p| p.into_inner()).state.iter().filter(|s| **s != 0).count()
+    }
+
+    /// The roadmap of `goal`: the goal joined to its k(n + 1) nearest
+    /// milestones, exactly as [`Roadmap::build`] joins it, the edges known
+    /// from earlier goals taken as resolved (their costs too when `f` is
+    /// the functional they were costed by), the Dijkstra from the goal, and
+    /// what it resolved added to the cache. Same values, paths and costs
+    /// as [`Roadmap::build`] of the same milestones (module doc).
+    pub fn roadmap(&self, ws: &Workspace, goal: Point, f: &Scored) -> Result<Roadmap, String> {
+        let clock = Instant::now();
+        if !ws.is_free(goal) {
+            return Err(format!("the goal ({}, {}) is not in the free space", goal[0], goal[1]));
+        }
+        let n = self.graph.len();
+        let m = self.graph.edges();
+        let mut graph = self.graph.with_last(goal, neighbours(n + 1));
+        {
+            let cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+            let costs = (cache.functional.as_ref() == Some(f)).then_some(&cache.cost[..]);
+            graph.assume_edges(&cache.state, costs);
+        }
+        let values = graph.values_from(ws, f, n as u32);
+        {
+            let mut cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+            for (known, &got) in cache.state.iter_mut().zip(&graph.edge_states()[..m]) {
+                if *known == 0 {
+                    *known = got;
+                }
+            }
+            if cache.functional.as_ref() == Some(f) {
+                for (known, &got) in cache.cost.iter_mut().zip(&graph.edge_costs()[..m]) {
+                    if known.is_nan() {
+                        *known = got;
+                    }
+                }
+            } else {
+                cache.cost.clear();
+                cache.cost.extend_from_slice(&graph.edge_costs()[..m]);
+                cache.functional = Some(*f);
+            }
+        }
+        Ok(Roadmap { graph, values, goal, milestones: n, build_s: clock.elapsed().as_secs_f64() })
+    }
 }
 
 /// One job's roadmap: the milestones and the goal (the last point), its
@@ -154,6 +301,23 @@ impl Roadmap {
             None => (None, f64::INFINITY),
         };
         Query { path, cost, wall_s: clock.elapsed().as_secs_f64() }
+    }
+
+    /// The roadmap of `goal` on the milestones of (`ws`, `milestones`,
+    /// `seed`) that the process keeps ([`Milestones::shared`]): the same
+    /// roadmap as [`Roadmap::build`] with [`roadmap_rng`]`(seed)` (the same
+    /// errors too: the goal is checked first), built from the milestones
+    /// and edge checks earlier goals left when they match. `build_s` is the
+    /// time this call spent: the milestones too when it drew them, else the
+    /// goal joined and the Dijkstra only.
+    pub fn shared(ws: &Workspace, goal: Point, f: &Scored, milestones: usize, seed: u64) -> Result<Roadmap, String> {
+        let clock = Instant::now();
+        if !ws.is_free(goal) {
+            return Err(format!("the goal ({}, {}) is not in the free space", goal[0], goal[1]));
+        }
+        let mut map = Milestones::shared(ws, milestones, seed)?.roadmap(ws, goal, f)?;
+        map.build_s = clock.elapsed().as_secs_f64();
+        Ok(map)
     }
 
     /// Points of the roadmap (milestones, then the goal).
@@ -255,5 +419,83 @@ mod tests {
         };
         assert_eq!(answer(3), answer(3));
         assert_ne!(answer(3), answer(4));
+    }
+
+    /// Everything a row takes from a roadmap and a start, bit for bit, and
+    /// the roadmap's values.
+    fn answers(map: &Roadmap, ws: &Workspace, f: &Scored, starts: &[Point]) -> Vec<(Option<Vec<[u64; 2]>>, u64, usize, Vec<u64>, Vec<u32>)> {
+        let bits = |p: &Point| [p[0].to_bits(), p[1].to_bits()];
+        starts
+            .iter()
+            .map(|s| {
+                let q = map.query(ws, f, *s);
+                (q.path.map(|p| p.iter().map(bits).collect()), q.cost.to_bits(), neighbours(map.len() + 1), map.values.value.iter().map(|v| v.to_bits()).collect(), map.values.next.clone())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn goals_on_shared_milestones_answer_as_fresh_roadmaps_bit_for_bit_in_any_order() {
+        use hapf_proto::job::{CostParams, Objective};
+        let ws = thesis_workspace();
+        let points: Vec<Point> = THESIS_STARTS.iter().copied().chain([THESIS_GOAL, [2.5, -4.0]]).collect();
+        let params: CostParams = UNIT_COST;
+        for objective in [Objective::Length, Objective::Quadratic] {
+            let f_of = |goal: Point| Scored::new(objective, &params, goal);
+            let fresh: Vec<_> = points
+                .iter()
+                .map(|&goal| {
+                    let map = Roadmap::build(&ws, goal, &f_of(goal), 2500, &mut roadmap_rng(9)).unwrap();
+                    (map.work(), answers(&map, &ws, &f_of(goal), &points))
+                })
+                .collect();
+            let base = Milestones::build(&ws, 2500, &mut roadmap_rng(9)).unwrap();
+            let orders: [Vec<usize>; 2] = [(0..points.len()).collect(), (0..points.len()).rev().collect()];
+            for (pass, order) in orders.iter().enumerate() {
+                for &i in order {
+                    let goal = points[i];
+                    let map = base.roadmap(&ws, goal, &f_of(goal)).unwrap();
+                    assert_eq!(map.milestones, 2500);
+                    assert!(answers(&map, &ws, &f_of(goal), &points) == fresh[i].1, "{objective:?}, pass {pass}, goal {i}: not the fresh roadmap's answers");
+                    let (w, alone) = (map.work(), fresh[i].0);
+                    // The first goal starts from nothing: the fresh work.
+                    // Every later one re-checks no milestone edge an
+                    // earlier one checked; the second pass repeats goals,
+                    // so it checks at most the goal's own edges.
+                    if pass == 0 && i == order[0] {
+                        assert_eq!(w, alone);
+                    } else {
+                        assert!(w.checked < alone.checked, "{objective:?}, pass {pass}, goal {i}: {w:?} vs fresh {alone:?}");
+                    }
+                    if pass == 1 {
+                        assert!(w.checked <= neighbours(2501) as u64, "{objective:?}, goal {i}: {w:?}");
+                        if objective == Objective::Length {
+                            assert!(w.costed <= neighbours(2501) as u64, "{objective:?}, goal {i}: {w:?}");
+                        }
+                    }
+                }
+            }
+            assert!(base.resolved() > 0);
+        }
+    }
+
+    #[test]
+    fn the_process_keeps_the_last_milestones_and_a_shared_roadmap_is_the_fresh_one() {
+        let ws = thesis_workspace();
+        let f = Scored::Length(PathLength);
+        let a = Milestones::shared(&ws, 1200, 4).unwrap();
+        let b = Milestones::shared(&ws, 1200, 4).unwrap();
+        assert!(Arc::ptr_eq(&a, &b), "the same key reuses the kept milestones");
+        let map = Roadmap::shared(&ws, [2.5, -4.0], &f, 1200, 4).unwrap();
+        let fresh = Roadmap::build(&ws, [2.5, -4.0], &f, 1200, &mut roadmap_rng(4)).unwrap();
+        assert!(answers(&map, &ws, &f, &THESIS_STARTS) == answers(&fresh, &ws, &f, &THESIS_STARTS));
+        assert!(!Arc::ptr_eq(&a, &Milestones::shared(&ws, 1200, 5).unwrap()), "another seed, other milestones");
+        assert!(!Arc::ptr_eq(&a, &Milestones::shared(&ws, 1201, 4).unwrap()), "another count, other milestones");
+        // A goal in an obstacle fails as the fresh build does.
+        let blocked = [0.0, 0.0];
+        if !ws.is_free(blocked) {
+            assert_eq!(Roadmap::shared(&ws, blocked, &f, 1200, 4).err(), Roadmap::build(&ws, blocked, &f, 1200, &mut roadmap_rng(4)).err());
+        }
+        assert!(Milestones::kept_bytes() > 0);
     }
 }

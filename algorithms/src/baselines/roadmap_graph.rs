@@ -173,11 +173,29 @@ pub struct SampleGraph {
 pub const BYTES_PER_POINT: usize = 16 + 24 + 16 + 4 + 8 + 4 + 16;
 pub const BYTES_PER_EDGE: usize = 2 * 8 + 8 + 8 + 1;
 
-impl SampleGraph {
-    /// OMPL PRMstar's graph: point i (in order) is joined to its
-    /// `k_of(i + 1)` nearest among points 0..i (the count includes the new
-    /// point, as OMPL's `milestoneCount()` does once the vertex is added).
-    pub fn incremental(points: Vec<Point>, bbox: [f64; 4], k_of: impl Fn(usize) -> usize) -> SampleGraph {
+/// An incremental graph ([`SampleGraph::incremental`]) before its last
+/// point: PRM*'s milestones, joined, without the goal.
+///
+/// Point i is joined to its k(i + 1) nearest among points 0..i only, so
+/// the edges among these points (their ids and order too) are the same
+/// whatever point comes last: adding it ([`Incremental::with_last`]) gives
+/// exactly the graph [`SampleGraph::incremental`] builds from all the
+/// points (a test), its edges numbered after these. The k-nearest query of
+/// the last point starts from the same `hint` as it would there (the
+/// previous query's k-th distance), since the order of its neighbours, so
+/// of its edges, depends on it.
+pub struct Incremental {
+    bbox: [f64; 4],
+    grid: BucketGrid,
+    pos: Vec<Point>,
+    ends: Vec<(u32, u32)>,
+    hint: f64,
+}
+
+impl Incremental {
+    /// `points`, point i (in order) joined to its `k_of(i + 1)` nearest
+    /// predecessors.
+    pub fn new(points: Vec<Point>, bbox: [f64; 4], k_of: impl Fn(usize) -> usize) -> Incremental {
         let mut grid = BucketGrid::new(bbox);
         let (mut found, mut hint) = (Vec::new(), f64::NAN);
         let mut ends = Vec::new();
@@ -186,7 +204,56 @@ impl SampleGraph {
             ends.extend(found.iter().map(|nb| (nb.id, i as u32)));
             grid.push(p);
         }
-        SampleGraph::from_edges(grid, points, ends)
+        Incremental { bbox, grid, pos: points, ends, hint }
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Number of edges among the points.
+    pub fn edges(&self) -> usize {
+        self.ends.len()
+    }
+
+    /// The graph of these points.
+    pub fn graph(self) -> SampleGraph {
+        SampleGraph::from_edges(self.grid, self.pos, self.ends)
+    }
+
+    /// The graph of these points and `p`, joined to its `k` nearest among
+    /// them (the type doc): O(points + edges), no edge checked. The point
+    /// set's grid is made again by the same pushes in the same order, so it
+    /// is the same grid.
+    pub fn with_last(&self, p: Point, k: usize) -> SampleGraph {
+        let (mut found, mut hint) = (Vec::new(), self.hint);
+        self.grid.k_nearest(p, k, &mut hint, &mut found);
+        let i = self.pos.len() as u32;
+        let mut ends = Vec::with_capacity(self.ends.len() + found.len());
+        ends.extend_from_slice(&self.ends);
+        ends.extend(found.iter().map(|nb| (nb.id, i)));
+        let mut pos = Vec::with_capacity(self.pos.len() + 1);
+        pos.extend_from_slice(&self.pos);
+        pos.push(p);
+        let mut grid = BucketGrid::new(self.bbox);
+        for &q in &pos {
+            grid.push(q);
+        }
+        SampleGraph::from_edges(grid, pos, ends)
+    }
+}
+
+impl SampleGraph {
+    /// OMPL PRMstar's graph: point i (in order) is joined to its
+    /// `k_of(i + 1)` nearest among points 0..i (the count includes the new
+    /// point, as OMPL's `milestoneCount()` does once the vertex is added).
+    pub fn incremental(points: Vec<Point>, bbox: [f64; 4], k_of: impl Fn(usize) -> usize) -> SampleGraph {
+        Incremental::new(points, bbox, k_of).graph()
     }
 
     /// The symmetric k-nearest-neighbour graph: every point joined to its
@@ -263,6 +330,30 @@ impl SampleGraph {
     /// The edge checks and exact costs done so far.
     pub fn work(&self) -> EdgeWork {
         self.work
+    }
+
+    /// Each edge's validity as resolved so far (0 unknown, 1 free, -1
+    /// blocked), by edge id.
+    pub fn edge_states(&self) -> &[i8] {
+        &self.state
+    }
+
+    /// Each edge's exact cost as computed so far (NaN before), by edge id.
+    pub fn edge_costs(&self) -> &[f64] {
+        &self.cost
+    }
+
+    /// Takes the validity of edges `0..states.len()` as already resolved
+    /// (0 still unknown): they are pure functions of the edge's segment, so
+    /// a known state changes no value, only the work (the lazy search and
+    /// the eager one agree, module doc). With `costs`, the same for the
+    /// exact costs, which must be this functional's. Not counted in
+    /// [`SampleGraph::work`].
+    pub fn assume_edges(&mut self, states: &[i8], costs: Option<&[f64]>) {
+        self.state[..states.len()].copy_from_slice(states);
+        if let Some(c) = costs {
+            self.cost[..c.len()].copy_from_slice(c);
+        }
     }
 
     /// The `k` nearest graph points of q (unordered), into `out`; `hint`
@@ -587,5 +678,33 @@ mod tests {
         }
         let expected: usize = (0..500).map(|i| k_of(i + 1).min(i)).sum();
         assert_eq!(graph.edges(), expected);
+    }
+
+    #[test]
+    fn milestone_edges_do_not_depend_on_the_last_point() {
+        // The graph of the points and a last one, built at once or as the
+        // points joined and then the last: the same edges, ids, adjacency
+        // and grid; and the edges among the points are the same for any
+        // last point (the first ones, in the same order).
+        let ws = thesis_workspace();
+        let pts = random_points(&ws, 1500, 6);
+        let k_of = |n: usize| (4.08 * (n as f64).ln()).ceil() as usize;
+        let base = Incremental::new(pts.clone(), ws.bbox(), k_of);
+        let only = Incremental::new(pts.clone(), ws.bbox(), k_of).graph();
+        assert_eq!(base.edges(), only.edges());
+        for last in [THESIS_GOAL, [1.0, -3.0], pts[7]] {
+            let mut all = pts.clone();
+            all.push(last);
+            let whole = SampleGraph::incremental(all, ws.bbox(), k_of);
+            let joined = base.with_last(last, k_of(pts.len() + 1));
+            assert_eq!((&whole.pos, &whole.ends, &whole.offsets, &whole.adj), (&joined.pos, &joined.ends, &joined.offsets, &joined.adj));
+            assert_eq!(&whole.ends[..only.edges()], &only.ends[..]);
+            for (q, k) in [(last, 40), ([0.3, 0.2], 7), (pts[100], 1)] {
+                let (mut a, mut b, mut h1, mut h2) = (Vec::new(), Vec::new(), f64::NAN, f64::NAN);
+                whole.k_nearest(q, k, &mut h1, &mut a);
+                joined.k_nearest(q, k, &mut h2, &mut b);
+                assert_eq!(a, b, "the grids answer alike, in the same order");
+            }
+        }
     }
 }
