@@ -12,25 +12,31 @@
 //!
 //! OMPL's circles under length (experiments/peers/bench_length.sh, issue 30):
 //! `prm_bench --circles WORKSPACE_TOML QUERIES_TXT SEED MILESTONES QUERIES`
-//! answers queries 0 .. QUERIES-1 as a sweep does (peer_circles: the
-//! imported workspace, OMPL's query file): each query has its own goal, so
-//! its own job and roadmap ([`Roadmap::build`] for that goal under
-//! [`PathLength`], the same milestones for every query since they come from
-//! [`roadmap_rng`]`(SEED)` alone), then [`Roadmap::query`] of its start.
-//! Prints one line per query,
-//! `query,start_x,start_y,goal_x,goal_y,seed,milestones,build_seconds,query_seconds,cost,edges`.
+//! answers queries 0 .. QUERIES-1 as a sweep does in one worker
+//! (peer_circles: the imported workspace, OMPL's query file): each query
+//! has its own goal, so its own job and roadmap, [`Roadmap::shared`] for
+//! that goal under [`PathLength`]: the first query draws and joins the
+//! milestones (from [`roadmap_rng`]`(SEED)` alone, the same for every
+//! query), every later one joins its goal to the milestones the process
+//! kept, with the edge checks earlier goals did; then [`Roadmap::query`] of
+//! its start. `--circles-fresh` builds every query's roadmap from nothing
+//! ([`Roadmap::build`], as a sweep did before the milestones were shared):
+//! the same answers, bit for bit. Prints one line per query,
+//! `query,start_x,start_y,goal_x,goal_y,seed,milestones,build_seconds,query_seconds,cost,edges`
+//! (build_seconds: what that query's roadmap took; edges: segments it
+//! checked).
 
 use hapf_proto::fixtures::{thesis_workspace, THESIS_GOAL, THESIS_STARTS, UNIT_COST};
 use hapf_algorithms::baselines::prm_star::{roadmap_rng, Roadmap};
 use hapf_algorithms::cost::{Functional, Quadratic};
-use hapf_algorithms::cost::PathLength;
+use hapf_algorithms::cost::{PathLength, Scored};
 use std::process::ExitCode;
 
 mod peer_circles;
 
-fn circles(args: &[String]) -> ExitCode {
+fn circles(args: &[String], fresh: bool) -> ExitCode {
     let [ws, queries, s, n, count] = args else {
-        eprintln!("usage: prm_bench --circles WORKSPACE_TOML QUERIES_TXT SEED MILESTONES QUERIES");
+        eprintln!("usage: prm_bench --circles[-fresh] WORKSPACE_TOML QUERIES_TXT SEED MILESTONES QUERIES");
         return ExitCode::from(2);
     };
     let (Ok(seed), Ok(milestones), Ok(count)) = (s.parse::<u64>(), n.parse::<usize>(), count.parse::<usize>()) else {
@@ -49,7 +55,8 @@ fn circles(args: &[String]) -> ExitCode {
         return ExitCode::from(2);
     }
     for (i, q) in queries.iter().take(count).enumerate() {
-        let map = match Roadmap::build(&ws, q.goal, &PathLength, milestones, &mut roadmap_rng(seed)) {
+        let built = if fresh { Roadmap::build(&ws, q.goal, &PathLength, milestones, &mut roadmap_rng(seed)) } else { Roadmap::shared(&ws, q.goal, &Scored::Length(PathLength), milestones, seed) };
+        let map = match built {
             Ok(m) => m,
             Err(e) => {
                 eprintln!("prm_bench: query {i}: {e}");
@@ -66,15 +73,17 @@ fn circles(args: &[String]) -> ExitCode {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.first().map(String::as_str) == Some("--circles") {
-        return circles(&args[1..]);
+    match args.first().map(String::as_str) {
+        Some("--circles") => return circles(&args[1..], false),
+        Some("--circles-fresh") => return circles(&args[1..], true),
+        _ => {}
     }
     let parsed = match args.as_slice() {
         [i, s, n] => i.parse::<usize>().ok().zip(s.parse::<u64>().ok()).zip(n.parse::<usize>().ok()),
         _ => None,
     };
     let Some(((index, seed), milestones)) = parsed.filter(|((i, _), _)| *i < THESIS_STARTS.len()) else {
-        eprintln!("usage: prm_bench START_INDEX(0-3) SEED MILESTONES | --circles WORKSPACE_TOML QUERIES_TXT SEED MILESTONES QUERIES");
+        eprintln!("usage: prm_bench START_INDEX(0-3) SEED MILESTONES | --circles[-fresh] WORKSPACE_TOML QUERIES_TXT SEED MILESTONES QUERIES");
         return ExitCode::from(2);
     };
     let ws = thesis_workspace();
