@@ -234,9 +234,10 @@ pub fn serve(args: &WorkerArgs, conn: &Connection) -> Result<(), LoopError> {
     }
 }
 
-/// Whether the kept harmonic map, the job's memory estimate and what the
-/// worker reserves anyway fit under this process's RLIMIT_AS (the cap the
-/// coordinator set from `[service] max_job_memory`; no cap: they fit).
+/// Whether what the process keeps between jobs (the harmonic map, PRM*'s
+/// milestones), the job's memory estimate and what the worker reserves
+/// anyway fit under this process's RLIMIT_AS (the cap the coordinator set
+/// from `[service] max_job_memory`; no cap: they fit).
 fn kept_map_fits(job: &Job, threads: usize) -> bool {
     let mut lim = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
     // SAFETY: getrlimit writes one rlimit through a valid pointer.
@@ -244,6 +245,7 @@ fn kept_map_fits(job: &Job, threads: usize) -> bool {
         return true;
     }
     let need = hapf_algorithms::map::harmonic_map::HarmonicMap::kept_bytes()
+        .saturating_add(hapf_algorithms::baselines::prm_star::Milestones::kept_bytes())
         .saturating_add(hapf_proto::resources::estimate(job).bytes)
         .saturating_add(hapf_proto::resources::worker_reserved_address_space(threads));
     need <= lim.rlim_cur as u64
@@ -268,8 +270,13 @@ fn run_with_heartbeats(args: &WorkerArgs, conn: &Connection, job: &Job, delay: O
             // baseline one rebuild it: 8 s on OMPL's 70 circles). `plan`
             // keeps it throughout: its jobs run side by side, and dropping
             // it there made HAPF jobs rebuild the map.
-            if job.methods.iter().all(|p| p.method().info().baseline) && !kept_map_fits(job, args.threads) {
-                hapf_algorithms::map::harmonic_map::HarmonicMap::release_shared();
+            // PRM*'s kept milestones (tens of MB, rebuilt in a fraction of
+            // a second) go first, for any job.
+            if !kept_map_fits(job, args.threads) {
+                hapf_algorithms::baselines::prm_star::Milestones::release_shared();
+                if job.methods.iter().all(|p| p.method().info().baseline) && !kept_map_fits(job, args.threads) {
+                    hapf_algorithms::map::harmonic_map::HarmonicMap::release_shared();
+                }
             }
             run_job_guarded(job)
         });
