@@ -274,6 +274,37 @@ fn bbox(p: &[Point]) -> [f64; 4] {
     p.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |b, q| [b[0].min(q[0]), b[1].min(q[1]), b[2].max(q[0]), b[3].max(q[1])])
 }
 
+/// The `[ceiling]` section of a map too wide for the ceiling's default
+/// grids (0.01 m fine, 0.04 m coarse: the sweep refuses more than 20,000
+/// cells a side, so beyond 200 m, e.g. a 512 x 512 MovingAI map at 1 m
+/// cells): each grid at the next one-digit size (1, 2, 5 x 10^k) giving at
+/// most 20,000 cells a side; empty when the defaults fit, so that smaller
+/// maps import as before.
+fn ceiling_grid(b: [f64; 4]) -> String {
+    let extent = (b[2] - b[0]).max(b[3] - b[1]);
+    let fit = |default: f64| -> Option<f64> {
+        if extent / default <= 20000.0 {
+            return None;
+        }
+        let need = extent / 20000.0;
+        let e = need.log10().floor() as i32;
+        let step = [1.0, 2.0, 5.0, 10.0].into_iter().map(|d| d * 10f64.powi(e)).find(|s| *s >= need * (1.0 + 1e-12)).unwrap_or(10f64.powi(e + 1));
+        format!("{:.prec$}", step, prec = (-e).max(0) as usize).parse().ok()
+    };
+    let (fine, coarse) = (fit(0.01), fit(0.04));
+    if fine.is_none() && coarse.is_none() {
+        return String::new();
+    }
+    let mut s = format!("\n# The ceiling's default grids would exceed 20000 cells a side on this {extent} m map.\n[ceiling]\n");
+    if let Some(r) = fine {
+        s.push_str(&format!("resolution = {}\n", toml_float(r)));
+    }
+    if let Some(c) = coarse {
+        s.push_str(&format!("coarse = {}\n", toml_float(c.max(fine.unwrap_or(0.0)))));
+    }
+    s
+}
+
 /// The workspace and sweep pairs of a grid, each `(folder, files)`, the
 /// folder empty when there is one pair and `<name>_c<k>` when there are
 /// several (k = 0, 1, ... in order of the components' first query).
@@ -353,7 +384,9 @@ pub fn render(grid: &Grid, queries: &[GridQuery], qfile: &str, name: &str, from:
                 }
                 sw.push_str("]\n\n");
             }
-            sw.push_str(&sweep_tail(bbox(&region.outer)));
+            let b = bbox(&region.outer);
+            sw.push_str(&sweep_tail(b));
+            sw.push_str(&ceiling_grid(b));
             // A grid map's walls are rectilinear with a corner every few
             // cells, where uniform panels leave the map invalid near them
             // (DESIGN.md section 2): on MovingAI's den312d (81 x 65 cells of
