@@ -74,7 +74,7 @@
 //! both ends (O(V²) candidates, each walked through the grid), V·D vertex–disk
 //! tangents and 4·D(D−1)/2 bitangents, sequentially; a query tests the start
 //! and the goal against the V vertices and the 2D tangent points and runs
-//! Dijkstra on the result. Measured (release, sequential, on the shared
+//! Dijkstra on the result. (Superseded: see **Scale** below.) Measured (release, sequential, on the shared
 //! 2-core machine at a load average near 4, two runs; the `#[ignore]` test
 //! `timing::timings`, queries between random free points):
 //! - 70 random disks (radius 0.25–0.6 m, `fixtures::random_disk_field`) in a
@@ -84,9 +84,25 @@
 //!   directed edges; build 136–197 ms, query 1.3–1.8 ms;
 //! - 1,000 random unit squares in a 110 m square (4,000 vertices): 156,860
 //!   directed edges; build 1.9–2.2 s, query 7–10 ms.
+//!
+//! **Scale** (issue 30, MovingAI maps). The vertex pairs are no longer all
+//! tried: from each vertex an occlusion sweep
+//! ([`VisibilityGraph::candidates`]) walks the index's cells in rings,
+//! lets each edge it meets shadow the angular bins it crosses, skips
+//! shadowed cells and stops at a ring with none left; only the vertices
+//! it leaves are tested (bitangent at both ends, then `visible`), the
+//! vertices in parallel (rayon). Its pruning provably removes only pairs
+//! that `visible` rejects, so the graph is the same edge for edge. A query
+//! sweeps from the start and the goal the same way and runs A* (the
+//! straight-line distance to the goal) instead of Dijkstra. Measured by
+//! `cargo run --release --example movingai_scaling` (a seeded 512 x 512
+//! map of random 1-6 cell blocks, 20 % blocked: 13,278 vertices, 252,600
+//! directed edges): build 15.5 s before, 2.3–3.8 s after; 1,000 queries
+//! 3.2 s (load average about 4 on the 2 cores).
 
 use hapf_proto::geometry::{self as g, Point};
 use hapf_proto::workspace::{Obstacle, Workspace};
+use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::TAU;
@@ -96,6 +112,9 @@ pub const TOLERANCE: f64 = 1e-12;
 
 /// Bound on the arc samples' radial offset, relative to the radius.
 pub const ARC_SAGITTA: f64 = 1e-4;
+
+/// Angular bins of the occlusion sweep ([`VisibilityGraph::candidates`]).
+const BINS: usize = 1024;
 
 /// Marks "no disk" in an edge and "the outer boundary" as an edge's owner.
 const NONE: u32 = u32::MAX;
@@ -230,16 +249,121 @@ impl Index {
     }
 }
 
-/// Per-thread working memory of the visibility test.
+/// Per-thread working memory of the visibility test and of the occlusion
+/// sweep (`seen`, `bins`: per bin, the distance beyond which it is shadowed).
 struct Scratch {
     stamp: Vec<u32>,
     generation: u32,
     touches: Vec<(u32, f64)>,
+    seen: Vec<u32>,
+    seen_generation: u32,
+    bins: Vec<f64>,
 }
 
 impl Scratch {
     fn new(items: usize) -> Scratch {
-        Scratch { stamp: vec![0; items], generation: 0, touches: Vec::new() }
+        Scratch { stamp: vec![0; items], generation: 0, touches: Vec::new(), seen: vec![0; items], seen_generation: 0, bins: vec![f64::INFINITY; BINS] }
+    }
+}
+
+/// The pseudo-angle of direction v ≠ 0 in [0, 8): its place on the
+/// perimeter of the square max(|x|, |y|) = 1, counter-clockwise from the
+/// corner (1, −1); increasing with the angle, without trigonometry.
+#[inline]
+fn pseudo(v: Point) -> f64 {
+    let (x, y) = (v[0], v[1]);
+    let s = if x >= y.abs() {
+        1.0 + y / x
+    } else if y >= x.abs() {
+        3.0 - x / y
+    } else if -x >= y.abs() {
+        5.0 + y / x
+    } else {
+        7.0 - x / y
+    };
+    if s >= 8.0 {
+        0.0
+    } else {
+        s
+    }
+}
+
+/// A direction of pseudo-angle s (any real, taken mod 8), not unit.
+#[inline]
+fn direction(s: f64) -> Point {
+    let s = if s >= 8.0 { s - 8.0 } else if s < 0.0 { s + 8.0 } else { s };
+    if s < 2.0 {
+        [1.0, s - 1.0]
+    } else if s < 4.0 {
+        [3.0 - s, 1.0]
+    } else if s < 6.0 {
+        [-1.0, 5.0 - s]
+    } else {
+        [s - 7.0, -1.0]
+    }
+}
+
+/// A pseudo-angle difference taken into [−4, 4] (its arguments differ by less than 12).
+#[inline]
+fn wrap(a: f64) -> f64 {
+    if a > 4.0 {
+        a - 8.0
+    } else if a < -4.0 {
+        a + 8.0
+    } else {
+        a
+    }
+}
+
+/// The width of a bin in pseudo-angle.
+const BIN: f64 = 8.0 / BINS as f64;
+
+/// The bin of direction v ≠ 0.
+#[inline]
+fn bin_of(v: Point) -> usize {
+    ((pseudo(v) / BIN) as usize).min(BINS - 1)
+}
+
+/// Shadows, seen from p, the bins that edge cd crosses transversally (see
+/// [`VisibilityGraph::candidates`]): a bin within cd's pseudo-angular
+/// range whose two bounding rays from p both pass more than 2m from c and
+/// from d, with c and d on opposite sides, gets the squared distance
+/// (1.002 r + m)², r the larger distance from p to cd's line along those
+/// two rays (the distance along a ray to a line is convex in its angle,
+/// so r bounds it over the bin); only when p is more than m from the line.
+fn shadow(p: Point, c: Point, d: Point, m: f64, bins: &mut [f64]) {
+    let f = g::sub(d, c);
+    let lf = g::dot(f, f).sqrt();
+    let (pc, pd) = (g::sub(c, p), g::sub(d, p));
+    let h = g::cross(f, pc);
+    if lf == 0.0 || (h / lf).abs() <= m {
+        return;
+    }
+    let (sc, sd) = (pseudo(pc), pseudo(pd));
+    let span = wrap(sd - sc);
+    let (lo, hi) = if span < 0.0 { (sd, sd - span) } else { (sc, sc + span) };
+    let (first, last) = ((lo / BIN).ceil() as i64, (hi / BIN).floor() as i64 - 1);
+    // Per bounding ray u: whether c and d lie more than 2m on opposite sides of p + t u, and the distance along it to the line.
+    let ray = |b: i64| -> Option<f64> {
+        let u = direction(b as f64 * BIN);
+        let lu = g::dot(u, u).sqrt();
+        let (xc, xd) = (g::cross(u, pc) / lu, g::cross(u, pd) / lu);
+        ((xc > 2.0 * m && xd < -2.0 * m) || (xc < -2.0 * m && xd > 2.0 * m)).then(|| h / g::cross(f, u) * lu)
+    };
+    if first > last {
+        return;
+    }
+    let mut inner = ray(first);
+    for b in first..=last {
+        let outer = ray(b + 1);
+        if let (Some(r0), Some(r1)) = (inner, outer) {
+            let reach = 1.002 * r0.max(r1) + m;
+            let k = b.rem_euclid(BINS as i64) as usize;
+            if bins[k] > reach * reach {
+                bins[k] = reach * reach;
+            }
+        }
+        inner = outer;
     }
 }
 
@@ -279,6 +403,8 @@ pub struct VisibilityGraph {
     adj: Vec<Vec<Edge>>,
     /// Tangent points on each disk: (angle in [0, 2π), node), sorted.
     on_disk: Vec<Vec<(f64, u32)>>,
+    /// The vertex nodes in each cell of `index` (by position).
+    vertex_cells: Vec<Vec<u32>>,
 }
 
 #[inline]
@@ -451,6 +577,7 @@ impl VisibilityGraph {
             pos: Vec::new(),
             adj: Vec::new(),
             on_disk: Vec::new(),
+            vertex_cells: Vec::new(),
         };
         for k in 0..graph.disks.len() {
             graph.disks[k].clear = graph.circle_clear(k);
@@ -478,20 +605,42 @@ impl VisibilityGraph {
         corners(&graph.boundary, false, None, &graph);
         graph.pos = vertices.iter().map(|v| v.p).collect();
         graph.adj = vec![Vec::new(); vertices.len()];
+        graph.vertex_cells = vec![Vec::new(); graph.index.cells.len()];
+        for (i, v) in vertices.iter().enumerate() {
+            let k = graph.index.row(v.p[1]) * graph.index.nx + graph.index.col(v.p[0]);
+            graph.vertex_cells[k].push(i as u32);
+        }
         graph.vertices = vertices;
 
-        let mut scratch = Scratch::new(graph.index.items.len());
+        let items = graph.index.items.len();
+        let mut scratch = Scratch::new(items);
         let nv = graph.vertices.len();
-        // Vertex–vertex segments.
-        for i in 0..nv {
-            for j in (i + 1)..nv {
-                let (vi, vj) = (graph.vertices[i], graph.vertices[j]);
-                let w = g::sub(vj.p, vi.p);
-                if tangent_at(&vi, w, tol) && tangent_at(&vj, [-w[0], -w[1]], tol) && graph.visible(vi.p, vj.p, &mut scratch) {
-                    let len = g::norm(w);
-                    graph.adj[i].push(Edge::segment(j, len));
-                    graph.adj[j].push(Edge::segment(i, len));
-                }
+        // Vertex–vertex segments: for each vertex, the later vertices the
+        // occlusion sweep leaves, tangent at both ends and visible (in
+        // parallel; pushed in the order of the all-pairs loop).
+        let found: Vec<Vec<(u32, f64)>> = (0..nv)
+            .into_par_iter()
+            .map_init(
+                || (Scratch::new(items), Vec::new()),
+                |(s, cand), i| {
+                    let vi = graph.vertices[i];
+                    graph.candidates(vi.p, s, cand);
+                    let mut out = Vec::new();
+                    for &j in cand.iter().filter(|&&j| j as usize > i) {
+                        let vj = graph.vertices[j as usize];
+                        let w = g::sub(vj.p, vi.p);
+                        if tangent_at(&vi, w, tol) && tangent_at(&vj, [-w[0], -w[1]], tol) && graph.visible(vi.p, vj.p, s) {
+                            out.push((j, g::norm(w)));
+                        }
+                    }
+                    out
+                },
+            )
+            .collect();
+        for (i, list) in found.into_iter().enumerate() {
+            for (j, len) in list {
+                graph.adj[i].push(Edge::segment(j as usize, len));
+                graph.adj[j as usize].push(Edge::segment(i, len));
             }
         }
         // Vertex–disk tangents.
@@ -659,6 +808,102 @@ impl VisibilityGraph {
         true
     }
 
+    /// The vertex nodes that may be visible from p, ascending, into `out`:
+    /// every vertex v with `visible(p, v)` is among them (the others are
+    /// only pruned by the caller's own tests). The occlusion sweep walks
+    /// the cells of the index in square rings round p's cell; each edge of
+    /// a cell it enters shadows the angular bins (`BINS` round p) that it
+    /// crosses ([`shadow`]); a cell is skipped when every bin of its angular
+    /// range is shadowed nearer than the cell, and the sweep ends at a ring
+    /// with no cell left. A vertex is kept unless its bin is shadowed nearer
+    /// than it.
+    ///
+    /// Why a pruned v is invisible: its bin was shadowed by an edge cd with
+    /// p more than m (= 1e3 tol) from cd's line, the direction pv at least
+    /// δ = 2m / min(|pc|, |pd|) inside the angle cpd, so c and d are about
+    /// 2m from the line pv and the ray pv crosses cd at a point x with
+    /// |px| ≤ r (the bin's farthest crossing); and |pv| > 1.002 r + m, so v lies beyond
+    /// cd's line by at least (|pv| − |px|)·m/|px| > 2 tol. The segment pv
+    /// then crosses cd transversally with all four endpoints more than tol
+    /// from the other's line, which [`contact`] (and so `visible`) calls
+    /// blocked. A skipped cell's vertices are pruned the same way (their
+    /// bins are shadowed nearer than the cell, inflated by m); its edges
+    /// only shadow nothing, which prunes less, never wrongly.
+    fn candidates(&self, p: Point, s: &mut Scratch, out: &mut Vec<u32>) {
+        out.clear();
+        let ix = &self.index;
+        let m = ix.margin;
+        s.bins.iter_mut().for_each(|b| *b = f64::INFINITY);
+        s.seen_generation = s.seen_generation.wrapping_add(1);
+        if s.seen_generation == 0 {
+            s.seen.iter_mut().for_each(|x| *x = 0);
+            s.seen_generation = 1;
+        }
+        let (nx, ny) = (ix.nx as i64, ix.ny as i64);
+        let (ci, cj) = (ix.col(p[0]) as i64, ix.row(p[1]) as i64);
+        let rings = ci.max(nx - 1 - ci).max(cj).max(ny - 1 - cj);
+        let Scratch { seen, seen_generation, bins, .. } = s;
+        for k in 0..=rings {
+            let mut open = false;
+            for j in (cj - k).max(0)..=(cj + k).min(ny - 1) {
+                let whole_row = j == cj - k || j == cj + k;
+                let step = if whole_row || k == 0 { 1 } else { 2 * k };
+                let mut i = ci - k;
+                while i <= ci + k {
+                    if i >= 0 && i < nx && !self.hidden(p, i as usize, j as usize, bins) {
+                        open = true;
+                        let cell = j as usize * ix.nx + i as usize;
+                        out.extend_from_slice(&self.vertex_cells[cell]);
+                        for &id in &ix.cells[cell] {
+                            if seen[id as usize] == *seen_generation {
+                                continue;
+                            }
+                            seen[id as usize] = *seen_generation;
+                            if let Item::Edge { a: c, b: d, .. } = &ix.items[id as usize] {
+                                shadow(p, *c, *d, m, bins);
+                            }
+                        }
+                    }
+                    i += step;
+                }
+            }
+            if !open {
+                break;
+            }
+        }
+        out.retain(|&v| {
+            let q = g::sub(self.vertices[v as usize].p, p);
+            let d2 = g::dot(q, q);
+            d2 == 0.0 || d2 <= bins[bin_of(q)]
+        });
+        out.sort_unstable();
+    }
+
+    /// Whether cell (i, j) of the index, inflated by the margin, is shadowed
+    /// from p: p is outside it and every bin of its angular range (taken
+    /// from its corners) is shadowed nearer than the cell's nearest point.
+    fn hidden(&self, p: Point, i: usize, j: usize, bins: &[f64]) -> bool {
+        let ix = &self.index;
+        let m = ix.margin;
+        let (x0, y0) = (ix.x0 + i as f64 * ix.cell - m - p[0], ix.y0 + j as f64 * ix.cell - m - p[1]);
+        let (x1, y1) = (x0 + ix.cell + 2.0 * m, y0 + ix.cell + 2.0 * m);
+        let (dx, dy) = (x0.max(-x1).max(0.0), y0.max(-y1).max(0.0));
+        let near2 = dx * dx + dy * dy;
+        if near2 <= m * m {
+            return false;
+        }
+        let centre = pseudo([(x0 + x1) / 2.0, (y0 + y1) / 2.0]);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for q in [[x0, y0], [x1, y0], [x1, y1], [x0, y1]] {
+            let a = wrap(pseudo(q) - centre);
+            lo = lo.min(a);
+            hi = hi.max(a);
+        }
+        // (centre + lo ≥ −4: the cast floors.)
+        let (first, last) = (((centre + lo + 8.0) / BIN) as usize, ((centre + hi + 8.0) / BIN) as usize);
+        (first..=last).all(|b| bins[b % BINS] < near2)
+    }
+
     /// Whether the closed segment ab lies in the closure of the free space
     /// (the module doc's test), for a and b in that closure.
     fn visible(&self, a: Point, b: Point, s: &mut Scratch) -> bool {
@@ -675,7 +920,7 @@ impl VisibilityGraph {
         s.touches.clear();
         let mut params = Vec::with_capacity(4);
         let items = &self.index.items;
-        let Scratch { stamp, generation, touches } = s;
+        let Scratch { stamp, generation, touches, .. } = s;
         let clear = self.index.visit_cells(a, b, |cell| {
             for &id in &self.index.cells[cell] {
                 if stamp[id as usize] == *generation {
@@ -762,10 +1007,13 @@ impl VisibilityGraph {
             extra[i].push(Edge::segment(j, len));
             extra[j].push(Edge::segment(i, len));
         };
+        let mut cand = Vec::new();
         for (id, p) in [(n0, start), (n0 + 1, goal)] {
-            for (j, v) in self.vertices.iter().enumerate() {
+            self.candidates(p, &mut scratch, &mut cand);
+            for &j in &cand {
+                let v = &self.vertices[j as usize];
                 if tangent_at(v, g::sub(p, v.p), tol) && self.visible(p, v.p, &mut scratch) {
-                    link(&mut extra, id, j, g::dist(p, v.p));
+                    link(&mut extra, id, j as usize, g::dist(p, v.p));
                 }
             }
             for (k, d) in self.disks.iter().enumerate() {
@@ -794,31 +1042,36 @@ impl VisibilityGraph {
             }
         }
 
-        // Dijkstra from the start.
         let total = n0 + pos.len();
         let position = |i: usize| if i < n0 { self.pos[i] } else { pos[i - n0] };
+        // A* with the straight-line distance to the goal, a consistent
+        // heuristic (every edge, segment or arc, is at least as long as its
+        // chord), so the goal's first pop is its shortest distance.
         let mut dist = vec![f64::INFINITY; total];
+        let mut done = vec![false; total];
         let mut back: Vec<Option<(u32, Edge)>> = vec![None; total];
         let mut heap = BinaryHeap::new();
         let (s, t) = (n0, n0 + 1);
         dist[s] = 0.0;
-        heap.push(Queued(0.0, s as u32));
-        while let Some(Queued(d, u)) = heap.pop() {
+        heap.push(Queued(g::dist(start, goal), s as u32));
+        while let Some(Queued(_, u)) = heap.pop() {
             let u = u as usize;
-            if d > dist[u] {
+            if done[u] {
                 continue;
             }
+            done[u] = true;
             if u == t {
                 break;
             }
+            let d = dist[u];
             let base = if u < n0 { &self.adj[u][..] } else { &[][..] };
             for e in base.iter().chain(extra[u].iter()) {
                 let nd = d + e.len;
                 let v = e.to as usize;
-                if nd < dist[v] {
+                if nd < dist[v] && !done[v] {
                     dist[v] = nd;
                     back[v] = Some((u as u32, *e));
-                    heap.push(Queued(nd, e.to));
+                    heap.push(Queued(nd + g::dist(position(v), goal), e.to));
                 }
             }
         }
@@ -1350,5 +1603,49 @@ mod timing {
         measure(&disks, 1);
         measure(&random_squares(7, 60.0, 300), 2);
         measure(&random_squares(7, 110.0, 1000), 3);
+    }
+}
+
+/// The occlusion sweep's pruning against the exhaustive test: from every
+/// vertex of 200 random unit squares, every vertex that `visible` accepts
+/// is a candidate (and a failure names the edge whose shadow pruned it).
+#[cfg(test)]
+mod sweep_tests {
+    use super::*;
+    #[test]
+    fn visibility_candidates_hold_every_visible_vertex() {
+        let mut corners: Vec<Point> = Vec::new();
+        let mut x = 7u64;
+        let mut r = || { x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407); ((x >> 11) as f64) / ((1u64 << 53) as f64) };
+        while corners.len() < 200 {
+            let p = [0.2 + r() * 38.6, 0.2 + r() * 38.6];
+            if corners.iter().all(|q| (p[0] - q[0]).abs() >= 1.2 || (p[1] - q[1]).abs() >= 1.2) { corners.push(p); }
+        }
+        let obstacles = corners.iter().map(|&[x, y]| Obstacle::Polygon { vertices: vec![[x, y], [x + 1.0, y], [x + 1.0, y + 1.0], [x, y + 1.0]] }).collect();
+        let ws = Workspace::new("sq".into(), vec![[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]], obstacles, "t").unwrap();
+        let gr = VisibilityGraph::build(&ws).unwrap();
+        let mut s = Scratch::new(gr.index.items.len());
+        let mut cand = Vec::new();
+        for i in 0..gr.vertices.len() {
+            let p = gr.vertices[i].p;
+            gr.candidates(p, &mut s, &mut cand);
+            for j in 0..gr.vertices.len() {
+                if gr.visible(p, gr.vertices[j].p, &mut s) && !cand.contains(&(j as u32)) {
+                    let q = gr.vertices[j].p;
+                    // Which edge shadows it?
+                    for it in &gr.index.items {
+                        if let Item::Edge { a: c, b: d, .. } = it {
+                            let mut bins = vec![f64::INFINITY; BINS];
+                            shadow(p, *c, *d, gr.index.margin, &mut bins);
+                            let v = g::sub(q, p);
+                            if g::dot(v, v) > bins[bin_of(v)] {
+                                panic!("{p:?} -> {q:?} visible but shadowed by {c:?} {d:?}: bin {} reach² {} d² {}", bin_of(v), bins[bin_of(v)], g::dot(v, v));
+                            }
+                        }
+                    }
+                    panic!("{p:?} -> {q:?} visible, not a candidate, no single shadow");
+                }
+            }
+        }
     }
 }
