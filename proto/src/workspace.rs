@@ -76,6 +76,19 @@ impl Obstacle {
         }
     }
 
+    /// A lower bound of its distance from a point p outside it, cheaper
+    /// than [`Obstacle::signed_distance`]: how far p lies beyond its
+    /// bounding box along x or y (≤ 0 when p is within the box's slabs).
+    pub fn box_gap(&self, p: Point) -> f64 {
+        match self {
+            Obstacle::Disk { center: c, radius } => (p[0] - c[0]).abs().max((p[1] - c[1]).abs()) - radius,
+            Obstacle::Polygon { vertices } => {
+                let b = bbox_of(vertices);
+                (b[0] - p[0]).max(p[0] - b[2]).max(b[1] - p[1]).max(p[1] - b[3])
+            }
+        }
+    }
+
     /// Whether the closed segment ab touches the obstacle (exact).
     pub fn hits_segment(&self, a: Point, b: Point) -> bool {
         match self {
@@ -163,6 +176,11 @@ impl Workspace {
         }
         let boundary = checked_polygon(boundary, "boundary.polygon", file)?;
         let mut oriented = Vec::with_capacity(obstacles.len());
+        // Each obstacle's bounding box, grown by a hair: two obstacles whose
+        // boxes are apart cannot meet, so only the pairs whose boxes
+        // overlap get the exact test (a 512 x 512 grid map has thousands of
+        // obstacles; all pairs made its validation quadratic).
+        let mut boxes: Vec<[f64; 4]> = Vec::with_capacity(obstacles.len());
         for (i, o) in obstacles.into_iter().enumerate() {
             let field = format!("obstacle[{i}]");
             let o = match o {
@@ -180,11 +198,13 @@ impl Workspace {
                 }
             };
             check_inside_boundary(&o, &boundary).map_err(|p| err(field.clone(), p))?;
+            let bb = grown_box(o.bbox());
             for (j, other) in oriented.iter().enumerate() {
-                if overlaps(&o, other) {
+                if boxes_meet(&bb, &boxes[j]) && overlaps(&o, other) {
                     return Err(err(field, format!("overlaps or touches obstacle[{j}]; obstacles must be pairwise disjoint")));
                 }
             }
+            boxes.push(bb);
             oriented.push(o);
         }
         Ok(Workspace { name, boundary, obstacles: oriented })
@@ -218,6 +238,13 @@ impl Workspace {
             c = -c;
         }
         for o in &self.obstacles {
+            // An obstacle whose bounding box is farther from p along x or y
+            // than c cannot lower it: skipped, the minimum unchanged (a
+            // 512 x 512 grid map's thousands of polygons made every query
+            // check cost a hypot per edge).
+            if o.box_gap(p) > c.max(0.0) * (1.0 + 1e-12) {
+                continue;
+            }
             c = c.min(o.signed_distance(p));
         }
         c
@@ -343,6 +370,17 @@ fn check_inside_boundary(o: &Obstacle, boundary: &[Point]) -> Result<(), String>
     Ok(())
 }
 
+/// A bounding box grown by 1e-9 of its size and position, above the
+/// rounding of a disk's centre ± r, so that boxes apart mean shapes apart.
+fn grown_box(b: [f64; 4]) -> [f64; 4] {
+    let m = 1e-9 * (b[0].abs() + b[1].abs() + b[2].abs() + b[3].abs() + 1.0);
+    [b[0] - m, b[1] - m, b[2] + m, b[3] + m]
+}
+
+fn boxes_meet(a: &[f64; 4], b: &[f64; 4]) -> bool {
+    a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]
+}
+
 fn overlaps(a: &Obstacle, b: &Obstacle) -> bool {
     use Obstacle::*;
     match (a, b) {
@@ -450,6 +488,39 @@ polygon = [[3.0, 2.0], [3.0, 3.0], [4.0, 2.0]]
                 let far = [a[0].min(b[0]) - cx, cx - a[0].max(b[0]), a[1].min(b[1]) - cy, cy - a[1].max(b[1])].iter().any(|d| *d > r + 1e-6);
                 proptest::prop_assert_eq!(disk.may_meet_segment(a, b), !far);
             }
+        }
+    }
+
+    /// `clearance` skips obstacles by their boxes: it must equal the plain
+    /// minimum over every obstacle, bit for bit, at points near and far,
+    /// inside obstacles and out, on a field of many disks and squares.
+    #[test]
+    fn clearance_with_the_box_skip_is_the_plain_minimum_bit_for_bit() {
+        let mut text = String::from("name = \"many\"\n[boundary]\npolygon = [[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]]\n");
+        for i in 0..12 {
+            for j in 0..12 {
+                let (x, y) = (2.0 + 3.0 * i as f64, 2.0 + 3.0 * j as f64);
+                if (i + j) % 2 == 0 {
+                    text += &format!("[[obstacle]]\ndisk = {{ center = [{x}, {y}], radius = 0.7 }}\n");
+                } else {
+                    text += &format!("[[obstacle]]\npolygon = [[{x}, {y}], [{}, {y}], [{}, {}], [{x}, {}]]\n", x + 1.3, x + 1.3, y + 0.9, y + 0.9);
+                }
+            }
+        }
+        let ws = Workspace::from_toml(&text, "many.toml").unwrap();
+        let plain = |p: Point| {
+            let mut c = g::distance_to_polygon_boundary(p, &ws.boundary);
+            if !g::point_in_polygon(p, &ws.boundary) {
+                c = -c;
+            }
+            ws.obstacles.iter().fold(c, |c, o| c.min(o.signed_distance(p)))
+        };
+        let mut x = 0.123_f64;
+        for k in 0..20_000 {
+            // A deterministic scatter over the square and a little beyond.
+            x = (x * 9301.0 + 49297.0) % 233280.0;
+            let p = [-1.0 + 42.0 * x / 233280.0, -1.0 + 42.0 * ((k as f64 * 0.618_033_988_7) % 1.0)];
+            assert_eq!(ws.clearance(p).to_bits(), plain(p).to_bits(), "at {p:?}");
         }
     }
 }
