@@ -17,21 +17,9 @@ use hapf_proto::sweep::Sweep;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// splitmix64: a small seeded generator, so the maps do not depend on a crate's stream.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
+#[path = "../tests/common/splitmix.rs"]
+mod splitmix;
+use splitmix::Rng;
 
 /// Row-major blocked cells of a `side` x `side` map of the given kind.
 fn generate(kind: &str, side: usize, seed: u64) -> Vec<bool> {
