@@ -36,4 +36,5 @@ pub mod baselines;
 pub mod problem;
 pub mod outcome;
 pub mod shared;
+pub mod kept;
 pub mod methods;

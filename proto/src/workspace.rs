@@ -299,11 +299,21 @@ impl Workspace {
     /// edge (see [`Workspace::path_clearance`] for segments that are not free).
     pub fn segment_clearance(&self, a: Point, b: Point) -> f64 {
         if !self.segment_is_free(a, b) {
+            // Only min(0, clearance) counts here, and an obstacle whose box
+            // misses the segment's is > 0 away from all of it: the samples
+            // test the few obstacles near the segment (the exact optimum on
+            // a grid map touches corners, and sampling its 250 m at 1 mm
+            // against 2,500 obstacles took 14 s a row), the same value.
+            let reach = grown_box([a[0].min(b[0]), a[1].min(b[1]), a[0].max(b[0]), a[1].max(b[1])]);
+            let near: Vec<&Obstacle> = self.obstacles.iter().filter(|o| boxes_meet(&grown_box(o.bbox()), &reach)).collect();
             let n = (g::dist(a, b) / 1e-3).ceil().max(1.0) as usize;
             let worst = (0..=n)
                 .map(|k| {
                     let t = k as f64 / n as f64;
-                    self.clearance([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+                    let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+                    // Inside the bounds the boundary's term is ≥ 0, so min(0, it) is 0.
+                    let c = if g::point_in_polygon(p, &self.boundary) { 0.0 } else { -g::distance_to_polygon_boundary(p, &self.boundary) };
+                    near.iter().fold(c, |c, o| c.min(o.signed_distance(p)))
                 })
                 .fold(f64::INFINITY, f64::min);
             return worst.min(0.0);
@@ -521,6 +531,39 @@ polygon = [[3.0, 2.0], [3.0, 3.0], [4.0, 2.0]]
             x = (x * 9301.0 + 49297.0) % 233280.0;
             let p = [-1.0 + 42.0 * x / 233280.0, -1.0 + 42.0 * ((k as f64 * 0.618_033_988_7) % 1.0)];
             assert_eq!(ws.clearance(p).to_bits(), plain(p).to_bits(), "at {p:?}");
+        }
+    }
+
+    /// A segment that is not free gets min(0, the sampled clearance): with
+    /// only the obstacles near it sampled, the same value bit for bit as
+    /// sampling `clearance` itself, for segments grazing, crossing and
+    /// inside obstacles.
+    #[test]
+    fn a_blocked_segment_clearance_is_the_plain_sampled_minimum_bit_for_bit() {
+        let mut text = String::from("name = \"rows\"\n[boundary]\npolygon = [[0.0, 0.0], [20.0, 0.0], [20.0, 20.0], [0.0, 20.0]]\n");
+        for i in 0..6 {
+            for j in 0..6 {
+                let (x, y) = (1.0 + 3.0 * i as f64, 1.0 + 3.0 * j as f64);
+                if (i + j) % 3 == 0 {
+                    text += &format!("[[obstacle]]\ndisk = {{ center = [{}, {}], radius = 0.8 }}\n", x + 1.0, y + 1.0);
+                } else {
+                    text += &format!("[[obstacle]]\npolygon = [[{x}, {y}], [{}, {y}], [{}, {}], [{x}, {}]]\n", x + 2.0, x + 2.0, y + 2.0, y + 2.0);
+                }
+            }
+        }
+        let ws = Workspace::from_toml(&text, "rows.toml").unwrap();
+        let plain = |a: Point, b: Point| {
+            let n = (g::dist(a, b) / 1e-3).ceil().max(1.0) as usize;
+            (0..=n).map(|k| {
+                let t = k as f64 / n as f64;
+                ws.clearance([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+            }).fold(f64::INFINITY, f64::min).min(0.0)
+        };
+        // Along a row of squares' edges (touching), across them, from inside one, and off the bounds.
+        let segments = [([0.5, 2.0], [19.5, 2.0]), ([0.5, 0.5], [19.5, 19.0]), ([4.5, 4.5], [8.2, 5.1]), ([19.0, 10.0], [21.0, 10.5]), ([2.0, 0.5], [2.0, 19.5])];
+        for (a, b) in segments {
+            assert!(!ws.segment_is_free(a, b), "{a:?} {b:?} is meant to be blocked");
+            assert_eq!(ws.segment_clearance(a, b).to_bits(), plain(a, b).to_bits(), "{a:?} -> {b:?}");
         }
     }
 }

@@ -61,6 +61,7 @@ use hapf_proto::geometry::{self as g, Point};
 use hapf_proto::workspace::Workspace;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use crate::kept::KeepLast;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -132,11 +133,7 @@ struct EdgeCache {
 /// of their own, and each would otherwise draw and join the same
 /// milestones again.
 #[allow(clippy::type_complexity)]
-static SHARED: Mutex<Option<(Workspace, usize, u64, Arc<Milestones>)>> = Mutex::new(None);
-
-fn kept() -> std::sync::MutexGuard<'static, Option<(Workspace, usize, u64, Arc<Milestones>)>> {
-    SHARED.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
-}
+static KEPT: KeepLast<(Workspace, usize, u64), Milestones> = KeepLast::new();
 
 impl Milestones {
     /// Draws `milestones` points ([`draw_milestones`]) and joins each to its
@@ -156,24 +153,17 @@ impl Milestones {
     /// and the second's is kept; jobs running at once on the same
     /// milestones share them, each with its own copy of the edge cache.
     pub fn shared(ws: &Workspace, milestones: usize, seed: u64) -> Result<Arc<Milestones>, String> {
-        if let Some((w, n, s, m)) = kept().as_ref() {
-            if w == ws && *n == milestones && *s == seed {
-                return Ok(Arc::clone(m));
-            }
-        }
-        let m = Arc::new(Milestones::build(ws, milestones, &mut roadmap_rng(seed))?);
-        *kept() = Some((ws.clone(), milestones, seed, Arc::clone(&m)));
-        Ok(m)
+        KEPT.get_or_build(&(ws.clone(), milestones, seed), || Milestones::build(ws, milestones, &mut roadmap_rng(seed)))
     }
 
     /// Drops the kept milestones.
     pub fn release_shared() {
-        *kept() = None;
+        KEPT.release();
     }
 
     /// About how much memory the kept milestones hold [bytes], 0 when none.
     pub fn kept_bytes() -> u64 {
-        kept().as_ref().map_or(0, |(_, _, _, m)| m.approx_bytes())
+        KEPT.measure(Milestones::approx_bytes)
     }
 
     /// About how much memory these milestones hold [bytes]: points (twice,

@@ -106,6 +106,11 @@ use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::TAU;
+use std::sync::Arc;
+
+/// The graph of the last workspace built in this process (every goal's job
+/// on a workspace shares it: the graph does not depend on the goal).
+static KEPT: crate::kept::KeepLast<Workspace, VisibilityGraph> = crate::kept::KeepLast::new();
 
 /// Relative tolerance of the visibility test (times the workspace size).
 pub const TOLERANCE: f64 = 1e-12;
@@ -703,6 +708,34 @@ impl VisibilityGraph {
         (self.pos.len(), self.adj.iter().map(Vec::len).sum())
     }
 
+    /// [`VisibilityGraph::build`] of `ws`, or the graph this process built
+    /// for the same workspace last (a sweep's jobs are one per goal; the
+    /// graph is the same for all). Each query adds its start and goal to
+    /// its own search, so jobs at once may share it.
+    pub fn shared(ws: &Workspace) -> Result<Arc<VisibilityGraph>, String> {
+        KEPT.get_or_build(ws, || VisibilityGraph::build(ws))
+    }
+
+    /// Drops the kept graph.
+    pub fn release_shared() {
+        KEPT.release();
+    }
+
+    /// About how much memory the kept graph holds [bytes], 0 when none.
+    pub fn kept_bytes() -> u64 {
+        KEPT.measure(VisibilityGraph::approx_bytes)
+    }
+
+    /// About how much memory this graph holds [bytes]: its nodes (vertex,
+    /// position, adjacency and cell entries), its edges and the obstacles'
+    /// copies (the spatial index is not counted).
+    pub fn approx_bytes(&self) -> u64 {
+        let (nodes, edges) = self.size();
+        let per_node = std::mem::size_of::<Vertex>() + std::mem::size_of::<Point>() + 2 * std::mem::size_of::<Vec<u32>>() + 4;
+        let corners: usize = self.polygons.iter().map(Vec::len).sum::<usize>() + self.boundary.len();
+        (nodes * per_node + edges * std::mem::size_of::<Edge>() + corners * std::mem::size_of::<Point>()) as u64
+    }
+
     fn link(&mut self, i: usize, j: usize, len: f64) {
         self.adj[i].push(Edge::segment(j, len));
         self.adj[j].push(Edge::segment(i, len));
@@ -1132,6 +1165,30 @@ mod tests {
 
     fn square_room(obstacles: Vec<Obstacle>) -> Workspace {
         room(vec![[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]], obstacles)
+    }
+
+    /// The kept graph serves every goal of its workspace with the fresh
+    /// graph's answers bit for bit, and another workspace builds its own.
+    #[test]
+    fn the_shared_graph_is_reused_per_workspace_and_answers_as_a_fresh_one() {
+        let ws = fixtures::thesis_workspace();
+        let other = square_room(vec![Obstacle::Disk { center: [0.0, 0.0], radius: 1.0 }]);
+        VisibilityGraph::release_shared();
+        let (a, b) = (VisibilityGraph::shared(&ws).unwrap(), VisibilityGraph::shared(&ws).unwrap());
+        assert!(Arc::ptr_eq(&a, &b), "the same workspace reuses the kept graph");
+        assert!(VisibilityGraph::kept_bytes() >= a.approx_bytes() && a.approx_bytes() > 0);
+        let fresh = VisibilityGraph::build(&ws).unwrap();
+        for goal in [[1.0, 1.0], [-4.0, 4.0], [4.5, 0.0]] {
+            for start in fixtures::THESIS_STARTS {
+                let (x, y) = (a.shortest(&ws, start, goal).unwrap().unwrap(), fresh.shortest(&ws, start, goal).unwrap().unwrap());
+                assert_eq!(x.length.to_bits(), y.length.to_bits(), "{start:?} -> {goal:?}");
+                assert_eq!(x.path, y.path);
+            }
+        }
+        let c = VisibilityGraph::shared(&other).unwrap();
+        assert!(!Arc::ptr_eq(&a, &c), "another workspace builds its own");
+        VisibilityGraph::release_shared();
+        assert_eq!(VisibilityGraph::kept_bytes(), 0);
     }
 
     fn disk(c: Point, r: f64) -> Obstacle {

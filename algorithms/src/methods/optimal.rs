@@ -17,8 +17,9 @@ use hapf_proto::job::OptimalParams;
 pub enum Optimum {
     /// T on a grid (two, with extrapolation).
     Grid(Solved),
-    /// The obstacles' visibility graph; each start adds its own edges.
-    Exact(VisibilityGraph),
+    /// The obstacles' visibility graph, shared by the jobs of every goal on
+    /// the workspace in this process; each start adds its own edges.
+    Exact(std::sync::Arc<VisibilityGraph>),
 }
 
 impl Plan for OptimalParams {
@@ -30,7 +31,7 @@ impl Plan for OptimalParams {
     /// obstacles' vertices and tangents; `iterations` is its nodes.
     fn prepare(&self, problem: &Problem, _: &Shared) -> Result<Ready<Optimum>, String> {
         if self.exact(problem.kind()) {
-            let graph = VisibilityGraph::build(problem.workspace).map_err(|e| format!("the visibility graph failed: {e}"))?;
+            let graph = VisibilityGraph::shared(problem.workspace).map_err(|e| format!("the visibility graph failed: {e}"))?;
             let nodes = graph.size().0 as u64;
             return Ok(Ready::measured(Optimum::Exact(graph)).with_iterations(nodes));
         }

@@ -235,7 +235,7 @@ pub fn serve(args: &WorkerArgs, conn: &Connection) -> Result<(), LoopError> {
 }
 
 /// Whether what the process keeps between jobs (the harmonic map, PRM*'s
-/// milestones), the job's memory estimate and what the worker reserves
+/// milestones, the visibility graph), the job's memory estimate and what the worker reserves
 /// anyway fit under this process's RLIMIT_AS (the cap the coordinator set
 /// from `[service] max_job_memory`; no cap: they fit).
 fn kept_map_fits(job: &Job, threads: usize) -> bool {
@@ -246,6 +246,7 @@ fn kept_map_fits(job: &Job, threads: usize) -> bool {
     }
     let need = hapf_algorithms::map::harmonic_map::HarmonicMap::kept_bytes()
         .saturating_add(hapf_algorithms::baselines::prm_star::Milestones::kept_bytes())
+        .saturating_add(hapf_algorithms::baselines::visibility::VisibilityGraph::kept_bytes())
         .saturating_add(hapf_proto::resources::estimate(job).bytes)
         .saturating_add(hapf_proto::resources::worker_reserved_address_space(threads));
     need <= lim.rlim_cur as u64
@@ -270,10 +271,11 @@ fn run_with_heartbeats(args: &WorkerArgs, conn: &Connection, job: &Job, delay: O
             // baseline one rebuild it: 8 s on OMPL's 70 circles). `plan`
             // keeps it throughout: its jobs run side by side, and dropping
             // it there made HAPF jobs rebuild the map.
-            // PRM*'s kept milestones (tens of MB, rebuilt in a fraction of
-            // a second) go first, for any job.
+            // PRM*'s kept milestones and the visibility graph (tens of MB,
+            // rebuilt in seconds at most) go first, for any job.
             if !kept_map_fits(job, args.threads) {
                 hapf_algorithms::baselines::prm_star::Milestones::release_shared();
+                hapf_algorithms::baselines::visibility::VisibilityGraph::release_shared();
                 if job.methods.iter().all(|p| p.method().info().baseline) && !kept_map_fits(job, args.threads) {
                     hapf_algorithms::map::harmonic_map::HarmonicMap::release_shared();
                 }
