@@ -86,6 +86,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod collocation;
+mod disk_fmm;
 mod disk_series;
 mod disk_tree;
 mod feature_size;

@@ -36,12 +36,18 @@
 //! half-way between the collocation points after the solve and refuses
 //! the map when it is off by more than [`MAX_CIRCLE_ERROR`].
 //!
+//! **Products.** The solver's rows on the disks are one fast multipole
+//! product (module `disk_fmm`: a local expansion per circle of the far
+//! disks and panels); its rows at the panel midpoints take far groups of
+//! disks as one expansion each (module `disk_tree`).
+//!
 //! **Evaluation.** Far groups of disks are one expansion each (module
-//! `disk_tree`), in the solver's products and in [`Series::add_to`]. A term
+//! `disk_tree`) in [`Series::add_to`]. A term
 //! n of a near disk j at distance R is at most A_n (r_j/R)^n with
 //! A_n = max_{m ≥ n} |α_jm|; the sum stops where the rest is below
 //! [`EVAL_TOLERANCE`] (absolute, in q's units; |q| < 1).
 
+use super::disk_fmm::{self, DiskFmm};
 use super::disk_tree::{self, series_re, DiskTree, Visit};
 use super::panels::Panels;
 use super::treecode::{Accum, Tree};
@@ -297,13 +303,13 @@ pub(super) struct Hybrid<'a> {
     /// Start of disk k's unknowns and rows.
     pub offsets: Vec<usize>,
     size: usize,
-    /// Targets: panel midpoints, then every disk's points in order.
-    targets: Vec<C>,
-    /// The disks' tree, their (c, r), and per target its far nodes (with
+    /// The panel midpoints (the first rows).
+    midpoints: Vec<C>,
+    /// The disks' rows by the fast multipole method, and its tree (one
+    /// disk a leaf), from which each midpoint has its far nodes (with
     /// terms) at far[far_start[t]..far_start[t + 1]] and its near disks
     /// (with terms) likewise.
-    tree: DiskTree,
-    geometry: Vec<(C, f64)>,
+    fmm: DiskFmm,
     far_start: Vec<usize>,
     far: Vec<(u32, u8)>,
     near_start: Vec<usize>,
@@ -323,20 +329,22 @@ impl<'a> Hybrid<'a> {
             o += d.points();
         }
         let size = o;
-        let mut targets: Vec<C> = (0..np)
+        let midpoints: Vec<C> = (0..np)
             .map(|l| {
                 let m = panels.midpoint(l);
                 C::new(m[0], m[1])
             })
             .collect();
-        for d in disks {
-            targets.extend((0..d.points()).map(|i| d.point_at(i as f64)));
-        }
+        let points: Vec<C> = disks.iter().flat_map(|d| (0..d.points()).map(|i| d.point_at(i as f64))).collect();
+        let counts: Vec<usize> = disks.iter().map(Disk::points).collect();
         let geometry: Vec<(C, f64)> = disks.iter().map(|d| (d.centre, d.radius)).collect();
-        let tree = DiskTree::build(&geometry);
-        let lists: Vec<_> = targets.par_iter().map(|&z| tree.interactions(z, PRODUCT_TOLERANCE)).collect();
+        let orders: Vec<usize> = disks.iter().map(|d| d.order).collect();
+        let zero = vec![0.0; np];
+        let structure = Tree::build_with_leaf(panels, &[zero.clone(), zero], disk_fmm::PANEL_LEAF);
+        let fmm = DiskFmm::build(geometry, orders, points, &counts, &structure);
+        let lists: Vec<_> = midpoints.par_iter().map(|&z| fmm.tree().interactions(z, PRODUCT_TOLERANCE)).collect();
         let (mut far_start, mut far, mut near_start, mut near) = (vec![0], Vec::new(), vec![0], Vec::new());
-        for (l, &z) in lists.into_iter().zip(&targets) {
+        for (l, &z) in lists.into_iter().zip(&midpoints) {
             far.extend(l.far);
             near.extend(l.near.iter().map(|&k| (k, disks[k as usize].product_terms(z))));
             far_start.push(far.len());
@@ -354,7 +362,7 @@ impl<'a> Hybrid<'a> {
                     .unzip()
             })
             .collect();
-        Hybrid { panels, disks, part, offsets, size, targets, tree, geometry, far_start, far, near_start, near, trig }
+        Hybrid { panels, disks, part, offsets, size, midpoints, fmm, far_start, far, near_start, near, trig }
     }
 
     pub fn size(&self) -> usize {
@@ -365,25 +373,14 @@ impl<'a> Hybrid<'a> {
         self.part.max_abs_entry()
     }
 
-    /// Row of target t.
-    fn row(&self, t: usize) -> usize {
-        let np = self.panels.count();
-        if t < np {
-            t
-        } else {
-            self.part.size() + (t - np)
-        }
-    }
-
     /// out = A x.
     pub fn apply(&self, x: &[f64], out: &mut [f64]) {
         let np = self.panels.count();
         let pp = self.part.size();
         self.part.apply(&x[..pp], &mut out[..pp]);
-        // The panels' single layer at the disks' points, by the treecode
-        // with σ_j = μ_j / L_j.
+        // The panels' single layer at the disks' points, with σ_j = μ_j / L_j.
         let sigma = [(0..np).map(|j| x[j] / self.panels.len[j]).collect::<Vec<_>>(), vec![0.0; np]];
-        let tree = Tree::build(self.panels, &sigma);
+        let tree = Tree::build_with_leaf(self.panels, &sigma, disk_fmm::PANEL_LEAF);
         // The disks' coefficients α_kn = a_kn - i b_kn, and the tree's
         // expansions of them.
         let alpha: Vec<Vec<C>> = self
@@ -392,18 +389,16 @@ impl<'a> Hybrid<'a> {
             .zip(&self.offsets)
             .map(|(d, &o)| coefficients(&x[o..], d.order))
             .collect();
-        let beta = self.tree.expansions(&self.geometry, |k| &alpha[k][..]);
-        // Every target: the disks' series (and the panels' layer at disk points).
-        let values: Vec<f64> = (0..self.targets.len())
+        let disk_tree = self.fmm.tree();
+        let beta = disk_tree.expansions(self.fmm.geometry(), |k| &alpha[k][..]);
+        // The disks' series at the panel midpoints, by the treecode.
+        let at_midpoints: Vec<f64> = (0..np)
             .into_par_iter()
             .map(|t| {
-                let z = self.targets[t];
+                let z = self.midpoints[t];
                 let mut s = 0.0;
-                if t >= np {
-                    s += tree.eval(self.panels, &sigma, z.re, z.im).q[0];
-                }
                 for &(i, n) in &self.far[self.far_start[t]..self.far_start[t + 1]] {
-                    s += self.tree.value(&beta, i as usize, z, n as usize);
+                    s += disk_tree.value(&beta, i as usize, z, n as usize);
                 }
                 for &(j, n) in &self.near[self.near_start[t]..self.near_start[t + 1]] {
                     let j = j as usize;
@@ -412,13 +407,10 @@ impl<'a> Hybrid<'a> {
                 s
             })
             .collect();
-        for (t, v) in values.into_iter().enumerate() {
-            if t < np {
-                out[t] += v;
-            } else {
-                out[self.row(t)] = v;
-            }
-        }
+        out[..np].iter_mut().zip(at_midpoints).for_each(|(o, v)| *o += v);
+        // Everything at the disks' points, by the fast multipole method.
+        let at_disks = self.fmm.disk_values(&alpha, &beta, self.panels, &sigma[0], &tree, 0);
+        out[pp..].copy_from_slice(&at_disks);
         for (k, d) in self.disks.iter().enumerate() {
             let o = self.offsets[k];
             let q = x[o + 2 * d.order];

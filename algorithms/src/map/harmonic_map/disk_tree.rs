@@ -27,9 +27,8 @@ type C = Complex<f64>;
 pub(super) const P: usize = 40;
 /// A node is used as one expansion at z when R / |z - z_ν| ≤ THETA.
 pub(super) const THETA: f64 = 0.4;
-/// Most disks in a leaf.
+/// Most disks in a leaf of the evaluation tree ([`DiskTree::build`]).
 const LEAF: usize = 4;
-
 
 /// The tree, over disks given as (centre, radius).
 #[derive(Debug, Clone, Default)]
@@ -38,6 +37,8 @@ pub(super) struct DiskTree {
     order: Vec<usize>,
     /// C(m - 1, n - 1) at m (P + 1) + n.
     binomial: Vec<f64>,
+    /// Most disks in a leaf.
+    leaf: usize,
 }
 
 /// Re Σ_{n=1..} a_n w^n by Horner: a disk's series (w = r/(z - c)) or a
@@ -62,7 +63,15 @@ pub(super) struct Interactions {
 }
 
 impl DiskTree {
+    /// The tree with leaves of at most [`LEAF`] disks, for evaluation at
+    /// points.
     pub fn build(disks: &[(C, f64)]) -> DiskTree {
+        DiskTree::build_with_leaf(disks, LEAF)
+    }
+
+    /// The tree with leaves of at most `leaf` disks (module `disk_fmm`
+    /// takes one disk a leaf, whose node is then that disk's own circle).
+    pub fn build_with_leaf(disks: &[(C, f64)], leaf: usize) -> DiskTree {
         let mut binomial = vec![0.0; (P + 1) * (P + 1)];
         for m in 1..=P {
             binomial[m * (P + 1) + 1] = 1.0;
@@ -71,7 +80,7 @@ impl DiskTree {
                     binomial[(m - 1) * (P + 1) + n - 1] + if n < m { binomial[(m - 1) * (P + 1) + n] } else { 0.0 };
             }
         }
-        let mut tree = DiskTree { nodes: Vec::new(), order: (0..disks.len()).collect(), binomial };
+        let mut tree = DiskTree { nodes: Vec::new(), order: (0..disks.len()).collect(), binomial, leaf: leaf.max(1) };
         if !disks.is_empty() {
             tree.add(disks, 0, disks.len());
         }
@@ -84,11 +93,15 @@ impl DiskTree {
             let (c, r) = disks[k];
             (x0, y0, x1, y1) = (x0.min(c.re - r), y0.min(c.im - r), x1.max(c.re + r), y1.max(c.im + r));
         }
-        let centre = C::new(0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        let radius = self.order[lo..hi].iter().map(|&k| (disks[k].0 - centre).norm() + disks[k].1).fold(0.0, f64::max);
+        let mut centre = C::new(0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        let mut radius = self.order[lo..hi].iter().map(|&k| (disks[k].0 - centre).norm() + disks[k].1).fold(0.0, f64::max);
+        if hi - lo == 1 {
+            // One disk: its own circle, so that its expansion is its series.
+            (centre, radius) = disks[self.order[lo]];
+        }
         let id = self.nodes.len();
         self.nodes.push(Node { centre, radius, lo, hi, children: None });
-        if hi - lo > LEAF {
+        if hi - lo > self.leaf {
             let along_x = x1 - x0 >= y1 - y0;
             let key = |k: &usize| if along_x { disks[*k].0.re } else { disks[*k].0.im };
             self.order[lo..hi].sort_by(|a, b| key(a).total_cmp(&key(b)));
@@ -98,6 +111,16 @@ impl DiskTree {
             self.nodes[id].children = Some([a, b]);
         }
         id
+    }
+
+    /// The nodes, parents before their children (node 0 the root).
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    /// The disks of node i.
+    pub fn disks_of(&self, i: usize) -> &[usize] {
+        &self.order[self.nodes[i].lo..self.nodes[i].hi]
     }
 
     /// Walks the tree from z, a point outside every disk: [`Visit::Far`]

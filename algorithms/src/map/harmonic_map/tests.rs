@@ -450,3 +450,104 @@ fn series_jacobian_matches_finite_differences_next_to_the_circles() {
         }
     }
 }
+
+/// w_j(z) = ∫_panel log|z - s|² ds: the closed form near the panel, and
+/// 5-point Gauss–Legendre beyond 8 panel lengths, where the closed form
+/// loses digits to cancellation ((1 - a) log|r - d|² + a log|r|² with a of
+/// order distance / L) and the quadrature is exact to about 1e-15.
+fn layer_kernel(panels: &panels::Panels, j: usize, z: nalgebra::Complex<f64>) -> f64 {
+    let m = panels.midpoint(j);
+    if (z.re - m[0]).hypot(z.im - m[1]) <= 8.0 * panels.len[j] {
+        return panels.kernel_at(j, z.re, z.im).w;
+    }
+    let nodes = [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
+    let weights =
+        [0.236_926_885_056_189, 0.478_628_670_499_366, 0.568_888_888_888_889, 0.478_628_670_499_366, 0.236_926_885_056_189];
+    let mut s = 0.0;
+    for (u, w) in nodes.iter().zip(weights) {
+        let (px, py) = (m[0] + 0.5 * u * panels.dx[j], m[1] + 0.5 * u * panels.dy[j]);
+        s += 0.5 * w * ((z.re - px).powi(2) + (z.im - py).powi(2)).ln();
+    }
+    s * panels.len[j]
+}
+
+#[test]
+fn the_fast_multipole_product_equals_the_direct_sum() {
+    // The hybrid product y = A x (module disk_series) at seeded x, against
+    // the same rows summed directly: every disk's whole series and every
+    // panel's exact kernel at every collocation point. Disk coefficients
+    // fall like 0.8^n, as a solution's do. The far field is cut at 1e-15
+    // of the sources' coefficients per interaction (module disk_fmm), so
+    // the product may be off by about 1e-15 of S = Σ_k max_n |α_kn| + Σ_j
+    // |μ_j| (the disks' and the panel charges'), and by the closed-form
+    // kernel's rounding (the dense matrix has it too); measured 8e-15 of S
+    // at most. A wrong sign, term or shift would be off by 1e-3 or more.
+    use nalgebra::Complex;
+    let fields = [
+        hapf_proto::fixtures::random_disk_field(7, 20.0, 140, 0.093).unwrap(),
+        hapf_proto::fixtures::random_disk_field(8, 8.0, 40, 0.03).unwrap(),
+        l_room(),
+    ];
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    for ws in fields {
+        let frame = Frame::of(&ws);
+        let (panels, _, disks) = cut_workspace(&ws, &frame, &series(400));
+        assert!(!disks.is_empty());
+        let a = assemble(&panels);
+        let lu = lu::Lu::factor(a.clone()).unwrap();
+        let op = disk_series::Hybrid::build(&panels, &disks, disk_series::PanelPart::Dense { a: a.clone(), lu });
+        let pp = a.nrows();
+        let np = panels.count();
+        let mut x = vec![0.0; op.size()];
+        x[..pp].iter_mut().for_each(|v| *v = next());
+        let mut alpha: Vec<Vec<Complex<f64>>> = Vec::new();
+        let mut s_total = 0.0;
+        for (k, d) in disks.iter().enumerate() {
+            let o = op.offsets[k];
+            let mut ak = Vec::new();
+            for n in 0..d.order {
+                let f = 0.8f64.powi(n as i32 + 1);
+                x[o + 2 * n] = next() * f;
+                x[o + 2 * n + 1] = next() * f;
+                ak.push(Complex::new(x[o + 2 * n], -x[o + 2 * n + 1]));
+            }
+            x[o + 2 * d.order] = next();
+            s_total += ak.iter().map(|c| c.norm()).fold(0.0, f64::max);
+            alpha.push(ak);
+        }
+        let mut y = vec![0.0; op.size()];
+        op.apply(&x, &mut y);
+        let series_at = |z: Complex<f64>| -> f64 {
+            disks
+                .iter()
+                .zip(&alpha)
+                .map(|(d, ak)| disk_tree::series_re(ak, Complex::new(d.radius, 0.0) / (z - d.centre)))
+                .sum()
+        };
+        let mut worst = 0.0f64;
+        for l in 0..pp {
+            let mut r: f64 = (0..pp).map(|j| a[(l, j)] * x[j]).sum();
+            if l < np {
+                let m = panels.midpoint(l);
+                r += series_at(Complex::new(m[0], m[1]));
+            }
+            worst = worst.max((y[l] - r).abs());
+        }
+        for (k, d) in disks.iter().enumerate() {
+            let o = op.offsets[k];
+            for i in 0..d.points() {
+                let z = d.point_at(i as f64);
+                let layer: f64 = (0..np).map(|j| x[j] / panels.len[j] * layer_kernel(&panels, j, z)).sum();
+                let r = series_at(z) + layer - x[o + 2 * d.order];
+                worst = worst.max((y[o + i] - r).abs());
+            }
+        }
+        let s_panels: f64 = x[..np].iter().map(|v| v.abs()).sum();
+        eprintln!("{}: {} disks, max |FMM - direct| = {worst:.2e}, S = {s_total:.1} + {s_panels:.1}", ws.name, disks.len());
+        assert!(worst <= 1e-13 * (s_total + s_panels), "max |FMM - direct| = {worst:e} (S = {s_total} + {s_panels})");
+    }
+}

@@ -43,6 +43,8 @@ struct Node {
     cy: f64,
     /// (r / RHO_OPEN)²: expand only beyond this squared distance.
     open_r2: f64,
+    /// r, and ln r.
+    r: f64,
     ln_r: f64,
     /// ln(2 S / TOLERANCE), for the number of terms.
     ln_budget: f64,
@@ -64,6 +66,22 @@ pub(super) struct Tree {
     nodes: Vec<Node>,
     roots: Vec<u32>,
     coeffs: Vec<C>,
+    /// Most panels in a leaf.
+    leaf: usize,
+}
+
+/// One node's expansion of one component, for module `disk_fmm`:
+/// Σ_j σ_j w_j(z) = Re G(z), `G(z) = log · log(z - centre) - Σ_{k=1..}
+/// terms[k-1] (z - centre)^{-k}`, for |z - centre| > radius.
+pub(super) struct Expansion<'a> {
+    pub centre: C,
+    pub radius: f64,
+    pub log: f64,
+    pub terms: &'a [C],
+    /// Panels lo..hi.
+    pub lo: usize,
+    pub hi: usize,
+    pub children: Option<[u32; 2]>,
 }
 
 /// Sums of q and J_q (both components) in the normalised frame.
@@ -102,7 +120,13 @@ impl Tree {
     /// Builds the tree and every node's expansion coefficients from the
     /// panel densities `sigma[i][j]` (i = 0 for q_x, 1 for q_y).
     pub fn build(panels: &Panels, sigma: &[Vec<f64>; 2]) -> Tree {
-        let mut tree = Tree { nodes: Vec::new(), roots: Vec::new(), coeffs: Vec::new() };
+        Tree::build_with_leaf(panels, sigma, LEAF)
+    }
+
+    /// The same with leaves of at most `leaf` panels (module `disk_fmm`
+    /// takes smaller leaves than the evaluation's [`LEAF`]).
+    pub fn build_with_leaf(panels: &Panels, sigma: &[Vec<f64>; 2], leaf: usize) -> Tree {
+        let mut tree = Tree { nodes: Vec::new(), roots: Vec::new(), coeffs: Vec::new(), leaf: leaf.max(1) };
         for r in &panels.loops {
             if r.is_empty() {
                 continue;
@@ -117,7 +141,7 @@ impl Tree {
         let node = node_expansion(panels, sigma, lo, hi, self.coeffs.len(), &mut self.coeffs);
         let id = self.nodes.len() as u32;
         self.nodes.push(node);
-        if hi - lo > LEAF {
+        if hi - lo > self.leaf {
             let mid = lo + (hi - lo) / 2;
             let left = self.add_node(panels, sigma, lo, mid);
             let right = self.add_node(panels, sigma, mid, hi);
@@ -128,6 +152,27 @@ impl Tree {
 
     pub fn node_count(&self) -> usize {
         self.nodes.len()
+    }
+
+    /// The roots, one per boundary loop.
+    pub fn roots(&self) -> &[u32] {
+        &self.roots
+    }
+
+    /// Node i's expansion of component `component` (0: q_x, 1: q_y); its
+    /// [`MAX_TERMS`] coefficients.
+    pub fn expansion(&self, i: usize, component: usize) -> Expansion<'_> {
+        let node = &self.nodes[i];
+        let base = node.offset + component * MAX_TERMS;
+        Expansion {
+            centre: C::new(node.cx, node.cy),
+            radius: node.r,
+            log: node.beta0[component],
+            terms: &self.coeffs[base..base + MAX_TERMS],
+            lo: node.lo as usize,
+            hi: node.hi as usize,
+            children: node.children,
+        }
     }
 
     /// q and J_q at p (normalised frame) by the treecode.
@@ -272,6 +317,7 @@ fn node_expansion(
         cx,
         cy,
         open_r2: (r / RHO_OPEN).powi(2),
+        r,
         ln_r: r.ln(),
         ln_budget: if s > 0.0 { (2.0 * s / TOLERANCE).ln() } else { f64::NEG_INFINITY },
         beta0: [2.0 * charge[0], 2.0 * charge[1]],
