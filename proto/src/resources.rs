@@ -296,12 +296,35 @@ mod tests {
     #[test]
     fn under_feature_panels_the_map_estimate_names_the_panel_rule() {
         // Feature panels follow every corner (an imported grid map has one
-        // every few cells), so the count is theirs, not boundary_panels'.
+        // every few cells), so there the count is theirs, not
+        // boundary_panels': a 10 m room whose top wall is a comb of 40
+        // teeth 0.15 m wide and 1 m deep (a corner every 0.05-0.15 m).
+        let mut b = vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]];
+        for i in (0..40).rev() {
+            let x = 0.25 * i as f64;
+            b.extend([[x + 0.2, 10.0], [x + 0.2, 9.0], [x + 0.05, 9.0], [x + 0.05, 10.0]]);
+        }
         let mut job = thesis_job(vec![Method::Harmonic]);
+        job.workspace = crate::workspace::Workspace::new("comb".into(), b, vec![], "test").unwrap();
         job.map.panels = crate::job::PanelRule::Feature;
         job.map.disks = crate::job::DiskRule::Panels;
+        let (feature, uniform) = (panel_count(&job.workspace, &job.map), panel_count(&job.workspace, &MapParams::uniform(800)));
+        assert!(feature > 3 * uniform, "{feature} vs {uniform}");
         let p = map_build(&sizes(&job));
         assert!(p.field.starts_with("[map].panels = \"feature\""), "{}", p.field);
+        // On the thesis square nothing is close: the feature estimate is
+        // 1.1x the uniform count (its own slack), so boundary_panels sets
+        // the count, at 800 and at 200,000 alike (issue 28: the default).
+        let mut job = thesis_job(vec![Method::Harmonic]);
+        job.map.panels = crate::job::PanelRule::Feature;
+        for n in [800, 200_000] {
+            job.map.boundary_panels = n;
+            for disks in [crate::job::DiskRule::Panels, crate::job::DiskRule::Series] {
+                job.map.disks = disks;
+                let p = map_build(&sizes(&job));
+                assert_eq!(p.field, "[map].boundary_panels", "{n} {disks:?}: {}", p.what);
+            }
+        }
     }
 
     #[test]

@@ -98,21 +98,30 @@ pub struct Phase {
 /// Under `disks = "series"` the disks have no panels: they are counted
 /// by [`series_unknowns`] instead.
 pub fn panel_count(ws: &Workspace, map: &MapParams) -> usize {
+    panel_counts(ws, map).0
+}
+
+/// [`panel_count`], and the count `panels = "uniform"` would give the same
+/// boundaries: equal under uniform panels, and under feature panels when
+/// the feature rule adds nothing to what `boundary_panels` sets (beyond
+/// [`MapParams::MAX_PANELS`] it is not evaluated).
+fn panel_counts(ws: &Workspace, map: &MapParams) -> (usize, usize) {
     if map.disks == DiskRule::Series && ws.obstacles.iter().any(|o| matches!(o, Obstacle::Disk { .. })) {
         let polygons = Workspace {
             obstacles: ws.obstacles.iter().filter(|o| matches!(o, Obstacle::Polygon { .. })).cloned().collect(),
             ..ws.clone()
         };
-        return panel_count(&polygons, map);
+        return panel_counts(&polygons, map);
     }
     let uniform = uniform_panel_count(ws, map.boundary_panels);
-    match map.panels {
+    let count = match map.panels {
         PanelRule::Uniform => uniform,
         // Beyond MAX_PANELS the worker refuses the map anyway: the uniform
         // count suffices (and the finer estimate would take long).
         PanelRule::Feature if uniform > MapParams::MAX_PANELS => uniform,
         PanelRule::Feature => feature_panel_bound(ws, map).max(uniform),
-    }
+    };
+    (count, uniform)
 }
 
 /// Items of the boundary for the feature-size bound: (loop, edge or None
@@ -297,7 +306,8 @@ pub fn map_build(job: &JobSizes) -> Phase {
     if series.0 > 0 {
         return series_build(job, series);
     }
-    let p = panel_count(job.workspace, &job.map) as f64;
+    let (count, uniform) = panel_counts(job.workspace, &job.map);
+    let p = count as f64;
     let s = p + job.workspace.obstacles.len() as f64;
     let dense = match job.map.solver {
         MapSolver::Dense => true,
@@ -307,7 +317,7 @@ pub fn map_build(job: &JobSizes) -> Phase {
     if dense {
         Phase {
             what: format!("the harmonic map's panel system ({s} x {s}, and its LU copy)"),
-            field: panels_field(&job.map),
+            field: panels_field(count, uniform),
             bytes: 2.0 * s * s * F64 + map_retained(job),
             // LU is (2/3) s³ flops: 71–81 ms at s = 1204.
             seconds: 4.5e-11 * s * s * s,
@@ -315,7 +325,7 @@ pub fn map_build(job: &JobSizes) -> Phase {
     } else {
         Phase {
             what: format!("the harmonic map's panel system ({s} unknowns, GMRES)"),
-            field: panels_field(&job.map),
+            field: panels_field(count, uniform),
             bytes: s * ITERATIVE_BYTES_PER_UNKNOWN + map_retained(job),
             // About 50 products of 10 µs per unknown (measured at 5,000).
             seconds: 5e-4 * s,
@@ -323,15 +333,25 @@ pub fn map_build(job: &JobSizes) -> Phase {
     }
 }
 
-/// The setting that sets the panel count: `boundary_panels` under uniform
-/// panels; under feature panels the walls' feature size does (a grid map's
-/// corners every few cells), so the message names `[map].panels`.
-fn panels_field(map: &MapParams) -> &'static str {
-    match map.panels {
-        PanelRule::Uniform => "[map].boundary_panels",
-        PanelRule::Feature => "[map].panels = \"feature\", whose panels follow every corner; \"uniform\" with boundary_panels sets their count",
+/// The setting that sets the panel count, from the count and the one
+/// `panels = "uniform"` gives the same boundaries ([`panel_counts`]): the
+/// walls' feature size when the feature rule more than doubles the count
+/// (a grid map's corners every few cells: 4x on a comb of 40 teeth), so
+/// the message names `[map].panels`; else `boundary_panels`, whose L caps
+/// every panel. With nothing close, as on the thesis square, the feature
+/// estimate is 1.1x the uniform count (its slack, at any boundary_panels),
+/// and beyond MAX_PANELS it is the uniform count itself.
+fn panels_field(count: usize, uniform: usize) -> &'static str {
+    if count as f64 > FEATURE_SETS_THE_COUNT * uniform as f64 {
+        "[map].panels = \"feature\", whose panels follow every corner; \"uniform\" with boundary_panels sets their count"
+    } else {
+        "[map].boundary_panels"
     }
 }
+
+/// How many times the uniform count the feature estimate must be before a
+/// message blames the feature rule rather than `boundary_panels`.
+const FEATURE_SETS_THE_COUNT: f64 = 2.0;
 
 /// Under `disks = "series"`, the disks' unknowns Σ (2p_k + 1) and their
 /// count, p_k by `crate::map_settings::disk_series_order`; (0, 0) otherwise.
@@ -350,7 +370,8 @@ pub fn series_unknowns(ws: &Workspace, map: &MapParams) -> (usize, usize) {
 /// series unknowns), and per unknown two Krylov bases of 100 vectors, the
 /// right-hand sides and solutions (about 2 kB), plus the retained map.
 fn series_build(job: &JobSizes, (unknowns, disks): (usize, usize)) -> Phase {
-    let p = panel_count(job.workspace, &job.map) as f64;
+    let (count, uniform) = panel_counts(job.workspace, &job.map);
+    let p = count as f64;
     let pp = p + (job.workspace.obstacles.len() - disks) as f64;
     let dense = match job.map.solver {
         MapSolver::Dense => true,
@@ -365,7 +386,7 @@ fn series_build(job: &JobSizes, (unknowns, disks): (usize, usize)) -> Phase {
         what: format!("the harmonic map's system ({pp} panel and {u} disk-series unknowns, GMRES)"),
         // What makes it large: the panels (their count is boundary_panels'
         // doing) or the disks' series.
-        field: if panel_part + 2048.0 * pp >= series_bytes { panels_field(&job.map) } else { "[map].disks" },
+        field: if panel_part + 2048.0 * pp >= series_bytes { panels_field(count, uniform) } else { "[map].disks" },
         bytes: panel_part + 2.0 * targets * disks as f64 + 2048.0 * (pp + u) + map_retained(job),
         // The disk tree makes a product about targets · log₂(disks) work:
         // fitted to 3.3 s on OMPL's circles (10,200 targets, 70 disks),
