@@ -194,6 +194,23 @@ fn run_probe(ws: &Path, points: &Path, punctures: Option<&Path>) -> (Vec<u8>, Ve
 }
 
 #[test]
+fn a_sweep_without_a_map_section_builds_probes_map() {
+    // plan and run build the map at the sweep's [map]; probe (and Python's
+    // HarmonicMap) at MapParams::DEFAULT. A sweep that says nothing about
+    // the map must give the very same parameters, so that their outputs
+    // agree bit for bit (issue 28: feature panels and the solver by size
+    // are the default everywhere).
+    let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/smoke.toml");
+    assert!(!std::fs::read_to_string(&smoke).unwrap().contains("[map]"));
+    let sweep = hapf_proto::sweep::Sweep::load(&smoke).unwrap();
+    assert_eq!(sweep.map, MapParams::DEFAULT);
+    assert_eq!(
+        (MapParams::DEFAULT.panels, MapParams::DEFAULT.solver),
+        (hapf_proto::job::PanelRule::Feature, hapf_proto::job::MapSolver::Auto)
+    );
+}
+
+#[test]
 fn probing_twice_is_byte_identical_and_marks_outside_points() {
     let dir = temp_dir("probe");
     let points = dir.join("points.csv");

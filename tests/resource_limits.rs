@@ -139,13 +139,20 @@ fn the_estimated_panel_count_is_the_one_the_map_builds() {
         let est = hapf_proto::resources::panel_count(&ws, &params);
         assert!(est >= map.panel_count() && est <= 3 * map.panel_count(), "{} feature: estimated {est}, built {}", ws.name, map.panel_count());
         // Under the default disk series the estimate counts the map's
-        // panels (the disks have none) and its series unknowns exactly.
-        let map = HarmonicMap::build(&ws, &MapParams::DEFAULT).unwrap();
-        let (unknowns, disks) = hapf_proto::resources::phases::series_unknowns(&ws, &MapParams::DEFAULT);
+        // series unknowns exactly, and its panels (the disks have none):
+        // exactly under uniform panels, from above under the default
+        // feature panels, as without series.
+        let default = MapParams { boundary_panels: n, ..MapParams::DEFAULT };
+        let map = HarmonicMap::build(&ws, &default).unwrap();
+        let (unknowns, disks) = hapf_proto::resources::phases::series_unknowns(&ws, &default);
         let orders = map.series_orders();
         assert_eq!((unknowns, disks), (orders.iter().map(|p| 2 * p + 1).sum(), orders.len()), "{}", ws.name);
-        let est = hapf_proto::resources::panel_count(&ws, &MapParams::DEFAULT);
-        assert!(est >= map.panel_count() && est <= map.panel_count() + 12 * 8, "{} series: estimated {est}, built {}", ws.name, map.panel_count());
+        let est = hapf_proto::resources::panel_count(&ws, &default);
+        assert!(est >= map.panel_count() && est <= 3 * map.panel_count(), "{} series: estimated {est}, built {}", ws.name, map.panel_count());
+        let uniform = MapParams { panels: hapf_proto::job::PanelRule::Uniform, ..default };
+        let map = HarmonicMap::build(&ws, &uniform).unwrap();
+        let est = hapf_proto::resources::panel_count(&ws, &uniform);
+        assert!(est >= map.panel_count() && est <= map.panel_count() + 12 * 8, "{} uniform series: estimated {est}, built {}", ws.name, map.panel_count());
     }
 }
 
@@ -155,7 +162,7 @@ const RSS_CHILD: &str = "HAPF_TEST_MAP_RSS_CHILD";
 fn crowded_job() -> hapf_proto::job::Job {
     let mut job = hapf_proto::fixtures::thesis_job(vec![hapf_proto::job::Method::Harmonic]);
     job.workspace = hapf_proto::fixtures::random_disk_field(4, 12.0, 50, 0.093).unwrap();
-    job.map = hapf_proto::job::MapParams { panels: hapf_proto::job::PanelRule::Feature, solver: hapf_proto::job::MapSolver::Auto, ..hapf_proto::job::MapParams::DEFAULT };
+    job.map = hapf_proto::job::MapParams::DEFAULT;
     job.starts = vec![[0.05, 0.05]];
     job
 }

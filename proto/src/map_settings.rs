@@ -106,18 +106,20 @@ impl Tau {
 }
 
 impl MapParams {
-    /// 800 uniform panels on the outer boundary (0.05 m on the thesis
-    /// square), dense LU, and the scaled τ (issue 28: the thesis's τ stalls
-    /// the field on crowded maps; experiments/thesis.toml pins
-    /// `tau = "thesis"`).
+    /// The map `plan`, `run`, `probe` and Python's `HarmonicMap` build when
+    /// `[map]` says nothing (issue 28): panels sized by the local feature
+    /// size, at most L = perimeter / 800 (0.05 m on the thesis square) and
+    /// fraction 0.5 of the distance to the nearest other boundary; disks as
+    /// exact circles with Fourier series; the solver by size (dense LU up
+    /// to [`MapParams::DENSE_LIMIT`] panel unknowns, GMRES beyond); and the
+    /// scaled τ (the thesis's τ stalls the field on crowded maps).
+    /// experiments/thesis.toml pins the thesis's map instead: uniform
+    /// panels, disks as panels, dense LU, `tau = "thesis"`.
     pub const DEFAULT: MapParams = MapParams {
         boundary_panels: 800,
-        // Feature panels and GMRES are opt-in for now: under them two
-        // workspace tests (probe byte-identity, circulation near a
-        // puncture of the cluttered room) did not pass in time.
-        panels: PanelRule::Uniform,
+        panels: PanelRule::Feature,
         feature_fraction: 0.5,
-        solver: MapSolver::Dense,
+        solver: MapSolver::Auto,
         tau: Tau::Scaled,
         disks: DiskRule::Series,
     };
@@ -134,7 +136,8 @@ impl MapParams {
 
     /// Uniform panels on every boundary, disks included (their
     /// circumscribed polygons), `boundary_panels` on the outer boundary:
-    /// the map before feature-sized panels and disk series.
+    /// the map before feature-sized panels and disk series (the solver
+    /// and τ stay the default's).
     pub const fn uniform(boundary_panels: usize) -> MapParams {
         MapParams { boundary_panels, panels: PanelRule::Uniform, disks: DiskRule::Panels, ..MapParams::DEFAULT }
     }

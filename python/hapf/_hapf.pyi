@@ -91,7 +91,7 @@ class HarmonicMap:
     """The harmonic map q: W -> punctured unit disk (panel method), as ``coordinator probe`` evaluates it."""
 
     def __init__(self, workspace: Workspace, boundary_panels: Optional[int] = None) -> None:
-        """Builds the map with ``boundary_panels`` panels on the boundary (default 800)."""
+        """Builds the map at ``[map]``'s defaults, as ``coordinator probe``: panels sized by the local feature size, at most perimeter / ``boundary_panels`` long (default 800)."""
     def map(self, points: _Points) -> Tuple[_Array, _Array]:
         """(q, J): q of shape (N, 2), J of shape (N, 2, 2), J[i, a, b] = dq_a/dp_b; NaN outside the free space."""
     @property

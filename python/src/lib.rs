@@ -256,8 +256,10 @@ impl Sweep {
 /// HarmonicMap(workspace, boundary_panels=None): the harmonic map
 /// q: W -> punctured unit disk of a workspace (panel method, DESIGN.md
 /// sections 2-3), the map `coordinator probe` evaluates. It is built at
-/// construction at `[map]`'s defaults (`MapParams::DEFAULT`, with
-/// `boundary_panels`, default 800, as probe), without the GIL.
+/// construction at `[map]`'s defaults (`MapParams::DEFAULT`: panels sized
+/// by the local feature size, at most perimeter / `boundary_panels` long,
+/// default 800; disks as exact circles; the solver by size), as probe,
+/// `plan` and `run` build it, without the GIL.
 #[pyclass(module = "hapf", frozen, name = "HarmonicMap")]
 struct HarmonicMap {
     inner: Arc<RMap>,

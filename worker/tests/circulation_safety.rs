@@ -83,6 +83,15 @@ fn lemma_bounds(images: &[Vector2<f64>], i: usize) -> (f64, f64, f64) {
 }
 
 fn check_radial_dominance(ws: &Workspace, goal: [f64; 2]) {
+    // The default map: disks as exact circles. Part 2 needs a map valid
+    // within 0.02 m of every obstacle, which a disk cut into panels is not
+    // (`disks = "panels"`, 5 cm panels): 5 mm from the cluttered room's
+    // disks det J_q ≤ 0 on 13% of the circle, near the polygon's vertices,
+    // under uniform and feature panels alike. Feature panels turn that
+    // polygon by half a side, which put a grid point 5.2 mm from disk 8 at
+    // a vertex (det J_q 1e-7; under uniform panels 2e-3 at a mid-side), so
+    // this test failed under feature panels with disks as panels (issue 28,
+    // 070d122), with dense LU and GMRES alike.
     let map = HarmonicMap::build(ws, &MapParams::DEFAULT).unwrap();
     let ctl = Controller::new(&map, goal, &UNIT_COST, 1.0).unwrap().with_circulation(true);
     let images = ctl.images().to_vec();

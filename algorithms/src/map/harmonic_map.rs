@@ -28,7 +28,7 @@
 //!   dense one), preconditioned by block-Jacobi LU of 128-panel blocks with
 //!   each obstacle's puncture and zero-flux row (module `precondition`); no
 //!   condition estimate (NaN);
-//! - `auto` (`dense` is the default for now): dense up to [`DENSE_LIMIT`] = 3000 unknowns, where
+//! - `auto` (default): dense up to [`DENSE_LIMIT`] = 3000 unknowns, where
 //!   both take about 3 s on the 140-disk field (dense 144 MB, GMRES 14 MB),
 //!   iterative beyond.
 //!
@@ -41,8 +41,7 @@
 //! obstacles.
 //!
 //! Decisions recorded here (DESIGN.md leaves them open):
-//! - **Panels** (`[map] panels`). Under `"feature"` (opt-in: the default is
-//!   still `"uniform"`) a panel
+//! - **Panels** (`[map] panels`). Under `"feature"` (the default) a panel
 //!   is at most max(L/64, min(L, fraction · lfs)), lfs the distance to the
 //!   nearest other boundary (module `feature_size`, DESIGN.md section 16),
 //!   on a disk also at most fraction · r, and a disk is a circumscribed
