@@ -365,10 +365,15 @@ pub fn series_unknowns(ws: &Workspace, map: &MapParams) -> (usize, usize) {
 }
 
 /// Building a map with series disks (`harmonic_map.rs`, `solve_hybrid`):
-/// the panel part as [`map_build`] has it (dense when small), the table
-/// of terms kept per (target, disk) pair (2 bytes each, targets = panels +
-/// series unknowns), and per unknown two Krylov bases of 100 vectors, the
-/// right-hand sides and solutions (about 2 kB), plus the retained map.
+/// the panel part as [`map_build`] has it (dense when small); the fast
+/// multipole lists, multipoles and locals (`harmonic_map/disk_fmm.rs`:
+/// about 50 far pairs and 4 near ones a disk, two nodes a disk of 81
+/// complex terms each; 4 kB a disk, rounded up); and per unknown two
+/// Krylov bases of 100 vectors, the right-hand sides and solutions (about
+/// 2 kB); plus the retained map. Measured peaks (the whole process,
+/// `map_scaling`): 30 MB on OMPL's circles (10,226 unknowns), 90 MB at
+/// 1,600 disks (95,309), 109 MB at 2,000 (119,214); this estimate with
+/// [`PROCESS_BASE`]: 44, 232 and 286 MB.
 fn series_build(job: &JobSizes, (unknowns, disks): (usize, usize)) -> Phase {
     let (count, uniform) = panel_counts(job.workspace, &job.map);
     let p = count as f64;
@@ -380,19 +385,17 @@ fn series_build(job: &JobSizes, (unknowns, disks): (usize, usize)) -> Phase {
     };
     let panel_part = if dense { 2.0 * pp * pp * F64 } else { pp * ITERATIVE_BYTES_PER_UNKNOWN };
     let u = unknowns as f64;
-    let targets = p + u;
-    let series_bytes = 2.0 * targets * disks as f64 + 2048.0 * u;
+    let series_bytes = 4096.0 * disks as f64 + 2048.0 * u;
     Phase {
         what: format!("the harmonic map's system ({pp} panel and {u} disk-series unknowns, GMRES)"),
         // What makes it large: the panels (their count is boundary_panels'
         // doing) or the disks' series.
         field: if panel_part + 2048.0 * pp >= series_bytes { panels_field(count, uniform) } else { "[map].disks" },
-        bytes: panel_part + 2.0 * targets * disks as f64 + 2048.0 * (pp + u) + map_retained(job),
-        // The disk tree makes a product about targets · log₂(disks) work:
-        // fitted to 3.3 s on OMPL's circles (10,200 targets, 70 disks),
-        // 2.0 s at 140 disks and 5.6 s at 400 (25,000 targets) within 1.5x.
-        seconds: 4e-5 * targets * (disks as f64 + 1.0).log2()
-            + if dense { 4.5e-11 * pp * pp * pp } else { 5e-4 * pp },
+        bytes: panel_part + series_bytes + 2048.0 * pp + map_retained(job),
+        // The fast multipole product is linear in the unknowns: 0.73 s on
+        // OMPL's circles (10,226 unknowns, 40 iterations a component), 0.8 s
+        // at 400 disks (25,000, 24 iterations), 3.2 s at 1,600 (95,000).
+        seconds: 7e-5 * (p + u) + if dense { 4.5e-11 * pp * pp * pp } else { 5e-4 * pp },
     }
 }
 
