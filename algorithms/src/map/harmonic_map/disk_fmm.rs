@@ -255,10 +255,18 @@ impl DiskFmm {
             .collect()
     }
 
-    /// s_m = Σ_{n=1..N-m} C(n+m-1, m) a_n for m < N, as separate real and
-    /// imaginary sums over m (so that the loop vectorises).
+    /// s_m = Σ_{n=1..N-m} C(n+m-1, m) a_n for m < N, a_n = β_n x^n (n ≤
+    /// `most`, 0 beyond), as separate real and imaginary sums over m (so
+    /// that the loop vectorises).
     #[inline]
-    fn binomial_sums(&self, a_re: &[f64; P + 1], a_im: &[f64; P + 1], n_terms: usize) -> ([f64; P + 1], [f64; P + 1]) {
+    fn binomial_sums(&self, beta: &[C], x: C, most: usize, n_terms: usize) -> ([f64; P + 1], [f64; P + 1]) {
+        let (mut a_re, mut a_im) = ([0.0; P + 1], [0.0; P + 1]);
+        let mut xp = C::new(1.0, 0.0);
+        for n in 1..=most.min(n_terms) {
+            xp *= x;
+            let a = beta[n - 1] * xp;
+            (a_re[n], a_im[n]) = (a.re, a.im);
+        }
         let (mut s_re, mut s_im) = ([0.0; P + 1], [0.0; P + 1]);
         for n in 1..=n_terms {
             let row = &self.binomial[n * (P + 1)..n * (P + 1) + n_terms - n + 1];
@@ -275,14 +283,7 @@ impl DiskFmm {
     fn m2l_disks(&self, beta: &[C], source: &Node, target: &Node, n_terms: usize, out: &mut [C]) {
         let inv_t = C::new(1.0, 0.0) / (target.centre - source.centre);
         let (x, y) = (inv_t * source.radius, -inv_t * target.radius);
-        let (mut a_re, mut a_im) = ([0.0; P + 1], [0.0; P + 1]);
-        let mut xp = C::new(1.0, 0.0);
-        for n in 1..=n_terms {
-            xp *= x;
-            let a = beta[n - 1] * xp;
-            (a_re[n], a_im[n]) = (a.re, a.im);
-        }
-        let (s_re, s_im) = self.binomial_sums(&a_re, &a_im, n_terms);
+        let (s_re, s_im) = self.binomial_sums(beta, x, n_terms, n_terms);
         let mut yp = C::new(1.0, 0.0);
         for m in 0..n_terms {
             out[m] += C::new(s_re[m], s_im[m]) * yp;
@@ -296,15 +297,7 @@ impl DiskFmm {
         let t = target.centre - centre;
         let inv_t = C::new(1.0, 0.0) / t;
         let y = -inv_t * target.radius;
-        let kmax = n_terms.min(beta.len());
-        let (mut a_re, mut a_im) = ([0.0; P + 1], [0.0; P + 1]);
-        let mut tp = C::new(1.0, 0.0);
-        for k in 1..=kmax {
-            tp *= inv_t;
-            let a = beta[k - 1] * tp;
-            (a_re[k], a_im[k]) = (a.re, a.im);
-        }
-        let (s_re, s_im) = self.binomial_sums(&a_re, &a_im, n_terms);
+        let (s_re, s_im) = self.binomial_sums(beta, inv_t, beta.len(), n_terms);
         // Re(β_0 log t) = β_0 ln|t|: the branch of the log drops out.
         out[0] += C::new(log * t.norm().ln() - s_re[0], -s_im[0]);
         let mut yp = C::new(1.0, 0.0);
