@@ -32,7 +32,7 @@
 //! computes the multipoles, the locals, the downward pass and the values.
 
 use super::collocation::Node;
-use super::disk_tree::{series_re, DiskTree, P};
+use super::disk_tree::{product_terms, series_re, DiskTree, P};
 use super::panels::Panels;
 use super::treecode::Tree;
 use nalgebra::Complex;
@@ -52,16 +52,15 @@ const THETA_PANELS: f64 = 0.3;
 pub(super) const PANEL_LEAF: usize = 2;
 /// Truncation of an M2L, relative to the source's coefficients.
 const TOLERANCE: f64 = 1e-15;
-/// Terms of a near disk's series at a target: (r/R)^n ≤ NEAR_TOLERANCE.
-const NEAR_TOLERANCE: f64 = 1e-15;
 
-/// Terms N of an M2L at separation ρ: the least with ρ^{N+1}/(1-ρ) ≤ tol.
-fn m2l_terms(rho: f64, tol: f64, most: usize) -> u8 {
+/// Terms N of an M2L at separation ρ: the least with ρ^{N+1}/(1-ρ) ≤ tol,
+/// at most P.
+fn m2l_terms(rho: f64, tol: f64) -> u8 {
     if !(rho > 0.0) {
         return 1;
     }
     let n = ((tol * (1.0 - rho)).ln() / rho.ln()).ceil() - 1.0;
-    (n.max(1.0) as usize).min(most) as u8
+    (n.max(1.0) as usize).min(P) as u8
 }
 
 /// The precomputed lists (module doc).
@@ -385,7 +384,7 @@ fn dual_walk(
     let d = (nb.centre - na.centre).norm();
     let rho = (na.radius + nb.radius) / d;
     if rho <= THETA {
-        m2l.push((b, (a as u32, m2l_terms(rho, TOLERANCE, P))));
+        m2l.push((b, (a as u32, m2l_terms(rho, TOLERANCE))));
         return;
     }
     match (na.children, nb.children) {
@@ -393,13 +392,8 @@ fn dual_walk(
             let (j, k) = (tree.disks_of(a)[0], tree.disks_of(b)[0]);
             let (cj, rj) = geometry[j];
             let (ck, rk) = geometry[k];
-            // The nearest point of circle k to c_j.
-            let rho = rj / ((ck - cj).norm() - rk);
-            let terms = if !(rho < 1.0 - 1e-12) {
-                orders[j]
-            } else {
-                ((NEAR_TOLERANCE.ln() / rho.ln()).ceil() as usize).clamp(1, orders[j])
-            };
+            // At the nearest point of circle k to c_j.
+            let terms = product_terms(rj / ((ck - cj).norm() - rk), orders[j]);
             near.push((k, (j as u32, terms as u16)));
         }
         (Some(ch), None) => ch.iter().for_each(|&x| dual_walk(tree, geometry, orders, x, b, m2l, near)),
@@ -430,7 +424,7 @@ fn panel_walk(
     if rho <= THETA_PANELS {
         // A panel node's terms are at most 2S (S = Σ|μ_j|, module
         // treecode): 1e-16 keeps the cut below 2e-16 S.
-        m2l.push((b, (p as u32, m2l_terms(rho, 0.1 * TOLERANCE, P))));
+        m2l.push((b, (p as u32, m2l_terms(rho, 0.1 * TOLERANCE))));
         return;
     }
     match (e.children, nb.children) {

@@ -61,9 +61,6 @@ type C = Complex<f64>;
 pub(super) const MAX_ORDER: usize = hapf_proto::map_settings::MAX_SERIES_ORDER;
 /// Largest accepted |q - Q_k| half-way between collocation points.
 pub(super) const MAX_CIRCLE_ERROR: f64 = 1e-6;
-/// Truncation of a series in the solver's products, relative to the
-/// block's largest coefficient: terms (r/R)^n below it are dropped.
-const PRODUCT_TOLERANCE: f64 = 1e-15;
 /// Absolute truncation of the evaluated series (q is of order 1).
 const EVAL_TOLERANCE: f64 = 1e-14;
 
@@ -95,11 +92,9 @@ impl Disk {
         C::new(self.radius, 0.0) / (z - self.centre)
     }
 
-    /// Terms kept in a product at z: (r/R)^n ≤ PRODUCT_TOLERANCE.
+    /// Terms kept in a product at z (`disk_tree::product_terms`).
     fn product_terms(&self, z: C) -> u16 {
-        let rho = self.radius / (z - self.centre).norm();
-        let n = if rho >= 1.0 - 1e-12 { self.order } else { (PRODUCT_TOLERANCE.ln() / rho.ln()).ceil() as usize };
-        n.clamp(1, self.order) as u16
+        disk_tree::product_terms(self.radius / (z - self.centre).norm(), self.order) as u16
     }
 }
 
@@ -342,7 +337,7 @@ impl<'a> Hybrid<'a> {
         let zero = vec![0.0; np];
         let structure = Tree::build_with_leaf(panels, &[zero.clone(), zero], disk_fmm::PANEL_LEAF);
         let fmm = DiskFmm::build(geometry, orders, points, &counts, &structure);
-        let lists: Vec<_> = midpoints.par_iter().map(|&z| fmm.tree().interactions(z, PRODUCT_TOLERANCE)).collect();
+        let lists: Vec<_> = midpoints.par_iter().map(|&z| fmm.tree().interactions(z, disk_tree::PRODUCT_TOLERANCE)).collect();
         let (mut far_start, mut far, mut near_start, mut near) = (vec![0], Vec::new(), vec![0], Vec::new());
         for (l, &z) in lists.into_iter().zip(&midpoints) {
             far.extend(l.far);

@@ -41,6 +41,18 @@ pub(super) struct DiskTree {
     leaf: usize,
 }
 
+/// Truncation of a near disk's series in the solver's products: terms
+/// (r/R)^n below it are dropped (relative to the series' coefficients).
+pub(super) const PRODUCT_TOLERANCE: f64 = 1e-15;
+
+/// Terms of a series of `order` kept where w = r/R is `rho`: the least n
+/// with rho^n ≤ [`PRODUCT_TOLERANCE`], all of them on or inside the circle,
+/// at least 1.
+pub(super) fn product_terms(rho: f64, order: usize) -> usize {
+    let n = if !(rho < 1.0 - 1e-12) { order } else { (PRODUCT_TOLERANCE.ln() / rho.ln()).ceil() as usize };
+    n.clamp(1, order)
+}
+
 /// Re Σ_{n=1..} a_n w^n by Horner: a disk's series (w = r/(z - c)) or a
 /// node's (w = R/(z - z_ν)).
 #[inline]
